@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+project(periscale VERSION 0.1.0 LANGUAGES C CXX)
+
+# periscale: random fields -> scale-dependent homogenization bounds -> peridynamic impact ensembles.
+# Dependency direction (enforced by target links): workflows -> {homogenization, peridynamics} -> randomfields.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+option(PERISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PERISCALE_BUILD_BENCH "Build the benchmarks in bench/" ON)
+option(PERISCALE_NATIVE "Compile with -march=native" OFF)
+
+include(cmake/PeriscaleDependencies.cmake)
+include(cmake/PeriscaleWarnings.cmake)
+
+add_subdirectory(randomfields)
+add_subdirectory(workflows)
+
+if(PERISCALE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PERISCALE_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,3 @@
+add_executable(bench_randomfields bench_randomfields.cc)
+target_link_libraries(bench_randomfields PRIVATE periscale::randomfields periscale::options
+                      PkgConfig::FFTW3)

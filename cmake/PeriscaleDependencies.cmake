@@ -1,0 +1,38 @@
+# All third-party dependencies, found once. Installed by scripts/install-deps.sh (Debian 12).
+find_package(PkgConfig REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
+
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+
+# Debian's deal.II links the OpenMPI build of HDF5; every executable must use that same one,
+# so we take it by its pkg-config name and never the serial build.
+pkg_check_modules(HDF5_MPI REQUIRED IMPORTED_TARGET hdf5-openmpi)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+add_library(periscale_hdf5 INTERFACE)
+add_library(periscale::hdf5 ALIAS periscale_hdf5)
+target_link_libraries(periscale_hdf5 INTERFACE PkgConfig::HDF5_MPI MPI::MPI_C)
+
+# deal.II is only for homogenization/ and the workflows (parameter handling). We wrap its
+# imported target so that its include directories come in as SYSTEM (no warnings from them).
+find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II)
+add_library(periscale_dealii INTERFACE)
+add_library(periscale::dealii ALIAS periscale_dealii)
+target_include_directories(periscale_dealii SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS})
+if(TARGET deal.ii)
+  target_link_libraries(periscale_dealii INTERFACE deal.ii)
+else()
+  target_link_libraries(periscale_dealii INTERFACE ${DEAL_II_TARGET})
+endif()
+
+find_package(GTest)
+find_package(benchmark)
+
+# Git revision stamped into every result file; refreshed at every build.
+set(PERISCALE_GIT_REVISION_FILE ${CMAKE_BINARY_DIR}/generated/periscale_git_revision.cc)
+add_custom_target(periscale_git_revision_stamp
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${PERISCALE_GIT_REVISION_FILE}
+          -P ${CMAKE_SOURCE_DIR}/cmake/GitRevision.cmake
+  BYPRODUCTS ${PERISCALE_GIT_REVISION_FILE}
+  COMMENT "git revision stamp")

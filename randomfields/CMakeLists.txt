@@ -1,0 +1,16 @@
+# periscale::randomfields — Gaussian random fields by circulant embedding (the only FFTW user),
+# marginal transforms, statistics, HDF5/XDMF field output. No deal.II here.
+add_library(periscale_randomfields
+  src/errors.cc
+  src/lattice.cc
+  src/correlation.cc
+  src/rng.cc
+  src/circulant_embedding.cc
+  src/marginal.cc
+  src/statistics.cc
+  src/hdf5_io.cc)
+add_library(periscale::randomfields ALIAS periscale_randomfields)
+target_include_directories(periscale_randomfields PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(periscale_randomfields
+  PUBLIC OpenMP::OpenMP_CXX
+  PRIVATE periscale::options PkgConfig::FFTW3 PkgConfig::GSL periscale::hdf5)

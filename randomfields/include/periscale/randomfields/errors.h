@@ -1,0 +1,27 @@
+#pragma once
+// Error type shared by all periscale libraries: a bad input names the parameter, its value and
+// the allowed range. Workflows add the file and line the value came from.
+#include <stdexcept>
+#include <string>
+
+namespace periscale {
+
+class InvalidParameter : public std::invalid_argument {
+public:
+  InvalidParameter(std::string parameter, std::string value, std::string allowed,
+                   std::string detail = {});
+  const std::string& parameter() const { return parameter_; }
+  const std::string& value() const { return value_; }
+  const std::string& allowed() const { return allowed_; }
+
+private:
+  std::string parameter_, value_, allowed_;
+};
+
+// Throws InvalidParameter unless lo <= x <= hi (open ends with the *_open flags).
+void require_in_range(const std::string& parameter, double x, double lo, double hi,
+                      bool lo_open = false, bool hi_open = false);
+
+std::string format_double(double x);
+
+} // namespace periscale

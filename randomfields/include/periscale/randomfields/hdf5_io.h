@@ -1,0 +1,77 @@
+#pragma once
+// Minimal RAII layer over the HDF5 C API (the OpenMPI build Debian's deal.II links, used
+// serially), plus the field writer: dataset /realizations with shape (n, nx[, ny[, nz]]), C
+// order, and XDMF for ParaView. Files are written under a temporary name and renamed when
+// complete, so a killed run never leaves a result file that looks complete.
+#include "periscale/randomfields/lattice.h"
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace periscale::h5 {
+
+class File {
+public:
+  // Creates (truncates) `path + ".tmp"`; commit() closes and renames it to `path`.
+  static File create(const std::string& path);
+  static File open_read(const std::string& path);
+  File(File&&) noexcept;
+  File& operator=(File&&) = delete;
+  ~File(); // without commit(): closes and removes the temporary file
+  void commit();
+
+  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
+             const double* data);
+  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
+             const std::int32_t* data);
+  void write(const std::string& dataset, const std::vector<double>& v) {
+    write(dataset, {v.size()}, v.data());
+  }
+  std::vector<double> read_doubles(const std::string& dataset,
+                                   std::vector<std::uint64_t>* shape = nullptr) const;
+  void create_group(const std::string& group);
+
+  // Attributes on an object ("/" for the file root).
+  void attribute(const std::string& object, const std::string& name, const std::string& value);
+  void attribute(const std::string& object, const std::string& name, double value);
+  void attribute(const std::string& object, const std::string& name, std::int64_t value);
+  void attribute(const std::string& object, const std::string& name,
+                 const std::vector<double>& value);
+  std::string string_attribute(const std::string& object, const std::string& name) const;
+  double double_attribute(const std::string& object, const std::string& name) const;
+
+  const std::string& path() const { return path_; }
+
+private:
+  File(std::int64_t id, std::string path, std::string tmp);
+  std::int64_t id_ = -1;
+  std::string path_, tmp_;
+};
+
+} // namespace periscale::h5
+
+namespace periscale::randomfields {
+
+struct FieldFileMetadata {
+  std::map<std::string, std::string> text;   // e.g. model, marginal, parameters, git revision
+  std::map<std::string, double> numbers;     // e.g. correlation_length_m, tau
+  std::uint64_t seed = 0;
+};
+
+// Writes realizations (each lattice.size() values) to `path` (HDF5) with /realizations,
+// spacing, lattice and metadata as attributes. Returns the path.
+void write_fields_h5(const std::string& path, const Lattice& lattice,
+                     const std::vector<std::vector<double>>& realizations,
+                     const FieldFileMetadata& meta);
+// XDMF that shows each realization as a grid of a collection, reading the HDF5 file (by its
+// file name relative to the XDMF file). 2D and 3D lattices.
+void write_fields_xdmf(const std::string& xdmf_path, const std::string& h5_file_name,
+                       const Lattice& lattice, std::size_t n_realizations,
+                       const std::string& attribute_name = "field");
+
+// Writes `content` to path atomically (temporary name, then rename).
+void write_text_atomic(const std::string& path, const std::string& content);
+
+} // namespace periscale::randomfields

@@ -1,0 +1,44 @@
+#include "periscale/randomfields/errors.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace periscale {
+
+namespace {
+std::string compose(const std::string& p, const std::string& v, const std::string& a,
+                    const std::string& d) {
+  // Appends (not operator+ chains): GCC 12 warns falsely (-Wrestrict) on those at -O2.
+  std::string s;
+  s.append("invalid value '").append(v).append("' for parameter '").append(p);
+  s.append("'; allowed: ").append(a);
+  if (!d.empty()) s.append(" (").append(d).append(")");
+  return s;
+}
+} // namespace
+
+InvalidParameter::InvalidParameter(std::string parameter, std::string value, std::string allowed,
+                                   std::string detail)
+    : std::invalid_argument(compose(parameter, value, allowed, detail)),
+      parameter_(std::move(parameter)), value_(std::move(value)), allowed_(std::move(allowed)) {}
+
+std::string format_double(double x) {
+  std::ostringstream os;
+  os.precision(10);
+  os << x;
+  return os.str();
+}
+
+void require_in_range(const std::string& parameter, double x, double lo, double hi, bool lo_open,
+                      bool hi_open) {
+  const bool ok = std::isfinite(x) && (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  if (ok) return;
+  auto bound = [](double b) {
+    return std::isinf(b) ? std::string(b > 0 ? "inf" : "-inf") : format_double(b);
+  };
+  std::string allowed(lo_open ? "(" : "[");
+  allowed.append(bound(lo)).append(", ").append(bound(hi)).append(hi_open ? ")" : "]");
+  throw InvalidParameter(parameter, format_double(x), allowed);
+}
+
+} // namespace periscale

@@ -1,0 +1,259 @@
+#include "periscale/randomfields/hdf5_io.h"
+
+#include <hdf5.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace periscale::h5 {
+
+static_assert(sizeof(hid_t) == sizeof(std::int64_t));
+
+namespace {
+void check(herr_t status, const std::string& what) {
+  if (status < 0) throw std::runtime_error("HDF5 error: " + what);
+}
+hid_t check_id(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error("HDF5 error: " + what);
+  return id;
+}
+struct Closer {
+  hid_t id;
+  herr_t (*close)(hid_t);
+  ~Closer() {
+    if (id >= 0) close(id);
+  }
+};
+} // namespace
+
+File::File(std::int64_t id, std::string path, std::string tmp)
+    : id_(id), path_(std::move(path)), tmp_(std::move(tmp)) {}
+
+File::File(File&& o) noexcept : id_(o.id_), path_(std::move(o.path_)), tmp_(std::move(o.tmp_)) {
+  o.id_ = -1;
+}
+
+File File::create(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors become exceptions, not stderr noise
+  const std::string tmp = path + ".tmp";
+  hid_t id = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  check_id(id, "cannot create " + tmp);
+  return File(id, path, tmp);
+}
+
+File File::open_read(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  check_id(id, "cannot open " + path);
+  return File(id, path, "");
+}
+
+File::~File() {
+  if (id_ >= 0) {
+    H5Fclose(id_);
+    if (!tmp_.empty()) std::remove(tmp_.c_str());
+  }
+}
+
+void File::commit() {
+  if (id_ < 0) throw std::logic_error("h5::File::commit on a closed file");
+  check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush " + tmp_);
+  check(H5Fclose(id_), "close " + tmp_);
+  id_ = -1;
+  std::filesystem::rename(tmp_, path_);
+  tmp_.clear();
+}
+
+namespace {
+void write_any(hid_t file, const std::string& name, const std::vector<std::uint64_t>& shape,
+               hid_t type, const void* data) {
+  std::vector<hsize_t> dims(shape.begin(), shape.end());
+  Closer space{check_id(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                        "dataspace for " + name),
+               H5Sclose};
+  Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
+  H5Pset_create_intermediate_group(lcpl.id, 1);
+  Closer ds{check_id(H5Dcreate2(file, name.c_str(), type, space.id, lcpl.id, H5P_DEFAULT,
+                                H5P_DEFAULT),
+                     "create dataset " + name),
+            H5Dclose};
+  check(H5Dwrite(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
+}
+} // namespace
+
+void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
+                 const double* data) {
+  write_any(id_, name, shape, H5T_NATIVE_DOUBLE, data);
+}
+void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
+                 const std::int32_t* data) {
+  write_any(id_, name, shape, H5T_NATIVE_INT32, data);
+}
+
+std::vector<double> File::read_doubles(const std::string& name,
+                                       std::vector<std::uint64_t>* shape) const {
+  Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name),
+            H5Dclose};
+  Closer space{H5Dget_space(ds.id), H5Sclose};
+  const int rank = H5Sget_simple_extent_ndims(space.id);
+  std::vector<hsize_t> dims(rank);
+  H5Sget_simple_extent_dims(space.id, dims.data(), nullptr);
+  std::size_t n = 1;
+  for (auto d : dims) n *= d;
+  std::vector<double> v(n);
+  check(H5Dread(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+        "read " + name);
+  if (shape) shape->assign(dims.begin(), dims.end());
+  return v;
+}
+
+void File::create_group(const std::string& group) {
+  Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
+  H5Pset_create_intermediate_group(lcpl.id, 1);
+  Closer g{check_id(H5Gcreate2(id_, group.c_str(), lcpl.id, H5P_DEFAULT, H5P_DEFAULT),
+                    "create group " + group),
+           H5Gclose};
+}
+
+namespace {
+void put_attribute(hid_t file, const std::string& object, const std::string& name, hid_t type,
+                   hid_t space, const void* data) {
+  Closer obj{check_id(H5Oopen(file, object.c_str(), H5P_DEFAULT), "open " + object), H5Oclose};
+  if (H5Aexists(obj.id, name.c_str()) > 0) H5Adelete(obj.id, name.c_str());
+  Closer a{check_id(H5Acreate2(obj.id, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute " + name),
+           H5Aclose};
+  check(H5Awrite(a.id, type, data), "write attribute " + name);
+}
+} // namespace
+
+void File::attribute(const std::string& object, const std::string& name, const std::string& v) {
+  Closer type{H5Tcopy(H5T_C_S1), H5Tclose};
+  H5Tset_size(type.id, std::max<std::size_t>(v.size(), 1));
+  H5Tset_strpad(type.id, H5T_STR_NULLPAD);
+  Closer space{H5Screate(H5S_SCALAR), H5Sclose};
+  std::string padded = v.empty() ? std::string(1, '\0') : v;
+  put_attribute(id_, object, name, type.id, space.id, padded.data());
+}
+void File::attribute(const std::string& object, const std::string& name, double v) {
+  Closer space{H5Screate(H5S_SCALAR), H5Sclose};
+  put_attribute(id_, object, name, H5T_NATIVE_DOUBLE, space.id, &v);
+}
+void File::attribute(const std::string& object, const std::string& name, std::int64_t v) {
+  Closer space{H5Screate(H5S_SCALAR), H5Sclose};
+  put_attribute(id_, object, name, H5T_NATIVE_INT64, space.id, &v);
+}
+void File::attribute(const std::string& object, const std::string& name,
+                     const std::vector<double>& v) {
+  hsize_t n = v.size();
+  Closer space{H5Screate_simple(1, &n, nullptr), H5Sclose};
+  put_attribute(id_, object, name, H5T_NATIVE_DOUBLE, space.id, v.data());
+}
+
+std::string File::string_attribute(const std::string& object, const std::string& name) const {
+  Closer a{check_id(H5Aopen_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute " + name),
+           H5Aclose};
+  Closer type{H5Aget_type(a.id), H5Tclose};
+  const std::size_t n = H5Tget_size(type.id);
+  std::string s(n, '\0');
+  Closer mem{H5Tcopy(H5T_C_S1), H5Tclose};
+  H5Tset_size(mem.id, n);
+  H5Tset_strpad(mem.id, H5T_STR_NULLPAD);
+  check(H5Aread(a.id, mem.id, s.data()), "read attribute " + name);
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+double File::double_attribute(const std::string& object, const std::string& name) const {
+  Closer a{check_id(H5Aopen_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT),
+                    "attribute " + name),
+           H5Aclose};
+  double v = 0.;
+  check(H5Aread(a.id, H5T_NATIVE_DOUBLE, &v), "read attribute " + name);
+  return v;
+}
+
+} // namespace periscale::h5
+
+namespace periscale::randomfields {
+
+void write_text_atomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write " + tmp);
+    f << content;
+    f.flush();
+    if (!f) throw std::runtime_error("write failed: " + tmp);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+void write_fields_h5(const std::string& path, const Lattice& lat,
+                     const std::vector<std::vector<double>>& realizations,
+                     const FieldFileMetadata& meta) {
+  std::vector<std::uint64_t> shape{realizations.size()};
+  for (int a = 0; a < lat.dim; ++a) shape.push_back(lat.n[a]);
+  std::vector<double> flat;
+  flat.reserve(realizations.size() * lat.size());
+  for (const auto& r : realizations) {
+    if (r.size() != lat.size()) throw std::invalid_argument("write_fields_h5: size mismatch");
+    flat.insert(flat.end(), r.begin(), r.end());
+  }
+  h5::File f = h5::File::create(path);
+  f.write("/realizations", shape, flat.data());
+  f.attribute("/realizations", "spacing_m",
+              std::vector<double>(lat.spacing.begin(), lat.spacing.begin() + lat.dim));
+  f.attribute("/realizations", "layout", std::string("C order (realization, x, y, z), z fastest"));
+  f.attribute("/", "dim", static_cast<std::int64_t>(lat.dim));
+  f.attribute("/", "seed", static_cast<std::int64_t>(meta.seed));
+  for (const auto& [k, v] : meta.text) f.attribute("/", k, v);
+  for (const auto& [k, v] : meta.numbers) f.attribute("/", k, v);
+  f.commit();
+}
+
+void write_fields_xdmf(const std::string& xdmf_path, const std::string& h5_file_name,
+                       const Lattice& lat, std::size_t n, const std::string& attribute_name) {
+  if (lat.dim < 2) return; // ParaView needs a 2D/3D grid
+  // XDMF lists dimensions slowest first; our (x, y, z) storage has z fastest, so XDMF's
+  // Z-Y-X order is our x-y-z order and the spacing is given in the same order.
+  std::ostringstream dims, origin, spacing, full;
+  for (int a = 0; a < lat.dim; ++a) {
+    dims << (a ? " " : "") << lat.n[a];
+    origin << (a ? " " : "") << 0.0;
+    spacing << (a ? " " : "") << lat.spacing[a];
+  }
+  full << n << " " << dims.str();
+  const char* topo = lat.dim == 3 ? "3DCoRectMesh" : "2DCoRectMesh";
+  const char* geo = lat.dim == 3 ? "ORIGIN_DXDYDZ" : "ORIGIN_DXDY";
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
+    << "<Grid Name=\"realizations\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (std::size_t r = 0; r < n; ++r) {
+    x << " <Grid Name=\"realization_" << r << "\" GridType=\"Uniform\">\n"
+      << "  <Time Value=\"" << r << "\"/>\n"
+      << "  <Topology TopologyType=\"" << topo << "\" Dimensions=\"" << dims.str() << "\"/>\n"
+      << "  <Geometry GeometryType=\"" << geo << "\">\n"
+      << "   <DataItem Dimensions=\"" << lat.dim << "\" Format=\"XML\">" << origin.str()
+      << "</DataItem>\n"
+      << "   <DataItem Dimensions=\"" << lat.dim << "\" Format=\"XML\">" << spacing.str()
+      << "</DataItem>\n  </Geometry>\n"
+      << "  <Attribute Name=\"" << attribute_name << "\" Center=\"Node\">\n"
+      << "   <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << dims.str() << "\">\n"
+      << "    <DataItem Dimensions=\"3 " << lat.dim + 1 << "\" Format=\"XML\">" << r;
+    for (int a = 0; a < lat.dim; ++a) x << " 0";
+    x << "  1";
+    for (int a = 0; a < lat.dim; ++a) x << " 1";
+    x << "  1 " << dims.str() << "</DataItem>\n"
+      << "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\""
+      << full.str() << "\">" << h5_file_name << ":/realizations</DataItem>\n"
+      << "   </DataItem>\n  </Attribute>\n </Grid>\n";
+  }
+  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  write_text_atomic(xdmf_path, x.str());
+}
+
+} // namespace periscale::randomfields

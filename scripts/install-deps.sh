@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs every system dependency of periscale from Debian 12 packages.
+# Idempotent: packages already present are skipped by apt. Needs root (or sudo).
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake pkg-config git
+  libdeal.ii-dev            # deal.II 9.4 (MPI, p4est, PETSc, Trilinos, UMFPACK)
+  libhdf5-mpi-dev           # the OpenMPI HDF5 that Debian's deal.II links: one HDF5 everywhere
+  libeigen3-dev libsuitesparse-dev libgsl-dev libfftw3-dev
+  libgtest-dev libbenchmark-dev
+  libopenmpi-dev openmpi-bin
+  python3-matplotlib python3-h5py python3-numpy
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "[install-deps] all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO=sudo
+echo "[install-deps] installing: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "[install-deps] done"
