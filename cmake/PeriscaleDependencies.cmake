@@ -20,11 +20,10 @@ find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II)
 add_library(periscale_dealii INTERFACE)
 add_library(periscale::dealii ALIAS periscale_dealii)
 target_include_directories(periscale_dealii SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS})
-if(TARGET deal.ii)
-  target_link_libraries(periscale_dealii INTERFACE deal.ii)
-else()
-  target_link_libraries(periscale_dealii INTERFACE ${DEAL_II_TARGET})
-endif()
+# The optimized library and its full dependency list (Trilinos, PETSc, p4est, the OpenMPI
+# HDF5, ...): headers reference some of them directly, so they must be on the link line.
+target_link_libraries(periscale_dealii INTERFACE ${DEAL_II_LIBRARIES_RELEASE})
+target_compile_definitions(periscale_dealii INTERFACE ${DEAL_II_USER_DEFINITIONS_RELEASE})
 
 find_package(GTest)
 find_package(benchmark)

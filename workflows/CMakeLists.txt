@@ -1,1 +1,11 @@
+# Workflows: the only code that parses input (deal.II ParameterHandler). One folder per study.
+add_library(periscale_workflow_common common/src/app.cc common/src/random_field_parameters.cc ${PERISCALE_GIT_REVISION_FILE})
+add_library(periscale::workflow_common ALIAS periscale_workflow_common)
+add_dependencies(periscale_workflow_common periscale_git_revision_stamp)
+target_include_directories(periscale_workflow_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
+target_link_libraries(periscale_workflow_common PUBLIC periscale::randomfields periscale::dealii
+                      PRIVATE periscale::options)
+target_compile_definitions(periscale_workflow_common PRIVATE
+  PERISCALE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts")
 
+add_subdirectory(random_fields)

@@ -1,0 +1,81 @@
+#pragma once
+// Shared conventions of every periscale workflow (the only layer that parses input):
+//   <workflow> [file.prm|file.json] [--set section/key=value ...] [--output DIR] [--help]
+// Parameters are deal.II ParameterHandler entries with documentation, defaults and patterns.
+// Unknown keys, wrong types and out-of-range values stop the run before any work, naming the
+// parameter, the file and line (or the --set argument) and the allowed range.
+#include <deal.II/base/parameter_handler.h>
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace periscale {
+const char* git_revision();
+}
+
+namespace periscale::workflows {
+
+class App {
+public:
+  App(std::string name, std::string description);
+
+  dealii::ParameterHandler prm;
+
+  // Declares (callback), reads the input file and --set overrides, creates the output folder.
+  // Returns false when --help was printed: the caller exits 0.
+  bool parse(int argc, char** argv, const std::function<void(dealii::ParameterHandler&)>& declare);
+
+  // Where a parameter's value came from: "FILE:LINE", "--set (command line)" or "default".
+  std::string origin(const std::string& path) const;
+  // Formats an InvalidParameter (or other error) with the origin of its parameter.
+  std::string explain(const std::exception& e) const;
+
+  const std::string& name() const { return name_; }
+  const std::filesystem::path& output_dir() const { return output_dir_; }
+  std::filesystem::path output(const std::string& file) const { return output_dir_ / file; }
+  // Resolved parameters as PRM text (stored in every result file and as parameters.prm).
+  std::string resolved_parameters() const;
+  std::string input_file() const { return input_file_; }
+
+private:
+  std::string name_, description_, input_file_;
+  std::filesystem::path output_dir_;
+  std::map<std::string, std::string> origins_;
+  void index_input_file(const std::string& file);
+};
+
+// Runs body() and turns every exception into a clear message on stderr and exit code 1.
+int run_workflow(App& app, const std::function<int()>& body);
+
+// Progress of long work: fraction, rate and ETA on a terminal; one line per stage otherwise.
+class Progress {
+public:
+  Progress(std::string stage, std::size_t total);
+  void update(std::size_t done);
+  void finish();
+
+private:
+  std::string stage_;
+  std::size_t total_;
+  bool tty_;
+  std::chrono::steady_clock::time_point t0_, last_;
+};
+
+// Minimal JSON building (numbers: NaN/inf -> null).
+std::string json_number(double x);
+std::string json_string(const std::string& s);
+std::string json_array(const std::vector<std::string>& items);
+std::string json_object(const std::vector<std::pair<std::string, std::string>>& members);
+
+// Runs a plotting script of scripts/ with Debian's /usr/bin/python3 (where python3-matplotlib
+// and python3-h5py live). A missing plotting stack only warns. Returns true if it ran cleanly.
+bool run_plot_script(const std::string& script, const std::vector<std::string>& args);
+
+// Parses "a, b, c" (as validated by Patterns::List of Double) into numbers.
+std::vector<double> parse_double_list(const std::string& s);
+
+} // namespace periscale::workflows

@@ -1,0 +1,272 @@
+#include "periscale/workflows/app.h"
+
+#include "periscale/randomfields/errors.h"
+
+#include <deal.II/base/exceptions.h>
+#include <deal.II/base/utilities.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <regex>
+#include <sstream>
+
+#ifndef PERISCALE_SCRIPTS_DIR
+#define PERISCALE_SCRIPTS_DIR "scripts"
+#endif
+
+namespace periscale::workflows {
+
+namespace {
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t\r\n");
+  if (a == std::string::npos) return "";
+  const auto b = s.find_last_not_of(" \t\r\n");
+  return s.substr(a, b - a + 1);
+}
+
+// The message part of a deal.II exception, without its stack trace block.
+std::string dealii_message(const std::exception& e) {
+  if (auto* d = dynamic_cast<const dealii::ExceptionBase*>(&e)) {
+    std::ostringstream os;
+    d->print_info(os);
+    return trim(os.str());
+  }
+  return e.what();
+}
+
+void print_usage(const std::string& name, const std::string& description) {
+  std::cout << name << " — " << description << "\n\n"
+            << "usage: " << name
+            << " [file.prm|file.json] [--set section/key=value ...] [--output DIR] [--help]\n"
+            << "  file.prm|.json  parameter file (deal.II ParameterHandler format)\n"
+            << "  --set s/k=v     override one parameter (repeatable; applied after the file)\n"
+            << "  --output DIR    output folder (default results/" << name << ")\n\n"
+            << "Parameters (name, default, allowed values, documentation):\n\n";
+}
+} // namespace
+
+App::App(std::string name, std::string description)
+    : name_(std::move(name)), description_(std::move(description)) {}
+
+void App::index_input_file(const std::string& file) {
+  std::ifstream in(file);
+  std::vector<std::string> stack;
+  std::string line;
+  int no = 0;
+  const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
+  while (std::getline(in, line)) {
+    ++no;
+    const std::string t = trim(line.substr(0, line.find('#')));
+    if (json) {
+      // "key": value  or  "section": {   (nesting tracked by braces)
+      static const std::regex key(R"re(^"([^"]+)"\s*:\s*(\{)?)re");
+      std::smatch m;
+      if (std::regex_search(t, m, key)) {
+        if (m[2].matched) {
+          stack.push_back(m[1]);
+          continue;
+        }
+        std::string path;
+        for (auto& s : stack) path += s + "/";
+        origins_[path + std::string(m[1])] = file + ":" + std::to_string(no);
+      }
+      for (char c : t)
+        if (c == '}' && !stack.empty()) stack.pop_back();
+      continue;
+    }
+    if (t.rfind("subsection ", 0) == 0) {
+      stack.push_back(trim(t.substr(11)));
+    } else if (t == "end") {
+      if (!stack.empty()) stack.pop_back();
+    } else if (t.rfind("set ", 0) == 0) {
+      const auto eq = t.find('=');
+      std::string path;
+      for (auto& s : stack) path += s + "/";
+      origins_[path + trim(t.substr(4, eq - 4))] = file + ":" + std::to_string(no);
+    }
+  }
+}
+
+bool App::parse(int argc, char** argv,
+                const std::function<void(dealii::ParameterHandler&)>& declare) {
+  declare(prm);
+  std::vector<std::pair<std::string, std::string>> sets; // path, value
+  std::string output = "results/" + name_;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      print_usage(name_, description_);
+      prm.print_parameters(std::cout, dealii::ParameterHandler::Text);
+      return false;
+    } else if (a == "--set") {
+      if (i + 1 >= argc) throw std::runtime_error("--set needs an argument section/key=value");
+      const std::string kv = argv[++i];
+      const auto eq = kv.find('=');
+      if (eq == std::string::npos)
+        throw std::runtime_error("--set " + kv + ": expected section/key=value");
+      sets.emplace_back(trim(kv.substr(0, eq)), trim(kv.substr(eq + 1)));
+    } else if (a == "--output") {
+      if (i + 1 >= argc) throw std::runtime_error("--output needs a folder");
+      output = argv[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      throw std::runtime_error("unknown option " + a + " (see --help)");
+    } else {
+      if (!input_file_.empty()) throw std::runtime_error("more than one parameter file given");
+      input_file_ = a;
+    }
+  }
+  if (!input_file_.empty()) {
+    if (!std::filesystem::exists(input_file_))
+      throw std::runtime_error("parameter file " + input_file_ + " does not exist");
+    index_input_file(input_file_);
+    try {
+      prm.parse_input(input_file_, "", false, false);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("in parameter file " + input_file_ + ": " + dealii_message(e));
+    }
+  }
+  for (const auto& [path, value] : sets) {
+    std::vector<std::string> parts;
+    std::stringstream ss(path);
+    for (std::string p; std::getline(ss, p, '/');) parts.push_back(trim(p));
+    try {
+      for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.enter_subsection(parts[k]);
+      prm.set(parts.back(), value);
+      for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.leave_subsection();
+    } catch (const std::exception& e) {
+      throw std::runtime_error("--set " + path + "=" + value + " (command line): " +
+                               dealii_message(e));
+    }
+    origins_[path] = "--set (command line)";
+  }
+  output_dir_ = output;
+  std::filesystem::create_directories(output_dir_);
+  return true;
+}
+
+std::string App::origin(const std::string& path) const {
+  auto it = origins_.find(path);
+  return it == origins_.end() ? "default" : it->second;
+}
+
+std::string App::explain(const std::exception& e) const {
+  if (auto* p = dynamic_cast<const InvalidParameter*>(&e)) {
+    const std::string o = origin(p->parameter());
+    return std::string(p->what()) + " [set at " + o + "]";
+  }
+  return dealii_message(e);
+}
+
+std::string App::resolved_parameters() const {
+  std::ostringstream os;
+  prm.print_parameters(os, dealii::ParameterHandler::ShortPRM);
+  return os.str();
+}
+
+int run_workflow(App& app, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
+    return 1;
+  }
+}
+
+Progress::Progress(std::string stage, std::size_t total)
+    : stage_(std::move(stage)), total_(total), tty_(isatty(fileno(stderr))),
+      t0_(std::chrono::steady_clock::now()), last_(t0_) {
+  if (!tty_) std::cerr << "[" << stage_ << "] start (" << total_ << " items)" << std::endl;
+}
+
+void Progress::update(std::size_t done) {
+  if (!tty_) return;
+  const auto now = std::chrono::steady_clock::now();
+  if (done < total_ && now - last_ < std::chrono::milliseconds(200)) return;
+  last_ = now;
+  const double el = std::chrono::duration<double>(now - t0_).count();
+  const double rate = el > 0 ? done / el : 0.;
+  const double eta = rate > 0 ? (total_ - done) / rate : 0.;
+  std::fprintf(stderr, "\r[%s] %5.1f%%  %zu/%zu  %.2f/s  ETA %.0f s   ", stage_.c_str(),
+               total_ ? 100. * done / total_ : 100., done, total_, rate, eta);
+}
+
+void Progress::finish() {
+  const double el =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  if (tty_) std::fprintf(stderr, "\n");
+  std::cerr << "[" << stage_ << "] done in " << el << " s" << std::endl;
+}
+
+std::string json_number(double x) {
+  if (!std::isfinite(x)) return "null";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", x);
+  return buf;
+}
+
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    switch (c) {
+    case '"': o += "\\\""; break;
+    case '\\': o += "\\\\"; break;
+    case '\n': o += "\\n"; break;
+    case '\t': o += "\\t"; break;
+    default:
+      if (static_cast<unsigned char>(c) < 0x20) {
+        char b[8];
+        std::snprintf(b, sizeof b, "\\u%04x", c);
+        o += b;
+      } else
+        o += c;
+    }
+  }
+  return o + "\"";
+}
+
+std::string json_array(const std::vector<std::string>& items) {
+  std::string o = "[";
+  for (std::size_t i = 0; i < items.size(); ++i) o += (i ? ", " : "") + items[i];
+  return o + "]";
+}
+
+std::string json_object(const std::vector<std::pair<std::string, std::string>>& m) {
+  std::string o = "{";
+  for (std::size_t i = 0; i < m.size(); ++i)
+    o += (i ? ", " : "") + json_string(m[i].first) + ": " + m[i].second;
+  return o + "}";
+}
+
+bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
+  const std::string python = "/usr/bin/python3";
+  if (!std::filesystem::exists(python) ||
+      std::system((python + " -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1").c_str()) !=
+          0) {
+    std::cerr << "warning: " << python
+              << " with matplotlib/h5py/numpy not found; figures skipped "
+                 "(apt-get install python3-matplotlib python3-h5py)"
+              << std::endl;
+    return false;
+  }
+  std::string cmd = python + " '" + std::string(PERISCALE_SCRIPTS_DIR) + "/" + script + "'";
+  for (const auto& a : args) cmd += " '" + a + "'";
+  if (std::system(cmd.c_str()) != 0) {
+    std::cerr << "warning: plotting script " << script << " failed; figures may be missing"
+              << std::endl;
+    return false;
+  }
+  return true;
+}
+
+std::vector<double> parse_double_list(const std::string& s) {
+  std::vector<double> v;
+  for (const auto& item : dealii::Utilities::split_string_list(s, ','))
+    v.push_back(dealii::Utilities::string_to_double(item));
+  return v;
+}
+
+} // namespace periscale::workflows
