@@ -130,13 +130,14 @@ int main(int argc, char** argv) {
   std::printf("{");
   for (std::size_t i = 0; i < results.size(); ++i) {
     const Result& r = results[i];
-    std::printf("%s\"%s\": {\"s_first_realization\": %.6g, \"s_setup\": %.6g, "
-                "\"%s\": %.6g, \"s_fft_pass\": %.6g, \"embedding\": [%zu, %zu, %zu], "
-                "\"exact\": %s, \"tau\": %.6g, \"embedding_mb\": %.1f, \"peak_rss_mb_generator\": %.1f}",
-                i ? ", " : "", r.name.c_str(), r.s_first, r.s_setup,
-                r.name == "2d200x100" ? "s_100_realizations" : "s_per_realization",
-                r.s_per_realization, r.s_fft_pass, r.m[0], r.m[1], r.m[2],
-                r.exact ? "true" : "false", r.tau, r.mb, r.rss_generator_mb);
+    std::printf(
+        "%s\"%s\": {\"s_first_realization\": %.6g, \"s_setup\": %.6g, "
+        "\"%s\": %.6g, \"s_fft_pass\": %.6g, \"embedding\": [%zu, %zu, %zu], "
+        "\"exact\": %s, \"tau\": %.6g, \"embedding_mb\": %.1f, \"peak_rss_mb_generator\": %.1f}",
+        i ? ", " : "", r.name.c_str(), r.s_first, r.s_setup,
+        r.name == "2d200x100" ? "s_100_realizations" : "s_per_realization", r.s_per_realization,
+        r.s_fft_pass, r.m[0], r.m[1], r.m[2], r.exact ? "true" : "false", r.tau, r.mb,
+        r.rss_generator_mb);
   }
   std::printf("%s\"peak_rss_mb\": %.1f}\n", results.empty() ? "" : ", ", peak_rss_mb());
 }

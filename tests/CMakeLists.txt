@@ -1,1 +1,43 @@
+# GoogleTest suite, one executable per library area; run with ctest.
+include(GoogleTest)
+set(PERISCALE_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 
+add_executable(test_randomfields
+  randomfields/test_correlation.cc
+  randomfields/test_rng.cc
+  randomfields/test_embedding.cc
+  randomfields/test_marginal.cc
+  randomfields/test_statistics.cc
+  randomfields/test_io.cc)
+target_link_libraries(test_randomfields PRIVATE periscale::randomfields periscale::options
+                      GTest::gtest_main)
+gtest_discover_tests(test_randomfields DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Workflow command-line conventions: end-to-end runs of the random_fields binary.
+set(RF $<TARGET_FILE:random_fields>)
+add_test(NAME workflow.random_fields.small_run
+  COMMAND ${CMAKE_COMMAND} -DEXE=${RF} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_small
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_random_fields_run.cmake)
+add_test(NAME workflow.random_fields.help COMMAND ${RF} --help)
+set_tests_properties(workflow.random_fields.help PROPERTIES
+  PASS_REGULAR_EXPRESSION "eq. \\(4\\).*set correlation_length")
+add_test(NAME workflow.random_fields.rejects_out_of_range_in_file
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/bad_alpha.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad1)
+set_tests_properties(workflow.random_fields.rejects_out_of_range_in_file PROPERTIES
+  PASS_REGULAR_EXPRESSION "Line <4> of file <[^>]*bad_alpha.prm>.*alpha.*Double 0...2")
+add_test(NAME workflow.random_fields.rejects_unknown_key
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad2)
+set_tests_properties(workflow.random_fields.rejects_unknown_key PROPERTIES
+  PASS_REGULAR_EXPRESSION "Line <3> of file <[^>]*unknown_key.prm>.*correlation_lenght")
+add_test(NAME workflow.random_fields.rejects_semantic_error_with_origin
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/zero_alpha.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad3)
+set_tests_properties(workflow.random_fields.rejects_semantic_error_with_origin PROPERTIES
+  PASS_REGULAR_EXPRESSION "correlation/alpha.*\\(0, 2\\].*zero_alpha.prm:3")
+add_test(NAME workflow.random_fields.rejects_bad_set
+  COMMAND ${RF} --set marginal/sd=-1 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad4)
+set_tests_properties(workflow.random_fields.rejects_bad_set PROPERTIES
+  PASS_REGULAR_EXPRESSION "marginal/sd.*\\[0, inf\\).*--set")
+add_test(NAME workflow.random_fields.rejects_zero_size_grid
+  COMMAND ${RF} --set lattice/nx=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad5)
+set_tests_properties(workflow.random_fields.rejects_zero_size_grid PROPERTIES
+  PASS_REGULAR_EXPRESSION "lattice/nx")

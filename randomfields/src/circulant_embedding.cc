@@ -9,12 +9,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <sstream>
-#include <cstring>
-#include <cstdlib>
-#include <sys/mman.h>
 #include <stdexcept>
+#include <sys/mman.h>
 
 namespace periscale::randomfields {
 
@@ -40,8 +40,7 @@ std::size_t fast_fft_size(std::size_t n, bool even) {
   }
 }
 
-namespace {
-} // namespace
+namespace {} // namespace
 
 std::string EmbeddingInfo::describe() const {
   std::ostringstream os;
@@ -131,9 +130,9 @@ WorkBuffer allocate_work(std::size_t n) {
 // then axis 1 is transformed and only n1 of its outputs are used, then axis 0. This saves a
 // quarter (2D) to a third (3D) of the work and half or more of the memory of a full FFT.
 struct GaussianFieldGenerator::Impl {
-  std::array<std::size_t, 3> d{1, 1, 1}; // embedding sizes, leading axes padded with 1
+  std::array<std::size_t, 3> d{1, 1, 1};  // embedding sizes, leading axes padded with 1
   std::array<std::size_t, 3> nn{1, 1, 1}; // lattice sizes in the same layout
-  std::array<std::size_t, 3> h{1, 1, 1}; // half-grid sizes of the eigenvalue table
+  std::array<std::size_t, 3> h{1, 1, 1};  // half-grid sizes of the eigenvalue table
   std::size_t M = 1;
   std::vector<double> sqrt_lambda; // sqrt(max(lambda, 0) / M) on the half grid
   fftw_plan row_plan = nullptr;    // axis 2, one row, in a row buffer
@@ -341,8 +340,8 @@ GaussianFieldGenerator::GaussianFieldGenerator(const CorrelationModel& model,
     if (I.d[1] > 1) // per slab i0: lines along axis 1, one per k < n2
       I.pass1.plan(sample.get(), static_cast<int>(I.d[1]), I.nn[2], n2, 1);
     if (I.d[0] > 1) // per j < n1: lines along axis 0, one per k < n2
-      I.pass0.plan(sample.get(), static_cast<int>(I.d[0]), I.nn[2],
-                   static_cast<int>(I.d[1]) * n2, 1);
+      I.pass0.plan(sample.get(), static_cast<int>(I.d[0]), I.nn[2], static_cast<int>(I.d[1]) * n2,
+                   1);
   }
   info_.seconds_setup =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -350,8 +349,8 @@ GaussianFieldGenerator::GaussianFieldGenerator(const CorrelationModel& model,
 
 GaussianFieldGenerator::~GaussianFieldGenerator() = default;
 
-void GaussianFieldGenerator::realization_pair(std::uint64_t seed, std::uint64_t pair,
-                                              double* out0, double* out1) const {
+void GaussianFieldGenerator::realization_pair(std::uint64_t seed, std::uint64_t pair, double* out0,
+                                              double* out1) const {
   const Impl& I = *impl_;
   WorkBuffer buf = I.acquire();
   fftw_complex* w = buf.get(); // (d0, d1, n2)
@@ -393,8 +392,7 @@ void GaussianFieldGenerator::realization_pair(std::uint64_t seed, std::uint64_t 
   if (d1 > 1) {
     const std::size_t per = I.pass1.chunks();
 #pragma omp parallel for schedule(static) if (!serial && d0 * per > 4)
-    for (std::size_t t = 0; t < d0 * per; ++t)
-      I.pass1.execute(w + (t / per) * d1 * n2, t % per);
+    for (std::size_t t = 0; t < d0 * per; ++t) I.pass1.execute(w + (t / per) * d1 * n2, t % per);
   }
   // Stage 3: axis 0 for the kept j < n1.
   if (d0 > 1) {
@@ -415,8 +413,7 @@ void GaussianFieldGenerator::realization_pair(std::uint64_t seed, std::uint64_t 
   I.release(std::move(buf));
 }
 
-std::vector<double> GaussianFieldGenerator::realization(std::uint64_t seed,
-                                                        std::uint64_t k) const {
+std::vector<double> GaussianFieldGenerator::realization(std::uint64_t seed, std::uint64_t k) const {
   std::vector<double> a(lattice_.size()), b(lattice_.size());
   realization_pair(seed, k / 2, a.data(), b.data());
   return (k % 2 == 0) ? a : b;

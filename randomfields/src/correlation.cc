@@ -14,19 +14,24 @@ namespace periscale::randomfields {
 
 std::string to_string(CorrelationFamily f) {
   switch (f) {
-  case CorrelationFamily::stable: return "stable";
-  case CorrelationFamily::exponential: return "exponential";
-  case CorrelationFamily::gaussian: return "gaussian";
-  case CorrelationFamily::matern: return "matern";
-  case CorrelationFamily::generalized_cauchy: return "generalized_cauchy";
+  case CorrelationFamily::stable:
+    return "stable";
+  case CorrelationFamily::exponential:
+    return "exponential";
+  case CorrelationFamily::gaussian:
+    return "gaussian";
+  case CorrelationFamily::matern:
+    return "matern";
+  case CorrelationFamily::generalized_cauchy:
+    return "generalized_cauchy";
   }
   return "?";
 }
 
 CorrelationFamily correlation_family_from_string(const std::string& s) {
-  for (auto f : {CorrelationFamily::stable, CorrelationFamily::exponential,
-                 CorrelationFamily::gaussian, CorrelationFamily::matern,
-                 CorrelationFamily::generalized_cauchy})
+  for (auto f :
+       {CorrelationFamily::stable, CorrelationFamily::exponential, CorrelationFamily::gaussian,
+        CorrelationFamily::matern, CorrelationFamily::generalized_cauchy})
     if (to_string(f) == s) return f;
   throw InvalidParameter("correlation/model", s,
                          "stable|exponential|gaussian|matern|generalized_cauchy");
@@ -40,8 +45,10 @@ double CorrelationModel::operator()(double r) const {
     if (alpha == 1.) return std::exp(-t);
     if (alpha == 2.) return std::exp(-t * t);
     return std::exp(-std::pow(t, alpha));
-  case CorrelationFamily::exponential: return std::exp(-t);
-  case CorrelationFamily::gaussian: return std::exp(-t * t);
+  case CorrelationFamily::exponential:
+    return std::exp(-t);
+  case CorrelationFamily::gaussian:
+    return std::exp(-t * t);
   case CorrelationFamily::matern: {
     if (t == 0.) return 1.;
     const double z = std::sqrt(2. * nu) * t;
@@ -67,8 +74,11 @@ void CorrelationModel::validate() const {
     require_in_range("correlation/alpha", alpha, 0., 2., true, false);
     require_in_range("correlation/beta", beta, 0., inf, true, true);
     break;
-  case CorrelationFamily::matern: require_in_range("correlation/nu", nu, 0., 100., true); break;
-  default: break;
+  case CorrelationFamily::matern:
+    require_in_range("correlation/nu", nu, 0., 100., true);
+    break;
+  default:
+    break;
   }
 }
 
@@ -82,9 +92,12 @@ double CorrelationModel::stable_A() const {
 
 double CorrelationModel::correlation_length_closed_form() const {
   switch (family) {
-  case CorrelationFamily::stable: return scale_length * std::tgamma(1. + 1. / alpha);
-  case CorrelationFamily::exponential: return scale_length;
-  case CorrelationFamily::gaussian: return scale_length * std::sqrt(M_PI) / 2.;
+  case CorrelationFamily::stable:
+    return scale_length * std::tgamma(1. + 1. / alpha);
+  case CorrelationFamily::exponential:
+    return scale_length;
+  case CorrelationFamily::gaussian:
+    return scale_length * std::sqrt(M_PI) / 2.;
   case CorrelationFamily::matern:
     // int_0^inf rho = l sqrt(pi) Gamma(nu + 1/2) / (sqrt(2 nu) Gamma(nu))
     return scale_length * std::sqrt(M_PI) * std::exp(std::lgamma(nu + 0.5) - std::lgamma(nu)) /

@@ -76,10 +76,10 @@ void write_any(hid_t file, const std::string& name, const std::vector<std::uint6
                H5Sclose};
   Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
   H5Pset_create_intermediate_group(lcpl.id, 1);
-  Closer ds{check_id(H5Dcreate2(file, name.c_str(), type, space.id, lcpl.id, H5P_DEFAULT,
-                                H5P_DEFAULT),
-                     "create dataset " + name),
-            H5Dclose};
+  Closer ds{
+      check_id(H5Dcreate2(file, name.c_str(), type, space.id, lcpl.id, H5P_DEFAULT, H5P_DEFAULT),
+               "create dataset " + name),
+      H5Dclose};
   check(H5Dwrite(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), "write " + name);
 }
 } // namespace
@@ -95,8 +95,7 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
 
 std::vector<double> File::read_doubles(const std::string& name,
                                        std::vector<std::uint64_t>* shape) const {
-  Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name),
-            H5Dclose};
+  Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
   Closer space{H5Dget_space(ds.id), H5Sclose};
   const int rank = H5Sget_simple_extent_ndims(space.id);
   std::vector<hsize_t> dims(rank);
@@ -104,8 +103,7 @@ std::vector<double> File::read_doubles(const std::string& name,
   std::size_t n = 1;
   for (auto d : dims) n *= d;
   std::vector<double> v(n);
-  check(H5Dread(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
-        "read " + name);
+  check(H5Dread(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read " + name);
   if (shape) shape->assign(dims.begin(), dims.end());
   return v;
 }

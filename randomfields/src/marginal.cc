@@ -14,10 +14,14 @@ constexpr double inf = std::numeric_limits<double>::infinity();
 
 std::string to_string(MarginalKind k) {
   switch (k) {
-  case MarginalKind::gaussian: return "gaussian";
-  case MarginalKind::weibull: return "weibull";
-  case MarginalKind::lognormal: return "lognormal";
-  case MarginalKind::uniform: return "uniform";
+  case MarginalKind::gaussian:
+    return "gaussian";
+  case MarginalKind::weibull:
+    return "weibull";
+  case MarginalKind::lognormal:
+    return "lognormal";
+  case MarginalKind::uniform:
+    return "uniform";
   }
   return "?";
 }
@@ -90,7 +94,8 @@ void Marginal::validate() const {
 
 double Marginal::transform(double z) const {
   switch (kind) {
-  case MarginalKind::gaussian: return mean + sd * z;
+  case MarginalKind::gaussian:
+    return mean + sd * z;
   case MarginalKind::weibull:
     // F^-1(Phi(z)) = K0 (-ln(1 - Phi(z)))^(1/m), with 1 - Phi(z) taken as the upper tail so
     // that large z keeps its precision.
@@ -100,7 +105,8 @@ double Marginal::transform(double z) const {
     const double s2 = std::log1p((sd * sd) / (mean * mean));
     return std::exp(std::log(mean) - 0.5 * s2 + std::sqrt(s2) * z);
   }
-  case MarginalKind::uniform: return lower + (upper - lower) * normal_cdf(z);
+  case MarginalKind::uniform:
+    return lower + (upper - lower) * normal_cdf(z);
   }
   return NAN;
 }
@@ -113,9 +119,12 @@ void Marginal::apply(std::span<double> values) const {
 double Marginal::distribution_mean() const {
   switch (kind) {
   case MarginalKind::gaussian:
-  case MarginalKind::lognormal: return mean;
-  case MarginalKind::weibull: return weibull_scale * std::tgamma(1. + 1. / weibull_shape);
-  case MarginalKind::uniform: return 0.5 * (lower + upper);
+  case MarginalKind::lognormal:
+    return mean;
+  case MarginalKind::weibull:
+    return weibull_scale * std::tgamma(1. + 1. / weibull_shape);
+  case MarginalKind::uniform:
+    return 0.5 * (lower + upper);
   }
   return NAN;
 }
@@ -123,20 +132,23 @@ double Marginal::distribution_mean() const {
 double Marginal::distribution_sd() const {
   switch (kind) {
   case MarginalKind::gaussian:
-  case MarginalKind::lognormal: return sd;
+  case MarginalKind::lognormal:
+    return sd;
   case MarginalKind::weibull: {
     const double g1 = std::tgamma(1. + 1. / weibull_shape);
     const double g2 = std::tgamma(1. + 2. / weibull_shape);
     return weibull_scale * std::sqrt(std::max(0., g2 - g1 * g1));
   }
-  case MarginalKind::uniform: return (upper - lower) / std::sqrt(12.);
+  case MarginalKind::uniform:
+    return (upper - lower) / std::sqrt(12.);
   }
   return NAN;
 }
 
 double Marginal::cdf(double x) const {
   switch (kind) {
-  case MarginalKind::gaussian: return sd > 0 ? normal_cdf((x - mean) / sd) : (x >= mean ? 1. : 0.);
+  case MarginalKind::gaussian:
+    return sd > 0 ? normal_cdf((x - mean) / sd) : (x >= mean ? 1. : 0.);
   case MarginalKind::weibull:
     return x <= 0 ? 0. : -std::expm1(-std::pow(x / weibull_scale, weibull_shape));
   case MarginalKind::lognormal: {

@@ -5,8 +5,8 @@
 namespace periscale::randomfields {
 
 namespace {
-constexpr double zig_r = 3.442619855899;       // start of the tail (128 layers)
-constexpr double zig_v = 9.91256303526217e-3;  // area of each layer
+constexpr double zig_r = 3.442619855899;      // start of the tail (128 layers)
+constexpr double zig_v = 9.91256303526217e-3; // area of each layer
 } // namespace
 
 StandardNormal::StandardNormal() {

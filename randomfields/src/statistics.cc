@@ -42,9 +42,12 @@ std::vector<double> axis_covariance(std::span<const double> v, const Lattice& la
   for (std::size_t l = 0; l < lines; ++l) {
     // start index of line l: decompose l over the other axes
     std::size_t start;
-    if (axis == 0) start = l;
-    else if (axis == 1) start = (l / lat.n[2]) * lat.n[1] * lat.n[2] + l % lat.n[2];
-    else start = l * lat.n[2];
+    if (axis == 0)
+      start = l;
+    else if (axis == 1)
+      start = (l / lat.n[2]) * lat.n[1] * lat.n[2] + l % lat.n[2];
+    else
+      start = l * lat.n[2];
     for (std::size_t i = 0; i < na; ++i) line[i] = v[start + i * stride] - mean;
     for (std::size_t k = 0; k <= max_lag; ++k) {
       double s = 0.;

@@ -139,7 +139,8 @@ int main(int argc, char** argv) {
           fields.resize(ens.n_realizations);
           for (std::size_t k = 0; k < ens.n_realizations; k += 2) {
             const std::uint64_t kk = ens.first_realization + k;
-            auto pair = gen.realizations(ens.seed, kk, std::min<std::size_t>(2, ens.n_realizations - k));
+            auto pair =
+                gen.realizations(ens.seed, kk, std::min<std::size_t>(2, ens.n_realizations - k));
             for (std::size_t q = 0; q < pair.size(); ++q) fields[k + q] = std::move(pair[q]);
             prog.update(std::min(k + 2, ens.n_realizations));
           }
@@ -194,8 +195,8 @@ int main(int argc, char** argv) {
       if (sp.radial && lat.dim >= 2) {
         const auto rc = radial_covariance(fields[0], lat, max_lag * h, h);
         std::ostringstream csv;
-        csv << "# radially binned covariance of realization 0 (bins of one spacing); "
-            << r.label << "\nr_m,covariance,pairs,model_covariance\n"
+        csv << "# radially binned covariance of realization 0 (bins of one spacing); " << r.label
+            << "\nr_m,covariance,pairs,model_covariance\n"
             << std::setprecision(10);
         const double var = r.variance.mean;
         for (std::size_t b = 0; b < rc.r.size(); ++b)
@@ -236,25 +237,25 @@ int main(int argc, char** argv) {
           {"sample_variance", json_number(r.variance.mean)},
           {"sample_variance_stderr", json_number(r.variance.stderr)},
           {"target_mean", json_number(mp.marginal.distribution_mean())},
-          {"target_variance", json_number(std::pow(mp.marginal.distribution_sd() /
-                                                       mp.fluctuation_divisor, 2))},
+          {"target_variance",
+           json_number(std::pow(mp.marginal.distribution_sd() / mp.fluctuation_divisor, 2))},
           {"estimated_correlation_length_m", json_number(r.lc.mean)},
           {"estimated_correlation_length_stderr_m", json_number(r.lc.stderr)},
           {"model_correlation_length_m", json_number(r.correlated ? r.model_lc : 0.)},
           {"model_correlation_length_closed_form_m", json_number(r.model_lc_closed)},
-          {"embedding", json_array({std::to_string(r.embedding.m[0]),
-                                    std::to_string(r.embedding.m[1]),
-                                    std::to_string(r.embedding.m[2])})},
+          {"embedding",
+           json_array({std::to_string(r.embedding.m[0]), std::to_string(r.embedding.m[1]),
+                       std::to_string(r.embedding.m[2])})},
           {"embedding_exact", r.embedding.exact ? "true" : "false"},
           {"embedding_tau", json_number(r.embedding.tau)},
           {"seconds", json_number(r.seconds)},
       }));
     }
-    const std::string lattice_json = json_object(
-        {{"dim", std::to_string(lat.dim)},
-         {"n", json_array({std::to_string(lat.n[0]), std::to_string(lat.n[1]),
-                           std::to_string(lat.n[2])})},
-         {"spacing_m", json_number(h)}});
+    const std::string lattice_json =
+        json_object({{"dim", std::to_string(lat.dim)},
+                     {"n", json_array({std::to_string(lat.n[0]), std::to_string(lat.n[1]),
+                                       std::to_string(lat.n[2])})},
+                     {"spacing_m", json_number(h)}});
     write_text_atomic(app.output("summary.json").string(),
                       json_object({{"workflow", json_string("random_fields")},
                                    {"git_revision", json_string(git_revision())},
@@ -266,15 +267,16 @@ int main(int argc, char** argv) {
 
     // figures (never fail the computation)
     bool figures = false;
-    if (op.plots && op.write_fields) figures = run_plot_script("plot_random_fields.py", {app.output_dir().string()});
+    if (op.plots && op.write_fields)
+      figures = run_plot_script("plot_random_fields.py", {app.output_dir().string()});
 
     // report.md
     std::ostringstream md;
     md << "# Random fields (paper Sec. 2, Fig. 3)\n\n"
        << "Lattice " << lat.describe() << ", spacing " << h << " m; marginal "
        << mp.marginal.describe() << (mp.correlated ? "" : " (uncorrelated white noise)")
-       << "; seed " << ens.seed << "; " << ens.n_realizations
-       << " realization(s) per case; git " << git_revision() << ".\n\n"
+       << "; seed " << ens.seed << "; " << ens.n_realizations << " realization(s) per case; git "
+       << git_revision() << ".\n\n"
        << "The paper shows two realizations of the powered exponential (stable) model, eq. (3), "
           "on a 1000x1000 lattice (Fig. 3) without stating alpha or A; the default here "
           "contrasts alpha = 1 (rough, exponential) with alpha = 2 (smooth, Gaussian) at the "
@@ -287,8 +289,8 @@ int main(int argc, char** argv) {
          << r.embedding.m[2] << " | " << (r.embedding.exact ? "yes" : "no") << " | "
          << fmt(r.embedding.tau, 3) << " | " << fmt(r.mean.mean) << " ± " << fmt(r.mean.stderr, 2)
          << " | " << fmt(r.variance.mean) << " ± " << fmt(r.variance.stderr, 2) << " | "
-         << fmt(r.lc.mean) << " ± " << fmt(r.lc.stderr, 2) << " | " << fmt(r.model_lc, 8)
-         << " | " << fmt(r.model_lc_closed, 8) << " |\n";
+         << fmt(r.lc.mean) << " ± " << fmt(r.lc.stderr, 2) << " | " << fmt(r.model_lc, 8) << " | "
+         << fmt(r.model_lc_closed, 8) << " |\n";
     md << "\nThe estimated l_c integrates the empirical correlation along the lattice axes up to "
           "its first zero crossing; on a finite lattice it is biased low (the sample mean is "
           "subtracted), more so for long-tailed models.\n\n";

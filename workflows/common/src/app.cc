@@ -138,8 +138,8 @@ bool App::parse(int argc, char** argv,
       prm.set(parts.back(), value);
       for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.leave_subsection();
     } catch (const std::exception& e) {
-      throw std::runtime_error("--set " + path + "=" + value + " (command line): " +
-                               dealii_message(e));
+      throw std::runtime_error("--set " + path + "=" + value +
+                               " (command line): " + dealii_message(e));
     }
     origins_[path] = "--set (command line)";
   }
@@ -195,8 +195,7 @@ void Progress::update(std::size_t done) {
 }
 
 void Progress::finish() {
-  const double el =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
   if (tty_) std::fprintf(stderr, "\n");
   std::cerr << "[" << stage_ << "] done in " << el << " s" << std::endl;
 }
@@ -212,10 +211,18 @@ std::string json_string(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {
     switch (c) {
-    case '"': o += "\\\""; break;
-    case '\\': o += "\\\\"; break;
-    case '\n': o += "\\n"; break;
-    case '\t': o += "\\t"; break;
+    case '"':
+      o += "\\\"";
+      break;
+    case '\\':
+      o += "\\\\";
+      break;
+    case '\n':
+      o += "\\n";
+      break;
+    case '\t':
+      o += "\\t";
+      break;
     default:
       if (static_cast<unsigned char>(c) < 0x20) {
         char b[8];
@@ -244,8 +251,7 @@ std::string json_object(const std::vector<std::pair<std::string, std::string>>& 
 bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
   const std::string python = "/usr/bin/python3";
   if (!std::filesystem::exists(python) ||
-      std::system((python + " -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1").c_str()) !=
-          0) {
+      std::system((python + " -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1").c_str()) != 0) {
     std::cerr << "warning: " << python
               << " with matplotlib/h5py/numpy not found; figures skipped "
                  "(apt-get install python3-matplotlib python3-h5py)"

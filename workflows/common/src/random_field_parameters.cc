@@ -113,8 +113,9 @@ void MarginalParameters::declare(ParameterHandler& prm) {
   prm.enter_subsection("marginal");
   prm.declare_entry("distribution", "gaussian", P::Selection("gaussian|weibull|lognormal|uniform"),
                     "One-point distribution of the field (translation field F^-1(Phi(Z))).");
-  prm.declare_entry("mean", "0", P::Double(), "Mean (gaussian, lognormal; weibull if "
-                                              "weibull_scale_from_mean) [unit of the property].");
+  prm.declare_entry("mean", "0", P::Double(),
+                    "Mean (gaussian, lognormal; weibull if "
+                    "weibull_scale_from_mean) [unit of the property].");
   prm.declare_entry("sd", "1", P::Double(), "Standard deviation (gaussian, lognormal), >= 0.");
   prm.declare_entry("weibull_shape", "1", P::Double(), "Weibull shape m > 0.");
   prm.declare_entry("weibull_scale", "1", P::Double(), "Weibull scale K0 > 0.");
@@ -143,12 +144,18 @@ void MarginalParameters::parse(ParameterHandler& prm) {
   prm.leave_subsection();
   require_in_range("marginal/fluctuation_divisor", fluctuation_divisor, 0., INFINITY, true, true);
   switch (kind) {
-  case MarginalKind::gaussian: marginal = Marginal::gaussian(mean, sd); break;
+  case MarginalKind::gaussian:
+    marginal = Marginal::gaussian(mean, sd);
+    break;
   case MarginalKind::weibull:
     marginal = from_mean ? Marginal::weibull_with_mean(m, mean) : Marginal::weibull(m, K0);
     break;
-  case MarginalKind::lognormal: marginal = Marginal::lognormal(mean, sd); break;
-  case MarginalKind::uniform: marginal = Marginal::uniform(lo, hi); break;
+  case MarginalKind::lognormal:
+    marginal = Marginal::lognormal(mean, sd);
+    break;
+  case MarginalKind::uniform:
+    marginal = Marginal::uniform(lo, hi);
+    break;
   }
 }
 

@@ -38,12 +38,12 @@ struct EmbeddingOptions {
 
 struct EmbeddingInfo {
   std::array<std::size_t, 3> m{1, 1, 1}; // embedding grid
-  int growth_steps = 0;                   // times the padding was grown
-  double min_eigenvalue_relative = 0.;    // min(lambda) / max(lambda) before clipping
-  double tau = 0.;                        // sum |lambda_-| / sum lambda (0 when exact)
-  bool exact = true;                      // all eigenvalues >= -tolerance * max
-  double bytes = 0.;                      // eigenvalue table + one work array
-  double seconds_setup = 0.;              // eigenvalue computation incl. growth
+  int growth_steps = 0;                  // times the padding was grown
+  double min_eigenvalue_relative = 0.;   // min(lambda) / max(lambda) before clipping
+  double tau = 0.;                       // sum |lambda_-| / sum lambda (0 when exact)
+  bool exact = true;                     // all eigenvalues >= -tolerance * max
+  double bytes = 0.;                     // eigenvalue table + one work array
+  double seconds_setup = 0.;             // eigenvalue computation incl. growth
   std::string describe() const;
 };
 

@@ -7,10 +7,10 @@
 namespace periscale::randomfields {
 
 enum class CorrelationFamily {
-  stable,             // powered exponential, eq. (3): exp(-A r^alpha) = exp(-(r/l)^alpha), 0<alpha<=2
-  exponential,        // exp(-r/l)                        (stable, alpha = 1)
-  gaussian,           // exp(-(r/l)^2)                     (stable, alpha = 2)
-  matern,             // 2^(1-nu)/Gamma(nu) (sqrt(2 nu) r/l)^nu K_nu(sqrt(2 nu) r/l), nu > 0
+  stable,      // powered exponential, eq. (3): exp(-A r^alpha) = exp(-(r/l)^alpha), 0<alpha<=2
+  exponential, // exp(-r/l)                        (stable, alpha = 1)
+  gaussian,    // exp(-(r/l)^2)                     (stable, alpha = 2)
+  matern,      // 2^(1-nu)/Gamma(nu) (sqrt(2 nu) r/l)^nu K_nu(sqrt(2 nu) r/l), nu > 0
   generalized_cauchy, // (1 + (r/l)^alpha)^(-beta/alpha), 0<alpha<=2, beta>0 (Cauchy: 2, 2)
 };
 

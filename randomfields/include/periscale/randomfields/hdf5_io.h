@@ -55,8 +55,8 @@ private:
 namespace periscale::randomfields {
 
 struct FieldFileMetadata {
-  std::map<std::string, std::string> text;   // e.g. model, marginal, parameters, git revision
-  std::map<std::string, double> numbers;     // e.g. correlation_length_m, tau
+  std::map<std::string, std::string> text; // e.g. model, marginal, parameters, git revision
+  std::map<std::string, double> numbers;   // e.g. correlation_length_m, tau
   std::uint64_t seed = 0;
 };
 

@@ -14,9 +14,9 @@ MarginalKind marginal_kind_from_string(const std::string& s);
 
 struct Marginal {
   MarginalKind kind = MarginalKind::gaussian;
-  double mean = 0., sd = 1.;                   // gaussian, lognormal (of X itself)
+  double mean = 0., sd = 1.;                     // gaussian, lognormal (of X itself)
   double weibull_shape = 1., weibull_scale = 1.; // m and K0: F(x) = 1 - exp(-(x/K0)^m)
-  double lower = 0., upper = 1.;               // uniform
+  double lower = 0., upper = 1.;                 // uniform
 
   static Marginal gaussian(double mean, double sd);
   static Marginal weibull(double shape_m, double scale_K0);

@@ -84,7 +84,11 @@ private:
 void fill_standard_normal(Xoshiro256pp& g, double* out, std::size_t n);
 
 // Standard normal CDF and upper tail Q(z) = 1 - Phi(z), accurate in both tails.
-inline double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.)); }
-inline double normal_upper_tail(double z) { return 0.5 * std::erfc(z / std::sqrt(2.)); }
+inline double normal_cdf(double z) {
+  return 0.5 * std::erfc(-z / std::sqrt(2.));
+}
+inline double normal_upper_tail(double z) {
+  return 0.5 * std::erfc(z / std::sqrt(2.));
+}
 
 } // namespace periscale::randomfields

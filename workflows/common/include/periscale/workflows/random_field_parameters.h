@@ -33,8 +33,8 @@ struct CorrelationParameters {
 
 struct MarginalParameters {
   randomfields::Marginal marginal;
-  bool correlated = true;           // false: white noise with the same marginal
-  double fluctuation_divisor = 1.;  // the paper's "RVs/1000" case: 1000
+  bool correlated = true;          // false: white noise with the same marginal
+  double fluctuation_divisor = 1.; // the paper's "RVs/1000" case: 1000
   static void declare(dealii::ParameterHandler& prm);
   void parse(dealii::ParameterHandler& prm);
   // Transforms standard-normal values in place (marginal, then fluctuation scaling).
