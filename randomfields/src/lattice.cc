@@ -37,7 +37,10 @@ void Lattice::validate() const {
 
 std::string Lattice::describe() const {
   std::string s;
-  for (int a = 0; a < dim; ++a) s += (a ? "x" : "") + std::to_string(n[a]);
+  for (int a = 0; a < dim; ++a) {
+    if (a) s.push_back('x');
+    s.append(std::to_string(n[a]));
+  }
   return s;
 }
 
