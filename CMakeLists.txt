@@ -17,12 +17,13 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(PERISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PERISCALE_BUILD_BENCH "Build the benchmarks in bench/" ON)
-option(PERISCALE_NATIVE "Compile with -march=native" OFF)
+option(PERISCALE_NATIVE "Compile with -march=native (the build machine runs the code)" ON)
 
 include(cmake/PeriscaleDependencies.cmake)
 include(cmake/PeriscaleWarnings.cmake)
 
 add_subdirectory(randomfields)
+add_subdirectory(peridynamics)
 add_subdirectory(workflows)
 
 if(PERISCALE_BUILD_TESTS)

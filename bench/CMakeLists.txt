@@ -1,3 +1,5 @@
 add_executable(bench_randomfields bench_randomfields.cc)
 target_link_libraries(bench_randomfields PRIVATE periscale::randomfields periscale::options
                       PkgConfig::FFTW3)
+add_executable(bench_peridynamics bench_peridynamics.cc)
+target_link_libraries(bench_peridynamics PRIVATE periscale::peridynamics periscale::options)

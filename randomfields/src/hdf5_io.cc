@@ -93,6 +93,37 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
   write_any(id_, name, shape, H5T_NATIVE_INT32, data);
 }
 
+void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
+                 const std::uint8_t* data) {
+  write_any(id_, name, shape, H5T_NATIVE_UINT8, data);
+}
+void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
+                 const float* data) {
+  write_any(id_, name, shape, H5T_NATIVE_FLOAT, data);
+}
+
+namespace {
+template <class T> std::vector<T> read_all(hid_t file, const std::string& name, hid_t type) {
+  Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name),
+            H5Dclose};
+  Closer space{H5Dget_space(ds.id), H5Sclose};
+  const hssize_t n = H5Sget_simple_extent_npoints(space.id);
+  std::vector<T> v(static_cast<std::size_t>(n));
+  check(H5Dread(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read " + name);
+  return v;
+}
+} // namespace
+
+std::vector<std::uint8_t> File::read_bytes(const std::string& name) const {
+  return read_all<std::uint8_t>(id_, name, H5T_NATIVE_UINT8);
+}
+std::vector<float> File::read_floats(const std::string& name) const {
+  return read_all<float>(id_, name, H5T_NATIVE_FLOAT);
+}
+bool File::exists(const std::string& object) const {
+  return H5Lexists(id_, object.c_str(), H5P_DEFAULT) > 0;
+}
+
 std::vector<double> File::read_doubles(const std::string& name,
                                        std::vector<std::uint64_t>* shape) const {
   Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};

@@ -26,11 +26,18 @@ public:
              const double* data);
   void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
              const std::int32_t* data);
+  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
+             const std::uint8_t* data);
+  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
+             const float* data);
   void write(const std::string& dataset, const std::vector<double>& v) {
     write(dataset, {v.size()}, v.data());
   }
   std::vector<double> read_doubles(const std::string& dataset,
                                    std::vector<std::uint64_t>* shape = nullptr) const;
+  std::vector<std::uint8_t> read_bytes(const std::string& dataset) const;
+  std::vector<float> read_floats(const std::string& dataset) const;
+  bool exists(const std::string& object) const;
   void create_group(const std::string& group);
 
   // Attributes on an object ("/" for the file root).

@@ -1,0 +1,44 @@
+#pragma once
+// Proportional microelastic (plastic) bond-based peridynamic materials, paper eq. (33), Fig. 6.
+// Physics only (CabanaPD style): constants derived once, the bond force as a small function;
+// the loops live in system.cc.
+#include <string>
+
+namespace periscale::peridynamics {
+
+struct Material {
+  std::string name = "granite";
+  double density = 2627.;          // [kg/m^3]
+  double bulk_modulus = 3.694e10;  // K [Pa]
+  double yield_strength = 9.8e6;   // Y [Pa]
+  double critical_stretch = 2.56e-4; // s0 [-]
+
+  // Table 1 gives the bulk sound speed c_b = sqrt(K / rho) instead of K.
+  static Material from_sound_speed(std::string name, double density, double bulk_sound_speed,
+                                   double yield_strength, double critical_stretch);
+  static Material westerly_granite(); // Table 1
+  static Material steel_4340();       // Table 1
+  void validate(const std::string& prefix) const; // throws InvalidParameter '<prefix>/<field>'
+};
+
+enum class BondModel {
+  elastic_brittle, // linear in stretch to failure at s0 (PMB; LAMMPS peri/pmb)
+  microelastic,    // linear, plateau at the yield force, unloads along the loading curve
+  microplastic,    // linear, plateau, keeps its plastic stretch on unloading (Fig. 6)
+};
+std::string to_string(BondModel m);
+BondModel bond_model_from_string(const std::string& s);
+
+// Micromodulus of the 3D bond-based model calibrated to the bulk modulus by energy equivalence
+// under isotropic dilatation: c = 18 K / (pi delta^4) (Silling & Askari 2005, eq. 10).
+double micromodulus(double bulk_modulus, double horizon);
+
+// Yield stretch of a bond from the yield strength Y. Derivation (ours, documented in
+// docs/peridynamics.md): bond-based peridynamics has Poisson ratio 1/4 (Silling 2000), so
+// E = 3K(1 - 2 nu) = 3K/2. Under uniaxial stress sigma the most stretched bond lies along the load
+// axis with stretch eps_11 = sigma / E. Setting the first bond yield at sigma = Y gives
+// s_y = Y / E = 2 Y / (3 K). Under pure dilatation the same plateau caps the pressure at
+// 3 K s_y = 2 Y.
+double yield_stretch(double bulk_modulus, double yield_strength);
+
+} // namespace periscale::peridynamics

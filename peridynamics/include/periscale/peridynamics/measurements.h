@@ -1,0 +1,71 @@
+#pragma once
+// Measurements on a running System: Lagrangian tracers, the paper's wave-speed procedure
+// (first-motion times against position, Fig. 8 lower left), the Hugoniot impedance match of
+// eq. (34), fragments (connected components over intact bonds) and spall.
+#include "periscale/peridynamics/system.h"
+
+#include <cmath>
+#include <vector>
+
+namespace periscale::peridynamics {
+
+class Tracers {
+public:
+  Tracers(const System& s, std::vector<std::size_t> nodes);
+  void record(const System& s); // time, position, velocity of every tracer
+  const std::vector<std::size_t>& nodes() const { return nodes_; }
+  std::size_t samples() const { return t_.size(); }
+  const std::vector<double>& times() const { return t_; }
+  // x-position and velocity components of tracer q at sample n
+  double x(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 0]; }
+  double vx(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 1]; }
+  double speed(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 3]; }
+  double reference_x(std::size_t q) const { return x0_[q]; }
+  // First time the tracer's speed exceeds `threshold` [m/s]; NaN if never.
+  double arrival_time(std::size_t q, double threshold) const;
+  void restore(std::vector<double> t, std::vector<double> data) {
+    t_ = std::move(t);
+    data_ = std::move(data);
+  }
+  const std::vector<double>& raw() const { return data_; }
+
+private:
+  std::vector<std::size_t> nodes_;
+  std::vector<double> x0_, t_, data_; // data: per sample, per tracer: x, vx, |v_perp|, |v|
+};
+
+struct WaveSpeedFit {
+  double speed = NAN, stderr = NAN, intercept = NAN; // x = intercept + speed * t
+  std::size_t points = 0;
+  std::vector<double> x, t; // the points used
+};
+// Least-squares line x(t) through the arrival times of the tracers whose reference x lies in
+// [x_from, x_to] (the part after the initial rise); standard error from the residuals.
+WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to);
+
+// Linear Hugoniot U = c0 + s u (shock speed against particle speed).
+struct Hugoniot {
+  double density, c0, s;
+};
+Hugoniot westerly_granite_hugoniot(); // eq. (34): 2.10 km/s + 1.63 u_p, rho 2627
+Hugoniot steel_4340_hugoniot();       // Steinberg (1996): rho 7850, c0 4.578 km/s, s 1.33
+// Particle speed u_p in the target after a symmetric planar impact at speed V: equal pressure
+// rho_t (c0_t + s_t u) u = rho_i (c0_i + s_i (V - u)) (V - u), solved by bisection.
+double impedance_match_particle_speed(const Hugoniot& impactor, const Hugoniot& target, double V);
+
+struct Fragment {
+  std::size_t nodes = 0;
+  double mass = 0.;
+  std::array<double, 3> centroid{}, velocity{}; // mass-weighted [m], [m/s]
+  int body = -1;
+  bool touches_rear_face = false;
+};
+// Connected components over intact bonds (union-find), largest first. `rear_x`: nodes whose
+// reference x >= rear_x belong to the rear face.
+std::vector<Fragment> find_fragments(const System& s, double rear_x);
+// Spall: a fragment of the target body other than the largest one, touching the rear face,
+// with at least `min_mass_fraction` of the body's mass.
+bool spalled(const std::vector<Fragment>& fragments, int target_body, double body_mass,
+             double min_mass_fraction = 1e-3);
+
+} // namespace periscale::peridynamics

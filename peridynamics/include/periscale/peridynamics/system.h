@@ -1,0 +1,188 @@
+#pragma once
+// Bond-based peridynamic bodies on regular lattices, explicit velocity-Verlet dynamics (eq. (29)),
+// bond failure, short-range contact, stable time step.
+//
+// Data layout (structure of arrays):
+//   nodes    — px,py,pz (current position), vx.., ax.. (acceleration), rx.. (reference position),
+//              density, bulk_modulus, yield_strength, critical_stretch, all of length N;
+//   bonds    — a fixed lattice stencil per body: bond k of node i joins i and i + offset[k]
+//              (no index lists), its state in bond_state[k * N + i] (0 intact, 1 broken,
+//              2 absent: outside the body or a removed node), and, only when needed, per-bond
+//              arrays of the same shape (plastic stretch; stiffness and yield stretch for
+//              heterogeneous media; reference length for perturbed nodes).
+// Force loop: full gather — node i sums its own bonds and writes only its own acceleration, so
+// OpenMP over nodes is deterministic (bit-identical for any thread count). Bond failure is
+// decided from the current (previous step's) positions, which both ends see identically.
+#include "periscale/peridynamics/material.h"
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace periscale::peridynamics {
+
+struct BodySpec {
+  std::string name = "body";
+  Material material;
+  std::array<double, 3> corner{0., 0., 0.}; // min corner of the body's box [m]
+  std::array<double, 3> size{1e-2, 1e-2, 1e-2}; // edge lengths [m]; n = round(size / spacing)
+  std::array<double, 3> velocity{0., 0., 0.};   // initial velocity [m/s]
+};
+
+enum class PartialVolume { none, linear };      // linear: Parks et al. 2008 (LAMMPS PERI)
+enum class SurfaceCorrection { none, energy };  // energy method (Madenci & Oterkus 2014)
+enum class StiffnessRule { harmonic, arithmetic, geometric };
+enum class StrengthRule { minimum, arithmetic };
+std::string to_string(PartialVolume);
+std::string to_string(SurfaceCorrection);
+std::string to_string(StiffnessRule);
+std::string to_string(StrengthRule);
+PartialVolume partial_volume_from_string(const std::string&);
+SurfaceCorrection surface_correction_from_string(const std::string&);
+StiffnessRule stiffness_rule_from_string(const std::string&);
+StrengthRule strength_rule_from_string(const std::string&);
+
+struct ContactParameters {
+  bool enabled = true;
+  // Short-range repulsion between any two nodes closer than d_ij = min(distance_factor *
+  // |X_i - X_j|, max_distance_factor * spacing) (reference positions X), with force density
+  // contact_factor * c_ij * V_j * (d_ij - r) / delta along the line of centres
+  // (Silling & Askari 2005, Sec. 6; LAMMPS pair peri/pmb: factors 0.9, 1.35, 15).
+  double distance_factor = 0.9;
+  double max_distance_factor = 1.35;
+  double contact_factor = 15.;
+  double skin_factor = 0.12; // Verlet skin [spacing]; list rebuilt after skin/2 of motion
+};
+
+struct SolverOptions {
+  double spacing = 0.5e-3;     // lattice spacing h [m]
+  double horizon_factor = 3.;  // delta = horizon_factor * h
+  BondModel bond_model = BondModel::microplastic;
+  PartialVolume partial_volume = PartialVolume::linear;
+  SurfaceCorrection surface_correction = SurfaceCorrection::none;
+  StiffnessRule stiffness_rule = StiffnessRule::harmonic;
+  StrengthRule critical_stretch_rule = StrengthRule::minimum;
+  StrengthRule yield_rule = StrengthRule::minimum;
+  ContactParameters contact;
+  double safety_factor = 0.8;  // dt = S * min_i dt_i (Silling & Askari 2005)
+  double max_speed = 1e5;      // [m/s] a node faster than this stops the run
+  void validate() const;
+};
+
+struct Stencil {
+  std::vector<std::array<int, 3>> offset; // lattice offsets with 0 < |offset| h <= delta
+  std::vector<double> length;             // |offset| h [m]
+  std::vector<double> volume_factor;      // partial-volume factor beta in (0, 1]
+  std::size_t size() const { return offset.size(); }
+};
+Stencil make_stencil(double spacing, double horizon_factor, PartialVolume pv);
+
+struct BodyLattice {
+  std::string name;
+  Material material;
+  std::size_t first = 0;                // index of the body's first node
+  std::array<std::size_t, 3> n{1, 1, 1};
+  std::array<double, 3> origin{};       // position of node (0,0,0) [m]
+  std::vector<std::int64_t> linear_offset; // per stencil entry: index offset in this body
+  std::size_t size() const { return n[0] * n[1] * n[2]; }
+};
+
+struct Energies {
+  double kinetic = 0., elastic = 0., contact = 0.;
+  double total() const { return kinetic + elastic + contact; }
+};
+
+class System {
+public:
+  System(const std::vector<BodySpec>& bodies, const SolverOptions& options);
+
+  // ---- set-up (before finalize) ------------------------------------------------------------
+  // Per-node property fields, initialised from each body's material; edit freely (random
+  // fields), then call finalize().
+  std::vector<double> density, bulk_modulus, yield_strength, critical_stretch;
+  // Perturb reference (and current) positions: uniform in [-a, a]^3 per node, a = amplitude
+  // * spacing (the bond family stays that of the lattice). Reproducible from the seed.
+  void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed);
+  void remove_node(std::size_t i);            // the node and all its bonds are gone
+  // Break every bond whose reference segment crosses the plane (point, normal); returns count.
+  std::size_t break_bonds_crossing_plane(const std::array<double, 3>& point,
+                                         const std::array<double, 3>& normal);
+  void finalize();
+
+  // ---- dynamics ------------------------------------------------------------------------------
+  void step();                 // one velocity-Verlet step of dt()
+  double dt() const { return dt_; }
+  double stable_time_step() const { return dt_stable_; } // min_i dt_i before the safety factor
+  std::vector<double> node_stable_time_steps() const;
+  std::size_t steps_done() const { return step_; }
+  double time() const { return time_; }
+  void compute_forces();       // accelerations from the current positions
+
+  // ---- measurements --------------------------------------------------------------------------
+  std::size_t size() const { return density.size(); }
+  // Index of bond k of node i in the per-bond arrays (per-offset rows: k * N + i).
+  std::size_t slot(std::size_t i, std::size_t k) const { return k * density.size() + i; }
+  std::size_t stencil_size() const { return stencil_.size(); }
+  std::size_t half_bonds() const;  // intact + broken bonds counted from both ends
+  std::vector<double> damage() const; // broken / (intact + broken) per node
+  Energies energies() const;
+  std::array<double, 3> momentum() const;
+  double node_mass(std::size_t i) const { return density[i] * volume_; }
+  int body_of(std::size_t i) const;
+  bool active(std::size_t i) const { return active_[i] != 0; }
+  const std::vector<BodyLattice>& bodies() const { return bodies_; }
+  const Stencil& stencil() const { return stencil_; }
+  const SolverOptions& options() const { return opt_; }
+  double horizon() const { return delta_; }
+  double node_volume() const { return volume_; }
+  std::size_t contact_pairs() const { return contact_j_.size(); }
+  std::size_t contact_rebuilds() const { return contact_rebuilds_; }
+  // Long-wave speed the discretization predicts along x for an interior node:
+  // sqrt(C11 / rho) with C11 = 1/2 sum_k c beta V xi_x^4 / |xi|^3 (lattice sum).
+  double predicted_wave_speed(std::size_t body = 0) const;
+  // Index of the active node nearest to a point (reference configuration).
+  std::size_t nearest_node(const std::array<double, 3>& p) const;
+
+  // ---- state (SoA) ---------------------------------------------------------------------------
+  std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
+  std::vector<std::uint8_t> bond_state;   // K * N, per-offset rows (slot(i, k))
+  std::vector<float> plastic_stretch;     // K * N (microplastic only)
+
+  // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
+  void write_checkpoint(const std::string& path, const std::string& setup_signature) const;
+  // Returns false (and changes nothing) if the file is absent or its signature differs.
+  bool read_checkpoint(const std::string& path, const std::string& setup_signature);
+
+private:
+  SolverOptions opt_;
+  Stencil stencil_;
+  std::vector<BodyLattice> bodies_;
+  std::vector<std::uint8_t> active_;
+  double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., time_ = 0.;
+  std::size_t step_ = 0;
+  bool finalized_ = false, perturbed_ = false, uniform_ = true;
+  // derived per-bond data (only when needed)
+  std::vector<double> bond_length_;   // perturbed reference lengths
+  std::vector<float> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
+  std::vector<double> surface_factor_;  // per node (energy method)
+  std::vector<double> inv_density_, micromodulus_;
+  // contact Verlet list (CSR, each node's partners sorted by index)
+  std::vector<std::size_t> contact_start_;
+  std::vector<std::uint32_t> contact_j_;
+  std::vector<double> contact_d_, contact_k_;
+  std::vector<double> bx_, by_, bz_; // positions at the last list build
+  std::size_t contact_rebuilds_ = 0;
+
+  void build_contact_list();
+  bool contact_list_stale() const;
+  void compute_bond_forces();
+  void compute_contact_forces();
+  template <BondModel M, bool Uniform, bool Perturbed> void bond_kernel(const BodyLattice& b);
+  void check_state() const;
+  double bond_reference_length(std::size_t i, std::size_t k) const;
+  double pair_stiffness(double ci, double cj) const;
+  double pair_strength(double a, double b, StrengthRule r) const;
+};
+
+} // namespace periscale::peridynamics

@@ -1,0 +1,151 @@
+#include "periscale/peridynamics/measurements.h"
+
+#include "periscale/randomfields/errors.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace periscale::peridynamics {
+
+Tracers::Tracers(const System& s, std::vector<std::size_t> nodes) : nodes_(std::move(nodes)) {
+  for (auto i : nodes_) x0_.push_back(s.rx.at(i));
+}
+
+void Tracers::record(const System& s) {
+  t_.push_back(s.time());
+  for (auto i : nodes_) {
+    const double vp = std::sqrt(s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+    data_.push_back(s.px[i]);
+    data_.push_back(s.vx[i]);
+    data_.push_back(vp);
+    data_.push_back(std::sqrt(s.vx[i] * s.vx[i] + vp * vp));
+  }
+}
+
+double Tracers::arrival_time(std::size_t q, double threshold) const {
+  for (std::size_t n = 0; n < t_.size(); ++n)
+    if (speed(n, q) > threshold) return t_[n];
+  return NAN;
+}
+
+WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to) {
+  WaveSpeedFit f;
+  for (std::size_t q = 0; q < tr.nodes().size(); ++q) {
+    const double x = tr.reference_x(q);
+    if (x < x_from || x > x_to) continue;
+    const double t = tr.arrival_time(q, threshold);
+    if (!std::isfinite(t)) continue;
+    f.x.push_back(x);
+    f.t.push_back(t);
+  }
+  f.points = f.x.size();
+  if (f.points < 3) return f;
+  const double n = double(f.points);
+  const double mt = std::accumulate(f.t.begin(), f.t.end(), 0.) / n;
+  const double mx = std::accumulate(f.x.begin(), f.x.end(), 0.) / n;
+  double stt = 0., stx = 0.;
+  for (std::size_t i = 0; i < f.points; ++i) {
+    stt += (f.t[i] - mt) * (f.t[i] - mt);
+    stx += (f.t[i] - mt) * (f.x[i] - mx);
+  }
+  if (stt <= 0) return f;
+  f.speed = stx / stt;
+  f.intercept = mx - f.speed * mt;
+  double ss = 0.;
+  for (std::size_t i = 0; i < f.points; ++i) {
+    const double r = f.x[i] - f.intercept - f.speed * f.t[i];
+    ss += r * r;
+  }
+  f.stderr = std::sqrt(ss / (n - 2.) / stt);
+  return f;
+}
+
+Hugoniot westerly_granite_hugoniot() { return {2627., 2100., 1.63}; }
+Hugoniot steel_4340_hugoniot() { return {7850., 4578., 1.33}; }
+
+double impedance_match_particle_speed(const Hugoniot& imp, const Hugoniot& tgt, double V) {
+  require_in_range("impact/speed", V, 0., 1e5, true);
+  auto mismatch = [&](double u) {
+    const double pt = tgt.density * (tgt.c0 + tgt.s * u) * u;
+    const double w = V - u;
+    const double pi = imp.density * (imp.c0 + imp.s * w) * w;
+    return pt - pi; // increasing in u
+  };
+  double lo = 0., hi = V;
+  for (int it = 0; it < 200; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (mismatch(mid) > 0 ? hi : lo) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+namespace {
+struct UnionFind {
+  std::vector<std::size_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  std::size_t find(std::size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  }
+  void unite(std::size_t a, std::size_t b) {
+    a = find(a), b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+};
+} // namespace
+
+std::vector<Fragment> find_fragments(const System& s, double rear_x) {
+  const std::size_t N = s.size(), K = s.stencil_size();
+  UnionFind uf(N);
+  for (const auto& b : s.bodies())
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t k = 0; k < K; ++k)
+        if (s.bond_state[s.slot(i, k)] == 0)
+          uf.unite(i, std::size_t(std::int64_t(i) + b.linear_offset[k]));
+  std::vector<std::size_t> id(N, SIZE_MAX);
+  std::vector<Fragment> frags;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!s.active(i)) continue;
+    const std::size_t r = uf.find(i);
+    if (id[r] == SIZE_MAX) {
+      id[r] = frags.size();
+      frags.emplace_back();
+      frags.back().body = s.body_of(i);
+    }
+    Fragment& f = frags[id[r]];
+    const double m = s.node_mass(i);
+    ++f.nodes;
+    f.mass += m;
+    f.centroid[0] += m * s.px[i];
+    f.centroid[1] += m * s.py[i];
+    f.centroid[2] += m * s.pz[i];
+    f.velocity[0] += m * s.vx[i];
+    f.velocity[1] += m * s.vy[i];
+    f.velocity[2] += m * s.vz[i];
+    if (s.rx[i] >= rear_x && f.body == s.body_of(i)) f.touches_rear_face = true;
+  }
+  for (auto& f : frags)
+    for (int a = 0; a < 3; ++a) {
+      f.centroid[a] /= f.mass;
+      f.velocity[a] /= f.mass;
+    }
+  std::stable_sort(frags.begin(), frags.end(),
+                   [](const Fragment& a, const Fragment& b) { return a.mass > b.mass; });
+  return frags;
+}
+
+bool spalled(const std::vector<Fragment>& frags, int body, double body_mass, double frac) {
+  bool largest_seen = false;
+  for (const auto& f : frags) {
+    if (f.body != body) continue;
+    if (!largest_seen) {
+      largest_seen = true;
+      continue;
+    }
+    if (f.touches_rear_face && f.mass >= frac * body_mass) return true;
+  }
+  return false;
+}
+
+} // namespace periscale::peridynamics

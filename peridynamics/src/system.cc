@@ -1,0 +1,797 @@
+#include "periscale/peridynamics/system.h"
+
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/rng.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+
+namespace periscale::peridynamics {
+
+namespace {
+constexpr std::uint8_t intact = 0, broken = 1, absent = 2;
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+template <class E> E from_string(const std::string& s, std::initializer_list<E> all,
+                                 const std::string& param, const std::string& allowed) {
+  for (E e : all)
+    if (to_string(e) == s) return e;
+  throw InvalidParameter(param, s, allowed);
+}
+} // namespace
+
+std::string to_string(PartialVolume p) { return p == PartialVolume::none ? "none" : "linear"; }
+std::string to_string(SurfaceCorrection s) {
+  return s == SurfaceCorrection::none ? "none" : "energy";
+}
+std::string to_string(StiffnessRule r) {
+  return r == StiffnessRule::harmonic ? "harmonic"
+         : r == StiffnessRule::arithmetic ? "arithmetic"
+                                          : "geometric";
+}
+std::string to_string(StrengthRule r) { return r == StrengthRule::minimum ? "minimum" : "arithmetic"; }
+PartialVolume partial_volume_from_string(const std::string& s) {
+  return from_string(s, {PartialVolume::none, PartialVolume::linear},
+                     "discretization/partial_volume", "none|linear");
+}
+SurfaceCorrection surface_correction_from_string(const std::string& s) {
+  return from_string(s, {SurfaceCorrection::none, SurfaceCorrection::energy},
+                     "discretization/surface_correction", "none|energy");
+}
+StiffnessRule stiffness_rule_from_string(const std::string& s) {
+  return from_string(s,
+                     {StiffnessRule::harmonic, StiffnessRule::arithmetic, StiffnessRule::geometric},
+                     "bond_rules/stiffness", "harmonic|arithmetic|geometric");
+}
+StrengthRule strength_rule_from_string(const std::string& s) {
+  return from_string(s, {StrengthRule::minimum, StrengthRule::arithmetic}, "bond_rules/strength",
+                     "minimum|arithmetic");
+}
+
+void SolverOptions::validate() const {
+  require_in_range("discretization/spacing", spacing, 0., inf, true, true);
+  require_in_range("discretization/horizon_factor", horizon_factor, 1., 10., false, false);
+  require_in_range("solver/safety_factor", safety_factor, 0., 1., true, false);
+  require_in_range("contact/distance_factor", contact.distance_factor, 0., 1., true, false);
+  require_in_range("contact/max_distance_factor", contact.max_distance_factor, 0., 3., true);
+  require_in_range("contact/contact_factor", contact.contact_factor, 0., 1e3);
+  require_in_range("contact/skin_factor", contact.skin_factor, 0., 2., true);
+  require_in_range("solver/max_speed", max_speed, 0., inf, true, true);
+}
+
+Stencil make_stencil(double h, double m, PartialVolume pv) {
+  Stencil s;
+  const int R = static_cast<int>(std::floor(m + 1e-12));
+  const double delta = m * h;
+  for (int i = -R; i <= R; ++i)
+    for (int j = -R; j <= R; ++j)
+      for (int k = -R; k <= R; ++k) {
+        const double r = std::sqrt(double(i * i + j * j + k * k)) * h;
+        if ((i == 0 && j == 0 && k == 0) || r > delta * (1 + 1e-12)) continue;
+        s.offset.push_back({i, j, k});
+        s.length.push_back(r);
+        // Partial volume (linear, Parks et al. 2008): the fraction of node j's cell inside
+        // the horizon, approximated along the bond.
+        double beta = 1.;
+        if (pv == PartialVolume::linear && r > delta - 0.5 * h)
+          beta = (delta + 0.5 * h - r) / h;
+        s.volume_factor.push_back(beta);
+      }
+  return s;
+}
+
+System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : opt_(opt) {
+  opt_.validate();
+  if (specs.empty()) throw InvalidParameter("geometry/bodies", "0", ">= 1 body");
+  const double h = opt_.spacing;
+  delta_ = opt_.horizon_factor * h;
+  volume_ = h * h * h;
+  stencil_ = make_stencil(h, opt_.horizon_factor, opt_.partial_volume);
+  const std::size_t K = stencil_.size();
+  std::size_t total = 0;
+  for (const auto& s : specs) {
+    s.material.validate(s.name);
+    BodyLattice b;
+    b.name = s.name;
+    b.material = s.material;
+    b.first = total;
+    for (int a = 0; a < 3; ++a) {
+      require_in_range(s.name + "/size", s.size[a], h, inf, false, true);
+      b.n[a] = static_cast<std::size_t>(std::llround(s.size[a] / h));
+      b.origin[a] = s.corner[a] + 0.5 * h;
+    }
+    for (const auto& o : stencil_.offset)
+      b.linear_offset.push_back((std::int64_t(o[0]) * std::int64_t(b.n[1]) + o[1]) *
+                                    std::int64_t(b.n[2]) +
+                                o[2]);
+    total += b.size();
+    bodies_.push_back(b);
+  }
+  // Bodies must not overlap (their boxes, with a tolerance of a hundredth of a spacing).
+  for (std::size_t a = 0; a < specs.size(); ++a)
+    for (std::size_t c = a + 1; c < specs.size(); ++c) {
+      bool overlap = true;
+      for (int d = 0; d < 3; ++d) {
+        const double lo = std::max(specs[a].corner[d], specs[c].corner[d]);
+        const double hi = std::min(specs[a].corner[d] + specs[a].size[d],
+                                   specs[c].corner[d] + specs[c].size[d]);
+        if (hi - lo <= 0.01 * h) overlap = false;
+      }
+      if (overlap)
+        throw InvalidParameter("geometry/" + specs[c].name + "/corner", "overlaps " + specs[a].name,
+                               "bodies whose boxes do not overlap");
+    }
+  if (total * K > std::size_t(std::numeric_limits<std::uint32_t>::max()) * 4)
+    throw InvalidParameter("discretization/spacing", format_double(h), "a coarser lattice",
+                           "too many bonds");
+  auto resize = [&](std::vector<double>& v) { v.assign(total, 0.); };
+  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz, &ax, &ay, &az, &rx, &ry, &rz, &density,
+                  &bulk_modulus, &yield_strength, &critical_stretch})
+    resize(*v);
+  active_.assign(total, 1);
+  bond_state.assign(total * K, intact);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const auto& b = bodies_[bi];
+    const auto& s = specs[bi];
+    for (std::size_t i = 0; i < b.n[0]; ++i)
+      for (std::size_t j = 0; j < b.n[1]; ++j)
+        for (std::size_t k = 0; k < b.n[2]; ++k) {
+          const std::size_t q = b.first + (i * b.n[1] + j) * b.n[2] + k;
+          rx[q] = px[q] = b.origin[0] + i * h;
+          ry[q] = py[q] = b.origin[1] + j * h;
+          rz[q] = pz[q] = b.origin[2] + k * h;
+          vx[q] = s.velocity[0];
+          vy[q] = s.velocity[1];
+          vz[q] = s.velocity[2];
+          density[q] = s.material.density;
+          bulk_modulus[q] = s.material.bulk_modulus;
+          yield_strength[q] = s.material.yield_strength;
+          critical_stretch[q] = s.material.critical_stretch;
+          for (std::size_t m = 0; m < K; ++m) {
+            const auto& o = stencil_.offset[m];
+            const long ii = long(i) + o[0], jj = long(j) + o[1], kk = long(k) + o[2];
+            if (ii < 0 || jj < 0 || kk < 0 || ii >= long(b.n[0]) || jj >= long(b.n[1]) ||
+                kk >= long(b.n[2]))
+              bond_state[slot(q, m)] = absent;
+          }
+        }
+  }
+}
+
+int System::body_of(std::size_t i) const {
+  for (std::size_t b = 0; b < bodies_.size(); ++b)
+    if (i >= bodies_[b].first && i < bodies_[b].first + bodies_[b].size()) return int(b);
+  return -1;
+}
+
+void System::perturb_reference_positions(double a, std::uint64_t seed) {
+  require_in_range("heterogeneity/node_perturbation", a, 0., 0.5);
+  if (finalized_) throw std::logic_error("perturb_reference_positions after finalize()");
+  const double amp = a * opt_.spacing;
+  for (std::size_t i = 0; i < size(); ++i) {
+    randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
+    rx[i] += amp * (2. * g.uniform_open() - 1.);
+    ry[i] += amp * (2. * g.uniform_open() - 1.);
+    rz[i] += amp * (2. * g.uniform_open() - 1.);
+    px[i] = rx[i];
+    py[i] = ry[i];
+    pz[i] = rz[i];
+  }
+  perturbed_ = a > 0.;
+}
+
+void System::remove_node(std::size_t i) {
+  if (finalized_) throw std::logic_error("remove_node after finalize()");
+  const std::size_t K = stencil_.size();
+  const BodyLattice& b = bodies_[body_of(i)];
+  active_[i] = 0;
+  for (std::size_t k = 0; k < K; ++k) {
+    if (bond_state[slot(i, k)] == absent) continue;
+    bond_state[slot(i, k)] = absent;
+    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+    // the reverse bond j -> i has the opposite offset
+    for (std::size_t m = 0; m < K; ++m)
+      if (b.linear_offset[m] == -b.linear_offset[k]) bond_state[slot(j, m)] = absent;
+  }
+  vx[i] = vy[i] = vz[i] = 0.;
+}
+
+std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
+                                               const std::array<double, 3>& n) {
+  if (finalized_) throw std::logic_error("break_bonds_crossing_plane after finalize()");
+  const std::size_t K = stencil_.size();
+  std::size_t count = 0;
+  for (const auto& b : bodies_)
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        if (bond_state[slot(i, k)] != intact) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
+        const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
+        if ((si < 0) != (sj < 0)) {
+          bond_state[slot(i, k)] = broken;
+          ++count;
+        }
+      }
+  return count; // half-bonds (each broken bond counted from both ends)
+}
+
+double System::pair_stiffness(double ci, double cj) const {
+  switch (opt_.stiffness_rule) {
+  case StiffnessRule::harmonic: return 2. * ci * cj / (ci + cj);
+  case StiffnessRule::arithmetic: return 0.5 * (ci + cj);
+  case StiffnessRule::geometric: return std::sqrt(ci * cj);
+  }
+  return 0.;
+}
+
+double System::pair_strength(double a, double b, StrengthRule r) const {
+  return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
+}
+
+double System::bond_reference_length(std::size_t i, std::size_t k) const {
+  return perturbed_ ? bond_length_[i * stencil_.size() + k] : stencil_.length[k];
+}
+
+void System::finalize() {
+  const std::size_t N = size(), K = stencil_.size();
+  // Every property must be valid at every node: the first bad one is named.
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    const std::string who = bodies_[body_of(i)].name;
+    auto check = [&](const char* what, double v) {
+      if (!(v > 0.) || !std::isfinite(v))
+        throw InvalidParameter(who + "/" + what, format_double(v), "(0, inf)",
+                               "node " + std::to_string(i));
+    };
+    check("density", density[i]);
+    check("bulk_modulus", bulk_modulus[i]);
+    check("yield_strength", yield_strength[i]);
+    check("critical_stretch", critical_stretch[i]);
+  }
+  inv_density_.resize(N);
+  micromodulus_.resize(N);
+  for (std::size_t i = 0; i < N; ++i) {
+    inv_density_[i] = 1. / density[i];
+    micromodulus_[i] = micromodulus(bulk_modulus[i], delta_);
+  }
+  if (perturbed_) {
+    bond_length_.assign(N * K, 0.);
+    for (const auto& b : bodies_)
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        for (std::size_t k = 0; k < K; ++k) {
+          if (bond_state[slot(i, k)] == absent) continue;
+          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+          bond_length_[slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+  }
+  // Surface correction (energy method, one isotropic dilatation): node factor
+  // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
+  surface_factor_.assign(N, 1.);
+  if (opt_.surface_correction == SurfaceCorrection::energy) {
+    double bulk = 0.;
+    for (std::size_t k = 0; k < K; ++k) bulk += stencil_.volume_factor[k] * stencil_.length[k];
+    for (std::size_t i = 0; i < N; ++i) {
+      double w = 0.;
+      for (std::size_t k = 0; k < K; ++k)
+        if (bond_state[slot(i, k)] != absent)
+          w += stencil_.volume_factor[k] * bond_reference_length(i, k);
+      surface_factor_[i] = w > 0 ? bulk / w : 1.;
+    }
+  }
+  // Uniform bodies (one material, no surface correction) use constants in the force loop.
+  uniform_ = opt_.surface_correction == SurfaceCorrection::none;
+  for (const auto& b : bodies_)
+    for (std::size_t i = b.first; i < b.first + b.size() && uniform_; ++i)
+      if (bulk_modulus[i] != b.material.bulk_modulus ||
+          critical_stretch[i] != b.material.critical_stretch ||
+          yield_strength[i] != b.material.yield_strength)
+        uniform_ = false;
+  if (!uniform_) {
+    bond_c_.assign(N * K, 0.f);
+    bond_sy_.assign(N * K, 0.f);
+    for (const auto& b : bodies_)
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        for (std::size_t k = 0; k < K; ++k) {
+          if (bond_state[slot(i, k)] == absent) continue;
+          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+          const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
+          const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
+          bond_c_[slot(i, k)] = float(c * g * stencil_.volume_factor[k] * volume_);
+          const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
+          const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
+          bond_sy_[slot(i, k)] = float(yield_stretch(Kij, Y));
+        }
+  }
+  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.f);
+  // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
+  // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
+  const auto dts = node_stable_time_steps();
+  dt_stable_ = inf;
+  for (std::size_t i = 0; i < N; ++i)
+    if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
+  dt_ = opt_.safety_factor * dt_stable_;
+  finalized_ = true;
+  if (opt_.contact.enabled) build_contact_list();
+  compute_forces();
+}
+
+std::vector<double> System::node_stable_time_steps() const {
+  const std::size_t N = size(), K = stencil_.size();
+  std::vector<double> dt(N, inf);
+  for (const auto& b : bodies_)
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
+      if (!active_[i]) continue;
+      double sum = 0.;
+      for (std::size_t k = 0; k < K; ++k) {
+        if (bond_state[slot(i, k)] == absent) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
+                         (surface_factor_[i] + surface_factor_[j]);
+        sum += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+      }
+      if (sum > 0) dt[i] = std::sqrt(2. * density[i] / sum);
+    }
+  return dt;
+}
+
+std::size_t System::half_bonds() const {
+  std::size_t n = 0;
+  for (auto s : bond_state) n += (s != absent);
+  return n;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bond force loop over the fixed stencil. Layout: positions px/py/pz[N]; per-bond arrays are
+// per-offset rows, bond_state[k * N + i], so that for one stencil offset k a lattice row of nodes
+// slab (ix, all iy, all iz) and its neighbours' slab are both contiguous: the inner loop
+// runs over nodes with unit stride and no index lists, and vectorizes (branch-free, masked).
+// Each node's force is the sum over k in ascending order: deterministic for any thread count.
+template <BondModel M, bool Uniform, bool Perturbed>
+void System::bond_kernel(const BodyLattice& b) {
+  const std::size_t K = stencil_.size(), N = size();
+  const std::size_t nx = b.n[0], ny = b.n[1], nz = b.n[2];
+  const double cb = micromodulus(b.material.bulk_modulus, delta_);
+  const double s0b = b.material.critical_stretch;
+  const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
+  const double* X = px.data();
+  const double* Y = py.data();
+  const double* Z = pz.data();
+  const double* s0n = critical_stretch.data();
+  const bool s0min = opt_.critical_stretch_rule == StrengthRule::minimum;
+  // Work unit: a slab ix (ny * nz nodes, contiguous). For offset k the slab's nodes q and their
+  // neighbours q + d are two contiguous runs; lanes whose z + dz leaves the row wrap into the
+  // next row, and are exactly the bonds flagged absent, so the mask removes them.
+  const std::size_t slab = ny * nz;
+  const std::uint8_t* act = active_.data();
+  const double* inv_rho_n = inv_density_.data();
+#pragma omp parallel
+  {
+    std::vector<double> fx(slab), fy(slab), fz(slab);
+#pragma omp for schedule(static)
+    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+      const std::size_t i0 = b.first + std::size_t(sx) * slab; // node (ix, 0, 0)
+      std::fill(fx.begin(), fx.end(), 0.);
+      std::fill(fy.begin(), fy.end(), 0.);
+      std::fill(fz.begin(), fz.end(), 0.);
+      double* __restrict FX = fx.data();
+      double* __restrict FY = fy.data();
+      double* __restrict FZ = fz.data();
+      for (std::size_t k = 0; k < K; ++k) {
+        const auto& o = stencil_.offset[k];
+        const long jx = long(sx) + o[0];
+        if (jx < 0 || jx >= long(nx)) continue;
+        const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
+        const std::size_t lo = std::size_t(std::max(0L, -shift));
+        const std::size_t hi = std::size_t(std::min(long(slab), long(slab) - shift));
+        const std::int64_t d = b.linear_offset[k];
+        std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
+        float* __restrict sp = M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0
+                                                             : nullptr;
+        const float* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
+        const float* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
+        const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
+        const double wk = cb * stencil_.volume_factor[k] * volume_;
+        const double inv_len = 1. / stencil_.length[k];
+        const double* Xi = X + i0;
+        const double* Yi = Y + i0;
+        const double* Zi = Z + i0;
+        const double* Xj = X + std::int64_t(i0) + d;
+        const double* Yj = Y + std::int64_t(i0) + d;
+        const double* Zj = Z + std::int64_t(i0) + d;
+        const double* s0i = s0n + i0;
+        const double* s0j = s0n + std::int64_t(i0) + d;
+#pragma omp simd
+        for (std::size_t z = lo; z < hi; ++z) {
+          const bool ok = st[z] == intact;
+          const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double s = Perturbed ? (r - bl[z]) / bl[z] : r * inv_len - 1.; // stretch
+          const double s0 =
+              Uniform ? s0b : (s0min ? std::min(s0i[z], s0j[z]) : 0.5 * (s0i[z] + s0j[z]));
+          const bool fails = ok && s > s0; // irreversible failure past the critical stretch
+          st[z] = fails ? broken : st[z];
+          double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
+          if constexpr (M != BondModel::elastic_brittle) {
+            const double sy = Uniform ? syb : double(bsy[z]);
+            if constexpr (M == BondModel::microelastic) {
+              e = std::min(std::max(s, -sy), sy);
+            } else {
+              // plastic stretch p keeps |s - p| <= s_y: p <- clamp(p, s - s_y, s + s_y)
+              const float p = sp[z];
+              const double pn = std::min(std::max(double(p), s - sy), s + sy);
+              const float pf = (ok && !fails) ? float(pn) : p;
+              sp[z] = pf;
+              e = s - double(pf);
+            }
+          }
+          const double w = Uniform ? wk : double(bc[z]);
+          const double coef = (ok && !fails) ? w * e / r : 0.;
+          FX[z] += coef * dx;
+          FY[z] += coef * dy;
+          FZ[z] += coef * dz;
+        }
+      }
+      for (std::size_t q = 0; q < slab; ++q) {
+        const std::size_t i = i0 + q;
+        const double inv_rho = act[i] ? inv_rho_n[i] : 0.;
+        ax[i] = FX[q] * inv_rho;
+        ay[i] = FY[q] * inv_rho;
+        az[i] = FZ[q] * inv_rho;
+      }
+    }
+  }
+}
+
+void System::compute_bond_forces() {
+  for (const auto& b : bodies_) {
+    const bool U = uniform_, P = perturbed_;
+#define PERISCALE_KERNEL(MODEL)                                                                    \
+  if (U && !P) bond_kernel<MODEL, true, false>(b);                                                 \
+  else if (U && P) bond_kernel<MODEL, true, true>(b);                                              \
+  else if (!U && !P) bond_kernel<MODEL, false, false>(b);                                          \
+  else bond_kernel<MODEL, false, true>(b);
+    switch (opt_.bond_model) {
+    case BondModel::elastic_brittle: PERISCALE_KERNEL(BondModel::elastic_brittle) break;
+    case BondModel::microelastic: PERISCALE_KERNEL(BondModel::microelastic) break;
+    case BondModel::microplastic: PERISCALE_KERNEL(BondModel::microplastic) break;
+    }
+#undef PERISCALE_KERNEL
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Contact: Verlet list of pairs closer than d_ij + skin, from a cell list of the current
+// positions; rebuilt once any node has moved more than skin/2 since the last build.
+bool System::contact_list_stale() const {
+  if (bx_.size() != size()) return true;
+  const double lim = 0.25 * std::pow(opt_.contact.skin_factor * opt_.spacing, 2);
+  bool stale = false;
+#pragma omp parallel for schedule(static) reduction(|| : stale)
+  for (std::int64_t i = 0; i < std::int64_t(size()); ++i) {
+    const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
+    if (dx * dx + dy * dy + dz * dz > lim) stale = true;
+  }
+  return stale;
+}
+
+void System::build_contact_list() {
+  const std::size_t N = size();
+  const double h = opt_.spacing, skin = opt_.contact.skin_factor * h;
+  const double dmax = opt_.contact.max_distance_factor * h;
+  const double cell = dmax + skin;
+  double lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    lo[0] = std::min(lo[0], px[i]), hi[0] = std::max(hi[0], px[i]);
+    lo[1] = std::min(lo[1], py[i]), hi[1] = std::max(hi[1], py[i]);
+    lo[2] = std::min(lo[2], pz[i]), hi[2] = std::max(hi[2], pz[i]);
+  }
+  std::int64_t nc[3];
+  for (int a = 0; a < 3; ++a) nc[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo[a]) / cell) + 1);
+  const double cells = double(nc[0]) * nc[1] * nc[2];
+  // Sorted (cell key, node) pairs: works for any spread of fragments; a dense grid would not.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+  keyed.reserve(N);
+  auto cell_of = [&](double x, int a) {
+    return std::clamp<std::int64_t>(std::int64_t((x - lo[a]) / cell), 0, nc[a] - 1);
+  };
+  auto key = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
+    return std::uint64_t((a * nc[1] + b) * nc[2] + c);
+  };
+  for (std::size_t i = 0; i < N; ++i)
+    if (active_[i])
+      keyed.emplace_back(key(cell_of(px[i], 0), cell_of(py[i], 1), cell_of(pz[i], 2)),
+                         std::uint32_t(i));
+  const bool dense = cells <= 8. * double(N) + 1024.;
+  std::vector<std::uint32_t> cell_start, order;
+  if (dense) { // counting sort into a dense grid
+    cell_start.assign(std::size_t(cells) + 1, 0);
+    for (auto& kv : keyed) ++cell_start[kv.first + 1];
+    for (std::size_t c = 0; c < std::size_t(cells); ++c) cell_start[c + 1] += cell_start[c];
+    order.resize(keyed.size());
+    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (auto& kv : keyed) order[fill[kv.first]++] = kv.second;
+  } else {
+    std::sort(keyed.begin(), keyed.end());
+  }
+  auto for_cell = [&](std::uint64_t c, auto&& f) {
+    if (dense) {
+      for (std::uint32_t q = cell_start[c]; q < cell_start[c + 1]; ++q) f(order[q]);
+    } else {
+      auto it = std::lower_bound(keyed.begin(), keyed.end(),
+                                 std::make_pair(c, std::uint32_t(0)));
+      for (; it != keyed.end() && it->first == c; ++it) f(it->second);
+    }
+  };
+  const double df = opt_.contact.distance_factor;
+  auto pair_distance = [&](std::size_t i, std::size_t j) {
+    const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+    return std::min(df * std::sqrt(dx * dx + dy * dy + dz * dz), dmax);
+  };
+  std::vector<std::vector<std::uint32_t>> partners(N);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+    const std::size_t i = std::size_t(ii);
+    if (!active_[i]) continue;
+    const std::int64_t c0 = cell_of(px[i], 0), c1 = cell_of(py[i], 1), c2 = cell_of(pz[i], 2);
+    auto& mine = partners[i];
+    for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
+      for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1); ++b)
+        for (std::int64_t c = std::max<std::int64_t>(0, c2 - 1); c <= std::min(nc[2] - 1, c2 + 1);
+             ++c)
+          for_cell(key(a, b, c), [&](std::uint32_t j) {
+            if (j == i) return;
+            const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+            const double lim = pair_distance(i, j) + skin;
+            if (dx * dx + dy * dy + dz * dz < lim * lim) mine.push_back(j);
+          });
+    std::sort(mine.begin(), mine.end()); // fixed summation order, whatever the cell order
+  }
+  contact_start_.assign(N + 1, 0);
+  for (std::size_t i = 0; i < N; ++i) contact_start_[i + 1] = contact_start_[i] + partners[i].size();
+  contact_j_.resize(contact_start_[N]);
+  contact_d_.resize(contact_start_[N]);
+  contact_k_.resize(contact_start_[N]);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+    const std::size_t i = std::size_t(ii);
+    std::size_t p = contact_start_[i];
+    for (std::uint32_t j : partners[i]) {
+      contact_j_[p] = j;
+      contact_d_[p] = pair_distance(i, j);
+      // force density coefficient: factor * c_ij * V_j / delta
+      contact_k_[p] = opt_.contact.contact_factor *
+                      pair_stiffness(micromodulus_[i], micromodulus_[j]) * volume_ / delta_;
+      ++p;
+    }
+  }
+  bx_ = px;
+  by_ = py;
+  bz_ = pz;
+  ++contact_rebuilds_;
+}
+
+void System::compute_contact_forces() {
+  if (contact_list_stale()) build_contact_list();
+  const std::int64_t N = std::int64_t(size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) {
+    double fx = 0., fy = 0., fz = 0.;
+    for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
+      const std::size_t j = contact_j_[p];
+      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const double r2 = dx * dx + dy * dy + dz * dz, d = contact_d_[p];
+      if (r2 >= d * d) continue;
+      const double r = std::sqrt(r2);
+      const double coef = -contact_k_[p] * (d - r) / r; // repulsive: along -(x_j - x_i)
+      fx += coef * dx;
+      fy += coef * dy;
+      fz += coef * dz;
+    }
+    if (fx != 0. || fy != 0. || fz != 0.) {
+      ax[i] += fx * inv_density_[i];
+      ay[i] += fy * inv_density_[i];
+      az[i] += fz * inv_density_[i];
+    }
+  }
+}
+
+void System::compute_forces() {
+  if (!finalized_) throw std::logic_error("System::finalize() must be called first");
+  compute_bond_forces();
+  if (opt_.contact.enabled) compute_contact_forces();
+}
+
+void System::check_state() const {
+  const std::int64_t N = std::int64_t(size());
+  const double vmax2 = opt_.max_speed * opt_.max_speed;
+  std::int64_t bad = N;
+#pragma omp parallel for schedule(static) reduction(min : bad)
+  for (std::int64_t i = 0; i < N; ++i) {
+    const double v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
+    if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[i] + py[i] + pz[i]) ||
+        !std::isfinite(ax[i] + ay[i] + az[i]))
+      bad = std::min(bad, i);
+  }
+  if (bad == N) return;
+  std::ostringstream os;
+  const std::size_t i = std::size_t(bad);
+  os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
+     << " of body '" << bodies_[body_of(i)].name << "': position (" << px[i] << ", " << py[i]
+     << ", " << pz[i] << ") m, velocity (" << vx[i] << ", " << vy[i] << ", " << vz[i]
+     << ") m/s, acceleration (" << ax[i] << ", " << ay[i] << ", " << az[i]
+     << ") m/s^2; limit |v| <= solver/max_speed = " << opt_.max_speed
+     << " m/s. Reduce solver/safety_factor (now " << opt_.safety_factor << ").";
+  throw std::runtime_error(os.str());
+}
+
+void System::step() {
+  if (!finalized_) throw std::logic_error("System::finalize() must be called first");
+  const std::int64_t N = std::int64_t(size());
+  const double dt = dt_, h = 0.5 * dt_;
+  // velocity Verlet: half kick, drift, forces, half kick
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    vx[i] += h * ax[i];
+    vy[i] += h * ay[i];
+    vz[i] += h * az[i];
+    px[i] += dt * vx[i];
+    py[i] += dt * vy[i];
+    pz[i] += dt * vz[i];
+  }
+  compute_forces();
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    vx[i] += h * ax[i];
+    vy[i] += h * ay[i];
+    vz[i] += h * az[i];
+  }
+  ++step_;
+  time_ = double(step_) * dt_;
+  check_state();
+}
+
+std::vector<double> System::damage() const {
+  const std::size_t N = size(), K = stencil_.size();
+  std::vector<double> d(N, 0.);
+  for (std::size_t i = 0; i < N; ++i) {
+    std::size_t b = 0, all = 0;
+    for (std::size_t k = 0; k < K; ++k) {
+      const auto s = bond_state[slot(i, k)];
+      all += (s != absent);
+      b += (s == broken);
+    }
+    d[i] = all ? double(b) / double(all) : 0.;
+  }
+  return d;
+}
+
+Energies System::energies() const {
+  Energies E;
+  const std::size_t K = stencil_.size();
+  double kin = 0., el = 0., co = 0.;
+  for (const auto& b : bodies_) {
+    const double cb = micromodulus(b.material.bulk_modulus, delta_);
+    const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
+      if (!active_[i]) continue;
+      kin += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+      for (std::size_t k = 0; k < K; ++k) {
+        if (bond_state[slot(i, k)] != intact) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+        const double r0 = bond_reference_length(i, k);
+        const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
+        double e = s;
+        const double sy = uniform_ ? syb : double(bond_sy_[slot(i, k)]);
+        if (opt_.bond_model == BondModel::microelastic) e = std::clamp(s, -sy, sy);
+        if (opt_.bond_model == BondModel::microplastic) e = s - double(plastic_stretch[slot(i, k)]);
+        const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_
+                                   : double(bond_c_[slot(i, k)]);
+        // micropotential w = c e^2 |xi| / 2; each bond counted from both ends: factor 1/2
+        el += 0.5 * 0.5 * wv * e * e * r0 * volume_;
+      }
+    }
+  }
+  if (opt_.contact.enabled)
+    for (std::size_t i = 0; i < size(); ++i)
+      for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
+        const std::size_t j = contact_j_[p];
+        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
+        if (r < d) co += 0.5 * 0.5 * contact_k_[p] * (d - r) * (d - r) * volume_;
+      }
+  E.kinetic = kin;
+  E.elastic = el;
+  E.contact = co;
+  return E;
+}
+
+std::array<double, 3> System::momentum() const {
+  std::array<double, 3> p{0., 0., 0.};
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (!active_[i]) continue;
+    const double m = node_mass(i);
+    p[0] += m * vx[i];
+    p[1] += m * vy[i];
+    p[2] += m * vz[i];
+  }
+  return p;
+}
+
+double System::predicted_wave_speed(std::size_t body) const {
+  const auto& b = bodies_.at(body);
+  const double c = micromodulus(b.material.bulk_modulus, delta_);
+  double C11 = 0.;
+  for (std::size_t k = 0; k < stencil_.size(); ++k) {
+    const double xx = stencil_.offset[k][0] * opt_.spacing, r = stencil_.length[k];
+    C11 += 0.5 * c * stencil_.volume_factor[k] * volume_ * xx * xx * xx * xx / (r * r * r);
+  }
+  return std::sqrt(C11 / b.material.density);
+}
+
+std::size_t System::nearest_node(const std::array<double, 3>& p) const {
+  std::size_t best = 0;
+  double bd = inf;
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (!active_[i]) continue;
+    const double d = std::pow(rx[i] - p[0], 2) + std::pow(ry[i] - p[1], 2) + std::pow(rz[i] - p[2], 2);
+    if (d < bd) bd = d, best = i;
+  }
+  return best;
+}
+
+void System::write_checkpoint(const std::string& path, const std::string& sig) const {
+  auto f = h5::File::create(path);
+  const std::uint64_t N = size(), K = stencil_.size();
+  f.write("/px", {N}, px.data());
+  f.write("/py", {N}, py.data());
+  f.write("/pz", {N}, pz.data());
+  f.write("/vx", {N}, vx.data());
+  f.write("/vy", {N}, vy.data());
+  f.write("/vz", {N}, vz.data());
+  f.write("/bond_state", {K, N}, bond_state.data());
+  if (!plastic_stretch.empty()) f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
+  f.attribute("/", "signature", sig);
+  f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+  f.commit();
+}
+
+bool System::read_checkpoint(const std::string& path, const std::string& sig) {
+  if (!std::filesystem::exists(path)) return false;
+  auto f = h5::File::open_read(path);
+  if (f.string_attribute("/", "signature") != sig) return false;
+  const auto n = size();
+  auto load = [&](const char* name, std::vector<double>& v) {
+    auto d = f.read_doubles(name);
+    if (d.size() != n) throw std::runtime_error(path + ": wrong size of " + name);
+    v = std::move(d);
+  };
+  load("/px", px);
+  load("/py", py);
+  load("/pz", pz);
+  load("/vx", vx);
+  load("/vy", vy);
+  load("/vz", vz);
+  bond_state = f.read_bytes("/bond_state");
+  if (!plastic_stretch.empty()) plastic_stretch = f.read_floats("/plastic_stretch");
+  step_ = std::size_t(f.double_attribute("/", "step"));
+  time_ = double(step_) * dt_;
+  if (opt_.contact.enabled) build_contact_list();
+  compute_forces(); // accelerations of the saved state: a deterministic function of it
+  return true;
+}
+
+} // namespace periscale::peridynamics
