@@ -297,8 +297,8 @@ void System::finalize() {
           yield_strength[i] != b.material.yield_strength)
         uniform_ = false;
   if (!uniform_) {
-    bond_c_.assign(N * K, 0.f);
-    bond_sy_.assign(N * K, 0.f);
+    bond_c_.assign(N * K, 0.);
+    bond_sy_.assign(N * K, 0.);
     for (const auto& b : bodies_)
       for (std::size_t i = b.first; i < b.first + b.size(); ++i)
         for (std::size_t k = 0; k < K; ++k) {
@@ -306,13 +306,13 @@ void System::finalize() {
           const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
           const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
           const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
-          bond_c_[slot(i, k)] = float(c * g * stencil_.volume_factor[k] * volume_);
+          bond_c_[slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
           const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
-          bond_sy_[slot(i, k)] = float(yield_stretch(Kij, Y));
+          bond_sy_[slot(i, k)] = yield_stretch(Kij, Y);
         }
   }
-  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.f);
+  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   const auto dts = node_stable_time_steps();
@@ -367,7 +367,7 @@ void System::bond_kernel(const BodyLattice& b) {
   const double* Y = py.data();
   const double* Z = pz.data();
   const double* s0n = critical_stretch.data();
-  const bool s0min = opt_.critical_stretch_rule == StrengthRule::minimum;
+  const double w_min = opt_.critical_stretch_rule == StrengthRule::minimum ? 1. : 0.;
   // Work unit: a slab ix (ny * nz nodes, contiguous). For offset k the slab's nodes q and their
   // neighbours q + d are two contiguous runs; lanes whose z + dz leaves the row wrap into the
   // next row, and are exactly the bonds flagged absent, so the mask removes them.
@@ -395,10 +395,10 @@ void System::bond_kernel(const BodyLattice& b) {
         const std::size_t hi = std::size_t(std::min(long(slab), long(slab) - shift));
         const std::int64_t d = b.linear_offset[k];
         std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
-        float* __restrict sp = M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0
-                                                             : nullptr;
-        const float* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
-        const float* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
+        double* __restrict sp = M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0
+                                                              : nullptr;
+        const double* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
+        const double* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
         const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
         const double wk = cb * stencil_.volume_factor[k] * volume_;
         const double inv_len = 1. / stencil_.length[k];
@@ -416,26 +416,28 @@ void System::bond_kernel(const BodyLattice& b) {
           const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double s = Perturbed ? (r - bl[z]) / bl[z] : r * inv_len - 1.; // stretch
-          const double s0 =
-              Uniform ? s0b : (s0min ? std::min(s0i[z], s0j[z]) : 0.5 * (s0i[z] + s0j[z]));
-          const bool fails = ok && s > s0; // irreversible failure past the critical stretch
+          // minimum or arithmetic rule as an exact 0/1 blend (keeps the loop branch-free)
+          const double s0 = Uniform ? s0b
+                                    : w_min * std::min(s0i[z], s0j[z]) +
+                                          (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
+          const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
           st[z] = fails ? broken : st[z];
           double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
           if constexpr (M != BondModel::elastic_brittle) {
-            const double sy = Uniform ? syb : double(bsy[z]);
+            const double sy = Uniform ? syb : bsy[z];
             if constexpr (M == BondModel::microelastic) {
-              e = std::min(std::max(s, -sy), sy);
+              e = std::max(-sy, std::min(s, sy));
             } else {
               // plastic stretch p keeps |s - p| <= s_y: p <- clamp(p, s - s_y, s + s_y)
-              const float p = sp[z];
-              const double pn = std::min(std::max(double(p), s - sy), s + sy);
-              const float pf = (ok && !fails) ? float(pn) : p;
+              const double p = sp[z];
+              const double pn = std::max(s - sy, std::min(p, s + sy));
+              const double pf = (ok & !fails) ? pn : p;
               sp[z] = pf;
-              e = s - double(pf);
+              e = s - pf;
             }
           }
-          const double w = Uniform ? wk : double(bc[z]);
-          const double coef = (ok && !fails) ? w * e / r : 0.;
+          const double w = Uniform ? wk : bc[z];
+          const double coef = (ok & !fails) ? w * e / r : 0.;
           FX[z] += coef * dx;
           FY[z] += coef * dy;
           FZ[z] += coef * dz;
@@ -499,80 +501,118 @@ void System::build_contact_list() {
   std::int64_t nc[3];
   for (int a = 0; a < 3; ++a) nc[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo[a]) / cell) + 1);
   const double cells = double(nc[0]) * nc[1] * nc[2];
-  // Sorted (cell key, node) pairs: works for any spread of fragments; a dense grid would not.
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
-  keyed.reserve(N);
+  // Nodes sorted by cell. Dense grid (counting sort) when the bounding box is compact; sorted
+  // keys with binary search when fragments have spread far (any spread works).
   auto cell_of = [&](double x, int a) {
     return std::clamp<std::int64_t>(std::int64_t((x - lo[a]) / cell), 0, nc[a] - 1);
   };
   auto key = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
     return std::uint64_t((a * nc[1] + b) * nc[2] + c);
   };
+  // Scratch arrays persist between rebuilds: fresh memory costs page faults on every build.
+  auto& node_key = scratch_.node_key;
+  node_key.resize(N);
   for (std::size_t i = 0; i < N; ++i)
-    if (active_[i])
-      keyed.emplace_back(key(cell_of(px[i], 0), cell_of(py[i], 1), cell_of(pz[i], 2)),
-                         std::uint32_t(i));
+    node_key[i] = active_[i] ? key(cell_of(px[i], 0), cell_of(py[i], 1), cell_of(pz[i], 2))
+                             : std::numeric_limits<std::uint64_t>::max();
   const bool dense = cells <= 8. * double(N) + 1024.;
-  std::vector<std::uint32_t> cell_start, order;
-  if (dense) { // counting sort into a dense grid
+  auto& cell_start = scratch_.cell_start;
+  auto& order = scratch_.order;
+  auto& sorted_keys = scratch_.sorted_keys;
+  order.clear();
+  sorted_keys.clear();
+  if (dense) {
     cell_start.assign(std::size_t(cells) + 1, 0);
-    for (auto& kv : keyed) ++cell_start[kv.first + 1];
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) ++cell_start[node_key[i] + 1];
     for (std::size_t c = 0; c < std::size_t(cells); ++c) cell_start[c + 1] += cell_start[c];
-    order.resize(keyed.size());
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (auto& kv : keyed) order[fill[kv.first]++] = kv.second;
+    order.resize(cell_start.back());
+    auto& fill = scratch_.fill;
+    fill.assign(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) order[fill[node_key[i]]++] = std::uint32_t(i);
   } else {
-    std::sort(keyed.begin(), keyed.end());
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) order.push_back(std::uint32_t(i));
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::uint32_t x, std::uint32_t y) { return node_key[x] < node_key[y]; });
+    for (auto i : order) sorted_keys.push_back(node_key[i]);
   }
-  auto for_cell = [&](std::uint64_t c, auto&& f) {
-    if (dense) {
-      for (std::uint32_t q = cell_start[c]; q < cell_start[c + 1]; ++q) f(order[q]);
-    } else {
-      auto it = std::lower_bound(keyed.begin(), keyed.end(),
-                                 std::make_pair(c, std::uint32_t(0)));
-      for (; it != keyed.end() && it->first == c; ++it) f(it->second);
-    }
+  auto cell_range = [&](std::uint64_t c) -> std::pair<const std::uint32_t*, const std::uint32_t*> {
+    if (dense) return {order.data() + cell_start[c], order.data() + cell_start[c + 1]};
+    auto r = std::equal_range(sorted_keys.begin(), sorted_keys.end(), c);
+    return {order.data() + (r.first - sorted_keys.begin()),
+            order.data() + (r.second - sorted_keys.begin())};
   };
   const double df = opt_.contact.distance_factor;
   auto pair_distance = [&](std::size_t i, std::size_t j) {
     const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
     return std::min(df * std::sqrt(dx * dx + dy * dy + dz * dz), dmax);
   };
-  std::vector<std::vector<std::uint32_t>> partners(N);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
-    const std::size_t i = std::size_t(ii);
-    if (!active_[i]) continue;
-    const std::int64_t c0 = cell_of(px[i], 0), c1 = cell_of(py[i], 1), c2 = cell_of(pz[i], 2);
-    auto& mine = partners[i];
-    for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
-      for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1); ++b)
-        for (std::int64_t c = std::max<std::int64_t>(0, c2 - 1); c <= std::min(nc[2] - 1, c2 + 1);
-             ++c)
-          for_cell(key(a, b, c), [&](std::uint32_t j) {
-            if (j == i) return;
-            const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+  const double reach2 = (dmax + skin) * (dmax + skin); // no pair beyond this can qualify
+  // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
+  // the buffers are then joined in thread order, which is node order.
+  const int nt = omp_get_max_threads();
+  auto& buf = scratch_.partners;
+  buf.resize(nt);
+  auto& count = scratch_.count;
+  count.assign(N, 0);
+#pragma omp parallel num_threads(nt)
+  {
+    auto& mine = buf[omp_get_thread_num()];
+    mine.clear();
+#pragma omp for schedule(static)
+    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+      const std::size_t i = std::size_t(ii);
+      if (!active_[i]) continue;
+      const std::size_t begin = mine.size();
+      const double xi = px[i], yi = py[i], zi = pz[i];
+      const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
+      for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
+        for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
+             ++b) {
+          const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1), cz1 = std::min(nc[2] - 1, c2 + 1);
+          // cells (a, b, cz0..cz1) are consecutive keys: one range in the dense layout
+          auto r0 = cell_range(key(a, b, cz0));
+          auto r1 = cell_range(key(a, b, cz1));
+          const std::uint32_t* p = r0.first;
+          const std::uint32_t* e = r1.second;
+          if (!dense) { // sparse: ranges are contiguous in sorted order as well
+            p = r0.first;
+            e = r1.second;
+            if (e < p) e = p;
+          }
+          for (; p < e; ++p) {
+            const std::uint32_t j = *p;
+            if (j == i) continue;
+            const double dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
+            const double r2 = dx * dx + dy * dy + dz * dz;
+            if (r2 >= reach2) continue;
             const double lim = pair_distance(i, j) + skin;
-            if (dx * dx + dy * dy + dz * dz < lim * lim) mine.push_back(j);
-          });
-    std::sort(mine.begin(), mine.end()); // fixed summation order, whatever the cell order
+            if (r2 < lim * lim) mine.push_back(j);
+          }
+        }
+      // partners in index order: the summation order never depends on the cell layout
+      std::sort(mine.begin() + begin, mine.end());
+      count[i] = std::uint32_t(mine.size() - begin);
+    }
   }
   contact_start_.assign(N + 1, 0);
-  for (std::size_t i = 0; i < N; ++i) contact_start_[i + 1] = contact_start_[i] + partners[i].size();
-  contact_j_.resize(contact_start_[N]);
+  for (std::size_t i = 0; i < N; ++i) contact_start_[i + 1] = contact_start_[i] + count[i];
+  contact_j_.clear();
+  contact_j_.reserve(contact_start_[N]);
+  for (auto& v : buf) contact_j_.insert(contact_j_.end(), v.begin(), v.end());
   contact_d_.resize(contact_start_[N]);
   contact_k_.resize(contact_start_[N]);
 #pragma omp parallel for schedule(static)
   for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
     const std::size_t i = std::size_t(ii);
-    std::size_t p = contact_start_[i];
-    for (std::uint32_t j : partners[i]) {
-      contact_j_[p] = j;
+    for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
+      const std::size_t j = contact_j_[p];
       contact_d_[p] = pair_distance(i, j);
       // force density coefficient: factor * c_ij * V_j / delta
       contact_k_[p] = opt_.contact.contact_factor *
                       pair_stiffness(micromodulus_[i], micromodulus_[j]) * volume_ / delta_;
-      ++p;
     }
   }
   bx_ = px;
@@ -695,11 +735,11 @@ Energies System::energies() const {
         const double r0 = bond_reference_length(i, k);
         const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
         double e = s;
-        const double sy = uniform_ ? syb : double(bond_sy_[slot(i, k)]);
+        const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
         if (opt_.bond_model == BondModel::microelastic) e = std::clamp(s, -sy, sy);
-        if (opt_.bond_model == BondModel::microplastic) e = s - double(plastic_stretch[slot(i, k)]);
+        if (opt_.bond_model == BondModel::microplastic) e = s - plastic_stretch[slot(i, k)];
         const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_
-                                   : double(bond_c_[slot(i, k)]);
+                                   : bond_c_[slot(i, k)];
         // micropotential w = c e^2 |xi| / 2; each bond counted from both ends: factor 1/2
         el += 0.5 * 0.5 * wv * e * e * r0 * volume_;
       }
@@ -786,7 +826,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig) {
   load("/vy", vy);
   load("/vz", vz);
   bond_state = f.read_bytes("/bond_state");
-  if (!plastic_stretch.empty()) plastic_stretch = f.read_floats("/plastic_stretch");
+  if (!plastic_stretch.empty()) plastic_stretch = f.read_doubles("/plastic_stretch");
   step_ = std::size_t(f.double_attribute("/", "step"));
   time_ = double(step_) * dt_;
   if (opt_.contact.enabled) build_contact_list();

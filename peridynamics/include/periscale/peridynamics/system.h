@@ -52,7 +52,7 @@ struct ContactParameters {
   double distance_factor = 0.9;
   double max_distance_factor = 1.35;
   double contact_factor = 15.;
-  double skin_factor = 0.12; // Verlet skin [spacing]; list rebuilt after skin/2 of motion
+  double skin_factor = 0.3; // Verlet skin [spacing]; list rebuilt after skin/2 of motion
 };
 
 struct SolverOptions {
@@ -147,7 +147,7 @@ public:
   // ---- state (SoA) ---------------------------------------------------------------------------
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
   std::vector<std::uint8_t> bond_state;   // K * N, per-offset rows (slot(i, k))
-  std::vector<float> plastic_stretch;     // K * N (microplastic only)
+  std::vector<double> plastic_stretch;    // K * N (microplastic only)
 
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   void write_checkpoint(const std::string& path, const std::string& setup_signature) const;
@@ -164,7 +164,7 @@ private:
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
   // derived per-bond data (only when needed)
   std::vector<double> bond_length_;   // perturbed reference lengths
-  std::vector<float> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
+  std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
   std::vector<double> surface_factor_;  // per node (energy method)
   std::vector<double> inv_density_, micromodulus_;
   // contact Verlet list (CSR, each node's partners sorted by index)
@@ -173,6 +173,11 @@ private:
   std::vector<double> contact_d_, contact_k_;
   std::vector<double> bx_, by_, bz_; // positions at the last list build
   std::size_t contact_rebuilds_ = 0;
+  struct ContactScratch {
+    std::vector<std::uint64_t> node_key, sorted_keys;
+    std::vector<std::uint32_t> cell_start, order, fill, count;
+    std::vector<std::vector<std::uint32_t>> partners;
+  } scratch_;
 
   void build_contact_list();
   bool contact_list_stale() const;
