@@ -41,3 +41,8 @@ add_test(NAME workflow.random_fields.rejects_zero_size_grid
   COMMAND ${RF} --set lattice/nx=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad5)
 set_tests_properties(workflow.random_fields.rejects_zero_size_grid PROPERTIES
   PASS_REGULAR_EXPRESSION "lattice/nx")
+
+add_executable(test_peridynamics peridynamics/test_peridynamics.cc)
+target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
+                      GTest::gtest_main)
+gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -58,7 +58,7 @@ StrengthRule strength_rule_from_string(const std::string& s) {
 
 void SolverOptions::validate() const {
   require_in_range("discretization/spacing", spacing, 0., inf, true, true);
-  require_in_range("discretization/horizon_factor", horizon_factor, 1., 10., false, false);
+  require_in_range("discretization/horizon_factor", horizon_factor, 1., 20., false, false);
   require_in_range("solver/safety_factor", safety_factor, 0., 1., true, false);
   require_in_range("contact/distance_factor", contact.distance_factor, 0., 1., true, false);
   require_in_range("contact/max_distance_factor", contact.max_distance_factor, 0., 3., true);
@@ -391,8 +391,9 @@ void System::bond_kernel(const BodyLattice& b) {
         const long jx = long(sx) + o[0];
         if (jx < 0 || jx >= long(nx)) continue;
         const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
-        const std::size_t lo = std::size_t(std::max(0L, -shift));
-        const std::size_t hi = std::size_t(std::min(long(slab), long(slab) - shift));
+        const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
+        if (hi_l <= lo_l) continue; // thin bodies: no node of the slab has this neighbour
+        const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
         const std::int64_t d = b.linear_offset[k];
         std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
         double* __restrict sp = M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0
@@ -718,32 +719,36 @@ std::vector<double> System::damage() const {
   return d;
 }
 
+double System::elastic_energy_density(std::size_t i) const {
+  // W_i = 1/2 sum_j w_ij V_j beta_ij with the micropotential w = c e^2 |xi| / 2 (Silling 2000),
+  // e the elastic part of the stretch.
+  const std::size_t K = stencil_.size();
+  const BodyLattice& b = bodies_[body_of(i)];
+  const double cb = micromodulus(b.material.bulk_modulus, delta_);
+  const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
+  double W = 0.;
+  for (std::size_t k = 0; k < K; ++k) {
+    if (bond_state[slot(i, k)] != intact) continue;
+    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    const double r0 = bond_reference_length(i, k);
+    const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
+    double e = s;
+    const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
+    if (opt_.bond_model == BondModel::microelastic) e = std::clamp(s, -sy, sy);
+    if (opt_.bond_model == BondModel::microplastic) e = s - plastic_stretch[slot(i, k)];
+    const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[slot(i, k)];
+    W += 0.5 * 0.5 * wv * e * e * r0;
+  }
+  return W;
+}
+
 Energies System::energies() const {
   Energies E;
-  const std::size_t K = stencil_.size();
-  double kin = 0., el = 0., co = 0.;
-  for (const auto& b : bodies_) {
-    const double cb = micromodulus(b.material.bulk_modulus, delta_);
-    const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
-    for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
-      if (!active_[i]) continue;
-      kin += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-      for (std::size_t k = 0; k < K; ++k) {
-        if (bond_state[slot(i, k)] != intact) continue;
-        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-        const double r0 = bond_reference_length(i, k);
-        const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
-        double e = s;
-        const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
-        if (opt_.bond_model == BondModel::microelastic) e = std::clamp(s, -sy, sy);
-        if (opt_.bond_model == BondModel::microplastic) e = s - plastic_stretch[slot(i, k)];
-        const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_
-                                   : bond_c_[slot(i, k)];
-        // micropotential w = c e^2 |xi| / 2; each bond counted from both ends: factor 1/2
-        el += 0.5 * 0.5 * wv * e * e * r0 * volume_;
-      }
-    }
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (!active_[i]) continue;
+    E.kinetic += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    E.elastic += elastic_energy_density(i) * volume_;
   }
   if (opt_.contact.enabled)
     for (std::size_t i = 0; i < size(); ++i)
@@ -751,11 +756,9 @@ Energies System::energies() const {
         const std::size_t j = contact_j_[p];
         const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
-        if (r < d) co += 0.5 * 0.5 * contact_k_[p] * (d - r) * (d - r) * volume_;
+        // pair potential k V_i V_j (d - r)^2 / 2 per unordered pair (each seen twice)
+        if (r < d) E.contact += 0.5 * 0.5 * contact_k_[p] * (d - r) * (d - r) * volume_;
       }
-  E.kinetic = kin;
-  E.elastic = el;
-  E.contact = co;
   return E;
 }
 

@@ -127,6 +127,7 @@ public:
   std::size_t half_bonds() const;  // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
+  double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
   std::array<double, 3> momentum() const;
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
