@@ -796,7 +796,8 @@ std::size_t System::nearest_node(const std::array<double, 3>& p) const {
   return best;
 }
 
-void System::write_checkpoint(const std::string& path, const std::string& sig) const {
+void System::write_checkpoint(const std::string& path, const std::string& sig,
+                              const std::function<void(h5::File&)>& extra) const {
   auto f = h5::File::create(path);
   const std::uint64_t N = size(), K = stencil_.size();
   f.write("/px", {N}, px.data());
@@ -809,10 +810,12 @@ void System::write_checkpoint(const std::string& path, const std::string& sig) c
   if (!plastic_stretch.empty()) f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+  if (extra) extra(f);
   f.commit();
 }
 
-bool System::read_checkpoint(const std::string& path, const std::string& sig) {
+bool System::read_checkpoint(const std::string& path, const std::string& sig,
+                             const std::function<void(const h5::File&)>& extra) {
   if (!std::filesystem::exists(path)) return false;
   auto f = h5::File::open_read(path);
   if (f.string_attribute("/", "signature") != sig) return false;
@@ -832,9 +835,21 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig) {
   if (!plastic_stretch.empty()) plastic_stretch = f.read_doubles("/plastic_stretch");
   step_ = std::size_t(f.double_attribute("/", "step"));
   time_ = double(step_) * dt_;
+  if (extra) extra(f);
   if (opt_.contact.enabled) build_contact_list();
   compute_forces(); // accelerations of the saved state: a deterministic function of it
   return true;
+}
+
+std::uint64_t System::state_hash() const {
+  std::uint64_t h = 1469598103934665603ull;
+  auto mix = [&](const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ull;
+  };
+  for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) mix(v->data(), v->size() * sizeof(double));
+  mix(bond_state.data(), bond_state.size());
+  return h;
 }
 
 } // namespace periscale::peridynamics

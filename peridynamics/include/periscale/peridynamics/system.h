@@ -15,8 +15,11 @@
 // decided from the current (previous step's) positions, which both ends see identically.
 #include "periscale/peridynamics/material.h"
 
+#include "periscale/randomfields/hdf5_io.h"
+
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -151,9 +154,15 @@ public:
   std::vector<double> plastic_stretch;    // K * N (microplastic only)
 
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
-  void write_checkpoint(const std::string& path, const std::string& setup_signature) const;
+  // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
+  // one atomic rename commits all of it.
+  void write_checkpoint(const std::string& path, const std::string& setup_signature,
+                        const std::function<void(h5::File&)>& extra = {}) const;
   // Returns false (and changes nothing) if the file is absent or its signature differs.
-  bool read_checkpoint(const std::string& path, const std::string& setup_signature);
+  bool read_checkpoint(const std::string& path, const std::string& setup_signature,
+                       const std::function<void(const h5::File&)>& extra = {});
+  // FNV-1a hash of positions, velocities and bond states (for bit-identity checks).
+  std::uint64_t state_hash() const;
 
 private:
   SolverOptions opt_;

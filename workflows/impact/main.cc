@@ -1,0 +1,531 @@
+// Workflow impact (paper Secs. 5-6, Figs. 8-10, homogeneous rows of Tables 2-5): a steel block
+// hits a granite column; bond-based peridynamics with contact; tracers on the column's centre
+// line give the wave speed the way the paper measures it; the Hugoniot of eq. (34) gives the
+// shock speed to compare with; fragments tell whether the rear face spalls.
+//
+// Recipe:
+//   1. read and validate parameters (nothing runs on invalid input);
+//   2. build the two bodies on their lattices, compute the stable time step;
+//   3. resume from the checkpoint if one matches these parameters;
+//   4. step to the end time: tracers every step, snapshots at the output times, checkpoints;
+//   5. measure: wave speed fit, impedance match and Hugoniot, fragments/spall, energy, momentum;
+//   6. write HDF5+XDMF snapshots, CSV tables, figures, summary.json, report.md.
+#include "periscale/peridynamics/measurements.h"
+#include "periscale/peridynamics/system.h"
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/workflows/app.h"
+
+#include <omp.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+using namespace periscale;
+using namespace periscale::peridynamics;
+using namespace periscale::workflows;
+namespace P = dealii::Patterns;
+using dealii::ParameterHandler;
+
+namespace {
+
+std::array<double, 3> parse3(const std::string& s, const std::string& name) {
+  const auto v = parse_double_list(s);
+  if (v.size() != 3) throw InvalidParameter(name, s, "three lengths [m]: x, y, z");
+  return {v[0], v[1], v[2]};
+}
+
+void declare_material(ParameterHandler& prm, const std::string& name, const Material& m,
+                      double sound_speed) {
+  prm.enter_subsection(name);
+  prm.declare_entry("density", std::to_string(m.density), P::Double(),
+                    "Mass density [kg/m^3] (Table 1).");
+  prm.declare_entry("bulk_sound_speed", std::to_string(sound_speed), P::Double(),
+                    "Bulk sound speed sqrt(K/rho) [m/s] (Table 1); K = rho c^2.");
+  prm.declare_entry("yield_strength", std::to_string(m.yield_strength), P::Double(),
+                    "Yield strength Y [Pa] (Table 1); bond yield stretch 2Y/(3K).");
+  prm.declare_entry("critical_stretch", std::to_string(m.critical_stretch), P::Double(),
+                    "Critical bond stretch s0 [-] (Table 1).");
+  prm.leave_subsection();
+}
+
+Material parse_material(ParameterHandler& prm, const std::string& name) {
+  prm.enter_subsection(name);
+  const double rho = prm.get_double("density"), c = prm.get_double("bulk_sound_speed");
+  Material m = Material::from_sound_speed(name, rho, c, prm.get_double("yield_strength"),
+                                          prm.get_double("critical_stretch"));
+  prm.leave_subsection();
+  require_in_range(name + "/density", rho, 0., INFINITY, true, true);
+  require_in_range(name + "/bulk_sound_speed", c, 0., INFINITY, true, true);
+  m.validate(name);
+  return m;
+}
+
+void declare(ParameterHandler& prm) {
+  prm.enter_subsection("geometry");
+  prm.declare_entry("impactor_size", "0.005, 0.02, 0.02", P::List(P::Double(0.), 3, 3),
+                    "Steel impactor edge lengths x, y, z [m] (Fig. 8: 0.5 x 2 x 2 cm).");
+  prm.declare_entry("column_size", "0.04, 0.02, 0.02", P::List(P::Double(0.), 3, 3),
+                    "Granite column edge lengths x, y, z [m] (Fig. 8: 4 x 2 x 2 cm). The "
+                    "impactor's cells end where the column's begin, so facing nodes are one "
+                    "spacing apart, and it is centred on the column's cross-section.");
+  prm.leave_subsection();
+  declare_material(prm, "impactor", Material::steel_4340(), 3212.);
+  declare_material(prm, "column", Material::westerly_granite(), 3750.);
+  prm.enter_subsection("impact");
+  prm.declare_entry("speed", "100", P::Double(0.), "Impactor speed along +x [m/s] (paper: 100 "
+                                                   "and 4000).");
+  prm.leave_subsection();
+  prm.enter_subsection("discretization");
+  prm.declare_entry("spacing", "0.5e-3", P::Double(0.), "Lattice spacing h [m] (paper 0.5 mm).");
+  prm.declare_entry("horizon_factor", "3", P::Double(1., 20.), "Horizon delta = factor * h.");
+  prm.declare_entry("partial_volume", "linear", P::Selection("none|linear"),
+                    "Partial-volume factor of bonds near the horizon: none, or linear "
+                    "(Parks et al. 2008, LAMMPS PERI: beta = (delta + h/2 - r)/h beyond "
+                    "delta - h/2).");
+  prm.declare_entry("surface_correction", "none", P::Selection("none|energy"),
+                    "Surface correction near free faces: none, or energy (bond factor "
+                    "(g_i + g_j)/2, g = bulk/actual dilatation energy).");
+  prm.leave_subsection();
+  prm.enter_subsection("bond_rules");
+  prm.declare_entry("stiffness", "harmonic", P::Selection("harmonic|arithmetic|geometric"),
+                    "Micromodulus of a bond between nodes of different K (series = harmonic).");
+  prm.declare_entry("critical_stretch", "minimum", P::Selection("minimum|arithmetic"),
+                    "s0 of a bond between nodes of different s0 (minimum = weakest link).");
+  prm.declare_entry("yield", "minimum", P::Selection("minimum|arithmetic"),
+                    "Yield strength of a bond between nodes of different Y.");
+  prm.leave_subsection();
+  prm.enter_subsection("solver");
+  prm.declare_entry("bond_model", "microplastic",
+                    P::Selection("elastic_brittle|microelastic|microplastic"),
+                    "Bond force law (Fig. 6): elastic_brittle (no yield), microelastic "
+                    "(plateau, reversible), microplastic (plateau, keeps plastic stretch).");
+  prm.declare_entry("safety_factor", "0.8", P::Double(0., 1.),
+                    "dt = S * min_i dt_i, Silling-Askari stable step (paper used 0.1).");
+  prm.declare_entry("end_time", "250e-6", P::Double(0.), "Simulated time [s].");
+  prm.declare_entry("max_speed", "1e5", P::Double(0.), "A node faster than this [m/s] stops "
+                                                        "the run as unstable.");
+  prm.declare_entry("threads", "0", P::Integer(0), "OpenMP threads (0: OMP_NUM_THREADS).");
+  prm.leave_subsection();
+  prm.enter_subsection("contact");
+  prm.declare_entry("enabled", "true", P::Bool(), "Short-range repulsive forces.");
+  prm.declare_entry("distance_factor", "0.9", P::Double(0., 1.),
+                    "d_ij = min(factor |X_i - X_j|, max_distance_factor h) (Silling & Askari "
+                    "2005; LAMMPS peri/pmb).");
+  prm.declare_entry("max_distance_factor", "1.35", P::Double(0., 3.), "See distance_factor.");
+  prm.declare_entry("contact_factor", "15", P::Double(0.), "Contact stiffness in units of the "
+                                                           "micromodulus c.");
+  prm.declare_entry("skin_factor", "0.3", P::Double(0., 2.),
+                    "Verlet skin [h]; the contact list is rebuilt after skin/2 of motion.");
+  prm.leave_subsection();
+  prm.enter_subsection("tracers");
+  prm.declare_entry("threshold_fraction", "1e-3", P::Double(0., 1.),
+                    "A tracer 'first moves' when its speed exceeds this fraction of the "
+                    "impact speed.");
+  prm.declare_entry("fit_from", "0.2", P::Double(0., 1.),
+                    "Wave-speed fit uses tracers from this fraction of the column length "
+                    "(after the initial rise, Fig. 8) ...");
+  prm.declare_entry("fit_to", "0.9", P::Double(0., 1.), "... to this fraction.");
+  prm.leave_subsection();
+  prm.enter_subsection("output");
+  prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6",
+                    P::List(P::Double(0.), 0),
+                    "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
+                    "about 15 us at 4000 m/s). Times past end_time are skipped.");
+  prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
+  prm.declare_entry("checkpoint_interval", "500", P::Integer(0),
+                    "Steps between checkpoints (0: none). Rerunning the same command resumes "
+                    "from the last one.");
+  prm.leave_subsection();
+  prm.enter_subsection("debug");
+  prm.declare_entry("sigkill_after_step", "0", P::Integer(0),
+                    "Testing only: send SIGKILL to this process after this step (0: never), "
+                    "unless the run resumed from a checkpoint.");
+  prm.leave_subsection();
+}
+
+struct Setup {
+  std::vector<BodySpec> bodies;
+  SolverOptions options;
+  double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
+  std::vector<double> output_times;
+  bool plots = true;
+  std::size_t checkpoint_interval = 0, kill_after = 0;
+  int threads = 0;
+};
+
+Setup parse(ParameterHandler& prm) {
+  Setup s;
+  prm.enter_subsection("geometry");
+  const auto isz = parse3(prm.get("impactor_size"), "geometry/impactor_size");
+  const auto csz = parse3(prm.get("column_size"), "geometry/column_size");
+  prm.leave_subsection();
+  const Material steel = parse_material(prm, "impactor");
+  const Material granite = parse_material(prm, "column");
+  prm.enter_subsection("impact");
+  s.speed = prm.get_double("speed");
+  prm.leave_subsection();
+  auto& o = s.options;
+  prm.enter_subsection("discretization");
+  o.spacing = prm.get_double("spacing");
+  o.horizon_factor = prm.get_double("horizon_factor");
+  o.partial_volume = partial_volume_from_string(prm.get("partial_volume"));
+  o.surface_correction = surface_correction_from_string(prm.get("surface_correction"));
+  prm.leave_subsection();
+  prm.enter_subsection("bond_rules");
+  o.stiffness_rule = stiffness_rule_from_string(prm.get("stiffness"));
+  o.critical_stretch_rule = strength_rule_from_string(prm.get("critical_stretch"));
+  o.yield_rule = strength_rule_from_string(prm.get("yield"));
+  prm.leave_subsection();
+  prm.enter_subsection("solver");
+  o.bond_model = bond_model_from_string(prm.get("bond_model"));
+  o.safety_factor = prm.get_double("safety_factor");
+  s.end_time = prm.get_double("end_time");
+  o.max_speed = prm.get_double("max_speed");
+  s.threads = prm.get_integer("threads");
+  prm.leave_subsection();
+  prm.enter_subsection("contact");
+  o.contact.enabled = prm.get_bool("enabled");
+  o.contact.distance_factor = prm.get_double("distance_factor");
+  o.contact.max_distance_factor = prm.get_double("max_distance_factor");
+  o.contact.contact_factor = prm.get_double("contact_factor");
+  o.contact.skin_factor = prm.get_double("skin_factor");
+  prm.leave_subsection();
+  prm.enter_subsection("tracers");
+  s.threshold = prm.get_double("threshold_fraction") * s.speed;
+  s.fit_from = prm.get_double("fit_from");
+  s.fit_to = prm.get_double("fit_to");
+  prm.leave_subsection();
+  prm.enter_subsection("output");
+  s.output_times = parse_double_list(prm.get("times"));
+  s.plots = prm.get_bool("plots");
+  s.checkpoint_interval = prm.get_integer("checkpoint_interval");
+  prm.leave_subsection();
+  prm.enter_subsection("debug");
+  s.kill_after = prm.get_integer("sigkill_after_step");
+  prm.leave_subsection();
+
+  o.validate();
+  require_in_range("impact/speed", s.speed, 0., 2e4, true);
+  require_in_range("solver/end_time", s.end_time, 0., 1., true);
+  require_in_range("tracers/fit_to", s.fit_to, s.fit_from, 1., true);
+  for (int a = 0; a < 3; ++a) {
+    require_in_range("geometry/impactor_size", isz[a], 2. * o.spacing, 10., false);
+    require_in_range("geometry/column_size", csz[a], 4. * o.spacing, 10., false);
+  }
+  const double yc = 0.5 * csz[1], zc = 0.5 * csz[2];
+  s.bodies = {{"impactor", steel, {-isz[0], yc - 0.5 * isz[1], zc - 0.5 * isz[2]}, isz,
+               {s.speed, 0., 0.}},
+              {"column", granite, {0., 0., 0.}, csz, {0., 0., 0.}}};
+  return s;
+}
+
+std::uint64_t fnv(const std::string& t) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : t) h = (h ^ c) * 1099511628211ull;
+  return h;
+}
+
+// Snapshot at one output time: positions, speed, damage, body id, for ParaView (Polyvertex).
+void write_snapshot(const App& app, const System& s, std::size_t index) {
+  const std::uint64_t N = s.size();
+  std::vector<double> xyz(3 * N), speed(N);
+  std::vector<std::int32_t> body(N);
+  for (std::size_t i = 0; i < N; ++i) {
+    xyz[3 * i] = s.px[i];
+    xyz[3 * i + 1] = s.py[i];
+    xyz[3 * i + 2] = s.pz[i];
+    speed[i] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+    body[i] = s.active(i) ? s.body_of(i) : -1;
+  }
+  const auto damage = s.damage();
+  std::ostringstream name;
+  name << "snapshot_" << std::setw(3) << std::setfill('0') << index << ".h5";
+  auto f = h5::File::create(app.output(name.str()).string());
+  f.write("/position", {N, 3}, xyz.data());
+  f.write("/reference_position_x", {N}, s.rx.data());
+  f.write("/reference_position_y", {N}, s.ry.data());
+  f.write("/reference_position_z", {N}, s.rz.data());
+  f.write("/velocity_x", {N}, s.vx.data());
+  f.write("/speed", {N}, speed.data());
+  f.write("/damage", {N}, damage.data());
+  f.write("/material", {N}, body.data());
+  f.attribute("/", "time_s", s.time());
+  f.attribute("/", "step", static_cast<std::int64_t>(s.steps_done()));
+  f.attribute("/", "parameters", app.resolved_parameters());
+  f.attribute("/", "git_revision", std::string(git_revision()));
+  f.attribute("/", "spacing_m", s.options().spacing);
+  f.commit();
+}
+
+void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,
+                std::size_t N) {
+  std::ostringstream x;
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
+    << "<Grid Name=\"impact\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const auto& [idx, t] : snaps) {
+    std::ostringstream name;
+    name << "snapshot_" << std::setw(3) << std::setfill('0') << idx << ".h5";
+    const std::string f = name.str();
+    x << " <Grid Name=\"t" << idx << "\" GridType=\"Uniform\">\n  <Time Value=\"" << t << "\"/>\n"
+      << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
+      << "  <Geometry GeometryType=\"XYZ\"><DataItem Format=\"HDF\" Dimensions=\"" << N
+      << " 3\" NumberType=\"Float\" Precision=\"8\">" << f << ":/position</DataItem></Geometry>\n";
+    for (const char* a : {"speed", "damage", "velocity_x"})
+      x << "  <Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Format=\"HDF\" "
+        << "Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\">" << f << ":/" << a
+        << "</DataItem></Attribute>\n";
+    x << "  <Attribute Name=\"material\" Center=\"Node\"><DataItem Format=\"HDF\" Dimensions=\""
+      << N << "\" NumberType=\"Int\" Precision=\"4\">" << f
+      << ":/material</DataItem></Attribute>\n </Grid>\n";
+  }
+  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  randomfields::write_text_atomic(app.output("snapshots.xdmf").string(), x.str());
+}
+
+std::string fmt(double v, int p = 5) {
+  std::ostringstream os;
+  os << std::setprecision(p) << v;
+  return os.str();
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  App app("impact", "bond-based peridynamic impact of steel on granite (paper Secs. 5-6)");
+  return run_workflow(app, [&]() -> int {
+    // 1. parameters
+    if (!app.parse(argc, argv, declare)) return 0;
+    Setup su = parse(app.prm);
+    if (su.threads > 0) omp_set_num_threads(su.threads);
+    randomfields::write_text_atomic(app.output("parameters.prm").string(),
+                                    app.resolved_parameters());
+    // the checkpoint must match everything but the output/debug choices
+    std::string sig_text = app.resolved_parameters();
+    for (const char* sec : {"subsection output", "subsection debug"}) {
+      const auto a = sig_text.find(sec);
+      if (a != std::string::npos) sig_text.erase(a, sig_text.find("\nend", a) + 4 - a);
+    }
+    const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
+
+    // 2. bodies and lattice
+    const auto t_setup = std::chrono::steady_clock::now();
+    System sys(su.bodies, su.options);
+    sys.finalize();
+    const std::size_t column = 1;
+    const auto& cb = sys.bodies()[column];
+    const double h = su.options.spacing;
+    const double Lx = cb.n[0] * h;
+    std::vector<std::size_t> tracer_nodes;
+    for (std::size_t ix = 0; ix < cb.n[0]; ++ix)
+      tracer_nodes.push_back(cb.first + (ix * cb.n[1] + cb.n[1] / 2) * cb.n[2] + cb.n[2] / 2);
+    Tracers tracers(sys, tracer_nodes);
+    std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
+              << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
+              << " s (S = " << su.options.safety_factor << " x " << sys.stable_time_step()
+              << " s), " << omp_get_max_threads() << " thread(s)" << std::endl;
+    const auto P0 = sys.momentum();
+    double E0 = sys.energies().total();
+    const std::size_t total_steps =
+        static_cast<std::size_t>(std::ceil(su.end_time / sys.dt() - 1e-9));
+
+    // 3. resume
+    const std::string ckpt = app.output("checkpoint.h5").string();
+    const bool resumed = sys.read_checkpoint(ckpt, signature, [&](const h5::File& f) {
+      tracers.restore(f.read_doubles("/tracer_times"), f.read_doubles("/tracer_data"));
+      E0 = f.double_attribute("/", "initial_energy_J");
+    });
+    if (resumed)
+      std::cerr << "[impact] resumed from " << ckpt << " at step " << sys.steps_done() << std::endl;
+    if (!resumed) tracers.record(sys);
+    const double setup_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_setup).count();
+
+    // 4. time stepping
+    std::vector<double> out_times;
+    for (double t : su.output_times)
+      if (t <= su.end_time * (1 + 1e-12)) out_times.push_back(t);
+    std::vector<std::pair<std::size_t, double>> snaps;
+    std::size_t next_out = 0;
+    while (next_out < out_times.size() && out_times[next_out] < sys.time() - 0.5 * sys.dt()) {
+      snaps.emplace_back(next_out, out_times[next_out]); // written before the checkpoint
+      ++next_out;
+    }
+    Progress prog("impact", total_steps);
+    const auto t_run = std::chrono::steady_clock::now();
+    const std::size_t first_step = sys.steps_done();
+    while (sys.steps_done() < total_steps) {
+      sys.step();
+      tracers.record(sys);
+      while (next_out < out_times.size() && sys.time() >= out_times[next_out] - 0.5 * sys.dt()) {
+        write_snapshot(app, sys, next_out);
+        snaps.emplace_back(next_out, sys.time());
+        ++next_out;
+      }
+      const std::size_t n = sys.steps_done();
+      if (su.checkpoint_interval && n % su.checkpoint_interval == 0 && n < total_steps)
+        sys.write_checkpoint(ckpt, signature, [&](h5::File& f) {
+          f.write("/tracer_times", tracers.times());
+          f.write("/tracer_data", tracers.raw());
+          f.attribute("/", "initial_energy_J", E0);
+        });
+      if (su.kill_after && !resumed && n == su.kill_after) kill(getpid(), SIGKILL);
+      prog.update(n);
+    }
+    prog.finish();
+    const double run_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+    const std::size_t steps_here = sys.steps_done() - first_step;
+    const double ns_per_half_bond =
+        steps_here ? run_s / (double(steps_here) * double(sys.half_bonds())) * 1e9 : NAN;
+    write_xdmf(app, snaps, sys.size());
+
+    // 5. measurements
+    const auto fit = fit_wave_speed(tracers, su.threshold, su.fit_from * Lx, su.fit_to * Lx);
+    const double up = impedance_match_particle_speed(steel_4340_hugoniot(),
+                                                     westerly_granite_hugoniot(), su.speed);
+    const auto hug = westerly_granite_hugoniot();
+    const double U = hug.c0 + hug.s * up; // eq. (34)
+    const double c_pred = sys.predicted_wave_speed(column);
+    const Material& g = cb.material;
+    const double c_cont = std::sqrt(9. * g.bulk_modulus / (5. * g.density));
+    const auto frags = find_fragments(sys, cb.origin[0] + (cb.n[0] - 1.5) * h);
+    double column_mass = 0.;
+    for (std::size_t i = cb.first; i < cb.first + cb.size(); ++i) column_mass += sys.node_mass(i);
+    const bool spall = spalled(frags, int(column), column_mass);
+    const auto P1 = sys.momentum();
+    const auto E1 = sys.energies();
+    const double pnorm = std::abs(P0[0]) > 0 ? std::abs(P0[0]) : 1.;
+    const double mom_err =
+        std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) + std::pow(P1[2] - P0[2], 2)) /
+        pnorm;
+    const double en_err = std::abs(E1.total() - E0) / E0;
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+
+    // 6. outputs
+    {
+      std::ostringstream csv;
+      csv << "# first-motion time of each centre-line tracer (speed > " << su.threshold
+          << " m/s)\nreference_x_m,arrival_time_s,used_in_fit\n"
+          << std::setprecision(10);
+      for (std::size_t q = 0; q < tracer_nodes.size(); ++q) {
+        const double x = tracers.reference_x(q);
+        csv << x << "," << tracers.arrival_time(q, su.threshold) << ","
+            << (x >= su.fit_from * Lx && x <= su.fit_to * Lx ? 1 : 0) << "\n";
+      }
+      randomfields::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
+      std::ostringstream tv;
+      tv << "# x-velocity [m/s] of tracers at 1/4, 1/2, 3/4 of the column and its rear face\n"
+         << "time_s,v_quarter,v_half,v_three_quarter,v_rear\n"
+         << std::setprecision(8);
+      const std::size_t nq = tracer_nodes.size();
+      const std::size_t stride = std::max<std::size_t>(1, tracers.samples() / 4000);
+      for (std::size_t n = 0; n < tracers.samples(); n += stride)
+        tv << tracers.times()[n] << "," << tracers.vx(n, nq / 4) << "," << tracers.vx(n, nq / 2)
+           << "," << tracers.vx(n, 3 * nq / 4) << "," << tracers.vx(n, nq - 1) << "\n";
+      randomfields::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.str());
+      std::ostringstream fr;
+      fr << "rank,body,nodes,mass_kg,centroid_x_m,centroid_y_m,centroid_z_m,velocity_x_m_s,"
+            "velocity_y_m_s,velocity_z_m_s,touches_rear_face\n";
+      for (std::size_t k = 0; k < std::min<std::size_t>(frags.size(), 50); ++k) {
+        const auto& f = frags[k];
+        fr << k << "," << f.body << "," << f.nodes << "," << f.mass << "," << f.centroid[0] << ","
+           << f.centroid[1] << "," << f.centroid[2] << "," << f.velocity[0] << ","
+           << f.velocity[1] << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
+      }
+      randomfields::write_text_atomic(app.output("fragments.csv").string(), fr.str());
+    }
+    const bool strong = su.speed > 3000.;
+    const double paper_speed = su.speed == 100. ? 5334. : su.speed == 4000. ? 6866. : NAN;
+    const std::string summary = json_object({
+        {"workflow", json_string("impact")},
+        {"git_revision", json_string(git_revision())},
+        {"impact_speed_m_s", json_number(su.speed)},
+        {"spacing_m", json_number(h)},
+        {"nodes", std::to_string(sys.size())},
+        {"half_bonds", std::to_string(sys.half_bonds())},
+        {"wave_speed_m_s", json_number(fit.speed)},
+        {"wave_speed_stderr_m_s", json_number(fit.stderr)},
+        {"wave_speed_fit_points", std::to_string(fit.points)},
+        {"predicted_lattice_wave_speed_m_s", json_number(c_pred)},
+        {"continuum_wave_speed_m_s", json_number(c_cont)},
+        {"particle_velocity_m_s", json_number(up)},
+        {"hugoniot_shock_speed_m_s", json_number(U)},
+        {"paper_wave_speed_m_s", json_number(paper_speed)},
+        {"spall", spall ? "true" : "false"},
+        {"fragments", std::to_string(frags.size())},
+        {"momentum_rel_error", json_number(mom_err)},
+        {"energy_rel_error", json_number(en_err)},
+        {"steps", std::to_string(sys.steps_done())},
+        {"dt_s", json_number(sys.dt())},
+        {"end_time_s", json_number(sys.time())},
+        {"ns_per_half_bond", json_number(ns_per_half_bond)},
+        {"seconds_stepping", json_number(run_s)},
+        {"seconds_setup", json_number(setup_s)},
+        {"peak_rss_mb", json_number(ru.ru_maxrss / 1024.)},
+        {"threads", std::to_string(omp_get_max_threads())},
+        {"resumed_from_checkpoint", resumed ? "true" : "false"},
+        {"state_hash", json_string(std::to_string(sys.state_hash()))},
+    });
+    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+
+    bool figures = false;
+    if (su.plots) figures = run_plot_script("plot_impact.py", {app.output_dir().string()});
+
+    std::ostringstream md;
+    md << "# Impact: steel on Westerly granite at " << su.speed << " m/s\n\n"
+       << "Bond-based peridynamics (" << to_string(su.options.bond_model) << " bonds, eq. (33)), "
+       << "spacing " << h * 1e3 << " mm, horizon " << su.options.horizon_factor
+       << " spacings, partial volume " << to_string(su.options.partial_volume)
+       << ", surface correction " << to_string(su.options.surface_correction) << ", contact "
+       << (su.options.contact.enabled ? "on" : "off") << "; " << sys.size() << " nodes, "
+       << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4) << " s (S = "
+       << su.options.safety_factor << "), " << sys.steps_done() << " steps to "
+       << fmt(sys.time() * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
+       << "| quantity | this run | paper |\n|---|---|---|\n"
+       << "| wave speed from tracer first-motion times [m/s] | " << fmt(fit.speed) << " ± "
+       << fmt(fit.stderr, 3) << " (" << fit.points << " tracers) | "
+       << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
+       << "| long-wave speed the lattice predicts, sqrt(C11/rho) [m/s] | " << fmt(c_pred)
+       << " | - |\n"
+       << "| bond-based continuum sqrt(9K/(5 rho)) [m/s] | " << fmt(c_cont) << " | - |\n"
+       << "| measured longitudinal speed of Westerly granite [m/s] | - | 5330 |\n"
+       << "| particle speed u_p, impedance match (Steinberg 4340 / eq. (34)) [m/s] | "
+       << fmt(up) << " | " << (su.speed == 100. ? "86.5" : su.speed == 4000. ? "2924" : "-")
+       << " |\n"
+       << "| Hugoniot shock speed U = 2.10 km/s + 1.63 u_p [m/s] | " << fmt(U) << " | "
+       << (su.speed == 100. ? "2241" : su.speed == 4000. ? "6866" : "-") << " |\n"
+       << "| rear-face spall | " << (spall ? "yes" : "no") << " | "
+       << (su.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
+       << "| momentum error, energy change | " << fmt(mom_err, 3) << ", " << fmt(en_err, 3)
+       << " | - |\n\n"
+       << (strong ? "At this speed the shock is strong (U above the longitudinal speed): the "
+                    "tracer speed should follow the Hugoniot.\n\n"
+                  : "At this speed the shock is weak (U below the longitudinal speed): the "
+                    "first motion travels at the elastic wave speed.\n\n")
+       << "Energy is not conserved when bonds break or yield (dissipation); the figure is "
+          "reported, not asserted. Spall: a fragment of the column other than the largest, "
+          "touching the rear face, with at least 0.1 % of the column mass.\n\n";
+    if (figures)
+      md << "![Tracer first-motion times and the fit](arrival_times.png)\n\n"
+         << "![Mid-plane speed and damage at the output times](midplane.png)\n\n";
+    else
+      md << "(figures not made: see the warning on stderr)\n\n";
+    md << "Files: `snapshots.xdmf` + `snapshot_*.h5` (ParaView), `arrival_times.csv`, "
+          "`tracer_velocity.csv`, `fragments.csv`, `summary.json`, `parameters.prm`.\n";
+    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    std::filesystem::remove(ckpt); // complete: the checkpoint has done its job
+    std::cerr << "[impact] wave speed " << fit.speed << " +- " << fit.stderr << " m/s, spall "
+              << (spall ? "yes" : "no") << "; wrote " << app.output("report.md").string()
+              << std::endl;
+    return 0;
+  });
+}
