@@ -28,10 +28,10 @@ int main(int argc, char** argv) {
   opt.bond_model = bond_model_from_string(model);
   if (argc > 4) opt.contact.skin_factor = std::atof(argv[4]);
   if (argc > 5) opt.contact.enabled = std::atoi(argv[5]) != 0;
-  BodySpec steel{"impactor", Material::steel_4340(), {-0.005, 0., 0.}, {0.005, 0.02, 0.02},
-                 {100., 0., 0.}};
-  BodySpec granite{"column", Material::westerly_granite(), {0., 0., 0.}, {0.04, 0.02, 0.02},
-                   {0., 0., 0.}};
+  BodySpec steel{
+      "impactor", Material::steel_4340(), {-0.005, 0., 0.}, {0.005, 0.02, 0.02}, {100., 0., 0.}};
+  BodySpec granite{
+      "column", Material::westerly_granite(), {0., 0., 0.}, {0.04, 0.02, 0.02}, {0., 0., 0.}};
   auto t0 = std::chrono::steady_clock::now();
   System s({steel, granite}, opt);
   s.finalize();
@@ -49,10 +49,11 @@ int main(int argc, char** argv) {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   const double hb = double(s.half_bonds());
-  std::printf("%s, %d threads: %zu nodes, %.0f half-bonds, setup %.2f s, dt %.3g s, mean %.2f "
-              "ms/step, median %.2f (min %.2f, max %.2f), %zu contact rebuilds, %zu contact pairs\n",
-              model.c_str(), omp_get_max_threads(), s.size(), hb, setup, s.dt(), mean, med,
-              ms.front(), ms.back(), s.contact_rebuilds(), s.contact_pairs());
+  std::printf(
+      "%s, %d threads: %zu nodes, %.0f half-bonds, setup %.2f s, dt %.3g s, mean %.2f "
+      "ms/step, median %.2f (min %.2f, max %.2f), %zu contact rebuilds, %zu contact pairs\n",
+      model.c_str(), omp_get_max_threads(), s.size(), hb, setup, s.dt(), mean, med, ms.front(),
+      ms.back(), s.contact_rebuilds(), s.contact_pairs());
   std::printf("{\"bond_model\": \"%s\", \"threads\": %d, \"ms_per_step\": %.4g, "
               "\"ms_per_step_median\": %.4g, \"half_bond_updates_per_s\": %.4g, "
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "

@@ -46,3 +46,25 @@ add_executable(test_peridynamics peridynamics/test_peridynamics.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
                       GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+set(IMPACT $<TARGET_FILE:impact>)
+add_test(NAME workflow.impact.sigkill_resume_bit_identical
+  COMMAND ${CMAKE_COMMAND} -DEXE=${IMPACT} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_impact
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_impact_restart.cmake)
+set_tests_properties(workflow.impact.sigkill_resume_bit_identical PROPERTIES TIMEOUT 600)
+add_test(NAME workflow.impact.rejects_negative_density
+  COMMAND ${IMPACT} --set column/density=-1 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib1)
+set_tests_properties(workflow.impact.rejects_negative_density PROPERTIES
+  PASS_REGULAR_EXPRESSION "column/density.*\\(0, inf\\).*--set")
+add_test(NAME workflow.impact.rejects_horizon_below_spacing
+  COMMAND ${IMPACT} --set discretization/horizon_factor=0.5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib2)
+set_tests_properties(workflow.impact.rejects_horizon_below_spacing PROPERTIES
+  PASS_REGULAR_EXPRESSION "horizon_factor.*Double 1...20")
+add_test(NAME workflow.impact.rejects_zero_critical_stretch
+  COMMAND ${IMPACT} --set column/critical_stretch=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib3)
+set_tests_properties(workflow.impact.rejects_zero_critical_stretch PROPERTIES
+  PASS_REGULAR_EXPRESSION "column/critical_stretch")
+add_test(NAME workflow.impact.rejects_zero_safety_factor
+  COMMAND ${IMPACT} --set solver/safety_factor=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib4)
+set_tests_properties(workflow.impact.rejects_zero_safety_factor PROPERTIES
+  PASS_REGULAR_EXPRESSION "solver/safety_factor.*\\(0, 1\\]")

@@ -21,7 +21,9 @@ Material Material::from_sound_speed(std::string name, double density, double cb,
 Material Material::westerly_granite() {
   return from_sound_speed("westerly_granite", 2627., 3750., 9.8e6, 0.000256);
 }
-Material Material::steel_4340() { return from_sound_speed("steel_4340", 7850., 3212., 750e6, 0.11); }
+Material Material::steel_4340() {
+  return from_sound_speed("steel_4340", 7850., 3212., 750e6, 0.11);
+}
 
 void Material::validate(const std::string& p) const {
   const double inf = std::numeric_limits<double>::infinity();
@@ -33,9 +35,12 @@ void Material::validate(const std::string& p) const {
 
 std::string to_string(BondModel m) {
   switch (m) {
-  case BondModel::elastic_brittle: return "elastic_brittle";
-  case BondModel::microelastic: return "microelastic";
-  case BondModel::microplastic: return "microplastic";
+  case BondModel::elastic_brittle:
+    return "elastic_brittle";
+  case BondModel::microelastic:
+    return "microelastic";
+  case BondModel::microplastic:
+    return "microplastic";
   }
   return "?";
 }
@@ -46,8 +51,12 @@ BondModel bond_model_from_string(const std::string& s) {
   throw InvalidParameter("solver/bond_model", s, "elastic_brittle|microelastic|microplastic");
 }
 
-double micromodulus(double K, double delta) { return 18. * K / (M_PI * std::pow(delta, 4)); }
+double micromodulus(double K, double delta) {
+  return 18. * K / (M_PI * std::pow(delta, 4));
+}
 
-double yield_stretch(double K, double Y) { return 2. * Y / (3. * K); }
+double yield_stretch(double K, double Y) {
+  return 2. * Y / (3. * K);
+}
 
 } // namespace periscale::peridynamics

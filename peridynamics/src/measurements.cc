@@ -61,8 +61,12 @@ WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, 
   return f;
 }
 
-Hugoniot westerly_granite_hugoniot() { return {2627., 2100., 1.63}; }
-Hugoniot steel_4340_hugoniot() { return {7850., 4578., 1.33}; }
+Hugoniot westerly_granite_hugoniot() {
+  return {2627., 2100., 1.63};
+}
+Hugoniot steel_4340_hugoniot() {
+  return {7850., 4578., 1.33};
+}
 
 double impedance_match_particle_speed(const Hugoniot& imp, const Hugoniot& tgt, double V) {
   require_in_range("impact/speed", V, 0., 1e5, true);

@@ -20,24 +20,29 @@ namespace {
 constexpr std::uint8_t intact = 0, broken = 1, absent = 2;
 constexpr double inf = std::numeric_limits<double>::infinity();
 
-template <class E> E from_string(const std::string& s, std::initializer_list<E> all,
-                                 const std::string& param, const std::string& allowed) {
+template <class E>
+E from_string(const std::string& s, std::initializer_list<E> all, const std::string& param,
+              const std::string& allowed) {
   for (E e : all)
     if (to_string(e) == s) return e;
   throw InvalidParameter(param, s, allowed);
 }
 } // namespace
 
-std::string to_string(PartialVolume p) { return p == PartialVolume::none ? "none" : "linear"; }
+std::string to_string(PartialVolume p) {
+  return p == PartialVolume::none ? "none" : "linear";
+}
 std::string to_string(SurfaceCorrection s) {
   return s == SurfaceCorrection::none ? "none" : "energy";
 }
 std::string to_string(StiffnessRule r) {
-  return r == StiffnessRule::harmonic ? "harmonic"
+  return r == StiffnessRule::harmonic     ? "harmonic"
          : r == StiffnessRule::arithmetic ? "arithmetic"
                                           : "geometric";
 }
-std::string to_string(StrengthRule r) { return r == StrengthRule::minimum ? "minimum" : "arithmetic"; }
+std::string to_string(StrengthRule r) {
+  return r == StrengthRule::minimum ? "minimum" : "arithmetic";
+}
 PartialVolume partial_volume_from_string(const std::string& s) {
   return from_string(s, {PartialVolume::none, PartialVolume::linear},
                      "discretization/partial_volume", "none|linear");
@@ -81,8 +86,7 @@ Stencil make_stencil(double h, double m, PartialVolume pv) {
         // Partial volume (linear, Parks et al. 2008): the fraction of node j's cell inside
         // the horizon, approximated along the bond.
         double beta = 1.;
-        if (pv == PartialVolume::linear && r > delta - 0.5 * h)
-          beta = (delta + 0.5 * h - r) / h;
+        if (pv == PartialVolume::linear && r > delta - 0.5 * h) beta = (delta + 0.5 * h - r) / h;
         s.volume_factor.push_back(beta);
       }
   return s;
@@ -109,9 +113,8 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
       b.origin[a] = s.corner[a] + 0.5 * h;
     }
     for (const auto& o : stencil_.offset)
-      b.linear_offset.push_back((std::int64_t(o[0]) * std::int64_t(b.n[1]) + o[1]) *
-                                    std::int64_t(b.n[2]) +
-                                o[2]);
+      b.linear_offset.push_back(
+          (std::int64_t(o[0]) * std::int64_t(b.n[1]) + o[1]) * std::int64_t(b.n[2]) + o[2]);
     total += b.size();
     bodies_.push_back(b);
   }
@@ -121,8 +124,8 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
       bool overlap = true;
       for (int d = 0; d < 3; ++d) {
         const double lo = std::max(specs[a].corner[d], specs[c].corner[d]);
-        const double hi = std::min(specs[a].corner[d] + specs[a].size[d],
-                                   specs[c].corner[d] + specs[c].size[d]);
+        const double hi =
+            std::min(specs[a].corner[d] + specs[a].size[d], specs[c].corner[d] + specs[c].size[d]);
         if (hi - lo <= 0.01 * h) overlap = false;
       }
       if (overlap)
@@ -226,9 +229,12 @@ std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
 
 double System::pair_stiffness(double ci, double cj) const {
   switch (opt_.stiffness_rule) {
-  case StiffnessRule::harmonic: return 2. * ci * cj / (ci + cj);
-  case StiffnessRule::arithmetic: return 0.5 * (ci + cj);
-  case StiffnessRule::geometric: return std::sqrt(ci * cj);
+  case StiffnessRule::harmonic:
+    return 2. * ci * cj / (ci + cj);
+  case StiffnessRule::arithmetic:
+    return 0.5 * (ci + cj);
+  case StiffnessRule::geometric:
+    return std::sqrt(ci * cj);
   }
   return 0.;
 }
@@ -396,8 +402,8 @@ void System::bond_kernel(const BodyLattice& b) {
         const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
         const std::int64_t d = b.linear_offset[k];
         std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
-        double* __restrict sp = M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0
-                                                              : nullptr;
+        double* __restrict sp =
+            M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0 : nullptr;
         const double* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
         const double* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
         const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
@@ -418,9 +424,9 @@ void System::bond_kernel(const BodyLattice& b) {
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double s = Perturbed ? (r - bl[z]) / bl[z] : r * inv_len - 1.; // stretch
           // minimum or arithmetic rule as an exact 0/1 blend (keeps the loop branch-free)
-          const double s0 = Uniform ? s0b
-                                    : w_min * std::min(s0i[z], s0j[z]) +
-                                          (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
+          const double s0 =
+              Uniform ? s0b
+                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
           const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
           st[z] = fails ? broken : st[z];
           double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
@@ -459,14 +465,21 @@ void System::compute_bond_forces() {
   for (const auto& b : bodies_) {
     const bool U = uniform_, P = perturbed_;
 #define PERISCALE_KERNEL(MODEL)                                                                    \
-  if (U && !P) bond_kernel<MODEL, true, false>(b);                                                 \
-  else if (U && P) bond_kernel<MODEL, true, true>(b);                                              \
-  else if (!U && !P) bond_kernel<MODEL, false, false>(b);                                          \
-  else bond_kernel<MODEL, false, true>(b);
+  if (U && !P)                                                                                     \
+    bond_kernel<MODEL, true, false>(b);                                                            \
+  else if (U && P)                                                                                 \
+    bond_kernel<MODEL, true, true>(b);                                                             \
+  else if (!U && !P)                                                                               \
+    bond_kernel<MODEL, false, false>(b);                                                           \
+  else                                                                                             \
+    bond_kernel<MODEL, false, true>(b);
     switch (opt_.bond_model) {
-    case BondModel::elastic_brittle: PERISCALE_KERNEL(BondModel::elastic_brittle) break;
-    case BondModel::microelastic: PERISCALE_KERNEL(BondModel::microelastic) break;
-    case BondModel::microplastic: PERISCALE_KERNEL(BondModel::microplastic) break;
+    case BondModel::elastic_brittle:
+      PERISCALE_KERNEL(BondModel::elastic_brittle) break;
+    case BondModel::microelastic:
+      PERISCALE_KERNEL(BondModel::microelastic) break;
+    case BondModel::microplastic:
+      PERISCALE_KERNEL(BondModel::microplastic) break;
     }
 #undef PERISCALE_KERNEL
   }
@@ -500,7 +513,8 @@ void System::build_contact_list() {
     lo[2] = std::min(lo[2], pz[i]), hi[2] = std::max(hi[2], pz[i]);
   }
   std::int64_t nc[3];
-  for (int a = 0; a < 3; ++a) nc[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo[a]) / cell) + 1);
+  for (int a = 0; a < 3; ++a)
+    nc[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo[a]) / cell) + 1);
   const double cells = double(nc[0]) * nc[1] * nc[2];
   // Nodes sorted by cell. Dense grid (counting sort) when the bounding box is compact; sorted
   // keys with binary search when fragments have spread far (any spread works).
@@ -569,10 +583,12 @@ void System::build_contact_list() {
       const std::size_t begin = mine.size();
       const double xi = px[i], yi = py[i], zi = pz[i];
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
-      for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
+      for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1);
+           ++a)
         for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
              ++b) {
-          const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1), cz1 = std::min(nc[2] - 1, c2 + 1);
+          const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1),
+                             cz1 = std::min(nc[2] - 1, c2 + 1);
           // cells (a, b, cz0..cz1) are consecutive keys: one range in the dense layout
           auto r0 = cell_range(key(a, b, cz0));
           auto r1 = cell_range(key(a, b, cz1));
@@ -790,7 +806,8 @@ std::size_t System::nearest_node(const std::array<double, 3>& p) const {
   double bd = inf;
   for (std::size_t i = 0; i < size(); ++i) {
     if (!active_[i]) continue;
-    const double d = std::pow(rx[i] - p[0], 2) + std::pow(ry[i] - p[1], 2) + std::pow(rz[i] - p[2], 2);
+    const double d =
+        std::pow(rx[i] - p[0], 2) + std::pow(ry[i] - p[1], 2) + std::pow(rz[i] - p[2], 2);
     if (d < bd) bd = d, best = i;
   }
   return best;

@@ -104,8 +104,7 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
 
 namespace {
 template <class T> std::vector<T> read_all(hid_t file, const std::string& name, hid_t type) {
-  Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name),
-            H5Dclose};
+  Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
   Closer space{H5Dget_space(ds.id), H5Sclose};
   const hssize_t n = H5Sget_simple_extent_npoints(space.id);
   std::vector<T> v(static_cast<std::size_t>(n));

@@ -89,8 +89,8 @@ TEST(Peridynamics, AffineDeformationHasZeroNetForceInTheBulk) {
   sys.compute_forces();
   const std::size_t i = centre_node(sys);
   // scale: the force of one bond at this strain, divided by the density
-  const double one_bond = micromodulus(sys.bulk_modulus[i], sys.horizon()) * 2e-4 * h * h * h /
-                          sys.density[i];
+  const double one_bond =
+      micromodulus(sys.bulk_modulus[i], sys.horizon()) * 2e-4 * h * h * h / sys.density[i];
   EXPECT_LT(std::abs(sys.ax[i]), 1e-8 * one_bond);
   EXPECT_LT(std::abs(sys.ay[i]), 1e-8 * one_bond);
   EXPECT_LT(std::abs(sys.az[i]), 1e-8 * one_bond);
@@ -234,7 +234,8 @@ TEST(Peridynamics, MicroplasticBondKeepsPlasticStretchMicroelasticDoesNot) {
       }
       // both ends hold the same plastic stretch (symmetric bond state)
       EXPECT_NEAR(sys.plastic_stretch[sys.slot(0, plus_x)], 2. * sy, 1e-15);
-      EXPECT_EQ(sys.plastic_stretch[sys.slot(0, plus_x)], sys.plastic_stretch[sys.slot(1, minus_x)]);
+      EXPECT_EQ(sys.plastic_stretch[sys.slot(0, plus_x)],
+                sys.plastic_stretch[sys.slot(1, minus_x)]);
     }
   }
 }
@@ -266,7 +267,8 @@ TEST(Peridynamics, MomentumConservedToRoundOffInImpactWithContact) {
   EXPECT_NEAR(p1[2], 0., 1e-11 * std::abs(p0[0]));
   // the impact did transfer momentum into the column
   double column = 0.;
-  for (std::size_t i = sys.bodies()[1].first; i < sys.size(); ++i) column += sys.node_mass(i) * sys.vx[i];
+  for (std::size_t i = sys.bodies()[1].first; i < sys.size(); ++i)
+    column += sys.node_mass(i) * sys.vx[i];
   EXPECT_GT(column, 0.05 * p0[0]);
 }
 
@@ -294,7 +296,8 @@ TEST(Peridynamics, StableTimeStepMatchesClosedFormSumForInteriorNode) {
   const auto st = make_stencil(h, 3., PartialVolume::linear);
   const double c = micromodulus(sys.bulk_modulus[0], 3. * h);
   double sum = 0.;
-  for (std::size_t k = 0; k < st.size(); ++k) sum += st.volume_factor[k] * h * h * h * c / st.length[k];
+  for (std::size_t k = 0; k < st.size(); ++k)
+    sum += st.volume_factor[k] * h * h * h * c / st.length[k];
   const double closed = std::sqrt(2. * sys.density[0] / sum); // Silling & Askari (2005)
   EXPECT_NEAR(sys.node_stable_time_steps()[centre_node(sys)], closed, 1e-12 * closed);
   EXPECT_NEAR(sys.stable_time_step(), closed, 1e-12 * closed);
@@ -358,13 +361,16 @@ TEST(Peridynamics, FragmentsAndSpallDetection) {
 TEST(Peridynamics, ImpedanceMatchReproducesPaperParticleSpeeds) {
   // The paper quotes u_p ~ 86.5 m/s (100 m/s) and ~ 2924 m/s (4000 m/s) for steel on granite;
   // with Steinberg's 4340 Hugoniot we expect agreement within 2 %.
-  const double u1 = impedance_match_particle_speed(steel_4340_hugoniot(), westerly_granite_hugoniot(), 100.);
-  const double u2 = impedance_match_particle_speed(steel_4340_hugoniot(), westerly_granite_hugoniot(), 4000.);
+  const double u1 =
+      impedance_match_particle_speed(steel_4340_hugoniot(), westerly_granite_hugoniot(), 100.);
+  const double u2 =
+      impedance_match_particle_speed(steel_4340_hugoniot(), westerly_granite_hugoniot(), 4000.);
   EXPECT_NEAR(u1, 86.5, 0.02 * 86.5);
   EXPECT_NEAR(u2, 2924., 0.02 * 2924.);
   // equal pressures at the solution (the definition)
   const auto g = westerly_granite_hugoniot(), s = steel_4340_hugoniot();
-  EXPECT_NEAR(g.density * (g.c0 + g.s * u1) * u1, s.density * (s.c0 + s.s * (100 - u1)) * (100 - u1), 1e-6 * 5e8);
+  EXPECT_NEAR(g.density * (g.c0 + g.s * u1) * u1,
+              s.density * (s.c0 + s.s * (100 - u1)) * (100 - u1), 1e-6 * 5e8);
 }
 
 TEST(Peridynamics, InvalidInputsNameTheParameter) {
@@ -397,7 +403,8 @@ TEST(Peridynamics, InvalidInputsNameTheParameter) {
             }),
             "solver/safety_factor");
   EXPECT_EQ(name_of([] {
-              System s({block({4, 4, 4}, 1e-3), {"second", elastic_granite(), {2e-3, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}}},
+              System s({block({4, 4, 4}, 1e-3),
+                        {"second", elastic_granite(), {2e-3, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}}},
                        quiet());
             }),
             "geometry/second/corner");

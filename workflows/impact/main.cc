@@ -80,8 +80,9 @@ void declare(ParameterHandler& prm) {
   declare_material(prm, "impactor", Material::steel_4340(), 3212.);
   declare_material(prm, "column", Material::westerly_granite(), 3750.);
   prm.enter_subsection("impact");
-  prm.declare_entry("speed", "100", P::Double(0.), "Impactor speed along +x [m/s] (paper: 100 "
-                                                   "and 4000).");
+  prm.declare_entry("speed", "100", P::Double(0.),
+                    "Impactor speed along +x [m/s] (paper: 100 "
+                    "and 4000).");
   prm.leave_subsection();
   prm.enter_subsection("discretization");
   prm.declare_entry("spacing", "0.5e-3", P::Double(0.), "Lattice spacing h [m] (paper 0.5 mm).");
@@ -110,8 +111,9 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("safety_factor", "0.8", P::Double(0., 1.),
                     "dt = S * min_i dt_i, Silling-Askari stable step (paper used 0.1).");
   prm.declare_entry("end_time", "250e-6", P::Double(0.), "Simulated time [s].");
-  prm.declare_entry("max_speed", "1e5", P::Double(0.), "A node faster than this [m/s] stops "
-                                                        "the run as unstable.");
+  prm.declare_entry("max_speed", "1e5", P::Double(0.),
+                    "A node faster than this [m/s] stops "
+                    "the run as unstable.");
   prm.declare_entry("threads", "0", P::Integer(0), "OpenMP threads (0: OMP_NUM_THREADS).");
   prm.leave_subsection();
   prm.enter_subsection("contact");
@@ -120,8 +122,9 @@ void declare(ParameterHandler& prm) {
                     "d_ij = min(factor |X_i - X_j|, max_distance_factor h) (Silling & Askari "
                     "2005; LAMMPS peri/pmb).");
   prm.declare_entry("max_distance_factor", "1.35", P::Double(0., 3.), "See distance_factor.");
-  prm.declare_entry("contact_factor", "15", P::Double(0.), "Contact stiffness in units of the "
-                                                           "micromodulus c.");
+  prm.declare_entry("contact_factor", "15", P::Double(0.),
+                    "Contact stiffness in units of the "
+                    "micromodulus c.");
   prm.declare_entry("skin_factor", "0.3", P::Double(0., 2.),
                     "Verlet skin [h]; the contact list is rebuilt after skin/2 of motion.");
   prm.leave_subsection();
@@ -135,8 +138,7 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("fit_to", "0.9", P::Double(0., 1.), "... to this fraction.");
   prm.leave_subsection();
   prm.enter_subsection("output");
-  prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6",
-                    P::List(P::Double(0.), 0),
+  prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
                     "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
                     "about 15 us at 4000 m/s). Times past end_time are skipped.");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
@@ -221,9 +223,9 @@ Setup parse(ParameterHandler& prm) {
     require_in_range("geometry/column_size", csz[a], 4. * o.spacing, 10., false);
   }
   const double yc = 0.5 * csz[1], zc = 0.5 * csz[2];
-  s.bodies = {{"impactor", steel, {-isz[0], yc - 0.5 * isz[1], zc - 0.5 * isz[2]}, isz,
-               {s.speed, 0., 0.}},
-              {"column", granite, {0., 0., 0.}, csz, {0., 0., 0.}}};
+  s.bodies = {
+      {"impactor", steel, {-isz[0], yc - 0.5 * isz[1], zc - 0.5 * isz[2]}, isz, {s.speed, 0., 0.}},
+      {"column", granite, {0., 0., 0.}, csz, {0., 0., 0.}}};
   return s;
 }
 
@@ -403,9 +405,9 @@ int main(int argc, char** argv) {
     const auto P1 = sys.momentum();
     const auto E1 = sys.energies();
     const double pnorm = std::abs(P0[0]) > 0 ? std::abs(P0[0]) : 1.;
-    const double mom_err =
-        std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) + std::pow(P1[2] - P0[2], 2)) /
-        pnorm;
+    const double mom_err = std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) +
+                                     std::pow(P1[2] - P0[2], 2)) /
+                           pnorm;
     const double en_err = std::abs(E1.total() - E0) / E0;
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
@@ -438,8 +440,8 @@ int main(int argc, char** argv) {
       for (std::size_t k = 0; k < std::min<std::size_t>(frags.size(), 50); ++k) {
         const auto& f = frags[k];
         fr << k << "," << f.body << "," << f.nodes << "," << f.mass << "," << f.centroid[0] << ","
-           << f.centroid[1] << "," << f.centroid[2] << "," << f.velocity[0] << ","
-           << f.velocity[1] << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
+           << f.centroid[1] << "," << f.centroid[2] << "," << f.velocity[0] << "," << f.velocity[1]
+           << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
       }
       randomfields::write_text_atomic(app.output("fragments.csv").string(), fr.str());
     }
@@ -487,8 +489,8 @@ int main(int argc, char** argv) {
        << " spacings, partial volume " << to_string(su.options.partial_volume)
        << ", surface correction " << to_string(su.options.surface_correction) << ", contact "
        << (su.options.contact.enabled ? "on" : "off") << "; " << sys.size() << " nodes, "
-       << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4) << " s (S = "
-       << su.options.safety_factor << "), " << sys.steps_done() << " steps to "
+       << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4)
+       << " s (S = " << su.options.safety_factor << "), " << sys.steps_done() << " steps to "
        << fmt(sys.time() * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
        << "| quantity | this run | paper |\n|---|---|---|\n"
        << "| wave speed from tracer first-motion times [m/s] | " << fmt(fit.speed) << " ± "
@@ -498,11 +500,17 @@ int main(int argc, char** argv) {
        << " | - |\n"
        << "| bond-based continuum sqrt(9K/(5 rho)) [m/s] | " << fmt(c_cont) << " | - |\n"
        << "| measured longitudinal speed of Westerly granite [m/s] | - | 5330 |\n"
-       << "| particle speed u_p, impedance match (Steinberg 4340 / eq. (34)) [m/s] | "
-       << fmt(up) << " | " << (su.speed == 100. ? "86.5" : su.speed == 4000. ? "2924" : "-")
+       << "| particle speed u_p, impedance match (Steinberg 4340 / eq. (34)) [m/s] | " << fmt(up)
+       << " | "
+       << (su.speed == 100.    ? "86.5"
+           : su.speed == 4000. ? "2924"
+                               : "-")
        << " |\n"
        << "| Hugoniot shock speed U = 2.10 km/s + 1.63 u_p [m/s] | " << fmt(U) << " | "
-       << (su.speed == 100. ? "2241" : su.speed == 4000. ? "6866" : "-") << " |\n"
+       << (su.speed == 100.    ? "2241"
+           : su.speed == 4000. ? "6866"
+                               : "-")
+       << " |\n"
        << "| rear-face spall | " << (spall ? "yes" : "no") << " | "
        << (su.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
        << "| momentum error, energy change | " << fmt(mom_err, 3) << ", " << fmt(en_err, 3)

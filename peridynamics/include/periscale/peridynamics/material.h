@@ -8,16 +8,16 @@ namespace periscale::peridynamics {
 
 struct Material {
   std::string name = "granite";
-  double density = 2627.;          // [kg/m^3]
-  double bulk_modulus = 3.694e10;  // K [Pa]
-  double yield_strength = 9.8e6;   // Y [Pa]
+  double density = 2627.;            // [kg/m^3]
+  double bulk_modulus = 3.694e10;    // K [Pa]
+  double yield_strength = 9.8e6;     // Y [Pa]
   double critical_stretch = 2.56e-4; // s0 [-]
 
   // Table 1 gives the bulk sound speed c_b = sqrt(K / rho) instead of K.
   static Material from_sound_speed(std::string name, double density, double bulk_sound_speed,
                                    double yield_strength, double critical_stretch);
-  static Material westerly_granite(); // Table 1
-  static Material steel_4340();       // Table 1
+  static Material westerly_granite();             // Table 1
+  static Material steel_4340();                   // Table 1
   void validate(const std::string& prefix) const; // throws InvalidParameter '<prefix>/<field>'
 };
 

@@ -19,7 +19,9 @@ public:
   // x-position and velocity components of tracer q at sample n
   double x(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 0]; }
   double vx(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 1]; }
-  double speed(std::size_t n, std::size_t q) const { return data_[(n * nodes_.size() + q) * 4 + 3]; }
+  double speed(std::size_t n, std::size_t q) const {
+    return data_[(n * nodes_.size() + q) * 4 + 3];
+  }
   double reference_x(std::size_t q) const { return x0_[q]; }
   // First time the tracer's speed exceeds `threshold` [m/s]; NaN if never.
   double arrival_time(std::size_t q, double threshold) const;

@@ -28,13 +28,13 @@ namespace periscale::peridynamics {
 struct BodySpec {
   std::string name = "body";
   Material material;
-  std::array<double, 3> corner{0., 0., 0.}; // min corner of the body's box [m]
+  std::array<double, 3> corner{0., 0., 0.};     // min corner of the body's box [m]
   std::array<double, 3> size{1e-2, 1e-2, 1e-2}; // edge lengths [m]; n = round(size / spacing)
   std::array<double, 3> velocity{0., 0., 0.};   // initial velocity [m/s]
 };
 
-enum class PartialVolume { none, linear };      // linear: Parks et al. 2008 (LAMMPS PERI)
-enum class SurfaceCorrection { none, energy };  // energy method (Madenci & Oterkus 2014)
+enum class PartialVolume { none, linear };     // linear: Parks et al. 2008 (LAMMPS PERI)
+enum class SurfaceCorrection { none, energy }; // energy method (Madenci & Oterkus 2014)
 enum class StiffnessRule { harmonic, arithmetic, geometric };
 enum class StrengthRule { minimum, arithmetic };
 std::string to_string(PartialVolume);
@@ -59,8 +59,8 @@ struct ContactParameters {
 };
 
 struct SolverOptions {
-  double spacing = 0.5e-3;     // lattice spacing h [m]
-  double horizon_factor = 3.;  // delta = horizon_factor * h
+  double spacing = 0.5e-3;    // lattice spacing h [m]
+  double horizon_factor = 3.; // delta = horizon_factor * h
   BondModel bond_model = BondModel::microplastic;
   PartialVolume partial_volume = PartialVolume::linear;
   SurfaceCorrection surface_correction = SurfaceCorrection::none;
@@ -68,8 +68,8 @@ struct SolverOptions {
   StrengthRule critical_stretch_rule = StrengthRule::minimum;
   StrengthRule yield_rule = StrengthRule::minimum;
   ContactParameters contact;
-  double safety_factor = 0.8;  // dt = S * min_i dt_i (Silling & Askari 2005)
-  double max_speed = 1e5;      // [m/s] a node faster than this stops the run
+  double safety_factor = 0.8; // dt = S * min_i dt_i (Silling & Askari 2005)
+  double max_speed = 1e5;     // [m/s] a node faster than this stops the run
   void validate() const;
 };
 
@@ -84,9 +84,9 @@ Stencil make_stencil(double spacing, double horizon_factor, PartialVolume pv);
 struct BodyLattice {
   std::string name;
   Material material;
-  std::size_t first = 0;                // index of the body's first node
+  std::size_t first = 0; // index of the body's first node
   std::array<std::size_t, 3> n{1, 1, 1};
-  std::array<double, 3> origin{};       // position of node (0,0,0) [m]
+  std::array<double, 3> origin{};          // position of node (0,0,0) [m]
   std::vector<std::int64_t> linear_offset; // per stencil entry: index offset in this body
   std::size_t size() const { return n[0] * n[1] * n[2]; }
 };
@@ -107,27 +107,27 @@ public:
   // Perturb reference (and current) positions: uniform in [-a, a]^3 per node, a = amplitude
   // * spacing (the bond family stays that of the lattice). Reproducible from the seed.
   void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed);
-  void remove_node(std::size_t i);            // the node and all its bonds are gone
+  void remove_node(std::size_t i); // the node and all its bonds are gone
   // Break every bond whose reference segment crosses the plane (point, normal); returns count.
   std::size_t break_bonds_crossing_plane(const std::array<double, 3>& point,
                                          const std::array<double, 3>& normal);
   void finalize();
 
   // ---- dynamics ------------------------------------------------------------------------------
-  void step();                 // one velocity-Verlet step of dt()
+  void step(); // one velocity-Verlet step of dt()
   double dt() const { return dt_; }
   double stable_time_step() const { return dt_stable_; } // min_i dt_i before the safety factor
   std::vector<double> node_stable_time_steps() const;
   std::size_t steps_done() const { return step_; }
   double time() const { return time_; }
-  void compute_forces();       // accelerations from the current positions
+  void compute_forces(); // accelerations from the current positions
 
   // ---- measurements --------------------------------------------------------------------------
   std::size_t size() const { return density.size(); }
   // Index of bond k of node i in the per-bond arrays (per-offset rows: k * N + i).
   std::size_t slot(std::size_t i, std::size_t k) const { return k * density.size() + i; }
   std::size_t stencil_size() const { return stencil_.size(); }
-  std::size_t half_bonds() const;  // intact + broken bonds counted from both ends
+  std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
@@ -150,8 +150,8 @@ public:
 
   // ---- state (SoA) ---------------------------------------------------------------------------
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
-  std::vector<std::uint8_t> bond_state;   // K * N, per-offset rows (slot(i, k))
-  std::vector<double> plastic_stretch;    // K * N (microplastic only)
+  std::vector<std::uint8_t> bond_state; // K * N, per-offset rows (slot(i, k))
+  std::vector<double> plastic_stretch;  // K * N (microplastic only)
 
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
@@ -173,9 +173,9 @@ private:
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
   // derived per-bond data (only when needed)
-  std::vector<double> bond_length_;   // perturbed reference lengths
+  std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
-  std::vector<double> surface_factor_;  // per node (energy method)
+  std::vector<double> surface_factor_;   // per node (energy method)
   std::vector<double> inv_density_, micromodulus_;
   // contact Verlet list (CSR, each node's partners sorted by index)
   std::vector<std::size_t> contact_start_;
