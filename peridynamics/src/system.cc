@@ -489,13 +489,30 @@ void System::compute_bond_forces() {
 // Contact: Verlet list of pairs closer than d_ij + skin, from a cell list of the current
 // positions; rebuilt once any node has moved more than skin/2 since the last build.
 bool System::contact_list_stale() const {
+  // A pair's status can change only if the two ends moved by `skin` relative to each other
+  // since the build. |du_i - du_j| <= |du_i - u_c| + |du_j - u_c| for any u_c; we take u_c the
+  // centre of the displacements' bounding box, so a rigid drift of everything (or half of a
+  // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
   if (bx_.size() != size()) return true;
+  const std::int64_t N = std::int64_t(size());
+  double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
+         hi2 = -INFINITY;
+#pragma omp parallel for schedule(static) reduction(min : lo0, lo1, lo2) reduction(max : hi0, hi1, hi2)
+  for (std::int64_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
+    lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
+    lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
+    lo2 = std::min(lo2, dz), hi2 = std::max(hi2, dz);
+  }
+  const double c0 = 0.5 * (lo0 + hi0), c1 = 0.5 * (lo1 + hi1), c2 = 0.5 * (lo2 + hi2);
   const double lim = 0.25 * std::pow(opt_.contact.skin_factor * opt_.spacing, 2);
   bool stale = false;
 #pragma omp parallel for schedule(static) reduction(|| : stale)
-  for (std::int64_t i = 0; i < std::int64_t(size()); ++i) {
-    const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
-    if (dx * dx + dy * dy + dz * dz > lim) stale = true;
+  for (std::int64_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    const double dx = px[i] - bx_[i] - c0, dy = py[i] - by_[i] - c1, dz = pz[i] - bz_[i] - c2;
+    if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
   return stale;
 }
@@ -569,13 +586,17 @@ void System::build_contact_list() {
   // the buffers are then joined in thread order, which is node order.
   const int nt = omp_get_max_threads();
   auto& buf = scratch_.partners;
+  auto& buf_d = scratch_.partner_distance;
   buf.resize(nt);
+  buf_d.resize(nt);
   auto& count = scratch_.count;
   count.assign(N, 0);
 #pragma omp parallel num_threads(nt)
   {
     auto& mine = buf[omp_get_thread_num()];
+    auto& mine_d = buf_d[omp_get_thread_num()];
     mine.clear();
+    mine_d.clear();
 #pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
       const std::size_t i = std::size_t(ii);
@@ -605,31 +626,45 @@ void System::build_contact_list() {
             const double dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
             const double r2 = dx * dx + dy * dy + dz * dz;
             if (r2 >= reach2) continue;
-            const double lim = pair_distance(i, j) + skin;
-            if (r2 < lim * lim) mine.push_back(j);
+            const double d = pair_distance(i, j);
+            if (r2 < (d + skin) * (d + skin)) {
+              mine.push_back(j);
+              mine_d.push_back(d);
+            }
           }
         }
       // partners in index order: the summation order never depends on the cell layout
-      std::sort(mine.begin() + begin, mine.end());
+      for (std::size_t a = begin + 1; a < mine.size(); ++a)
+        for (std::size_t q = a; q > begin && mine[q - 1] > mine[q]; --q) {
+          std::swap(mine[q - 1], mine[q]);
+          std::swap(mine_d[q - 1], mine_d[q]);
+        }
       count[i] = std::uint32_t(mine.size() - begin);
     }
   }
   contact_start_.assign(N + 1, 0);
   for (std::size_t i = 0; i < N; ++i) contact_start_[i + 1] = contact_start_[i] + count[i];
   contact_j_.clear();
-  contact_j_.reserve(contact_start_[N]);
-  for (auto& v : buf) contact_j_.insert(contact_j_.end(), v.begin(), v.end());
-  contact_d_.resize(contact_start_[N]);
+  contact_d_.clear();
+  if (contact_j_.capacity() < contact_start_[N]) { // grow with headroom: fresh pages are slow
+    contact_j_.reserve(contact_start_[N] * 5 / 4);
+    contact_d_.reserve(contact_start_[N] * 5 / 4);
+    contact_k_.reserve(contact_start_[N] * 5 / 4);
+  }
+  for (int t = 0; t < nt; ++t) {
+    contact_j_.insert(contact_j_.end(), buf[t].begin(), buf[t].end());
+    contact_d_.insert(contact_d_.end(), buf_d[t].begin(), buf_d[t].end());
+  }
   contact_k_.resize(contact_start_[N]);
+  const double kscale = opt_.contact.contact_factor * volume_ / delta_;
 #pragma omp parallel for schedule(static)
   for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
     const std::size_t i = std::size_t(ii);
+    const double ci = micromodulus_[i];
     for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
-      const std::size_t j = contact_j_[p];
-      contact_d_[p] = pair_distance(i, j);
+      const double cj = micromodulus_[contact_j_[p]];
       // force density coefficient: factor * c_ij * V_j / delta
-      contact_k_[p] = opt_.contact.contact_factor *
-                      pair_stiffness(micromodulus_[i], micromodulus_[j]) * volume_ / delta_;
+      contact_k_[p] = kscale * (ci == cj ? ci : pair_stiffness(ci, cj));
     }
   }
   bx_ = px;

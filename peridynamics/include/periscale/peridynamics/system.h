@@ -187,6 +187,7 @@ private:
     std::vector<std::uint64_t> node_key, sorted_keys;
     std::vector<std::uint32_t> cell_start, order, fill, count;
     std::vector<std::vector<std::uint32_t>> partners;
+    std::vector<std::vector<double>> partner_distance;
   } scratch_;
 
   void build_contact_list();
