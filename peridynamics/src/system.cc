@@ -591,12 +591,29 @@ void System::build_contact_list() {
   buf_d.resize(nt);
   auto& count = scratch_.count;
   count.assign(N, 0);
+  // Positions in cell order: a run of candidates is then contiguous in memory and its
+  // distances are computed in one vectorized loop; only the few close ones go further.
+  auto& sx = scratch_.sx;
+  auto& sy = scratch_.sy;
+  auto& sz = scratch_.sz;
+  const std::size_t M = order.size();
+  sx.resize(M);
+  sy.resize(M);
+  sz.resize(M);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t q = 0; q < std::int64_t(M); ++q) {
+    sx[q] = px[order[q]];
+    sy[q] = py[order[q]];
+    sz[q] = pz[order[q]];
+  }
+  const std::uint32_t* ord = order.data();
 #pragma omp parallel num_threads(nt)
   {
     auto& mine = buf[omp_get_thread_num()];
     auto& mine_d = buf_d[omp_get_thread_num()];
     mine.clear();
     mine_d.clear();
+    std::vector<double> r2buf;
 #pragma omp for schedule(static)
     for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
       const std::size_t i = std::size_t(ii);
@@ -610,24 +627,27 @@ void System::build_contact_list() {
              ++b) {
           const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1),
                              cz1 = std::min(nc[2] - 1, c2 + 1);
-          // cells (a, b, cz0..cz1) are consecutive keys: one range in the dense layout
-          auto r0 = cell_range(key(a, b, cz0));
-          auto r1 = cell_range(key(a, b, cz1));
-          const std::uint32_t* p = r0.first;
-          const std::uint32_t* e = r1.second;
-          if (!dense) { // sparse: ranges are contiguous in sorted order as well
-            p = r0.first;
-            e = r1.second;
-            if (e < p) e = p;
+          // cells (a, b, cz0..cz1) have consecutive keys: one run in cell order
+          const std::size_t q0 = std::size_t(cell_range(key(a, b, cz0)).first - ord);
+          const std::size_t q1 =
+              std::max(q0, std::size_t(cell_range(key(a, b, cz1)).second - ord));
+          const std::size_t n = q1 - q0;
+          if (r2buf.size() < n) r2buf.resize(2 * n);
+          double* r2v = r2buf.data();
+          const double* X = sx.data() + q0;
+          const double* Y = sy.data() + q0;
+          const double* Z = sz.data() + q0;
+#pragma omp simd
+          for (std::size_t q = 0; q < n; ++q) {
+            const double dx = X[q] - xi, dy = Y[q] - yi, dz = Z[q] - zi;
+            r2v[q] = dx * dx + dy * dy + dz * dz;
           }
-          for (; p < e; ++p) {
-            const std::uint32_t j = *p;
+          for (std::size_t q = 0; q < n; ++q) {
+            if (r2v[q] >= reach2) continue;
+            const std::uint32_t j = ord[q0 + q];
             if (j == i) continue;
-            const double dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
-            const double r2 = dx * dx + dy * dy + dz * dz;
-            if (r2 >= reach2) continue;
             const double d = pair_distance(i, j);
-            if (r2 < (d + skin) * (d + skin)) {
+            if (r2v[q] < (d + skin) * (d + skin)) {
               mine.push_back(j);
               mine_d.push_back(d);
             }

@@ -188,6 +188,7 @@ private:
     std::vector<std::uint32_t> cell_start, order, fill, count;
     std::vector<std::vector<std::uint32_t>> partners;
     std::vector<std::vector<double>> partner_distance;
+    std::vector<double> sx, sy, sz; // positions in cell order
   } scratch_;
 
   void build_contact_list();
