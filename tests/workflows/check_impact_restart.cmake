@@ -9,7 +9,7 @@ execute_process(COMMAND ${EXE} ${common} --output ${OUT}/whole RESULT_VARIABLE r
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "uninterrupted run failed (${rc}): ${err}")
 endif()
-foreach(f summary.json report.md snapshots.xdmf snapshot_000.h5 snapshot_001.h5 arrival_times.csv)
+foreach(f summary.json report.md snapshots.xdmf snapshot_000.h5 snapshot_001.h5 arrival_times.csv energy.csv)
   if(NOT EXISTS ${OUT}/whole/${f})
     message(FATAL_ERROR "missing ${f}")
   endif()

@@ -142,6 +142,9 @@ void declare(ParameterHandler& prm) {
                     "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
                     "about 15 us at 4000 m/s). Times past end_time are skipped.");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
+  prm.declare_entry("energy_interval", "50", P::Integer(1),
+                    "Steps between samples of the global checks (energies, momentum) in "
+                    "energy.csv.");
   prm.declare_entry("checkpoint_interval", "500", P::Integer(0),
                     "Steps between checkpoints (0: none). Rerunning the same command resumes "
                     "from the last one.");
@@ -159,7 +162,7 @@ struct Setup {
   double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
   std::vector<double> output_times;
   bool plots = true;
-  std::size_t checkpoint_interval = 0, kill_after = 0;
+  std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
   int threads = 0;
 };
 
@@ -209,6 +212,7 @@ Setup parse(ParameterHandler& prm) {
   s.output_times = parse_double_list(prm.get("times"));
   s.plots = prm.get_bool("plots");
   s.checkpoint_interval = prm.get_integer("checkpoint_interval");
+  s.energy_interval = prm.get_integer("energy_interval");
   prm.leave_subsection();
   prm.enter_subsection("debug");
   s.kill_after = prm.get_integer("sigkill_after_step");
@@ -340,13 +344,25 @@ int main(int argc, char** argv) {
 
     // 3. resume
     const std::string ckpt = app.output("checkpoint.h5").string();
+    // global checks over time: t, kinetic, elastic, contact, total [J], momentum x, y, z [kg m/s]
+    std::vector<double> checks;
+    auto sample_checks = [&] {
+      const auto E = sys.energies();
+      const auto P = sys.momentum();
+      checks.insert(checks.end(),
+                    {sys.time(), E.kinetic, E.elastic, E.contact, E.total(), P[0], P[1], P[2]});
+    };
     const bool resumed = sys.read_checkpoint(ckpt, signature, [&](const h5::File& f) {
       tracers.restore(f.read_doubles("/tracer_times"), f.read_doubles("/tracer_data"));
+      checks = f.read_doubles("/global_checks");
       E0 = f.double_attribute("/", "initial_energy_J");
     });
     if (resumed)
       std::cerr << "[impact] resumed from " << ckpt << " at step " << sys.steps_done() << std::endl;
-    if (!resumed) tracers.record(sys);
+    if (!resumed) {
+      tracers.record(sys);
+      sample_checks();
+    }
     const double setup_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_setup).count();
 
@@ -372,10 +388,12 @@ int main(int argc, char** argv) {
         ++next_out;
       }
       const std::size_t n = sys.steps_done();
+      if (n % su.energy_interval == 0 || n == total_steps) sample_checks();
       if (su.checkpoint_interval && n % su.checkpoint_interval == 0 && n < total_steps)
         sys.write_checkpoint(ckpt, signature, [&](h5::File& f) {
           f.write("/tracer_times", tracers.times());
           f.write("/tracer_data", tracers.raw());
+          f.write("/global_checks", checks);
           f.attribute("/", "initial_energy_J", E0);
         });
       if (su.kill_after && !resumed && n == su.kill_after) kill(getpid(), SIGKILL);
@@ -444,6 +462,14 @@ int main(int argc, char** argv) {
            << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
       }
       randomfields::write_text_atomic(app.output("fragments.csv").string(), fr.str());
+      std::ostringstream ec;
+      ec << "# global checks every " << su.energy_interval << " steps\n"
+         << "time_s,kinetic_J,elastic_J,contact_J,total_J,momentum_x_kg_m_s,momentum_y_kg_m_s,"
+            "momentum_z_kg_m_s\n"
+         << std::setprecision(12);
+      for (std::size_t r = 0; r + 8 <= checks.size(); r += 8)
+        for (int c = 0; c < 8; ++c) ec << checks[r + c] << (c == 7 ? "\n" : ",");
+      randomfields::write_text_atomic(app.output("energy.csv").string(), ec.str());
     }
     const bool strong = su.speed > 3000.;
     const double paper_speed = su.speed == 100. ? 5334. : su.speed == 4000. ? 6866. : NAN;
@@ -528,7 +554,8 @@ int main(int argc, char** argv) {
     else
       md << "(figures not made: see the warning on stderr)\n\n";
     md << "Files: `snapshots.xdmf` + `snapshot_*.h5` (ParaView), `arrival_times.csv`, "
-          "`tracer_velocity.csv`, `fragments.csv`, `summary.json`, `parameters.prm`.\n";
+          "`tracer_velocity.csv`, `fragments.csv`, `energy.csv` (energies and momentum over "
+          "time), `summary.json`, `parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::filesystem::remove(ckpt); // complete: the checkpoint has done its job
     std::cerr << "[impact] wave speed " << fit.speed << " +- " << fit.stderr << " m/s, spall "
