@@ -497,7 +497,9 @@ bool System::contact_list_stale() const {
   const std::int64_t N = std::int64_t(size());
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
          hi2 = -INFINITY;
-#pragma omp parallel for schedule(static) reduction(min : lo0, lo1, lo2) reduction(max : hi0, hi1, hi2)
+#pragma omp parallel for schedule(static) reduction(min                                            \
+                                                    : lo0, lo1, lo2) reduction(max                 \
+                                                                               : hi0, hi1, hi2)
   for (std::int64_t i = 0; i < N; ++i) {
     if (!active_[i]) continue;
     const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
@@ -570,11 +572,37 @@ void System::build_contact_list() {
                      [&](std::uint32_t x, std::uint32_t y) { return node_key[x] < node_key[y]; });
     for (auto i : order) sorted_keys.push_back(node_key[i]);
   }
+  // Sparse layout: occupied cells in an open-addressing hash table (key -> run in `order`).
+  auto& ukey = scratch_.ukey;
+  auto& ustart = scratch_.ustart;
+  auto& table = scratch_.table;
+  int table_bits = 1;
+  if (!dense) {
+    ukey.clear();
+    ustart.clear();
+    for (std::size_t q = 0; q < sorted_keys.size(); ++q)
+      if (q == 0 || sorted_keys[q] != sorted_keys[q - 1]) {
+        ukey.push_back(sorted_keys[q]);
+        ustart.push_back(std::uint32_t(q));
+      }
+    ustart.push_back(std::uint32_t(sorted_keys.size()));
+    while ((std::size_t(1) << table_bits) < 2 * ukey.size()) ++table_bits;
+    table.assign(std::size_t(1) << table_bits, -1);
+    for (std::size_t u = 0; u < ukey.size(); ++u) {
+      std::size_t h = std::size_t((ukey[u] * 0x9E3779B97F4A7C15ull) >> (64 - table_bits));
+      while (table[h] >= 0) h = (h + 1) & ((std::size_t(1) << table_bits) - 1);
+      table[h] = std::int32_t(u);
+    }
+  }
   auto cell_range = [&](std::uint64_t c) -> std::pair<const std::uint32_t*, const std::uint32_t*> {
     if (dense) return {order.data() + cell_start[c], order.data() + cell_start[c + 1]};
-    auto r = std::equal_range(sorted_keys.begin(), sorted_keys.end(), c);
-    return {order.data() + (r.first - sorted_keys.begin()),
-            order.data() + (r.second - sorted_keys.begin())};
+    const std::size_t mask = (std::size_t(1) << table_bits) - 1;
+    for (std::size_t h = std::size_t((c * 0x9E3779B97F4A7C15ull) >> (64 - table_bits));;
+         h = (h + 1) & mask) {
+      const std::int32_t u = table[h];
+      if (u < 0) return {order.data(), order.data()}; // empty cell
+      if (ukey[u] == c) return {order.data() + ustart[u], order.data() + ustart[u + 1]};
+    }
   };
   const double df = opt_.contact.distance_factor;
   auto pair_distance = [&](std::size_t i, std::size_t j) {
@@ -627,31 +655,40 @@ void System::build_contact_list() {
              ++b) {
           const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1),
                              cz1 = std::min(nc[2] - 1, c2 + 1);
-          // cells (a, b, cz0..cz1) have consecutive keys: one run in cell order
-          const std::size_t q0 = std::size_t(cell_range(key(a, b, cz0)).first - ord);
-          const std::size_t q1 =
-              std::max(q0, std::size_t(cell_range(key(a, b, cz1)).second - ord));
-          const std::size_t n = q1 - q0;
-          if (r2buf.size() < n) r2buf.resize(2 * n);
-          double* r2v = r2buf.data();
-          const double* X = sx.data() + q0;
-          const double* Y = sy.data() + q0;
-          const double* Z = sz.data() + q0;
-#pragma omp simd
-          for (std::size_t q = 0; q < n; ++q) {
-            const double dx = X[q] - xi, dy = Y[q] - yi, dz = Z[q] - zi;
-            r2v[q] = dx * dx + dy * dy + dz * dz;
-          }
-          for (std::size_t q = 0; q < n; ++q) {
-            if (r2v[q] >= reach2) continue;
-            const std::uint32_t j = ord[q0 + q];
-            if (j == i) continue;
-            const double d = pair_distance(i, j);
-            if (r2v[q] < (d + skin) * (d + skin)) {
-              mine.push_back(j);
-              mine_d.push_back(d);
+          // dense: cells (a, b, cz0..cz1) have consecutive keys, one run in cell order;
+          // sparse: one run per occupied cell
+          for (std::int64_t cz = cz0; cz <= (dense ? cz0 : cz1); ++cz) {
+            std::size_t q0, q1;
+            if (dense) {
+              q0 = std::size_t(cell_range(key(a, b, cz0)).first - ord);
+              q1 = std::max(q0, std::size_t(cell_range(key(a, b, cz1)).second - ord));
+            } else {
+              const auto r = cell_range(key(a, b, cz));
+              q0 = std::size_t(r.first - ord);
+              q1 = std::size_t(r.second - ord);
             }
-          }
+            const std::size_t n = q1 - q0;
+            if (r2buf.size() < n) r2buf.resize(2 * n);
+            double* r2v = r2buf.data();
+            const double* X = sx.data() + q0;
+            const double* Y = sy.data() + q0;
+            const double* Z = sz.data() + q0;
+#pragma omp simd
+            for (std::size_t q = 0; q < n; ++q) {
+              const double dx = X[q] - xi, dy = Y[q] - yi, dz = Z[q] - zi;
+              r2v[q] = dx * dx + dy * dy + dz * dz;
+            }
+            for (std::size_t q = 0; q < n; ++q) {
+              if (r2v[q] >= reach2) continue;
+              const std::uint32_t j = ord[q0 + q];
+              if (j == i) continue;
+              const double d = pair_distance(i, j);
+              if (r2v[q] < (d + skin) * (d + skin)) {
+                mine.push_back(j);
+                mine_d.push_back(d);
+              }
+            }
+          } // cz
         }
       // partners in index order: the summation order never depends on the cell layout
       for (std::size_t a = begin + 1; a < mine.size(); ++a)

@@ -415,3 +415,31 @@ TEST(Peridynamics, InvalidInputsNameTheParameter) {
             }),
             "block/density");
 }
+
+TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
+  // Verlet list = all ordered pairs with r < min(0.9 |X_i - X_j|, 1.35 h) + skin; dense grid when
+  // compact, hashed cells when a body is far away.
+  const double h = 1e-3;
+  for (double far : {0.0, 1.0}) {
+    SolverOptions o = impact_options(BondModel::elastic_brittle);
+    std::vector<BodySpec> bodies{
+        {"a", Material::westerly_granite(), {0, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}},
+        {"b", Material::steel_4340(), {4e-3, 0, 0}, {3e-3, 4e-3, 4e-3}, {0, 0, 0}}};
+    if (far > 0) bodies.push_back({"c", Material::westerly_granite(), {far, far, far}, {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
+    System sys(bodies, o);
+    sys.finalize();
+    const double skin = o.contact.skin_factor * h;
+    std::size_t brute = 0;
+    for (std::size_t i = 0; i < sys.size(); ++i)
+      for (std::size_t j = 0; j < sys.size(); ++j) {
+        if (i == j) continue;
+        const double R = std::sqrt(std::pow(sys.rx[i] - sys.rx[j], 2) + std::pow(sys.ry[i] - sys.ry[j], 2) +
+                                   std::pow(sys.rz[i] - sys.rz[j], 2));
+        const double r = std::sqrt(std::pow(sys.px[i] - sys.px[j], 2) + std::pow(sys.py[i] - sys.py[j], 2) +
+                                   std::pow(sys.pz[i] - sys.pz[j], 2));
+        brute += r < std::min(0.9 * R, 1.35 * h) + skin;
+      }
+    EXPECT_EQ(sys.contact_pairs(), brute) << (far > 0 ? "sparse" : "dense");
+    EXPECT_GT(brute, 0u);
+  }
+}

@@ -189,6 +189,9 @@ private:
     std::vector<std::vector<std::uint32_t>> partners;
     std::vector<std::vector<double>> partner_distance;
     std::vector<double> sx, sy, sz; // positions in cell order
+    std::vector<std::uint64_t> ukey;   // sparse layout: occupied cells
+    std::vector<std::uint32_t> ustart;
+    std::vector<std::int32_t> table;
   } scratch_;
 
   void build_contact_list();
