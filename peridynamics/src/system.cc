@@ -271,14 +271,10 @@ void System::finalize() {
   }
   if (perturbed_) {
     bond_length_.assign(N * K, 0.);
-    for (const auto& b : bodies_)
-      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-        for (std::size_t k = 0; k < K; ++k) {
-          if (bond_state[slot(i, k)] == absent) continue;
-          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
-          bond_length_[slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
-        }
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+      const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+      bond_length_[slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
+    });
   }
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
@@ -305,18 +301,14 @@ void System::finalize() {
   if (!uniform_) {
     bond_c_.assign(N * K, 0.);
     bond_sy_.assign(N * K, 0.);
-    for (const auto& b : bodies_)
-      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-        for (std::size_t k = 0; k < K; ++k) {
-          if (bond_state[slot(i, k)] == absent) continue;
-          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-          const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
-          const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
-          bond_c_[slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
-          const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
-          const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
-          bond_sy_[slot(i, k)] = yield_stretch(Kij, Y);
-        }
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+      const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
+      const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
+      bond_c_[slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
+      const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
+      const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
+      bond_sy_[slot(i, k)] = yield_stretch(Kij, Y);
+    });
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
@@ -332,21 +324,15 @@ void System::finalize() {
 }
 
 std::vector<double> System::node_stable_time_steps() const {
-  const std::size_t N = size(), K = stencil_.size();
-  std::vector<double> dt(N, inf);
-  for (const auto& b : bodies_)
-    for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
-      if (!active_[i]) continue;
-      double sum = 0.;
-      for (std::size_t k = 0; k < K; ++k) {
-        if (bond_state[slot(i, k)] == absent) continue;
-        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-        const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
-                         (surface_factor_[i] + surface_factor_[j]);
-        sum += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
-      }
-      if (sum > 0) dt[i] = std::sqrt(2. * density[i] / sum);
-    }
+  const std::size_t N = size();
+  std::vector<double> sum(N, 0.), dt(N, inf);
+  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+    const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
+                     (surface_factor_[i] + surface_factor_[j]);
+    sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+  });
+  for (std::size_t i = 0; i < N; ++i)
+    if (active_[i] && sum[i] > 0) dt[i] = std::sqrt(2. * density[i] / sum[i]);
   return dt;
 }
 

@@ -7,6 +7,8 @@
 #include "periscale/peridynamics/system.h"
 #include "periscale/randomfields/errors.h"
 
+#include "../expect_parameter.h"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -374,14 +376,7 @@ TEST(Peridynamics, ImpedanceMatchReproducesPaperParticleSpeeds) {
 }
 
 TEST(Peridynamics, InvalidInputsNameTheParameter) {
-  auto name_of = [](auto f) {
-    try {
-      f();
-    } catch (const InvalidParameter& e) {
-      return e.parameter();
-    }
-    return std::string("none");
-  };
+  auto name_of = [](auto f) { return invalid_parameter_name(f); };
   auto bad_material = [](auto edit) {
     Material m = Material::westerly_granite();
     edit(m);
@@ -425,7 +420,9 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
     std::vector<BodySpec> bodies{
         {"a", Material::westerly_granite(), {0, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}},
         {"b", Material::steel_4340(), {4e-3, 0, 0}, {3e-3, 4e-3, 4e-3}, {0, 0, 0}}};
-    if (far > 0) bodies.push_back({"c", Material::westerly_granite(), {far, far, far}, {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
+    if (far > 0)
+      bodies.push_back(
+          {"c", Material::westerly_granite(), {far, far, far}, {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
     System sys(bodies, o);
     sys.finalize();
     const double skin = o.contact.skin_factor * h;
@@ -433,10 +430,12 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
     for (std::size_t i = 0; i < sys.size(); ++i)
       for (std::size_t j = 0; j < sys.size(); ++j) {
         if (i == j) continue;
-        const double R = std::sqrt(std::pow(sys.rx[i] - sys.rx[j], 2) + std::pow(sys.ry[i] - sys.ry[j], 2) +
-                                   std::pow(sys.rz[i] - sys.rz[j], 2));
-        const double r = std::sqrt(std::pow(sys.px[i] - sys.px[j], 2) + std::pow(sys.py[i] - sys.py[j], 2) +
-                                   std::pow(sys.pz[i] - sys.pz[j], 2));
+        const double R =
+            std::sqrt(std::pow(sys.rx[i] - sys.rx[j], 2) + std::pow(sys.ry[i] - sys.ry[j], 2) +
+                      std::pow(sys.rz[i] - sys.rz[j], 2));
+        const double r =
+            std::sqrt(std::pow(sys.px[i] - sys.px[j], 2) + std::pow(sys.py[i] - sys.py[j], 2) +
+                      std::pow(sys.pz[i] - sys.pz[j], 2));
         brute += r < std::min(0.9 * R, 1.35 * h) + skin;
       }
     EXPECT_EQ(sys.contact_pairs(), brute) << (far > 0 ? "sparse" : "dense");

@@ -5,6 +5,8 @@
 #include "periscale/randomfields/marginal.h"
 #include "periscale/randomfields/statistics.h"
 
+#include "../expect_parameter.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -64,14 +66,7 @@ TEST(Marginal, FluctuationScalingKeepsMeanDividesSd) {
 }
 
 TEST(Marginal, InvalidInputsNameTheParameter) {
-  auto name_of = [](auto f) {
-    try {
-      f();
-    } catch (const InvalidParameter& e) {
-      return e.parameter();
-    }
-    return std::string("none");
-  };
+  auto name_of = [](auto f) { return invalid_parameter_name(f); };
   EXPECT_EQ(name_of([] { Marginal::gaussian(0., -1.); }), "marginal/sd");
   EXPECT_EQ(name_of([] { Marginal::weibull(0., 1.); }), "marginal/weibull_shape");
   EXPECT_EQ(name_of([] { Marginal::weibull(2., -1.); }), "marginal/weibull_scale");

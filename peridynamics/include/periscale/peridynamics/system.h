@@ -188,12 +188,21 @@ private:
     std::vector<std::uint32_t> cell_start, order, fill, count;
     std::vector<std::vector<std::uint32_t>> partners;
     std::vector<std::vector<double>> partner_distance;
-    std::vector<double> sx, sy, sz; // positions in cell order
-    std::vector<std::uint64_t> ukey;   // sparse layout: occupied cells
+    std::vector<double> sx, sy, sz;  // positions in cell order
+    std::vector<std::uint64_t> ukey; // sparse layout: occupied cells
     std::vector<std::uint32_t> ustart;
     std::vector<std::int32_t> table;
   } scratch_;
 
+  // f(i, k, j) for every bond that exists (intact or broken), node by node, k ascending.
+  template <class F> void for_each_present_bond(F&& f) const {
+    const std::size_t K = stencil_.size();
+    for (const auto& b : bodies_)
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        for (std::size_t k = 0; k < K; ++k)
+          if (bond_state[slot(i, k)] != 2)
+            f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
+  }
   void build_contact_list();
   bool contact_list_stale() const;
   void compute_bond_forces();
