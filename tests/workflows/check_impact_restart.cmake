@@ -3,13 +3,13 @@
 set(common --set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
     --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
     --set output/times=2e-6,12e-6 --set output/plots=false --set output/checkpoint_interval=20
-    --set impact/speed=300)
+    --set impact/speed=300 --set tracers/extra_points=0.008,0.003,0.0005|0.015,0.0005,0.003)
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${EXE} ${common} --output ${OUT}/whole RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "uninterrupted run failed (${rc}): ${err}")
 endif()
-foreach(f summary.json report.md snapshots.xdmf snapshot_000.h5 snapshot_001.h5 arrival_times.csv energy.csv)
+foreach(f summary.json report.md snapshots.xdmf snapshot_000.h5 snapshot_001.h5 arrival_times.csv energy.csv extra_tracers.csv)
   if(NOT EXISTS ${OUT}/whole/${f})
     message(FATAL_ERROR "missing ${f}")
   endif()

@@ -16,11 +16,14 @@
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/workflows/app.h"
 
+#include <deal.II/base/utilities.h>
+
 #include <omp.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -136,6 +139,11 @@ void declare(ParameterHandler& prm) {
                     "Wave-speed fit uses tracers from this fraction of the column length "
                     "(after the initial rise, Fig. 8) ...");
   prm.declare_entry("fit_to", "0.9", P::Double(0., 1.), "... to this fraction.");
+  prm.declare_entry(
+      "extra_points", "", P::Anything(),
+      "More tracers anywhere: points 'x,y,z; x,y,z; ...' or 'x,y,z|x,y,z' [m] (reference "
+      "configuration, nearest node); recorded in extra_tracers.csv, not used in the "
+      "wave-speed fit.");
   prm.leave_subsection();
   prm.enter_subsection("output");
   prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
@@ -161,6 +169,7 @@ struct Setup {
   SolverOptions options;
   double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
   std::vector<double> output_times;
+  std::vector<std::array<double, 3>> extra_points;
   bool plots = true;
   std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
   int threads = 0;
@@ -207,6 +216,10 @@ Setup parse(ParameterHandler& prm) {
   s.threshold = prm.get_double("threshold_fraction") * s.speed;
   s.fit_from = prm.get_double("fit_from");
   s.fit_to = prm.get_double("fit_to");
+  std::string pts = prm.get("extra_points");
+  std::replace(pts.begin(), pts.end(), '|', ';'); // '|' also separates (shell- and CMake-safe)
+  for (const auto& item : dealii::Utilities::split_string_list(pts, ';'))
+    if (!item.empty()) s.extra_points.push_back(parse3(item, "tracers/extra_points"));
   prm.leave_subsection();
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));
@@ -333,6 +346,9 @@ int main(int argc, char** argv) {
     for (std::size_t ix = 0; ix < cb.n[0]; ++ix)
       tracer_nodes.push_back(cb.first + (ix * cb.n[1] + cb.n[1] / 2) * cb.n[2] + cb.n[2] / 2);
     Tracers tracers(sys, tracer_nodes);
+    std::vector<std::size_t> extra_nodes;
+    for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
+    Tracers extra(sys, extra_nodes);
     std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
               << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
               << " s (S = " << su.options.safety_factor << " x " << sys.stable_time_step()
@@ -355,12 +371,15 @@ int main(int argc, char** argv) {
     const bool resumed = sys.read_checkpoint(ckpt, signature, [&](const h5::File& f) {
       tracers.restore(f.read_doubles("/tracer_times"), f.read_doubles("/tracer_data"));
       checks = f.read_doubles("/global_checks");
+      if (!extra_nodes.empty())
+        extra.restore(f.read_doubles("/extra_tracer_times"), f.read_doubles("/extra_tracer_data"));
       E0 = f.double_attribute("/", "initial_energy_J");
     });
     if (resumed)
       std::cerr << "[impact] resumed from " << ckpt << " at step " << sys.steps_done() << std::endl;
     if (!resumed) {
       tracers.record(sys);
+      if (!extra_nodes.empty()) extra.record(sys);
       sample_checks();
     }
     const double setup_s =
@@ -382,6 +401,7 @@ int main(int argc, char** argv) {
     while (sys.steps_done() < total_steps) {
       sys.step();
       tracers.record(sys);
+      if (!extra_nodes.empty()) extra.record(sys);
       while (next_out < out_times.size() && sys.time() >= out_times[next_out] - 0.5 * sys.dt()) {
         write_snapshot(app, sys, next_out);
         snaps.emplace_back(next_out, sys.time());
@@ -394,6 +414,10 @@ int main(int argc, char** argv) {
           f.write("/tracer_times", tracers.times());
           f.write("/tracer_data", tracers.raw());
           f.write("/global_checks", checks);
+          if (!extra_nodes.empty()) {
+            f.write("/extra_tracer_times", extra.times());
+            f.write("/extra_tracer_data", extra.raw());
+          }
           f.attribute("/", "initial_energy_J", E0);
         });
       if (su.kill_after && !resumed && n == su.kill_after) kill(getpid(), SIGKILL);
@@ -470,6 +494,22 @@ int main(int argc, char** argv) {
       for (std::size_t r = 0; r + 8 <= checks.size(); r += 8)
         for (int c = 0; c < 8; ++c) ec << checks[r + c] << (c == 7 ? "\n" : ",");
       randomfields::write_text_atomic(app.output("energy.csv").string(), ec.str());
+      if (!extra_nodes.empty()) {
+        std::ostringstream xt;
+        xt << "# extra tracers (nearest nodes to tracers/extra_points): x-position [m], "
+              "x-velocity and speed [m/s]\ntime_s";
+        for (std::size_t q = 0; q < extra_nodes.size(); ++q)
+          xt << ",x_" << q << ",vx_" << q << ",speed_" << q;
+        xt << "\n" << std::setprecision(8);
+        const std::size_t stride = std::max<std::size_t>(1, extra.samples() / 4000);
+        for (std::size_t n = 0; n < extra.samples(); n += stride) {
+          xt << extra.times()[n];
+          for (std::size_t q = 0; q < extra_nodes.size(); ++q)
+            xt << "," << extra.x(n, q) << "," << extra.vx(n, q) << "," << extra.speed(n, q);
+          xt << "\n";
+        }
+        randomfields::write_text_atomic(app.output("extra_tracers.csv").string(), xt.str());
+      }
     }
     const bool strong = su.speed > 3000.;
     const double paper_speed = su.speed == 100. ? 5334. : su.speed == 4000. ? 6866. : NAN;
