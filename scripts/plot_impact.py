@@ -59,11 +59,16 @@ def main(out):
             tm = f.attrs["time_s"]
         zmid = 0.5 * (rz.min() + rz.max())
         sel = np.abs(rz - zmid) <= 0.5 * h + 1e-12
+        # frame: where 99 % of the mid-plane nodes are (far ejecta would shrink the column)
+        lo = np.percentile(p[sel, :2], 0.5, axis=0) - 2e-3
+        hi = np.percentile(p[sel, :2], 99.5, axis=0) + 2e-3
         for row, (val, label, cmap) in enumerate(((sp, "speed [m/s]", "jet"),
                                                   (dmg, "damage", "inferno"))):
             a = axes[row][k]
             sc = a.scatter(p[sel, 0] * 1e3, p[sel, 1] * 1e3, c=val[sel], s=2, cmap=cmap,
                            vmin=0, vmax=(1 if row else max(1e-9, np.percentile(val[sel], 99.5))))
+            a.set_xlim(lo[0] * 1e3, hi[0] * 1e3)
+            a.set_ylim(lo[1] * 1e3, hi[1] * 1e3)
             a.set_aspect("equal")
             a.set_title("%s, t = %.3g us" % (label.split()[0], tm * 1e6), fontsize=8)
             a.tick_params(labelsize=6)
