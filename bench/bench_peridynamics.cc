@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
     s.step();
     ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
     if (std::getenv("PERISCALE_BENCH_VERBOSE"))
-      std::fprintf(stderr, "step %d: %.2f ms, rebuilds so far %zu\n", n, ms.back(), s.contact_rebuilds());
+      std::fprintf(stderr, "step %d: %.2f ms, rebuilds so far %zu\n", n, ms.back(),
+                   s.contact_rebuilds());
   }
   double mean = 0.;
   for (double m : ms) mean += m / ms.size(); // includes the steps that rebuilt the contact list
