@@ -140,6 +140,10 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
                   &bulk_modulus, &yield_strength, &critical_stretch})
     resize(*v);
   active_.assign(total, 1);
+  if (bodies_.size() > 255)
+    throw InvalidParameter("geometry/bodies", std::to_string(bodies_.size()), "<= 255 bodies");
+  node_body_.assign(total, 0);
+  lattice_ijk_.assign(3 * total, 0);
   bond_state.assign(total * K, intact);
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const auto& b = bodies_[bi];
@@ -148,6 +152,10 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
       for (std::size_t j = 0; j < b.n[1]; ++j)
         for (std::size_t k = 0; k < b.n[2]; ++k) {
           const std::size_t q = b.first + (i * b.n[1] + j) * b.n[2] + k;
+          node_body_[q] = std::uint8_t(bi);
+          lattice_ijk_[3 * q] = int(i);
+          lattice_ijk_[3 * q + 1] = int(j);
+          lattice_ijk_[3 * q + 2] = int(k);
           rx[q] = px[q] = b.origin[0] + i * h;
           ry[q] = py[q] = b.origin[1] + j * h;
           rz[q] = pz[q] = b.origin[2] + k * h;
@@ -348,7 +356,7 @@ std::size_t System::half_bonds() const {
 // slab (ix, all iy, all iz) and its neighbours' slab are both contiguous: the inner loop
 // runs over nodes with unit stride and no index lists, and vectorizes (branch-free, masked).
 // Each node's force is the sum over k in ascending order: deterministic for any thread count.
-template <BondModel M, bool Uniform, bool Perturbed>
+template <BondModel M, bool Uniform, bool Perturbed, bool Contact>
 void System::bond_kernel(const BodyLattice& b) {
   const std::size_t K = stencil_.size(), N = size();
   const std::size_t nx = b.n[0], ny = b.n[1], nz = b.n[2];
@@ -360,6 +368,11 @@ void System::bond_kernel(const BodyLattice& b) {
   const double* Z = pz.data();
   const double* s0n = critical_stretch.data();
   const double w_min = opt_.critical_stretch_rule == StrengthRule::minimum ? 1. : 0.;
+  // Contact between the two ends of a family bond (intact or broken) is applied here, in the
+  // same pass; the Verlet list holds only pairs outside each other's family.
+  const double c_df = opt_.contact.distance_factor;
+  const double c_dmax = opt_.contact.max_distance_factor * opt_.spacing;
+  const double c_kb = opt_.contact.contact_factor * cb * volume_ / delta_;
   // Work unit: a slab ix (ny * nz nodes, contiguous). For offset k the slab's nodes q and their
   // neighbours q + d are two contiguous runs; lanes whose z + dz leaves the row wrap into the
   // next row, and are exactly the bonds flagged absent, so the mask removes them.
@@ -395,6 +408,9 @@ void System::bond_kernel(const BodyLattice& b) {
         const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
         const double wk = cb * stencil_.volume_factor[k] * volume_;
         const double inv_len = 1. / stencil_.length[k];
+        const double dk = std::min(c_df * stencil_.length[k], c_dmax); // contact distance
+        // heterogeneous contact stiffness: c_ij g_ij V from the stiffness row, without beta_k
+        const double kc_scale = opt_.contact.contact_factor / (stencil_.volume_factor[k] * delta_);
         const double* Xi = X + i0;
         const double* Yi = Y + i0;
         const double* Zi = Z + i0;
@@ -405,7 +421,8 @@ void System::bond_kernel(const BodyLattice& b) {
         const double* s0j = s0n + std::int64_t(i0) + d;
 #pragma omp simd
         for (std::size_t z = lo; z < hi; ++z) {
-          const bool ok = st[z] == intact;
+          const std::uint8_t state = st[z];
+          const bool ok = state == intact;
           const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double s = Perturbed ? (r - bl[z]) / bl[z] : r * inv_len - 1.; // stretch
@@ -414,7 +431,7 @@ void System::bond_kernel(const BodyLattice& b) {
               Uniform ? s0b
                       : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
           const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
-          st[z] = fails ? broken : st[z];
+          st[z] = fails ? broken : state;
           double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
           if constexpr (M != BondModel::elastic_brittle) {
             const double sy = Uniform ? syb : bsy[z];
@@ -430,7 +447,13 @@ void System::bond_kernel(const BodyLattice& b) {
             }
           }
           const double w = Uniform ? wk : bc[z];
-          const double coef = (ok & !fails) ? w * e / r : 0.;
+          const double inv_r = 1. / r;
+          double coef = (ok & !fails) ? w * e * inv_r : 0.;
+          if constexpr (Contact) { // short-range repulsion, d = min(0.9 |xi|, 1.35 h)
+            const double d = Perturbed ? std::min(c_df * bl[z], c_dmax) : dk;
+            const double kc = Uniform ? c_kb : bc[z] * kc_scale;
+            coef -= (state != absent && r < d) ? kc * (d - r) * inv_r : 0.;
+          }
           FX[z] += coef * dx;
           FY[z] += coef * dy;
           FZ[z] += coef * dz;
@@ -450,15 +473,22 @@ void System::bond_kernel(const BodyLattice& b) {
 void System::compute_bond_forces() {
   for (const auto& b : bodies_) {
     const bool U = uniform_, P = perturbed_;
-#define PERISCALE_KERNEL(MODEL)                                                                    \
-  if (U && !P)                                                                                     \
-    bond_kernel<MODEL, true, false>(b);                                                            \
-  else if (U && P)                                                                                 \
-    bond_kernel<MODEL, true, true>(b);                                                             \
-  else if (!U && !P)                                                                               \
-    bond_kernel<MODEL, false, false>(b);                                                           \
+    const bool C = opt_.contact.enabled;
+#define PERISCALE_KERNEL_C(MODEL, UU, PP)                                                          \
+  if (C)                                                                                           \
+    bond_kernel<MODEL, UU, PP, true>(b);                                                           \
   else                                                                                             \
-    bond_kernel<MODEL, false, true>(b);
+    bond_kernel<MODEL, UU, PP, false>(b);
+#define PERISCALE_KERNEL(MODEL)                                                                    \
+  if (U && !P) {                                                                                   \
+    PERISCALE_KERNEL_C(MODEL, true, false)                                                         \
+  } else if (U && P) {                                                                             \
+    PERISCALE_KERNEL_C(MODEL, true, true)                                                          \
+  } else if (!U && !P) {                                                                           \
+    PERISCALE_KERNEL_C(MODEL, false, false)                                                        \
+  } else {                                                                                         \
+    PERISCALE_KERNEL_C(MODEL, false, true)                                                         \
+  }
     switch (opt_.bond_model) {
     case BondModel::elastic_brittle:
       PERISCALE_KERNEL(BondModel::elastic_brittle) break;
@@ -468,6 +498,7 @@ void System::compute_bond_forces() {
       PERISCALE_KERNEL(BondModel::microplastic) break;
     }
 #undef PERISCALE_KERNEL
+#undef PERISCALE_KERNEL_C
   }
 }
 
@@ -596,6 +627,14 @@ void System::build_contact_list() {
     return std::min(df * std::sqrt(dx * dx + dy * dy + dz * dz), dmax);
   };
   const double reach2 = (dmax + skin) * (dmax + skin); // no pair beyond this can qualify
+  const int m2 = int(std::floor(opt_.horizon_factor * opt_.horizon_factor * (1 + 1e-12)));
+  auto same_family = [&](std::size_t i, std::size_t j) {
+    if (node_body_[i] != node_body_[j]) return false;
+    const int dx = lattice_ijk_[3 * j] - lattice_ijk_[3 * i];
+    const int dy = lattice_ijk_[3 * j + 1] - lattice_ijk_[3 * i + 1];
+    const int dz = lattice_ijk_[3 * j + 2] - lattice_ijk_[3 * i + 2];
+    return dx * dx + dy * dy + dz * dz <= m2;
+  };
   // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
   // the buffers are then joined in thread order, which is node order.
   const int nt = omp_get_max_threads();
@@ -667,7 +706,7 @@ void System::build_contact_list() {
             for (std::size_t q = 0; q < n; ++q) {
               if (r2v[q] >= reach2) continue;
               const std::uint32_t j = ord[q0 + q];
-              if (j == i) continue;
+              if (j == i || same_family(i, j)) continue; // family pairs: in the bond kernel
               const double d = pair_distance(i, j);
               if (r2v[q] < (d + skin) * (d + skin)) {
                 mine.push_back(j);
@@ -843,6 +882,23 @@ Energies System::energies() const {
     if (!active_[i]) continue;
     E.kinetic += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
     E.elastic += elastic_energy_density(i) * volume_;
+  }
+  if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
+    const double df = opt_.contact.distance_factor;
+    const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double d = std::min(df * bond_reference_length(i, k), dmax);
+      if (r >= d) return;
+      const double kc =
+          uniform_ ? opt_.contact.contact_factor *
+                         micromodulus(bodies_[node_body_[i]].material.bulk_modulus, delta_) *
+                         volume_ / delta_
+                   : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
+                         (stencil_.volume_factor[k] * delta_);
+      E.contact += 0.5 * 0.5 * kc * (d - r) * (d - r) * volume_;
+    });
   }
   if (opt_.contact.enabled)
     for (std::size_t i = 0; i < size(); ++i)

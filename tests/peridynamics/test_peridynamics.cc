@@ -436,7 +436,10 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
         const double r =
             std::sqrt(std::pow(sys.px[i] - sys.px[j], 2) + std::pow(sys.py[i] - sys.py[j], 2) +
                       std::pow(sys.pz[i] - sys.pz[j], 2));
-        brute += r < std::min(0.9 * R, 1.35 * h) + skin;
+        // family pairs (same body, lattice offset within the horizon) are not listed: their
+        // contact is applied in the bond kernel
+        const bool family = sys.body_of(i) == sys.body_of(j) && R <= 3. * h * (1 + 1e-9);
+        brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
       }
     EXPECT_EQ(sys.contact_pairs(), brute) << (far > 0 ? "sparse" : "dense");
     EXPECT_GT(brute, 0u);

@@ -169,6 +169,8 @@ private:
   Stencil stencil_;
   std::vector<BodyLattice> bodies_;
   std::vector<std::uint8_t> active_;
+  std::vector<std::uint8_t> node_body_; // body index per node
+  std::vector<int> lattice_ijk_;        // lattice coordinates per node (3 per node)
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., time_ = 0.;
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
@@ -207,7 +209,8 @@ private:
   bool contact_list_stale() const;
   void compute_bond_forces();
   void compute_contact_forces();
-  template <BondModel M, bool Uniform, bool Perturbed> void bond_kernel(const BodyLattice& b);
+  template <BondModel M, bool Uniform, bool Perturbed, bool Contact>
+  void bond_kernel(const BodyLattice& b);
   void check_state() const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;
