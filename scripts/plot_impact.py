@@ -14,12 +14,8 @@ import matplotlib.pyplot as plt
 import h5py
 import numpy as np
 
+from periscale_plot import save_figure
 
-def save(fig, path):
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
-    plt.close(fig)
 
 
 def main(out):
@@ -43,7 +39,7 @@ def main(out):
     ax.set_ylabel("tracer position x [mm]")
     ax.set_title("impact at %g m/s" % s["impact_speed_m_s"])
     ax.legend(fontsize=8)
-    save(fig, os.path.join(out, "arrival_times.png"))
+    save_figure(fig, os.path.join(out, "arrival_times.png"))
 
     snaps = sorted(glob.glob(os.path.join(out, "snapshot_*.h5")))
     if not snaps:
@@ -73,7 +69,7 @@ def main(out):
             a.set_title("%s, t = %.3g us" % (label.split()[0], tm * 1e6), fontsize=8)
             a.tick_params(labelsize=6)
             fig.colorbar(sc, ax=a, shrink=0.7).ax.tick_params(labelsize=6)
-    save(fig, os.path.join(out, "midplane.png"))
+    save_figure(fig, os.path.join(out, "midplane.png"))
 
 
 if __name__ == "__main__":

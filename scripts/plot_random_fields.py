@@ -13,12 +13,8 @@ import matplotlib.pyplot as plt
 import h5py
 import numpy as np
 
+from periscale_plot import save_figure
 
-def atomic_savefig(fig, path):
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
-    os.replace(tmp, path)
-    plt.close(fig)
 
 
 def main(out):
@@ -43,7 +39,7 @@ def main(out):
             ax.set_xlabel("y [m]")
             ax.set_ylabel("x [m]")
         ax.set_title("%s, l_c = %.3g m" % (c["label"], c["model_correlation_length_m"]))
-    atomic_savefig(fig, os.path.join(out, "fig3_realizations.png"))
+    save_figure(fig, os.path.join(out, "fig3_realizations.png"))
 
     # covariance vs model
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -64,7 +60,7 @@ def main(out):
     ax.set_ylabel("correlation rho(r)")
     ax.axhline(0, color="k", lw=0.5)
     ax.legend(fontsize=7)
-    atomic_savefig(fig, os.path.join(out, "covariance.png"))
+    save_figure(fig, os.path.join(out, "covariance.png"))
 
 
 if __name__ == "__main__":
