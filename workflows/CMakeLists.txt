@@ -9,4 +9,5 @@ target_compile_definitions(periscale_workflow_common PRIVATE
   PERISCALE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts")
 
 add_subdirectory(random_fields)
+add_subdirectory(stochastic)
 add_subdirectory(impact)

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 
 namespace periscale::peridynamics {
@@ -97,9 +98,8 @@ struct UnionFind {
     if (a != b) parent[std::max(a, b)] = std::min(a, b);
   }
 };
-} // namespace
 
-std::vector<Fragment> find_fragments(const System& s, double rear_x) {
+UnionFind intact_components(const System& s) {
   const std::size_t N = s.size(), K = s.stencil_size();
   UnionFind uf(N);
   for (const auto& b : s.bodies())
@@ -107,6 +107,57 @@ std::vector<Fragment> find_fragments(const System& s, double rear_x) {
       for (std::size_t k = 0; k < K; ++k)
         if (s.bond_state[s.slot(i, k)] == 0)
           uf.unite(i, std::size_t(std::int64_t(i) + b.linear_offset[k]));
+  return uf;
+}
+} // namespace
+
+std::vector<std::size_t> fragment_labels(const System& s) {
+  UnionFind uf = intact_components(s);
+  std::vector<std::size_t> label(s.size(), SIZE_MAX);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.active(i)) label[i] = uf.find(i);
+  return label;
+}
+
+SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial, int body,
+                         double rear_x, double frac) {
+  const auto now = fragment_labels(s);
+  struct Piece {
+    double mass = 0., px = 0.;
+    bool rear = false;
+    std::size_t origin = SIZE_MAX;
+  };
+  std::map<std::size_t, Piece> pieces; // by current label (ordered: deterministic)
+  double body_mass = 0.;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (now[i] == SIZE_MAX || s.body_of(i) != body) continue;
+    Piece& p = pieces[now[i]];
+    const double m = s.node_mass(i);
+    p.mass += m;
+    p.px += m * s.vx[i];
+    p.rear = p.rear || s.rx[i] >= rear_x;
+    p.origin = initial.at(i); // bonds only break: a current piece lies inside one initial piece
+    body_mass += m;
+  }
+  std::map<std::size_t, double> largest; // per initial piece: its largest current piece
+  for (const auto& [l, p] : pieces) largest[p.origin] = std::max(largest[p.origin], p.mass);
+  SpallResult r;
+  double px = 0.;
+  for (const auto& [l, p] : pieces) {
+    if (!p.rear || p.mass < frac * body_mass || p.mass >= largest[p.origin]) continue;
+    r.spalled = true;
+    ++r.pieces;
+    r.mass += p.mass;
+    px += p.px;
+  }
+  if (r.mass > 0) r.velocity_x = px / r.mass;
+  return r;
+}
+
+
+std::vector<Fragment> find_fragments(const System& s, double rear_x) {
+  const std::size_t N = s.size();
+  UnionFind uf = intact_components(s);
   std::vector<std::size_t> id(N, SIZE_MAX);
   std::vector<Fragment> frags;
   for (std::size_t i = 0; i < N; ++i) {

@@ -183,11 +183,12 @@ int System::body_of(std::size_t i) const {
   return -1;
 }
 
-void System::perturb_reference_positions(double a, std::uint64_t seed) {
+void System::perturb_reference_positions(double a, std::uint64_t seed, int body) {
   require_in_range("heterogeneity/node_perturbation", a, 0., 0.5);
   if (finalized_) throw std::logic_error("perturb_reference_positions after finalize()");
   const double amp = a * opt_.spacing;
   for (std::size_t i = 0; i < size(); ++i) {
+    if (body >= 0 && body_of(i) != body) continue;
     randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
     rx[i] += amp * (2. * g.uniform_open() - 1.);
     ry[i] += amp * (2. * g.uniform_open() - 1.);
@@ -235,6 +236,38 @@ std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
   return count; // half-bonds (each broken bond counted from both ends)
 }
 
+std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
+                                             const std::array<double, 3>& normal,
+                                             double thickness, int body) {
+  if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
+  require_in_range("joint/thickness", thickness, 0., INFINITY);
+  const double nn = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  if (!(nn > 0)) throw InvalidParameter("joint/normal", "0", "a nonzero vector");
+  const std::array<double, 3> n{normal[0] / nn, normal[1] / nn, normal[2] / nn};
+  const double half = 0.5 * thickness;
+  const std::size_t K = stencil_.size();
+  std::size_t count = 0;
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    if (body >= 0 && int(bi) != body) continue;
+    const auto& b = bodies_[bi];
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        if (bond_state[slot(i, k)] != intact) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
+        const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
+        // thickness 0: the plane test of break_bonds_crossing_plane (s < 0 is one side)
+        const bool same_side = half > 0 ? (si >= half && sj >= half) || (si <= -half && sj <= -half)
+                                        : (si < 0) == (sj < 0);
+        if (!same_side) {
+          bond_state[slot(i, k)] = broken;
+          ++count;
+        }
+      }
+  }
+  return count;
+}
+
 double System::pair_stiffness(double ci, double cj) const {
   switch (opt_.stiffness_rule) {
   case StiffnessRule::harmonic:
@@ -252,7 +285,15 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
 }
 
 double System::bond_reference_length(std::size_t i, std::size_t k) const {
-  return perturbed_ ? bond_length_[i * stencil_.size() + k] : stencil_.length[k];
+  return perturbed_ ? bond_length_[slot(i, k)] : stencil_.length[k];
+}
+
+void System::set_time_step(double dt) {
+  if (!finalized_ || step_ != 0) throw std::logic_error("set_time_step: after finalize(), before step()");
+  if (!(dt > 0.) || dt > dt_stable_)
+    throw InvalidParameter("solver/time_step", format_double(dt),
+                           "(0, " + format_double(dt_stable_) + "] s (the stable step)");
+  dt_ = dt;
 }
 
 void System::finalize() {

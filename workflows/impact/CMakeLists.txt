@@ -1,3 +1,3 @@
 add_executable(impact main.cc)
-target_link_libraries(impact PRIVATE periscale::workflow_common periscale::peridynamics
+target_link_libraries(impact PRIVATE periscale::stochastic periscale::peridynamics
                       periscale::options)

@@ -15,6 +15,7 @@
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/impact_parameters.h"
 
 #include <deal.II/base/utilities.h>
 
@@ -39,112 +40,8 @@ using dealii::ParameterHandler;
 
 namespace {
 
-std::array<double, 3> parse3(const std::string& s, const std::string& name) {
-  const auto v = parse_double_list(s);
-  if (v.size() != 3) throw InvalidParameter(name, s, "three lengths [m]: x, y, z");
-  return {v[0], v[1], v[2]};
-}
-
-void declare_material(ParameterHandler& prm, const std::string& name, const Material& m,
-                      double sound_speed) {
-  prm.enter_subsection(name);
-  prm.declare_entry("density", std::to_string(m.density), P::Double(),
-                    "Mass density [kg/m^3] (Table 1).");
-  prm.declare_entry("bulk_sound_speed", std::to_string(sound_speed), P::Double(),
-                    "Bulk sound speed sqrt(K/rho) [m/s] (Table 1); K = rho c^2.");
-  prm.declare_entry("yield_strength", std::to_string(m.yield_strength), P::Double(),
-                    "Yield strength Y [Pa] (Table 1); bond yield stretch 2Y/(3K).");
-  prm.declare_entry("critical_stretch", std::to_string(m.critical_stretch), P::Double(),
-                    "Critical bond stretch s0 [-] (Table 1).");
-  prm.leave_subsection();
-}
-
-Material parse_material(ParameterHandler& prm, const std::string& name) {
-  prm.enter_subsection(name);
-  const double rho = prm.get_double("density"), c = prm.get_double("bulk_sound_speed");
-  Material m = Material::from_sound_speed(name, rho, c, prm.get_double("yield_strength"),
-                                          prm.get_double("critical_stretch"));
-  prm.leave_subsection();
-  require_in_range(name + "/density", rho, 0., INFINITY, true, true);
-  require_in_range(name + "/bulk_sound_speed", c, 0., INFINITY, true, true);
-  m.validate(name);
-  return m;
-}
-
 void declare(ParameterHandler& prm) {
-  prm.enter_subsection("geometry");
-  prm.declare_entry("impactor_size", "0.005, 0.02, 0.02", P::List(P::Double(0.), 3, 3),
-                    "Steel impactor edge lengths x, y, z [m] (Fig. 8: 0.5 x 2 x 2 cm).");
-  prm.declare_entry("column_size", "0.04, 0.02, 0.02", P::List(P::Double(0.), 3, 3),
-                    "Granite column edge lengths x, y, z [m] (Fig. 8: 4 x 2 x 2 cm). The "
-                    "impactor's cells end where the column's begin, so facing nodes are one "
-                    "spacing apart, and it is centred on the column's cross-section.");
-  prm.leave_subsection();
-  declare_material(prm, "impactor", Material::steel_4340(), 3212.);
-  declare_material(prm, "column", Material::westerly_granite(), 3750.);
-  prm.enter_subsection("impact");
-  prm.declare_entry("speed", "100", P::Double(0.),
-                    "Impactor speed along +x [m/s] (paper: 100 "
-                    "and 4000).");
-  prm.leave_subsection();
-  prm.enter_subsection("discretization");
-  prm.declare_entry("spacing", "0.5e-3", P::Double(0.), "Lattice spacing h [m] (paper 0.5 mm).");
-  prm.declare_entry("horizon_factor", "3", P::Double(1., 20.), "Horizon delta = factor * h.");
-  prm.declare_entry("partial_volume", "linear", P::Selection("none|linear"),
-                    "Partial-volume factor of bonds near the horizon: none, or linear "
-                    "(Parks et al. 2008, LAMMPS PERI: beta = (delta + h/2 - r)/h beyond "
-                    "delta - h/2).");
-  prm.declare_entry("surface_correction", "none", P::Selection("none|energy"),
-                    "Surface correction near free faces: none, or energy (bond factor "
-                    "(g_i + g_j)/2, g = bulk/actual dilatation energy).");
-  prm.leave_subsection();
-  prm.enter_subsection("bond_rules");
-  prm.declare_entry("stiffness", "harmonic", P::Selection("harmonic|arithmetic|geometric"),
-                    "Micromodulus of a bond between nodes of different K (series = harmonic).");
-  prm.declare_entry("critical_stretch", "minimum", P::Selection("minimum|arithmetic"),
-                    "s0 of a bond between nodes of different s0 (minimum = weakest link).");
-  prm.declare_entry("yield", "minimum", P::Selection("minimum|arithmetic"),
-                    "Yield strength of a bond between nodes of different Y.");
-  prm.leave_subsection();
-  prm.enter_subsection("solver");
-  prm.declare_entry("bond_model", "microplastic",
-                    P::Selection("elastic_brittle|microelastic|microplastic"),
-                    "Bond force law (Fig. 6): elastic_brittle (no yield), microelastic "
-                    "(plateau, reversible), microplastic (plateau, keeps plastic stretch).");
-  prm.declare_entry("safety_factor", "0.8", P::Double(0., 1.),
-                    "dt = S * min_i dt_i, Silling-Askari stable step (paper used 0.1).");
-  prm.declare_entry("end_time", "250e-6", P::Double(0.), "Simulated time [s].");
-  prm.declare_entry("max_speed", "1e5", P::Double(0.),
-                    "A node faster than this [m/s] stops "
-                    "the run as unstable.");
-  prm.declare_entry("threads", "0", P::Integer(0), "OpenMP threads (0: OMP_NUM_THREADS).");
-  prm.leave_subsection();
-  prm.enter_subsection("contact");
-  prm.declare_entry("enabled", "true", P::Bool(), "Short-range repulsive forces.");
-  prm.declare_entry("distance_factor", "0.9", P::Double(0., 1.),
-                    "d_ij = min(factor |X_i - X_j|, max_distance_factor h) (Silling & Askari "
-                    "2005; LAMMPS peri/pmb).");
-  prm.declare_entry("max_distance_factor", "1.35", P::Double(0., 3.), "See distance_factor.");
-  prm.declare_entry("contact_factor", "15", P::Double(0.),
-                    "Contact stiffness in units of the "
-                    "micromodulus c.");
-  prm.declare_entry("skin_factor", "0.3", P::Double(0., 2.),
-                    "Verlet skin [h]; the contact list is rebuilt after skin/2 of motion.");
-  prm.leave_subsection();
-  prm.enter_subsection("tracers");
-  prm.declare_entry("threshold_fraction", "1e-3", P::Double(0., 1.),
-                    "A tracer 'first moves' when its speed exceeds this fraction of the "
-                    "impact speed.");
-  prm.declare_entry("fit_from", "0.2", P::Double(0., 1.),
-                    "Wave-speed fit uses tracers from this fraction of the column length "
-                    "(after the initial rise, Fig. 8) ...");
-  prm.declare_entry("fit_to", "0.9", P::Double(0., 1.), "... to this fraction.");
-  prm.declare_entry(
-      "extra_points", "", P::Anything(),
-      "More tracers anywhere: points 'x,y,z; x,y,z; ...' or 'x,y,z|x,y,z' [m] (reference "
-      "configuration, nearest node); recorded in extra_tracers.csv, not used in the "
-      "wave-speed fit.");
-  prm.leave_subsection();
+  declare_impact_problem(prm);
   prm.enter_subsection("output");
   prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
                     "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
@@ -164,63 +61,27 @@ void declare(ParameterHandler& prm) {
   prm.leave_subsection();
 }
 
-struct Setup {
-  std::vector<BodySpec> bodies;
-  SolverOptions options;
-  double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
+struct Setup : ImpactSetup {
   std::vector<double> output_times;
-  std::vector<std::array<double, 3>> extra_points;
   bool plots = true;
   std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
-  int threads = 0;
+  // shorthands into problem
+  double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
+  std::vector<BodySpec> bodies;
+  SolverOptions options;
 };
 
 Setup parse(ParameterHandler& prm) {
   Setup s;
-  prm.enter_subsection("geometry");
-  const auto isz = parse3(prm.get("impactor_size"), "geometry/impactor_size");
-  const auto csz = parse3(prm.get("column_size"), "geometry/column_size");
-  prm.leave_subsection();
-  const Material steel = parse_material(prm, "impactor");
-  const Material granite = parse_material(prm, "column");
-  prm.enter_subsection("impact");
-  s.speed = prm.get_double("speed");
-  prm.leave_subsection();
-  auto& o = s.options;
-  prm.enter_subsection("discretization");
-  o.spacing = prm.get_double("spacing");
-  o.horizon_factor = prm.get_double("horizon_factor");
-  o.partial_volume = partial_volume_from_string(prm.get("partial_volume"));
-  o.surface_correction = surface_correction_from_string(prm.get("surface_correction"));
-  prm.leave_subsection();
-  prm.enter_subsection("bond_rules");
-  o.stiffness_rule = stiffness_rule_from_string(prm.get("stiffness"));
-  o.critical_stretch_rule = strength_rule_from_string(prm.get("critical_stretch"));
-  o.yield_rule = strength_rule_from_string(prm.get("yield"));
-  prm.leave_subsection();
-  prm.enter_subsection("solver");
-  o.bond_model = bond_model_from_string(prm.get("bond_model"));
-  o.safety_factor = prm.get_double("safety_factor");
-  s.end_time = prm.get_double("end_time");
-  o.max_speed = prm.get_double("max_speed");
-  s.threads = prm.get_integer("threads");
-  prm.leave_subsection();
-  prm.enter_subsection("contact");
-  o.contact.enabled = prm.get_bool("enabled");
-  o.contact.distance_factor = prm.get_double("distance_factor");
-  o.contact.max_distance_factor = prm.get_double("max_distance_factor");
-  o.contact.contact_factor = prm.get_double("contact_factor");
-  o.contact.skin_factor = prm.get_double("skin_factor");
-  prm.leave_subsection();
-  prm.enter_subsection("tracers");
-  s.threshold = prm.get_double("threshold_fraction") * s.speed;
-  s.fit_from = prm.get_double("fit_from");
-  s.fit_to = prm.get_double("fit_to");
-  std::string pts = prm.get("extra_points");
-  std::replace(pts.begin(), pts.end(), '|', ';'); // '|' also separates (shell- and CMake-safe)
-  for (const auto& item : dealii::Utilities::split_string_list(pts, ';'))
-    if (!item.empty()) s.extra_points.push_back(parse3(item, "tracers/extra_points"));
-  prm.leave_subsection();
+  static_cast<ImpactSetup&>(s) = parse_impact_problem(prm);
+  const auto& pb = s.problem;
+  s.speed = pb.speed;
+  s.end_time = pb.end_time;
+  s.threshold = pb.threshold_fraction * pb.speed;
+  s.fit_from = pb.fit_from;
+  s.fit_to = pb.fit_to;
+  s.bodies = pb.bodies;
+  s.options = pb.options;
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));
   s.plots = prm.get_bool("plots");
@@ -230,26 +91,7 @@ Setup parse(ParameterHandler& prm) {
   prm.enter_subsection("debug");
   s.kill_after = prm.get_integer("sigkill_after_step");
   prm.leave_subsection();
-
-  o.validate();
-  require_in_range("impact/speed", s.speed, 0., 2e4, true);
-  require_in_range("solver/end_time", s.end_time, 0., 1., true);
-  require_in_range("tracers/fit_to", s.fit_to, s.fit_from, 1., true);
-  for (int a = 0; a < 3; ++a) {
-    require_in_range("geometry/impactor_size", isz[a], 2. * o.spacing, 10., false);
-    require_in_range("geometry/column_size", csz[a], 4. * o.spacing, 10., false);
-  }
-  const double yc = 0.5 * csz[1], zc = 0.5 * csz[2];
-  s.bodies = {
-      {"impactor", steel, {-isz[0], yc - 0.5 * isz[1], zc - 0.5 * isz[2]}, isz, {s.speed, 0., 0.}},
-      {"column", granite, {0., 0., 0.}, csz, {0., 0., 0.}}};
   return s;
-}
-
-std::uint64_t fnv(const std::string& t) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : t) h = (h ^ c) * 1099511628211ull;
-  return h;
 }
 
 // Snapshot at one output time: positions, speed, damage, body id, for ParaView (Polyvertex).
@@ -309,12 +151,6 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
   randomfields::write_text_atomic(app.output("snapshots.xdmf").string(), x.str());
 }
 
-std::string fmt(double v, int p = 5) {
-  std::ostringstream os;
-  os << std::setprecision(p) << v;
-  return os.str();
-}
-
 } // namespace
 
 int main(int argc, char** argv) {
@@ -327,11 +163,7 @@ int main(int argc, char** argv) {
     randomfields::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());
     // the checkpoint must match everything but the output/debug choices
-    std::string sig_text = app.resolved_parameters();
-    for (const char* sec : {"subsection output", "subsection debug"}) {
-      const auto a = sig_text.find(sec);
-      if (a != std::string::npos) sig_text.erase(a, sig_text.find("\nend", a) + 4 - a);
-    }
+    const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
 
     // 2. bodies and lattice

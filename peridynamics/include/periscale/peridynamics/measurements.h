@@ -70,4 +70,21 @@ std::vector<Fragment> find_fragments(const System& s, double rear_x);
 bool spalled(const std::vector<Fragment>& fragments, int target_body, double body_mass,
              double min_mass_fraction = 1e-3);
 
+// Component label (smallest node index of its component over intact bonds) of every node;
+// SIZE_MAX for inactive nodes.
+std::vector<std::size_t> fragment_labels(const System& s);
+
+// Spall relative to the initial state, for bodies that start in pieces (a joint cuts the column
+// in two): a piece of the target body that touches the rear face (reference x >= rear_x), has
+// at least `min_mass_fraction` of the body's mass, and has broken away from the piece it
+// belonged to at t = 0 (it is not the largest of the pieces that piece became).
+struct SpallResult {
+  bool spalled = false;
+  std::size_t pieces = 0; // spalled pieces
+  double mass = 0.;       // their total mass [kg]
+  double velocity_x = NAN; // their mass-weighted mean x-velocity [m/s]
+};
+SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial_labels,
+                         int target_body, double rear_x, double min_mass_fraction = 1e-3);
+
 } // namespace periscale::peridynamics

@@ -105,17 +105,28 @@ public:
   // fields), then call finalize().
   std::vector<double> density, bulk_modulus, yield_strength, critical_stretch;
   // Perturb reference (and current) positions: uniform in [-a, a]^3 per node, a = amplitude
-  // * spacing (the bond family stays that of the lattice). Reproducible from the seed.
-  void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed);
+  // * spacing (the bond family stays that of the lattice). Reproducible from the seed: node i's
+  // displacement depends only on (seed, i). body >= 0: only that body's nodes move.
+  void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed, int body = -1);
   void remove_node(std::size_t i); // the node and all its bonds are gone
   // Break every bond whose reference segment crosses the plane (point, normal); returns count.
   std::size_t break_bonds_crossing_plane(const std::array<double, 3>& point,
                                          const std::array<double, 3>& normal);
+  // A joint of finite thickness: with s the signed distance of a reference position from the
+  // plane, break every intact bond that touches the slab |s| < thickness/2 or crosses it (ends
+  // on opposite sides). thickness 0 is the plane itself. Only bonds of `body` (>= 0) or of all
+  // bodies (-1). Returns the number of half-bonds broken.
+  std::size_t break_bonds_through_slab(const std::array<double, 3>& point,
+                                       const std::array<double, 3>& normal, double thickness,
+                                       int body = -1);
   void finalize();
 
   // ---- dynamics ------------------------------------------------------------------------------
   void step(); // one velocity-Verlet step of dt()
   double dt() const { return dt_; }
+  // Use a smaller step than S * stable (e.g. to land exactly on an end time); refuses a step
+  // above the stable one or after stepping began.
+  void set_time_step(double dt);
   double stable_time_step() const { return dt_stable_; } // min_i dt_i before the safety factor
   std::vector<double> node_stable_time_steps() const;
   std::size_t steps_done() const { return step_; }

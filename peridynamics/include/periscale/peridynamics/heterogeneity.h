@@ -1,0 +1,92 @@
+#pragma once
+// Heterogeneous media for stochastic peridynamics (paper Sec. 5.2, Fig. 11, Sec. 6): per-node
+// property fields drawn from `randomfields` (any correlation model and marginal, correlated or
+// independent per node, or read from an HDF5 array on the body's lattice), perturbed node
+// locations, and planar joints. A realization is fixed by (seed, realization index) alone, so
+// realization r is the same whichever MPI rank or thread count draws it.
+#include "periscale/peridynamics/system.h"
+
+#include "periscale/randomfields/circulant_embedding.h"
+#include "periscale/randomfields/marginal.h"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace periscale::peridynamics {
+
+enum class NodeProperty { density, bulk_modulus, yield_strength, critical_stretch };
+std::string to_string(NodeProperty p);
+NodeProperty node_property_from_string(const std::string& s);
+
+struct PropertyFieldSpec {
+  NodeProperty property = NodeProperty::density;
+  // One-point distribution of the property itself (SI units of the property).
+  randomfields::Marginal marginal = randomfields::Marginal::gaussian(2627., 262.7);
+  bool correlated = false; // false: independent values per node (white noise)
+  randomfields::CorrelationModel correlation; // of the underlying Gaussian field
+  double fluctuation_divisor = 1.;            // x <- mean + (x - mean) / divisor (RV/1000)
+  // Non-empty: the values are read from this HDF5 file's dataset, shaped like the body's lattice
+  // (nx, ny, nz), instead of being drawn (the same field in every realization).
+  std::string hdf5_file, hdf5_dataset;
+  // Population mean of the property (what naive averaging, Strategy 2, puts everywhere). For an
+  // HDF5 field: its spatial mean.
+  double mean() const;
+  void validate(const std::string& prefix) const;
+};
+
+// A planar joint through the body (paper Sec. 6.1, Fig. 11): its normal lies in the x-y plane at
+// angle_deg to the impact axis x; it passes through the point at `centre_fraction` of the body's
+// box. thickness 0: bonds crossing the plane start broken (nodes on each side stay bonded to
+// their own side, damage < 100 %); thickness > 0: every bond touching or crossing the slab
+// |s| < thickness/2 starts broken, so nodes inside it start fully damaged (100 %) but keep their
+// mass and still take part in contact.
+struct JointSpec {
+  bool enabled = false;
+  double thickness = 0.;  // [m]
+  double angle_deg = 45.; // between the plane's normal and the impact direction
+  std::array<double, 3> centre_fraction{0.5, 0.5, 0.5};
+  std::array<double, 3> normal() const;
+};
+
+struct Heterogeneity {
+  double node_perturbation = 0.; // amplitude / spacing of uniform node displacements (0: none)
+  std::vector<PropertyFieldSpec> fields;
+  JointSpec joint;
+  bool random() const; // does anything change from realization to realization?
+  // Strategy 2 (eqs. (31)-(32)): every random property replaced by its mean, nodes on the
+  // lattice; the (deterministic) joint stays.
+  Heterogeneity naive_average() const;
+  std::string describe() const;
+};
+
+struct FieldSummary {
+  NodeProperty property = NodeProperty::density;
+  double mean = 0., sd = 0., min = 0., max = 0.; // over the body's nodes, this realization
+};
+struct AppliedHeterogeneity {
+  std::vector<FieldSummary> fields;
+  std::size_t joint_half_bonds_broken = 0;
+};
+
+// Draws realizations of a Heterogeneity on one body. Correlated fields set up their circulant
+// embedding once (the costly part) and reuse it for every realization.
+class HeterogeneitySampler {
+public:
+  HeterogeneitySampler(Heterogeneity h, const BodyLattice& body, double spacing);
+  ~HeterogeneitySampler();
+  const Heterogeneity& heterogeneity() const { return h_; }
+  // Values of field f for realization r (length = body nodes, C order like the lattice).
+  std::vector<double> field_values(std::size_t f, std::uint64_t seed, std::uint64_t r) const;
+  // Applies realization r to body `body` of sys (before finalize()).
+  AppliedHeterogeneity apply(System& sys, std::size_t body, std::uint64_t seed,
+                             std::uint64_t r) const;
+
+private:
+  Heterogeneity h_;
+  randomfields::Lattice lattice_;
+  std::vector<std::unique_ptr<randomfields::GaussianFieldGenerator>> generators_;
+  std::vector<std::vector<double>> file_values_;
+};
+
+} // namespace periscale::peridynamics

@@ -1,0 +1,207 @@
+#include "periscale/peridynamics/heterogeneity.h"
+
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/rng.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+namespace periscale::peridynamics {
+
+std::string to_string(NodeProperty p) {
+  switch (p) {
+  case NodeProperty::density:
+    return "density";
+  case NodeProperty::bulk_modulus:
+    return "bulk_modulus";
+  case NodeProperty::yield_strength:
+    return "yield_strength";
+  case NodeProperty::critical_stretch:
+    return "critical_stretch";
+  }
+  return "?";
+}
+
+NodeProperty node_property_from_string(const std::string& s) {
+  for (auto p : {NodeProperty::density, NodeProperty::bulk_modulus, NodeProperty::yield_strength,
+                 NodeProperty::critical_stretch})
+    if (to_string(p) == s) return p;
+  throw InvalidParameter("field/property", s,
+                         "density|bulk_modulus|yield_strength|critical_stretch");
+}
+
+namespace {
+std::vector<double>& property_array(System& s, NodeProperty p) {
+  switch (p) {
+  case NodeProperty::density:
+    return s.density;
+  case NodeProperty::bulk_modulus:
+    return s.bulk_modulus;
+  case NodeProperty::yield_strength:
+    return s.yield_strength;
+  case NodeProperty::critical_stretch:
+    break;
+  }
+  return s.critical_stretch;
+}
+
+std::vector<double> read_field(const PropertyFieldSpec& f) {
+  return h5::File::open_read(f.hdf5_file).read_doubles(f.hdf5_dataset);
+}
+} // namespace
+
+double PropertyFieldSpec::mean() const {
+  if (!hdf5_file.empty()) {
+    const auto v = read_field(*this);
+    return std::accumulate(v.begin(), v.end(), 0.) / double(std::max<std::size_t>(1, v.size()));
+  }
+  return marginal.distribution_mean();
+}
+
+void PropertyFieldSpec::validate(const std::string& prefix) const {
+  require_in_range(prefix + "/fluctuation_divisor", fluctuation_divisor, 1., INFINITY);
+  if (!hdf5_file.empty()) return;
+  marginal.validate();
+  if (correlated) correlation.validate();
+  // Gaussian marginals reach zero and below; a property must stay positive (the solver checks
+  // every node), so refuse a distribution whose mean is within 5 SD of zero.
+  if (marginal.kind == randomfields::MarginalKind::gaussian &&
+      marginal.mean - 5. * marginal.sd / fluctuation_divisor <= 0.)
+    throw InvalidParameter(prefix + "/sd", std::to_string(marginal.sd),
+                           "< mean/5 (a Gaussian property must stay positive)");
+}
+
+std::array<double, 3> JointSpec::normal() const {
+  const double a = angle_deg * M_PI / 180.;
+  return {std::cos(a), std::sin(a), 0.};
+}
+
+bool Heterogeneity::random() const {
+  if (node_perturbation > 0.) return true;
+  for (const auto& f : fields)
+    if (f.hdf5_file.empty()) return true;
+  return false;
+}
+
+Heterogeneity Heterogeneity::naive_average() const {
+  Heterogeneity n;
+  n.joint = joint;
+  for (const auto& f : fields) {
+    PropertyFieldSpec c;
+    c.property = f.property;
+    c.marginal = randomfields::Marginal::gaussian(f.mean(), 0.); // SD 0: a constant
+    n.fields.push_back(c);
+  }
+  return n;
+}
+
+std::string Heterogeneity::describe() const {
+  std::ostringstream o;
+  if (node_perturbation > 0) o << "node locations perturbed by U(-a, a)^3, a = " << node_perturbation
+                               << " h; ";
+  for (const auto& f : fields) {
+    o << to_string(f.property) << " ";
+    if (!f.hdf5_file.empty())
+      o << "from " << f.hdf5_file << ":" << f.hdf5_dataset;
+    else {
+      o << f.marginal.describe();
+      o << (f.correlated ? ", correlated: " + f.correlation.describe() : ", uncorrelated");
+      if (f.fluctuation_divisor != 1.) o << ", fluctuation / " << f.fluctuation_divisor;
+    }
+    o << "; ";
+  }
+  if (joint.enabled)
+    o << "joint at " << joint.angle_deg << " deg, thickness " << joint.thickness * 1e3 << " mm; ";
+  std::string s = o.str();
+  return s.empty() ? "homogeneous" : s.substr(0, s.size() - 2);
+}
+
+HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& body,
+                                           double spacing)
+    : h_(std::move(h)),
+      lattice_(randomfields::Lattice::make(3, body.n, {spacing, spacing, spacing})) {
+  require_in_range("heterogeneity/node_perturbation", h_.node_perturbation, 0., 0.5);
+  for (std::size_t f = 0; f < h_.fields.size(); ++f) {
+    const auto& spec = h_.fields[f];
+    spec.validate("field_" + std::to_string(f));
+    generators_.emplace_back();
+    file_values_.emplace_back();
+    if (!spec.hdf5_file.empty()) {
+      file_values_[f] = read_field(spec);
+      if (file_values_[f].size() != lattice_.size())
+        throw InvalidParameter("field_" + std::to_string(f) + "/hdf5_dataset",
+                               spec.hdf5_file + ":" + spec.hdf5_dataset + " with " +
+                                   std::to_string(file_values_[f].size()) + " values",
+                               std::to_string(lattice_.size()) + " values (the body lattice " +
+                                   lattice_.describe() + ")");
+    } else if (spec.correlated && spec.marginal.distribution_sd() > 0.) {
+      randomfields::EmbeddingOptions eo;
+      eo.allow_approximation = true; // tau is reported by info(); small lattices embed exactly
+      generators_[f] =
+          std::make_unique<randomfields::GaussianFieldGenerator>(spec.correlation, lattice_, eo);
+    }
+  }
+}
+
+HeterogeneitySampler::~HeterogeneitySampler() = default;
+
+std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint64_t seed,
+                                                       std::uint64_t r) const {
+  const auto& spec = h_.fields.at(f);
+  if (!spec.hdf5_file.empty()) return file_values_[f];
+  // One stream per (seed, realization, field): independent of how realizations are spread.
+  const std::uint64_t key = randomfields::stream_key(seed, 0x4649454cull /*FIEL*/, r, f);
+  std::vector<double> v;
+  if (spec.marginal.distribution_sd() == 0.)
+    v.assign(lattice_.size(), spec.marginal.distribution_mean());
+  else {
+    v = generators_[f] ? generators_[f]->realization(key, 0)
+                       : randomfields::white_noise(lattice_, key, 0);
+    spec.marginal.apply(v);
+  }
+  if (spec.fluctuation_divisor != 1.)
+    randomfields::scale_fluctuation(v, spec.marginal.distribution_mean(), spec.fluctuation_divisor);
+  return v;
+}
+
+AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body,
+                                                 std::uint64_t seed, std::uint64_t r) const {
+  const BodyLattice& b = sys.bodies().at(body);
+  if (b.size() != lattice_.size())
+    throw std::logic_error("HeterogeneitySampler::apply: body lattice differs from the sampler's");
+  AppliedHeterogeneity out;
+  if (h_.node_perturbation > 0.)
+    sys.perturb_reference_positions(h_.node_perturbation,
+                                    randomfields::stream_key(seed, 0x4e4f4445ull /*NODE*/, r),
+                                    int(body));
+  for (std::size_t f = 0; f < h_.fields.size(); ++f) {
+    const auto v = field_values(f, seed, r);
+    auto& dst = property_array(sys, h_.fields[f].property);
+    std::copy(v.begin(), v.end(), dst.begin() + std::ptrdiff_t(b.first));
+    FieldSummary s;
+    s.property = h_.fields[f].property;
+    const double n = double(v.size());
+    s.mean = std::accumulate(v.begin(), v.end(), 0.) / n;
+    double ss = 0.;
+    for (double x : v) ss += (x - s.mean) * (x - s.mean);
+    s.sd = v.size() > 1 ? std::sqrt(ss / (n - 1.)) : 0.;
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    s.min = *lo;
+    s.max = *hi;
+    out.fields.push_back(s);
+  }
+  if (h_.joint.enabled) {
+    const auto& c = h_.joint.centre_fraction;
+    const double h = sys.options().spacing;
+    std::array<double, 3> p{};
+    for (int a = 0; a < 3; ++a) p[a] = b.origin[a] - 0.5 * h + c[a] * double(b.n[a]) * h;
+    out.joint_half_bonds_broken =
+        sys.break_bonds_through_slab(p, h_.joint.normal(), h_.joint.thickness, int(body));
+  }
+  return out;
+}
+
+} // namespace periscale::peridynamics

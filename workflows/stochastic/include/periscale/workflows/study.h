@@ -1,0 +1,64 @@
+#pragma once
+// Monte Carlo impact studies (paper Sec. 5.2, eqs. (30)-(32); Sec. 6). A study is a list of
+// cases (heterogeneities) x impact speeds. For each:
+//   Strategy 1 (ensemble): N realizations, realization r seeded by (study seed, r) only, each
+//     solved by the impact solver; ensemble mean, SD and 95 % CI of the responses;
+//   Strategy 2 (naive averaging): one deterministic run with every random property replaced by
+//     its mean (Heterogeneity::naive_average()).
+// Realizations are spread over MPI ranks (round robin, so the results do not depend on the
+// number of ranks) and over OpenMP threads within a rank. Every finished realization is one
+// HDF5 file under realizations/ (written to a temporary name, then renamed), so re-running the
+// same command resumes: finished realizations are skipped; a killed ensemble loses only the
+// realizations in flight. Rank 0 then gathers everything into ensemble.h5, the tables beside
+// the paper's, the figures and report.md.
+#include "periscale/peridynamics/heterogeneity.h"
+#include "periscale/workflows/impact_parameters.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <algorithm>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace periscale::workflows {
+
+struct StudyCase {
+  std::string name;  // key in file names, CSV and HDF5 (letters, digits, '_', '.')
+  std::string label; // for tables and figures
+  peridynamics::Heterogeneity heterogeneity;
+  double safety_factor = 0.; // > 0: overrides solver/safety_factor for this case
+  // Row of reference-values.csv to compare with: its `case` column, and the Weibull shapes.
+  std::string paper_case, paper_m_K, paper_m_s0;
+  std::string paper_density_sd; // density study: the SD column ("" for homogeneous)
+  std::vector<double> speeds;   // run only at these impact speeds [m/s] (empty: all)
+  bool runs_at(double v) const {
+    return speeds.empty() || std::find(speeds.begin(), speeds.end(), v) != speeds.end();
+  }
+};
+
+struct StudyDefinition {
+  std::string name, description;
+  std::string default_speeds = "100, 4000";
+  std::string default_end_times = "250e-6, 15e-6";
+  std::string default_field_fractions = "0.4, 1";
+  std::string default_cases = "all";
+  unsigned default_realizations = 8;
+  std::vector<int> paper_tables;          // tables of reference-values.csv to compare with
+  std::vector<std::string> toughness_cases; // cases the paper says show no rear spall
+  bool compare_cases_fields = false;      // timestep study: largest field differences
+  bool naive_by_default = true;
+  std::function<void(dealii::ParameterHandler&)> declare;
+  std::function<std::vector<StudyCase>(dealii::ParameterHandler&, const ImpactSetup&)> cases;
+};
+
+// The whole study: parameters (rank 0 reports errors), jobs over ranks, gather, outputs.
+int run_study(int argc, char** argv, const StudyDefinition& def);
+
+// A generic property field section ("custom_field": any property from any randomfields model
+// and marginal, correlated or not, or from an HDF5 array on the column lattice), shared by the
+// studies; parse returns no case when it is disabled.
+void declare_custom_field(dealii::ParameterHandler& prm);
+std::vector<StudyCase> parse_custom_field(dealii::ParameterHandler& prm);
+
+} // namespace periscale::workflows

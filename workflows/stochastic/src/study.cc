@@ -1,0 +1,836 @@
+#include "periscale/workflows/study.h"
+
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/statistics.h"
+#include "periscale/workflows/app.h"
+#include "periscale/workflows/random_field_parameters.h"
+
+#include <mpi.h>
+#include <omp.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+namespace periscale::workflows {
+
+using namespace periscale::peridynamics;
+namespace P = dealii::Patterns;
+namespace fs = std::filesystem;
+using dealii::ParameterHandler;
+using randomfields::EnsembleSummary;
+using randomfields::summarize;
+
+// ---- the generic property field section ---------------------------------------------------
+
+void declare_custom_field(ParameterHandler& prm) {
+  prm.enter_subsection("custom_field");
+  prm.declare_entry("enabled", "false", P::Bool(),
+                    "Add a case 'custom' with one property field of the column drawn from any "
+                    "randomfields model and marginal (subsections correlation, marginal) or read "
+                    "from an HDF5 array.");
+  prm.declare_entry("property", "density",
+                    P::Selection("density|bulk_modulus|yield_strength|critical_stretch"),
+                    "Which node property the field sets (SI units: kg/m^3, Pa, Pa, -).");
+  prm.declare_entry("hdf5_file", "", P::Anything(),
+                    "If set: read the field from this HDF5 file (one double per column node, "
+                    "shape nx x ny x nz in C order, z fastest) instead of drawing it; the same "
+                    "field in every realization.");
+  prm.declare_entry("hdf5_dataset", "/field", P::Anything(), "Dataset in hdf5_file.");
+  CorrelationParameters::declare(prm, "1", 3e-3);
+  MarginalParameters::declare(prm);
+  prm.leave_subsection();
+}
+
+std::vector<StudyCase> parse_custom_field(ParameterHandler& prm) {
+  prm.enter_subsection("custom_field");
+  const bool on = prm.get_bool("enabled");
+  PropertyFieldSpec f;
+  f.property = node_property_from_string(prm.get("property"));
+  f.hdf5_file = prm.get("hdf5_file");
+  f.hdf5_dataset = prm.get("hdf5_dataset");
+  CorrelationParameters cp;
+  cp.parse(prm);
+  MarginalParameters mp;
+  mp.parse(prm);
+  prm.leave_subsection();
+  if (!on) return {};
+  if (cp.cases.size() != 1)
+    throw InvalidParameter("custom_field/correlation/alpha", std::to_string(cp.cases.size()),
+                           "one exponent");
+  f.correlation = cp.cases[0];
+  f.marginal = mp.marginal;
+  f.correlated = mp.correlated;
+  f.fluctuation_divisor = mp.fluctuation_divisor;
+  StudyCase c;
+  c.name = "custom";
+  c.label = "custom " + to_string(f.property) + " field";
+  c.heterogeneity.fields.push_back(f);
+  return {c};
+}
+
+namespace {
+
+struct Options {
+  std::vector<double> speeds, end_times, field_fractions;
+  unsigned realizations = 8;
+  std::uint64_t seed = 20161;
+  std::vector<std::string> selected;
+  bool naive = true, all_as_ensembles = false, plots = true;
+  std::string reference_file;
+  std::size_t kill_after = 0;
+};
+
+void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
+  prm.enter_subsection("study");
+  prm.declare_entry("speeds", def.default_speeds, P::List(P::Double(0.), 1),
+                    "Impact speeds [m/s] (paper: 100 and 4000).");
+  prm.declare_entry("end_times", def.default_end_times, P::List(P::Double(0.), 1),
+                    "Simulated time [s] for each speed, same order (paper: 250 us at 100 m/s, "
+                    "15 us at 4000 m/s).");
+  prm.declare_entry("field_fractions", def.default_field_fractions,
+                    P::List(P::Double(0., 1.), 1),
+                    "Mid-plane speed fields are kept at these fractions of the end time "
+                    "(ensemble mean and SD per node; paper Figs. 12-16).");
+  prm.declare_entry("realizations", std::to_string(def.default_realizations), P::Integer(1),
+                    "Monte Carlo realizations N per random case (Strategy 1). Deterministic "
+                    "cases run once. Raising N keeps the realizations already done.");
+  prm.declare_entry("seed", "20161", P::Integer(0),
+                    "Study seed; realization r of a case is drawn from (seed, r) alone.");
+  prm.declare_entry("cases", def.default_cases, P::Anything(),
+                    "Comma-separated case names to run, or 'all'.");
+  prm.declare_entry("naive_average", def.naive_by_default ? "true" : "false", P::Bool(),
+                    "Strategy 2: one run per random case with every random property replaced "
+                    "by its mean (eq. (32)), compared with the ensemble mean.");
+  prm.declare_entry("deterministic_as_ensembles", "false", P::Bool(),
+                    "Also run N realizations and a naive run of deterministic cases "
+                    "(a check: their SD must be 0 and the mean equal the naive run).");
+  prm.declare_entry("reference_file", PERISCALE_REFERENCE_VALUES, P::Anything(),
+                    "The paper's tables (reference-values.csv) for side-by-side comparison.");
+  prm.leave_subsection();
+  prm.enter_subsection("output");
+  prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
+  prm.leave_subsection();
+  prm.enter_subsection("debug");
+  prm.declare_entry("sigkill_after_realizations", "0", P::Integer(0),
+                    "Testing only: SIGKILL this process after it has finished this many "
+                    "realizations in this run (0: never).");
+  prm.leave_subsection();
+}
+
+Options parse_study(ParameterHandler& prm) {
+  Options o;
+  prm.enter_subsection("study");
+  o.speeds = parse_double_list(prm.get("speeds"));
+  o.end_times = parse_double_list(prm.get("end_times"));
+  o.field_fractions = parse_double_list(prm.get("field_fractions"));
+  o.realizations = unsigned(prm.get_integer("realizations"));
+  o.seed = std::uint64_t(prm.get_integer("seed"));
+  for (const auto& s : dealii::Utilities::split_string_list(prm.get("cases"), ','))
+    if (!s.empty()) o.selected.push_back(s);
+  o.naive = prm.get_bool("naive_average");
+  o.all_as_ensembles = prm.get_bool("deterministic_as_ensembles");
+  o.reference_file = prm.get("reference_file");
+  prm.leave_subsection();
+  prm.enter_subsection("output");
+  o.plots = prm.get_bool("plots");
+  prm.leave_subsection();
+  prm.enter_subsection("debug");
+  o.kill_after = std::size_t(prm.get_integer("sigkill_after_realizations"));
+  prm.leave_subsection();
+  if (o.end_times.size() != o.speeds.size())
+    throw InvalidParameter("study/end_times", std::to_string(o.end_times.size()) + " values",
+                           std::to_string(o.speeds.size()) + " values (one per speed)");
+  for (double v : o.speeds) require_in_range("study/speeds", v, 0., 2e4, true);
+  for (double t : o.end_times) require_in_range("study/end_times", t, 0., 1., true);
+  return o;
+}
+
+// One unit of work: a realization (r >= 0) or the naive run (r = -1) of a case at a speed.
+struct Job {
+  std::size_t c = 0, v = 0;
+  long r = 0;
+  std::string file, signature;
+};
+
+std::string speed_key(double v) {
+  std::ostringstream o;
+  o << "v" << v;
+  return o.str();
+}
+
+std::string job_file(const StudyCase& c, double v, long r) {
+  std::ostringstream o;
+  if (r < 0)
+    o << "naive/" << c.name << "_" << speed_key(v) << ".h5";
+  else
+    o << "realizations/" << c.name << "_" << speed_key(v) << "_r" << std::setw(5)
+      << std::setfill('0') << r << ".h5";
+  return o.str();
+}
+
+bool done(const std::string& path, const std::string& signature) {
+  if (!fs::exists(path)) return false;
+  try {
+    return h5::File::open_read(path).string_attribute("/", "signature") == signature;
+  } catch (const std::exception&) {
+    return false; // unreadable: run it again
+  }
+}
+
+void write_result(const std::string& path, const std::string& signature, const ImpactResult& r,
+                  const MidplaneLayout& mid, const AppliedHeterogeneity& applied,
+                  const std::vector<std::pair<std::string, std::vector<double>>>& mid_fields,
+                  long realization, const std::string& parameters) {
+  auto f = h5::File::create(path);
+  const std::uint64_t M = mid.node.size(), F = r.field_times.size();
+  f.attribute("/", "signature", signature);
+  f.attribute("/", "realization", std::int64_t(realization));
+  f.attribute("/", "wave_speed_m_s", r.fit.speed);
+  f.attribute("/", "wave_speed_fit_stderr_m_s", r.fit.stderr);
+  f.attribute("/", "wave_speed_fit_points", std::int64_t(r.fit.points));
+  f.attribute("/", "spall", std::int64_t(r.spall.spalled));
+  f.attribute("/", "spall_pieces", std::int64_t(r.spall.pieces));
+  f.attribute("/", "spall_mass_kg", r.spall.mass);
+  f.attribute("/", "spall_velocity_x_m_s", r.spall.velocity_x);
+  f.attribute("/", "column_damage", r.column_damage);
+  f.attribute("/", "steps", std::int64_t(r.steps));
+  f.attribute("/", "dt_s", r.dt);
+  f.attribute("/", "seconds", r.seconds);
+  f.attribute("/", "energy_change", r.energy_change);
+  f.attribute("/", "momentum_error", r.momentum_error);
+  f.attribute("/", "state_hash", std::to_string(r.state_hash));
+  f.attribute("/", "joint_half_bonds_broken", std::int64_t(applied.joint_half_bonds_broken));
+  f.attribute("/", "git_revision", std::string(git_revision()));
+  f.attribute("/", "parameters", parameters);
+  for (const auto& s : applied.fields)
+    f.attribute("/", "field_" + to_string(s.property) + "_mean_sd_min_max",
+                std::vector<double>{s.mean, s.sd, s.min, s.max});
+  f.write("/history_time", r.history_time);
+  f.write("/history_vx", {r.history_time.size(), 4}, r.history_vx.data());
+  f.write("/field_times", r.field_times);
+  f.write("/midplane_speed", {F, M}, r.midplane_speed.data());
+  f.write("/midplane_x_current", {F, M}, r.midplane_x.data());
+  f.write("/midplane_y_current", {F, M}, r.midplane_y.data());
+  f.write("/midplane_damage_final", {M}, r.final_damage_midplane.data());
+  f.write("/midplane_reference_x", mid.x);
+  f.write("/midplane_reference_y", mid.y);
+  f.write("/midplane_body", {M}, mid.body.data());
+  f.write("/final_speed", {r.final_speed.size()}, r.final_speed.data());
+  for (const auto& [name, v] : mid_fields) f.write("/midplane_" + name, v);
+  f.commit();
+}
+
+struct Loaded {
+  double wave_speed = NAN, fit_stderr = NAN, spall_mass = 0., spall_velocity = NAN, damage = 0.,
+         seconds = 0.;
+  bool spall = false;
+  std::string hash;
+  std::vector<double> history_time, history_vx, field_times, mid_x, mid_y;
+  std::vector<float> mid_speed, final_speed, mid_xc, mid_yc;
+  std::map<std::string, std::vector<double>> fields;
+};
+
+Loaded load(const std::string& path) {
+  const auto f = h5::File::open_read(path);
+  Loaded l;
+  l.wave_speed = f.double_attribute("/", "wave_speed_m_s");
+  l.fit_stderr = f.double_attribute("/", "wave_speed_fit_stderr_m_s");
+  l.spall = f.double_attribute("/", "spall") != 0.;
+  l.spall_mass = f.double_attribute("/", "spall_mass_kg");
+  l.spall_velocity = f.double_attribute("/", "spall_velocity_x_m_s");
+  l.damage = f.double_attribute("/", "column_damage");
+  l.seconds = f.double_attribute("/", "seconds");
+  l.hash = f.string_attribute("/", "state_hash");
+  l.history_time = f.read_doubles("/history_time");
+  l.history_vx = f.read_doubles("/history_vx");
+  l.field_times = f.read_doubles("/field_times");
+  l.mid_speed = f.read_floats("/midplane_speed");
+  l.mid_xc = f.read_floats("/midplane_x_current");
+  l.mid_yc = f.read_floats("/midplane_y_current");
+  l.mid_x = f.read_doubles("/midplane_reference_x");
+  l.mid_y = f.read_doubles("/midplane_reference_y");
+  l.final_speed = f.read_floats("/final_speed");
+  for (const char* p : {"density", "bulk_modulus", "yield_strength", "critical_stretch"})
+    if (f.exists(std::string("/midplane_") + p))
+      l.fields[p] = f.read_doubles(std::string("/midplane_") + p);
+  return l;
+}
+
+// Paper's value for a case at a speed from reference-values.csv ("" columns match empty).
+double paper_value(const std::string& file, const StudyCase& c, double speed,
+                   const std::vector<int>& tables) {
+  if (c.paper_case.empty()) return NAN;
+  std::ifstream in(file);
+  std::string line;
+  std::vector<std::string> head;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cols;
+    std::stringstream ss(line);
+    std::string x;
+    while (std::getline(ss, x, ',')) cols.push_back(x);
+    while (cols.size() < 8) cols.emplace_back();
+    if (head.empty()) {
+      head = cols;
+      continue;
+    }
+    const int table = std::atoi(cols[0].c_str());
+    if (std::find(tables.begin(), tables.end(), table) == tables.end()) continue;
+    if (cols[1] != c.paper_case || cols[2] != c.paper_m_K || cols[3] != c.paper_m_s0) continue;
+    if (!c.paper_density_sd.empty() && cols[5] != c.paper_density_sd) continue;
+    if (std::atof(cols[6].c_str()) != speed) continue;
+    return cols[7].empty() ? NAN : std::atof(cols[7].c_str());
+  }
+  return NAN;
+}
+
+std::vector<EnsembleSummary> column_summaries(const std::vector<const std::vector<double>*>& v) {
+  std::vector<std::vector<double>> s;
+  for (auto* p : v) s.push_back(*p);
+  return randomfields::summarize_elementwise(s);
+}
+
+// Wilson 95 % interval of a binomial proportion k/n.
+std::pair<double, double> wilson(std::size_t k, std::size_t n) {
+  if (n == 0) return {NAN, NAN};
+  const double z = 1.959964, p = double(k) / double(n), nn = double(n);
+  const double c = (p + z * z / (2 * nn)) / (1 + z * z / nn);
+  const double h = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / (1 + z * z / nn);
+  return {std::max(0., c - h), std::min(1., c + h)};
+}
+
+struct CaseStats {
+  std::size_t n = 0, spalls = 0;
+  EnsembleSummary wave, damage, spall_mass;
+  double naive_wave = NAN, naive_stderr = NAN, paper = NAN, seconds = 0.;
+  bool naive_spall = false, has_naive = false;
+  double diff = NAN, diff_ci = NAN, spall_velocity = NAN;
+};
+
+} // namespace
+
+int run_study(int argc, char** argv, const StudyDefinition& def) {
+  int provided = 0;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  App app(def.name, def.description);
+  int rc = 0;
+  bool computing = false;
+  try {
+    // ---- 1. parameters (every rank; nothing runs on invalid input) --------------------------
+    const bool go = app.parse(argc, argv, [&](ParameterHandler& prm) {
+      declare_impact_problem(prm, {1e-3, 0.8, 250e-6, 100.}, false);
+      declare_study(prm, def);
+      if (def.declare) def.declare(prm);
+    });
+    if (!go) {
+      MPI_Finalize();
+      return 0;
+    }
+    ImpactSetup base = parse_impact_problem(app.prm, false);
+    const Options opt = parse_study(app.prm);
+    std::vector<StudyCase> all = def.cases(app.prm, base);
+    std::vector<StudyCase> cases;
+    for (auto& c : all)
+      if (opt.selected.size() == 1 && opt.selected[0] == "all")
+        cases.push_back(c);
+      else if (std::find(opt.selected.begin(), opt.selected.end(), c.name) != opt.selected.end())
+        cases.push_back(c);
+    for (const auto& s : opt.selected) {
+      if (s == "all") continue;
+      if (std::none_of(all.begin(), all.end(), [&](const StudyCase& c) { return c.name == s; })) {
+        std::string names;
+        for (const auto& c : all) names += (names.empty() ? "" : "|") + c.name;
+        throw InvalidParameter("study/cases", s, names + " or all");
+      }
+    }
+    if (cases.empty()) throw InvalidParameter("study/cases", "(none)", "at least one case");
+
+    // threads: an explicit solver/threads wins; otherwise share the node's cores among ranks
+    MPI_Comm node;
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node);
+    int node_ranks = 1;
+    MPI_Comm_size(node, &node_ranks);
+    MPI_Comm_free(&node);
+    if (base.threads > 0)
+      omp_set_num_threads(base.threads);
+    else if (node_ranks > 1)
+      omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
+
+    // validate every case's heterogeneity on the column lattice and set up its sampler once
+    std::vector<std::unique_ptr<HeterogeneitySampler>> samplers, naive_samplers;
+    {
+      System probe(base.problem.bodies, base.problem.options);
+      const auto& col = probe.bodies()[base.problem.target_body];
+      for (const auto& c : cases) {
+        samplers.push_back(
+            std::make_unique<HeterogeneitySampler>(c.heterogeneity, col, base.problem.options.spacing));
+        naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
+            c.heterogeneity.naive_average(), col, base.problem.options.spacing));
+        if (c.safety_factor > 0) require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
+      }
+    }
+    if (rank == 0)
+      randomfields::write_text_atomic(app.output("parameters.prm").string(),
+                                      app.resolved_parameters());
+    fs::create_directories(app.output("realizations"));
+    fs::create_directories(app.output("naive"));
+
+    // ---- 2. jobs --------------------------------------------------------------------------
+    std::string base_sig = strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
+    {
+      std::string t;
+      std::istringstream in(base_sig);
+      for (std::string line; std::getline(in, line);)
+        if (line.find("set threads") == std::string::npos) t += line + "\n";
+      base_sig = t;
+    }
+    auto problem_for = [&](const StudyCase& c, std::size_t v) {
+      ImpactProblem p = base.problem;
+      set_impact_speed(p, opt.speeds[v]);
+      p.end_time = opt.end_times[v];
+      p.field_times.clear();
+      for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
+      if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
+      return p;
+    };
+    std::vector<Job> jobs;
+    std::vector<std::size_t> n_of(cases.size());
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+      for (std::size_t c = 0; c < cases.size(); ++c) {
+        if (!cases[c].runs_at(opt.speeds[v])) continue;
+        const bool random = cases[c].heterogeneity.random();
+        const std::size_t n = random || opt.all_as_ensembles ? opt.realizations : 1;
+        n_of[c] = n;
+        const bool naive = opt.naive && (random || opt.all_as_ensembles);
+        for (long r = naive ? -1 : 0; r < long(n); ++r) {
+          Job j{c, v, r, app.output(job_file(cases[c], opt.speeds[v], r)).string(), ""};
+          std::ostringstream s;
+          s << std::setprecision(17) << base_sig << "\ncase " << cases[c].name << " "
+            << cases[c].heterogeneity.describe() << "\nspeed " << opt.speeds[v] << " end "
+            << opt.end_times[v] << " safety " << cases[c].safety_factor << " fields";
+          for (double f : opt.field_fractions) s << " " << f;
+          s << "\nseed " << opt.seed << " realization " << r;
+          j.signature = std::to_string(fnv(s.str())) + "-" + git_revision();
+          jobs.push_back(j);
+        }
+      }
+    std::size_t todo = 0;
+    for (const auto& j : jobs) todo += !done(j.file, j.signature);
+    if (rank == 0)
+      std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
+                << " speed(s): " << jobs.size() << " runs, " << jobs.size() - todo
+                << " already done; " << ranks << " rank(s) x " << omp_get_max_threads()
+                << " thread(s)" << std::endl;
+
+    // ---- 3. run (round robin over ranks) ----------------------------------------------------
+    computing = true;
+    std::size_t finished_here = 0;
+    const std::string params = app.resolved_parameters();
+    for (std::size_t k = 0; k < jobs.size(); ++k) {
+      if (int(k % std::size_t(ranks)) != rank) continue;
+      const Job& j = jobs[k];
+      if (done(j.file, j.signature)) continue;
+      const StudyCase& c = cases[j.c];
+      const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
+      AppliedHeterogeneity applied;
+      MidplaneLayout mid;
+      std::vector<std::pair<std::string, std::vector<double>>> mid_fields;
+      const ImpactProblem p = problem_for(c, j.v);
+      const auto res = run_impact(p, [&](System& s) {
+        applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
+        mid = midplane_layout(s, p.target_body);
+        for (const auto& f : smp.heterogeneity().fields) {
+          const auto* arr = f.property == NodeProperty::density        ? &s.density
+                            : f.property == NodeProperty::bulk_modulus ? &s.bulk_modulus
+                            : f.property == NodeProperty::yield_strength ? &s.yield_strength
+                                                                          : &s.critical_stretch;
+          std::vector<double> v;
+          for (auto i : mid.node) v.push_back((*arr)[i]);
+          mid_fields.emplace_back(to_string(f.property), v);
+        }
+      });
+      fs::create_directories(fs::path(j.file).parent_path());
+      write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params);
+      ++finished_here;
+      std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at "
+                << opt.speeds[j.v] << " m/s, " << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r))
+                << ": wave speed " << fmt(res.fit.speed) << " m/s, spall "
+                << (res.spall.spalled ? "yes" : "no") << ", " << fmt(res.seconds, 3) << " s"
+                << std::endl;
+      if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
+    }
+    MPI_Barrier(MPI_COMM_WORLD);
+    computing = false;
+    if (rank != 0) {
+      MPI_Finalize();
+      return 0;
+    }
+
+    // ---- 4. gather (rank 0): statistics, ensemble.h5, tables -------------------------------
+    auto ens = h5::File::create(app.output("ensemble.h5").string());
+    ens.attribute("/", "parameters", params);
+    ens.attribute("/", "git_revision", std::string(git_revision()));
+    ens.attribute("/", "study", def.name);
+    ens.attribute("/", "seed", std::int64_t(opt.seed));
+    ens.attribute("/", "spacing_m", base.problem.options.spacing);
+    std::ostringstream table, conv, hist, json_cases, xdmf;
+    table << "case,label,impact_speed_m_s,realizations,wave_speed_mean_m_s,wave_speed_sd_m_s,"
+             "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
+             "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
+             "spall_fraction_ci95_high,naive_spall,spall_mass_mean_kg,spall_velocity_mean_m_s,"
+             "column_damage_mean,column_damage_sd,seconds_per_realization\n"
+          << std::setprecision(8);
+    conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
+    hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
+         << std::setprecision(7);
+    xdmf << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n";
+    std::vector<std::string> json_items;
+    std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats;
+    std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
+    const char* probes[4] = {"quarter", "half", "three_quarter", "rear"};
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+      for (std::size_t c = 0; c < cases.size(); ++c) {
+        const StudyCase& sc = cases[c];
+        if (!sc.runs_at(opt.speeds[v])) continue;
+        const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
+        CaseStats st;
+        std::vector<Loaded> rs;
+        for (long r = 0; r < long(n_of[c]); ++r) rs.push_back(load(app.output(job_file(sc, opt.speeds[v], r)).string()));
+        st.n = rs.size();
+        std::vector<double> w, dmg, smass, sv;
+        std::vector<double> spall01;
+        for (const auto& l : rs) {
+          if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
+          dmg.push_back(l.damage);
+          smass.push_back(l.spall_mass);
+          spall01.push_back(l.spall);
+          st.spalls += l.spall;
+          if (l.spall) sv.push_back(l.spall_velocity);
+          st.seconds += l.seconds / double(rs.size());
+        }
+        st.wave = summarize(w);
+        st.damage = summarize(dmg);
+        st.spall_mass = summarize(smass);
+        if (!sv.empty()) st.spall_velocity = summarize(sv).mean;
+        st.paper = paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables);
+        Loaded naive;
+        const std::string nf = app.output(job_file(sc, opt.speeds[v], -1)).string();
+        if (fs::exists(nf) && (opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles))) {
+          naive = load(nf);
+          st.has_naive = true;
+        } else if (!sc.heterogeneity.random() && !rs.empty()) {
+          naive = rs[0]; // deterministic: Strategy 1 = Strategy 2
+          st.has_naive = true;
+        }
+        if (st.has_naive) {
+          st.naive_wave = naive.wave_speed;
+          st.naive_stderr = naive.fit_stderr;
+          st.naive_spall = naive.spall;
+          st.diff = st.wave.mean - st.naive_wave;
+          const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
+          st.diff_ci = std::sqrt(std::pow(st.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
+        }
+        const auto [wl, wh] = wilson(st.spalls, st.n);
+        table << sc.name << ",\"" << sc.label << "\"," << opt.speeds[v] << "," << st.n << ","
+              << st.wave.mean << "," << st.wave.sd << "," << st.wave.ci95 << "," << st.naive_wave
+              << "," << st.diff << "," << st.diff_ci << "," << st.paper << ","
+              << double(st.spalls) / double(std::max<std::size_t>(1, st.n)) << "," << wl << ","
+              << wh << "," << (st.has_naive ? (st.naive_spall ? "1" : "0") : "") << ","
+              << st.spall_mass.mean << "," << st.spall_velocity << "," << st.damage.mean << ","
+              << st.damage.sd << "," << st.seconds << "\n";
+        // convergence of the ensemble mean wave speed with N
+        for (std::size_t n = 1; n <= w.size(); ++n) {
+          const auto s = summarize(std::span<const double>(w.data(), n));
+          conv << sc.name << "," << opt.speeds[v] << "," << n << "," << s.mean << ","
+               << (n > 1 ? s.ci95 : NAN) << "\n";
+        }
+        // tracer histories: element-wise statistics
+        std::vector<const std::vector<double>*> hv;
+        for (const auto& l : rs) hv.push_back(&l.history_vx);
+        const auto hs = column_summaries(hv);
+        const auto& ht = rs[0].history_time;
+        for (std::size_t n = 0; n < ht.size(); ++n)
+          for (int q = 0; q < 4; ++q) {
+            const auto& s = hs[n * 4 + q];
+            hist << sc.name << "," << opt.speeds[v] << "," << ht[n] << "," << probes[q] << ","
+                 << s.mean << "," << s.sd << "," << (s.n > 1 ? s.ci95 : NAN) << ","
+                 << (st.has_naive && naive.history_vx.size() == hs.size() ? naive.history_vx[n * 4 + q] : NAN)
+                 << "\n";
+          }
+        // mid-plane speed fields: per node over realizations (same nodes in every realization)
+        const std::size_t M = rs[0].mid_x.size(), F = rs[0].field_times.size();
+        std::vector<double> fmean(F * M, 0.), fsd(F * M, 0.);
+        bool same = true;
+        for (const auto& l : rs) same = same && l.mid_speed.size() == F * M;
+        if (same) {
+          for (const auto& l : rs)
+            for (std::size_t e = 0; e < F * M; ++e) fmean[e] += l.mid_speed[e] / double(rs.size());
+          for (const auto& l : rs)
+            for (std::size_t e = 0; e < F * M; ++e)
+              fsd[e] += std::pow(l.mid_speed[e] - fmean[e], 2) / double(std::max<std::size_t>(1, rs.size() - 1));
+          for (auto& x : fsd) x = std::sqrt(x);
+        }
+        std::vector<double> ws, wse, sp, sm;
+        for (const auto& l : rs) {
+          ws.push_back(l.wave_speed);
+          wse.push_back(l.fit_stderr);
+          sp.push_back(l.spall);
+          sm.push_back(l.spall_mass);
+        }
+        ens.write(g + "/wave_speed_m_s", ws);
+        ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
+        ens.write(g + "/spall", sp);
+        ens.write(g + "/spall_mass_kg", sm);
+        ens.write(g + "/column_damage", dmg);
+        ens.write(g + "/history_time_s", ht);
+        std::vector<double> hall;
+        for (const auto& l : rs) hall.insert(hall.end(), l.history_vx.begin(), l.history_vx.end());
+        ens.write(g + "/history_vx_m_s", {rs.size(), ht.size(), 4}, hall.data());
+        std::vector<double> hm, hc;
+        for (const auto& s : hs) {
+          hm.push_back(s.mean);
+          hc.push_back(s.n > 1 ? s.ci95 : NAN);
+        }
+        ens.write(g + "/history_vx_mean_m_s", {ht.size(), 4}, hm.data());
+        ens.write(g + "/history_vx_ci95_m_s", {ht.size(), 4}, hc.data());
+        ens.write(g + "/field_times_s", rs[0].field_times);
+        ens.write(g + "/midplane_reference_x_m", rs[0].mid_x);
+        ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
+        std::vector<double> xyz;
+        for (std::size_t m = 0; m < M; ++m) xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], 0.});
+        ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
+        if (same) {
+          ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
+          ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
+        }
+        ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
+        ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
+        ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data());
+        for (const auto& [name, vals] : rs[0].fields) ens.write(g + "/realization0_midplane_" + name, vals);
+        if (st.has_naive) {
+          ens.write(g + "/naive/midplane_speed_m_s", {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)}, naive.mid_speed.data());
+          ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4}, naive.history_vx.data());
+          ens.attribute(g + "/naive/midplane_speed_m_s", "wave_speed_m_s", naive.wave_speed);
+        }
+        ens.attribute(g + "/wave_speed_m_s", "label", sc.label);
+        ens.attribute(g + "/wave_speed_m_s", "heterogeneity", sc.heterogeneity.describe());
+        ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95", std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
+        ens.attribute(g + "/wave_speed_m_s", "paper_m_s", st.paper);
+        if (same)
+          for (std::size_t f = 0; f < F; ++f) {
+            xdmf << "<Grid Name=\"" << sc.name << "_" << speed_key(opt.speeds[v]) << "_t" << f
+                 << "\" GridType=\"Uniform\">\n <Time Value=\"" << rs[0].field_times[f] << "\"/>\n"
+                 << " <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << M << "\"/>\n"
+                 << " <Geometry GeometryType=\"XYZ\"><DataItem Format=\"HDF\" Dimensions=\"" << M
+                 << " 3\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
+                 << "/midplane_reference_xyz_m</DataItem></Geometry>\n"
+                 << " <Attribute Name=\"mean_speed\" Center=\"Node\"><DataItem ItemType=\"HyperSlab\" "
+                 << "Dimensions=\"" << M << "\"><DataItem Dimensions=\"3 2\" Format=\"XML\">" << f
+                 << " 0 1 1 1 " << M << "</DataItem><DataItem Format=\"HDF\" Dimensions=\"" << F << " "
+                 << M << "\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
+                 << "/midplane_speed_mean_m_s</DataItem></DataItem></Attribute>\n</Grid>\n";
+          }
+        json_items.push_back(json_object({
+            {"case", json_string(sc.name)},
+            {"label", json_string(sc.label)},
+            {"heterogeneity", json_string(sc.heterogeneity.describe())},
+            {"impact_speed_m_s", json_number(opt.speeds[v])},
+            {"realizations", std::to_string(st.n)},
+            {"wave_speed_mean_m_s", json_number(st.wave.mean)},
+            {"wave_speed_sd_m_s", json_number(st.wave.sd)},
+            {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},
+            {"naive_wave_speed_m_s", json_number(st.naive_wave)},
+            {"difference_m_s", json_number(st.diff)},
+            {"difference_ci95_m_s", json_number(st.diff_ci)},
+            {"paper_wave_speed_m_s", json_number(st.paper)},
+            {"spall_fraction", json_number(double(st.spalls) / double(std::max<std::size_t>(1, st.n)))},
+            {"naive_spall", st.has_naive ? (st.naive_spall ? "true" : "false") : "null"},
+            {"column_damage_mean", json_number(st.damage.mean)},
+            {"seconds_per_realization", json_number(st.seconds)},
+            {"state_hashes", json_array([&] {
+               std::vector<std::string> h;
+               for (const auto& l : rs) h.push_back(json_string(l.hash));
+               return h;
+             }())},
+        }));
+        stats[{c, v}] = st;
+        first[{c, v}] = std::move(rs[0]);
+      }
+    ens.commit();
+    xdmf << "</Domain>\n</Xdmf>\n";
+    randomfields::write_text_atomic(app.output("ensemble_midplane.xdmf").string(), xdmf.str());
+    randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
+    randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
+    randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
+
+    // field differences between cases (time-step study): every node's final speed
+    std::vector<std::string> diff_items;
+    std::ostringstream dcsv;
+    dcsv << "impact_speed_m_s,case_a,case_b,max_abs_speed_difference_m_s,max_speed_m_s,"
+            "relative_max_difference,rms_speed_difference_m_s\n"
+         << std::setprecision(8);
+    if (def.compare_cases_fields)
+      for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+        for (std::size_t a = 0; a < cases.size(); ++a)
+          for (std::size_t b = a + 1; b < cases.size(); ++b) {
+            if (!first.count({a, v}) || !first.count({b, v})) continue;
+            const auto& fa = first[{a, v}].final_speed;
+            const auto& fb = first[{b, v}].final_speed;
+            if (fa.size() != fb.size()) continue;
+            double mx = 0., vmax = 0., ss = 0.;
+            for (std::size_t i = 0; i < fa.size(); ++i) {
+              const double d = std::abs(double(fa[i]) - double(fb[i]));
+              mx = std::max(mx, d);
+              vmax = std::max({vmax, double(fa[i]), double(fb[i])});
+              ss += d * d;
+            }
+            const double rms = std::sqrt(ss / double(std::max<std::size_t>(1, fa.size())));
+            dcsv << opt.speeds[v] << "," << cases[a].name << "," << cases[b].name << "," << mx
+                 << "," << vmax << "," << mx / vmax << "," << rms << "\n";
+            diff_items.push_back(json_object({{"impact_speed_m_s", json_number(opt.speeds[v])},
+                                              {"case_a", json_string(cases[a].name)},
+                                              {"case_b", json_string(cases[b].name)},
+                                              {"max_abs_speed_difference_m_s", json_number(mx)},
+                                              {"max_speed_m_s", json_number(vmax)},
+                                              {"rms_speed_difference_m_s", json_number(rms)}}));
+          }
+    if (def.compare_cases_fields)
+      randomfields::write_text_atomic(app.output("field_differences.csv").string(), dcsv.str());
+
+    const std::string summary =
+        json_object({{"workflow", json_string(def.name)},
+                     {"git_revision", json_string(git_revision())},
+                     {"spacing_m", json_number(base.problem.options.spacing)},
+                     {"seed", std::to_string(opt.seed)},
+                     {"ranks", std::to_string(ranks)},
+                     {"threads_per_rank", std::to_string(omp_get_max_threads())},
+                     {"cases", json_array(json_items)},
+                     {"field_differences", json_array(diff_items)}});
+    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+
+    bool figures = false;
+    if (opt.plots) figures = run_plot_script("plot_study.py", {app.output_dir().string()});
+
+    // ---- 5. report ----------------------------------------------------------------------------
+    const auto& o = base.problem.options;
+    std::ostringstream md;
+    md << "# " << def.name << ": " << def.description << "\n\n"
+       << "Steel on Westerly granite (Fig. 8), bond-based peridynamics ("
+       << to_string(o.bond_model) << " bonds, eq. (33)), spacing **" << o.spacing * 1e3
+       << " mm** (paper 0.5 mm), horizon " << o.horizon_factor << " spacings, safety factor "
+       << o.safety_factor << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
+       << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
+       << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
+       << "), " << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
+       << "Strategy 1 (ensemble): mean ± 95 % CI (Student t) over realizations. Strategy 2 "
+          "(naive averaging): one run with every random property replaced by its mean "
+          "(eq. (32)). Difference = ensemble mean − naive, with the 95 % half-width of the "
+          "ensemble mean combined with the naive run's own fit error. Paper values are for "
+          "comparison only (its resolution, safety factor and, for random cases, a single "
+          "realization).\n\n";
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+      md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
+         << "| case | N | wave speed, ensemble [m/s] | naive [m/s] | difference [m/s] | paper "
+            "[m/s] | rear spall (fraction of realizations) | naive spall | mean damage | s / "
+            "realization |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      for (std::size_t c = 0; c < cases.size(); ++c) {
+        if (!stats.count({c, v})) continue;
+        const auto& st = stats[{c, v}];
+        const auto [wl, wh] = wilson(st.spalls, st.n);
+        md << "| " << cases[c].label << " | " << st.n << " | " << fmt(st.wave.mean);
+        if (st.n > 1) md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
+        md << " | " << (st.has_naive ? fmt(st.naive_wave) : "-") << " | "
+           << (st.has_naive && st.n > 1 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3) : "-")
+           << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls
+           << "/" << st.n;
+        if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
+        md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
+           << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
+      }
+      md << "\n";
+      if (!def.toughness_cases.empty()) {
+        md << "**Disorder toughness** (paper: no rear spall with ";
+        for (std::size_t k = 0; k < def.toughness_cases.size(); ++k)
+          md << (k ? ", " : "") << def.toughness_cases[k];
+        md << "; spall in the homogeneous column at 100 m/s): ";
+        std::size_t hom = cases.size();
+        for (std::size_t c = 0; c < cases.size(); ++c)
+          if (cases[c].name == "homogeneous" && stats.count({c, v})) hom = c;
+        if (hom < cases.size())
+          md << "homogeneous column spalls here: " << (stats[{hom, v}].spalls ? "yes" : "no") << "; ";
+        for (std::size_t c = 0; c < cases.size(); ++c)
+          if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
+              def.toughness_cases.end())
+            md << cases[c].label << ": " << stats[{c, v}].spalls << "/" << stats[{c, v}].n
+               << " realizations spall; ";
+        const bool hom_spalls = hom < cases.size() && stats[{hom, v}].spalls > 0;
+        bool none = true;
+        for (std::size_t c = 0; c < cases.size(); ++c)
+          if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
+              def.toughness_cases.end())
+            none = none && stats[{c, v}].spalls == 0;
+        md << (hom_spalls && none ? "the contrast is **reproduced** at this resolution and time."
+               : !hom_spalls ? "**not testable here**: the homogeneous column does not spall by the end time, so absence of spall in the disordered cases says nothing."
+                             : "**not reproduced**: some disordered realizations spall.")
+           << "\n\n";
+      }
+      if (figures)
+        md << "![Mid-plane speed, ensemble mean and realization 0, at " << speed_key(opt.speeds[v])
+           << "](midplane_speed_" << speed_key(opt.speeds[v]) << ".png)\n\n"
+           << "![Rear-face velocity, ensemble mean ± 95 % CI and naive](tracer_velocity_"
+           << speed_key(opt.speeds[v]) << ".png)\n\n";
+    }
+    if (def.compare_cases_fields) {
+      md << "## Largest differences of the velocity-magnitude fields between cases (all nodes, "
+            "end time)\n\n| speed [m/s] | case a | case b | max abs difference [m/s] | max "
+            "speed [m/s] | relative | RMS difference [m/s] |\n|---|---|---|---|---|---|---|\n";
+      std::istringstream in(dcsv.str());
+      std::string line;
+      std::getline(in, line);
+      while (std::getline(in, line)) {
+        std::string x;
+        std::stringstream ss(line);
+        md << "|";
+        while (std::getline(ss, x, ',')) md << " " << x << " |";
+        md << "\n";
+      }
+      md << "\n";
+    }
+    if (figures)
+      md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
+    if (figures && fs::exists(app.output("property_fields.png")))
+      md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
+    if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
+    md << "Cases:\n\n";
+    for (const auto& c : cases) md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
+    md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
+       << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
+       << ", `ensemble.h5` (every realization's results and the statistics; "
+          "`ensemble_midplane.xdmf` shows the mean mid-plane speed in ParaView), "
+          "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
+          "`parameters.prm`.\n";
+    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
+  } catch (const std::exception& e) {
+    if (rank == 0 || computing) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
+    if (computing && ranks > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+    rc = 1;
+  }
+  MPI_Finalize();
+  return rc;
+}
+
+} // namespace periscale::workflows
