@@ -42,7 +42,7 @@ add_test(NAME workflow.random_fields.rejects_zero_size_grid
 set_tests_properties(workflow.random_fields.rejects_zero_size_grid PROPERTIES
   PASS_REGULAR_EXPRESSION "lattice/nx")
 
-add_executable(test_peridynamics peridynamics/test_peridynamics.cc)
+add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
                       GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -68,3 +68,35 @@ add_test(NAME workflow.impact.rejects_zero_safety_factor
   COMMAND ${IMPACT} --set solver/safety_factor=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib4)
 set_tests_properties(workflow.impact.rejects_zero_safety_factor PROPERTIES
   PASS_REGULAR_EXPRESSION "solver/safety_factor.*\\(0, 1\\]")
+
+# Stochastic studies (Monte Carlo ensembles): resume after SIGKILL, 1 vs 2 MPI ranks, naive
+# averaging of a homogeneous case, invalid inputs.
+set(UH $<TARGET_FILE:uncorrelated_heterogeneity>)
+add_test(NAME workflow.study.kill_resume_ranks_naive
+  COMMAND ${CMAKE_COMMAND} -DEXE=${UH} -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_study
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_study_ensemble.cmake)
+set_tests_properties(workflow.study.kill_resume_ranks_naive PROPERTIES TIMEOUT 600)
+add_test(NAME workflow.study.rejects_end_times_count
+  COMMAND ${UH} --set study/end_times=1e-5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb1)
+set_tests_properties(workflow.study.rejects_end_times_count PROPERTIES
+  PASS_REGULAR_EXPRESSION "study/end_times.*one per speed.*--set")
+add_test(NAME workflow.study.rejects_unknown_case
+  COMMAND ${UH} --set study/cases=homogenous --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb2)
+set_tests_properties(workflow.study.rejects_unknown_case PROPERTIES
+  PASS_REGULAR_EXPRESSION "study/cases.*homogeneous\\|node_locations_perturbed")
+add_test(NAME workflow.study.rejects_zero_weibull_shape
+  COMMAND ${UH} --set heterogeneity/weibull_shapes=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb3)
+set_tests_properties(workflow.study.rejects_zero_weibull_shape PROPERTIES
+  PASS_REGULAR_EXPRESSION "heterogeneity/weibull_shapes.*--set")
+add_test(NAME workflow.study.density_help COMMAND $<TARGET_FILE:density_random_field> --help)
+set_tests_properties(workflow.study.density_help PROPERTIES
+  PASS_REGULAR_EXPRESSION "fluctuation_divisor.*correlation_length")
+# Time-step study on a tiny lattice: runs, and reports the field differences between S values.
+add_test(NAME workflow.study.timestep_small
+  COMMAND $<TARGET_FILE:timestep_stability> --set discretization/spacing=2e-3
+          --set study/end_times=10e-6,2e-6 --set timestep/safety_factors_low_speed=0.8,0.4
+          --set timestep/safety_factors_high_speed=0.8,0.4 --set output/plots=false
+          --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ts)
+set_tests_properties(workflow.study.timestep_small PROPERTIES
+  PASS_REGULAR_EXPRESSION "wrote .*report.md")
