@@ -24,6 +24,7 @@ include(cmake/PeriscaleWarnings.cmake)
 
 add_subdirectory(randomfields)
 add_subdirectory(peridynamics)
+add_subdirectory(homogenization)
 add_subdirectory(workflows)
 
 if(PERISCALE_BUILD_TESTS)

@@ -100,3 +100,8 @@ add_test(NAME workflow.study.timestep_small
           --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ts)
 set_tests_properties(workflow.study.timestep_small PROPERTIES
   PASS_REGULAR_EXPRESSION "wrote .*report.md")
+
+add_executable(test_homogenization homogenization/test_homogenization.cc)
+target_link_libraries(test_homogenization PRIVATE periscale::homogenization periscale::options
+                      MPI::MPI_CXX GTest::gtest)
+gtest_discover_tests(test_homogenization DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,69 @@
+#pragma once
+// Apparent (mesoscale) properties of a window under the Hill-Mandel boundary conditions of
+// paper eqs. (18)-(20), computed with deal.II (Q1 elements aligned with pixels):
+//   d  (uniform displacement / potential gradient, essential): <eps> = eps0  -> C^d_delta
+//   t  (uniform traction / flux, natural): <sigma> = sigma0                  -> S^t_delta
+//   dt (mixed-orthogonal): per face and component either u = eps0 x or t = sigma0 n, so that
+//      (t - sigma0 n).(u - eps0 x) = 0 pointwise                             -> C^dt_delta
+// Tensors in Voigt form with engineering shear strains (n_v = dim for scalar problems,
+// 3 in plane strain, 6 in 3D): sigma_v = C eps_v and energy density sigma_v . eps_v. One
+// unit load case per Voigt component; the apparent tensor is <sigma> <eps>^-1 over the load
+// cases, cross-checked by the energy <sigma . eps>.
+//
+// Formulation: u = eps0 x + w (d and dt: the lifting carries the load, w = 0 where u is
+// prescribed), or u = w (t: load sigma0 n on the boundary, written as the volume integral
+// int grad v : sigma0). Rigid modes under t are removed by a minimal pin (one node fully fixed
+// and, in elasticity, the fewest extra components that stop rotation): the load is
+// self-equilibrated, so the pin carries no force and sigma, eps are unchanged.
+#include "periscale/homogenization/microstructure.h"
+
+#include <string>
+#include <vector>
+
+namespace periscale::homogenization {
+
+enum class Physics { scalar, elasticity }; // elasticity: plane strain in 2D
+enum class BoundaryCondition { d, t, dt };
+enum class LinearSolver { automatic, direct, cg_amg };
+std::string to_string(Physics);
+std::string to_string(BoundaryCondition);
+Physics physics_from_string(const std::string&);
+BoundaryCondition boundary_condition_from_string(const std::string&);
+
+int voigt_size(Physics p, int dim);
+
+// Local stiffness (Voigt) of a pixel: phase constants, rotated for cubic grains.
+std::vector<double> local_stiffness(const Microstructure& m, std::size_t pixel, Physics p);
+
+struct WindowOptions {
+  Physics physics = Physics::scalar;
+  int elements_per_pixel = 1; // mesh refinement (convergence studies)
+  LinearSolver solver = LinearSolver::automatic;
+  std::size_t direct_max_dofs = 60000; // automatic: UMFPACK below, CG + AMG above
+  double relative_tolerance = 1e-10;   // CG
+};
+
+struct ApparentTensor {
+  BoundaryCondition bc = BoundaryCondition::d;
+  int nv = 0;
+  std::vector<double> C, S;          // nv x nv row-major: apparent stiffness and compliance
+  std::vector<double> mean_stress;   // nv x nv: column k = <sigma> of load case k
+  std::vector<double> mean_strain;   // nv x nv: column k = <eps> of load case k
+  std::vector<double> energy;        // <sigma . eps> per load case
+  std::vector<double> hill_mandel;   // <sigma . eps> - <sigma> . <eps> per load case
+  std::vector<unsigned> iterations;  // CG iterations per load case (0: direct)
+  double seconds = 0.;
+};
+
+struct WindowResult {
+  std::vector<ApparentTensor> tensors; // one per requested BC, in order
+  double density = 0.;                 // exact window average
+  std::size_t dofs = 0, cells = 0;
+  double seconds = 0.;
+  const ApparentTensor& get(BoundaryCondition bc) const;
+};
+
+WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
+                          const std::vector<BoundaryCondition>& bcs);
+
+} // namespace periscale::homogenization

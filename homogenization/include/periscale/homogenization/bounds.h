@@ -1,0 +1,33 @@
+#pragma once
+// Classical bounds and tensor reductions for the hierarchy of paper eq. (21) and Fig. 4:
+// Voigt / Reuss (delta = 1), Hashin-Shtrikman, the exact 2D checkerboard value, isotropic
+// reductions K^d, K^t of apparent tensors for the peridynamic pipeline, and small dense
+// linear algebra on Voigt matrices.
+#include "periscale/homogenization/apparent.h"
+
+#include <vector>
+
+namespace periscale::homogenization {
+
+std::vector<double> invert(const std::vector<double>& A, int n); // throws if singular
+bool symmetric(const std::vector<double>& A, int n, double rel_tol);
+bool positive_definite(const std::vector<double>& A, int n); // Cholesky
+// A - B positive semidefinite within rel_tol * |A| (the "A >= B" of eq. (21)).
+bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int n,
+                 double rel_tol);
+
+// Scalar two-phase bounds (conductivity), volume fraction p1 of phase 1, dimension dim.
+double voigt_mean(double k0, double k1, double p1);
+double reuss_mean(double k0, double k1, double p1);
+std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int dim);
+
+// Isotropic reductions: K^d = (1/dim^2) sum_ij C_iijj (response to pure dilatation);
+// K^t = 1 / sum_ij S_iijj (response to pure pressure). In 2D these are area bulk moduli of
+// plane strain; for scalar problems the mean diagonal of C (resp. 1/mean diagonal of S).
+double dilatational_modulus(const std::vector<double>& C, Physics p, int dim);
+double pressure_modulus(const std::vector<double>& S, Physics p, int dim);
+// Shear moduli: mean of the shear diagonal of C, resp. 1 / mean of the shear diagonal of S.
+double shear_modulus_d(const std::vector<double>& C, int dim);
+double shear_modulus_t(const std::vector<double>& S, int dim);
+
+} // namespace periscale::homogenization

@@ -1,0 +1,228 @@
+#include "periscale/homogenization/microstructure.h"
+
+#include "periscale/randomfields/circulant_embedding.h"
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/rng.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace periscale::homogenization {
+
+void Phase::validate(const std::string& pre) const {
+  require_in_range(pre + "/conductivity", conductivity, 0., INFINITY, true);
+  require_in_range(pre + "/bulk_modulus", bulk_modulus, 0., INFINITY, true);
+  require_in_range(pre + "/shear_modulus", shear_modulus, 0., INFINITY, true);
+  require_in_range(pre + "/density", density, 0., INFINITY, true);
+  if (cubic) {
+    // positive definiteness of a cubic crystal: c44 > 0, c11 > |c12|, c11 + 2 c12 > 0
+    require_in_range(pre + "/c44", c44, 0., INFINITY, true);
+    require_in_range(pre + "/c11", c11, std::abs(c12), INFINITY, true);
+    require_in_range(pre + "/c12", c12, -0.5 * c11, INFINITY, true);
+  }
+}
+
+Phase Phase::tantalum() {
+  Phase p;
+  p.name = "tantalum";
+  p.cubic = true;
+  p.c11 = 266e9;
+  p.c12 = 158e9;
+  p.c44 = 87e9;
+  p.bulk_modulus = (p.c11 + 2 * p.c12) / 3.;
+  p.shear_modulus = p.c44;
+  p.conductivity = 57.5; // W/(m K)
+  p.density = 16650.;
+  return p;
+}
+
+double Microstructure::volume_fraction(int p) const {
+  return double(std::count(phase.begin(), phase.end(), p)) / double(phase.size());
+}
+
+double Microstructure::mean_density() const {
+  double s = 0.;
+  for (auto p : phase) s += phases[std::size_t(p)].density;
+  return s / double(phase.size());
+}
+
+void Microstructure::validate() const {
+  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (phase.size() != size() || size() == 0)
+    throw InvalidParameter("microstructure/pixels", std::to_string(phase.size()),
+                           std::to_string(size()) + " phase ids");
+  for (std::size_t q = 0; q < phases.size(); ++q) phases[q].validate("phase_" + std::to_string(q));
+  for (auto p : phase)
+    if (p < 0 || std::size_t(p) >= phases.size())
+      throw InvalidParameter("microstructure/phase_id", std::to_string(p),
+                             "[0, " + std::to_string(phases.size()) + ")");
+  require_in_range("microstructure/pixel_size", pixel_size, 0., INFINITY, true);
+}
+
+Microstructure Microstructure::window(std::array<std::size_t, 3> first,
+                                      std::array<std::size_t, 3> sz) const {
+  Microstructure w = *this;
+  for (int a = 0; a < 3; ++a) {
+    if (a >= dim) {
+      first[a] = 0;
+      sz[a] = 1;
+    }
+    if (sz[a] == 0 || first[a] + sz[a] > n[a])
+      throw InvalidParameter("window/size", std::to_string(first[a] + sz[a]),
+                             "<= " + std::to_string(n[a]) + " pixels (the microstructure)");
+  }
+  w.n = sz;
+  w.phase.assign(w.size(), 0);
+  if (!grain.empty()) w.grain.assign(w.size(), 0);
+  for (std::size_t i = 0; i < sz[0]; ++i)
+    for (std::size_t j = 0; j < sz[1]; ++j)
+      for (std::size_t k = 0; k < sz[2]; ++k) {
+        const std::size_t src = index(first[0] + i, first[1] + j, first[2] + k);
+        w.phase[w.index(i, j, k)] = phase[src];
+        if (!grain.empty()) w.grain[w.index(i, j, k)] = grain[src];
+      }
+  return w;
+}
+
+namespace {
+Microstructure blank(int dim, std::size_t nside, std::vector<Phase> phases) {
+  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (nside == 0) throw InvalidParameter("microstructure/pixels", "0", ">= 1");
+  Microstructure m;
+  m.dim = dim;
+  m.n = {nside, nside, dim == 3 ? nside : 1};
+  m.phase.assign(m.size(), 0);
+  m.phases = std::move(phases);
+  return m;
+}
+} // namespace
+
+Microstructure random_checkerboard(int dim, std::size_t g, std::size_t ppg, double p,
+                                   const Phase& a, const Phase& b, std::uint64_t seed) {
+  require_in_range("microstructure/volume_fraction", p, 0., 1.);
+  if (ppg == 0) throw InvalidParameter("microstructure/pixels_per_grain", "0", ">= 1");
+  Microstructure m = blank(dim, g * ppg, {a, b});
+  m.grain_size = double(ppg);
+  const std::size_t gz = dim == 3 ? g : 1;
+  for (std::size_t i = 0; i < m.n[0]; ++i)
+    for (std::size_t j = 0; j < m.n[1]; ++j)
+      for (std::size_t k = 0; k < m.n[2]; ++k) {
+        const std::size_t cell = ((i / ppg) * g + j / ppg) * gz + (dim == 3 ? k / ppg : 0);
+        randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x43484b52ull, cell));
+        m.phase[m.index(i, j, k)] = r.uniform_open() < p ? 1 : 0;
+      }
+  return m;
+}
+
+Microstructure voronoi_polycrystal(int dim, std::size_t nside, std::size_t grains,
+                                   const Phase& crystal, std::uint64_t seed) {
+  if (grains == 0) throw InvalidParameter("microstructure/grains", "0", ">= 1");
+  Microstructure m = blank(dim, nside, {crystal});
+  randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x564f524full));
+  std::vector<std::array<double, 3>> seeds(grains);
+  for (auto& s : seeds)
+    for (int a = 0; a < 3; ++a) s[a] = a < dim ? r.uniform_open() * double(nside) : 0.5;
+  m.orientation.resize(grains);
+  for (auto& o : m.orientation) {
+    // uniform on SO(3): phi1, phi2 uniform, cos(Phi) uniform; 2D: rotation about z only
+    o = {2 * M_PI * r.uniform_open(), dim == 3 ? std::acos(2 * r.uniform_open() - 1) : 0.,
+         dim == 3 ? 2 * M_PI * r.uniform_open() : 0.};
+  }
+  m.grain.assign(m.size(), 0);
+  for (std::size_t i = 0; i < m.n[0]; ++i)
+    for (std::size_t j = 0; j < m.n[1]; ++j)
+      for (std::size_t k = 0; k < m.n[2]; ++k) {
+        const std::array<double, 3> x{i + 0.5, j + 0.5, dim == 3 ? k + 0.5 : 0.5};
+        std::size_t best = 0;
+        double bd = INFINITY;
+        for (std::size_t s = 0; s < grains; ++s) {
+          double d = 0;
+          for (int a = 0; a < dim; ++a) d += (x[a] - seeds[s][a]) * (x[a] - seeds[s][a]);
+          if (d < bd) bd = d, best = s;
+        }
+        m.grain[m.index(i, j, k)] = std::int32_t(best);
+      }
+  m.grain_size = std::pow(double(m.size()) / double(grains), 1. / dim);
+  return m;
+}
+
+Microstructure random_inclusions(int dim, std::size_t nside, double rad, double p,
+                                 const Phase& matrix, const Phase& inc, std::uint64_t seed) {
+  require_in_range("microstructure/volume_fraction", p, 0., 0.6);
+  require_in_range("microstructure/radius_pixels", rad, 0.5, double(nside) / 2);
+  Microstructure m = blank(dim, nside, {matrix, inc});
+  m.grain_size = 2 * rad;
+  randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x494e434cull));
+  std::vector<std::array<double, 3>> centres;
+  const double vol = dim == 2 ? M_PI * rad * rad : 4. / 3. * M_PI * rad * rad * rad;
+  const double target = p * double(m.size());
+  std::size_t fails = 0;
+  while (double(centres.size()) * vol < target && fails < 100000) {
+    std::array<double, 3> c{r.uniform_open() * nside, r.uniform_open() * nside,
+                            dim == 3 ? r.uniform_open() * nside : 0.};
+    bool ok = true;
+    for (const auto& q : centres) {
+      double d = 0;
+      for (int a = 0; a < dim; ++a) d += (c[a] - q[a]) * (c[a] - q[a]);
+      if (d < 4 * rad * rad) ok = false;
+    }
+    if (ok) centres.push_back(c), fails = 0;
+    else ++fails;
+  }
+  for (std::size_t i = 0; i < m.n[0]; ++i)
+    for (std::size_t j = 0; j < m.n[1]; ++j)
+      for (std::size_t k = 0; k < m.n[2]; ++k) {
+        const std::array<double, 3> x{i + 0.5, j + 0.5, dim == 3 ? k + 0.5 : 0.};
+        for (const auto& q : centres) {
+          double d = 0;
+          for (int a = 0; a < dim; ++a) d += (x[a] - q[a]) * (x[a] - q[a]);
+          if (d <= rad * rad) {
+            m.phase[m.index(i, j, k)] = 1;
+            break;
+          }
+        }
+      }
+  return m;
+}
+
+Microstructure thresholded_gaussian(int dim, std::size_t nside, double lc, double p,
+                                    const Phase& a, const Phase& b, std::uint64_t seed) {
+  require_in_range("microstructure/volume_fraction", p, 0., 1.);
+  Microstructure m = blank(dim, nside, {a, b});
+  m.grain_size = lc;
+  const auto lat = randomfields::Lattice::make(dim, m.n, {1., 1., 1.});
+  randomfields::EmbeddingOptions eo;
+  eo.allow_approximation = true;
+  randomfields::GaussianFieldGenerator gen(
+      randomfields::CorrelationModel::with_correlation_length(
+          {randomfields::CorrelationFamily::stable, 1., 2.}, lc),
+      lat, eo);
+  auto z = gen.realization(seed, 0);
+  auto sorted = z;
+  const std::size_t q = std::min(sorted.size() - 1, std::size_t((1. - p) * double(sorted.size())));
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(q), sorted.end());
+  const double thr = sorted[q];
+  for (std::size_t i = 0; i < z.size(); ++i) m.phase[i] = z[i] >= thr && p > 0 ? 1 : 0;
+  return m;
+}
+
+Microstructure read_microstructure_h5(const std::string& file, const std::string& dataset,
+                                      const std::vector<Phase>& phases, double pixel_size) {
+  std::vector<std::uint64_t> shape;
+  const auto v = h5::File::open_read(file).read_doubles(dataset, &shape);
+  if (shape.size() < 2 || shape.size() > 3)
+    throw InvalidParameter("microstructure/hdf5_dataset", file + ":" + dataset,
+                           "a 2D or 3D array of phase ids");
+  Microstructure m;
+  m.dim = int(shape.size());
+  m.n = {shape[0], shape[1], shape.size() == 3 ? shape[2] : 1};
+  m.phases = phases;
+  m.pixel_size = pixel_size;
+  m.phase.resize(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) m.phase[i] = std::int32_t(std::lround(v[i]));
+  m.validate();
+  return m;
+}
+
+} // namespace periscale::homogenization

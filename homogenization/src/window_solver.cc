@@ -1,0 +1,444 @@
+// Window boundary-value problems on deal.II (step-8 style elasticity, step-3 style scalar),
+// specialised to pixel-aligned Q1 meshes: every cell has the same shape, so the strain-
+// displacement matrices B at the quadrature points are computed once, and each cell's stiffness
+// is a table lookup by material (phase, grain).
+#include "periscale/homogenization/apparent.h"
+#include "periscale/homogenization/bounds.h"
+
+#include "periscale/randomfields/errors.h"
+
+#include <deal.II/base/function.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/sparse_direct.h>
+#include <deal.II/lac/sparse_matrix.h>
+#include <deal.II/lac/sparsity_pattern.h>
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/vector.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <chrono>
+#include <cmath>
+#include <map>
+
+namespace periscale::homogenization {
+
+std::string to_string(Physics p) { return p == Physics::scalar ? "scalar" : "elasticity"; }
+std::string to_string(BoundaryCondition b) {
+  return b == BoundaryCondition::d ? "d" : b == BoundaryCondition::t ? "t" : "dt";
+}
+Physics physics_from_string(const std::string& s) {
+  if (s == "scalar") return Physics::scalar;
+  if (s == "elasticity") return Physics::elasticity;
+  throw InvalidParameter("physics", s, "scalar|elasticity");
+}
+BoundaryCondition boundary_condition_from_string(const std::string& s) {
+  if (s == "d") return BoundaryCondition::d;
+  if (s == "t") return BoundaryCondition::t;
+  if (s == "dt") return BoundaryCondition::dt;
+  throw InvalidParameter("boundary_conditions", s, "d|t|dt");
+}
+int voigt_size(Physics p, int dim) {
+  return p == Physics::scalar ? dim : (dim == 2 ? 3 : 6);
+}
+const ApparentTensor& WindowResult::get(BoundaryCondition bc) const {
+  for (const auto& t : tensors)
+    if (t.bc == bc) return t;
+  throw std::logic_error("boundary condition not solved: " + to_string(bc));
+}
+
+namespace {
+
+// Voigt index -> tensor index pair (engineering shear): 2D (11, 22, 12); 3D (11, 22, 33, 23, 13, 12)
+std::pair<int, int> voigt_pair(int v, int dim) {
+  static const int p2[3][2] = {{0, 0}, {1, 1}, {0, 1}};
+  static const int p3[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+  return dim == 2 ? std::pair{p2[v][0], p2[v][1]} : std::pair{p3[v][0], p3[v][1]};
+}
+
+// Cubic crystal rotated by Euler angles (ZXZ), as a 6x6 Voigt matrix (3D index order).
+std::vector<double> rotated_cubic(const Phase& ph, const std::array<double, 3>& e) {
+  const double c1 = std::cos(e[0]), s1 = std::sin(e[0]), c = std::cos(e[1]), s = std::sin(e[1]),
+               c2 = std::cos(e[2]), s2 = std::sin(e[2]);
+  const double R[3][3] = {{c1 * c2 - s1 * s2 * c, -c1 * s2 - s1 * c2 * c, s1 * s},
+                          {s1 * c2 + c1 * s2 * c, -s1 * s2 + c1 * c2 * c, -c1 * s},
+                          {s2 * s, c2 * s, c}};
+  auto C0 = [&](int i, int j, int k, int l) {
+    if (i == j && k == l) return i == k ? ph.c11 : ph.c12;
+    if ((i == k && j == l) || (i == l && j == k)) return ph.c44;
+    return 0.;
+  };
+  std::vector<double> V(36, 0.);
+  for (int v = 0; v < 6; ++v)
+    for (int w = 0; w < 6; ++w) {
+      const auto [i, j] = voigt_pair(v, 3);
+      const auto [k, l] = voigt_pair(w, 3);
+      double sum = 0.;
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          for (int cc = 0; cc < 3; ++cc)
+            for (int d = 0; d < 3; ++d) {
+              const double t = C0(a, b, cc, d);
+              if (t != 0.) sum += R[i][a] * R[j][b] * R[k][cc] * R[l][d] * t;
+            }
+      V[std::size_t(v * 6 + w)] = sum;
+    }
+  return V;
+}
+
+} // namespace
+
+std::vector<double> local_stiffness(const Microstructure& m, std::size_t pixel, Physics p) {
+  const Phase& ph = m.phases.at(std::size_t(m.phase.at(pixel)));
+  const int dim = m.dim, nv = voigt_size(p, dim);
+  std::vector<double> D(std::size_t(nv * nv), 0.);
+  if (p == Physics::scalar) {
+    for (int i = 0; i < nv; ++i) D[std::size_t(i * nv + i)] = ph.conductivity;
+    return D;
+  }
+  std::vector<double> D3(36, 0.);
+  if (ph.cubic) {
+    const std::array<double, 3> e = m.grain.empty() || m.orientation.empty()
+                                        ? std::array<double, 3>{0., 0., 0.}
+                                        : m.orientation.at(std::size_t(m.grain.at(pixel)));
+    D3 = rotated_cubic(ph, e);
+  } else {
+    const double G = ph.shear_modulus, lambda = ph.bulk_modulus - 2. * G / 3.;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) D3[std::size_t(i * 6 + j)] = lambda + (i == j ? 2 * G : 0.);
+    for (int i = 3; i < 6; ++i) D3[std::size_t(i * 6 + i)] = G;
+  }
+  if (dim == 3) return D3;
+  const int keep[3] = {0, 1, 5}; // plane strain: 11, 22, 12
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) D[std::size_t(a * 3 + b)] = D3[std::size_t(keep[a] * 6 + keep[b])];
+  return D;
+}
+
+namespace {
+
+using namespace dealii;
+
+template <int dim> class WindowSolver {
+public:
+  WindowSolver(const Microstructure& m, const WindowOptions& o)
+      : m_(m), o_(o), ncomp_(o.physics == Physics::scalar ? 1 : dim),
+        nv_(voigt_size(o.physics, dim)), fe_(FE_Q<dim>(1), unsigned(ncomp_)), dof_(tria_) {
+    std::vector<unsigned> rep(dim);
+    Point<dim> lo, hi;
+    for (int a = 0; a < dim; ++a) {
+      rep[a] = unsigned(m.n[a] * std::size_t(o.elements_per_pixel));
+      hi[a] = double(m.n[a]); // unit pixels: apparent tensors do not depend on the scale
+      volume_ *= hi[a];
+    }
+    GridGenerator::subdivided_hyper_rectangle(tria_, rep, lo, hi, true); // ids 2a, 2a+1
+    dof_.distribute_dofs(fe_);
+    // material per cell (phase, grain) -> index into D_, computed once per distinct material
+    std::map<std::pair<int, int>, int> key;
+    for (const auto& cell : tria_.active_cell_iterators()) {
+      const auto c = cell->center();
+      std::array<std::size_t, 3> ix{0, 0, 0};
+      for (int a = 0; a < dim; ++a)
+        ix[a] = std::min(m.n[a] - 1, std::size_t(std::floor(c[a])));
+      const std::size_t px = m.index(ix[0], ix[1], ix[2]);
+      const int ph = m.phase[px];
+      const bool cubic = m.phases[std::size_t(ph)].cubic && o.physics == Physics::elasticity;
+      const std::pair<int, int> k{ph, cubic && !m.grain.empty() ? m.grain[px] : -1};
+      auto it = key.find(k);
+      if (it == key.end()) {
+        it = key.emplace(k, int(D_.size())).first;
+        D_.push_back(local_stiffness(m, px, o.physics));
+      }
+      cell->set_user_index(unsigned(it->second));
+    }
+    // B matrices at the quadrature points (identical for every cell of the uniform mesh)
+    QGauss<dim> quad(2);
+    FEValues<dim> fv(fe_, quad, update_gradients | update_JxW_values);
+    fv.reinit(dof_.begin_active());
+    nq_ = quad.size();
+    dpc_ = fe_.n_dofs_per_cell();
+    B_.assign(nq_ * dpc_ * std::size_t(nv_), 0.);
+    for (unsigned q = 0; q < nq_; ++q) {
+      JxW_.push_back(fv.JxW(q));
+      for (unsigned i = 0; i < dpc_; ++i) {
+        const int c = int(fe_.system_to_component_index(i).first);
+        const Tensor<1, dim> g = fv.shape_grad_component(i, q, unsigned(c));
+        for (int v = 0; v < nv_; ++v) {
+          double b = 0.;
+          if (o.physics == Physics::scalar)
+            b = g[v];
+          else {
+            const auto [a, bb] = voigt_pair(v, dim);
+            if (a == bb)
+              b = c == a ? g[a] : 0.;
+            else
+              b = (c == a ? g[bb] : 0.) + (c == bb ? g[a] : 0.);
+          }
+          B_[(q * dpc_ + i) * std::size_t(nv_) + std::size_t(v)] = b;
+        }
+      }
+    }
+    // element matrices per material
+    for (const auto& D : D_) {
+      FullMatrix<double> K(dpc_, dpc_);
+      for (unsigned q = 0; q < nq_; ++q)
+        for (unsigned i = 0; i < dpc_; ++i) {
+          std::vector<double> DB(std::size_t(nv_), 0.); // D B_i
+          for (int a = 0; a < nv_; ++a)
+            for (int b = 0; b < nv_; ++b) DB[a] += D[std::size_t(a * nv_ + b)] * Bq(q, i, b);
+          for (unsigned j = 0; j < dpc_; ++j) {
+            double s = 0.;
+            for (int a = 0; a < nv_; ++a) s += Bq(q, j, a) * DB[a];
+            K(j, i) += s * JxW_[q];
+          }
+        }
+      Ke_.push_back(K);
+    }
+    DynamicSparsityPattern dsp(dof_.n_dofs());
+    DoFTools::make_sparsity_pattern(dof_, dsp);
+    sparsity_.copy_from(dsp);
+  }
+
+  std::size_t dofs() const { return dof_.n_dofs(); }
+  std::size_t cells() const { return tria_.n_active_cells(); }
+
+  ApparentTensor solve(BoundaryCondition bc) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ApparentTensor r;
+    r.bc = bc;
+    r.nv = nv_;
+    r.mean_stress.assign(std::size_t(nv_ * nv_), 0.);
+    r.mean_strain.assign(std::size_t(nv_ * nv_), 0.);
+    r.energy.assign(std::size_t(nv_), 0.);
+    r.hill_mandel.assign(std::size_t(nv_), 0.);
+    r.iterations.assign(std::size_t(nv_), 0);
+    // load cases grouped by their constraint pattern (one matrix set-up per pattern)
+    std::map<int, std::vector<int>> groups;
+    for (int k = 0; k < nv_; ++k) groups[pattern(bc, k)].push_back(k);
+    for (const auto& [pat, loads] : groups) {
+      AffineConstraints<double> cons;
+      make_constraints(bc, loads.front(), cons);
+      cons.close();
+      SparseMatrix<double> A(sparsity_);
+      std::vector<types::global_dof_index> idx(dpc_);
+      for (const auto& cell : dof_.active_cell_iterators()) {
+        cell->get_dof_indices(idx);
+        cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
+      }
+      const bool direct = o_.solver == LinearSolver::direct ||
+                          (o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
+      SparseDirectUMFPACK lu;
+      TrilinosWrappers::SparseMatrix tm;
+      TrilinosWrappers::PreconditionAMG amg;
+      if (direct)
+        lu.initialize(A);
+      else {
+        tm.reinit(A);
+        TrilinosWrappers::PreconditionAMG::AdditionalData data;
+        data.elliptic = true;
+        data.higher_order_elements = false;
+        data.smoother_sweeps = 2;
+        data.aggregation_threshold = 0.02;
+        // translations as near-null space (deal.II 9.4 has no rigid-body-mode extraction)
+        DoFTools::extract_constant_modes(dof_, ComponentMask(unsigned(ncomp_), true),
+                                         data.constant_modes);
+        amg.initialize(tm, data);
+      }
+      for (int k : loads) {
+        Vector<double> b(dofs()), w(dofs());
+        assemble_rhs(bc, k, cons, b);
+        if (direct) {
+          w = b;
+          lu.solve(w);
+        } else {
+          SolverControl ctl(20000, std::max(1e-300, o_.relative_tolerance * b.l2_norm()));
+          SolverCG<Vector<double>> cg(ctl);
+          cg.solve(tm, w, b, amg);
+          r.iterations[std::size_t(k)] = ctl.last_step();
+        }
+        cons.distribute(w);
+        averages(bc, k, w, r);
+      }
+    }
+    // apparent tensor over the load cases: <sigma> = C <eps>
+    r.C.assign(std::size_t(nv_ * nv_), 0.);
+    const auto Einv = invert(r.mean_strain, nv_);
+    for (int i = 0; i < nv_; ++i)
+      for (int j = 0; j < nv_; ++j)
+        for (int k = 0; k < nv_; ++k)
+          r.C[std::size_t(i * nv_ + j)] +=
+              r.mean_stress[std::size_t(i * nv_ + k)] * Einv[std::size_t(k * nv_ + j)];
+    r.S = invert(r.C, nv_);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return r;
+  }
+
+private:
+  const Microstructure& m_;
+  WindowOptions o_;
+  int ncomp_, nv_;
+  Triangulation<dim> tria_;
+  FESystem<dim> fe_;
+  DoFHandler<dim> dof_;
+  double volume_ = 1.;
+  std::vector<std::vector<double>> D_;
+  std::vector<FullMatrix<double>> Ke_;
+  std::vector<double> B_, JxW_;
+  unsigned nq_ = 0, dpc_ = 0;
+  SparsityPattern sparsity_;
+
+  double Bq(unsigned q, unsigned i, int v) const {
+    return B_[(q * dpc_ + i) * std::size_t(nv_) + std::size_t(v)];
+  }
+  // Constraint pattern id of load case k under bc (load cases with equal ids share a matrix).
+  int pattern(BoundaryCondition bc, int k) const {
+    if (bc != BoundaryCondition::dt) return 0;
+    if (o_.physics == Physics::scalar) return k;
+    return k < dim ? 0 : k; // all normal loads share one pattern; each shear its own
+  }
+  void fix(types::boundary_id id, int comp, AffineConstraints<double>& c) const {
+    ComponentMask mask(unsigned(ncomp_), false);
+    mask.set(unsigned(comp), true);
+    VectorTools::interpolate_boundary_values(dof_, id, Functions::ZeroFunction<dim>(unsigned(ncomp_)),
+                                             c, mask);
+  }
+  void make_constraints(BoundaryCondition bc, int k, AffineConstraints<double>& c) const {
+    if (bc == BoundaryCondition::d) {
+      for (int f = 0; f < 2 * dim; ++f)
+        for (int comp = 0; comp < ncomp_; ++comp) fix(types::boundary_id(f), comp, c);
+    } else if (bc == BoundaryCondition::t) {
+      // minimal pin: origin fully; elasticity: (L,0[,0]) in y [and z], (0,L,0) in z (3D)
+      std::vector<std::pair<Point<dim>, std::vector<int>>> pins;
+      Point<dim> o, ex, ey;
+      ex[0] = double(m_.n[0]);
+      ey[1] = double(m_.n[1]);
+      std::vector<int> all;
+      for (int comp = 0; comp < ncomp_; ++comp) all.push_back(comp);
+      pins.push_back({o, all});
+      if (o_.physics == Physics::elasticity) {
+        pins.push_back({ex, dim == 2 ? std::vector<int>{1} : std::vector<int>{1, 2}});
+        if (dim == 3) pins.push_back({ey, {2}});
+      }
+      for (const auto& cell : dof_.active_cell_iterators())
+        for (unsigned v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
+          for (const auto& [p, comps] : pins)
+            if (cell->vertex(v).distance(p) < 1e-9)
+              for (int comp : comps) {
+                const auto dof = cell->vertex_dof_index(v, unsigned(comp));
+                if (!c.is_constrained(dof)) c.add_line(dof);
+              }
+    } else if (o_.physics == Physics::scalar) {
+      fix(types::boundary_id(2 * k), 0, c); // faces normal to the load direction
+      fix(types::boundary_id(2 * k + 1), 0, c);
+    } else if (k < dim) {
+      for (int a = 0; a < dim; ++a) { // normal displacement on every face, zero shear traction
+        fix(types::boundary_id(2 * a), a, c);
+        fix(types::boundary_id(2 * a + 1), a, c);
+      }
+    } else {
+      const auto [a, b] = voigt_pair(k, dim);
+      for (int f = 0; f < 2; ++f) {
+        fix(types::boundary_id(2 * a + f), b, c); // u_b = gamma/2 x_a on faces normal to a
+        fix(types::boundary_id(2 * b + f), a, c); // u_a = gamma/2 x_b on faces normal to b
+        for (int cc = 0; cc < dim; ++cc)
+          if (cc != a && cc != b) fix(types::boundary_id(2 * cc + f), cc, c); // u_c = 0
+      }
+    }
+  }
+  void assemble_rhs(BoundaryCondition bc, int k, const AffineConstraints<double>& cons,
+                    Vector<double>& b) const {
+    // d, dt: -int B^T D eps0 (lifting u = eps0 x + w); t: int B^T sigma0 (= int_dV v . sigma0 n)
+    std::vector<Vector<double>> fe_rhs;
+    for (const auto& D : D_) {
+      Vector<double> f(dpc_);
+      for (unsigned q = 0; q < nq_; ++q)
+        for (unsigned i = 0; i < dpc_; ++i) {
+          const double load = bc == BoundaryCondition::t ? Bq(q, i, k) : 0.;
+          double s = 0.;
+          if (bc != BoundaryCondition::t)
+            for (int a = 0; a < nv_; ++a) s -= Bq(q, i, a) * D[std::size_t(a * nv_ + k)];
+          f[i] += (s + load) * JxW_[q];
+        }
+      fe_rhs.push_back(f);
+    }
+    std::vector<types::global_dof_index> idx(dpc_);
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      cell->get_dof_indices(idx);
+      cons.distribute_local_to_global(fe_rhs[cell->user_index()], idx, b);
+    }
+  }
+  void averages(BoundaryCondition bc, int k, const Vector<double>& w, ApparentTensor& r) const {
+    std::vector<double> se(std::size_t(nv_), 0.), ss(std::size_t(nv_), 0.);
+    double energy = 0.;
+    std::vector<types::global_dof_index> idx(dpc_);
+    std::vector<double> eps(static_cast<std::size_t>(nv_), 0.), we(dpc_, 0.);
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      cell->get_dof_indices(idx);
+      for (unsigned i = 0; i < dpc_; ++i) we[i] = w[idx[i]];
+      const auto& D = D_[cell->user_index()];
+      for (unsigned q = 0; q < nq_; ++q) {
+        for (int a = 0; a < nv_; ++a) {
+          double e = bc == BoundaryCondition::t ? 0. : (a == k ? 1. : 0.);
+          for (unsigned i = 0; i < dpc_; ++i) e += Bq(q, i, a) * we[i];
+          eps[a] = e;
+        }
+        for (int a = 0; a < nv_; ++a) {
+          double s = 0.;
+          for (int b = 0; b < nv_; ++b) s += D[std::size_t(a * nv_ + b)] * eps[b];
+
+          se[a] += eps[a] * JxW_[q];
+          ss[a] += s * JxW_[q];
+          energy += s * eps[a] * JxW_[q];
+        }
+      }
+    }
+    double dot = 0.;
+    for (int a = 0; a < nv_; ++a) {
+      se[a] /= volume_;
+      ss[a] /= volume_;
+      dot += se[a] * ss[a];
+      r.mean_strain[std::size_t(a * nv_ + k)] = se[a];
+      r.mean_stress[std::size_t(a * nv_ + k)] = ss[a];
+    }
+    r.energy[std::size_t(k)] = energy / volume_;
+    r.hill_mandel[std::size_t(k)] = energy / volume_ - dot;
+  }
+};
+
+template <int dim>
+WindowResult solve_dim(const Microstructure& m, const WindowOptions& o,
+                       const std::vector<BoundaryCondition>& bcs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  WindowSolver<dim> s(m, o);
+  WindowResult r;
+  r.dofs = s.dofs();
+  r.cells = s.cells();
+  r.density = m.mean_density();
+  for (auto bc : bcs) r.tensors.push_back(s.solve(bc));
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+} // namespace
+
+WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
+                          const std::vector<BoundaryCondition>& bcs) {
+  m.validate();
+  if (o.elements_per_pixel < 1)
+    throw InvalidParameter("window/elements_per_pixel", std::to_string(o.elements_per_pixel),
+                           ">= 1");
+  return m.dim == 2 ? solve_dim<2>(m, o, bcs) : solve_dim<3>(m, o, bcs);
+}
+
+} // namespace periscale::homogenization

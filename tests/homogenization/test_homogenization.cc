@@ -1,0 +1,222 @@
+// Apparent properties of windows (paper Sec. 3, eqs. (18)-(21)) against exact references:
+// a homogeneous window returns its own tensor under d, t and dt; a laminate aligned with the
+// mesh gives exactly the harmonic / arithmetic means under the mixed (dt) condition; the
+// hierarchy (S^t)^-1 <= C^dt <= C^d and Voigt/Reuss per window; the partition inequality of
+// C^d and S^t; the 2D 50/50 checkerboard's exact sqrt(s1 s2) (Dykhne) between the ensemble
+// bounds with the gap closing as delta grows; Hill-Mandel residuals at round-off; symmetry and
+// positive definiteness; mesh convergence; direct and AMG solvers agree; invalid inputs.
+#include "periscale/homogenization/apparent.h"
+#include "periscale/homogenization/bounds.h"
+#include "periscale/randomfields/errors.h"
+
+#include <gtest/gtest.h>
+#include <mpi.h>
+
+#include <cmath>
+
+using namespace periscale;
+using namespace periscale::homogenization;
+using BC = BoundaryCondition;
+
+namespace {
+Phase cond(double k) {
+  Phase p;
+  p.conductivity = k;
+  p.bulk_modulus = k;
+  p.shear_modulus = 0.6 * k;
+  return p;
+}
+const std::vector<BC> all_bcs{BC::d, BC::t, BC::dt};
+double max_rel_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double mx = 0., ref = 0.;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    mx = std::max(mx, std::abs(a[i] - b[i]));
+    ref = std::max(ref, std::abs(b[i]));
+  }
+  return mx / ref;
+}
+} // namespace
+
+TEST(Homogenization, HomogeneousWindowGivesItsOwnTensorUnderAllBCs) {
+  for (int dim : {2, 3})
+    for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+      const auto m = random_checkerboard(dim, 2, dim == 2 ? 4 : 2, 0.5, cond(3.), cond(3.), 1);
+      WindowOptions o;
+      o.physics = ph;
+      const auto r = solve_window(m, o, all_bcs);
+      const auto D = local_stiffness(m, 0, ph);
+      for (const auto& t : r.tensors) {
+        EXPECT_LT(max_rel_diff(t.C, D), 1e-9) << dim << "D " << to_string(ph) << " " << to_string(t.bc);
+        for (double hm : t.hill_mandel) EXPECT_LT(std::abs(hm), 1e-9 * 3.);
+      }
+    }
+}
+
+// Layers normal to x: the exact effective conductivity is harmonic across and arithmetic along
+// the layers; the mixed condition reproduces both exactly, d lies above and t below.
+TEST(Homogenization, LaminateGivesExactHarmonicAndArithmeticMeansUnderMixedBC) {
+  Microstructure m = random_checkerboard(2, 1, 8, 0., cond(1.), cond(10.), 1);
+  for (std::size_t i = 0; i < 8; ++i)
+    for (std::size_t j = 0; j < 8; ++j) m.phase[m.index(i, j)] = (i % 4) < 1 ? 1 : 0; // p = 1/4
+  const double p = 0.25, harm = reuss_mean(1., 10., p), arith = voigt_mean(1., 10., p);
+  WindowOptions o;
+  const auto r = solve_window(m, o, all_bcs);
+  const auto& dt = r.get(BC::dt);
+  EXPECT_NEAR(dt.C[0], harm, 1e-10 * harm);
+  EXPECT_NEAR(dt.C[3], arith, 1e-10 * arith);
+  EXPECT_NEAR(dt.C[1], 0., 1e-10);
+  EXPECT_GE(r.get(BC::d).C[0], harm * (1 + 1e-6));
+  EXPECT_LE(1. / r.get(BC::t).S[3], arith * (1 - 1e-6));
+}
+
+// Per window: (S^t)^-1 <= C^dt <= C^d (Loewner order), all within Reuss <= . <= Voigt; symmetric
+// and positive definite; Hill-Mandel residual of d and t at round-off.
+TEST(Homogenization, HierarchyPerWindowAndVoigtReuss) {
+  for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+    const auto m = random_checkerboard(2, 8, 4, 0.5, cond(1.), cond(10.), 42);
+    WindowOptions o;
+    o.physics = ph;
+    const auto r = solve_window(m, o, all_bcs);
+    const int nv = voigt_size(ph, 2);
+    const auto Cd = r.get(BC::d).C, Ct = invert(r.get(BC::t).S, nv), Cdt = r.get(BC::dt).C;
+    EXPECT_TRUE(loewner_geq(Cd, Cdt, nv, 1e-9)) << to_string(ph);
+    EXPECT_TRUE(loewner_geq(Cdt, Ct, nv, 1e-9)) << to_string(ph);
+    EXPECT_FALSE(loewner_geq(Ct, Cd, nv, 1e-9)) << "d and t coincide: the test has no teeth";
+    for (const auto* C : {&Cd, &Ct}) {
+      EXPECT_TRUE(symmetric(*C, nv, 1e-8));
+      EXPECT_TRUE(positive_definite(*C, nv));
+    }
+    // Voigt: the volume average of the local tensors; Reuss: inverse of the average compliance
+    std::vector<double> voigt(std::size_t(nv * nv), 0.), reuss_s(std::size_t(nv * nv), 0.);
+    for (std::size_t px = 0; px < m.size(); ++px) {
+      const auto D = local_stiffness(m, px, ph);
+      const auto Sx = invert(D, nv);
+      for (std::size_t e = 0; e < D.size(); ++e) {
+        voigt[e] += D[e] / double(m.size());
+        reuss_s[e] += Sx[e] / double(m.size());
+      }
+    }
+    EXPECT_TRUE(loewner_geq(voigt, Cd, nv, 1e-9));
+    EXPECT_TRUE(loewner_geq(Ct, invert(reuss_s, nv), nv, 1e-9));
+    for (BC bc : {BC::d, BC::t})
+      for (double hm : r.get(bc).hill_mandel)
+        EXPECT_LT(std::abs(hm), 1e-9 * (*std::max_element(Cd.begin(), Cd.end())));
+  }
+}
+
+// Partition inequality (Huet 1990): C^d of a window <= mean of C^d over its aligned
+// sub-windows, and S^t likewise, exactly, per realization.
+TEST(Homogenization, PartitionInequalityPerRealization) {
+  const auto m = random_checkerboard(2, 8, 2, 0.5, cond(1.), cond(10.), 7);
+  WindowOptions o;
+  const auto big = solve_window(m, o, {BC::d, BC::t});
+  std::vector<double> mean_cd(4, 0.), mean_st(4, 0.);
+  for (std::size_t a = 0; a < 2; ++a)
+    for (std::size_t b = 0; b < 2; ++b) {
+      const auto sub = solve_window(m.window({a * 8, b * 8, 0}, {8, 8, 1}), o, {BC::d, BC::t});
+      for (int e = 0; e < 4; ++e) {
+        mean_cd[e] += sub.get(BC::d).C[e] / 4.;
+        mean_st[e] += sub.get(BC::t).S[e] / 4.;
+      }
+    }
+  EXPECT_TRUE(loewner_geq(mean_cd, big.get(BC::d).C, 2, 1e-10));
+  EXPECT_TRUE(loewner_geq(mean_st, big.get(BC::t).S, 2, 1e-10));
+}
+
+// 2D 50/50 random checkerboard: effective conductivity sqrt(k1 k2) exactly (Keller/Dykhne).
+// Ensemble of 12 windows at delta = 2 and 8: <S^t>^-1 < sqrt(10) < <C^d>, and the relative gap
+// between the bounds shrinks with delta. Both hold far beyond the ensembles' standard errors
+// at these sizes (checked: gap >> 4 s.e.).
+TEST(Homogenization, CheckerboardExactValueBetweenBoundsWhichCloseIn) {
+  const double exact = std::sqrt(10.);
+  double gap_prev = INFINITY;
+  for (std::size_t delta : {2u, 8u}) {
+    double cd = 0., st = 0.;
+    const int N = 12;
+    for (int r = 0; r < N; ++r) {
+      const auto m = random_checkerboard(2, delta, 4, 0.5, cond(1.), cond(10.), 100 + r);
+      const auto w = solve_window(m, {}, {BC::d, BC::t});
+      cd += 0.5 * (w.get(BC::d).C[0] + w.get(BC::d).C[3]) / N;
+      st += 0.5 * (w.get(BC::t).S[0] + w.get(BC::t).S[3]) / N;
+    }
+    EXPECT_GT(cd, exact) << "delta " << delta;
+    EXPECT_LT(1. / st, exact) << "delta " << delta;
+    const double gap = (cd - 1. / st) / exact;
+    EXPECT_LT(gap, gap_prev);
+    gap_prev = gap;
+  }
+  const auto [lo, hi] = hashin_shtrikman(1., 10., 0.5, 2);
+  EXPECT_LT(lo, exact);
+  EXPECT_GT(hi, exact);
+  EXPECT_NEAR(lo, 1. + 0.5 / (1. / 9. + 0.5 / 2.), 1e-12); // Maxwell-Garnett form
+}
+
+TEST(Homogenization, MeshRefinementConvergesAndSolversAgree) {
+  const auto m = random_checkerboard(2, 4, 1, 0.5, cond(1.), cond(10.), 3);
+  std::vector<double> c;
+  for (int e : {1, 2, 4, 8}) {
+    WindowOptions o;
+    o.elements_per_pixel = e;
+    c.push_back(solve_window(m, o, {BC::d}).get(BC::d).C[0]);
+  }
+  EXPECT_GT(std::abs(c[0] - c[3]), std::abs(c[1] - c[3]));
+  EXPECT_GT(std::abs(c[1] - c[3]), std::abs(c[2] - c[3]));
+  for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+    WindowOptions a, b;
+    a.physics = b.physics = ph;
+    a.elements_per_pixel = b.elements_per_pixel = 4;
+    a.solver = LinearSolver::direct;
+    b.solver = LinearSolver::cg_amg;
+    b.relative_tolerance = 1e-12;
+    const auto ra = solve_window(m, a, all_bcs), rb = solve_window(m, b, all_bcs);
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_LT(max_rel_diff(rb.tensors[k].C, ra.tensors[k].C), 1e-7) << to_string(ph) << k;
+      EXPECT_GT(rb.tensors[k].iterations[0], 0u);
+    }
+  }
+}
+
+TEST(Homogenization, ThreeDimensionalElasticityOrdering) {
+  const auto m = random_checkerboard(3, 3, 2, 0.5, cond(1.), cond(10.), 5);
+  WindowOptions o;
+  o.physics = Physics::elasticity;
+  const auto r = solve_window(m, o, all_bcs);
+  const auto Cd = r.get(BC::d).C, Ct = invert(r.get(BC::t).S, 6), Cdt = r.get(BC::dt).C;
+  EXPECT_TRUE(loewner_geq(Cd, Cdt, 6, 1e-9));
+  EXPECT_TRUE(loewner_geq(Cdt, Ct, 6, 1e-9));
+  EXPECT_GE(dilatational_modulus(Cd, o.physics, 3), 1. / (1. / 1. * 0.5 + 0.5 / 10.));
+  EXPECT_LE(pressure_modulus(r.get(BC::t).S, o.physics, 3), dilatational_modulus(Cd, o.physics, 3));
+}
+
+// Cubic grains: a single grain, any orientation, keeps the rotation invariants (bulk modulus
+// (c11 + 2 c12)/3 under d and t alike).
+TEST(Homogenization, RotatedCubicGrainKeepsBulkModulus) {
+  auto m = voronoi_polycrystal(3, 2, 1, Phase::tantalum(), 9);
+  WindowOptions o;
+  o.physics = Physics::elasticity;
+  const auto r = solve_window(m, o, {BC::d, BC::t});
+  const double K = (266e9 + 2 * 158e9) / 3.;
+  EXPECT_NEAR(dilatational_modulus(r.get(BC::d).C, o.physics, 3), K, 1e-9 * K);
+  EXPECT_NEAR(pressure_modulus(r.get(BC::t).S, o.physics, 3), K, 1e-9 * K);
+}
+
+TEST(Homogenization, InvalidInputsNameTheParameter) {
+  auto m = random_checkerboard(2, 2, 2, 0.5, cond(-1.), cond(10.), 1);
+  try {
+    solve_window(m, {}, {BC::d});
+    FAIL() << "accepted a negative conductivity";
+  } catch (const InvalidParameter& e) {
+    EXPECT_NE(std::string(e.what()).find("phase_0/conductivity"), std::string::npos) << e.what();
+  }
+  const auto ok = random_checkerboard(2, 2, 2, 0.5, cond(1.), cond(10.), 1);
+  EXPECT_THROW(ok.window({2, 0, 0}, {4, 4, 1}), InvalidParameter);
+  EXPECT_THROW(random_checkerboard(2, 2, 0, 0.5, cond(1.), cond(2.), 1), InvalidParameter);
+}
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv); // Trilinos (AMG) needs MPI
+  ::testing::InitGoogleTest(&argc, argv);
+  const int rc = RUN_ALL_TESTS();
+  MPI_Finalize();
+  return rc;
+}
