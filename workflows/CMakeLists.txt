@@ -10,4 +10,5 @@ target_compile_definitions(periscale_workflow_common PRIVATE
 
 add_subdirectory(random_fields)
 add_subdirectory(stochastic)
+add_subdirectory(bounds_convergence)
 add_subdirectory(impact)

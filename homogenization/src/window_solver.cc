@@ -412,7 +412,14 @@ private:
       r.mean_stress[std::size_t(a * nv_ + k)] = ss[a];
     }
     r.energy[std::size_t(k)] = energy / volume_;
-    r.hill_mandel[std::size_t(k)] = energy / volume_ - dot;
+    // Hill-Mandel: (1/V) int_dV (t - sigma0 n).(u - eps0 x) = <sigma.eps> - sigma0.<eps>
+    // - <sigma>.eps0 + sigma0.eps0. d: <eps> = eps0 -> <sigma.eps> - <sigma>.<eps>; t: <sigma> =
+    // sigma0, the same. dt (mixed identity): the product vanishes pointwise for every sigma0
+    // that the natural parts allow (a free multiple of the load direction), which forces
+    // <eps>_k = eps0_k and leaves <sigma.eps> - <sigma>.eps0 = <sigma.eps> - <sigma>_k.
+    (void)dot;
+    r.hill_mandel[std::size_t(k)] =
+        energy / volume_ - (bc == BoundaryCondition::t ? se[std::size_t(k)] : ss[std::size_t(k)]);
   }
 };
 

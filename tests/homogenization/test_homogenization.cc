@@ -98,7 +98,7 @@ TEST(Homogenization, HierarchyPerWindowAndVoigtReuss) {
     }
     EXPECT_TRUE(loewner_geq(voigt, Cd, nv, 1e-9));
     EXPECT_TRUE(loewner_geq(Ct, invert(reuss_s, nv), nv, 1e-9));
-    for (BC bc : {BC::d, BC::t})
+    for (BC bc : {BC::d, BC::t, BC::dt}) // dt: the mixed identity <sigma.eps> = <sigma>.eps0
       for (double hm : r.get(bc).hill_mandel)
         EXPECT_LT(std::abs(hm), 1e-9 * (*std::max_element(Cd.begin(), Cd.end())));
   }

@@ -1,0 +1,51 @@
+#!/usr/bin/python3
+"""Hierarchy of scale-dependent bounds against the window size delta (paper Fig. 4 analog):
+<C^d>_11 falling and <S^t>^-1_11 rising toward the effective value, C^dt between, with 95 %
+bands; Voigt/Reuss, Hashin-Shtrikman and the exact value where one exists.
+Usage: plot_bounds.py OUTPUT_DIR   (Debian's /usr/bin/python3)."""
+import csv
+import json
+import os
+import sys
+
+import numpy as np
+
+from periscale_plot import plt, save_figure
+
+
+def main(out):
+    rows = list(csv.DictReader(open(os.path.join(out, "table.csv"))))
+    s = json.load(open(os.path.join(out, "summary.json")))
+    phys = sorted({r["physics"] for r in rows})
+    fig, axes = plt.subplots(1, len(phys), figsize=(5.5 * len(phys), 4.2), squeeze=False)
+    for a, ph in enumerate(phys):
+        ax = axes[0][a]
+        for bc, style in (("d", "v-"), ("dt", "s-"), ("t", "^-")):
+            rr = [r for r in rows if r["physics"] == ph and r["bc"] == bc and r["component"] == "C11"]
+            if not rr:
+                continue
+            d = np.array([float(r["delta"]) for r in rr])
+            m = np.array([float(r["ensemble_mean"]) for r in rr])
+            ci = np.array([float(r["ci95"]) for r in rr])
+            label = {"d": "<C^d>", "dt": "<C^dt>", "t": "<S^t>^-1"}[bc]
+            line, = ax.plot(d, m, style, ms=4, label=label)
+            ax.fill_between(d, m - ci, m + ci, color=line.get_color(), alpha=0.2, lw=0)
+            naive = float(rr[0]["naive_arithmetic"])
+            naive_h = float(rr[0]["naive_harmonic"])
+        ax.axhline(naive, color="0.3", ls=":", lw=1, label="Voigt / naive arithmetic")
+        ax.axhline(naive_h, color="0.6", ls=":", lw=1, label="Reuss / naive harmonic")
+        if ph == "scalar":
+            lo, hi = s["scalar_hashin_shtrikman"]
+            ax.axhspan(lo, hi, color="y", alpha=0.15, label="Hashin-Shtrikman")
+            if s.get("scalar_exact") is not None:
+                ax.axhline(s["scalar_exact"], color="k", lw=1, label="exact sqrt(k1 k2)")
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("delta = L / d")
+        ax.set_ylabel("C11 (apparent)")
+        ax.set_title(f"{ph}, {s['microstructure']} {s['dim']}D, contrast {s['contrast']}")
+        ax.legend(fontsize=7)
+    save_figure(fig, os.path.join(out, "hierarchy.png"))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
