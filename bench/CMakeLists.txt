@@ -3,3 +3,6 @@ target_link_libraries(bench_randomfields PRIVATE periscale::randomfields perisca
                       PkgConfig::FFTW3)
 add_executable(bench_peridynamics bench_peridynamics.cc)
 target_link_libraries(bench_peridynamics PRIVATE periscale::peridynamics periscale::options)
+add_executable(bench_homogenization bench_homogenization.cc)
+target_link_libraries(bench_homogenization PRIVATE periscale::homogenization MPI::MPI_CXX
+                      periscale::options)

@@ -105,3 +105,19 @@ add_executable(test_homogenization homogenization/test_homogenization.cc)
 target_link_libraries(test_homogenization PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)
 gtest_discover_tests(test_homogenization DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# bounds_convergence workflow: a small run (scalar + elasticity, all BCs) and invalid inputs.
+set(BCV $<TARGET_FILE:bounds_convergence>)
+add_test(NAME workflow.bounds_convergence.small_run
+  COMMAND ${BCV} --set study/deltas=1,2,4 --set study/realizations=3 --set output/plots=false
+          --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc)
+set_tests_properties(workflow.bounds_convergence.small_run PROPERTIES
+  PASS_REGULAR_EXPRESSION "wrote .*report.md")
+add_test(NAME workflow.bounds_convergence.rejects_negative_modulus
+  COMMAND ${BCV} --set microstructure/phase0_bulk_modulus=-2 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc1)
+set_tests_properties(workflow.bounds_convergence.rejects_negative_modulus PROPERTIES
+  PASS_REGULAR_EXPRESSION "phase0/bulk_modulus.*\\(0, inf\\)")
+add_test(NAME workflow.bounds_convergence.rejects_missing_hdf5
+  COMMAND ${BCV} --set microstructure/type=hdf5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc2)
+set_tests_properties(workflow.bounds_convergence.rejects_missing_hdf5 PROPERTIES
+  PASS_REGULAR_EXPRESSION "microstructure/hdf5_file")

@@ -67,8 +67,12 @@ bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int
   return positive_definite(D, n);
 }
 
-double voigt_mean(double k0, double k1, double p1) { return (1 - p1) * k0 + p1 * k1; }
-double reuss_mean(double k0, double k1, double p1) { return 1. / ((1 - p1) / k0 + p1 / k1); }
+double voigt_mean(double k0, double k1, double p1) {
+  return (1 - p1) * k0 + p1 * k1;
+}
+double reuss_mean(double k0, double k1, double p1) {
+  return 1. / ((1 - p1) / k0 + p1 / k1);
+}
 
 std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int dim) {
   // Hashin & Shtrikman (1962) for conductivity in d dimensions:

@@ -48,7 +48,8 @@ double Microstructure::mean_density() const {
 }
 
 void Microstructure::validate() const {
-  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (dim < 2 || dim > 3)
+    throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
   if (phase.size() != size() || size() == 0)
     throw InvalidParameter("microstructure/pixels", std::to_string(phase.size()),
                            std::to_string(size()) + " phase ids");
@@ -87,7 +88,8 @@ Microstructure Microstructure::window(std::array<std::size_t, 3> first,
 
 namespace {
 Microstructure blank(int dim, std::size_t nside, std::vector<Phase> phases) {
-  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (dim < 2 || dim > 3)
+    throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
   if (nside == 0) throw InvalidParameter("microstructure/pixels", "0", ">= 1");
   Microstructure m;
   m.dim = dim;
@@ -167,8 +169,10 @@ Microstructure random_inclusions(int dim, std::size_t nside, double rad, double 
       for (int a = 0; a < dim; ++a) d += (c[a] - q[a]) * (c[a] - q[a]);
       if (d < 4 * rad * rad) ok = false;
     }
-    if (ok) centres.push_back(c), fails = 0;
-    else ++fails;
+    if (ok)
+      centres.push_back(c), fails = 0;
+    else
+      ++fails;
   }
   for (std::size_t i = 0; i < m.n[0]; ++i)
     for (std::size_t j = 0; j < m.n[1]; ++j)
@@ -186,8 +190,8 @@ Microstructure random_inclusions(int dim, std::size_t nside, double rad, double 
   return m;
 }
 
-Microstructure thresholded_gaussian(int dim, std::size_t nside, double lc, double p,
-                                    const Phase& a, const Phase& b, std::uint64_t seed) {
+Microstructure thresholded_gaussian(int dim, std::size_t nside, double lc, double p, const Phase& a,
+                                    const Phase& b, std::uint64_t seed) {
   require_in_range("microstructure/volume_fraction", p, 0., 1.);
   Microstructure m = blank(dim, nside, {a, b});
   m.grain_size = lc;

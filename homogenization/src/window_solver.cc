@@ -34,7 +34,9 @@
 
 namespace periscale::homogenization {
 
-std::string to_string(Physics p) { return p == Physics::scalar ? "scalar" : "elasticity"; }
+std::string to_string(Physics p) {
+  return p == Physics::scalar ? "scalar" : "elasticity";
+}
 std::string to_string(BoundaryCondition b) {
   return b == BoundaryCondition::d ? "d" : b == BoundaryCondition::t ? "t" : "dt";
 }
@@ -60,7 +62,8 @@ const ApparentTensor& WindowResult::get(BoundaryCondition bc) const {
 
 namespace {
 
-// Voigt index -> tensor index pair (engineering shear): 2D (11, 22, 12); 3D (11, 22, 33, 23, 13, 12)
+// Voigt index -> tensor index pair (engineering shear): 2D (11, 22, 12); 3D (11, 22, 33, 23, 13,
+// 12)
 std::pair<int, int> voigt_pair(int v, int dim) {
   static const int p2[3][2] = {{0, 0}, {1, 1}, {0, 1}};
   static const int p3[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
@@ -149,8 +152,7 @@ public:
     for (const auto& cell : tria_.active_cell_iterators()) {
       const auto c = cell->center();
       std::array<std::size_t, 3> ix{0, 0, 0};
-      for (int a = 0; a < dim; ++a)
-        ix[a] = std::min(m.n[a] - 1, std::size_t(std::floor(c[a])));
+      for (int a = 0; a < dim; ++a) ix[a] = std::min(m.n[a] - 1, std::size_t(std::floor(c[a])));
       const std::size_t px = m.index(ix[0], ix[1], ix[2]);
       const int ph = m.phase[px];
       const bool cubic = m.phases[std::size_t(ph)].cubic && o.physics == Physics::elasticity;
@@ -310,8 +312,8 @@ private:
   void fix(types::boundary_id id, int comp, AffineConstraints<double>& c) const {
     ComponentMask mask(unsigned(ncomp_), false);
     mask.set(unsigned(comp), true);
-    VectorTools::interpolate_boundary_values(dof_, id, Functions::ZeroFunction<dim>(unsigned(ncomp_)),
-                                             c, mask);
+    VectorTools::interpolate_boundary_values(
+        dof_, id, Functions::ZeroFunction<dim>(unsigned(ncomp_)), c, mask);
   }
   void make_constraints(BoundaryCondition bc, int k, AffineConstraints<double>& c) const {
     if (bc == BoundaryCondition::d) {

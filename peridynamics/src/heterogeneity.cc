@@ -100,8 +100,8 @@ Heterogeneity Heterogeneity::naive_average() const {
 
 std::string Heterogeneity::describe() const {
   std::ostringstream o;
-  if (node_perturbation > 0) o << "node locations perturbed by U(-a, a)^3, a = " << node_perturbation
-                               << " h; ";
+  if (node_perturbation > 0)
+    o << "node locations perturbed by U(-a, a)^3, a = " << node_perturbation << " h; ";
   for (const auto& f : fields) {
     o << to_string(f.property) << " ";
     if (!f.hdf5_file.empty())
@@ -119,8 +119,7 @@ std::string Heterogeneity::describe() const {
   return s.empty() ? "homogeneous" : s.substr(0, s.size() - 2);
 }
 
-HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& body,
-                                           double spacing)
+HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& body, double spacing)
     : h_(std::move(h)),
       lattice_(randomfields::Lattice::make(3, body.n, {spacing, spacing, spacing})) {
   require_in_range("heterogeneity/node_perturbation", h_.node_perturbation, 0., 0.5);
@@ -167,16 +166,15 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
   return v;
 }
 
-AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body,
-                                                 std::uint64_t seed, std::uint64_t r) const {
+AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, std::uint64_t seed,
+                                                 std::uint64_t r) const {
   const BodyLattice& b = sys.bodies().at(body);
   if (b.size() != lattice_.size())
     throw std::logic_error("HeterogeneitySampler::apply: body lattice differs from the sampler's");
   AppliedHeterogeneity out;
   if (h_.node_perturbation > 0.)
-    sys.perturb_reference_positions(h_.node_perturbation,
-                                    randomfields::stream_key(seed, 0x4e4f4445ull /*NODE*/, r),
-                                    int(body));
+    sys.perturb_reference_positions(
+        h_.node_perturbation, randomfields::stream_key(seed, 0x4e4f4445ull /*NODE*/, r), int(body));
   for (std::size_t f = 0; f < h_.fields.size(); ++f) {
     const auto v = field_values(f, seed, r);
     auto& dst = property_array(sys, h_.fields[f].property);

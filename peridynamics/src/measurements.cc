@@ -154,7 +154,6 @@ SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initia
   return r;
 }
 
-
 std::vector<Fragment> find_fragments(const System& s, double rear_x) {
   const std::size_t N = s.size();
   UnionFind uf = intact_components(s);

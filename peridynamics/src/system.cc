@@ -237,11 +237,12 @@ std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
 }
 
 std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
-                                             const std::array<double, 3>& normal,
-                                             double thickness, int body) {
+                                             const std::array<double, 3>& normal, double thickness,
+                                             int body) {
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
   require_in_range("joint/thickness", thickness, 0., INFINITY);
-  const double nn = std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+  const double nn =
+      std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   if (!(nn > 0)) throw InvalidParameter("joint/normal", "0", "a nonzero vector");
   const std::array<double, 3> n{normal[0] / nn, normal[1] / nn, normal[2] / nn};
   const double half = 0.5 * thickness;
@@ -289,7 +290,8 @@ double System::bond_reference_length(std::size_t i, std::size_t k) const {
 }
 
 void System::set_time_step(double dt) {
-  if (!finalized_ || step_ != 0) throw std::logic_error("set_time_step: after finalize(), before step()");
+  if (!finalized_ || step_ != 0)
+    throw std::logic_error("set_time_step: after finalize(), before step()");
   if (!(dt > 0.) || dt > dt_stable_)
     throw InvalidParameter("solver/time_step", format_double(dt),
                            "(0, " + format_double(dt_stable_) + "] s (the stable step)");

@@ -46,7 +46,8 @@ TEST(Homogenization, HomogeneousWindowGivesItsOwnTensorUnderAllBCs) {
       const auto r = solve_window(m, o, all_bcs);
       const auto D = local_stiffness(m, 0, ph);
       for (const auto& t : r.tensors) {
-        EXPECT_LT(max_rel_diff(t.C, D), 1e-9) << dim << "D " << to_string(ph) << " " << to_string(t.bc);
+        EXPECT_LT(max_rel_diff(t.C, D), 1e-9)
+            << dim << "D " << to_string(ph) << " " << to_string(t.bc);
         for (double hm : t.hill_mandel) EXPECT_LT(std::abs(hm), 1e-9 * 3.);
       }
     }

@@ -21,8 +21,11 @@ System column(std::array<std::size_t, 3> n, double h) {
   SolverOptions o;
   o.spacing = h;
   o.contact.enabled = false;
-  BodySpec b{"column", Material::westerly_granite(), {0., 0., 0.},
-             {n[0] * h, n[1] * h, n[2] * h}, {0., 0., 0.}};
+  BodySpec b{"column",
+             Material::westerly_granite(),
+             {0., 0., 0.},
+             {n[0] * h, n[1] * h, n[2] * h},
+             {0., 0., 0.}};
   return System({b}, o);
 }
 
@@ -137,8 +140,9 @@ TEST(Heterogeneity, JointsBreakExactlyTheBondsTheirGeometrySays) {
         if (st == 2) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
         const double si = dist(i), sj = dist(j);
-        const bool expect = t == 0. ? (si < 0) != (sj < 0)
-                                    : !((si >= t / 2 && sj >= t / 2) || (si <= -t / 2 && sj <= -t / 2));
+        const bool expect = t == 0.
+                                ? (si < 0) != (sj < 0)
+                                : !((si >= t / 2 && sj >= t / 2) || (si <= -t / 2 && sj <= -t / 2));
         EXPECT_EQ(st == 1, expect) << "bond " << i << "-" << j;
         broken += st == 1;
       }

@@ -55,7 +55,8 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("deltas", "1, 2, 4, 8, 16, 32", P::List(P::Integer(1), 1),
                     "Window sizes delta = L/d in grains.");
   prm.declare_entry("realizations", "24", P::Integer(1), "Windows per delta.");
-  prm.declare_entry("seed", "2016", P::Integer(0), "Window r of size delta: seed (seed, delta, r).");
+  prm.declare_entry("seed", "2016", P::Integer(0),
+                    "Window r of size delta: seed (seed, delta, r).");
   prm.declare_entry("physics", "scalar, elasticity", P::MultipleSelection("scalar|elasticity"),
                     "scalar: conductivity / anti-plane elasticity (eq. (13)); elasticity: plane "
                     "strain in 2D.");
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
     prm.enter_subsection("window");
     wo.elements_per_pixel = prm.get_integer("elements_per_pixel");
     const std::string sol = prm.get("solver");
-    wo.solver = sol == "direct" ? LinearSolver::direct
+    wo.solver = sol == "direct"   ? LinearSolver::direct
                 : sol == "cg_amg" ? LinearSolver::cg_amg
                                   : LinearSolver::automatic;
     wo.direct_max_dofs = std::size_t(prm.get_integer("direct_max_dofs"));
@@ -151,9 +152,10 @@ int main(int argc, char** argv) {
       if (type == "checkerboard") return random_checkerboard(dim, delta, ppg, p, a, b, s);
       if (type == "polycrystal") {
         Phase ta = Phase::tantalum();
-        return voronoi_polycrystal(dim, delta * ppg,
-                                   std::max<std::size_t>(1, std::size_t(std::lround(gpw * std::pow(double(delta), dim)))),
-                                   ta, s);
+        return voronoi_polycrystal(
+            dim, delta * ppg,
+            std::max<std::size_t>(1, std::size_t(std::lround(gpw * std::pow(double(delta), dim)))),
+            ta, s);
       }
       if (type == "inclusions")
         return random_inclusions(dim, delta * ppg, 0.5 * double(ppg), std::min(p, 0.5), a, b, s);
@@ -221,10 +223,14 @@ int main(int argc, char** argv) {
       harm.shear_modulus = reuss_mean(a.shear_modulus, b.shear_modulus, p);
       WindowOptions o = wo;
       o.physics = ph;
-      const auto na = solve_window(random_checkerboard(dim, 1, 2, 0., avg, avg, 1), o, {BoundaryCondition::d})
-                          .get(BoundaryCondition::d).C;
-      const auto nh = solve_window(random_checkerboard(dim, 1, 2, 0., harm, harm, 1), o, {BoundaryCondition::d})
-                          .get(BoundaryCondition::d).C;
+      const auto na =
+          solve_window(random_checkerboard(dim, 1, 2, 0., avg, avg, 1), o, {BoundaryCondition::d})
+              .get(BoundaryCondition::d)
+              .C;
+      const auto nh =
+          solve_window(random_checkerboard(dim, 1, 2, 0., harm, harm, 1), o, {BoundaryCondition::d})
+              .get(BoundaryCondition::d)
+              .C;
       for (std::size_t bi = 0; bi < bcs.size(); ++bi)
         for (std::size_t di = 0; di < deltas.size(); ++di) {
           // t: the hierarchy uses <S^t>^-1 (ensemble mean of compliances, then inverted)
@@ -234,7 +240,8 @@ int main(int argc, char** argv) {
             const std::size_t off = (di * Nw + r) * per_window + pstart + bi * slot_size(ph);
             for (int e = 0; e < nv * nv; ++e)
               samples[std::size_t(e)].push_back(
-                  data[off + (bcs[bi] == BoundaryCondition::t ? std::size_t(nv * nv) : 0) + std::size_t(e)]);
+                  data[off + (bcs[bi] == BoundaryCondition::t ? std::size_t(nv * nv) : 0) +
+                       std::size_t(e)]);
             hm = std::max(hm, data[off + std::size_t(2 * nv * nv)]);
             secs += data[off + std::size_t(2 * nv * nv) + 1] / double(Nw);
           }
@@ -250,12 +257,14 @@ int main(int argc, char** argv) {
           std::vector<double> shown = bcs[bi] == BoundaryCondition::t ? invert(mean, nv) : mean;
           for (int i = 0; i < nv; ++i) {
             const std::size_t e = std::size_t(i * nv + i);
-            const double cie = bcs[bi] == BoundaryCondition::t ? ci[e] / (mean[e] * mean[e]) : ci[e];
-            const double sde = bcs[bi] == BoundaryCondition::t ? sd[e] / (mean[e] * mean[e]) : sd[e];
+            const double cie =
+                bcs[bi] == BoundaryCondition::t ? ci[e] / (mean[e] * mean[e]) : ci[e];
+            const double sde =
+                bcs[bi] == BoundaryCondition::t ? sd[e] / (mean[e] * mean[e]) : sd[e];
             csv << to_string(ph) << "," << to_string(bcs[bi]) << "," << deltas[di] << "," << Nw
-                << "," << dofs[di] << ",C" << i + 1 << i + 1 << "," << shown[e] << "," << sde
-                << "," << cie << "," << na[e] << "," << nh[e] << "," << shown[e] - na[e] << ","
-                << hm << "," << secs << "\n";
+                << "," << dofs[di] << ",C" << i + 1 << i + 1 << "," << shown[e] << "," << sde << ","
+                << cie << "," << na[e] << "," << nh[e] << "," << shown[e] - na[e] << "," << hm
+                << "," << secs << "\n";
           }
           std::vector<std::string> mt, st, cs;
           for (std::size_t e = 0; e < mean.size(); ++e) {
@@ -268,7 +277,8 @@ int main(int argc, char** argv) {
                {"bc", json_string(to_string(bcs[bi]))},
                {"delta", std::to_string(deltas[di])},
                {"windows", std::to_string(Nw)},
-               {"tensor", json_string(bcs[bi] == BoundaryCondition::t ? "S^t (compliance)" : "C (stiffness)")},
+               {"tensor", json_string(bcs[bi] == BoundaryCondition::t ? "S^t (compliance)"
+                                                                      : "C (stiffness)")},
                {"mean", json_array(mt)},
                {"sd", json_array(st)},
                {"ci95", json_array(cs)},
@@ -286,7 +296,8 @@ int main(int argc, char** argv) {
     const auto [hs_lo, hs_hi] = hashin_shtrikman(a.conductivity, b.conductivity, p, dim);
     const bool exact = type == "checkerboard" && dim == 2 && p == 0.5;
     randomfields::write_text_atomic(app.output("table.csv").string(), csv.str());
-    randomfields::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
+    randomfields::write_text_atomic(app.output("parameters.prm").string(),
+                                    app.resolved_parameters());
     const std::string summary = json_object(
         {{"workflow", json_string("bounds_convergence")},
          {"git_revision", json_string(git_revision())},
@@ -304,13 +315,13 @@ int main(int argc, char** argv) {
     bool figs = plots && run_plot_script("plot_bounds.py", {app.output_dir().string()});
     std::ostringstream md;
     md << "# bounds_convergence: scale-dependent bounds (paper Sec. 3, eq. (21), Fig. 4)\n\n"
-       << "Microstructure `" << type << "`, " << dim << "D, volume fraction " << p
-       << ", contrast " << contrast << ", " << ppg << " pixels (Q1 elements x "
-       << wo.elements_per_pixel << "^dim) per grain; " << Nw << " windows per delta; "
-       << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
-       << "Scalar references: Voigt " << voigt_mean(a.conductivity, b.conductivity, p)
-       << ", Reuss " << reuss_mean(a.conductivity, b.conductivity, p) << ", Hashin-Shtrikman ["
-       << hs_lo << ", " << hs_hi << "]"
+       << "Microstructure `" << type << "`, " << dim << "D, volume fraction " << p << ", contrast "
+       << contrast << ", " << ppg << " pixels (Q1 elements x " << wo.elements_per_pixel
+       << "^dim) per grain; " << Nw << " windows per delta; " << ranks << " MPI rank(s); git "
+       << git_revision() << ".\n\n"
+       << "Scalar references: Voigt " << voigt_mean(a.conductivity, b.conductivity, p) << ", Reuss "
+       << reuss_mean(a.conductivity, b.conductivity, p) << ", Hashin-Shtrikman [" << hs_lo << ", "
+       << hs_hi << "]"
        << (exact ? ", exact 2D 50/50 checkerboard sqrt(k1 k2) = " +
                        std::to_string(std::sqrt(a.conductivity * b.conductivity))
                  : std::string())
@@ -319,7 +330,8 @@ int main(int argc, char** argv) {
        << "Rows: ensemble mean of C^d and C^dt, and <S^t>^-1 for t, with 95 % CI (Student t); "
           "naive averaging = the homogeneous window with the arithmetic (Voigt) coefficient "
           "(eq. (15)); the difference column is ensemble minus naive.\n\n"
-       << "| physics | BC | delta | windows | C11 | 95 % CI | naive arithmetic | ensemble − naive | "
+       << "| physics | BC | delta | windows | C11 | 95 % CI | naive arithmetic | ensemble − naive "
+          "| "
           "max abs Hill-Mandel | s / window |\n|---|---|---|---|---|---|---|---|---|---|\n";
     {
       std::istringstream in(csv.str());
@@ -335,7 +347,8 @@ int main(int argc, char** argv) {
            << " |\n";
       }
     }
-    md << "\n" << (figs ? "![Hierarchy of bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
+    md << "\n"
+       << (figs ? "![Hierarchy of bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
        << "Files: `table.csv` (every diagonal component), `summary.json` (full mean tensors, SD, "
           "CI), `parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());

@@ -16,10 +16,10 @@ namespace {
 
 void declare(dealii::ParameterHandler& prm) {
   prm.enter_subsection("timestep");
-  prm.declare_entry("safety_factors_low_speed", "0.1, 0.01", P::List(P::Double(0., 1.), 1),
-                    "Safety factors at impact speeds below 1000 m/s (paper: 0.1, 0.01 at 100 m/s).");
-  prm.declare_entry("safety_factors_high_speed", "0.1, 0.01, 0.001",
-                    P::List(P::Double(0., 1.), 1),
+  prm.declare_entry(
+      "safety_factors_low_speed", "0.1, 0.01", P::List(P::Double(0., 1.), 1),
+      "Safety factors at impact speeds below 1000 m/s (paper: 0.1, 0.01 at 100 m/s).");
+  prm.declare_entry("safety_factors_high_speed", "0.1, 0.01, 0.001", P::List(P::Double(0., 1.), 1),
                     "Safety factors at impact speeds of 1000 m/s and above (paper: 0.1, 0.01, "
                     "0.001 at 4000 m/s).");
   prm.leave_subsection();

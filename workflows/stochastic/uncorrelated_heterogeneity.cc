@@ -71,23 +71,54 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   };
   std::vector<StudyCase> out;
   out.push_back({"homogeneous", "Homogeneous", {}, 0., "homogeneous", "", "", "", {}});
-  StudyCase pert{"node_locations_perturbed", "Node locations perturbed", {}, 0.,
-                 "node_locations_perturbed", "", "", "", {}};
+  StudyCase pert{"node_locations_perturbed",
+                 "Node locations perturbed",
+                 {},
+                 0.,
+                 "node_locations_perturbed",
+                 "",
+                 "",
+                 "",
+                 {}};
   pert.heterogeneity.node_perturbation = a;
   out.push_back(pert);
   for (double m : shapes) {
-    StudyCase c{"weibull_K_m" + num(m), "Weibull K, m = " + num(m), {}, 0., "weibull_K", num(m), "", "", {}};
+    StudyCase c{"weibull_K_m" + num(m),
+                "Weibull K, m = " + num(m),
+                {},
+                0.,
+                "weibull_K",
+                num(m),
+                "",
+                "",
+                {}};
     c.heterogeneity.fields.push_back(weibull(NodeProperty::bulk_modulus, m, g.bulk_modulus));
     out.push_back(c);
   }
   for (double m : shapes) {
-    StudyCase c{"weibull_s0_m" + num(m), "Weibull s0, m = " + num(m), {}, 0., "weibull_s0", "", num(m), "", {}};
-    c.heterogeneity.fields.push_back(weibull(NodeProperty::critical_stretch, m, g.critical_stretch));
+    StudyCase c{"weibull_s0_m" + num(m),
+                "Weibull s0, m = " + num(m),
+                {},
+                0.,
+                "weibull_s0",
+                "",
+                num(m),
+                "",
+                {}};
+    c.heterogeneity.fields.push_back(
+        weibull(NodeProperty::critical_stretch, m, g.critical_stretch));
     out.push_back(c);
   }
   {
-    StudyCase c{"weibull_K_and_s0_m" + num(mboth), "Weibull K and s0, m = " + num(mboth), {}, 0.,
-                "weibull_K_and_s0", num(mboth), num(mboth), "", {}};
+    StudyCase c{"weibull_K_and_s0_m" + num(mboth),
+                "Weibull K and s0, m = " + num(mboth),
+                {},
+                0.,
+                "weibull_K_and_s0",
+                num(mboth),
+                num(mboth),
+                "",
+                {}};
     c.heterogeneity.fields.push_back(weibull(NodeProperty::bulk_modulus, mboth, g.bulk_modulus));
     c.heterogeneity.fields.push_back(
         weibull(NodeProperty::critical_stretch, mboth, g.critical_stretch));
@@ -95,8 +126,15 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   }
   for (double t : thick) {
     const std::string mm = num(t * 1e3) + "mm";
-    StudyCase c{"joint_oblique_" + mm, "Joint (oblique), " + num(t * 1e3) + " mm", {}, 0.,
-                "joint_oblique_" + mm, "", "", "", {}};
+    StudyCase c{"joint_oblique_" + mm,
+                "Joint (oblique), " + num(t * 1e3) + " mm",
+                {},
+                0.,
+                "joint_oblique_" + mm,
+                "",
+                "",
+                "",
+                {}};
     c.heterogeneity.joint.enabled = true;
     c.heterogeneity.joint.thickness = t;
     c.heterogeneity.joint.angle_deg = angle;

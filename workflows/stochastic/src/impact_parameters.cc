@@ -44,7 +44,7 @@ std::array<double, 3> parse3(const std::string& s, const std::string& name) {
 }
 
 static void declare_material(ParameterHandler& prm, const std::string& name, const Material& m,
-                      double sound_speed) {
+                             double sound_speed) {
   prm.enter_subsection(name);
   prm.declare_entry("density", std::to_string(m.density), P::Double(),
                     "Mass density [kg/m^3] (Table 1).");
@@ -69,7 +69,8 @@ static Material parse_material(ParameterHandler& prm, const std::string& name) {
   return m;
 }
 
-void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d, bool speed_and_end_time) {
+void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
+                            bool speed_and_end_time) {
   prm.enter_subsection("geometry");
   prm.declare_entry("impactor_size", "0.005, 0.02, 0.02", P::List(P::Double(0.), 3, 3),
                     "Steel impactor edge lengths x, y, z [m] (Fig. 8: 0.5 x 2 x 2 cm).");

@@ -97,8 +97,7 @@ void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
   prm.declare_entry("end_times", def.default_end_times, P::List(P::Double(0.), 1),
                     "Simulated time [s] for each speed, same order (paper: 250 us at 100 m/s, "
                     "15 us at 4000 m/s).");
-  prm.declare_entry("field_fractions", def.default_field_fractions,
-                    P::List(P::Double(0., 1.), 1),
+  prm.declare_entry("field_fractions", def.default_field_fractions, P::List(P::Double(0., 1.), 1),
                     "Mid-plane speed fields are kept at these fractions of the end time "
                     "(ensemble mean and SD per node; paper Figs. 12-16).");
   prm.declare_entry("realizations", std::to_string(def.default_realizations), P::Integer(1),
@@ -375,11 +374,12 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       System probe(base.problem.bodies, base.problem.options);
       const auto& col = probe.bodies()[base.problem.target_body];
       for (const auto& c : cases) {
-        samplers.push_back(
-            std::make_unique<HeterogeneitySampler>(c.heterogeneity, col, base.problem.options.spacing));
+        samplers.push_back(std::make_unique<HeterogeneitySampler>(c.heterogeneity, col,
+                                                                  base.problem.options.spacing));
         naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
             c.heterogeneity.naive_average(), col, base.problem.options.spacing));
-        if (c.safety_factor > 0) require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
+        if (c.safety_factor > 0)
+          require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
       }
     }
     if (rank == 0)
@@ -389,7 +389,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     fs::create_directories(app.output("naive"));
 
     // ---- 2. jobs --------------------------------------------------------------------------
-    std::string base_sig = strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
+    std::string base_sig =
+        strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
     {
       std::string t;
       std::istringstream in(base_sig);
@@ -453,10 +454,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
         mid = midplane_layout(s, p.target_body);
         for (const auto& f : smp.heterogeneity().fields) {
-          const auto* arr = f.property == NodeProperty::density        ? &s.density
-                            : f.property == NodeProperty::bulk_modulus ? &s.bulk_modulus
+          const auto* arr = f.property == NodeProperty::density          ? &s.density
+                            : f.property == NodeProperty::bulk_modulus   ? &s.bulk_modulus
                             : f.property == NodeProperty::yield_strength ? &s.yield_strength
-                                                                          : &s.critical_stretch;
+                                                                         : &s.critical_stretch;
           std::vector<double> v;
           for (auto i : mid.node) v.push_back((*arr)[i]);
           mid_fields.emplace_back(to_string(f.property), v);
@@ -466,10 +467,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params);
       ++finished_here;
       std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at "
-                << opt.speeds[j.v] << " m/s, " << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r))
-                << ": wave speed " << fmt(res.fit.speed) << " m/s, spall "
-                << (res.spall.spalled ? "yes" : "no") << ", " << fmt(res.seconds, 3) << " s"
-                << std::endl;
+                << opt.speeds[j.v] << " m/s, "
+                << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r)) << ": wave speed "
+                << fmt(res.fit.speed) << " m/s, spall " << (res.spall.spalled ? "yes" : "no")
+                << ", " << fmt(res.seconds, 3) << " s" << std::endl;
       if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
     }
     MPI_Barrier(MPI_COMM_WORLD);
@@ -508,7 +509,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
         CaseStats st;
         std::vector<Loaded> rs;
-        for (long r = 0; r < long(n_of[c]); ++r) rs.push_back(load(app.output(job_file(sc, opt.speeds[v], r)).string()));
+        for (long r = 0; r < long(n_of[c]); ++r)
+          rs.push_back(load(app.output(job_file(sc, opt.speeds[v], r)).string()));
         st.n = rs.size();
         std::vector<double> w, dmg, smass, sv;
         std::vector<double> spall01;
@@ -567,7 +569,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             const auto& s = hs[n * 4 + q];
             hist << sc.name << "," << opt.speeds[v] << "," << ht[n] << "," << probes[q] << ","
                  << s.mean << "," << s.sd << "," << (s.n > 1 ? s.ci95 : NAN) << ","
-                 << (st.has_naive && naive.history_vx.size() == hs.size() ? naive.history_vx[n * 4 + q] : NAN)
+                 << (st.has_naive && naive.history_vx.size() == hs.size()
+                         ? naive.history_vx[n * 4 + q]
+                         : NAN)
                  << "\n";
           }
         // mid-plane speed fields: per node over realizations (same nodes in every realization)
@@ -580,7 +584,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             for (std::size_t e = 0; e < F * M; ++e) fmean[e] += l.mid_speed[e] / double(rs.size());
           for (const auto& l : rs)
             for (std::size_t e = 0; e < F * M; ++e)
-              fsd[e] += std::pow(l.mid_speed[e] - fmean[e], 2) / double(std::max<std::size_t>(1, rs.size() - 1));
+              fsd[e] += std::pow(l.mid_speed[e] - fmean[e], 2) /
+                        double(std::max<std::size_t>(1, rs.size() - 1));
           for (auto& x : fsd) x = std::sqrt(x);
         }
         std::vector<double> ws, wse, sp, sm;
@@ -610,7 +615,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         ens.write(g + "/midplane_reference_x_m", rs[0].mid_x);
         ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
         std::vector<double> xyz;
-        for (std::size_t m = 0; m < M; ++m) xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], 0.});
+        for (std::size_t m = 0; m < M; ++m)
+          xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], 0.});
         ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
         if (same) {
           ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
@@ -619,15 +625,20 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
         ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
         ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data());
-        for (const auto& [name, vals] : rs[0].fields) ens.write(g + "/realization0_midplane_" + name, vals);
+        for (const auto& [name, vals] : rs[0].fields)
+          ens.write(g + "/realization0_midplane_" + name, vals);
         if (st.has_naive) {
-          ens.write(g + "/naive/midplane_speed_m_s", {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)}, naive.mid_speed.data());
-          ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4}, naive.history_vx.data());
+          ens.write(g + "/naive/midplane_speed_m_s",
+                    {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)},
+                    naive.mid_speed.data());
+          ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4},
+                    naive.history_vx.data());
           ens.attribute(g + "/naive/midplane_speed_m_s", "wave_speed_m_s", naive.wave_speed);
         }
         ens.attribute(g + "/wave_speed_m_s", "label", sc.label);
         ens.attribute(g + "/wave_speed_m_s", "heterogeneity", sc.heterogeneity.describe());
-        ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95", std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
+        ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95",
+                      std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
         ens.attribute(g + "/wave_speed_m_s", "paper_m_s", st.paper);
         if (same)
           for (std::size_t f = 0; f < F; ++f) {
@@ -637,10 +648,11 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
                  << " <Geometry GeometryType=\"XYZ\"><DataItem Format=\"HDF\" Dimensions=\"" << M
                  << " 3\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
                  << "/midplane_reference_xyz_m</DataItem></Geometry>\n"
-                 << " <Attribute Name=\"mean_speed\" Center=\"Node\"><DataItem ItemType=\"HyperSlab\" "
+                 << " <Attribute Name=\"mean_speed\" Center=\"Node\"><DataItem "
+                    "ItemType=\"HyperSlab\" "
                  << "Dimensions=\"" << M << "\"><DataItem Dimensions=\"3 2\" Format=\"XML\">" << f
-                 << " 0 1 1 1 " << M << "</DataItem><DataItem Format=\"HDF\" Dimensions=\"" << F << " "
-                 << M << "\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
+                 << " 0 1 1 1 " << M << "</DataItem><DataItem Format=\"HDF\" Dimensions=\"" << F
+                 << " " << M << "\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
                  << "/midplane_speed_mean_m_s</DataItem></DataItem></Attribute>\n</Grid>\n";
           }
         json_items.push_back(json_object({
@@ -656,7 +668,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             {"difference_m_s", json_number(st.diff)},
             {"difference_ci95_m_s", json_number(st.diff_ci)},
             {"paper_wave_speed_m_s", json_number(st.paper)},
-            {"spall_fraction", json_number(double(st.spalls) / double(std::max<std::size_t>(1, st.n)))},
+            {"spall_fraction",
+             json_number(double(st.spalls) / double(std::max<std::size_t>(1, st.n)))},
             {"naive_spall", st.has_naive ? (st.naive_spall ? "true" : "false") : "null"},
             {"column_damage_mean", json_number(st.damage.mean)},
             {"seconds_per_realization", json_number(st.seconds)},
@@ -674,7 +687,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     randomfields::write_text_atomic(app.output("ensemble_midplane.xdmf").string(), xdmf.str());
     randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
     randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
-    randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
+    randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(),
+                                    hist.str());
 
     // field differences between cases (time-step study): every node's final speed
     std::vector<std::string> diff_items;
@@ -728,10 +742,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     const auto& o = base.problem.options;
     std::ostringstream md;
     md << "# " << def.name << ": " << def.description << "\n\n"
-       << "Steel on Westerly granite (Fig. 8), bond-based peridynamics ("
-       << to_string(o.bond_model) << " bonds, eq. (33)), spacing **" << o.spacing * 1e3
-       << " mm** (paper 0.5 mm), horizon " << o.horizon_factor << " spacings, safety factor "
-       << o.safety_factor << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
+       << "Steel on Westerly granite (Fig. 8), bond-based peridynamics (" << to_string(o.bond_model)
+       << " bonds, eq. (33)), spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon "
+       << o.horizon_factor << " spacings, safety factor " << o.safety_factor
+       << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
        << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
        << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
        << "), " << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
@@ -754,8 +768,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         if (st.n > 1) md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
         md << " | " << (st.has_naive ? fmt(st.naive_wave) : "-") << " | "
            << (st.has_naive && st.n > 1 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3) : "-")
-           << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls
-           << "/" << st.n;
+           << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/"
+           << st.n;
         if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
         md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
            << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
@@ -770,21 +784,26 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         for (std::size_t c = 0; c < cases.size(); ++c)
           if (cases[c].name == "homogeneous" && stats.count({c, v})) hom = c;
         if (hom < cases.size())
-          md << "homogeneous column spalls here: " << (stats[{hom, v}].spalls ? "yes" : "no") << "; ";
+          md << "homogeneous column spalls here: " << (stats[{hom, v}].spalls ? "yes" : "no")
+             << "; ";
         for (std::size_t c = 0; c < cases.size(); ++c)
-          if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
-              def.toughness_cases.end())
+          if (stats.count({c, v}) &&
+              std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
+                  def.toughness_cases.end())
             md << cases[c].label << ": " << stats[{c, v}].spalls << "/" << stats[{c, v}].n
                << " realizations spall; ";
         const bool hom_spalls = hom < cases.size() && stats[{hom, v}].spalls > 0;
         bool none = true;
         for (std::size_t c = 0; c < cases.size(); ++c)
-          if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
-              def.toughness_cases.end())
+          if (stats.count({c, v}) &&
+              std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
+                  def.toughness_cases.end())
             none = none && stats[{c, v}].spalls == 0;
         md << (hom_spalls && none ? "the contrast is **reproduced** at this resolution and time."
-               : !hom_spalls ? "**not testable here**: the homogeneous column does not spall by the end time, so absence of spall in the disordered cases says nothing."
-                             : "**not reproduced**: some disordered realizations spall.")
+               : !hom_spalls
+                   ? "**not testable here**: the homogeneous column does not spall by the end "
+                     "time, so absence of spall in the disordered cases says nothing."
+                   : "**not reproduced**: some disordered realizations spall.")
            << "\n\n";
       }
       if (figures)
@@ -809,13 +828,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       }
       md << "\n";
     }
-    if (figures)
-      md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
+    if (figures) md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
     if (figures && fs::exists(app.output("property_fields.png")))
       md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
     if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
     md << "Cases:\n\n";
-    for (const auto& c : cases) md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
+    for (const auto& c : cases)
+      md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
     md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
        << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
        << ", `ensemble.h5` (every realization's results and the statistics; "
@@ -825,7 +844,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
   } catch (const std::exception& e) {
-    if (rank == 0 || computing) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
+    if (rank == 0 || computing)
+      std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     if (computing && ranks > 1) MPI_Abort(MPI_COMM_WORLD, 1);
     rc = 1;
   }

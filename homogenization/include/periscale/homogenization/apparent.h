@@ -46,12 +46,12 @@ struct WindowOptions {
 struct ApparentTensor {
   BoundaryCondition bc = BoundaryCondition::d;
   int nv = 0;
-  std::vector<double> C, S;          // nv x nv row-major: apparent stiffness and compliance
-  std::vector<double> mean_stress;   // nv x nv: column k = <sigma> of load case k
-  std::vector<double> mean_strain;   // nv x nv: column k = <eps> of load case k
-  std::vector<double> energy;        // <sigma . eps> per load case
-  std::vector<double> hill_mandel;   // <sigma . eps> - <sigma> . <eps> per load case
-  std::vector<unsigned> iterations;  // CG iterations per load case (0: direct)
+  std::vector<double> C, S;         // nv x nv row-major: apparent stiffness and compliance
+  std::vector<double> mean_stress;  // nv x nv: column k = <sigma> of load case k
+  std::vector<double> mean_strain;  // nv x nv: column k = <eps> of load case k
+  std::vector<double> energy;       // <sigma . eps> per load case
+  std::vector<double> hill_mandel;  // <sigma . eps> - <sigma> . <eps> per load case
+  std::vector<unsigned> iterations; // CG iterations per load case (0: direct)
   double seconds = 0.;
 };
 

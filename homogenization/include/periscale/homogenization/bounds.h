@@ -13,8 +13,7 @@ std::vector<double> invert(const std::vector<double>& A, int n); // throws if si
 bool symmetric(const std::vector<double>& A, int n, double rel_tol);
 bool positive_definite(const std::vector<double>& A, int n); // Cholesky
 // A - B positive semidefinite within rel_tol * |A| (the "A >= B" of eq. (21)).
-bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int n,
-                 double rel_tol);
+bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int n, double rel_tol);
 
 // Scalar two-phase bounds (conductivity), volume fraction p1 of phase 1, dimension dim.
 double voigt_mean(double k0, double k1, double p1);

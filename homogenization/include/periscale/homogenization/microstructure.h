@@ -11,11 +11,11 @@ namespace periscale::homogenization {
 
 struct Phase {
   std::string name = "phase";
-  double conductivity = 1.;    // scalar problems (anti-plane shear modulus / conductivity)
-  double bulk_modulus = 1.;    // K [Pa] (isotropic elasticity)
-  double shear_modulus = 1.;   // G [Pa]
-  double density = 1.;         // [kg/m^3]
-  bool cubic = false;          // cubic crystal: c11, c12, c44 [Pa] in its own axes
+  double conductivity = 1.;  // scalar problems (anti-plane shear modulus / conductivity)
+  double bulk_modulus = 1.;  // K [Pa] (isotropic elasticity)
+  double shear_modulus = 1.; // G [Pa]
+  double density = 1.;       // [kg/m^3]
+  bool cubic = false;        // cubic crystal: c11, c12, c44 [Pa] in its own axes
   double c11 = 0., c12 = 0., c44 = 0.;
   void validate(const std::string& prefix) const; // throws InvalidParameter
   // Tantalum single-crystal constants, room temperature (approximate literature values, e.g.

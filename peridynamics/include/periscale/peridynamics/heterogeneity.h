@@ -23,7 +23,7 @@ struct PropertyFieldSpec {
   NodeProperty property = NodeProperty::density;
   // One-point distribution of the property itself (SI units of the property).
   randomfields::Marginal marginal = randomfields::Marginal::gaussian(2627., 262.7);
-  bool correlated = false; // false: independent values per node (white noise)
+  bool correlated = false;                    // false: independent values per node (white noise)
   randomfields::CorrelationModel correlation; // of the underlying Gaussian field
   double fluctuation_divisor = 1.;            // x <- mean + (x - mean) / divisor (RV/1000)
   // Non-empty: the values are read from this HDF5 file's dataset, shaped like the body's lattice

@@ -80,8 +80,8 @@ std::vector<std::size_t> fragment_labels(const System& s);
 // belonged to at t = 0 (it is not the largest of the pieces that piece became).
 struct SpallResult {
   bool spalled = false;
-  std::size_t pieces = 0; // spalled pieces
-  double mass = 0.;       // their total mass [kg]
+  std::size_t pieces = 0;  // spalled pieces
+  double mass = 0.;        // their total mass [kg]
   double velocity_x = NAN; // their mass-weighted mean x-velocity [m/s]
 };
 SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial_labels,

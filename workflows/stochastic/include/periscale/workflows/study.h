@@ -44,9 +44,9 @@ struct StudyDefinition {
   std::string default_field_fractions = "0.4, 1";
   std::string default_cases = "all";
   unsigned default_realizations = 8;
-  std::vector<int> paper_tables;          // tables of reference-values.csv to compare with
+  std::vector<int> paper_tables;            // tables of reference-values.csv to compare with
   std::vector<std::string> toughness_cases; // cases the paper says show no rear spall
-  bool compare_cases_fields = false;      // timestep study: largest field differences
+  bool compare_cases_fields = false;        // timestep study: largest field differences
   bool naive_by_default = true;
   std::function<void(dealii::ParameterHandler&)> declare;
   std::function<std::vector<StudyCase>(dealii::ParameterHandler&, const ImpactSetup&)> cases;
