@@ -116,7 +116,7 @@ set_tests_properties(workflow.bounds_convergence.small_run PROPERTIES
 add_test(NAME workflow.bounds_convergence.rejects_negative_modulus
   COMMAND ${BCV} --set microstructure/phase0_bulk_modulus=-2 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc1)
 set_tests_properties(workflow.bounds_convergence.rejects_negative_modulus PROPERTIES
-  PASS_REGULAR_EXPRESSION "phase0/bulk_modulus.*\\(0, inf\\)")
+  PASS_REGULAR_EXPRESSION "phase0_bulk_modulus.*\\(0, inf.*--set")
 add_test(NAME workflow.bounds_convergence.rejects_missing_hdf5
   COMMAND ${BCV} --set microstructure/type=hdf5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc2)
 set_tests_properties(workflow.bounds_convergence.rejects_missing_hdf5 PROPERTIES

@@ -111,7 +111,10 @@ int main(int argc, char** argv) {
     const double gpw = prm.get_double("grains_per_window");
     const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
     prm.leave_subsection();
-    a.validate("microstructure/phase0");
+    // validated under the entry names, so the error points at the line that set them
+    require_in_range("microstructure/phase0_conductivity", a.conductivity, 0., INFINITY, true);
+    require_in_range("microstructure/phase0_bulk_modulus", a.bulk_modulus, 0., INFINITY, true);
+    require_in_range("microstructure/phase0_shear_modulus", a.shear_modulus, 0., INFINITY, true);
     require_in_range("microstructure/contrast", contrast, 0., INFINITY, true);
     Phase b = a;
     b.name = "phase1";
