@@ -218,22 +218,7 @@ void System::remove_node(std::size_t i) {
 
 std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
                                                const std::array<double, 3>& n) {
-  if (finalized_) throw std::logic_error("break_bonds_crossing_plane after finalize()");
-  const std::size_t K = stencil_.size();
-  std::size_t count = 0;
-  for (const auto& b : bodies_)
-    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-      for (std::size_t k = 0; k < K; ++k) {
-        if (bond_state[slot(i, k)] != intact) continue;
-        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-        const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
-        const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
-        if ((si < 0) != (sj < 0)) {
-          bond_state[slot(i, k)] = broken;
-          ++count;
-        }
-      }
-  return count; // half-bonds (each broken bond counted from both ends)
+  return break_bonds_through_slab(p, n, 0.);
 }
 
 std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
@@ -244,7 +229,9 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   const double nn =
       std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
   if (!(nn > 0)) throw InvalidParameter("joint/normal", "0", "a nonzero vector");
-  const std::array<double, 3> n{normal[0] / nn, normal[1] / nn, normal[2] / nn};
+  // distances matter only for a slab; the plane test needs just the sign (unscaled normal)
+  const double scale = thickness > 0. ? 1. / nn : 1.;
+  const std::array<double, 3> n{normal[0] * scale, normal[1] * scale, normal[2] * scale};
   const double half = 0.5 * thickness;
   const std::size_t K = stencil_.size();
   std::size_t count = 0;

@@ -65,23 +65,11 @@ struct Setup : ImpactSetup {
   std::vector<double> output_times;
   bool plots = true;
   std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
-  // shorthands into problem
-  double speed = 0, end_time = 0, threshold = 0, fit_from = 0, fit_to = 0;
-  std::vector<BodySpec> bodies;
-  SolverOptions options;
 };
 
 Setup parse(ParameterHandler& prm) {
   Setup s;
   static_cast<ImpactSetup&>(s) = parse_impact_problem(prm);
-  const auto& pb = s.problem;
-  s.speed = pb.speed;
-  s.end_time = pb.end_time;
-  s.threshold = pb.threshold_fraction * pb.speed;
-  s.fit_from = pb.fit_from;
-  s.fit_to = pb.fit_to;
-  s.bodies = pb.bodies;
-  s.options = pb.options;
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));
   s.plots = prm.get_bool("plots");
@@ -168,11 +156,11 @@ int main(int argc, char** argv) {
 
     // 2. bodies and lattice
     const auto t_setup = std::chrono::steady_clock::now();
-    System sys(su.bodies, su.options);
+    System sys(su.problem.bodies, su.problem.options);
     sys.finalize();
     const std::size_t column = 1;
     const auto& cb = sys.bodies()[column];
-    const double h = su.options.spacing;
+    const double h = su.problem.options.spacing;
     const double Lx = cb.n[0] * h;
     std::vector<std::size_t> tracer_nodes;
     for (std::size_t ix = 0; ix < cb.n[0]; ++ix)
@@ -183,12 +171,12 @@ int main(int argc, char** argv) {
     Tracers extra(sys, extra_nodes);
     std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
               << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
-              << " s (S = " << su.options.safety_factor << " x " << sys.stable_time_step()
+              << " s (S = " << su.problem.options.safety_factor << " x " << sys.stable_time_step()
               << " s), " << omp_get_max_threads() << " thread(s)" << std::endl;
     const auto P0 = sys.momentum();
     double E0 = sys.energies().total();
     const std::size_t total_steps =
-        static_cast<std::size_t>(std::ceil(su.end_time / sys.dt() - 1e-9));
+        static_cast<std::size_t>(std::ceil(su.problem.end_time / sys.dt() - 1e-9));
 
     // 3. resume
     const std::string ckpt = app.output("checkpoint.h5").string();
@@ -220,7 +208,7 @@ int main(int argc, char** argv) {
     // 4. time stepping
     std::vector<double> out_times;
     for (double t : su.output_times)
-      if (t <= su.end_time * (1 + 1e-12)) out_times.push_back(t);
+      if (t <= su.problem.end_time * (1 + 1e-12)) out_times.push_back(t);
     std::vector<std::pair<std::size_t, double>> snaps;
     std::size_t next_out = 0;
     while (next_out < out_times.size() && out_times[next_out] < sys.time() - 0.5 * sys.dt()) {
@@ -264,9 +252,10 @@ int main(int argc, char** argv) {
     write_xdmf(app, snaps, sys.size());
 
     // 5. measurements
-    const auto fit = fit_wave_speed(tracers, su.threshold, su.fit_from * Lx, su.fit_to * Lx);
+    const auto fit = fit_wave_speed(tracers, (su.problem.threshold_fraction * su.problem.speed),
+                                    su.problem.fit_from * Lx, su.problem.fit_to * Lx);
     const double up = impedance_match_particle_speed(steel_4340_hugoniot(),
-                                                     westerly_granite_hugoniot(), su.speed);
+                                                     westerly_granite_hugoniot(), su.problem.speed);
     const auto hug = westerly_granite_hugoniot();
     const double U = hug.c0 + hug.s * up; // eq. (34)
     const double c_pred = sys.predicted_wave_speed(column);
@@ -289,13 +278,15 @@ int main(int argc, char** argv) {
     // 6. outputs
     {
       std::ostringstream csv;
-      csv << "# first-motion time of each centre-line tracer (speed > " << su.threshold
+      csv << "# first-motion time of each centre-line tracer (speed > "
+          << (su.problem.threshold_fraction * su.problem.speed)
           << " m/s)\nreference_x_m,arrival_time_s,used_in_fit\n"
           << std::setprecision(10);
       for (std::size_t q = 0; q < tracer_nodes.size(); ++q) {
         const double x = tracers.reference_x(q);
-        csv << x << "," << tracers.arrival_time(q, su.threshold) << ","
-            << (x >= su.fit_from * Lx && x <= su.fit_to * Lx ? 1 : 0) << "\n";
+        csv << x << ","
+            << tracers.arrival_time(q, (su.problem.threshold_fraction * su.problem.speed)) << ","
+            << (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0) << "\n";
       }
       randomfields::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
       std::ostringstream tv;
@@ -343,12 +334,14 @@ int main(int argc, char** argv) {
         randomfields::write_text_atomic(app.output("extra_tracers.csv").string(), xt.str());
       }
     }
-    const bool strong = su.speed > 3000.;
-    const double paper_speed = su.speed == 100. ? 5334. : su.speed == 4000. ? 6866. : NAN;
+    const bool strong = su.problem.speed > 3000.;
+    const double paper_speed = su.problem.speed == 100.    ? 5334.
+                               : su.problem.speed == 4000. ? 6866.
+                                                           : NAN;
     const std::string summary = json_object({
         {"workflow", json_string("impact")},
         {"git_revision", json_string(git_revision())},
-        {"impact_speed_m_s", json_number(su.speed)},
+        {"impact_speed_m_s", json_number(su.problem.speed)},
         {"spacing_m", json_number(h)},
         {"nodes", std::to_string(sys.size())},
         {"half_bonds", std::to_string(sys.half_bonds())},
@@ -381,15 +374,16 @@ int main(int argc, char** argv) {
     if (su.plots) figures = run_plot_script("plot_impact.py", {app.output_dir().string()});
 
     std::ostringstream md;
-    md << "# Impact: steel on Westerly granite at " << su.speed << " m/s\n\n"
-       << "Bond-based peridynamics (" << to_string(su.options.bond_model) << " bonds, eq. (33)), "
-       << "spacing " << h * 1e3 << " mm, horizon " << su.options.horizon_factor
-       << " spacings, partial volume " << to_string(su.options.partial_volume)
-       << ", surface correction " << to_string(su.options.surface_correction) << ", contact "
-       << (su.options.contact.enabled ? "on" : "off") << "; " << sys.size() << " nodes, "
-       << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4)
-       << " s (S = " << su.options.safety_factor << "), " << sys.steps_done() << " steps to "
-       << fmt(sys.time() * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
+    md << "# Impact: steel on Westerly granite at " << su.problem.speed << " m/s\n\n"
+       << "Bond-based peridynamics (" << to_string(su.problem.options.bond_model)
+       << " bonds, eq. (33)), "
+       << "spacing " << h * 1e3 << " mm, horizon " << su.problem.options.horizon_factor
+       << " spacings, partial volume " << to_string(su.problem.options.partial_volume)
+       << ", surface correction " << to_string(su.problem.options.surface_correction)
+       << ", contact " << (su.problem.options.contact.enabled ? "on" : "off") << "; " << sys.size()
+       << " nodes, " << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4)
+       << " s (S = " << su.problem.options.safety_factor << "), " << sys.steps_done()
+       << " steps to " << fmt(sys.time() * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
        << "| quantity | this run | paper |\n|---|---|---|\n"
        << "| wave speed from tracer first-motion times [m/s] | " << fmt(fit.speed) << " ± "
        << fmt(fit.stderr, 3) << " (" << fit.points << " tracers) | "
@@ -400,17 +394,17 @@ int main(int argc, char** argv) {
        << "| measured longitudinal speed of Westerly granite [m/s] | - | 5330 |\n"
        << "| particle speed u_p, impedance match (Steinberg 4340 / eq. (34)) [m/s] | " << fmt(up)
        << " | "
-       << (su.speed == 100.    ? "86.5"
-           : su.speed == 4000. ? "2924"
-                               : "-")
+       << (su.problem.speed == 100.    ? "86.5"
+           : su.problem.speed == 4000. ? "2924"
+                                       : "-")
        << " |\n"
        << "| Hugoniot shock speed U = 2.10 km/s + 1.63 u_p [m/s] | " << fmt(U) << " | "
-       << (su.speed == 100.    ? "2241"
-           : su.speed == 4000. ? "6866"
-                               : "-")
+       << (su.problem.speed == 100.    ? "2241"
+           : su.problem.speed == 4000. ? "6866"
+                                       : "-")
        << " |\n"
        << "| rear-face spall | " << (spall ? "yes" : "no") << " | "
-       << (su.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
+       << (su.problem.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
        << "| momentum error, energy change | " << fmt(mom_err, 3) << ", " << fmt(en_err, 3)
        << " | - |\n\n"
        << (strong ? "At this speed the shock is strong (U above the longitudinal speed): the "

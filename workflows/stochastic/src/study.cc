@@ -512,8 +512,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         for (long r = 0; r < long(n_of[c]); ++r)
           rs.push_back(load(app.output(job_file(sc, opt.speeds[v], r)).string()));
         st.n = rs.size();
-        std::vector<double> w, dmg, smass, sv;
-        std::vector<double> spall01;
+        std::vector<double> w, dmg, smass, sv, spall01;
         for (const auto& l : rs) {
           if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
           dmg.push_back(l.damage);
@@ -588,17 +587,15 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
                         double(std::max<std::size_t>(1, rs.size() - 1));
           for (auto& x : fsd) x = std::sqrt(x);
         }
-        std::vector<double> ws, wse, sp, sm;
+        std::vector<double> ws, wse; // every realization, NaN where a fit failed
         for (const auto& l : rs) {
           ws.push_back(l.wave_speed);
           wse.push_back(l.fit_stderr);
-          sp.push_back(l.spall);
-          sm.push_back(l.spall_mass);
         }
         ens.write(g + "/wave_speed_m_s", ws);
         ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
-        ens.write(g + "/spall", sp);
-        ens.write(g + "/spall_mass_kg", sm);
+        ens.write(g + "/spall", spall01);
+        ens.write(g + "/spall_mass_kg", smass);
         ens.write(g + "/column_damage", dmg);
         ens.write(g + "/history_time_s", ht);
         std::vector<double> hall;
