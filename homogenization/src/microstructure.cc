@@ -230,3 +230,65 @@ Microstructure read_microstructure_h5(const std::string& file, const std::string
 }
 
 } // namespace periscale::homogenization
+
+namespace periscale::homogenization {
+
+Microstructure random_multiphase_checkerboard(int dim, std::array<std::size_t, 3> g,
+                                              std::size_t ppg, const std::vector<double>& f,
+                                              const std::vector<Phase>& phases,
+                                              std::uint64_t seed) {
+  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (ppg == 0) throw InvalidParameter("microstructure/pixels_per_grain", "0", ">= 1");
+  if (f.size() != phases.size() || f.empty())
+    throw InvalidParameter("microstructure/volume_fractions", std::to_string(f.size()) + " values",
+                           std::to_string(phases.size()) + " (one per phase)");
+  double sum = 0.;
+  for (double x : f) {
+    require_in_range("microstructure/volume_fractions", x, 0., 1.);
+    sum += x;
+  }
+  if (std::abs(sum - 1.) > 1e-9)
+    throw InvalidParameter("microstructure/volume_fractions", std::to_string(sum), "a sum of 1");
+  Microstructure m;
+  m.dim = dim;
+  if (dim == 2) g[2] = 1;
+  m.n = {g[0] * ppg, g[1] * ppg, dim == 3 ? g[2] * ppg : 1};
+  m.phases = phases;
+  m.grain_size = double(ppg);
+  m.phase.assign(m.size(), 0);
+  for (std::size_t i = 0; i < m.n[0]; ++i)
+    for (std::size_t j = 0; j < m.n[1]; ++j)
+      for (std::size_t k = 0; k < m.n[2]; ++k) {
+        const std::size_t cell =
+            ((i / ppg) * g[1] + j / ppg) * g[2] + (dim == 3 ? k / ppg : 0);
+        randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x4d504348ull, cell));
+        const double u = r.uniform_open();
+        double acc = 0.;
+        int q = int(f.size()) - 1;
+        for (std::size_t p = 0; p < f.size(); ++p)
+          if (u < (acc += f[p])) {
+            q = int(p);
+            break;
+          }
+        m.phase[m.index(i, j, k)] = q;
+      }
+  return m;
+}
+
+std::vector<Phase> granite_minerals() {
+  auto mk = [](const char* n, double K, double G, double rho) {
+    Phase p;
+    p.name = n;
+    p.bulk_modulus = K;
+    p.shear_modulus = G;
+    p.density = rho;
+    p.conductivity = K;
+    return p;
+  };
+  return {mk("quartz", 37.0e9, 44.0e9, 2650.), mk("plagioclase", 75.6e9, 25.6e9, 2630.),
+          mk("k_feldspar", 46.8e9, 27.3e9, 2560.), mk("biotite", 59.7e9, 42.3e9, 3050.)};
+}
+
+std::vector<double> granite_fractions() { return {0.30, 0.35, 0.30, 0.05}; }
+
+} // namespace periscale::homogenization

@@ -6,6 +6,7 @@
 // bounds with the gap closing as delta grows; Hill-Mandel residuals at round-off; symmetry and
 // positive definiteness; mesh convergence; direct and AMG solvers agree; invalid inputs.
 #include "periscale/homogenization/apparent.h"
+#include "periscale/homogenization/bound_fields.h"
 #include "periscale/homogenization/bounds.h"
 #include "periscale/randomfields/errors.h"
 
@@ -212,6 +213,34 @@ TEST(Homogenization, InvalidInputsNameTheParameter) {
   const auto ok = random_checkerboard(2, 2, 2, 0.5, cond(1.), cond(10.), 1);
   EXPECT_THROW(ok.window({2, 0, 0}, {4, 4, 1}), InvalidParameter);
   EXPECT_THROW(random_checkerboard(2, 2, 0, 0.5, cond(1.), cond(2.), 1), InvalidParameter);
+}
+
+// Bound fields over a tiled granite-like 3D microstructure: per window K^t <= K^d (the bound
+// property of each window), density equals the exact voxel average of the window, and a
+// homogeneous microstructure gives K^d = K^t = K to round-off; a window smaller than a grain
+// is refused.
+TEST(Homogenization, BoundFieldsBracketAndAverageDensityExactly) {
+  const auto ph = granite_minerals();
+  const auto m = random_multiphase_checkerboard(3, {4, 2, 2}, 2, granite_fractions(), ph, 3);
+  WindowOptions o;
+  o.physics = Physics::elasticity;
+  const auto f = bound_fields(m, 4, 4, o, {BC::d, BC::t});
+  ASSERT_EQ(f.size(), 2u * 1u * 1u);
+  for (std::size_t w = 0; w < f.size(); ++w) {
+    EXPECT_LE(f.K_t[w], f.K_d[w] * (1 + 1e-12)) << "window " << w;
+    EXPECT_LT(f.K_t[w], f.K_d[w]) << "heterogeneous window: bounds should differ";
+    const auto win = m.window({w * 4, 0, 0}, {4, 4, 4});
+    double rho = 0.;
+    for (auto p : win.phase) rho += ph[std::size_t(p)].density;
+    EXPECT_NEAR(f.density[w], rho / 64., 1e-12 * rho / 64.);
+  }
+  const auto hom = random_multiphase_checkerboard(3, {2, 2, 2}, 2, {1., 0., 0., 0.}, ph, 3);
+  const auto fh = bound_fields(hom, 2, 2, o, {BC::d, BC::t});
+  for (std::size_t w = 0; w < fh.size(); ++w) {
+    EXPECT_NEAR(fh.K_d[w], ph[0].bulk_modulus, 1e-9 * ph[0].bulk_modulus);
+    EXPECT_NEAR(fh.K_t[w], ph[0].bulk_modulus, 1e-9 * ph[0].bulk_modulus);
+  }
+  EXPECT_THROW(bound_fields(m, 1, 1, o, {BC::d}), InvalidParameter); // grain = 2 voxels
 }
 
 int main(int argc, char** argv) {

@@ -68,3 +68,18 @@ Microstructure read_microstructure_h5(const std::string& file, const std::string
                                       const std::vector<Phase>& phases, double pixel_size);
 
 } // namespace periscale::homogenization
+
+namespace periscale::homogenization {
+// Multi-phase random checkerboard: each grain independently phase q with probability
+// fractions[q] (fractions sum to 1).
+Microstructure random_multiphase_checkerboard(int dim, std::array<std::size_t, 3> grains,
+                                              std::size_t pixels_per_grain,
+                                              const std::vector<double>& fractions,
+                                              const std::vector<Phase>& phases,
+                                              std::uint64_t seed);
+// A granite-like mineral assemblage (approximate handbook moduli and densities, Mavko, Mukerji
+// & Dvorkin, The Rock Physics Handbook): quartz, plagioclase, K-feldspar, biotite; volume
+// fractions 0.30, 0.35, 0.30, 0.05. Parameters wherever used.
+std::vector<Phase> granite_minerals();
+std::vector<double> granite_fractions();
+} // namespace periscale::homogenization

@@ -1,0 +1,116 @@
+#include "periscale/homogenization/bound_fields.h"
+
+#include "periscale/homogenization/bounds.h"
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+namespace periscale::homogenization {
+
+BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t stride,
+                         const WindowOptions& o, const std::vector<BoundaryCondition>& bcs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  m.validate();
+  if (W == 0 || stride == 0) throw InvalidParameter("window/pixels", "0", ">= 1");
+  if (double(W) < m.grain_size)
+    throw InvalidParameter("window/pixels", std::to_string(W),
+                           ">= the grain size (" + std::to_string(m.grain_size) +
+                               " pixels): a window smaller than a grain has no mesoscale meaning");
+  BoundFields f;
+  f.dim = m.dim;
+  f.physics = o.physics;
+  f.window_pixels = W;
+  f.stride = stride;
+  f.pixel_size = m.pixel_size;
+  f.bcs = bcs;
+  for (int a = 0; a < 3; ++a) {
+    if (a >= m.dim) continue;
+    if (m.n[a] < W)
+      throw InvalidParameter("window/pixels", std::to_string(W),
+                             "<= " + std::to_string(m.n[a]) + " (the microstructure)");
+    f.n[a] = (m.n[a] - W) / stride + 1;
+  }
+  const std::size_t N = f.size();
+  const int nv = voigt_size(o.physics, m.dim);
+  f.C.assign(bcs.size(), std::vector<double>(N * std::size_t(nv * nv), NAN));
+  f.K_d.assign(N, NAN);
+  f.K_t.assign(N, NAN);
+  f.G_d.assign(N, NAN);
+  f.G_t.assign(N, NAN);
+  f.density.assign(N, NAN);
+  std::string error;
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t w = 0; w < N; ++w) {
+    try {
+      const std::size_t i = w / (f.n[1] * f.n[2]), j = (w / f.n[2]) % f.n[1], k = w % f.n[2];
+      const auto win = m.window({i * stride, j * stride, k * stride},
+                                {W, W, m.dim == 3 ? W : 1});
+      const auto r = solve_window(win, o, bcs);
+      f.density[w] = r.density;
+      for (std::size_t b = 0; b < bcs.size(); ++b) {
+        const auto& t = r.tensors[b];
+        const auto& src = bcs[b] == BoundaryCondition::t ? t.S : t.C;
+        std::copy(src.begin(), src.end(), f.C[b].begin() + std::ptrdiff_t(w * src.size()));
+        if (bcs[b] == BoundaryCondition::d) {
+          f.K_d[w] = dilatational_modulus(t.C, o.physics, m.dim);
+          if (o.physics == Physics::elasticity) f.G_d[w] = shear_modulus_d(t.C, m.dim);
+        } else if (bcs[b] == BoundaryCondition::t) {
+          f.K_t[w] = pressure_modulus(t.S, o.physics, m.dim);
+          if (o.physics == Physics::elasticity) f.G_t[w] = shear_modulus_t(t.S, m.dim);
+        }
+      }
+    } catch (const std::exception& e) {
+#pragma omp critical
+      error = e.what();
+    }
+  }
+  if (!error.empty()) throw std::runtime_error("bound fields: " + error);
+  f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return f;
+}
+
+void write_bound_fields(const std::string& path, const BoundFields& f,
+                        const std::string& signature) {
+  const std::vector<std::uint64_t> shape =
+      f.dim == 3 ? std::vector<std::uint64_t>{f.n[0], f.n[1], f.n[2]}
+                 : std::vector<std::uint64_t>{f.n[0], f.n[1]};
+  auto h = h5::File::create(path);
+  h.write("/K_d", shape, f.K_d.data());
+  h.write("/K_t", shape, f.K_t.data());
+  h.write("/G_d", shape, f.G_d.data());
+  h.write("/G_t", shape, f.G_t.data());
+  h.write("/density", shape, f.density.data());
+  for (std::size_t b = 0; b < f.bcs.size(); ++b)
+    h.write("/C_" + to_string(f.bcs[b]), {f.size(), f.C[b].size() / std::max<std::size_t>(1, f.size())},
+            f.C[b].data());
+  h.attribute("/", "signature", signature);
+  h.attribute("/", "window_pixels", std::int64_t(f.window_pixels));
+  h.attribute("/", "stride_pixels", std::int64_t(f.stride));
+  h.attribute("/", "pixel_size_m", f.pixel_size);
+  h.attribute("/", "seconds", f.seconds);
+  h.commit();
+  // XDMF: the window centres as a regular grid (origin = centre of the first window)
+  const double d = double(f.stride) * f.pixel_size, o0 = 0.5 * double(f.window_pixels) * f.pixel_size;
+  const std::string name = std::filesystem::path(path).filename().string();
+  std::ostringstream dims, x;
+  for (std::size_t a = 0; a < std::size_t(f.dim); ++a) dims << (a ? " " : "") << f.n[a];
+  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n<Grid Name=\"bound_fields\">\n"
+    << "<Topology TopologyType=\"" << (f.dim == 3 ? "3DCoRectMesh" : "2DCoRectMesh")
+    << "\" Dimensions=\"" << dims.str() << "\"/>\n<Geometry GeometryType=\""
+    << (f.dim == 3 ? "ORIGIN_DXDYDZ" : "ORIGIN_DXDY") << "\">\n<DataItem Dimensions=\"" << f.dim
+    << "\" Format=\"XML\">" << o0 << " " << o0 << (f.dim == 3 ? " " + std::to_string(o0) : "")
+    << "</DataItem>\n<DataItem Dimensions=\"" << f.dim << "\" Format=\"XML\">" << d << " " << d
+    << (f.dim == 3 ? " " + std::to_string(d) : "") << "</DataItem>\n</Geometry>\n";
+  for (const char* a : {"K_d", "K_t", "G_d", "G_t", "density"})
+    x << "<Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Format=\"HDF\" Dimensions=\""
+      << dims.str() << "\" NumberType=\"Float\" Precision=\"8\">" << name << ":/" << a
+      << "</DataItem></Attribute>\n";
+  x << "</Grid>\n</Domain>\n</Xdmf>\n";
+  randomfields::write_text_atomic(path.substr(0, path.size() - 3) + ".xdmf", x.str());
+}
+
+} // namespace periscale::homogenization
