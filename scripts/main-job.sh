@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# The main job: installs dependencies, builds, and runs the main workflow on its built-in default.
-# Until the end-to-end pipeline exists (issue 6) the main job is the Fig. 3 random-field workflow.
+# The main job: installs dependencies, builds, and runs the mesoscale-to-impact pipeline on its
+# built-in default (granite-like microstructure, 1 mm lattice, 2 mm windows, 3 realizations).
+# Extra arguments go to the pipeline (e.g. a parameter file for a full-resolution study).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh
-./build/bin/random_fields --output results/random_fields "$@"
+./build/bin/pipeline --output results/pipeline "$@"

@@ -121,3 +121,19 @@ add_test(NAME workflow.bounds_convergence.rejects_missing_hdf5
   COMMAND ${BCV} --set microstructure/type=hdf5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc2)
 set_tests_properties(workflow.bounds_convergence.rejects_missing_hdf5 PROPERTIES
   PASS_REGULAR_EXPRESSION "microstructure/hdf5_file")
+
+# Pipeline (issue 6): end to end on a tiny column; invalid window sizes.
+set(PL $<TARGET_FILE:pipeline>)
+add_test(NAME workflow.pipeline.end_to_end
+  COMMAND ${CMAKE_COMMAND} -DEXE=${PL} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_pl
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_pipeline.cmake)
+set_tests_properties(workflow.pipeline.end_to_end PROPERTIES TIMEOUT 600)
+add_test(NAME workflow.pipeline.rejects_window_smaller_than_grain
+  COMMAND ${PL} --set window/sizes=1e-3 --set microstructure/grain_size=2e-3
+          --output ${CMAKE_CURRENT_BINARY_DIR}/wf_pl1)
+set_tests_properties(workflow.pipeline.rejects_window_smaller_than_grain PROPERTIES
+  PASS_REGULAR_EXPRESSION "window/sizes.*smaller than a grain.*--set")
+add_test(NAME workflow.pipeline.rejects_window_not_fitting_lattice
+  COMMAND ${PL} --set window/sizes=1.5e-3 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_pl2)
+set_tests_properties(workflow.pipeline.rejects_window_not_fitting_lattice PROPERTIES
+  PASS_REGULAR_EXPRESSION "window/sizes.*whole number of lattice spacings")

@@ -11,4 +11,5 @@ target_compile_definitions(periscale_workflow_common PRIVATE
 add_subdirectory(random_fields)
 add_subdirectory(stochastic)
 add_subdirectory(bounds_convergence)
+add_subdirectory(pipeline)
 add_subdirectory(impact)

@@ -47,8 +47,7 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   for (std::size_t w = 0; w < N; ++w) {
     try {
       const std::size_t i = w / (f.n[1] * f.n[2]), j = (w / f.n[2]) % f.n[1], k = w % f.n[2];
-      const auto win = m.window({i * stride, j * stride, k * stride},
-                                {W, W, m.dim == 3 ? W : 1});
+      const auto win = m.window({i * stride, j * stride, k * stride}, {W, W, m.dim == 3 ? W : 1});
       const auto r = solve_window(win, o, bcs);
       f.density[w] = r.density;
       for (std::size_t b = 0; b < bcs.size(); ++b) {
@@ -75,9 +74,9 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
 
 void write_bound_fields(const std::string& path, const BoundFields& f,
                         const std::string& signature) {
-  const std::vector<std::uint64_t> shape =
-      f.dim == 3 ? std::vector<std::uint64_t>{f.n[0], f.n[1], f.n[2]}
-                 : std::vector<std::uint64_t>{f.n[0], f.n[1]};
+  const std::vector<std::uint64_t> shape = f.dim == 3
+                                               ? std::vector<std::uint64_t>{f.n[0], f.n[1], f.n[2]}
+                                               : std::vector<std::uint64_t>{f.n[0], f.n[1]};
   auto h = h5::File::create(path);
   h.write("/K_d", shape, f.K_d.data());
   h.write("/K_t", shape, f.K_t.data());
@@ -85,8 +84,8 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
   h.write("/G_t", shape, f.G_t.data());
   h.write("/density", shape, f.density.data());
   for (std::size_t b = 0; b < f.bcs.size(); ++b)
-    h.write("/C_" + to_string(f.bcs[b]), {f.size(), f.C[b].size() / std::max<std::size_t>(1, f.size())},
-            f.C[b].data());
+    h.write("/C_" + to_string(f.bcs[b]),
+            {f.size(), f.C[b].size() / std::max<std::size_t>(1, f.size())}, f.C[b].data());
   h.attribute("/", "signature", signature);
   h.attribute("/", "window_pixels", std::int64_t(f.window_pixels));
   h.attribute("/", "stride_pixels", std::int64_t(f.stride));
@@ -94,7 +93,8 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
   h.attribute("/", "seconds", f.seconds);
   h.commit();
   // XDMF: the window centres as a regular grid (origin = centre of the first window)
-  const double d = double(f.stride) * f.pixel_size, o0 = 0.5 * double(f.window_pixels) * f.pixel_size;
+  const double d = double(f.stride) * f.pixel_size,
+               o0 = 0.5 * double(f.window_pixels) * f.pixel_size;
   const std::string name = std::filesystem::path(path).filename().string();
   std::ostringstream dims, x;
   for (std::size_t a = 0; a < std::size_t(f.dim); ++a) dims << (a ? " " : "") << f.n[a];

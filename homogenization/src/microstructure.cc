@@ -237,7 +237,8 @@ Microstructure random_multiphase_checkerboard(int dim, std::array<std::size_t, 3
                                               std::size_t ppg, const std::vector<double>& f,
                                               const std::vector<Phase>& phases,
                                               std::uint64_t seed) {
-  if (dim < 2 || dim > 3) throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
+  if (dim < 2 || dim > 3)
+    throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
   if (ppg == 0) throw InvalidParameter("microstructure/pixels_per_grain", "0", ">= 1");
   if (f.size() != phases.size() || f.empty())
     throw InvalidParameter("microstructure/volume_fractions", std::to_string(f.size()) + " values",
@@ -259,8 +260,7 @@ Microstructure random_multiphase_checkerboard(int dim, std::array<std::size_t, 3
   for (std::size_t i = 0; i < m.n[0]; ++i)
     for (std::size_t j = 0; j < m.n[1]; ++j)
       for (std::size_t k = 0; k < m.n[2]; ++k) {
-        const std::size_t cell =
-            ((i / ppg) * g[1] + j / ppg) * g[2] + (dim == 3 ? k / ppg : 0);
+        const std::size_t cell = ((i / ppg) * g[1] + j / ppg) * g[2] + (dim == 3 ? k / ppg : 0);
         randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x4d504348ull, cell));
         const double u = r.uniform_open();
         double acc = 0.;
@@ -289,6 +289,8 @@ std::vector<Phase> granite_minerals() {
           mk("k_feldspar", 46.8e9, 27.3e9, 2560.), mk("biotite", 59.7e9, 42.3e9, 3050.)};
 }
 
-std::vector<double> granite_fractions() { return {0.30, 0.35, 0.30, 0.05}; }
+std::vector<double> granite_fractions() {
+  return {0.30, 0.35, 0.30, 0.05};
+}
 
 } // namespace periscale::homogenization

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <sstream>
 
@@ -48,10 +49,19 @@ std::vector<double>& property_array(System& s, NodeProperty p) {
   return s.critical_stretch;
 }
 
-std::vector<double> read_field(const PropertyFieldSpec& f) {
-  return h5::File::open_read(f.hdf5_file).read_doubles(f.hdf5_dataset);
+std::vector<double> read_field(const PropertyFieldSpec& f, std::uint64_t r = 0) {
+  return h5::File::open_read(f.file_of(r)).read_doubles(f.hdf5_dataset);
 }
 } // namespace
+
+std::string PropertyFieldSpec::file_of(std::uint64_t r) const {
+  std::string f = hdf5_file;
+  const auto at = f.find("{r}");
+  if (at == std::string::npos) return f;
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "r%05llu", static_cast<unsigned long long>(r));
+  return f.replace(at, 3, buf);
+}
 
 double PropertyFieldSpec::mean() const {
   if (!hdf5_file.empty()) {
@@ -82,7 +92,8 @@ std::array<double, 3> JointSpec::normal() const {
 bool Heterogeneity::random() const {
   if (node_perturbation > 0.) return true;
   for (const auto& f : fields)
-    if (f.hdf5_file.empty()) return true;
+    if (f.hdf5_file.empty() ? f.marginal.distribution_sd() > 0. : f.per_realization_file())
+      return true;
   return false;
 }
 
@@ -129,7 +140,7 @@ HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& b
     generators_.emplace_back();
     file_values_.emplace_back();
     if (!spec.hdf5_file.empty()) {
-      file_values_[f] = read_field(spec);
+      file_values_[f] = read_field(spec); // realization 0: checks the shape once
       if (file_values_[f].size() != lattice_.size())
         throw InvalidParameter("field_" + std::to_string(f) + "/hdf5_dataset",
                                spec.hdf5_file + ":" + spec.hdf5_dataset + " with " +
@@ -150,7 +161,14 @@ HeterogeneitySampler::~HeterogeneitySampler() = default;
 std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint64_t seed,
                                                        std::uint64_t r) const {
   const auto& spec = h_.fields.at(f);
-  if (!spec.hdf5_file.empty()) return file_values_[f];
+  if (!spec.hdf5_file.empty()) {
+    if (!spec.per_realization_file() || r == 0) return file_values_[f];
+    auto v = read_field(spec, r);
+    if (v.size() != lattice_.size())
+      throw InvalidParameter("field_" + std::to_string(f) + "/hdf5_dataset", spec.file_of(r),
+                             std::to_string(lattice_.size()) + " values");
+    return v;
+  }
   // One stream per (seed, realization, field): independent of how realizations are spread.
   const std::uint64_t key = randomfields::stream_key(seed, 0x4649454cull /*FIEL*/, r, f);
   std::vector<double> v;

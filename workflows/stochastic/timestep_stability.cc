@@ -41,7 +41,10 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
     require_in_range("timestep/safety_factors", S, 0., 1., true);
     std::ostringstream n;
     n << S;
-    StudyCase c{"S" + n.str(), "S = " + n.str(), {}, S, "", "", "", "", {}};
+    std::string name = "S", label = "S = "; // appended, not operator+ (GCC 12 -Wrestrict bug)
+    name += n.str();
+    label += n.str();
+    StudyCase c{name, label, {}, S, "", "", "", "", {}};
     for (double v : speeds)
       if (std::find(v < 1000. ? low.begin() : high.begin(), v < 1000. ? low.end() : high.end(),
                     S) != (v < 1000. ? low.end() : high.end()))

@@ -829,6 +829,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     if (figures && fs::exists(app.output("property_fields.png")))
       md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
     if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
+    if (def.extra_report) md << def.extra_report(app.output_dir().string(), opt.plots);
     md << "Cases:\n\n";
     for (const auto& c : cases)
       md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";

@@ -18,7 +18,7 @@ struct BoundFields {
   std::size_t window_pixels = 1, stride = 1;
   double pixel_size = 1.; // [m]
   std::vector<BoundaryCondition> bcs;
-  std::vector<std::vector<double>> C; // per BC: windows x nv^2 (C for d/dt, S for t)
+  std::vector<std::vector<double>> C;              // per BC: windows x nv^2 (C for d/dt, S for t)
   std::vector<double> K_d, K_t, G_d, G_t, density; // per window (NaN where the BC is absent)
   std::size_t size() const { return n[0] * n[1] * n[2]; }
   double seconds = 0.;

@@ -75,8 +75,7 @@ namespace periscale::homogenization {
 Microstructure random_multiphase_checkerboard(int dim, std::array<std::size_t, 3> grains,
                                               std::size_t pixels_per_grain,
                                               const std::vector<double>& fractions,
-                                              const std::vector<Phase>& phases,
-                                              std::uint64_t seed);
+                                              const std::vector<Phase>& phases, std::uint64_t seed);
 // A granite-like mineral assemblage (approximate handbook moduli and densities, Mavko, Mukerji
 // & Dvorkin, The Rock Physics Handbook): quartz, plagioclase, K-feldspar, biotite; volume
 // fractions 0.30, 0.35, 0.30, 0.05. Parameters wherever used.

@@ -27,12 +27,15 @@ struct PropertyFieldSpec {
   randomfields::CorrelationModel correlation; // of the underlying Gaussian field
   double fluctuation_divisor = 1.;            // x <- mean + (x - mean) / divisor (RV/1000)
   // Non-empty: the values are read from this HDF5 file's dataset, shaped like the body's lattice
-  // (nx, ny, nz), instead of being drawn (the same field in every realization).
+  // (nx, ny, nz), instead of being drawn: the same field in every realization, or, if the name
+  // contains "{r}", realization r's own file ("{r}" -> r as 5 digits, e.g. r00003).
   std::string hdf5_file, hdf5_dataset;
   // Population mean of the property (what naive averaging, Strategy 2, puts everywhere). For an
   // HDF5 field: its spatial mean.
   double mean() const;
   void validate(const std::string& prefix) const;
+  bool per_realization_file() const { return hdf5_file.find("{r}") != std::string::npos; }
+  std::string file_of(std::uint64_t r) const;
 };
 
 // A planar joint through the body (paper Sec. 6.1, Fig. 11): its normal lies in the x-y plane at

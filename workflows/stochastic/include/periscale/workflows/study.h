@@ -50,6 +50,9 @@ struct StudyDefinition {
   bool naive_by_default = true;
   std::function<void(dealii::ParameterHandler&)> declare;
   std::function<std::vector<StudyCase>(dealii::ParameterHandler&, const ImpactSetup&)> cases;
+  // Optional (rank 0, after the gather): more Markdown for report.md (e.g. the pipeline's
+  // window-stage results); gets the output folder and whether figures are wanted.
+  std::function<std::string(const std::string& output_dir, bool plots)> extra_report;
 };
 
 // The whole study: parameters (rank 0 reports errors), jobs over ranks, gather, outputs.

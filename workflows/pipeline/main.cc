@@ -1,0 +1,332 @@
+// Workflow pipeline (the main job): random microstructure of the column -> mesoscale windows
+// of size L around the peridynamic nodes solved under d and t (homogenization, deal.II) ->
+// bound fields K^d(x), K^t(x) and the exact window density rho(x) on the lattice -> Monte Carlo
+// impact ensembles for the K^d and the K^t field (Strategy 1 over microstructure realizations)
+// against naive averaging (homogeneous Voigt and Reuss averages of the phases with the mean
+// density, Strategy 2). A list of window sizes L sweeps the mesoscale.
+//
+// Windows: 3D elastic windows tile the column; a window is `window size / lattice spacing`
+// lattice cells per edge (1: each node's own cell), and every node inside takes its window's
+// values (piecewise-constant interpolation). K^d = (1/9) sum C^d_iijj, K^t = 1 / sum S^t_iijj
+// (pure dilatation / pure pressure); the impact solver's bonds use K (bond-based: Poisson 1/4),
+// so the shear moduli are recorded but not used. Y and s0 stay those of Table 1 granite.
+// Stage 1 is cached per (microstructure seed, parameters): fields/*.h5 are reused when the
+// impact stage is rerun alone.
+#include "periscale/homogenization/bound_fields.h"
+#include "periscale/homogenization/bounds.h"
+#include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/rng.h"
+#include "periscale/workflows/app.h"
+#include "periscale/workflows/study.h"
+
+#include <mpi.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <numeric>
+#include <sstream>
+
+using namespace periscale;
+using namespace periscale::homogenization;
+using namespace periscale::peridynamics;
+using namespace periscale::workflows;
+namespace P = dealii::Patterns;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct PipelineState {
+  std::string out, signature;
+  std::vector<double> sizes; // window sizes L [m]
+  std::size_t realizations = 0;
+  double grain = 0., voxel = 0., spacing = 0.;
+  std::vector<Phase> phases;
+  std::vector<double> fractions;
+  double window_seconds = 0.;
+  std::size_t windows = 0;
+  std::array<std::size_t, 3> column_nodes{};
+} state;
+
+void declare(dealii::ParameterHandler& prm) {
+  prm.enter_subsection("microstructure");
+  prm.declare_entry("grain_size", "1e-3", P::Double(0.),
+                    "Grain size d [m] of the granite-like random checkerboard (cubic grains).");
+  prm.declare_entry("voxels_per_grain", "2", P::Integer(1, 16),
+                    "Voxels (Q1 elements) per grain edge.");
+  prm.declare_entry("volume_fractions", "0.30, 0.35, 0.30, 0.05", P::List(P::Double(0., 1.), 4, 4),
+                    "Volume fractions of quartz, plagioclase, K-feldspar, biotite (sum 1; "
+                    "moduli and densities: approximate handbook values, Mavko et al.).");
+  prm.declare_entry("seed", "1957", P::Integer(0), "Microstructure r is drawn from (seed, r).");
+  prm.leave_subsection();
+  prm.enter_subsection("window");
+  prm.declare_entry("sizes", "2e-3", P::List(P::Double(0.), 1),
+                    "Window edge L [m] (delta = L / d); a list sweeps the mesoscale. Each must be "
+                    "a whole number of lattice spacings and at least one grain.");
+  prm.leave_subsection();
+}
+
+std::string rtag(std::size_t r) { // realization tag, as PropertyFieldSpec::file_of writes it
+  char b[32];
+  std::snprintf(b, sizeof b, "r%05zu", r);
+  return b;
+}
+
+std::string mm(double L) {
+  std::ostringstream o;
+  o << L * 1e3 << "mm";
+  return o.str();
+}
+
+// Stage 1 on every rank for its realizations (r % ranks), then a barrier: the impact jobs of
+// any rank may need any realization's fields.
+std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& base) {
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  prm.enter_subsection("microstructure");
+  const double d = prm.get_double("grain_size");
+  const std::size_t vpg = std::size_t(prm.get_integer("voxels_per_grain"));
+  const auto fr = parse_double_list(prm.get("volume_fractions"));
+  const std::uint64_t mseed = std::uint64_t(prm.get_integer("seed"));
+  prm.leave_subsection();
+  prm.enter_subsection("window");
+  const auto sizes = parse_double_list(prm.get("sizes"));
+  prm.leave_subsection();
+  prm.enter_subsection("study");
+  const std::size_t N = std::size_t(prm.get_integer("realizations"));
+  prm.leave_subsection();
+  const auto& col = base.problem.bodies.at(base.problem.target_body);
+  const double h = base.problem.options.spacing, voxel = d / double(vpg);
+  require_in_range("microstructure/grain_size", d, 0., 0.02, true);
+  std::array<std::size_t, 3> nodes{}, vox{};
+  for (int a = 0; a < 3; ++a) {
+    nodes[a] = std::size_t(std::lround(col.size[a] / h));
+    const double nv = col.size[a] / voxel;
+    if (std::abs(nv - std::round(nv)) > 1e-6)
+      throw InvalidParameter(
+          "microstructure/grain_size", std::to_string(d),
+          "a grain grid that fits the column (column edge / voxel size integer)");
+    vox[a] = std::size_t(std::lround(nv));
+  }
+  for (double L : sizes) {
+    if (L < d * (1 - 1e-9))
+      throw InvalidParameter("window/sizes", std::to_string(L),
+                             ">= the grain size " + std::to_string(d) +
+                                 " m (L smaller than a grain)");
+    const double cells = L / h, wv = L / voxel;
+    if (std::abs(cells - std::round(cells)) > 1e-6 || std::abs(wv - std::round(wv)) > 1e-6)
+      throw InvalidParameter("window/sizes", std::to_string(L),
+                             "a whole number of lattice spacings (" + std::to_string(h) +
+                                 " m) and of voxels (" + std::to_string(voxel) + " m)");
+    for (int a = 0; a < 3; ++a)
+      if (nodes[a] % std::size_t(std::lround(cells)) != 0)
+        throw InvalidParameter("window/sizes", std::to_string(L),
+                               "a divisor of the column's node count per axis (windows must "
+                               "tile the lattice)");
+  }
+  state.sizes = sizes;
+  state.realizations = N;
+  state.grain = d;
+  state.voxel = voxel;
+  state.spacing = h;
+  state.phases = granite_minerals();
+  state.fractions = fr;
+  state.column_nodes = nodes;
+  std::ostringstream sig;
+  sig << std::setprecision(17) << d << " " << vpg << " " << mseed << " " << h;
+  for (double x : fr) sig << " " << x;
+  for (int a = 0; a < 3; ++a) sig << " " << col.size[a];
+  const auto t0 = std::chrono::steady_clock::now();
+  WindowOptions wo;
+  wo.physics = Physics::elasticity;
+  fs::create_directories(fs::path(state.out) / "fields");
+  for (std::size_t r = 0; r < N; ++r) {
+    if (int(r % std::size_t(ranks)) != rank) continue;
+    Microstructure m;
+    bool made = false;
+    for (double L : sizes) {
+      std::ostringstream s;
+      s << sig.str() << " L " << L << " r " << r << " " << git_revision();
+      const std::string signature = std::to_string(fnv(s.str()));
+      const std::string file =
+          (fs::path(state.out) / "fields" / ("L" + mm(L) + "_" + rtag(r) + ".h5")).string();
+      if (fs::exists(file)) {
+        try {
+          if (h5::File::open_read(file).string_attribute("/", "signature") == signature) continue;
+        } catch (const std::exception&) {
+        }
+      }
+      if (!made) {
+        m = random_multiphase_checkerboard(3, {vox[0] / vpg, vox[1] / vpg, vox[2] / vpg}, vpg, fr,
+                                           state.phases,
+                                           randomfields::stream_key(mseed, 0x4d494352ull, r));
+        m.pixel_size = voxel;
+        made = true;
+      }
+      const std::size_t W = std::size_t(std::lround(L / voxel));
+      const auto bf = bound_fields(m, W, W, wo, {BoundaryCondition::d, BoundaryCondition::t});
+      write_bound_fields((fs::path(state.out) / "fields" /
+                          ("bound_fields_L" + mm(L) + "_r" + std::to_string(r) + ".h5"))
+                             .string(),
+                         bf, signature);
+      // node fields: each node takes the values of the window that contains it
+      const std::size_t c = std::size_t(std::lround(L / h));
+      std::vector<double> Kd(nodes[0] * nodes[1] * nodes[2]), Kt(Kd.size()), rho(Kd.size());
+      for (std::size_t i = 0; i < nodes[0]; ++i)
+        for (std::size_t j = 0; j < nodes[1]; ++j)
+          for (std::size_t k = 0; k < nodes[2]; ++k) {
+            const std::size_t w = ((i / c) * bf.n[1] + j / c) * bf.n[2] + k / c;
+            const std::size_t n = (i * nodes[1] + j) * nodes[2] + k;
+            Kd[n] = bf.K_d[w];
+            Kt[n] = bf.K_t[w];
+            rho[n] = bf.density[w];
+          }
+      auto f = h5::File::create(file);
+      const std::vector<std::uint64_t> shape{nodes[0], nodes[1], nodes[2]};
+      f.write("/bulk_modulus_d", shape, Kd.data());
+      f.write("/bulk_modulus_t", shape, Kt.data());
+      f.write("/density", shape, rho.data());
+      // a slice of the microstructure (phase ids, mid-plane z) for the report's figure
+      std::vector<std::int32_t> slice;
+      for (std::size_t i = 0; i < m.n[0]; ++i)
+        for (std::size_t j = 0; j < m.n[1]; ++j)
+          slice.push_back(m.phase[m.index(i, j, m.n[2] / 2)]);
+      f.write("/microstructure_midplane_phase", {m.n[0], m.n[1]}, slice.data());
+      f.attribute("/", "signature", signature);
+      f.attribute("/", "window_seconds", bf.seconds);
+      f.attribute("/", "windows", std::int64_t(bf.size()));
+      f.attribute("/", "delta", L / d);
+      f.commit();
+      std::cerr << "[pipeline] rank " << rank << ": microstructure r" << r << ", L = " << mm(L)
+                << ": " << bf.size() << " windows in " << bf.seconds << " s" << std::endl;
+    }
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  state.window_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  // impact cases
+  double Kv = 0., Kr = 0., rho = 0.;
+  for (std::size_t q = 0; q < fr.size(); ++q) {
+    Kv += fr[q] * state.phases[q].bulk_modulus;
+    Kr += fr[q] / state.phases[q].bulk_modulus;
+    rho += fr[q] * state.phases[q].density;
+  }
+  Kr = 1. / Kr;
+  auto constant = [](NodeProperty p, double v) {
+    PropertyFieldSpec f;
+    f.property = p;
+    f.marginal = randomfields::Marginal::gaussian(v, 0.);
+    return f;
+  };
+  auto from_file = [&](NodeProperty p, double L, const std::string& set) {
+    PropertyFieldSpec f;
+    f.property = p;
+    f.hdf5_file = (fs::path(state.out) / "fields" / ("L" + mm(L) + "_{r}.h5")).string();
+    f.hdf5_dataset = set;
+    return f;
+  };
+  std::vector<StudyCase> out;
+  for (double L : sizes) {
+    for (const char* b : {"d", "t"}) {
+      StudyCase c;
+      c.name = std::string("bound_K") + b + "_L" + mm(L);
+      c.label = std::string("K^") + b + " field, L = " + mm(L) + " (delta " + fmt(L / d, 3) + ")";
+      c.heterogeneity.fields = {
+          from_file(NodeProperty::bulk_modulus, L, std::string("/bulk_modulus_") + b),
+          from_file(NodeProperty::density, L, "/density")};
+      out.push_back(c);
+    }
+  }
+  StudyCase v{"naive_voigt", "naive: Voigt <K>, <rho>", {}, 0., "", "", "", "", {}};
+  v.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kv),
+                            constant(NodeProperty::density, rho)};
+  StudyCase re{"naive_reuss", "naive: Reuss K, <rho>", {}, 0., "", "", "", "", {}};
+  re.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kr),
+                             constant(NodeProperty::density, rho)};
+  out.push_back(v);
+  out.push_back(re);
+  return out;
+}
+
+std::string extra_report(const std::string& out, bool plots) {
+  std::ostringstream md;
+  md << "## Window stage (homogenization)\n\n"
+     << "Granite-like random checkerboard of quartz / plagioclase / K-feldspar / biotite "
+        "(fractions";
+  for (double x : state.fractions) md << " " << x;
+  md << "), grain " << state.grain * 1e3 << " mm, voxel " << state.voxel * 1e3
+     << " mm; 3D elastic windows under d and t tiling the column; " << state.realizations
+     << " microstructure realizations; stage wall time " << fmt(state.window_seconds, 3)
+     << " s (cached files are reused).\n\n"
+     << "| L | delta | K^d mean ± SD [GPa] | K^t mean ± SD [GPa] | K^t <= K^d at every node | "
+        "rho mean ± SD [kg/m^3] | windows per realization | s per window |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  for (double L : state.sizes) {
+    std::vector<double> kd, kt, rho;
+    double secs = 0.;
+    std::int64_t windows = 0;
+    bool ordered = true;
+    for (std::size_t r = 0; r < state.realizations; ++r) {
+      const auto f = h5::File::open_read(out + "/fields/L" + mm(L) + "_" + rtag(r) + ".h5");
+      const auto a = f.read_doubles("/bulk_modulus_d"), t = f.read_doubles("/bulk_modulus_t"),
+                 p = f.read_doubles("/density");
+      for (std::size_t i = 0; i < a.size(); ++i) ordered = ordered && t[i] <= a[i] * (1 + 1e-12);
+      kd.insert(kd.end(), a.begin(), a.end());
+      kt.insert(kt.end(), t.begin(), t.end());
+      rho.insert(rho.end(), p.begin(), p.end());
+      secs += f.double_attribute("/", "window_seconds");
+      windows = std::int64_t(f.double_attribute("/", "windows"));
+    }
+    auto ms = [](const std::vector<double>& v, double scale) {
+      const double m = std::accumulate(v.begin(), v.end(), 0.) / double(v.size());
+      double s = 0.;
+      for (double x : v) s += (x - m) * (x - m);
+      return fmt(m * scale, 4) + " ± " + fmt(std::sqrt(s / double(v.size() - 1)) * scale, 3);
+    };
+    md << "| " << mm(L) << " | " << fmt(L / state.grain, 3) << " | " << ms(kd, 1e-9) << " | "
+       << ms(kt, 1e-9) << " | " << (ordered ? "yes" : "NO") << " | " << ms(rho, 1.) << " | "
+       << windows << " | "
+       << fmt(secs / double(std::max<std::int64_t>(1, windows * std::int64_t(state.realizations))),
+              3)
+       << " (1 thread each) |\n";
+  }
+  double Kv = 0., Kr = 0.;
+  for (std::size_t q = 0; q < state.fractions.size(); ++q) {
+    Kv += state.fractions[q] * state.phases[q].bulk_modulus;
+    Kr += state.fractions[q] / state.phases[q].bulk_modulus;
+  }
+  md << "\nPhase averages: Voigt K " << fmt(Kv * 1e-9, 4) << " GPa, Reuss K " << fmt(1e-9 / Kr, 4)
+     << " GPa (Table 1 granite: 36.9 GPa). Whether the bound fields "
+     << "bracket the response: compare the K^t and K^d rows of the tables above (a softer field "
+        "should give the slower wave).\n\n";
+  if (plots && run_plot_script("plot_pipeline.py", {out}))
+    md << "![Microstructure slice, K^d, K^t, rho on the mid-plane; "
+          "histograms](pipeline_fields.png)\n\n";
+  return md.str();
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  // the output folder is needed inside cases(); read it from the command line as App does
+  state.out = "results/pipeline";
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--output") state.out = argv[i + 1];
+  StudyDefinition def;
+  def.name = "pipeline";
+  def.description = "microstructure -> bound fields K^d, K^t, rho -> impact ensembles vs naive "
+                    "averaging";
+  def.default_speeds = "100";
+  def.default_end_times = "100e-6";
+  def.default_field_fractions = "0.5, 1";
+  def.default_realizations = 3;
+  def.naive_by_default = false;
+  def.declare = declare;
+  def.cases = cases;
+  def.extra_report = extra_report;
+  return run_study(argc, argv, def);
+}
