@@ -28,6 +28,8 @@
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <omp.h>
+
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -247,6 +249,7 @@ public:
         lu.initialize(A);
       else {
         tm.reinit(A);
+        A.clear(); // Trilinos holds its own copy: keep one matrix per concurrent solve
         TrilinosWrappers::PreconditionAMG::AdditionalData data;
         data.elliptic = true;
         data.higher_order_elements = false;
@@ -434,7 +437,14 @@ WindowResult solve_dim(const Microstructure& m, const WindowOptions& o,
   r.dofs = s.dofs();
   r.cells = s.cells();
   r.density = m.mean_density();
-  for (auto bc : bcs) r.tensors.push_back(s.solve(bc));
+  // The boundary-condition types are independent solves over shared read-only data: run them
+  // concurrently when threads are free and the window is large (small windows are already
+  // spread over threads by the callers). Each result depends only on its own solve.
+  r.tensors.resize(bcs.size());
+  const bool concurrent =
+      o.concurrent_bcs && s.dofs() > 20000 && omp_get_max_threads() > 1 && !omp_in_parallel();
+#pragma omp parallel for schedule(dynamic) if (concurrent)
+  for (std::size_t b = 0; b < bcs.size(); ++b) r.tensors[b] = s.solve(bcs[b]);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -41,6 +41,7 @@ struct WindowOptions {
   LinearSolver solver = LinearSolver::automatic;
   std::size_t direct_max_dofs = 60000; // automatic: UMFPACK below, CG + AMG above
   double relative_tolerance = 1e-10;   // CG
+  bool concurrent_bcs = true;          // solve the BC types of a large window in parallel threads
 };
 
 struct ApparentTensor {
