@@ -15,7 +15,8 @@
 using namespace periscale::homogenization;
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv);
+  int provided = 0; // MULTIPLE: concurrent window solves call MPI inside deal.II/Trilinos
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
   const std::size_t n = argc > 1 ? std::stoul(argv[1]) : 512;
   const std::size_t ppg = argc > 2 ? std::stoul(argv[2]) : 8;
   const Physics ph = argc > 3 ? physics_from_string(argv[3]) : Physics::scalar;

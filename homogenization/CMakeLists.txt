@@ -4,5 +4,5 @@ add_library(periscale_homogenization src/microstructure.cc src/bounds.cc src/win
             src/bound_fields.cc)
 add_library(periscale::homogenization ALIAS periscale_homogenization)
 target_include_directories(periscale_homogenization PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(periscale_homogenization PUBLIC periscale::randomfields OpenMP::OpenMP_CXX
+target_link_libraries(periscale_homogenization PUBLIC periscale::randomfields OpenMP::OpenMP_CXX MPI::MPI_CXX
                       PRIVATE periscale::dealii periscale::options)

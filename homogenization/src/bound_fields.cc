@@ -42,10 +42,12 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   f.G_d.assign(N, NAN);
   f.G_t.assign(N, NAN);
   f.density.assign(N, NAN);
-  std::string error;
-#pragma omp parallel for schedule(dynamic)
+  // Windows are solved one after the other: building deal.II triangulations/DoF handlers from
+  // several OpenMP threads at once crashed intermittently (about 1 run in 6, also with
+  // MPI_THREAD_MULTIPLE; cause not found). Parallelism comes from MPI ranks (the pipeline
+  // spreads microstructure realizations over ranks).
   for (std::size_t w = 0; w < N; ++w) {
-    try {
+    {
       const std::size_t i = w / (f.n[1] * f.n[2]), j = (w / f.n[2]) % f.n[1], k = w % f.n[2];
       const auto win = m.window({i * stride, j * stride, k * stride}, {W, W, m.dim == 3 ? W : 1});
       const auto r = solve_window(win, o, bcs);
@@ -62,12 +64,8 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
           if (o.physics == Physics::elasticity) f.G_t[w] = shear_modulus_t(t.S, m.dim);
         }
       }
-    } catch (const std::exception& e) {
-#pragma omp critical
-      error = e.what();
     }
   }
-  if (!error.empty()) throw std::runtime_error("bound fields: " + error);
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return f;
 }
@@ -102,9 +100,11 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
     << "<Topology TopologyType=\"" << (f.dim == 3 ? "3DCoRectMesh" : "2DCoRectMesh")
     << "\" Dimensions=\"" << dims.str() << "\"/>\n<Geometry GeometryType=\""
     << (f.dim == 3 ? "ORIGIN_DXDYDZ" : "ORIGIN_DXDY") << "\">\n<DataItem Dimensions=\"" << f.dim
-    << "\" Format=\"XML\">" << o0 << " " << o0 << (f.dim == 3 ? " " + std::to_string(o0) : "")
-    << "</DataItem>\n<DataItem Dimensions=\"" << f.dim << "\" Format=\"XML\">" << d << " " << d
-    << (f.dim == 3 ? " " + std::to_string(d) : "") << "</DataItem>\n</Geometry>\n";
+    << "\" Format=\"XML\">" << o0 << " " << o0;
+  if (f.dim == 3) x << " " << o0;
+  x << "</DataItem>\n<DataItem Dimensions=\"" << f.dim << "\" Format=\"XML\">" << d << " " << d;
+  if (f.dim == 3) x << " " << d;
+  x << "</DataItem>\n</Geometry>\n";
   for (const char* a : {"K_d", "K_t", "G_d", "G_t", "density"})
     x << "<Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Format=\"HDF\" Dimensions=\""
       << dims.str() << "\" NumberType=\"Float\" Precision=\"8\">" << name << ":/" << a

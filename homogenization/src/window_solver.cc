@@ -28,6 +28,7 @@
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <mpi.h>
 #include <omp.h>
 
 #include <chrono>
@@ -129,6 +130,15 @@ std::vector<double> local_stiffness(const Microstructure& m, std::size_t pixel, 
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) D[std::size_t(a * 3 + b)] = D3[std::size_t(keep[a] * 6 + keep[b])];
   return D;
+}
+
+bool mpi_allows_threads() {
+  int init = 0;
+  MPI_Initialized(&init);
+  if (!init) return true;
+  int level = MPI_THREAD_SINGLE;
+  MPI_Query_thread(&level);
+  return level == MPI_THREAD_MULTIPLE;
 }
 
 namespace {

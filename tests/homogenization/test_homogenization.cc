@@ -244,7 +244,8 @@ TEST(Homogenization, BoundFieldsBracketAndAverageDensityExactly) {
 }
 
 int main(int argc, char** argv) {
-  MPI_Init(&argc, &argv); // Trilinos (AMG) needs MPI
+  int provided = 0; // MULTIPLE: concurrent window solves call MPI inside deal.II/Trilinos
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided); // Trilinos (AMG) needs MPI
   ::testing::InitGoogleTest(&argc, argv);
   const int rc = RUN_ALL_TESTS();
   MPI_Finalize();

@@ -25,7 +25,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -300,9 +302,44 @@ std::string extra_report(const std::string& out, bool plots) {
     Kr += state.fractions[q] / state.phases[q].bulk_modulus;
   }
   md << "\nPhase averages: Voigt K " << fmt(Kv * 1e-9, 4) << " GPa, Reuss K " << fmt(1e-9 / Kr, 4)
-     << " GPa (Table 1 granite: 36.9 GPa). Whether the bound fields "
-     << "bracket the response: compare the K^t and K^d rows of the tables above (a softer field "
-        "should give the slower wave).\n\n";
+     << " GPa (Table 1 granite: 36.9 GPa).\n\n";
+  // Do the bound fields bracket the response? Ensemble-mean wave speeds from table.csv.
+  std::map<std::pair<std::string, std::string>, std::pair<double, double>> w; // mean, ci
+  {
+    std::ifstream in(out + "/table.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<std::string> c;
+      bool quoted = false;
+      std::string cur;
+      for (char ch : line) {
+        if (ch == '"')
+          quoted = !quoted;
+        else if (ch == ',' && !quoted) {
+          c.push_back(cur);
+          cur.clear();
+        } else
+          cur += ch;
+      }
+      c.push_back(cur);
+      if (c.size() > 6) w[{c[0], c[2]}] = {std::atof(c[4].c_str()), std::atof(c[6].c_str())};
+    }
+  }
+  md << "| L | impact speed [m/s] | wave speed, K^t field | K^d field | naive Reuss | naive "
+        "Voigt | Reuss <= K^t <= K^d <= Voigt |\n|---|---|---|---|---|---|---|\n";
+  for (double L : state.sizes)
+    for (const auto& [key, val] : w) {
+      if (key.first != "bound_Kd_L" + mm(L)) continue;
+      const auto& v = key.second;
+      const auto kd = val, kt = w[{"bound_Kt_L" + mm(L), v}], vo = w[{"naive_voigt", v}],
+                 re = w[{"naive_reuss", v}];
+      const bool br = re.first <= kt.first && kt.first <= kd.first && kd.first <= vo.first;
+      md << "| " << mm(L) << " | " << v << " | " << fmt(kt.first) << " ± " << fmt(kt.second, 3)
+         << " | " << fmt(kd.first) << " ± " << fmt(kd.second, 3) << " | " << fmt(re.first) << " | "
+         << fmt(vo.first) << " | " << (br ? "yes" : "no") << " |\n";
+    }
+  md << "\n";
   if (plots && run_plot_script("plot_pipeline.py", {out}))
     md << "![Microstructure slice, K^d, K^t, rho on the mid-plane; "
           "histograms](pipeline_fields.png)\n\n";

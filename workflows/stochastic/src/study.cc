@@ -320,7 +320,9 @@ struct CaseStats {
 
 int run_study(int argc, char** argv, const StudyDefinition& def) {
   int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  // MULTIPLE: window solves (pipeline) run on OpenMP threads, and deal.II/Trilinos call MPI
+  // inside them; with less, those solves fall back to one thread (mpi_allows_threads()).
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);

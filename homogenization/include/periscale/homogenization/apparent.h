@@ -64,6 +64,10 @@ struct WindowResult {
   const ApparentTensor& get(BoundaryCondition bc) const;
 };
 
+// deal.II's serial objects and Trilinos call MPI (on MPI_COMM_SELF) internally, so windows may
+// be solved from several threads only when MPI runs with MPI_THREAD_MULTIPLE (or not at all).
+bool mpi_allows_threads();
+
 WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
                           const std::vector<BoundaryCondition>& bcs);
 
