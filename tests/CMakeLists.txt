@@ -105,6 +105,13 @@ add_executable(test_homogenization homogenization/test_homogenization.cc)
 target_link_libraries(test_homogenization PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)
 gtest_discover_tests(test_homogenization DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# the distributed (p4est + Trilinos) window solve on 2 MPI ranks against the serial direct one
+add_test(NAME homogenization.distributed_window_2_ranks
+  COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -np 2 $<TARGET_FILE:test_homogenization>
+          --gtest_filter=Homogenization.DistributedWindowMatchesSerial)
+set_tests_properties(homogenization.distributed_window_2_ranks PROPERTIES TIMEOUT 300
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1"
+  PASS_REGULAR_EXPRESSION "PASSED.*1 test" FAIL_REGULAR_EXPRESSION "FAILED")
 
 # bounds_convergence workflow: a small run (scalar + elasticity, all BCs) and invalid inputs.
 set(BCV $<TARGET_FILE:bounds_convergence>)

@@ -8,6 +8,10 @@
 #include "periscale/randomfields/errors.h"
 
 #include <deal.II/base/function.h>
+#include <deal.II/base/index_set.h>
+#include <deal.II/distributed/tria.h>
+#include <deal.II/lac/sparsity_tools.h>
+#include <deal.II/lac/trilinos_vector.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>
 #include <deal.II/dofs/dof_tools.h>
@@ -28,12 +32,22 @@
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <Epetra_MultiVector.h>
+#include <p4est_base.h>
+#include <sc.h>
+#include <Teuchos_ParameterList.hpp>
+#include <Teuchos_TimeMonitor.hpp>
+
 #include <mpi.h>
 #include <omp.h>
 
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <map>
+#include <memory>
+#include <type_traits>
+#include <mutex>
 
 namespace periscale::homogenization {
 
@@ -147,9 +161,14 @@ using namespace dealii;
 
 template <int dim> class WindowSolver {
 public:
-  WindowSolver(const Microstructure& m, const WindowOptions& o)
-      : m_(m), o_(o), ncomp_(o.physics == Physics::scalar ? 1 : dim),
-        nv_(voigt_size(o.physics, dim)), fe_(FE_Q<dim>(1), unsigned(ncomp_)), dof_(tria_) {
+  // distributed: a parallel::distributed::Triangulation over comm (p4est), Trilinos matrices and
+  // vectors, CG + AMG; otherwise a serial triangulation (UMFPACK or CG + AMG).
+  WindowSolver(const Microstructure& m, const WindowOptions& o, MPI_Comm comm, bool distributed)
+      : m_(m), o_(o), comm_(comm), distributed_(distributed),
+        ncomp_(o.physics == Physics::scalar ? 1 : dim), nv_(voigt_size(o.physics, dim)),
+        tria_(distributed ? std::make_unique<parallel::distributed::Triangulation<dim>>(comm)
+                          : std::make_unique<Triangulation<dim>>()),
+        fe_(FE_Q<dim>(1), unsigned(ncomp_)), dof_(*tria_) {
     std::vector<unsigned> rep(dim);
     Point<dim> lo, hi;
     for (int a = 0; a < dim; ++a) {
@@ -157,11 +176,26 @@ public:
       hi[a] = double(m.n[a]); // unit pixels: apparent tensors do not depend on the scale
       volume_ *= hi[a];
     }
-    GridGenerator::subdivided_hyper_rectangle(tria_, rep, lo, hi, true); // ids 2a, 2a+1
+    // p4est partitions coarse cells (trees): keep their number small by refining a coarser
+    // mesh globally as long as every edge count stays divisible (the cells stay pixel-aligned)
+    unsigned levels = 0;
+    if (distributed)
+      for (;;) {
+        bool even = true;
+        for (int a = 0; a < dim; ++a) even = even && rep[a] % 2 == 0 && rep[a] > 2;
+        if (!even || levels == 6) break;
+        for (int a = 0; a < dim; ++a) rep[a] /= 2;
+        ++levels;
+      }
+    GridGenerator::subdivided_hyper_rectangle(*tria_, rep, lo, hi, true); // ids 2a, 2a+1
+    if (levels) tria_->refine_global(levels);
     dof_.distribute_dofs(fe_);
+    owned_ = dof_.locally_owned_dofs();
+    DoFTools::extract_locally_relevant_dofs(dof_, relevant_);
     // material per cell (phase, grain) -> index into D_, computed once per distinct material
     std::map<std::pair<int, int>, int> key;
-    for (const auto& cell : tria_.active_cell_iterators()) {
+    for (const auto& cell : tria_->active_cell_iterators()) {
+      if (cell->is_artificial()) continue;
       const auto c = cell->center();
       std::array<std::size_t, 3> ix{0, 0, 0};
       for (int a = 0; a < dim; ++a) ix[a] = std::min(m.n[a] - 1, std::size_t(std::floor(c[a])));
@@ -176,10 +210,14 @@ public:
       }
       cell->set_user_index(unsigned(it->second));
     }
-    // B matrices at the quadrature points (identical for every cell of the uniform mesh)
+    // B matrices at the quadrature points (identical for every cell of the uniform mesh),
+    // from one cell of the mesh's size: a distributed mesh's first active cell may be an
+    // artificial, unrefined one
     QGauss<dim> quad(2);
     FEValues<dim> fv(fe_, quad, update_gradients | update_JxW_values);
-    fv.reinit(dof_.begin_active());
+    Triangulation<dim> one_cell;
+    GridGenerator::hyper_cube(one_cell, 0., 1. / double(o.elements_per_pixel));
+    fv.reinit(one_cell.begin_active());
     nq_ = quad.size();
     dpc_ = fe_.n_dofs_per_cell();
     B_.assign(nq_ * dpc_ * std::size_t(nv_), 0.);
@@ -219,13 +257,20 @@ public:
         }
       Ke_.push_back(K);
     }
-    DynamicSparsityPattern dsp(dof_.n_dofs());
-    DoFTools::make_sparsity_pattern(dof_, dsp);
-    sparsity_.copy_from(dsp);
+    // our constraints only fix dofs to zero (no couplings), so the plain pattern serves all
+    if (distributed) {
+      dsparsity_ = std::make_unique<DynamicSparsityPattern>(relevant_); // (not copyable)
+      DoFTools::make_sparsity_pattern(dof_, *dsparsity_);
+      SparsityTools::distribute_sparsity_pattern(*dsparsity_, owned_, comm_, relevant_);
+    } else {
+      DynamicSparsityPattern dsp(dof_.n_dofs());
+      DoFTools::make_sparsity_pattern(dof_, dsp);
+      sparsity_.copy_from(dsp);
+    }
   }
 
   std::size_t dofs() const { return dof_.n_dofs(); }
-  std::size_t cells() const { return tria_.n_active_cells(); }
+  std::size_t cells() const { return tria_->n_global_active_cells(); }
 
   ApparentTensor solve(BoundaryCondition bc) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -241,50 +286,13 @@ public:
     std::map<int, std::vector<int>> groups;
     for (int k = 0; k < nv_; ++k) groups[pattern(bc, k)].push_back(k);
     for (const auto& [pat, loads] : groups) {
-      AffineConstraints<double> cons;
+      AffineConstraints<double> cons(relevant_);
       make_constraints(bc, loads.front(), cons);
       cons.close();
-      SparseMatrix<double> A(sparsity_);
-      std::vector<types::global_dof_index> idx(dpc_);
-      for (const auto& cell : dof_.active_cell_iterators()) {
-        cell->get_dof_indices(idx);
-        cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
-      }
-      const bool direct = o_.solver == LinearSolver::direct ||
-                          (o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
-      SparseDirectUMFPACK lu;
-      TrilinosWrappers::SparseMatrix tm;
-      TrilinosWrappers::PreconditionAMG amg;
-      if (direct)
-        lu.initialize(A);
-      else {
-        tm.reinit(A);
-        A.clear(); // Trilinos holds its own copy: keep one matrix per concurrent solve
-        TrilinosWrappers::PreconditionAMG::AdditionalData data;
-        data.elliptic = true;
-        data.higher_order_elements = false;
-        data.smoother_sweeps = 2;
-        data.aggregation_threshold = 0.02;
-        // translations as near-null space (deal.II 9.4 has no rigid-body-mode extraction)
-        DoFTools::extract_constant_modes(dof_, ComponentMask(unsigned(ncomp_), true),
-                                         data.constant_modes);
-        amg.initialize(tm, data);
-      }
-      for (int k : loads) {
-        Vector<double> b(dofs()), w(dofs());
-        assemble_rhs(bc, k, cons, b);
-        if (direct) {
-          w = b;
-          lu.solve(w);
-        } else {
-          SolverControl ctl(20000, std::max(1e-300, o_.relative_tolerance * b.l2_norm()));
-          SolverCG<Vector<double>> cg(ctl);
-          cg.solve(tm, w, b, amg);
-          r.iterations[std::size_t(k)] = ctl.last_step();
-        }
-        cons.distribute(w);
-        averages(bc, k, w, r);
-      }
+      if (distributed_)
+        solve_distributed(bc, loads, cons, r);
+      else
+        solve_serial(bc, loads, cons, r);
     }
     // apparent tensor over the load cases: <sigma> = C <eps>
     r.C.assign(std::size_t(nv_ * nv_), 0.);
@@ -302,20 +310,219 @@ public:
 private:
   const Microstructure& m_;
   WindowOptions o_;
+  MPI_Comm comm_;
+  bool distributed_;
   int ncomp_, nv_;
-  Triangulation<dim> tria_;
+  std::unique_ptr<Triangulation<dim>> tria_;
   FESystem<dim> fe_;
   DoFHandler<dim> dof_;
+  IndexSet owned_, relevant_;
   double volume_ = 1.;
   std::vector<std::vector<double>> D_;
   std::vector<FullMatrix<double>> Ke_;
   std::vector<double> B_, JxW_;
   unsigned nq_ = 0, dpc_ = 0;
-  SparsityPattern sparsity_;
+  SparsityPattern sparsity_;                        // serial
+  std::unique_ptr<DynamicSparsityPattern> dsparsity_; // distributed: locally relevant rows
 
   double Bq(unsigned q, unsigned i, int v) const {
     return B_[(q * dpc_ + i) * std::size_t(nv_) + std::size_t(v)];
   }
+
+  TrilinosWrappers::PreconditionAMG::AdditionalData amg_data() const {
+    TrilinosWrappers::PreconditionAMG::AdditionalData data;
+    data.elliptic = true;
+    data.higher_order_elements = false;
+    data.smoother_sweeps = 2;
+    data.aggregation_threshold = 0.02;
+    DoFTools::extract_constant_modes(dof_, ComponentMask(unsigned(ncomp_), true),
+                                     data.constant_modes);
+    return data;
+  }
+
+  int n_rigid_modes() const { return o_.physics == Physics::scalar ? 1 : (dim == 2 ? 3 : 6); }
+  // Value of rigid-body mode j (translations, then rotations about the window centre: 2D
+  // (-y, x); 3D about z (-y, x, 0), x (0, -z, y), y (z, 0, -x)) for component comp at offset x.
+  static double rigid_mode(int j, int comp, const Tensor<1, dim>& x) {
+    if (j < dim) return j == comp ? 1. : 0.;
+    if (dim == 2) return comp == 0 ? -x[1] : x[0];
+    const double r[3][3] = {{-x[1], x[0], 0.}, {0., -x[dim - 1], x[1]}, {x[dim - 1], 0., -x[0]}};
+    return r[j - dim][comp];
+  }
+  // f(global dof, component, position - centre) once or more per locally owned, unconstrained dof
+  template <class F> void for_free_owned_dofs(const AffineConstraints<double>& cons, F f) const {
+    Point<dim> centre;
+    for (int a = 0; a < dim; ++a) centre[a] = 0.5 * double(m_.n[a]);
+    std::vector<types::global_dof_index> idx(dpc_);
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      if (!cell->is_locally_owned()) continue;
+      cell->get_dof_indices(idx);
+      for (unsigned i = 0; i < dpc_; ++i) {
+        if (!owned_.is_element(idx[i]) || cons.is_constrained(idx[i])) continue;
+        const auto [comp, vertex] = fe_.system_to_component_index(i);
+        f(idx[i], int(comp), Tensor<1, dim>(cell->vertex(vertex) - centre));
+      }
+    }
+  }
+
+  // AMG with the full near-null space: translations and, in elasticity, the infinitesimal
+  // rotations (3 in 2D, 6 modes in 3D). deal.II 9.4 has no rigid-body-mode extraction, so the
+  // modes are built from the vertex positions and handed to ML directly.
+  void initialize_amg(TrilinosWrappers::PreconditionAMG& amg,
+                      const TrilinosWrappers::SparseMatrix& A,
+                      const AffineConstraints<double>& cons) const {
+    const auto data = amg_data();
+    Teuchos::ParameterList list;
+    std::unique_ptr<Epetra_MultiVector> translations;
+    data.set_parameters(list, translations, A);
+    if (o_.physics == Physics::scalar || !o_.amg_rotations) {
+      amg.initialize(A, list);
+      return;
+    }
+    const Epetra_Map& map = A.trilinos_matrix().RowMap();
+    const int nmodes = n_rigid_modes();
+    Epetra_MultiVector modes(map, nmodes, true);
+    for_free_owned_dofs(cons, [&](types::global_dof_index g, int comp, const Tensor<1, dim>& x) {
+      const int lid = map.LID(static_cast<int>(g));
+      for (int j = 0; j < nmodes; ++j) modes[j][lid] = rigid_mode(j, comp, x);
+    });
+    list.set("null space: type", "pre-computed");
+    list.set("null space: dimension", nmodes);
+    list.set("null space: vectors", modes.Values());
+    amg.initialize(A, list);
+  }
+
+  // Traction BC with an iterative solver: no pin. The floating (singular) stiffness A is solved
+  // as A + eps (Q Q^T - I) applied to the matrix held as A + eps I, with Q an orthonormal basis
+  // of the rigid-body modes: on the complement of the modes this is A, on the modes eps, so the
+  // operator is SPD and its solution is the rigid-mode-free solution of A w = b exactly (b is
+  // self-equilibrated, Q^T b = 0). The AMG of A + eps I (same near-null space) preconditions it
+  // well, whereas a minimal pin leaves near-rotation modes with tiny eigenvalues (28 vs 50 CG
+  // iterations at 32^3, contrast 10). eps = 1e-3 x the largest element diagonal: smaller eps
+  // leaves the AMG coarse levels nearly singular (45 iterations at 1e-4, 26 at 1e-2).
+  bool floating(BoundaryCondition bc) const {
+    const bool direct = o_.solver == LinearSolver::direct ||
+                        (!distributed_ && o_.solver == LinearSolver::automatic &&
+                         dofs() <= o_.direct_max_dofs);
+    return bc == BoundaryCondition::t && !direct && o_.floating_traction;
+  }
+  double floating_shift() const {
+    double d = 0.;
+    for (const auto& K : Ke_)
+      for (unsigned i = 0; i < dpc_; ++i) d = std::max(d, K(i, i));
+    if (distributed_) MPI_Allreduce(MPI_IN_PLACE, &d, 1, MPI_DOUBLE, MPI_MAX, comm_);
+    return 1e-3 * d;
+  }
+  template <class VectorType>
+  std::vector<VectorType> orthonormal_rigid_modes(const VectorType& like) const {
+    AffineConstraints<double> none;
+    std::vector<VectorType> Q(std::size_t(n_rigid_modes()), like);
+    for (auto& q : Q) q = 0.;
+    for_free_owned_dofs(none, [&](types::global_dof_index g, int comp, const Tensor<1, dim>& x) {
+      for (std::size_t j = 0; j < Q.size(); ++j) Q[j](g) = rigid_mode(int(j), comp, x);
+    });
+    for (std::size_t j = 0; j < Q.size(); ++j) { // Gram-Schmidt, twice for round-off
+      if constexpr (!std::is_same_v<VectorType, Vector<double>>) Q[j].compress(VectorOperation::insert);
+      for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t i = 0; i < j; ++i) Q[j].add(-(Q[i] * Q[j]), Q[i]);
+      Q[j] /= Q[j].l2_norm();
+    }
+    return Q;
+  }
+  template <class VectorType> struct FloatingOperator {
+    const TrilinosWrappers::SparseMatrix& A; // holds A + eps I
+    double eps;
+    const std::vector<VectorType>& Q;
+    void vmult(VectorType& dst, const VectorType& src) const {
+      A.vmult(dst, src);
+      dst.add(-eps, src);
+      for (const auto& q : Q) dst.add(eps * (q * src), q);
+    }
+  };
+  template <class VectorType>
+  void solve_iterative(BoundaryCondition bc, int k, const TrilinosWrappers::SparseMatrix& A,
+                       const TrilinosWrappers::PreconditionAMG& amg, double eps,
+                       const std::vector<VectorType>& Q, VectorType& w, VectorType& b,
+                       ApparentTensor& r) const {
+    SolverControl ctl(20000, std::max(1e-300, o_.relative_tolerance * b.l2_norm()));
+    SolverCG<VectorType> cg(ctl);
+    if (floating(bc)) {
+      for (const auto& q : Q) b.add(-(q * b), q); // remove round-off in the equilibrium
+      cg.solve(FloatingOperator<VectorType>{A, eps, Q}, w, b, amg);
+    } else
+      cg.solve(A, w, b, amg);
+    r.iterations[std::size_t(k)] = ctl.last_step();
+  }
+
+  void solve_serial(BoundaryCondition bc, const std::vector<int>& loads,
+                    const AffineConstraints<double>& cons, ApparentTensor& r) const {
+    SparseMatrix<double> A(sparsity_);
+    std::vector<types::global_dof_index> idx(dpc_);
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      cell->get_dof_indices(idx);
+      cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
+    }
+    const bool direct = o_.solver == LinearSolver::direct ||
+                        (o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
+    const double eps = floating(bc) ? floating_shift() : 0.;
+    for (std::size_t i = 0; eps > 0. && i < dofs(); ++i) A.add(i, i, eps);
+    SparseDirectUMFPACK lu;
+    TrilinosWrappers::SparseMatrix tm;
+    TrilinosWrappers::PreconditionAMG amg;
+    std::vector<Vector<double>> Q;
+    if (direct)
+      lu.initialize(A);
+    else {
+      tm.reinit(A);
+      A.clear(); // Trilinos holds its own copy: keep one matrix per concurrent solve
+      initialize_amg(amg, tm, cons);
+      if (eps > 0.) Q = orthonormal_rigid_modes(Vector<double>(dofs()));
+    }
+    for (int k : loads) {
+      Vector<double> b(dofs()), w(dofs());
+      assemble_rhs(bc, k, cons, b);
+      if (direct) {
+        w = b;
+        lu.solve(w);
+      } else
+        solve_iterative(bc, k, tm, amg, eps, Q, w, b, r);
+      cons.distribute(w);
+      averages(bc, k, w, r);
+    }
+  }
+
+  void solve_distributed(BoundaryCondition bc, const std::vector<int>& loads,
+                         const AffineConstraints<double>& cons, ApparentTensor& r) const {
+    TrilinosWrappers::SparseMatrix A;
+    A.reinit(owned_, owned_, *dsparsity_, comm_);
+    std::vector<types::global_dof_index> idx(dpc_);
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      if (!cell->is_locally_owned()) continue;
+      cell->get_dof_indices(idx);
+      cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
+    }
+    A.compress(VectorOperation::add);
+    const double eps = floating(bc) ? floating_shift() : 0.;
+    if (eps > 0.) {
+      for (const auto i : owned_) A.add(i, i, eps);
+      A.compress(VectorOperation::add);
+    }
+    TrilinosWrappers::PreconditionAMG amg;
+    initialize_amg(amg, A, cons);
+    std::vector<TrilinosWrappers::MPI::Vector> Q;
+    if (eps > 0.) Q = orthonormal_rigid_modes(TrilinosWrappers::MPI::Vector(owned_, comm_));
+    for (int k : loads) {
+      TrilinosWrappers::MPI::Vector b(owned_, comm_), w(owned_, comm_);
+      assemble_rhs(bc, k, cons, b);
+      b.compress(VectorOperation::add);
+      solve_iterative(bc, k, A, amg, eps, Q, w, b, r);
+      cons.distribute(w);
+      TrilinosWrappers::MPI::Vector ghosted(owned_, relevant_, comm_);
+      ghosted = w;
+      averages(bc, k, ghosted, r);
+    }
+  }
+
   // Constraint pattern id of load case k under bc (load cases with equal ids share a matrix).
   int pattern(BoundaryCondition bc, int k) const {
     if (bc != BoundaryCondition::dt) return 0;
@@ -332,7 +539,7 @@ private:
     if (bc == BoundaryCondition::d) {
       for (int f = 0; f < 2 * dim; ++f)
         for (int comp = 0; comp < ncomp_; ++comp) fix(types::boundary_id(f), comp, c);
-    } else if (bc == BoundaryCondition::t) {
+    } else if (bc == BoundaryCondition::t && !floating(bc)) {
       // minimal pin: origin fully; elasticity: (L,0[,0]) in y [and z], (0,L,0) in z (3D)
       std::vector<std::pair<Point<dim>, std::vector<int>>> pins;
       Point<dim> o, ex, ey;
@@ -345,7 +552,8 @@ private:
         pins.push_back({ex, dim == 2 ? std::vector<int>{1} : std::vector<int>{1, 2}});
         if (dim == 3) pins.push_back({ey, {2}});
       }
-      for (const auto& cell : dof_.active_cell_iterators())
+      for (const auto& cell : dof_.active_cell_iterators()) {
+        if (cell->is_artificial()) continue;
         for (unsigned v = 0; v < GeometryInfo<dim>::vertices_per_cell; ++v)
           for (const auto& [p, comps] : pins)
             if (cell->vertex(v).distance(p) < 1e-9)
@@ -353,6 +561,9 @@ private:
                 const auto dof = cell->vertex_dof_index(v, unsigned(comp));
                 if (!c.is_constrained(dof)) c.add_line(dof);
               }
+      }
+    } else if (bc == BoundaryCondition::t) {
+      return; // floating: rigid modes handled in the operator
     } else if (o_.physics == Physics::scalar) {
       fix(types::boundary_id(2 * k), 0, c); // faces normal to the load direction
       fix(types::boundary_id(2 * k + 1), 0, c);
@@ -371,8 +582,9 @@ private:
       }
     }
   }
+  template <class VectorType>
   void assemble_rhs(BoundaryCondition bc, int k, const AffineConstraints<double>& cons,
-                    Vector<double>& b) const {
+                    VectorType& b) const {
     // d, dt: -int B^T D eps0 (lifting u = eps0 x + w); t: int B^T sigma0 (= int_dV v . sigma0 n)
     std::vector<Vector<double>> fe_rhs;
     for (const auto& D : D_) {
@@ -389,16 +601,22 @@ private:
     }
     std::vector<types::global_dof_index> idx(dpc_);
     for (const auto& cell : dof_.active_cell_iterators()) {
+      if (!cell->is_locally_owned()) continue;
       cell->get_dof_indices(idx);
       cons.distribute_local_to_global(fe_rhs[cell->user_index()], idx, b);
     }
   }
-  void averages(BoundaryCondition bc, int k, const Vector<double>& w, ApparentTensor& r) const {
-    std::vector<double> se(std::size_t(nv_), 0.), ss(std::size_t(nv_), 0.);
-    double energy = 0.;
+  template <class VectorType>
+  void averages(BoundaryCondition bc, int k, const VectorType& w, ApparentTensor& r) const {
+    // se (nv), ss (nv), energy: summed over this rank's cells, then over the ranks
+    std::vector<double> sums(std::size_t(2 * nv_ + 1), 0.);
+    double* se = sums.data();
+    double* ss = sums.data() + nv_;
+    double& energy = sums[std::size_t(2 * nv_)];
     std::vector<types::global_dof_index> idx(dpc_);
     std::vector<double> eps(static_cast<std::size_t>(nv_), 0.), we(dpc_, 0.);
     for (const auto& cell : dof_.active_cell_iterators()) {
+      if (!cell->is_locally_owned()) continue;
       cell->get_dof_indices(idx);
       for (unsigned i = 0; i < dpc_; ++i) we[i] = w[idx[i]];
       const auto& D = D_[cell->user_index()];
@@ -418,11 +636,11 @@ private:
         }
       }
     }
-    double dot = 0.;
+    if (distributed_)
+      MPI_Allreduce(MPI_IN_PLACE, sums.data(), int(sums.size()), MPI_DOUBLE, MPI_SUM, comm_);
     for (int a = 0; a < nv_; ++a) {
       se[a] /= volume_;
       ss[a] /= volume_;
-      dot += se[a] * ss[a];
       r.mean_strain[std::size_t(a * nv_ + k)] = se[a];
       r.mean_stress[std::size_t(a * nv_ + k)] = ss[a];
     }
@@ -432,42 +650,80 @@ private:
     // sigma0, the same. dt (mixed identity): the product vanishes pointwise for every sigma0
     // that the natural parts allow (a free multiple of the load direction), which forces
     // <eps>_k = eps0_k and leaves <sigma.eps> - <sigma>.eps0 = <sigma.eps> - <sigma>_k.
-    (void)dot;
     r.hill_mandel[std::size_t(k)] =
         energy / volume_ - (bc == BoundaryCondition::t ? se[std::size_t(k)] : ss[std::size_t(k)]);
   }
 };
 
+// Teuchos keeps a global stack of timers that Epetra's timed calls push and pop; solves on
+// several threads interleave on it and Teuchos throws. Nothing here reads those timers.
+void disable_trilinos_stacked_timer() {
+  static std::once_flag once;
+  std::call_once(once, [] { Teuchos::TimeMonitor::setStackedTimer(Teuchos::null); });
+}
+
 template <int dim>
 WindowResult solve_dim(const Microstructure& m, const WindowOptions& o,
-                       const std::vector<BoundaryCondition>& bcs) {
+                       const std::vector<BoundaryCondition>& bcs, MPI_Comm comm,
+                       bool distributed) {
   const auto t0 = std::chrono::steady_clock::now();
-  WindowSolver<dim> s(m, o);
+  disable_trilinos_stacked_timer();
+  WindowSolver<dim> s(m, o, comm, distributed);
   WindowResult r;
   r.dofs = s.dofs();
   r.cells = s.cells();
   r.density = m.mean_density();
   // The boundary-condition types are independent solves over shared read-only data: run them
   // concurrently when threads are free and the window is large (small windows are already
-  // spread over threads by the callers). Each result depends only on its own solve.
+  // spread over threads by the callers). Each result depends only on its own solve. Distributed
+  // solves stay in sequence: their collective MPI calls must come in the same order on all ranks.
   r.tensors.resize(bcs.size());
-  const bool concurrent =
-      o.concurrent_bcs && s.dofs() > 20000 && omp_get_max_threads() > 1 && !omp_in_parallel();
+  const bool concurrent = !distributed && o.concurrent_bcs && s.dofs() > 20000 &&
+                          omp_get_max_threads() > 1 && !omp_in_parallel();
+  std::exception_ptr failure; // exceptions must not leave the parallel region
 #pragma omp parallel for schedule(dynamic) if (concurrent)
-  for (std::size_t b = 0; b < bcs.size(); ++b) r.tensors[b] = s.solve(bcs[b]);
+  for (std::size_t b = 0; b < bcs.size(); ++b) {
+    try {
+      r.tensors[b] = s.solve(bcs[b]);
+    } catch (...) {
+#pragma omp critical(periscale_window_failure)
+      if (!failure) failure = std::current_exception();
+    }
+  }
+  if (failure) std::rethrow_exception(failure);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
+}
+
+void validate_window_options(const Microstructure& m, const WindowOptions& o) {
+  m.validate();
+  if (o.elements_per_pixel < 1)
+    throw InvalidParameter("window/elements_per_pixel", std::to_string(o.elements_per_pixel),
+                           ">= 1");
 }
 
 } // namespace
 
 WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
                           const std::vector<BoundaryCondition>& bcs) {
-  m.validate();
-  if (o.elements_per_pixel < 1)
-    throw InvalidParameter("window/elements_per_pixel", std::to_string(o.elements_per_pixel),
-                           ">= 1");
-  return m.dim == 2 ? solve_dim<2>(m, o, bcs) : solve_dim<3>(m, o, bcs);
+  validate_window_options(m, o);
+  return m.dim == 2 ? solve_dim<2>(m, o, bcs, MPI_COMM_SELF, false)
+                    : solve_dim<3>(m, o, bcs, MPI_COMM_SELF, false);
+}
+
+WindowResult solve_window_distributed(const Microstructure& m, const WindowOptions& o,
+                                      const std::vector<BoundaryCondition>& bcs, MPI_Comm comm) {
+  validate_window_options(m, o);
+  // deal.II's MPI_InitFinalize would quiet p4est's log; our programs initialize MPI themselves
+  static std::once_flag quiet;
+  std::call_once(quiet, [] {
+    sc_init(MPI_COMM_WORLD, 0, 0, nullptr, SC_LP_SILENT);
+    p4est_init(nullptr, SC_LP_SILENT);
+  });
+  if (o.solver == LinearSolver::direct)
+    throw InvalidParameter("window/solver", "direct",
+                           "automatic|cg_amg (a distributed window is solved with CG + AMG)");
+  return m.dim == 2 ? solve_dim<2>(m, o, bcs, comm, true) : solve_dim<3>(m, o, bcs, comm, true);
 }
 
 } // namespace periscale::homogenization

@@ -243,6 +243,56 @@ TEST(Homogenization, BoundFieldsBracketAndAverageDensityExactly) {
   EXPECT_THROW(bound_fields(m, 1, 1, o, {BC::d}), InvalidParameter); // grain = 2 voxels
 }
 
+// The traction problem held by a minimal pin (direct solver) and the floating one (rigid modes
+// projected out, CG + AMG with rotations in the near-null space) are the same boundary-value
+// problem: their apparent tensors agree to the CG tolerance, in 3D elasticity where the rigid
+// modes include three rotations.
+TEST(Homogenization, FloatingTractionSolveMatchesPinnedDirect) {
+  const auto m = random_checkerboard(3, 3, 2, 0.5, cond(1.), cond(10.), 8);
+  WindowOptions a, b, c;
+  a.physics = b.physics = c.physics = Physics::elasticity;
+  a.solver = LinearSolver::direct;
+  b.solver = c.solver = LinearSolver::cg_amg;
+  b.relative_tolerance = c.relative_tolerance = 1e-12;
+  c.floating_traction = false; // pinned, iterative
+  const auto ra = solve_window(m, a, {BC::t}), rb = solve_window(m, b, {BC::t}),
+             rc = solve_window(m, c, {BC::t});
+  EXPECT_LT(max_rel_diff(rb.get(BC::t).S, ra.get(BC::t).S), 1e-7);
+  EXPECT_LT(max_rel_diff(rc.get(BC::t).S, ra.get(BC::t).S), 1e-7);
+  for (double hm : rb.get(BC::t).hill_mandel) EXPECT_LT(std::abs(hm), 1e-8);
+}
+
+// One window solved by all ranks of MPI_COMM_WORLD on a p4est triangulation (ctest runs this
+// with 1 and with 2 ranks) gives the serial direct solver's tensors to the CG tolerance, for
+// every BC, in 2D scalar and 3D elasticity, and the same answer on every rank.
+TEST(Homogenization, DistributedWindowMatchesSerial) {
+  for (int dim : {2, 3}) {
+    const Physics ph = dim == 2 ? Physics::scalar : Physics::elasticity;
+    const auto m = random_checkerboard(dim, dim == 2 ? 8 : 3, 4, 0.5, cond(1.), cond(10.), 9);
+    WindowOptions serial, dist;
+    serial.physics = dist.physics = ph;
+    serial.solver = LinearSolver::direct;
+    dist.relative_tolerance = 1e-12;
+    const auto rs = solve_window(m, serial, all_bcs);
+    const auto rd = solve_window_distributed(m, dist, all_bcs, MPI_COMM_WORLD);
+    EXPECT_EQ(rd.dofs, rs.dofs);
+    EXPECT_EQ(rd.cells, rs.cells);
+    for (std::size_t k = 0; k < all_bcs.size(); ++k) {
+      EXPECT_LT(max_rel_diff(rd.tensors[k].C, rs.tensors[k].C), 1e-7) << dim << " " << k;
+      EXPECT_GT(rd.tensors[k].iterations[0], 0u);
+      for (double hm : rd.tensors[k].hill_mandel) EXPECT_LT(std::abs(hm), 1e-8);
+      std::vector<double> c0 = rd.tensors[k].C; // rank 0's tensor on every rank
+      MPI_Bcast(c0.data(), int(c0.size()), MPI_DOUBLE, 0, MPI_COMM_WORLD);
+      EXPECT_EQ(c0, rd.tensors[k].C);
+    }
+  }
+  WindowOptions direct;
+  direct.solver = LinearSolver::direct;
+  EXPECT_THROW(solve_window_distributed(random_checkerboard(2, 2, 2, 0.5, cond(1.), cond(2.), 1),
+                                        direct, {BC::d}, MPI_COMM_WORLD),
+               InvalidParameter);
+}
+
 int main(int argc, char** argv) {
   int provided = 0; // MULTIPLE: concurrent window solves call MPI inside deal.II/Trilinos
   MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided); // Trilinos (AMG) needs MPI

@@ -14,8 +14,11 @@
 // prescribed), or u = w (t: load sigma0 n on the boundary, written as the volume integral
 // int grad v : sigma0). Rigid modes under t are removed by a minimal pin (one node fully fixed
 // and, in elasticity, the fewest extra components that stop rotation): the load is
-// self-equilibrated, so the pin carries no force and sigma, eps are unchanged.
+// self-equilibrated, so the pin carries no force and sigma, eps are unchanged. CG + AMG gets the
+// rigid-body modes (translations and rotations) as its near-null space.
 #include "periscale/homogenization/microstructure.h"
+
+#include <mpi.h>
 
 #include <string>
 #include <vector>
@@ -42,6 +45,8 @@ struct WindowOptions {
   std::size_t direct_max_dofs = 60000; // automatic: UMFPACK below, CG + AMG above
   double relative_tolerance = 1e-10;   // CG
   bool concurrent_bcs = true;          // solve the BC types of a large window in parallel threads
+  bool amg_rotations = true; // elasticity: AMG near-null space with rotations (else translations)
+  bool floating_traction = true; // t with CG: rigid modes projected (else the minimal pin)
 };
 
 struct ApparentTensor {
@@ -70,5 +75,13 @@ bool mpi_allows_threads();
 
 WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
                           const std::vector<BoundaryCondition>& bcs);
+
+// One window solved by all ranks of comm together (collective: every rank passes the same
+// microstructure and options and gets the same result): parallel::distributed::Triangulation
+// (p4est) partitions the mesh, Trilinos assembles and solves with CG + AMG (rigid-body near-null
+// space). For windows too large for one node's memory or time; results match solve_window to
+// the CG tolerance.
+WindowResult solve_window_distributed(const Microstructure& m, const WindowOptions& o,
+                                      const std::vector<BoundaryCondition>& bcs, MPI_Comm comm);
 
 } // namespace periscale::homogenization
