@@ -2,6 +2,9 @@
 // conditions, full apparent tensors. Prints one JSON line: seconds per BC, CG iterations, dofs,
 // peak RSS. Usage: bench_homogenization [pixels_per_side=512] [pixels_per_grain=8]
 //                  [physics=scalar|elasticity] [dim=2] [solver=automatic|direct|cg_amg] [bcs=dtm]
+//                  [distributed]   (one window over all ranks of mpirun; else serial per rank)
+// Environment: PERISCALE_AMG_TRANSLATIONS_ONLY=1 (no rotations in the AMG near-null space),
+// PERISCALE_FLOATING_TRACTION=1 (elastic t without the pin, rigid modes projected).
 #include "periscale/homogenization/apparent.h"
 
 #include <mpi.h>
@@ -41,7 +44,7 @@ int main(int argc, char** argv) {
                                : LinearSolver::automatic;
   o.relative_tolerance = 1e-8;
   o.amg_rotations = std::getenv("PERISCALE_AMG_TRANSLATIONS_ONLY") == nullptr;
-  o.floating_traction = std::getenv("PERISCALE_PINNED_TRACTION") == nullptr;
+  o.floating_traction = std::getenv("PERISCALE_FLOATING_TRACTION") != nullptr;
   std::vector<BoundaryCondition> bcs;
   for (char c : which)
     bcs.push_back(c == 'd'   ? BoundaryCondition::d

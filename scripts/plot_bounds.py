@@ -17,7 +17,9 @@ def main(out):
     rows = list(csv.DictReader(open(os.path.join(out, "table.csv"))))
     s = json.load(open(os.path.join(out, "summary.json")))
     phys = sorted({r["physics"] for r in rows})
-    fig, axes = plt.subplots(1, len(phys), figsize=(5.5 * len(phys), 4.2), squeeze=False)
+    bulk = [r for r in rows if r["component"] in ("K_d", "K_t")]
+    n = len(phys) + (1 if bulk else 0)
+    fig, axes = plt.subplots(1, n, figsize=(5.5 * n, 4.2), squeeze=False)
     for a, ph in enumerate(phys):
         ax = axes[0][a]
         for bc, style in (("d", "v-"), ("dt", "s-"), ("t", "^-")):
@@ -43,6 +45,21 @@ def main(out):
         ax.set_xlabel("delta = L / d")
         ax.set_ylabel("C11 (apparent)")
         ax.set_title(f"{ph}, {s['microstructure']} {s['dim']}D, contrast {s['contrast']}")
+        ax.legend(fontsize=7)
+    if bulk:  # elasticity: K^d falling, K^t rising, inside the Hashin-Shtrikman bulk bounds
+        ax = axes[0][n - 1]
+        for bc, style in (("d", "v-"), ("dt", "s-"), ("t", "^-")):
+            rr = [r for r in bulk if r["bc"] == bc]
+            if rr:
+                ax.plot([float(r["delta"]) for r in rr], [float(r["ensemble_mean"]) for r in rr],
+                        style, ms=4, label={"d": "K^d", "dt": "K^dt", "t": "K^t"}[bc])
+        if s.get("elastic_hashin_shtrikman_bulk") is not None:
+            lo, hi = s["elastic_hashin_shtrikman_bulk"]
+            ax.axhspan(lo, hi, color="y", alpha=0.15, label="Hashin-Shtrikman")
+        ax.set_xscale("log", base=2)
+        ax.set_xlabel("delta = L / d")
+        ax.set_ylabel("bulk modulus (2D: plane-strain kappa)")
+        ax.set_title("elasticity, isotropic reduction")
         ax.legend(fontsize=7)
     save_figure(fig, os.path.join(out, "hierarchy.png"))
 

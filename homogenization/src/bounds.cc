@@ -1,5 +1,6 @@
 #include "periscale/homogenization/bounds.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -84,6 +85,37 @@ std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int 
   const double p0 = 1 - p1;
   const double a = hs(k0, p0, k1, p1), b = hs(k1, p1, k0, p0);
   return {std::min(a, b), std::max(a, b)};
+}
+
+IsotropicBounds hashin_shtrikman_elastic(const std::vector<double>& bulk_modulus,
+                                         const std::vector<double>& shear_modulus,
+                                         const std::vector<double>& fraction, int dim) {
+  const std::size_t n = fraction.size();
+  if (n == 0 || bulk_modulus.size() != n || shear_modulus.size() != n || (dim != 2 && dim != 3))
+    throw std::invalid_argument("hashin_shtrikman_elastic: one K, G and fraction per phase");
+  std::vector<double> K(n);
+  for (std::size_t i = 0; i < n; ++i) // 2D plane strain: kappa = K + G/3
+    K[i] = dim == 3 ? bulk_modulus[i] : bulk_modulus[i] + shear_modulus[i] / 3.;
+  const double d = dim;
+  auto harmonic_shifted = [&](const std::vector<double>& M, double shift) {
+    double s = 0.;
+    for (std::size_t i = 0; i < n; ++i) s += fraction[i] / (M[i] + shift);
+    return 1. / s - shift;
+  };
+  auto H = [&](double k, double g) {
+    return g * (d * k / 2. + (d + 1.) * (d - 2.) * g / d) / (k + 2. * g);
+  };
+  const double gmin = *std::min_element(shear_modulus.begin(), shear_modulus.end()),
+               gmax = *std::max_element(shear_modulus.begin(), shear_modulus.end()),
+               kmin = *std::min_element(K.begin(), K.end()),
+               kmax = *std::max_element(K.begin(), K.end());
+  const double a = 2. * (d - 1.) / d;
+  IsotropicBounds b;
+  b.bulk_lower = harmonic_shifted(K, a * gmin);
+  b.bulk_upper = harmonic_shifted(K, a * gmax);
+  b.shear_lower = harmonic_shifted(shear_modulus, H(kmin, gmin));
+  b.shear_upper = harmonic_shifted(shear_modulus, H(kmax, gmax));
+  return b;
 }
 
 double dilatational_modulus(const std::vector<double>& C, Physics p, int dim) {

@@ -334,7 +334,8 @@ private:
     data.elliptic = true;
     data.higher_order_elements = false;
     data.smoother_sweeps = 2;
-    data.aggregation_threshold = 0.02;
+    data.aggregation_threshold = 1e-4; // 0.02 made more, smaller aggregates: 3D elastic t
+                                       // 28 vs 22 CG its, 883 vs 681 MB at 32^3
     DoFTools::extract_constant_modes(dof_, ComponentMask(unsigned(ncomp_), true),
                                      data.constant_modes);
     return data;
@@ -392,19 +393,24 @@ private:
     amg.initialize(A, list);
   }
 
-  // Traction BC with an iterative solver: no pin. The floating (singular) stiffness A is solved
-  // as A + eps (Q Q^T - I) applied to the matrix held as A + eps I, with Q an orthonormal basis
-  // of the rigid-body modes: on the complement of the modes this is A, on the modes eps, so the
-  // operator is SPD and its solution is the rigid-mode-free solution of A w = b exactly (b is
-  // self-equilibrated, Q^T b = 0). The AMG of A + eps I (same near-null space) preconditions it
-  // well, whereas a minimal pin leaves near-rotation modes with tiny eigenvalues (28 vs 50 CG
-  // iterations at 32^3, contrast 10). eps = 1e-3 x the largest element diagonal: smaller eps
-  // leaves the AMG coarse levels nearly singular (45 iterations at 1e-4, 26 at 1e-2).
+  // Traction BC, optional (WindowOptions::floating_traction): no pin. The floating (singular)
+  // stiffness A is solved as A + eps (Q Q^T - I) applied to the matrix held as A + eps I, with Q
+  // an orthonormal basis of the rigid-body modes: on the complement of the modes this is A, on
+  // the modes eps, so the operator is SPD and its solution is the rigid-mode-free solution of
+  // A w = b exactly (b is self-equilibrated, Q^T b = 0); the AMG of A + eps I preconditions it.
+  // eps = 1e-3 x the largest element diagonal (1e-4 left the AMG coarse levels nearly
+  // singular). Measured at 32^3, contrast 10, with rotations in the AMG near-null space: 22 CG
+  // iterations floating vs 21 pinned, so the pin stays the default; with translations only the
+  // pin needed 77 (aggregation threshold 0.02).
   bool floating(BoundaryCondition bc) const {
     const bool direct = o_.solver == LinearSolver::direct ||
                         (!distributed_ && o_.solver == LinearSolver::automatic &&
                          dofs() <= o_.direct_max_dofs);
-    return bc == BoundaryCondition::t && !direct && o_.floating_traction;
+    // scalar problems keep the pin: their one near-null mode (constants) is handled well by
+    // AMG, and the shift, fixed relative to the diagonal, would exceed the lowest eigenvalue of
+    // large 2D windows (512^2: 50 CG iterations floating vs 12 pinned)
+    return bc == BoundaryCondition::t && !direct && o_.floating_traction &&
+           o_.physics == Physics::elasticity;
   }
   double floating_shift() const {
     double d = 0.;

@@ -9,6 +9,7 @@
 #include "periscale/homogenization/bound_fields.h"
 #include "periscale/homogenization/bounds.h"
 #include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>
 #include <mpi.h>
@@ -241,6 +242,70 @@ TEST(Homogenization, BoundFieldsBracketAndAverageDensityExactly) {
     EXPECT_NEAR(fh.K_t[w], ph[0].bulk_modulus, 1e-9 * ph[0].bulk_modulus);
   }
   EXPECT_THROW(bound_fields(m, 1, 1, o, {BC::d}), InvalidParameter); // grain = 2 voxels
+}
+
+// Elastic Hashin-Shtrikman bounds (Walpole form) against exact references: a single phase
+// gives its own moduli (2D: the plane-strain kappa = K + G/3); equal shear moduli make the bulk
+// bounds coincide with Hill's (1963) exact effective modulus, which the window solver
+// reproduces for a laminate; the bounds lie inside Voigt and Reuss; checkerboard ensembles
+// fall inside them.
+TEST(Homogenization, ElasticHashinShtrikmanBounds) {
+  const auto one = hashin_shtrikman_elastic({5.}, {2.}, {1.}, 3);
+  EXPECT_NEAR(one.bulk_lower, 5., 1e-12);
+  EXPECT_NEAR(one.shear_upper, 2., 1e-12);
+  const auto one2 = hashin_shtrikman_elastic({5.}, {3.}, {1.}, 2);
+  EXPECT_NEAR(one2.bulk_upper, 6., 1e-12);
+  for (int dim : {2, 3}) {
+    const double G = 0.6, a = 2. * (dim - 1.) / dim;
+    const double k0 = dim == 3 ? 1. : 1. + G / 3., k1 = dim == 3 ? 10. : 10. + G / 3.;
+    const double hill = 1. / (0.3 / (k0 + a * G) + 0.7 / (k1 + a * G)) - a * G;
+    const auto b = hashin_shtrikman_elastic({1., 10.}, {G, G}, {0.3, 0.7}, dim);
+    EXPECT_NEAR(b.bulk_lower, hill, 1e-12 * hill);
+    EXPECT_NEAR(b.bulk_upper, hill, 1e-12 * hill);
+    EXPECT_NEAR(b.shear_lower, G, 1e-12);
+    const auto c = hashin_shtrikman_elastic({1., 10.}, {0.6, 6.}, {0.5, 0.5}, dim);
+    EXPECT_LT(c.bulk_lower, c.bulk_upper);
+    EXPECT_LT(c.shear_lower, c.shear_upper);
+    EXPECT_GT(c.bulk_lower, reuss_mean(k0, dim == 3 ? 10. : 12., 0.5));
+    EXPECT_LT(c.bulk_upper, voigt_mean(k0, dim == 3 ? 10. : 12., 0.5));
+    EXPECT_GT(c.shear_lower, reuss_mean(0.6, 6., 0.5));
+    EXPECT_LT(c.shear_upper, voigt_mean(0.6, 6., 0.5));
+  }
+  // Hill's theorem in the solver: a plane-strain laminate of phases with equal shear moduli
+  // under the mixed condition (exact for laminates) has the pure-pressure modulus kappa* that
+  // the coinciding bounds give, to round-off; d lies above, t below.
+  Phase soft, stiff;
+  soft.bulk_modulus = 1.;
+  stiff.bulk_modulus = 10.;
+  soft.shear_modulus = stiff.shear_modulus = 0.6;
+  Microstructure lam = random_checkerboard(2, 1, 8, 0., soft, stiff, 1);
+  for (std::size_t x = 0; x < 8; ++x)
+    for (std::size_t y = 0; y < 8; ++y) lam.phase[lam.index(x, y)] = x < 4 ? 1 : 0;
+  WindowOptions o;
+  o.physics = Physics::elasticity;
+  const double hill = hashin_shtrikman_elastic({1., 10.}, {0.6, 0.6}, {0.5, 0.5}, 2).bulk_lower;
+  const auto r = solve_window(lam, o, all_bcs);
+  EXPECT_NEAR(pressure_modulus(r.get(BC::dt).S, Physics::elasticity, 2), hill, 1e-9 * hill);
+  EXPECT_GT(dilatational_modulus(r.get(BC::d).C, Physics::elasticity, 2), hill * (1 + 1e-3));
+  EXPECT_LT(pressure_modulus(r.get(BC::t).S, Physics::elasticity, 2), hill * (1 - 1e-3));
+  // Random 2D checkerboards, contrast 10 in K and G: the ensemble means of K^d and K^t (delta
+  // 8, 12 windows) lie inside the Hashin-Shtrikman bulk bounds, each by more than 3 standard
+  // errors. (Not Hill's value for equal shear moduli: 2 elements per grain leave the corner
+  // singularities under-resolved, and the FE response is a few per cent stiff there.)
+  Phase s1 = soft, s2 = stiff;
+  s2.shear_modulus = 6.;
+  const auto hs = hashin_shtrikman_elastic({1., 10.}, {0.6, 6.}, {0.5, 0.5}, 2);
+  std::vector<double> kd, kt;
+  for (unsigned s = 0; s < 12; ++s) {
+    const auto w = solve_window(random_checkerboard(2, 8, 2, 0.5, s1, s2, 100 + s), o,
+                                {BC::d, BC::t});
+    kd.push_back(dilatational_modulus(w.get(BC::d).C, Physics::elasticity, 2));
+    kt.push_back(pressure_modulus(w.get(BC::t).S, Physics::elasticity, 2));
+  }
+  const auto sd = randomfields::summarize(kd), st = randomfields::summarize(kt);
+  EXPECT_GT(sd.mean - 3. * sd.sd / std::sqrt(12.), hs.bulk_lower) << sd.mean;
+  EXPECT_LT(st.mean + 3. * st.sd / std::sqrt(12.), hs.bulk_upper) << st.mean;
+  EXPECT_LT(st.mean, sd.mean);
 }
 
 // The traction problem held by a minimal pin (direct solver) and the floating one (rigid modes

@@ -70,6 +70,10 @@ void declare(ParameterHandler& prm) {
                     "direct: UMFPACK; cg_amg: CG with Trilinos ML AMG; automatic: direct up to "
                     "direct_max_dofs.");
   prm.declare_entry("direct_max_dofs", "60000", P::Integer(1), "See solver.");
+  prm.declare_entry("distributed", "false", P::Bool(),
+                    "true: every window is solved by all MPI ranks together (p4est-distributed "
+                    "mesh, Trilinos CG + AMG; for windows too large for one rank); false: whole "
+                    "windows are spread over the ranks (round robin).");
   prm.leave_subsection();
   prm.enter_subsection("output");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
@@ -141,6 +145,10 @@ int main(int argc, char** argv) {
                 : sol == "cg_amg" ? LinearSolver::cg_amg
                                   : LinearSolver::automatic;
     wo.direct_max_dofs = std::size_t(prm.get_integer("direct_max_dofs"));
+    const bool distributed = prm.get_bool("distributed");
+    if (distributed && wo.solver == LinearSolver::direct)
+      throw InvalidParameter("window/solver", "direct",
+                             "automatic|cg_amg when window/distributed = true");
     prm.leave_subsection();
     prm.enter_subsection("output");
     const bool plots = prm.get_bool("plots");
@@ -178,14 +186,16 @@ int main(int argc, char** argv) {
     std::size_t job = 0, done_here = 0;
     for (std::size_t di = 0; di < deltas.size(); ++di)
       for (std::size_t r = 0; r < Nw; ++r, ++job) {
-        if (int(job % std::size_t(ranks)) != rank) continue;
+        if (!distributed && int(job % std::size_t(ranks)) != rank) continue;
         const auto m = make(deltas[di], r);
         std::size_t off = (di * Nw + r) * per_window;
         for (auto ph : physics) {
           WindowOptions o = wo;
           o.physics = ph;
-          const auto w = solve_window(m, o, bcs);
+          const auto w = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
+                                     : solve_window(m, o, bcs);
           if (ph == physics.front()) dofs[di] = double(w.dofs);
+          if (distributed && rank != 0) continue; // every rank has the result; one adds it
           for (const auto& t : w.tensors) {
             std::copy(t.C.begin(), t.C.end(), data.begin() + std::ptrdiff_t(off));
             std::copy(t.S.begin(), t.S.end(), data.begin() + std::ptrdiff_t(off + t.C.size()));
@@ -196,7 +206,7 @@ int main(int argc, char** argv) {
             off += slot_size(ph);
           }
         }
-        prog.update(++done_here * std::size_t(ranks));
+        prog.update(++done_here * std::size_t(distributed ? 1 : ranks));
       }
     prog.finish();
     MPI_Allreduce(MPI_IN_PLACE, data.data(), int(data.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
@@ -212,7 +222,7 @@ int main(int argc, char** argv) {
            "naive_harmonic,ensemble_minus_naive_arithmetic,max_abs_hill_mandel,"
            "seconds_per_window\n"
         << std::setprecision(10);
-    std::vector<std::string> items;
+    std::vector<std::string> items, elastic_rows;
     std::size_t pstart = 0;
     for (auto ph : physics) {
       const int nv = voigt_size(ph, dim);
@@ -270,6 +280,19 @@ int main(int argc, char** argv) {
                 << cie << "," << na[e] << "," << nh[e] << "," << shown[e] - na[e] << "," << hm
                 << "," << secs << "\n";
           }
+          if (ph == Physics::elasticity) { // isotropic reductions, beside Hashin-Shtrikman
+            const bool t = bcs[bi] == BoundaryCondition::t;
+            const double K = t ? pressure_modulus(mean, ph, dim) : dilatational_modulus(mean, ph, dim);
+            const double G = t ? shear_modulus_t(mean, dim) : shear_modulus_d(mean, dim);
+            std::ostringstream row;
+            row << "| " << to_string(bcs[bi]) << " | " << deltas[di] << " | " << K << " | " << G
+                << " |\n";
+            elastic_rows.push_back(row.str());
+            csv << "elasticity," << to_string(bcs[bi]) << "," << deltas[di] << "," << Nw << ","
+                << dofs[di] << "," << (t ? "K_t" : "K_d") << "," << K << ",,,,,,," << secs << "\n"
+                << "elasticity," << to_string(bcs[bi]) << "," << deltas[di] << "," << Nw << ","
+                << dofs[di] << "," << (t ? "G_t" : "G_d") << "," << G << ",,,,,,," << secs << "\n";
+          }
           std::vector<std::string> mt, st, cs;
           for (std::size_t e = 0; e < mean.size(); ++e) {
             mt.push_back(json_number(mean[e]));
@@ -299,6 +322,10 @@ int main(int argc, char** argv) {
     }
     const auto [hs_lo, hs_hi] = hashin_shtrikman(a.conductivity, b.conductivity, p, dim);
     const bool exact = type == "checkerboard" && dim == 2 && p == 0.5;
+    // elastic HS bounds hold for isotropic phases (not the cubic grains of the polycrystal)
+    const bool isotropic = type != "polycrystal" && type != "hdf5";
+    const auto hse = hashin_shtrikman_elastic({a.bulk_modulus, b.bulk_modulus},
+                                              {a.shear_modulus, b.shear_modulus}, {1. - p, p}, dim);
     randomfields::write_text_atomic(app.output("table.csv").string(), csv.str());
     randomfields::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());
@@ -314,6 +341,12 @@ int main(int argc, char** argv) {
          {"scalar_reuss", json_number(reuss_mean(a.conductivity, b.conductivity, p))},
          {"scalar_hashin_shtrikman", json_array({json_number(hs_lo), json_number(hs_hi)})},
          {"scalar_exact", exact ? json_number(std::sqrt(a.conductivity * b.conductivity)) : "null"},
+         {"elastic_hashin_shtrikman_bulk",
+          isotropic ? json_array({json_number(hse.bulk_lower), json_number(hse.bulk_upper)})
+                    : "null"},
+         {"elastic_hashin_shtrikman_shear",
+          isotropic ? json_array({json_number(hse.shear_lower), json_number(hse.shear_upper)})
+                    : "null"},
          {"results", json_array(items)}});
     randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
     bool figs = plots && run_plot_script("plot_bounds.py", {app.output_dir().string()});
@@ -350,6 +383,21 @@ int main(int argc, char** argv) {
            << " | " << c[8] << " | " << c[9] << " | " << c[11] << " | " << c[12] << " | " << c[13]
            << " |\n";
       }
+    }
+    if (!elastic_rows.empty()) {
+      md << "\n## Elasticity: isotropic reductions against Hashin-Shtrikman\n\n"
+         << "K = response to a pure dilatation of <C> (d, dt) or 1 / (pure-pressure response of "
+            "<S^t>) (t); G = mean shear diagonal (d, dt) or 1 / mean shear compliance (t). "
+         << (dim == 2 ? "2D plane strain: K is the area modulus kappa = K3D + G/3. " : "");
+      if (isotropic)
+        md << "Hashin-Shtrikman (Walpole form): K in [" << hse.bulk_lower << ", " << hse.bulk_upper
+           << "], G in [" << hse.shear_lower << ", " << hse.shear_upper
+           << "]. At large delta the d and t values should close in on an effective value inside "
+              "these bounds.\n\n";
+      else
+        md << "No Hashin-Shtrikman bounds: this microstructure's phases are not isotropic.\n\n";
+      md << "| BC | delta | K | G |\n|---|---|---|---|\n";
+      for (const auto& r : elastic_rows) md << r;
     }
     md << "\n"
        << (figs ? "![Hierarchy of bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")

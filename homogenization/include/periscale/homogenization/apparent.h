@@ -46,7 +46,7 @@ struct WindowOptions {
   double relative_tolerance = 1e-10;   // CG
   bool concurrent_bcs = true;          // solve the BC types of a large window in parallel threads
   bool amg_rotations = true; // elasticity: AMG near-null space with rotations (else translations)
-  bool floating_traction = true; // t with CG: rigid modes projected (else the minimal pin)
+  bool floating_traction = false; // elastic t with CG: rigid modes projected, no pin
 };
 
 struct ApparentTensor {

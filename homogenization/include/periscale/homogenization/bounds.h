@@ -20,6 +20,23 @@ double voigt_mean(double k0, double k1, double p1);
 double reuss_mean(double k0, double k1, double p1);
 std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int dim);
 
+// Hashin-Shtrikman bounds for a multi-phase mixture of isotropic phases (bulk moduli K_i of 3D
+// elasticity, shear moduli G_i, volume fractions c_i), in the Walpole (1966) form that holds
+// whatever the ordering of K and G among the phases, in d dimensions:
+//   K_HS(G*) = [sum c_i / (K_i + 2(d-1)/d G*)]^-1 - 2(d-1)/d G*,  G* = min G (lower), max G (upper)
+//   G_HS(H*) = [sum c_i / (G_i + H*)]^-1 - H*,  H(K, G) = G (d K/2 + (d+1)(d-2) G/d) / (K + 2G),
+//              H* from (min K, min G) (lower) and (max K, max G) (upper).
+// dim = 2 is plane strain (transversely isotropic fibres, Hashin 1965): the bulk modulus is then
+// the plane-strain area modulus kappa = K + G/3, as dilatational_modulus() returns for 2D
+// elasticity; in 3D it is K. Equal shear moduli make the bulk bounds coincide: the exact
+// effective modulus of any geometry (Hill 1963).
+struct IsotropicBounds {
+  double bulk_lower = 0., bulk_upper = 0., shear_lower = 0., shear_upper = 0.;
+};
+IsotropicBounds hashin_shtrikman_elastic(const std::vector<double>& bulk_modulus,
+                                         const std::vector<double>& shear_modulus,
+                                         const std::vector<double>& fraction, int dim);
+
 // Isotropic reductions: K^d = (1/dim^2) sum_ij C_iijj (response to pure dilatation);
 // K^t = 1 / sum_ij S_iijj (response to pure pressure). In 2D these are area bulk moduli of
 // plane strain; for scalar problems the mean diagonal of C (resp. 1/mean diagonal of S).
