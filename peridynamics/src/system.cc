@@ -193,6 +193,7 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
     rx[i] += amp * (2. * g.uniform_open() - 1.);
     ry[i] += amp * (2. * g.uniform_open() - 1.);
     rz[i] += amp * (2. * g.uniform_open() - 1.);
+    max_perturbation_ = std::max(max_perturbation_, std::sqrt(3.) * amp); // |offset| bound
     px[i] = rx[i];
     py[i] = ry[i];
     pz[i] = rz[i];
@@ -349,6 +350,11 @@ void System::finalize() {
     });
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
+  // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
+  reaction_slabs_ = 0;
+  for (const auto& o : stencil_.offset)
+    if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
+  reaction_.assign(reaction_slabs_ * 3 * N, 0.);
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   const auto dts = node_stable_time_steps();
@@ -403,39 +409,63 @@ void System::bond_kernel(const BodyLattice& b) {
   const double c_df = opt_.contact.distance_factor;
   const double c_dmax = opt_.contact.max_distance_factor * opt_.spacing;
   const double c_kb = opt_.contact.contact_factor * cb * volume_ / delta_;
-  // Work unit: a slab ix (ny * nz nodes, contiguous). For offset k the slab's nodes q and their
-  // neighbours q + d are two contiguous runs; lanes whose z + dz leaves the row wrap into the
-  // next row, and are exactly the bonds flagged absent, so the mask removes them.
+  // Each bond is computed once, from its end with the lexicographically positive offset
+  // (the stencil is in lexicographic order, so the forward offsets are the upper half and the
+  // reverse of offset k is K - 1 - k), and its force goes to both ends (Newton's third law);
+  // both ends' copies of the bond state are written. Work unit: a slab ix (ny * nz nodes,
+  // contiguous). For offset k the slab's nodes q and their neighbours q + d are two contiguous
+  // runs; lanes whose z + dz leaves the row wrap into the next row, and are exactly the bonds
+  // flagged absent, so the mask removes them. Reaction forces land in the same slab (a local
+  // buffer) or in slab ix + m, m = 1..R (a global buffer per m, written only by slab ix - m).
+  // A node's force is then ((own + same-slab reactions) + reactions from m = 1) + ... + m = R,
+  // the same order whatever the number of threads.
   const std::size_t slab = ny * nz;
+  const std::size_t R = reaction_slabs_;
+  double* const G = reaction_.data(); // [m - 1][component][node]
   const std::uint8_t* act = active_.data();
   const double* inv_rho_n = inv_density_.data();
 #pragma omp parallel
   {
-    std::vector<double> fx(slab), fy(slab), fz(slab);
+    std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
 #pragma omp for schedule(static)
     for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
       const std::size_t i0 = b.first + std::size_t(sx) * slab; // node (ix, 0, 0)
-      std::fill(fx.begin(), fx.end(), 0.);
-      std::fill(fy.begin(), fy.end(), 0.);
-      std::fill(fz.begin(), fz.end(), 0.);
+      for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
       double* __restrict FX = fx.data();
       double* __restrict FY = fy.data();
       double* __restrict FZ = fz.data();
-      for (std::size_t k = 0; k < K; ++k) {
+      for (std::size_t k = K / 2; k < K; ++k) {
         const auto& o = stencil_.offset[k];
-        const long jx = long(sx) + o[0];
-        if (jx < 0 || jx >= long(nx)) continue;
+        const long jx = long(sx) + o[0]; // o[0] >= 0 for forward offsets
+        if (jx >= long(nx)) continue;
         const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
         const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
         if (hi_l <= lo_l) continue; // thin bodies: no node of the slab has this neighbour
         const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
         const std::int64_t d = b.linear_offset[k];
+        const std::size_t kr = K - 1 - k; // the same bond seen from node j
         std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
+        std::uint8_t* __restrict st_r = bond_state.data() + kr * N + std::int64_t(i0) + d;
         double* __restrict sp =
             M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0 : nullptr;
+        double* __restrict sp_r = M == BondModel::microplastic
+                                      ? plastic_stretch.data() + kr * N + std::int64_t(i0) + d
+                                      : nullptr;
         const double* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
         const double* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
         const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
+        // reactions: TX[z] is node j's accumulator
+        double *__restrict TX, *__restrict TY, *__restrict TZ;
+        if (o[0] == 0) {
+          TX = bx.data() + shift;
+          TY = by.data() + shift;
+          TZ = bz.data() + shift;
+        } else {
+          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
+          TX = Gm + std::int64_t(i0) + d;
+          TY = Gm + N + std::int64_t(i0) + d;
+          TZ = Gm + 2 * N + std::int64_t(i0) + d;
+        }
         const double wk = cb * stencil_.volume_factor[k] * volume_;
         const double inv_len = 1. / stencil_.length[k];
         const double dk = std::min(c_df * stencil_.length[k], c_dmax); // contact distance
@@ -461,7 +491,9 @@ void System::bond_kernel(const BodyLattice& b) {
               Uniform ? s0b
                       : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
           const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
-          st[z] = fails ? broken : state;
+          const std::uint8_t next = fails ? broken : state;
+          st[z] = next;
+          st_r[z] = next;
           double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
           if constexpr (M != BondModel::elastic_brittle) {
             const double sy = Uniform ? syb : bsy[z];
@@ -473,6 +505,7 @@ void System::bond_kernel(const BodyLattice& b) {
               const double pn = std::max(s - sy, std::min(p, s + sy));
               const double pf = (ok & !fails) ? pn : p;
               sp[z] = pf;
+              sp_r[z] = pf;
               e = s - pf;
             }
           }
@@ -480,22 +513,42 @@ void System::bond_kernel(const BodyLattice& b) {
           const double inv_r = 1. / r;
           double coef = (ok & !fails) ? w * e * inv_r : 0.;
           if constexpr (Contact) { // short-range repulsion, d = min(0.9 |xi|, 1.35 h)
-            const double d = Perturbed ? std::min(c_df * bl[z], c_dmax) : dk;
+            const double dc = Perturbed ? std::min(c_df * bl[z], c_dmax) : dk;
             const double kc = Uniform ? c_kb : bc[z] * kc_scale;
-            coef -= (state != absent && r < d) ? kc * (d - r) * inv_r : 0.;
+            coef -= (state != absent && r < dc) ? kc * (dc - r) * inv_r : 0.;
           }
-          FX[z] += coef * dx;
-          FY[z] += coef * dy;
-          FZ[z] += coef * dz;
+          const double gx = coef * dx, gy = coef * dy, gz = coef * dz;
+          FX[z] += gx;
+          FY[z] += gy;
+          FZ[z] += gz;
+          TX[z] -= gx;
+          TY[z] -= gy;
+          TZ[z] -= gz;
         }
       }
-      for (std::size_t q = 0; q < slab; ++q) {
+      for (std::size_t q = 0; q < slab; ++q) { // force density, divided by rho below
         const std::size_t i = i0 + q;
-        const double inv_rho = act[i] ? inv_rho_n[i] : 0.;
-        ax[i] = FX[q] * inv_rho;
-        ay[i] = FY[q] * inv_rho;
-        az[i] = FZ[q] * inv_rho;
+        ax[i] = FX[q] + bx[q];
+        ay[i] = FY[q] + by[q];
+        az[i] = FZ[q] + bz[q];
       }
+    }
+    // every slab is done (implicit barrier): add the reactions from the slabs behind, in
+    // order, and leave the buffers zero for the next step
+    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(b.size());
+#pragma omp for schedule(static)
+    for (std::int64_t i = first; i < last; ++i) {
+      double f[3] = {ax[i], ay[i], az[i]};
+      for (std::size_t m = 0; m < R; ++m)
+        for (std::size_t c = 0; c < 3; ++c) {
+          double& g = G[(m * 3 + c) * N + std::size_t(i)];
+          f[c] += g;
+          g = 0.;
+        }
+      const double inv_rho = act[i] ? inv_rho_n[i] : 0.;
+      ax[i] = f[0] * inv_rho;
+      ay[i] = f[1] * inv_rho;
+      az[i] = f[2] * inv_rho;
     }
   }
 }
@@ -665,6 +718,44 @@ void System::build_contact_list() {
     const int dz = lattice_ijk_[3 * j + 2] - lattice_ijk_[3 * i + 2];
     return dx * dx + dy * dy + dz * dz <= m2;
   };
+  // Quiet bodies: a pair of one body outside each other's family starts at least
+  // sqrt(m2 + 1) h apart on the lattice, less twice the largest perturbation; it can come within
+  // reach only if the two moved relative to each other by the rest. If no node of the body has
+  // moved (relative to the centre of the body's displacement box) by half of that, the body
+  // has no such pair, and only its nodes near another body need a search, among that body's
+  // nodes. This is exact (the list is the one the full search finds) and skips the search for
+  // all but the contact layer while the bodies are intact and not yet heavily deformed.
+  const std::size_t nb = bodies_.size();
+  std::vector<std::array<double, 6>> box(nb, {inf, inf, inf, -inf, -inf, -inf}), ubox = box;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!active_[i]) continue;
+    auto& bb = box[node_body_[i]];
+    auto& ub = ubox[node_body_[i]];
+    const double x[3] = {px[i], py[i], pz[i]}, u[3] = {px[i] - rx[i], py[i] - ry[i], pz[i] - rz[i]};
+    for (int a = 0; a < 3; ++a) {
+      bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
+      ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
+    }
+  }
+  std::vector<std::uint8_t> quiet(nb, 0);
+  for (std::size_t bi = 0; bi < nb; ++bi) {
+    // max_i |u_i - c| <= half the diagonal of the displacement box
+    double half_diag2 = 0.;
+    for (int a = 0; a < 3; ++a) half_diag2 += 0.25 * std::pow(ubox[bi][3 + a] - ubox[bi][a], 2);
+    const double margin = std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
+    quiet[bi] = margin > 0. && 2. * std::sqrt(half_diag2) < margin;
+  }
+  const double reach = std::sqrt(reach2);
+  auto near_other_body = [&](std::size_t i) {
+    for (std::size_t bi = 0; bi < nb; ++bi) {
+      if (bi == node_body_[i]) continue;
+      const auto& bb = box[bi];
+      if (px[i] > bb[0] - reach && px[i] < bb[3] + reach && py[i] > bb[1] - reach &&
+          py[i] < bb[4] + reach && pz[i] > bb[2] - reach && pz[i] < bb[5] + reach)
+        return true;
+    }
+    return false;
+  };
   // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
   // the buffers are then joined in thread order, which is node order.
   const int nt = omp_get_max_threads();
@@ -701,6 +792,8 @@ void System::build_contact_list() {
     for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
       const std::size_t i = std::size_t(ii);
       if (!active_[i]) continue;
+      const bool own_body_quiet = quiet[node_body_[i]] != 0;
+      if (own_body_quiet && !near_other_body(i)) continue;
       const std::size_t begin = mine.size();
       const double xi = px[i], yi = py[i], zi = pz[i];
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
@@ -736,7 +829,9 @@ void System::build_contact_list() {
             for (std::size_t q = 0; q < n; ++q) {
               if (r2v[q] >= reach2) continue;
               const std::uint32_t j = ord[q0 + q];
-              if (j == i || same_family(i, j)) continue; // family pairs: in the bond kernel
+              if (j == i || (own_body_quiet && node_body_[j] == node_body_[i]) ||
+                  same_family(i, j))
+                continue; // family pairs: in the bond kernel; quiet body: none of its own
               const double d = pair_distance(i, j);
               if (r2v[q] < (d + skin) * (d + skin)) {
                 mine.push_back(j);

@@ -413,23 +413,38 @@ TEST(Peridynamics, InvalidInputsNameTheParameter) {
 
 TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
   // Verlet list = all ordered pairs with r < min(0.9 |X_i - X_j|, 1.35 h) + skin; dense grid when
-  // compact, hashed cells when a body is far away.
+  // compact, hashed cells when a body is far away; perturbed lattices with displacements small
+  // enough for the search to skip a body's own pairs ("quiet") and large enough that it cannot.
   const double h = 1e-3;
-  for (double far : {0.0, 1.0}) {
+  struct Case {
+    double far, perturbation, displacement; // [m], [spacings], [spacings]
+  };
+  for (const Case c : {Case{0., 0., 0.}, Case{1., 0., 0.}, Case{0., 0.2, 0.05}, Case{0., 0.2, 0.9}}) {
     SolverOptions o = impact_options(BondModel::elastic_brittle);
     std::vector<BodySpec> bodies{
         {"a", Material::westerly_granite(), {0, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}},
         {"b", Material::steel_4340(), {4e-3, 0, 0}, {3e-3, 4e-3, 4e-3}, {0, 0, 0}}};
-    if (far > 0)
-      bodies.push_back(
-          {"c", Material::westerly_granite(), {far, far, far}, {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
+    if (c.far > 0)
+      bodies.push_back({"c", Material::westerly_granite(), {c.far, c.far, c.far},
+                        {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
     System sys(bodies, o);
+    const std::vector<double> lx = sys.rx, ly = sys.ry, lz = sys.rz; // lattice positions
+    if (c.perturbation > 0) sys.perturb_reference_positions(c.perturbation, 7);
     sys.finalize();
+    for (std::size_t i = 0; i < sys.size(); ++i) { // deterministic pseudo-random displacement
+      const double u = c.displacement * h;
+      sys.px[i] += u * std::sin(1.3 * double(i));
+      sys.py[i] += u * std::cos(2.1 * double(i));
+      sys.pz[i] += u * std::sin(0.7 * double(i) + 1.);
+    }
+    sys.compute_forces(); // builds the list from the displaced positions
     const double skin = o.contact.skin_factor * h;
-    std::size_t brute = 0;
+    std::size_t brute = 0, same_body_pairs = 0;
     for (std::size_t i = 0; i < sys.size(); ++i)
       for (std::size_t j = 0; j < sys.size(); ++j) {
         if (i == j) continue;
+        const double L = std::sqrt(std::pow(lx[i] - lx[j], 2) + std::pow(ly[i] - ly[j], 2) +
+                                   std::pow(lz[i] - lz[j], 2));
         const double R =
             std::sqrt(std::pow(sys.rx[i] - sys.rx[j], 2) + std::pow(sys.ry[i] - sys.ry[j], 2) +
                       std::pow(sys.rz[i] - sys.rz[j], 2));
@@ -438,10 +453,16 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
                       std::pow(sys.pz[i] - sys.pz[j], 2));
         // family pairs (same body, lattice offset within the horizon) are not listed: their
         // contact is applied in the bond kernel
-        const bool family = sys.body_of(i) == sys.body_of(j) && R <= 3. * h * (1 + 1e-9);
+        const bool family = sys.body_of(i) == sys.body_of(j) && L <= 3. * h * (1 + 1e-9);
         brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
+        same_body_pairs += !family && sys.body_of(i) == sys.body_of(j) &&
+                           r < std::min(0.9 * R, 1.35 * h) + skin;
       }
-    EXPECT_EQ(sys.contact_pairs(), brute) << (far > 0 ? "sparse" : "dense");
+    EXPECT_EQ(sys.contact_pairs(), brute) << c.far << " " << c.perturbation << " " << c.displacement;
     EXPECT_GT(brute, 0u);
+    // the largest displacement brings non-family pairs of one body within reach
+    if (c.displacement > 0.5) {
+      EXPECT_GT(same_body_pairs, 0u);
+    }
   }
 }

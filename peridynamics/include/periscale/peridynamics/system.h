@@ -183,6 +183,7 @@ private:
   std::vector<std::uint8_t> node_body_; // body index per node
   std::vector<int> lattice_ijk_;        // lattice coordinates per node (3 per node)
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., time_ = 0.;
+  double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
   // derived per-bond data (only when needed)
@@ -190,6 +191,8 @@ private:
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
   std::vector<double> surface_factor_;   // per node (energy method)
   std::vector<double> inv_density_, micromodulus_;
+  std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (zero between)
+  std::size_t reaction_slabs_ = 0;
   // contact Verlet list (CSR, each node's partners sorted by index)
   std::vector<std::size_t> contact_start_;
   std::vector<std::uint32_t> contact_j_;
