@@ -718,33 +718,53 @@ void System::build_contact_list() {
     const int dz = lattice_ijk_[3 * j + 2] - lattice_ijk_[3 * i + 2];
     return dx * dx + dy * dy + dz * dz <= m2;
   };
-  // Quiet bodies: a pair of one body outside each other's family starts at least
-  // sqrt(m2 + 1) h apart on the lattice, less twice the largest perturbation; it can come within
-  // reach only if the two moved relative to each other by the rest. If no node of the body has
-  // moved (relative to the centre of the body's displacement box) by half of that, the body
-  // has no such pair, and only its nodes near another body need a search, among that body's
-  // nodes. This is exact (the list is the one the full search finds) and skips the search for
-  // all but the contact layer while the bodies are intact and not yet heavily deformed.
+  // Moved nodes: a pair of one body outside each other's family starts at least sqrt(m2 + 1) h
+  // apart on the lattice, less twice the largest perturbation; it can come within reach only if
+  // the two ends moved relative to each other by the rest (the margin), so at least one of them
+  // moved by half the margin from the centre c of the body's displacement box. Only such
+  // "moved" nodes, nodes in a cell next to one, and nodes near another body need a search, and
+  // a pair of two unmoved nodes of one body is never listed. This is exact (the list is the one
+  // the full search finds) and skips the search for all but the contact layer while the bodies
+  // are intact and not heavily deformed.
   const std::size_t nb = bodies_.size();
   std::vector<std::array<double, 6>> box(nb, {inf, inf, inf, -inf, -inf, -inf}), ubox = box;
   for (std::size_t i = 0; i < N; ++i) {
     if (!active_[i]) continue;
     auto& bb = box[node_body_[i]];
     auto& ub = ubox[node_body_[i]];
-    const double x[3] = {px[i], py[i], pz[i]}, u[3] = {px[i] - rx[i], py[i] - ry[i], pz[i] - rz[i]};
+    const double x[3] = {px[i], py[i], pz[i]};
+    const double u[3] = {px[i] - rx[i], py[i] - ry[i], pz[i] - rz[i]};
     for (int a = 0; a < 3; ++a) {
       bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
       ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
     }
   }
-  std::vector<std::uint8_t> quiet(nb, 0);
-  for (std::size_t bi = 0; bi < nb; ++bi) {
-    // max_i |u_i - c| <= half the diagonal of the displacement box
-    double half_diag2 = 0.;
-    for (int a = 0; a < 3; ++a) half_diag2 += 0.25 * std::pow(ubox[bi][3 + a] - ubox[bi][a], 2);
-    const double margin = std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
-    quiet[bi] = margin > 0. && 2. * std::sqrt(half_diag2) < margin;
+  const double margin =
+      std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
+  auto& moved = scratch_.moved;
+  moved.assign(N, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
+  if (margin > 0.) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+      const std::size_t i = std::size_t(ii);
+      if (!active_[i]) continue;
+      const auto& ub = ubox[node_body_[i]];
+      const double ux = px[i] - rx[i] - 0.5 * (ub[0] + ub[3]);
+      const double uy = py[i] - ry[i] - 0.5 * (ub[1] + ub[4]);
+      const double uz = pz[i] - rz[i] - 0.5 * (ub[2] + ub[5]);
+      moved[i] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
+    }
   }
+  // cells holding a moved node (dense layout; the sparse one searches every node of a body
+  // that has a moved node)
+  auto& hot = scratch_.hot;
+  std::vector<std::uint8_t> body_moved(nb, 0);
+  if (dense) hot.assign(std::size_t(cells), 0);
+  for (std::size_t i = 0; i < N; ++i)
+    if (active_[i] && moved[i]) {
+      body_moved[node_body_[i]] = 1;
+      if (dense) hot[node_key[i]] = 1;
+    }
   const double reach = std::sqrt(reach2);
   auto near_other_body = [&](std::size_t i) {
     for (std::size_t bi = 0; bi < nb; ++bi) {
@@ -754,6 +774,18 @@ void System::build_contact_list() {
           py[i] < bb[4] + reach && pz[i] > bb[2] - reach && pz[i] < bb[5] + reach)
         return true;
     }
+    return false;
+  };
+  auto needs_search = [&](std::size_t i, std::int64_t c0, std::int64_t c1, std::int64_t c2) {
+    if (moved[i] || near_other_body(i)) return true;
+    if (!body_moved[node_body_[i]]) return false;
+    if (!dense) return true;
+    for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
+      for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
+           ++b)
+        for (std::int64_t c = std::max<std::int64_t>(0, c2 - 1); c <= std::min(nc[2] - 1, c2 + 1);
+             ++c)
+          if (hot[key(a, b, c)]) return true;
     return false;
   };
   // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
@@ -792,11 +824,11 @@ void System::build_contact_list() {
     for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
       const std::size_t i = std::size_t(ii);
       if (!active_[i]) continue;
-      const bool own_body_quiet = quiet[node_body_[i]] != 0;
-      if (own_body_quiet && !near_other_body(i)) continue;
       const std::size_t begin = mine.size();
       const double xi = px[i], yi = py[i], zi = pz[i];
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
+      if (!needs_search(i, c0, c1, c2)) continue;
+      const bool i_moved = moved[i] != 0;
       for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1);
            ++a)
         for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
@@ -829,9 +861,9 @@ void System::build_contact_list() {
             for (std::size_t q = 0; q < n; ++q) {
               if (r2v[q] >= reach2) continue;
               const std::uint32_t j = ord[q0 + q];
-              if (j == i || (own_body_quiet && node_body_[j] == node_body_[i]) ||
+              if (j == i || (!i_moved && !moved[j] && node_body_[j] == node_body_[i]) ||
                   same_family(i, j))
-                continue; // family pairs: in the bond kernel; quiet body: none of its own
+                continue; // family pairs: in the bond kernel; two unmoved: out of reach
               const double d = pair_distance(i, j);
               if (r2v[q] < (d + skin) * (d + skin)) {
                 mine.push_back(j);

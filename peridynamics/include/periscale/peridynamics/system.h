@@ -208,6 +208,7 @@ private:
     std::vector<std::uint64_t> ukey; // sparse layout: occupied cells
     std::vector<std::uint32_t> ustart;
     std::vector<std::int32_t> table;
+    std::vector<std::uint8_t> moved, hot; // per node, per dense cell
   } scratch_;
 
   // f(i, k, j) for every bond that exists (intact or broken), node by node, k ascending.
