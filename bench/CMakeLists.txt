@@ -6,3 +6,6 @@ target_link_libraries(bench_peridynamics PRIVATE periscale::peridynamics perisca
 add_executable(bench_homogenization bench_homogenization.cc)
 target_link_libraries(bench_homogenization PRIVATE periscale::homogenization MPI::MPI_CXX
                       periscale::options)
+add_executable(bench_neighbour_list bench_neighbour_list.cc)
+target_link_libraries(bench_neighbour_list PRIVATE periscale::peridynamics periscale::options
+                      periscale::native)

@@ -51,8 +51,8 @@ int main(int argc, char** argv) {
                   : c == 't' ? BoundaryCondition::t
                              : BoundaryCondition::dt);
   const auto t0 = std::chrono::steady_clock::now();
-  const auto r = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
-                             : solve_window(m, o, bcs);
+  const auto r =
+      distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD) : solve_window(m, o, bcs);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
@@ -60,19 +60,19 @@ int main(int argc, char** argv) {
   MPI_Allreduce(MPI_IN_PLACE, &rss_mb, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &rss_sum, 1, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
   if (rank == 0 || !distributed) {
-  std::printf(
-      "{\"pixels\": %zu, \"dim\": %d, \"physics\": \"%s\", \"dofs\": %zu, \"seconds_total\": %.3f",
-      n, dim, to_string(ph).c_str(), r.dofs, s);
-  for (const auto& t : r.tensors) {
-    std::printf(", \"%s_seconds\": %.3f, \"%s_iterations\": [", to_string(t.bc).c_str(), t.seconds,
-                to_string(t.bc).c_str());
-    for (std::size_t k = 0; k < t.iterations.size(); ++k)
-      std::printf("%s%u", k ? ", " : "", t.iterations[k]);
-    std::printf("], \"%s_C11\": %.6g", to_string(t.bc).c_str(), t.C[0]);
-  }
-  std::printf(", \"ranks\": %d, \"distributed\": %s, \"peak_rss_mb\": %.1f, "
-              "\"peak_rss_sum_mb\": %.1f}\n",
-              ranks, distributed ? "true" : "false", rss_mb, rss_sum);
+    std::printf("{\"pixels\": %zu, \"dim\": %d, \"physics\": \"%s\", \"dofs\": %zu, "
+                "\"seconds_total\": %.3f",
+                n, dim, to_string(ph).c_str(), r.dofs, s);
+    for (const auto& t : r.tensors) {
+      std::printf(", \"%s_seconds\": %.3f, \"%s_iterations\": [", to_string(t.bc).c_str(),
+                  t.seconds, to_string(t.bc).c_str());
+      for (std::size_t k = 0; k < t.iterations.size(); ++k)
+        std::printf("%s%u", k ? ", " : "", t.iterations[k]);
+      std::printf("], \"%s_C11\": %.6g", to_string(t.bc).c_str(), t.C[0]);
+    }
+    std::printf(", \"ranks\": %d, \"distributed\": %s, \"peak_rss_mb\": %.1f, "
+                "\"peak_rss_sum_mb\": %.1f}\n",
+                ranks, distributed ? "true" : "false", rss_mb, rss_sum);
   }
   MPI_Finalize();
   return 0;

@@ -9,10 +9,8 @@
 
 #include <deal.II/base/function.h>
 #include <deal.II/base/index_set.h>
-#include <deal.II/distributed/tria.h>
-#include <deal.II/lac/sparsity_tools.h>
-#include <deal.II/lac/trilinos_vector.h>
 #include <deal.II/base/quadrature_lib.h>
+#include <deal.II/distributed/tria.h>
 #include <deal.II/dofs/dof_handler.h>
 #include <deal.II/dofs/dof_tools.h>
 #include <deal.II/fe/fe_q.h>
@@ -27,16 +25,18 @@
 #include <deal.II/lac/sparse_direct.h>
 #include <deal.II/lac/sparse_matrix.h>
 #include <deal.II/lac/sparsity_pattern.h>
+#include <deal.II/lac/sparsity_tools.h>
 #include <deal.II/lac/trilinos_precondition.h>
 #include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/trilinos_vector.h>
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/vector_tools.h>
 
 #include <Epetra_MultiVector.h>
-#include <p4est_base.h>
-#include <sc.h>
 #include <Teuchos_ParameterList.hpp>
 #include <Teuchos_TimeMonitor.hpp>
+#include <p4est_base.h>
+#include <sc.h>
 
 #include <mpi.h>
 #include <omp.h>
@@ -46,8 +46,8 @@
 #include <exception>
 #include <map>
 #include <memory>
-#include <type_traits>
 #include <mutex>
+#include <type_traits>
 
 namespace periscale::homogenization {
 
@@ -322,7 +322,7 @@ private:
   std::vector<FullMatrix<double>> Ke_;
   std::vector<double> B_, JxW_;
   unsigned nq_ = 0, dpc_ = 0;
-  SparsityPattern sparsity_;                        // serial
+  SparsityPattern sparsity_;                          // serial
   std::unique_ptr<DynamicSparsityPattern> dsparsity_; // distributed: locally relevant rows
 
   double Bq(unsigned q, unsigned i, int v) const {
@@ -403,9 +403,9 @@ private:
   // iterations floating vs 21 pinned, so the pin stays the default; with translations only the
   // pin needed 77 (aggregation threshold 0.02).
   bool floating(BoundaryCondition bc) const {
-    const bool direct = o_.solver == LinearSolver::direct ||
-                        (!distributed_ && o_.solver == LinearSolver::automatic &&
-                         dofs() <= o_.direct_max_dofs);
+    const bool direct =
+        o_.solver == LinearSolver::direct ||
+        (!distributed_ && o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
     // scalar problems keep the pin: their one near-null mode (constants) is handled well by
     // AMG, and the shift, fixed relative to the diagonal, would exceed the lowest eigenvalue of
     // large 2D windows (512^2: 50 CG iterations floating vs 12 pinned)
@@ -428,7 +428,8 @@ private:
       for (std::size_t j = 0; j < Q.size(); ++j) Q[j](g) = rigid_mode(int(j), comp, x);
     });
     for (std::size_t j = 0; j < Q.size(); ++j) { // Gram-Schmidt, twice for round-off
-      if constexpr (!std::is_same_v<VectorType, Vector<double>>) Q[j].compress(VectorOperation::insert);
+      if constexpr (!std::is_same_v<VectorType, Vector<double>>)
+        Q[j].compress(VectorOperation::insert);
       for (int pass = 0; pass < 2; ++pass)
         for (std::size_t i = 0; i < j; ++i) Q[j].add(-(Q[i] * Q[j]), Q[i]);
       Q[j] /= Q[j].l2_norm();
@@ -670,8 +671,7 @@ void disable_trilinos_stacked_timer() {
 
 template <int dim>
 WindowResult solve_dim(const Microstructure& m, const WindowOptions& o,
-                       const std::vector<BoundaryCondition>& bcs, MPI_Comm comm,
-                       bool distributed) {
+                       const std::vector<BoundaryCondition>& bcs, MPI_Comm comm, bool distributed) {
   const auto t0 = std::chrono::steady_clock::now();
   disable_trilinos_stacked_timer();
   WindowSolver<dim> s(m, o, comm, distributed);

@@ -455,7 +455,7 @@ void System::bond_kernel(const BodyLattice& b) {
         const double* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
         const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
         // reactions: TX[z] is node j's accumulator
-        double *__restrict TX, *__restrict TY, *__restrict TZ;
+        double* __restrict TX, * __restrict TY, * __restrict TZ;
         if (o[0] == 0) {
           TX = bx.data() + shift;
           TY = by.data() + shift;
@@ -739,8 +739,7 @@ void System::build_contact_list() {
       ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
     }
   }
-  const double margin =
-      std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
+  const double margin = std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
   auto& moved = scratch_.moved;
   moved.assign(N, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
   if (margin > 0.) {

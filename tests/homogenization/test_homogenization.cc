@@ -297,8 +297,8 @@ TEST(Homogenization, ElasticHashinShtrikmanBounds) {
   const auto hs = hashin_shtrikman_elastic({1., 10.}, {0.6, 6.}, {0.5, 0.5}, 2);
   std::vector<double> kd, kt;
   for (unsigned s = 0; s < 12; ++s) {
-    const auto w = solve_window(random_checkerboard(2, 8, 2, 0.5, s1, s2, 100 + s), o,
-                                {BC::d, BC::t});
+    const auto w =
+        solve_window(random_checkerboard(2, 8, 2, 0.5, s1, s2, 100 + s), o, {BC::d, BC::t});
     kd.push_back(dilatational_modulus(w.get(BC::d).C, Physics::elasticity, 2));
     kt.push_back(pressure_modulus(w.get(BC::t).S, Physics::elasticity, 2));
   }

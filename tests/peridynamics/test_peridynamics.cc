@@ -419,14 +419,18 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
   struct Case {
     double far, perturbation, displacement; // [m], [spacings], [spacings]
   };
-  for (const Case c : {Case{0., 0., 0.}, Case{1., 0., 0.}, Case{0., 0.2, 0.05}, Case{0., 0.2, 0.9}}) {
+  for (const Case c :
+       {Case{0., 0., 0.}, Case{1., 0., 0.}, Case{0., 0.2, 0.05}, Case{0., 0.2, 0.9}}) {
     SolverOptions o = impact_options(BondModel::elastic_brittle);
     std::vector<BodySpec> bodies{
         {"a", Material::westerly_granite(), {0, 0, 0}, {4e-3, 4e-3, 4e-3}, {0, 0, 0}},
         {"b", Material::steel_4340(), {4e-3, 0, 0}, {3e-3, 4e-3, 4e-3}, {0, 0, 0}}};
     if (c.far > 0)
-      bodies.push_back({"c", Material::westerly_granite(), {c.far, c.far, c.far},
-                        {3e-3, 3e-3, 3e-3}, {0, 0, 0}});
+      bodies.push_back({"c",
+                        Material::westerly_granite(),
+                        {c.far, c.far, c.far},
+                        {3e-3, 3e-3, 3e-3},
+                        {0, 0, 0}});
     System sys(bodies, o);
     const std::vector<double> lx = sys.rx, ly = sys.ry, lz = sys.rz; // lattice positions
     if (c.perturbation > 0) sys.perturb_reference_positions(c.perturbation, 7);
@@ -455,10 +459,11 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
         // contact is applied in the bond kernel
         const bool family = sys.body_of(i) == sys.body_of(j) && L <= 3. * h * (1 + 1e-9);
         brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
-        same_body_pairs += !family && sys.body_of(i) == sys.body_of(j) &&
-                           r < std::min(0.9 * R, 1.35 * h) + skin;
+        same_body_pairs +=
+            !family && sys.body_of(i) == sys.body_of(j) && r < std::min(0.9 * R, 1.35 * h) + skin;
       }
-    EXPECT_EQ(sys.contact_pairs(), brute) << c.far << " " << c.perturbation << " " << c.displacement;
+    EXPECT_EQ(sys.contact_pairs(), brute)
+        << c.far << " " << c.perturbation << " " << c.displacement;
     EXPECT_GT(brute, 0u);
     // the largest displacement brings non-family pairs of one body within reach
     if (c.displacement > 0.5) {

@@ -282,7 +282,8 @@ int main(int argc, char** argv) {
           }
           if (ph == Physics::elasticity) { // isotropic reductions, beside Hashin-Shtrikman
             const bool t = bcs[bi] == BoundaryCondition::t;
-            const double K = t ? pressure_modulus(mean, ph, dim) : dilatational_modulus(mean, ph, dim);
+            const double K =
+                t ? pressure_modulus(mean, ph, dim) : dilatational_modulus(mean, ph, dim);
             const double G = t ? shear_modulus_t(mean, dim) : shear_modulus_d(mean, dim);
             std::ostringstream row;
             row << "| " << to_string(bcs[bi]) << " | " << deltas[di] << " | " << K << " | " << G
