@@ -393,6 +393,12 @@ private:
     amg.initialize(A, list);
   }
 
+  // UMFPACK (serial windows only): asked for, or automatic and small enough
+  bool direct_solve() const {
+    return !distributed_ &&
+           (o_.solver == LinearSolver::direct ||
+            (o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs));
+  }
   // Traction BC, optional (WindowOptions::floating_traction): no pin. The floating (singular)
   // stiffness A is solved as A + eps (Q Q^T - I) applied to the matrix held as A + eps I, with Q
   // an orthonormal basis of the rigid-body modes: on the complement of the modes this is A, on
@@ -403,9 +409,7 @@ private:
   // iterations floating vs 21 pinned, so the pin stays the default; with translations only the
   // pin needed 77 (aggregation threshold 0.02).
   bool floating(BoundaryCondition bc) const {
-    const bool direct =
-        o_.solver == LinearSolver::direct ||
-        (!distributed_ && o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
+    const bool direct = direct_solve();
     // scalar problems keep the pin: their one near-null mode (constants) is handled well by
     // AMG, and the shift, fixed relative to the diagonal, would exceed the lowest eigenvalue of
     // large 2D windows (512^2: 50 CG iterations floating vs 12 pinned)
@@ -469,8 +473,7 @@ private:
       cell->get_dof_indices(idx);
       cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
     }
-    const bool direct = o_.solver == LinearSolver::direct ||
-                        (o_.solver == LinearSolver::automatic && dofs() <= o_.direct_max_dofs);
+    const bool direct = direct_solve();
     const double eps = floating(bc) ? floating_shift() : 0.;
     for (std::size_t i = 0; eps > 0. && i < dofs(); ++i) A.add(i, i, eps);
     SparseDirectUMFPACK lu;
