@@ -17,7 +17,9 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 option(PERISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PERISCALE_BUILD_BENCH "Build the benchmarks in bench/" ON)
-option(PERISCALE_NATIVE "Compile with -march=native (the build machine runs the code)" ON)
+option(PERISCALE_NATIVE "Compile the peridynamics library with -march=native (binaries then run only on CPUs like the build machine's)" OFF)
+set(PERISCALE_ARCH "x86-64-v2" CACHE STRING
+    "Target ISA of the peridynamics library when PERISCALE_NATIVE is off (the bond kernel is also built for x86-64-v3 and -v4 and chosen at run time)")
 
 include(cmake/PeriscaleDependencies.cmake)
 include(cmake/PeriscaleWarnings.cmake)

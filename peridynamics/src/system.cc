@@ -1,5 +1,7 @@
 #include "periscale/peridynamics/system.h"
 
+#include "bond_kernel.h"
+#include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
@@ -12,12 +14,13 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <cstdlib>
 #include <stdexcept>
 
 namespace periscale::peridynamics {
 
 namespace {
-constexpr std::uint8_t intact = 0, broken = 1, absent = 2;
+constexpr std::uint8_t intact = bond_intact, broken = bond_broken, absent = bond_absent;
 constexpr double inf = std::numeric_limits<double>::infinity();
 
 template <class E>
@@ -69,6 +72,7 @@ void SolverOptions::validate() const {
   require_in_range("contact/max_distance_factor", contact.max_distance_factor, 0., 3., true);
   require_in_range("contact/contact_factor", contact.contact_factor, 0., 1e3);
   require_in_range("contact/skin_factor", contact.skin_factor, 0., 2., true);
+  require_in_range("contact/max_travel_fraction", contact.max_travel_fraction, 0., 1., true);
   require_in_range("solver/max_speed", max_speed, 0., inf, true, true);
 }
 
@@ -224,7 +228,9 @@ std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
 
 std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
                                              const std::array<double, 3>& normal, double thickness,
-                                             int body) {
+                                             int body, std::uint8_t mark) {
+  if (mark != broken && mark != bond_cut)
+    throw std::logic_error("break_bonds_through_slab: mark must be bond_broken or bond_cut");
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
   require_in_range("joint/thickness", thickness, 0., INFINITY);
   const double nn =
@@ -249,7 +255,7 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
         const bool same_side = half > 0 ? (si >= half && sj >= half) || (si <= -half && sj <= -half)
                                         : (si < 0) == (sj < 0);
         if (!same_side) {
-          bond_state[slot(i, k)] = broken;
+          bond_state[slot(i, k)] = mark;
           ++count;
         }
       }
@@ -280,9 +286,10 @@ double System::bond_reference_length(std::size_t i, std::size_t k) const {
 void System::set_time_step(double dt) {
   if (!finalized_ || step_ != 0)
     throw std::logic_error("set_time_step: after finalize(), before step()");
-  if (!(dt > 0.) || dt > dt_stable_)
+  const double limit = std::min(dt_stable_, dt_kinematic_);
+  if (!(dt > 0.) || dt > limit)
     throw InvalidParameter("solver/time_step", format_double(dt),
-                           "(0, " + format_double(dt_stable_) + "] s (the stable step)");
+                           "(0, " + format_double(limit) + "] s (the stable step)");
   dt_ = dt;
 }
 
@@ -357,24 +364,60 @@ void System::finalize() {
   reaction_.assign(reaction_slabs_ * 3 * N, 0.);
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
+  // The contact springs of the partners within reach are part of it (node_stable_time_steps).
   const auto dts = node_stable_time_steps();
+  contact_partners_dt_ = 0;
+  if (opt_.contact.enabled)
+    for (std::size_t k = 0; k < K; ++k)
+      contact_partners_dt_ += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
   dt_stable_ = inf;
   for (std::size_t i = 0; i < N; ++i)
     if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
-  dt_ = opt_.safety_factor * dt_stable_;
+  // Contact travel bound: a node must not cross a sizeable part of the contact distance in one
+  // step, or the penalty force is resolved too coarsely (energy grows; at 1 mm / 4000 m/s and
+  // S = 0.8 a node moved 0.64 h per step). Not scaled by S.
+  dt_kinematic_ = inf;
+  if (opt_.contact.enabled) {
+    double vmax = 0.;
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
+    const double dmin =
+        std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
+    if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
+  }
+  dt_ = std::min(opt_.safety_factor * dt_stable_, dt_kinematic_);
   finalized_ = true;
   if (opt_.contact.enabled) build_contact_list();
   compute_forces();
 }
 
 std::vector<double> System::node_stable_time_steps() const {
-  const std::size_t N = size();
+  // Silling & Askari (2005) 1D linearized bound over node i's bonds, sum_j V_j c_ij / |xi_ij|
+  // (every bond law's tangent stiffness is at most c), plus the contact springs: a contact
+  // partner adds k = contact_factor c V / delta (ContactLaw). We count as partners the lattice
+  // neighbours within the largest contact distance (the ones that engage first; 6 on a cubic
+  // lattice), each with the larger of the two ends' micromoduli.
+  const std::size_t N = size(), K = stencil_.size();
   std::vector<double> sum(N, 0.), dt(N, inf);
   for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
     const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
                      (surface_factor_[i] + surface_factor_[j]);
     sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
   });
+  std::size_t partners = 0;
+  if (opt_.contact.enabled)
+    for (std::size_t k = 0; k < K; ++k)
+      partners += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
+  if (partners > 0) {
+    double cmax = 0.;
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) cmax = std::max(cmax, micromodulus_[i]);
+    for (std::size_t i = 0; i < N; ++i) {
+      const double c = std::max(micromodulus_[i], 0.5 * (micromodulus_[i] + cmax));
+      sum[i] += double(partners) *
+                ContactLaw::stiffness(opt_.contact.contact_factor, c, volume_, delta_);
+    }
+  }
   for (std::size_t i = 0; i < N; ++i)
     if (active_[i] && sum[i] > 0) dt[i] = std::sqrt(2. * density[i] / sum[i]);
   return dt;
@@ -387,201 +430,100 @@ std::size_t System::half_bonds() const {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Bond force loop over the fixed stencil. Layout: positions px/py/pz[N]; per-bond arrays are
-// per-offset rows, bond_state[k * N + i], so that for one stencil offset k a lattice row of nodes
-// slab (ix, all iy, all iz) and its neighbours' slab are both contiguous: the inner loop
-// runs over nodes with unit stride and no index lists, and vectorizes (branch-free, masked).
-// Each node's force is the sum over k in ascending order: deterministic for any thread count.
-template <BondModel M, bool Uniform, bool Perturbed, bool Contact>
-void System::bond_kernel(const BodyLattice& b) {
-  const std::size_t K = stencil_.size(), N = size();
-  const std::size_t nx = b.n[0], ny = b.n[1], nz = b.n[2];
-  const double cb = micromodulus(b.material.bulk_modulus, delta_);
-  const double s0b = b.material.critical_stretch;
-  const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
-  const double* X = px.data();
-  const double* Y = py.data();
-  const double* Z = pz.data();
-  const double* s0n = critical_stretch.data();
-  const double w_min = opt_.critical_stretch_rule == StrengthRule::minimum ? 1. : 0.;
-  // Contact between the two ends of a family bond (intact or broken) is applied here, in the
-  // same pass; the Verlet list holds only pairs outside each other's family.
-  const double c_df = opt_.contact.distance_factor;
-  const double c_dmax = opt_.contact.max_distance_factor * opt_.spacing;
-  const double c_kb = opt_.contact.contact_factor * cb * volume_ / delta_;
-  // Each bond is computed once, from its end with the lexicographically positive offset
-  // (the stencil is in lexicographic order, so the forward offsets are the upper half and the
-  // reverse of offset k is K - 1 - k), and its force goes to both ends (Newton's third law);
-  // both ends' copies of the bond state are written. Work unit: a slab ix (ny * nz nodes,
-  // contiguous). For offset k the slab's nodes q and their neighbours q + d are two contiguous
-  // runs; lanes whose z + dz leaves the row wrap into the next row, and are exactly the bonds
-  // flagged absent, so the mask removes them. Reaction forces land in the same slab (a local
-  // buffer) or in slab ix + m, m = 1..R (a global buffer per m, written only by slab ix - m).
-  // A node's force is then ((own + same-slab reactions) + reactions from m = 1) + ... + m = R,
-  // the same order whatever the number of threads.
-  const std::size_t slab = ny * nz;
-  const std::size_t R = reaction_slabs_;
-  double* const G = reaction_.data(); // [m - 1][component][node]
-  const std::uint8_t* act = active_.data();
-  const double* inv_rho_n = inv_density_.data();
-#pragma omp parallel
-  {
-    std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
-#pragma omp for schedule(static)
-    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
-      const std::size_t i0 = b.first + std::size_t(sx) * slab; // node (ix, 0, 0)
-      for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
-      double* __restrict FX = fx.data();
-      double* __restrict FY = fy.data();
-      double* __restrict FZ = fz.data();
-      for (std::size_t k = K / 2; k < K; ++k) {
-        const auto& o = stencil_.offset[k];
-        const long jx = long(sx) + o[0]; // o[0] >= 0 for forward offsets
-        if (jx >= long(nx)) continue;
-        const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
-        const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
-        if (hi_l <= lo_l) continue; // thin bodies: no node of the slab has this neighbour
-        const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
-        const std::int64_t d = b.linear_offset[k];
-        const std::size_t kr = K - 1 - k; // the same bond seen from node j
-        std::uint8_t* __restrict st = bond_state.data() + k * N + i0;
-        std::uint8_t* __restrict st_r = bond_state.data() + kr * N + std::int64_t(i0) + d;
-        double* __restrict sp =
-            M == BondModel::microplastic ? plastic_stretch.data() + k * N + i0 : nullptr;
-        double* __restrict sp_r = M == BondModel::microplastic
-                                      ? plastic_stretch.data() + kr * N + std::int64_t(i0) + d
-                                      : nullptr;
-        const double* bc = Uniform ? nullptr : bond_c_.data() + k * N + i0;
-        const double* bsy = Uniform ? nullptr : bond_sy_.data() + k * N + i0;
-        const double* bl = Perturbed ? bond_length_.data() + k * N + i0 : nullptr;
-        // reactions: TX[z] is node j's accumulator
-        double* __restrict TX, * __restrict TY, * __restrict TZ;
-        if (o[0] == 0) {
-          TX = bx.data() + shift;
-          TY = by.data() + shift;
-          TZ = bz.data() + shift;
-        } else {
-          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
-          TX = Gm + std::int64_t(i0) + d;
-          TY = Gm + N + std::int64_t(i0) + d;
-          TZ = Gm + 2 * N + std::int64_t(i0) + d;
-        }
-        const double wk = cb * stencil_.volume_factor[k] * volume_;
-        const double inv_len = 1. / stencil_.length[k];
-        const double dk = std::min(c_df * stencil_.length[k], c_dmax); // contact distance
-        // heterogeneous contact stiffness: c_ij g_ij V from the stiffness row, without beta_k
-        const double kc_scale = opt_.contact.contact_factor / (stencil_.volume_factor[k] * delta_);
-        const double* Xi = X + i0;
-        const double* Yi = Y + i0;
-        const double* Zi = Z + i0;
-        const double* Xj = X + std::int64_t(i0) + d;
-        const double* Yj = Y + std::int64_t(i0) + d;
-        const double* Zj = Z + std::int64_t(i0) + d;
-        const double* s0i = s0n + i0;
-        const double* s0j = s0n + std::int64_t(i0) + d;
-#pragma omp simd
-        for (std::size_t z = lo; z < hi; ++z) {
-          const std::uint8_t state = st[z];
-          const bool ok = state == intact;
-          const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-          const double s = Perturbed ? (r - bl[z]) / bl[z] : r * inv_len - 1.; // stretch
-          // minimum or arithmetic rule as an exact 0/1 blend (keeps the loop branch-free)
-          const double s0 =
-              Uniform ? s0b
-                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
-          const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
-          const std::uint8_t next = fails ? broken : state;
-          st[z] = next;
-          st_r[z] = next;
-          double e = s; // elastic part of the stretch: g(s) of eq. (33), Fig. 6
-          if constexpr (M != BondModel::elastic_brittle) {
-            const double sy = Uniform ? syb : bsy[z];
-            if constexpr (M == BondModel::microelastic) {
-              e = std::max(-sy, std::min(s, sy));
-            } else {
-              // plastic stretch p keeps |s - p| <= s_y: p <- clamp(p, s - s_y, s + s_y)
-              const double p = sp[z];
-              const double pn = std::max(s - sy, std::min(p, s + sy));
-              const double pf = (ok & !fails) ? pn : p;
-              sp[z] = pf;
-              sp_r[z] = pf;
-              e = s - pf;
-            }
-          }
-          const double w = Uniform ? wk : bc[z];
-          const double inv_r = 1. / r;
-          double coef = (ok & !fails) ? w * e * inv_r : 0.;
-          if constexpr (Contact) { // short-range repulsion, d = min(0.9 |xi|, 1.35 h)
-            const double dc = Perturbed ? std::min(c_df * bl[z], c_dmax) : dk;
-            const double kc = Uniform ? c_kb : bc[z] * kc_scale;
-            coef -= (state != absent && r < dc) ? kc * (dc - r) * inv_r : 0.;
-          }
-          const double gx = coef * dx, gy = coef * dy, gz = coef * dz;
-          FX[z] += gx;
-          FY[z] += gy;
-          FZ[z] += gz;
-          TX[z] -= gx;
-          TY[z] -= gy;
-          TZ[z] -= gz;
-        }
+// Bond forces: the kernel (bond_kernel.inc) is built for several instruction sets and chosen
+// once per process; every build runs on any x86-64 CPU.
+std::string to_string(KernelIsa i) {
+  return i == KernelIsa::generic ? "generic" : i == KernelIsa::avx2 ? "avx2" : "avx512";
+}
+
+KernelIsa select_kernel_isa() {
+  static const KernelIsa chosen = [] {
+#if defined(__x86_64__) && defined(__GNUC__)
+    __builtin_cpu_init();
+    const bool has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                          __builtin_cpu_supports("bmi2");
+    const bool has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f") &&
+                            __builtin_cpu_supports("avx512bw") &&
+                            __builtin_cpu_supports("avx512dq") &&
+                            __builtin_cpu_supports("avx512vl") &&
+                            __builtin_cpu_supports("avx512cd");
+#else
+    const bool has_avx2 = false, has_avx512 = false;
+#endif
+    const KernelIsa best =
+        has_avx512 ? KernelIsa::avx512 : has_avx2 ? KernelIsa::avx2 : KernelIsa::generic;
+    const char* env = std::getenv("PERISCALE_KERNEL_ISA");
+    if (!env || !*env || std::string(env) == "auto") return best;
+    const std::string want = env;
+    for (auto i : {KernelIsa::generic, KernelIsa::avx2, KernelIsa::avx512})
+      if (to_string(i) == want) {
+        if (int(i) > int(best))
+          throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
+                                 "generic|avx2|avx512 up to what this CPU supports (" +
+                                     to_string(best) + ")");
+        return i;
       }
-      for (std::size_t q = 0; q < slab; ++q) { // force density, divided by rho below
-        const std::size_t i = i0 + q;
-        ax[i] = FX[q] + bx[q];
-        ay[i] = FY[q] + by[q];
-        az[i] = FZ[q] + bz[q];
-      }
-    }
-    // every slab is done (implicit barrier): add the reactions from the slabs behind, in
-    // order, and leave the buffers zero for the next step
-    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(b.size());
-#pragma omp for schedule(static)
-    for (std::int64_t i = first; i < last; ++i) {
-      double f[3] = {ax[i], ay[i], az[i]};
-      for (std::size_t m = 0; m < R; ++m)
-        for (std::size_t c = 0; c < 3; ++c) {
-          double& g = G[(m * 3 + c) * N + std::size_t(i)];
-          f[c] += g;
-          g = 0.;
-        }
-      const double inv_rho = act[i] ? inv_rho_n[i] : 0.;
-      ax[i] = f[0] * inv_rho;
-      ay[i] = f[1] * inv_rho;
-      az[i] = f[2] * inv_rho;
-    }
-  }
+    throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
+                           "auto|generic|avx2|avx512");
+  }();
+  return chosen;
 }
 
 void System::compute_bond_forces() {
+  KernelData d;
+  d.model = opt_.bond_model;
+  d.uniform = uniform_;
+  d.perturbed = perturbed_;
+  d.contact = opt_.contact.enabled;
+  d.N = size();
+  d.K = stencil_.size();
+  d.reaction_slabs = reaction_slabs_;
+  d.offset = stencil_.offset.data();
+  d.length = stencil_.length.data();
+  d.volume_factor = stencil_.volume_factor.data();
+  d.px = px.data();
+  d.py = py.data();
+  d.pz = pz.data();
+  d.ax = ax.data();
+  d.ay = ay.data();
+  d.az = az.data();
+  d.bond_state = bond_state.data();
+  d.plastic_stretch = plastic_stretch.empty() ? nullptr : plastic_stretch.data();
+  d.bond_c = bond_c_.empty() ? nullptr : bond_c_.data();
+  d.bond_sy = bond_sy_.empty() ? nullptr : bond_sy_.data();
+  d.bond_length = bond_length_.empty() ? nullptr : bond_length_.data();
+  d.critical_stretch = critical_stretch.data();
+  d.active = active_.data();
+  d.inv_density = inv_density_.data();
+  d.reaction = reaction_.data();
+  d.volume = volume_;
+  d.delta = delta_;
+  d.minimum_strength_rule = opt_.critical_stretch_rule == StrengthRule::minimum;
+  d.contact_distance_factor = opt_.contact.distance_factor;
+  d.contact_max_distance = opt_.contact.max_distance_factor * opt_.spacing;
+  d.contact_factor = opt_.contact.contact_factor;
+  const KernelIsa isa = select_kernel_isa();
   for (const auto& b : bodies_) {
-    const bool U = uniform_, P = perturbed_;
-    const bool C = opt_.contact.enabled;
-#define PERISCALE_KERNEL_C(MODEL, UU, PP)                                                          \
-  if (C)                                                                                           \
-    bond_kernel<MODEL, UU, PP, true>(b);                                                           \
-  else                                                                                             \
-    bond_kernel<MODEL, UU, PP, false>(b);
-#define PERISCALE_KERNEL(MODEL)                                                                    \
-  if (U && !P) {                                                                                   \
-    PERISCALE_KERNEL_C(MODEL, true, false)                                                         \
-  } else if (U && P) {                                                                             \
-    PERISCALE_KERNEL_C(MODEL, true, true)                                                          \
-  } else if (!U && !P) {                                                                           \
-    PERISCALE_KERNEL_C(MODEL, false, false)                                                        \
-  } else {                                                                                         \
-    PERISCALE_KERNEL_C(MODEL, false, true)                                                         \
-  }
-    switch (opt_.bond_model) {
-    case BondModel::elastic_brittle:
-      PERISCALE_KERNEL(BondModel::elastic_brittle) break;
-    case BondModel::microelastic:
-      PERISCALE_KERNEL(BondModel::microelastic) break;
-    case BondModel::microplastic:
-      PERISCALE_KERNEL(BondModel::microplastic) break;
+    KernelBody kb;
+    kb.first = b.first;
+    kb.nx = b.n[0];
+    kb.ny = b.n[1];
+    kb.nz = b.n[2];
+    kb.linear_offset = b.linear_offset.data();
+    kb.micromodulus = micromodulus(b.material.bulk_modulus, delta_);
+    kb.critical_stretch = b.material.critical_stretch;
+    kb.yield_stretch = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
+    switch (isa) {
+    case KernelIsa::avx512:
+      isa_avx512::bond_forces(d, kb);
+      break;
+    case KernelIsa::avx2:
+      isa_avx2::bond_forces(d, kb);
+      break;
+    case KernelIsa::generic:
+      isa_generic::bond_forces(d, kb);
+      break;
     }
-#undef PERISCALE_KERNEL
-#undef PERISCALE_KERNEL_C
   }
 }
 
@@ -894,15 +836,15 @@ void System::build_contact_list() {
     contact_d_.insert(contact_d_.end(), buf_d[t].begin(), buf_d[t].end());
   }
   contact_k_.resize(contact_start_[N]);
-  const double kscale = opt_.contact.contact_factor * volume_ / delta_;
 #pragma omp parallel for schedule(static)
   for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
     const std::size_t i = std::size_t(ii);
     const double ci = micromodulus_[i];
     for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
       const double cj = micromodulus_[contact_j_[p]];
-      // force density coefficient: factor * c_ij * V_j / delta
-      contact_k_[p] = kscale * (ci == cj ? ci : pair_stiffness(ci, cj));
+      contact_k_[p] = ContactLaw::stiffness(opt_.contact.contact_factor,
+                                            ci == cj ? ci : pair_stiffness(ci, cj), volume_,
+                                            delta_);
     }
   }
   bx_ = px;
@@ -923,7 +865,9 @@ void System::compute_contact_forces() {
       const double r2 = dx * dx + dy * dy + dz * dz, d = contact_d_[p];
       if (r2 >= d * d) continue;
       const double r = std::sqrt(r2);
-      const double coef = -contact_k_[p] * (d - r) / r; // repulsive: along -(x_j - x_i)
+      // repulsive: along -(x_j - x_i); coincident nodes get no force rather than a NaN
+      const double coef =
+          -contact_k_[p] * ContactLaw::penetration(d, r) / std::max(r, 1e-6 * opt_.spacing);
       fx += coef * dx;
       fy += coef * dy;
       fz += coef * dz;
@@ -1001,7 +945,7 @@ std::vector<double> System::damage() const {
     for (std::size_t k = 0; k < K; ++k) {
       const auto s = bond_state[slot(i, k)];
       all += (s != absent);
-      b += (s == broken);
+      b += (s == broken) | (s == bond_cut);
     }
     d[i] = all ? double(b) / double(all) : 0.;
   }
@@ -1009,25 +953,38 @@ std::vector<double> System::damage() const {
 }
 
 double System::elastic_energy_density(std::size_t i) const {
-  // W_i = 1/2 sum_j w_ij V_j beta_ij with the micropotential w = c e^2 |xi| / 2 (Silling 2000),
-  // e the elastic part of the stretch.
+  switch (opt_.bond_model) {
+  case BondModel::elastic_brittle:
+    return energy_density<BondModel::elastic_brittle>(i);
+  case BondModel::microelastic:
+    return energy_density<BondModel::microelastic>(i);
+  case BondModel::microplastic:
+    break;
+  }
+  return energy_density<BondModel::microplastic>(i);
+}
+
+template <BondModel M> double System::energy_density(std::size_t i) const {
+  // W_i = 1/2 sum_j w_ij V_j beta_ij with the micropotential w = c |xi| phi(s) of the bond law
+  // (bond_models.h); a pre-cut bond stores energy only in compression.
+  using Law = BondLaw<M>;
   const std::size_t K = stencil_.size();
   const BodyLattice& b = bodies_[body_of(i)];
   const double cb = micromodulus(b.material.bulk_modulus, delta_);
   const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
   double W = 0.;
   for (std::size_t k = 0; k < K; ++k) {
-    if (bond_state[slot(i, k)] != intact) continue;
+    const auto state = bond_state[slot(i, k)];
+    if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
     const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
     const double r0 = bond_reference_length(i, k);
     const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
-    double e = s;
     const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
-    if (opt_.bond_model == BondModel::microelastic) e = std::clamp(s, -sy, sy);
-    if (opt_.bond_model == BondModel::microplastic) e = s - plastic_stretch[slot(i, k)];
+    const double p = Law::has_plastic_stretch ? plastic_stretch[slot(i, k)] : 0.;
+    const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
     const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[slot(i, k)];
-    W += 0.5 * 0.5 * wv * e * e * r0;
+    W += 0.5 * wv * r0 * Law::potential(se, sy, p);
   }
   return W;
 }
@@ -1045,15 +1002,16 @@ Energies System::energies() const {
     for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
       const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
       const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double d = std::min(df * bond_reference_length(i, k), dmax);
-      if (r >= d) return;
+      const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
       const double kc =
-          uniform_ ? opt_.contact.contact_factor *
-                         micromodulus(bodies_[node_body_[i]].material.bulk_modulus, delta_) *
-                         volume_ / delta_
+          uniform_ ? ContactLaw::stiffness(
+                         opt_.contact.contact_factor,
+                         micromodulus(bodies_[node_body_[i]].material.bulk_modulus, delta_),
+                         volume_, delta_)
                    : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
                          (stencil_.volume_factor[k] * delta_);
-      E.contact += 0.5 * 0.5 * kc * (d - r) * (d - r) * volume_;
+      // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
+      E.contact += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
     });
   }
   if (opt_.contact.enabled)
@@ -1062,8 +1020,8 @@ Energies System::energies() const {
         const std::size_t j = contact_j_[p];
         const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
-        // pair potential k V_i V_j (d - r)^2 / 2 per unordered pair (each seen twice)
-        if (r < d) E.contact += 0.5 * 0.5 * contact_k_[p] * (d - r) * (d - r) * volume_;
+        // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
+        E.contact += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
       }
   return E;
 }

@@ -6,13 +6,15 @@
 //   nodes    — px,py,pz (current position), vx.., ax.. (acceleration), rx.. (reference position),
 //              density, bulk_modulus, yield_strength, critical_stretch, all of length N;
 //   bonds    — a fixed lattice stencil per body: bond k of node i joins i and i + offset[k]
-//              (no index lists), its state in bond_state[k * N + i] (0 intact, 1 broken,
-//              2 absent: outside the body or a removed node), and, only when needed, per-bond
-//              arrays of the same shape (plastic stretch; stiffness and yield stretch for
-//              heterogeneous media; reference length for perturbed nodes).
-// Force loop: full gather — node i sums its own bonds and writes only its own acceleration, so
-// OpenMP over nodes is deterministic (bit-identical for any thread count). Bond failure is
-// decided from the current (previous step's) positions, which both ends see identically.
+//              (no index lists), its state in bond_state[k * N + i] (bond_intact, bond_broken,
+//              bond_absent: outside the body or a removed node, bond_cut: a pre-cut closed
+//              crack, see bond_models.h), and, only when needed, per-bond arrays of the same
+//              shape (plastic stretch; stiffness and yield stretch for heterogeneous media;
+//              reference length for perturbed nodes).
+// Force loop: half-bond kernel (bond_kernel.inc): each bond computed once, its reaction summed
+// into the other end in a fixed order, so results are bit-identical for any thread count. The
+// bond laws themselves live in bond_models.h. Bond failure is decided from the current
+// positions, which both ends see identically.
 #include "periscale/peridynamics/material.h"
 
 #include "periscale/randomfields/hdf5_io.h"
@@ -56,6 +58,10 @@ struct ContactParameters {
   double max_distance_factor = 1.35;
   double contact_factor = 15.;
   double skin_factor = 0.3; // Verlet skin [spacing]; list rebuilt after skin/2 of motion
+  // Time-step bound of the contact (ours, documented in docs/peridynamics.md): at the largest
+  // initial node speed v, a node travels at most this fraction of the smallest contact
+  // distance d_min = min(distance_factor, max_distance_factor) h per step: dt <= f d_min / v.
+  double max_travel_fraction = 0.2;
 };
 
 struct SolverOptions {
@@ -112,13 +118,14 @@ public:
   // Break every bond whose reference segment crosses the plane (point, normal); returns count.
   std::size_t break_bonds_crossing_plane(const std::array<double, 3>& point,
                                          const std::array<double, 3>& normal);
+  // mark: bond_broken (open: contact only) or bond_cut (closed crack: carries compression).
   // A joint of finite thickness: with s the signed distance of a reference position from the
   // plane, break every intact bond that touches the slab |s| < thickness/2 or crosses it (ends
   // on opposite sides). thickness 0 is the plane itself. Only bonds of `body` (>= 0) or of all
   // bodies (-1). Returns the number of half-bonds broken.
   std::size_t break_bonds_through_slab(const std::array<double, 3>& point,
                                        const std::array<double, 3>& normal, double thickness,
-                                       int body = -1);
+                                       int body = -1, std::uint8_t mark = 1 /*bond_broken*/);
   void finalize();
 
   // ---- dynamics ------------------------------------------------------------------------------
@@ -128,6 +135,11 @@ public:
   // above the stable one or after stepping began.
   void set_time_step(double dt);
   double stable_time_step() const { return dt_stable_; } // min_i dt_i before the safety factor
+  // The contact travel bound (inf when nothing moves); dt() = min(S * stable, this).
+  double kinematic_time_step() const { return dt_kinematic_; }
+  // Contact partners per node assumed in the stable step: the lattice neighbours within the
+  // largest contact distance (6 for a cubic lattice and max_distance_factor 1.35).
+  std::size_t contact_partners_in_time_step() const { return contact_partners_dt_; }
   std::vector<double> node_stable_time_steps() const;
   std::size_t steps_done() const { return step_; }
   double time() const { return time_; }
@@ -182,7 +194,8 @@ private:
   std::vector<std::uint8_t> active_;
   std::vector<std::uint8_t> node_body_; // body index per node
   std::vector<int> lattice_ijk_;        // lattice coordinates per node (3 per node)
-  double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., time_ = 0.;
+  double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., dt_kinematic_ = 0., time_ = 0.;
+  std::size_t contact_partners_dt_ = 0;
   double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
@@ -224,9 +237,8 @@ private:
   bool contact_list_stale() const;
   void compute_bond_forces();
   void compute_contact_forces();
-  template <BondModel M, bool Uniform, bool Perturbed, bool Contact>
-  void bond_kernel(const BodyLattice& b);
   void check_state() const;
+  template <BondModel M> double energy_density(std::size_t i) const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;
   double pair_strength(double a, double b, StrengthRule r) const;

@@ -1,0 +1,61 @@
+#pragma once
+// Internal: what the bond force kernel reads and writes, as plain pointers (no System), so that
+// the kernel can be compiled once per instruction set (kernel_generic.cc, kernel_avx2.cc,
+// kernel_avx512.cc) and chosen at run time (see select_kernel_isa()).
+//
+// Data layout (N nodes, K stencil entries, per-bond arrays in per-offset rows [k * N + i]):
+//   px, py, pz [N]            current positions [m]
+//   ax, ay, az [N]            out: accelerations [m/s^2]
+//   bond_state [K * N]        bond_intact / bond_broken / bond_absent / bond_cut (both ends)
+//   plastic_stretch [K * N]   microplastic only, else null
+//   bond_c, bond_sy [K * N]   heterogeneous media only (c beta V with corrections; s_y), else null
+//   bond_length [K * N]       perturbed lattices only (reference lengths), else null
+//   reaction [R * 3 * N]      zero on entry and on exit (half-bond reactions per slab distance)
+#include "periscale/peridynamics/material.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace periscale::peridynamics {
+
+struct KernelBody {
+  std::size_t first = 0, nx = 1, ny = 1, nz = 1;
+  const std::int64_t* linear_offset = nullptr; // [K]
+  double micromodulus = 0., critical_stretch = 0., yield_stretch = 0.; // uniform bodies
+};
+
+struct KernelData {
+  BondModel model = BondModel::microplastic;
+  bool uniform = true, perturbed = false, contact = true;
+  std::size_t N = 0, K = 0, reaction_slabs = 0;
+  const std::array<int, 3>* offset = nullptr; // [K]
+  const double* length = nullptr;             // [K]
+  const double* volume_factor = nullptr;      // [K]
+  const double *px = nullptr, *py = nullptr, *pz = nullptr;
+  double *ax = nullptr, *ay = nullptr, *az = nullptr;
+  std::uint8_t* bond_state = nullptr;
+  double* plastic_stretch = nullptr;
+  const double *bond_c = nullptr, *bond_sy = nullptr, *bond_length = nullptr;
+  const double* critical_stretch = nullptr; // per node
+  const std::uint8_t* active = nullptr;
+  const double* inv_density = nullptr;
+  double* reaction = nullptr;
+  double volume = 0., delta = 0.;
+  bool minimum_strength_rule = true; // critical stretch of a pair: min (else arithmetic mean)
+  double contact_distance_factor = 0.9, contact_max_distance = 0., contact_factor = 15.;
+};
+
+enum class KernelIsa { generic, avx2, avx512 };
+std::string to_string(KernelIsa);
+// The instruction set the kernel runs with: the best one this CPU supports, unless the
+// environment variable PERISCALE_KERNEL_ISA (generic | avx2 | avx512) asks for another (an
+// unsupported request is an error).
+KernelIsa select_kernel_isa();
+
+namespace isa_generic { void bond_forces(const KernelData& d, const KernelBody& b); }
+namespace isa_avx2 { void bond_forces(const KernelData& d, const KernelBody& b); }
+namespace isa_avx512 { void bond_forces(const KernelData& d, const KernelBody& b); }
+
+} // namespace periscale::peridynamics

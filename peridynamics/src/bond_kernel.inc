@@ -1,0 +1,211 @@
+// The bond force kernel, included once per instruction set by kernel_<isa>.cc, which defines
+// PERISCALE_KERNEL_ISA (the namespace) first; the build gives each such file its own -march.
+// Physics comes only from bond_models.h (BondLaw, ContactLaw, closed_crack_stretch).
+//
+// Each bond is computed once, from its end with the lexicographically positive offset (the
+// stencil is in lexicographic order, so the forward offsets are the upper half and the reverse
+// of offset k is K - 1 - k), and its force goes to both ends (Newton's third law); both ends'
+// copies of the bond state and plastic stretch are written. Work unit: a slab ix (ny * nz nodes,
+// contiguous). For offset k the slab's nodes q and their neighbours q + d are two contiguous
+// runs; lanes whose z + dz leaves the row wrap into the next row and are exactly the bonds
+// flagged absent, so the masks remove them. Reactions land in the same slab (a local buffer) or
+// in slab ix + m, m = 1..R (a global buffer per m, written only by slab ix - m). A node's force
+// is then ((own + same-slab reactions) + reactions from m = 1) + ... + m = R, the same order
+// whatever the number of threads.
+//
+// Branch-free by construction: every conditional is a select of two computed values, and the
+// contact penetration is max(d - r, 0). The earlier form `(state != absent && r < d) ? ... : 0`
+// (a byte compare and a double compare joined by && inside `omp simd`) was miscompiled by
+// GCC 12.2 at 512-bit vector width (one lane received ~1e256 on perturbed lattices).
+// bond_models.h first: it opens the ISA namespace as an inline namespace
+#include "periscale/peridynamics/bond_models.h"
+#include "bond_kernel.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace periscale::peridynamics::PERISCALE_KERNEL_ISA {
+
+namespace {
+
+template <BondModel M, bool Uniform, bool Perturbed, bool Contact>
+void kernel(const KernelData& D, const KernelBody& b) {
+  using Law = BondLaw<M>;
+  const std::size_t K = D.K, N = D.N;
+  const std::size_t nx = b.nx, ny = b.ny, nz = b.nz;
+  const double cb = b.micromodulus, s0b = b.critical_stretch, syb = b.yield_stretch;
+  const double* X = D.px;
+  const double* Y = D.py;
+  const double* Z = D.pz;
+  const double* s0n = D.critical_stretch;
+  const double w_min = D.minimum_strength_rule ? 1. : 0.;
+  const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
+  const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
+  const std::size_t slab = ny * nz;
+  const std::size_t R = D.reaction_slabs;
+  double* const G = D.reaction; // [m - 1][component][node]
+#pragma omp parallel
+  {
+    std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
+#pragma omp for schedule(static)
+    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+      const std::size_t i0 = b.first + std::size_t(sx) * slab; // node (ix, 0, 0)
+      for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
+      double* __restrict FX = fx.data();
+      double* __restrict FY = fy.data();
+      double* __restrict FZ = fz.data();
+      for (std::size_t k = K / 2; k < K; ++k) {
+        const auto& o = D.offset[k];
+        const long jx = long(sx) + o[0]; // o[0] >= 0 for forward offsets
+        if (jx >= long(nx)) continue;
+        const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
+        const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
+        if (hi_l <= lo_l) continue; // thin bodies: no node of the slab has this neighbour
+        const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
+        const std::int64_t d = b.linear_offset[k];
+        const std::size_t kr = K - 1 - k; // the same bond seen from node j
+        std::uint8_t* __restrict st = D.bond_state + k * N + i0;
+        std::uint8_t* __restrict st_r = D.bond_state + kr * N + std::int64_t(i0) + d;
+        double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + k * N + i0 : nullptr;
+        double* __restrict sp_r = Law::has_plastic_stretch
+                                      ? D.plastic_stretch + kr * N + std::int64_t(i0) + d
+                                      : nullptr;
+        const double* bc = Uniform ? nullptr : D.bond_c + k * N + i0;
+        const double* bsy = Uniform ? nullptr : D.bond_sy + k * N + i0;
+        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        double* __restrict TX;
+        double* __restrict TY;
+        double* __restrict TZ;
+        if (o[0] == 0) { // reactions: TX[z] is node j's accumulator
+          TX = bx.data() + shift;
+          TY = by.data() + shift;
+          TZ = bz.data() + shift;
+        } else {
+          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
+          TX = Gm + std::int64_t(i0) + d;
+          TY = Gm + N + std::int64_t(i0) + d;
+          TZ = Gm + 2 * N + std::int64_t(i0) + d;
+        }
+        const double wk = cb * D.volume_factor[k] * D.volume;
+        const double len_k = D.length[k], inv_len = 1. / len_k;
+        const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
+        // heterogeneous contact stiffness from the bond row c_ij g_ij beta V: divide beta out
+        const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
+        const double* Xi = X + i0;
+        const double* Yi = Y + i0;
+        const double* Zi = Z + i0;
+        const double* Xj = X + std::int64_t(i0) + d;
+        const double* Yj = Y + std::int64_t(i0) + d;
+        const double* Zj = Z + std::int64_t(i0) + d;
+        const double* s0i = s0n + i0;
+        const double* s0j = s0n + std::int64_t(i0) + d;
+#pragma omp simd
+        for (std::size_t z = lo; z < hi; ++z) {
+          const std::uint8_t state = st[z];
+          const bool ok = state == bond_intact;
+          const bool cut = state == bond_cut;
+          const bool present = state != bond_absent;
+          // absent lanes may have a zero reference length: use the lattice one there
+          const double r0 = Perturbed ? (present ? bl[z] : len_k) : len_k;
+          const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double s = Perturbed ? (r - r0) / r0 : r * inv_len - 1.; // stretch
+          // minimum or arithmetic rule as an exact 0/1 blend (keeps the loop branch-free)
+          const double s0 =
+              Uniform ? s0b
+                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
+          const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
+          const bool carries = (ok & !fails) | cut;
+          const std::uint8_t next = fails ? bond_broken : state;
+          st[z] = next;
+          st_r[z] = next;
+          const double sy = Uniform ? syb : bsy[z];
+          double p = 0.;
+          if constexpr (Law::has_plastic_stretch) {
+            const double pn = Law::plastic_update(cut ? std::min(s, sp[z]) : s, sy, sp[z]);
+            p = carries ? pn : sp[z];
+            sp[z] = p;
+            sp_r[z] = p;
+          }
+          const double s_eff = cut ? closed_crack_stretch(s, p) : s;
+          const double e = Law::elastic_stretch(s_eff, sy, p);
+          const double w = Uniform ? wk : bc[z];
+          const double inv_r = 1. / std::max(r, 1e-6 * len_k); // coincident nodes: no NaN
+          double coef = carries ? w * e * inv_r : 0.;
+          if constexpr (Contact) {
+            const double dc = Perturbed ? ContactLaw::distance(c_df, c_dmax, r0) : dk;
+            const double kc = Uniform ? c_kb : bc[z] * kc_scale;
+            const double pen = ContactLaw::penetration(dc, r);
+            coef -= present ? kc * pen * inv_r : 0.;
+          }
+          const double gx = coef * dx, gy = coef * dy, gz = coef * dz;
+          FX[z] += gx;
+          FY[z] += gy;
+          FZ[z] += gz;
+          TX[z] -= gx;
+          TY[z] -= gy;
+          TZ[z] -= gz;
+        }
+      }
+      for (std::size_t q = 0; q < slab; ++q) { // force density, divided by rho below
+        const std::size_t i = i0 + q;
+        D.ax[i] = FX[q] + bx[q];
+        D.ay[i] = FY[q] + by[q];
+        D.az[i] = FZ[q] + bz[q];
+      }
+    }
+    // every slab is done (implicit barrier): add the reactions from the slabs behind, in
+    // order, and leave the buffers zero for the next step
+    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(nx * slab);
+#pragma omp for schedule(static)
+    for (std::int64_t i = first; i < last; ++i) {
+      double f[3] = {D.ax[i], D.ay[i], D.az[i]};
+      for (std::size_t m = 0; m < R; ++m)
+        for (std::size_t c = 0; c < 3; ++c) {
+          double& g = G[(m * 3 + c) * N + std::size_t(i)];
+          f[c] += g;
+          g = 0.;
+        }
+      const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
+      D.ax[i] = f[0] * inv_rho;
+      D.ay[i] = f[1] * inv_rho;
+      D.az[i] = f[2] * inv_rho;
+    }
+  }
+}
+
+template <BondModel M, bool U, bool P> void with_contact(const KernelData& d, const KernelBody& b) {
+  if (d.contact)
+    kernel<M, U, P, true>(d, b);
+  else
+    kernel<M, U, P, false>(d, b);
+}
+
+template <BondModel M> void with_flags(const KernelData& d, const KernelBody& b) {
+  if (d.uniform && !d.perturbed)
+    with_contact<M, true, false>(d, b);
+  else if (d.uniform)
+    with_contact<M, true, true>(d, b);
+  else if (!d.perturbed)
+    with_contact<M, false, false>(d, b);
+  else
+    with_contact<M, false, true>(d, b);
+}
+
+} // namespace
+
+void bond_forces(const KernelData& d, const KernelBody& b) {
+  switch (d.model) {
+  case BondModel::elastic_brittle:
+    return with_flags<BondModel::elastic_brittle>(d, b);
+  case BondModel::microelastic:
+    return with_flags<BondModel::microelastic>(d, b);
+  case BondModel::microplastic:
+    return with_flags<BondModel::microplastic>(d, b);
+  }
+}
+
+} // namespace periscale::peridynamics::PERISCALE_KERNEL_ISA

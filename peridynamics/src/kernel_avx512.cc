@@ -1,0 +1,3 @@
+// The bond kernel built for one instruction set (see bond_kernel.inc and CMakeLists.txt).
+#define PERISCALE_KERNEL_ISA isa_avx512
+#include "bond_kernel.inc"
