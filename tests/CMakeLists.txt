@@ -42,10 +42,19 @@ add_test(NAME workflow.random_fields.rejects_zero_size_grid
 set_tests_properties(workflow.random_fields.rejects_zero_size_grid PROPERTIES
   PASS_REGULAR_EXPRESSION "lattice/nx")
 
-add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc)
+add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc
+               peridynamics/test_trust.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
                       GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# The same suite with the bond kernel forced to the other instruction sets (the default run
+# above uses the CPU's best): every build must give the scalar reference's forces on each.
+foreach(isa generic avx2)
+  add_test(NAME peridynamics.kernel_isa_${isa}
+    COMMAND $<TARGET_FILE:test_peridynamics> --gtest_filter=*KernelVsScalar*:*Impact*:*Threads*:*Checkpoint*:TimeStep.*:Joint.*)
+  set_tests_properties(peridynamics.kernel_isa_${isa} PROPERTIES TIMEOUT 900
+    ENVIRONMENT "PERISCALE_KERNEL_ISA=${isa}")
+endforeach()
 
 set(IMPACT $<TARGET_FILE:impact>)
 add_test(NAME workflow.impact.sigkill_resume_bit_identical
@@ -144,3 +153,32 @@ add_test(NAME workflow.pipeline.rejects_window_not_fitting_lattice
   COMMAND ${PL} --set window/sizes=1.5e-3 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_pl2)
 set_tests_properties(workflow.pipeline.rejects_window_not_fitting_lattice PROPERTIES
   PASS_REGULAR_EXPRESSION "window/sizes.*whole number of lattice spacings")
+
+# Every case a user can select runs dynamically in every study workflow, for every bond model:
+# 2 mm lattice; at 100 m/s dt ~ 2.3e-7 s (6 us: >= 20 steps), at 4000 m/s the contact travel
+# bound gives dt ~ 9e-8 s (2 us: >= 20 steps). Perturbed lattices, joints and both Weibull
+# properties included (the node-perturbation case used to crash at step 1 on AVX-512).
+foreach(model elastic_brittle microelastic microplastic)
+  foreach(wf uncorrelated_heterogeneity density_random_field timestep_stability)
+    add_test(NAME workflow.study.every_case_runs.${wf}.${model}
+      COMMAND $<TARGET_FILE:${wf}> --set discretization/spacing=2e-3 --set study/speeds=100,4000
+              --set study/end_times=6e-6,2e-6 --set study/realizations=1 --set output/plots=false
+              --set solver/bond_model=${model}
+              --output ${CMAKE_CURRENT_BINARY_DIR}/wf_cases_${wf}_${model})
+    set_tests_properties(workflow.study.every_case_runs.${wf}.${model} PROPERTIES TIMEOUT 600
+      PASS_REGULAR_EXPRESSION "wrote .*report.md" FAIL_REGULAR_EXPRESSION "error:")
+  endforeach()
+endforeach()
+# The coarse-spacing case that stopped with NaN at step 1 (impactor lattice overlapping the
+# column by half a cell; a node landed exactly on another).
+add_test(NAME workflow.study.coarse_2mm_4000_1us
+  COMMAND ${UH} --set discretization/spacing=2e-3 --set study/speeds=4000 --set study/end_times=1e-6
+          --set output/plots=false --output ${CMAKE_CURRENT_BINARY_DIR}/wf_coarse)
+set_tests_properties(workflow.study.coarse_2mm_4000_1us PROPERTIES TIMEOUT 600
+  PASS_REGULAR_EXPRESSION "wrote .*report.md" FAIL_REGULAR_EXPRESSION "error:")
+# One driver: the impact workflow and a study's homogeneous case (both run_impact) end in the
+# same state for the same problem.
+add_test(NAME workflow.impact.same_state_hash_as_study_driver
+  COMMAND ${CMAKE_COMMAND} -DIMPACT=${IMPACT} -DSTUDY=${UH} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_hash
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_one_driver.cmake)
+set_tests_properties(workflow.impact.same_state_hash_as_study_driver PROPERTIES TIMEOUT 600)

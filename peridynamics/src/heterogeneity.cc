@@ -1,5 +1,7 @@
 #include "periscale/peridynamics/heterogeneity.h"
 
+#include "periscale/peridynamics/bond_models.h"
+
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
@@ -169,8 +171,15 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
                              std::to_string(lattice_.size()) + " values");
     return v;
   }
-  // One stream per (seed, realization, field): independent of how realizations are spread.
-  const std::uint64_t key = randomfields::stream_key(seed, 0x4649454cull /*FIEL*/, r, f);
+  // One stream per (seed, realization, property): independent of how realizations are spread,
+  // the properties of one realization independent of each other, and the same property drawn
+  // alike in every case of a study (common random numbers across cases, deliberately: case
+  // differences are then not blurred by sampling noise). A second field of the same property
+  // gets its own stream.
+  std::uint64_t occurrence = 0;
+  for (std::size_t g = 0; g < f; ++g) occurrence += h_.fields[g].property == spec.property;
+  const std::uint64_t key = randomfields::stream_key(
+      seed, 0x50524f50ull /*PROP*/, r, std::uint64_t(spec.property) * 1024u + occurrence);
   std::vector<double> v;
   if (spec.marginal.distribution_sd() == 0.)
     v.assign(lattice_.size(), spec.marginal.distribution_mean());
@@ -215,7 +224,9 @@ AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, 
     std::array<double, 3> p{};
     for (int a = 0; a < 3; ++a) p[a] = b.origin[a] - 0.5 * h + c[a] * double(b.n[a]) * h;
     out.joint_half_bonds_broken =
-        sys.break_bonds_through_slab(p, h_.joint.normal(), h_.joint.thickness, int(body));
+        sys.break_bonds_through_slab(p, h_.joint.normal(), h_.joint.thickness, int(body),
+                                     h_.joint.thickness == 0. && h_.joint.closed ? bond_cut
+                                                                                 : bond_broken);
   }
   return out;
 }

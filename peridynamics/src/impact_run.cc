@@ -1,10 +1,13 @@
 #include "periscale/peridynamics/impact_run.h"
 
 #include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 namespace periscale::peridynamics {
 
@@ -18,6 +21,11 @@ void ImpactProblem::validate() const {
   require_in_range("tracers/threshold_fraction", threshold_fraction, 0., 1., true);
   require_in_range("tracers/fit_to", fit_to, fit_from, 1., true);
   require_in_range("output/history_samples", double(history_samples), 1., 1e6);
+  require_in_range("spall/rear_fraction", spall_rear_fraction, 0., 0.5, true);
+  require_in_range("spall/speed_excess", spall_speed_excess, 0., 1e5, true);
+  require_in_range("spall/damage_threshold", spall_damage_threshold, 0., 1., true);
+  require_in_range("solver/max_energy_growth", max_energy_growth, 0., 1e3, true);
+  require_in_range("output/energy_interval", double(energy_interval), 1., 1e9);
 }
 
 MidplaneLayout midplane_layout(const System& s, std::size_t target) {
@@ -35,7 +43,13 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target) {
   return m;
 }
 
-ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare) {
+namespace {
+std::vector<double> as_doubles(const std::vector<float>& v) { return {v.begin(), v.end()}; }
+std::vector<float> as_floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
+} // namespace
+
+ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare,
+                        const ImpactObserver& obs, const ImpactControl& ctl) {
   p.validate();
   const auto t0 = std::chrono::steady_clock::now();
   System sys(p.bodies, p.options);
@@ -50,20 +64,44 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   std::vector<std::size_t> line; // centre line of the column, along x
   for (std::size_t ix = 0; ix < cb.n[0]; ++ix)
     line.push_back(cb.first + (ix * cb.n[1] + cb.n[1] / 2) * cb.n[2] + cb.n[2] / 2);
-  Tracers tracers(sys, line);
+  ImpactResult r;
+  r.tracers = Tracers(sys, line);
   const std::size_t nq = line.size();
   const std::array<std::size_t, 4> probe{nq / 4, nq / 2, 3 * nq / 4, nq - 1};
   const auto mid = midplane_layout(sys, p.target_body);
   const auto initial_labels = fragment_labels(sys);
   const auto P0 = sys.momentum();
-  const double E0 = sys.energies().total();
+  r.initial_energy = sys.energies().total();
 
-  ImpactResult r;
   auto record_history = [&] {
     r.history_time.push_back(sys.time());
     for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);
+    if (!std::isfinite(r.damage_plane_time) &&
+        damage_plane(sys, sys.damage(), int(p.target_body), p.spall_damage_threshold).found)
+      r.damage_plane_time = sys.time();
   };
-  auto record_field = [&] {
+  auto sample_energy = [&] {
+    const auto E = sys.energies();
+    const auto P = sys.momentum();
+    r.energy_samples.insert(r.energy_samples.end(), {sys.time(), E.kinetic, E.elastic, E.contact,
+                                                     E.total(), P[0], P[1], P[2]});
+    // growth beyond round-off means the integration is unstable (nothing here adds energy)
+    if (r.initial_energy > 0 && E.total() > r.initial_energy * (1. + p.max_energy_growth)) {
+      std::ostringstream os;
+      os << "unstable run: total energy grew by "
+         << 100. * (E.total() / r.initial_energy - 1.) << " % (limit solver/max_energy_growth = "
+         << 100. * p.max_energy_growth << " %) at step " << sys.steps_done() << " (t = "
+         << sys.time() << " s) with dt = " << sys.dt() << " s. Reduce solver/safety_factor (now "
+         << p.options.safety_factor << ") or contact/max_travel_fraction (now "
+         << p.options.contact.max_travel_fraction << ").";
+      throw std::runtime_error(os.str());
+    }
+  };
+  std::vector<double> ftimes;
+  for (double t : p.field_times)
+    if (t <= p.end_time * (1 + 1e-12)) ftimes.push_back(t);
+  std::sort(ftimes.begin(), ftimes.end());
+  auto record_field = [&](std::size_t index) {
     r.field_times.push_back(sys.time());
     for (auto i : mid.node) {
       r.midplane_speed.push_back(
@@ -71,33 +109,97 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
       r.midplane_x.push_back(float(sys.px[i]));
       r.midplane_y.push_back(float(sys.py[i]));
     }
+    r.rear_ejection.push_back(
+        rear_ejection(sys, int(p.target_body), p.spall_rear_fraction, p.spall_speed_excess));
+    if (!std::isfinite(r.ejection_time) && r.rear_ejection.back().ejecting())
+      r.ejection_time = sys.time();
+    if (obs.field) obs.field(sys, index);
   };
-  std::vector<double> ftimes;
-  for (double t : p.field_times)
-    if (t <= p.end_time * (1 + 1e-12)) ftimes.push_back(t);
-  std::sort(ftimes.begin(), ftimes.end());
-  std::size_t next_field = 0, next_hist = 1;
-  tracers.record(sys);
-  record_history();
-  while (next_field < ftimes.size() && ftimes[next_field] <= 0.5 * sys.dt()) {
-    record_field();
-    ++next_field;
+
+  // resume
+  const bool use_ckpt = !ctl.checkpoint_path.empty();
+  if (use_ckpt)
+    r.resumed = sys.read_checkpoint(ctl.checkpoint_path, ctl.signature, [&](const h5::File& f) {
+      r.tracers.restore(f.read_doubles("/run/tracer_times"), f.read_doubles("/run/tracer_data"));
+      r.history_time = f.read_doubles("/run/history_time");
+      r.history_vx = f.read_doubles("/run/history_vx");
+      r.field_times = f.read_doubles("/run/field_times");
+      r.midplane_speed = as_floats(f.read_doubles("/run/midplane_speed"));
+      r.midplane_x = as_floats(f.read_doubles("/run/midplane_x"));
+      r.midplane_y = as_floats(f.read_doubles("/run/midplane_y"));
+      const auto ej = f.read_doubles("/run/rear_ejection");
+      for (std::size_t k = 0; k + 4 <= ej.size(); k += 4)
+        r.rear_ejection.push_back({ej[k], ej[k + 1], ej[k + 2], ej[k + 3]});
+      r.energy_samples = f.read_doubles("/run/energy_samples");
+      r.initial_energy = f.double_attribute("/", "initial_energy_J");
+      r.damage_plane_time = f.double_attribute("/", "damage_plane_time_s");
+      r.ejection_time = f.double_attribute("/", "ejection_time_s");
+      if (ctl.load_extra) ctl.load_extra(f);
+    });
+  std::size_t next_field = r.field_times.size();
+  std::size_t next_hist = r.history_time.size();
+  if (!r.resumed) {
+    r.tracers.record(sys);
+    record_history();
+    next_hist = 1;
+    sample_energy();
+    while (next_field < ftimes.size() && ftimes[next_field] <= 0.5 * sys.dt()) {
+      record_field(next_field);
+      ++next_field;
+    }
   }
+  if (obs.start) obs.start(sys, r.resumed);
+  auto save = [&] {
+    sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
+      f.write("/run/tracer_times", r.tracers.times());
+      f.write("/run/tracer_data", r.tracers.raw());
+      f.write("/run/history_time", r.history_time);
+      f.write("/run/history_vx", r.history_vx);
+      f.write("/run/field_times", r.field_times);
+      f.write("/run/midplane_speed", as_doubles(r.midplane_speed));
+      f.write("/run/midplane_x", as_doubles(r.midplane_x));
+      f.write("/run/midplane_y", as_doubles(r.midplane_y));
+      std::vector<double> ej;
+      for (const auto& e : r.rear_ejection)
+        ej.insert(ej.end(), {e.time, e.bulk_speed, e.mass_fraction, e.mean_speed});
+      f.write("/run/rear_ejection", ej);
+      f.write("/run/energy_samples", r.energy_samples);
+      f.attribute("/", "initial_energy_J", r.initial_energy);
+      f.attribute("/", "damage_plane_time_s", r.damage_plane_time);
+      f.attribute("/", "ejection_time_s", r.ejection_time);
+      if (ctl.save_extra) ctl.save_extra(f);
+    });
+  };
+
+  const auto t_run = std::chrono::steady_clock::now();
   const double dt = sys.dt();
-  for (std::size_t n = 1; n <= total; ++n) {
+  while (sys.steps_done() < total) {
     sys.step();
-    tracers.record(sys);
+    r.tracers.record(sys);
+    const std::size_t n = sys.steps_done();
     while (next_hist <= p.history_samples &&
            sys.time() >= double(next_hist) * p.end_time / double(p.history_samples) - 0.5 * dt) {
       record_history();
       ++next_hist;
     }
     while (next_field < ftimes.size() && sys.time() >= ftimes[next_field] - 0.5 * dt) {
-      record_field();
+      record_field(next_field);
       ++next_field;
     }
+    if (n % p.energy_interval == 0 || n == total) sample_energy();
+    if (obs.step) obs.step(sys);
+    if (use_ckpt && ctl.checkpoint_interval && n % ctl.checkpoint_interval == 0 && n < total) {
+      save();
+      if (ctl.after_checkpoint) ctl.after_checkpoint(n);
+    }
   }
-  r.fit = fit_wave_speed(tracers, p.threshold_fraction * p.speed, p.fit_from * Lx, p.fit_to * Lx);
+  r.seconds_stepping = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+  const double thr = p.threshold_fraction * p.speed;
+  r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
+  if (std::isfinite(p.joint_x)) {
+    r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x);
+    r.fit_across_joint = fit_wave_speed(r.tracers, thr, p.joint_x, p.fit_to * Lx);
+  }
   r.final_speed.resize(sys.size());
   for (std::size_t i = 0; i < sys.size(); ++i)
     r.final_speed[i] =
@@ -109,6 +211,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   r.column_damage = dsum / double(cb.size());
   r.spall = detect_spall(sys, initial_labels, int(p.target_body),
                          cb.origin[0] + (double(cb.n[0]) - 1.5) * h);
+  r.damage_plane = damage_plane(sys, damage, int(p.target_body), p.spall_damage_threshold);
   r.steps = sys.steps_done();
   r.nodes = sys.size();
   r.half_bonds = sys.half_bonds();
@@ -118,8 +221,10 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   r.momentum_error = std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) +
                                std::pow(P1[2] - P0[2], 2)) /
                      pn;
-  r.energy_change = E0 > 0 ? (sys.energies().total() - E0) / E0 : 0.;
+  r.energy_change =
+      r.initial_energy > 0 ? (sys.energies().total() - r.initial_energy) / r.initial_energy : 0.;
   r.state_hash = sys.state_hash();
+  if (obs.finish) obs.finish(sys);
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
 }

@@ -202,4 +202,78 @@ bool spalled(const std::vector<Fragment>& frags, int body, double body_mass, dou
   return false;
 }
 
+RearEjection rear_ejection(const System& s, int body, double rear_fraction, double excess) {
+  const auto& b = s.bodies().at(std::size_t(body));
+  const double h = s.options().spacing;
+  const double x_rear = b.origin[0] - 0.5 * h + (1. - rear_fraction) * double(b.n[0]) * h;
+  std::vector<double> speed;
+  speed.reserve(b.size());
+  double mass = 0.;
+  for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
+    if (!s.active(i)) continue;
+    speed.push_back(std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]));
+    mass += s.node_mass(i);
+  }
+  RearEjection r;
+  r.time = s.time();
+  if (speed.empty()) return r;
+  std::vector<double> sorted = speed;
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+  r.bulk_speed = sorted[sorted.size() / 2];
+  double fast_mass = 0., fast_ms = 0.;
+  std::size_t q = 0;
+  for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
+    if (!s.active(i)) continue;
+    const double v = speed[q++];
+    if (s.rx[i] < x_rear || v <= r.bulk_speed + excess) continue;
+    fast_mass += s.node_mass(i);
+    fast_ms += s.node_mass(i) * v;
+  }
+  r.mass_fraction = mass > 0 ? fast_mass / mass : 0.;
+  if (fast_mass > 0) r.mean_speed = fast_ms / fast_mass;
+  return r;
+}
+
+DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int body,
+                         double threshold) {
+  const auto& b = s.bodies().at(std::size_t(body));
+  const std::size_t nx = b.n[0], slab = b.n[1] * b.n[2];
+  const double h = s.options().spacing;
+  std::vector<double> dsum(nx, 0.), mv(nx, 0.), m(nx, 0.);
+  std::vector<std::size_t> count(nx, 0);
+  for (std::size_t ix = 0; ix < nx; ++ix)
+    for (std::size_t q = 0; q < slab; ++q) {
+      const std::size_t i = b.first + ix * slab + q;
+      if (!s.active(i)) continue;
+      dsum[ix] += damage[i];
+      ++count[ix];
+      m[ix] += s.node_mass(i);
+      mv[ix] += s.node_mass(i) * s.vx[i];
+    }
+  DamagePlane p;
+  // prefix sums of momentum and mass ahead of each slab
+  std::vector<double> m_ahead(nx + 1, 0.), p_ahead(nx + 1, 0.);
+  for (std::size_t ix = 0; ix < nx; ++ix) {
+    m_ahead[ix + 1] = m_ahead[ix] + m[ix];
+    p_ahead[ix + 1] = p_ahead[ix] + mv[ix];
+  }
+  for (std::size_t ix = nx - 1; ix >= nx / 2 && ix > 0; --ix) {
+    if (count[ix] == 0) continue;
+    const double d = dsum[ix] / double(count[ix]);
+    if (d < threshold) continue;
+    const double mb = m_ahead[nx] - m_ahead[ix + 1], pb = p_ahead[nx] - p_ahead[ix + 1];
+    const double ma = m_ahead[ix], pa = p_ahead[ix];
+    if (mb <= 0. || ma <= 0.) continue;
+    const double open = pb / mb - pa / ma;
+    if (open <= 0.) continue;
+    p.found = true;
+    p.x = b.origin[0] + double(ix) * h;
+    p.thickness = b.origin[0] - 0.5 * h + double(nx) * h - p.x;
+    p.damage = d;
+    p.opening_speed = open;
+    break;
+  }
+  return p;
+}
+
 } // namespace periscale::peridynamics

@@ -122,14 +122,15 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
     total += b.size();
     bodies_.push_back(b);
   }
-  // Bodies must not overlap (their boxes, with a tolerance of a hundredth of a spacing).
+  // Bodies must not overlap: the boxes their lattices fill (n cells of h from the corner; n is
+  // rounded, so this may exceed the nominal size), with a tolerance of a hundredth of a spacing.
   for (std::size_t a = 0; a < specs.size(); ++a)
     for (std::size_t c = a + 1; c < specs.size(); ++c) {
       bool overlap = true;
       for (int d = 0; d < 3; ++d) {
         const double lo = std::max(specs[a].corner[d], specs[c].corner[d]);
-        const double hi =
-            std::min(specs[a].corner[d] + specs[a].size[d], specs[c].corner[d] + specs[c].size[d]);
+        const double hi = std::min(specs[a].corner[d] + double(bodies_[a].n[d]) * h,
+                                   specs[c].corner[d] + double(bodies_[c].n[d]) * h);
         if (hi - lo <= 0.01 * h) overlap = false;
       }
       if (overlap)
@@ -468,6 +469,8 @@ KernelIsa select_kernel_isa() {
   }();
   return chosen;
 }
+
+std::string active_kernel_isa() { return to_string(select_kernel_isa()); }
 
 void System::compute_bond_forces() {
   KernelData d;

@@ -154,126 +154,115 @@ int main(int argc, char** argv) {
     const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
 
-    // 2. bodies and lattice
-    const auto t_setup = std::chrono::steady_clock::now();
-    System sys(su.problem.bodies, su.problem.options);
-    sys.finalize();
-    const std::size_t column = 1;
-    const auto& cb = sys.bodies()[column];
-    const double h = su.problem.options.spacing;
-    const double Lx = cb.n[0] * h;
-    std::vector<std::size_t> tracer_nodes;
-    for (std::size_t ix = 0; ix < cb.n[0]; ++ix)
-      tracer_nodes.push_back(cb.first + (ix * cb.n[1] + cb.n[1] / 2) * cb.n[2] + cb.n[2] / 2);
-    Tracers tracers(sys, tracer_nodes);
+    // 2.-4. the one library driver (run_impact): bodies, stable step landing on end_time,
+    // resume, stepping; this workflow adds snapshots, extra tracers and progress.
+    ImpactProblem problem = su.problem;
+    problem.field_times = su.output_times;
+    problem.energy_interval = su.energy_interval;
+    const std::size_t column = problem.target_body;
     std::vector<std::size_t> extra_nodes;
-    for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
-    Tracers extra(sys, extra_nodes);
-    std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
-              << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
-              << " s (S = " << su.problem.options.safety_factor << " x " << sys.stable_time_step()
-              << " s), " << omp_get_max_threads() << " thread(s)" << std::endl;
-    const auto P0 = sys.momentum();
-    double E0 = sys.energies().total();
-    const std::size_t total_steps =
-        static_cast<std::size_t>(std::ceil(su.problem.end_time / sys.dt() - 1e-9));
-
-    // 3. resume
-    const std::string ckpt = app.output("checkpoint.h5").string();
-    // global checks over time: t, kinetic, elastic, contact, total [J], momentum x, y, z [kg m/s]
-    std::vector<double> checks;
-    auto sample_checks = [&] {
-      const auto E = sys.energies();
-      const auto P = sys.momentum();
-      checks.insert(checks.end(),
-                    {sys.time(), E.kinetic, E.elastic, E.contact, E.total(), P[0], P[1], P[2]});
-    };
-    const bool resumed = sys.read_checkpoint(ckpt, signature, [&](const h5::File& f) {
-      tracers.restore(f.read_doubles("/tracer_times"), f.read_doubles("/tracer_data"));
-      checks = f.read_doubles("/global_checks");
-      if (!extra_nodes.empty())
-        extra.restore(f.read_doubles("/extra_tracer_times"), f.read_doubles("/extra_tracer_data"));
-      E0 = f.double_attribute("/", "initial_energy_J");
-    });
-    if (resumed)
-      std::cerr << "[impact] resumed from " << ckpt << " at step " << sys.steps_done() << std::endl;
-    if (!resumed) {
-      tracers.record(sys);
-      if (!extra_nodes.empty()) extra.record(sys);
-      sample_checks();
-    }
-    const double setup_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_setup).count();
-
-    // 4. time stepping
-    std::vector<double> out_times;
-    for (double t : su.output_times)
-      if (t <= su.problem.end_time * (1 + 1e-12)) out_times.push_back(t);
-    std::vector<std::pair<std::size_t, double>> snaps;
-    std::size_t next_out = 0;
-    while (next_out < out_times.size() && out_times[next_out] < sys.time() - 0.5 * sys.dt()) {
-      snaps.emplace_back(next_out, out_times[next_out]); // written before the checkpoint
-      ++next_out;
-    }
-    Progress prog("impact", total_steps);
-    const auto t_run = std::chrono::steady_clock::now();
-    const std::size_t first_step = sys.steps_done();
-    while (sys.steps_done() < total_steps) {
-      sys.step();
-      tracers.record(sys);
-      if (!extra_nodes.empty()) extra.record(sys);
-      while (next_out < out_times.size() && sys.time() >= out_times[next_out] - 0.5 * sys.dt()) {
-        write_snapshot(app, sys, next_out);
-        snaps.emplace_back(next_out, sys.time());
-        ++next_out;
+    Tracers extra;
+    std::vector<std::pair<std::size_t, double>> snaps; // (output index, actual time)
+    std::unique_ptr<Progress> prog;
+    bool resumed = false;
+    std::size_t first_step = 0;
+    ImpactObserver obs;
+    obs.start = [&](const System& sys, bool was_resumed) {
+      resumed = was_resumed;
+      first_step = sys.steps_done();
+      const std::size_t total =
+          static_cast<std::size_t>(std::llround(problem.end_time / sys.dt()));
+      std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
+                << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
+                << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
+                << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
+                << omp_get_max_threads() << " thread(s), kernel "
+                << active_kernel_isa() << std::endl;
+      if (resumed)
+        std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
+      if (!resumed) {
+        for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
+        extra = Tracers(sys, extra_nodes);
+        if (!extra_nodes.empty()) extra.record(sys);
       }
-      const std::size_t n = sys.steps_done();
-      if (n % su.energy_interval == 0 || n == total_steps) sample_checks();
-      if (su.checkpoint_interval && n % su.checkpoint_interval == 0 && n < total_steps)
-        sys.write_checkpoint(ckpt, signature, [&](h5::File& f) {
-          f.write("/tracer_times", tracers.times());
-          f.write("/tracer_data", tracers.raw());
-          f.write("/global_checks", checks);
-          if (!extra_nodes.empty()) {
-            f.write("/extra_tracer_times", extra.times());
-            f.write("/extra_tracer_data", extra.raw());
-          }
-          f.attribute("/", "initial_energy_J", E0);
-        });
-      if (su.kill_after && !resumed && n == su.kill_after) kill(getpid(), SIGKILL);
-      prog.update(n);
-    }
-    prog.finish();
-    const double run_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
-    const std::size_t steps_here = sys.steps_done() - first_step;
+      prog = std::make_unique<Progress>("impact", total);
+    };
+    obs.field = [&](const System& sys, std::size_t index) {
+      write_snapshot(app, sys, index);
+    };
+    std::vector<Fragment> frags;
+    obs.finish = [&](const System& sys) {
+      const auto& b = sys.bodies()[column];
+      frags = find_fragments(sys, b.origin[0] + (double(b.n[0]) - 1.5) * sys.options().spacing);
+    };
+    obs.step = [&](const System& sys) {
+      if (!extra_nodes.empty()) extra.record(sys);
+      prog->update(sys.steps_done());
+      if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
+    };
+    ImpactControl ctl;
+    ctl.checkpoint_path = app.output("checkpoint.h5").string();
+    ctl.signature = signature;
+    ctl.checkpoint_interval = su.checkpoint_interval;
+    ctl.save_extra = [&](h5::File& f) {
+      std::vector<double> nodes(extra_nodes.begin(), extra_nodes.end());
+      f.write("/extra_tracer_nodes", nodes);
+      if (!extra_nodes.empty()) {
+        f.write("/extra_tracer_times", extra.times());
+        f.write("/extra_tracer_data", extra.raw());
+      }
+    };
+    ctl.load_extra = [&](const h5::File& f) {
+      for (double v : f.read_doubles("/extra_tracer_nodes")) extra_nodes.push_back(std::size_t(v));
+      if (!extra_nodes.empty()) {
+        extra = Tracers();
+        extra.restore(f.read_doubles("/extra_tracer_times"), f.read_doubles("/extra_tracer_data"));
+      }
+    };
+    const ImpactResult res = run_impact(problem, {}, obs, ctl);
+    if (prog) prog->finish();
+    resumed = res.resumed;
+    // snapshots: every output time reached, at its actual time (also those written before a
+    // resume: their times come back with the run's field records)
+    for (std::size_t k = 0; k < res.field_times.size(); ++k) snaps.emplace_back(k, res.field_times[k]);
+    const std::size_t n_nodes = res.nodes;
+    write_xdmf(app, snaps, n_nodes);
+    const std::size_t steps_here = res.steps - first_step;
+    const double run_s = res.seconds_stepping;
+    const double setup_s = res.seconds - run_s;
     const double ns_per_half_bond =
-        steps_here ? run_s / (double(steps_here) * double(sys.half_bonds())) * 1e9 : NAN;
-    write_xdmf(app, snaps, sys.size());
+        steps_here ? run_s / (double(steps_here) * double(res.half_bonds)) * 1e9 : NAN;
 
-    // 5. measurements
-    const auto fit = fit_wave_speed(tracers, (su.problem.threshold_fraction * su.problem.speed),
-                                    su.problem.fit_from * Lx, su.problem.fit_to * Lx);
+    // 5. measurements (the wave-speed fit and spall come from the driver)
+    const auto& fit = res.fit;
+    const auto& tracers = res.tracers;
     const double up = impedance_match_particle_speed(steel_4340_hugoniot(),
                                                      westerly_granite_hugoniot(), su.problem.speed);
     const auto hug = westerly_granite_hugoniot();
     const double U = hug.c0 + hug.s * up; // eq. (34)
-    const double c_pred = sys.predicted_wave_speed(column);
+    // a fresh (unstepped) system of the same problem gives the lattice predictions
+    const System probe_sys(problem.bodies, problem.options);
+    const auto& cb = probe_sys.bodies()[column];
+    const double h = su.problem.options.spacing;
+    const double Lx = double(cb.n[0]) * h;
+    const double c_pred = probe_sys.predicted_wave_speed(column);
+    const double probe_dt_stable = res.dt > 0 ? res.dt : NAN; // the step actually used
+    double probe_dt_kinematic = NAN;
+    {
+      System q(problem.bodies, problem.options);
+      q.finalize();
+      probe_dt_kinematic = q.kinematic_time_step();
+    }
     const Material& g = cb.material;
     const double c_cont = std::sqrt(9. * g.bulk_modulus / (5. * g.density));
-    const auto frags = find_fragments(sys, cb.origin[0] + (cb.n[0] - 1.5) * h);
-    double column_mass = 0.;
-    for (std::size_t i = cb.first; i < cb.first + cb.size(); ++i) column_mass += sys.node_mass(i);
-    const bool spall = spalled(frags, int(column), column_mass);
-    const auto P1 = sys.momentum();
-    const auto E1 = sys.energies();
-    const double pnorm = std::abs(P0[0]) > 0 ? std::abs(P0[0]) : 1.;
-    const double mom_err = std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) +
-                                     std::pow(P1[2] - P0[2], 2)) /
-                           pnorm;
-    const double en_err = std::abs(E1.total() - E0) / E0;
+    const bool spall = res.spall.spalled;
+    const double mom_err = res.momentum_error;
+    const double en_err = std::abs(res.energy_change);
+    const std::vector<double>& checks = res.energy_samples;
+    std::vector<std::size_t> tracer_nodes = tracers.nodes();
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
+    const bool wave_detected = std::isfinite(fit.speed) && fit.speed > 0.;
 
     // 6. outputs
     {
@@ -343,9 +332,13 @@ int main(int argc, char** argv) {
         {"git_revision", json_string(git_revision())},
         {"impact_speed_m_s", json_number(su.problem.speed)},
         {"spacing_m", json_number(h)},
-        {"nodes", std::to_string(sys.size())},
-        {"half_bonds", std::to_string(sys.half_bonds())},
-        {"wave_speed_m_s", json_number(fit.speed)},
+        {"nodes", std::to_string(res.nodes)},
+        {"half_bonds", std::to_string(res.half_bonds)},
+        {"wave_speed_m_s", json_number(wave_detected ? fit.speed : NAN)},
+        {"wave_detected", wave_detected ? "true" : "false"},
+        {"kernel_isa", json_string(active_kernel_isa())},
+        {"stable_dt_s", json_number(probe_dt_stable)},
+        {"contact_travel_dt_s", json_number(probe_dt_kinematic)},
         {"wave_speed_stderr_m_s", json_number(fit.stderr)},
         {"wave_speed_fit_points", std::to_string(fit.points)},
         {"predicted_lattice_wave_speed_m_s", json_number(c_pred)},
@@ -354,19 +347,28 @@ int main(int argc, char** argv) {
         {"hugoniot_shock_speed_m_s", json_number(U)},
         {"paper_wave_speed_m_s", json_number(paper_speed)},
         {"spall", spall ? "true" : "false"},
+        {"spall_connectivity_mass_kg", json_number(res.spall.mass)},
+        {"spall_damage_plane", res.damage_plane.found ? "true" : "false"},
+        {"spall_damage_plane_x_m", json_number(res.damage_plane.x)},
+        {"spall_damage_plane_thickness_m", json_number(res.damage_plane.thickness)},
+        {"spall_damage_plane_first_time_s", json_number(res.damage_plane_time)},
+        {"rear_ejection_first_time_s", json_number(res.ejection_time)},
+        {"rear_ejection_mass_fraction_last", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mass_fraction)},
+        {"rear_ejection_mean_speed_last_m_s", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mean_speed)},
+        {"bulk_speed_last_m_s", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().bulk_speed)},
         {"fragments", std::to_string(frags.size())},
         {"momentum_rel_error", json_number(mom_err)},
         {"energy_rel_error", json_number(en_err)},
-        {"steps", std::to_string(sys.steps_done())},
-        {"dt_s", json_number(sys.dt())},
-        {"end_time_s", json_number(sys.time())},
+        {"steps", std::to_string(res.steps)},
+        {"dt_s", json_number(res.dt)},
+        {"end_time_s", json_number(double(res.steps) * res.dt)},
         {"ns_per_half_bond", json_number(ns_per_half_bond)},
         {"seconds_stepping", json_number(run_s)},
         {"seconds_setup", json_number(setup_s)},
         {"peak_rss_mb", json_number(ru.ru_maxrss / 1024.)},
         {"threads", std::to_string(omp_get_max_threads())},
         {"resumed_from_checkpoint", resumed ? "true" : "false"},
-        {"state_hash", json_string(std::to_string(sys.state_hash()))},
+        {"state_hash", json_string(std::to_string(res.state_hash))},
     });
     randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
 
@@ -380,13 +382,16 @@ int main(int argc, char** argv) {
        << "spacing " << h * 1e3 << " mm, horizon " << su.problem.options.horizon_factor
        << " spacings, partial volume " << to_string(su.problem.options.partial_volume)
        << ", surface correction " << to_string(su.problem.options.surface_correction)
-       << ", contact " << (su.problem.options.contact.enabled ? "on" : "off") << "; " << sys.size()
-       << " nodes, " << sys.half_bonds() << " half-bonds; dt = " << fmt(sys.dt(), 4)
-       << " s (S = " << su.problem.options.safety_factor << "), " << sys.steps_done()
-       << " steps to " << fmt(sys.time() * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
+       << ", contact " << (su.problem.options.contact.enabled ? "on" : "off") << "; " << res.nodes
+       << " nodes, " << res.half_bonds << " half-bonds; dt = " << fmt(res.dt, 4)
+       << " s (S = " << su.problem.options.safety_factor << "), " << res.steps
+       << " steps to " << fmt(double(res.steps) * res.dt * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
        << "| quantity | this run | paper |\n|---|---|---|\n"
-       << "| wave speed from tracer first-motion times [m/s] | " << fmt(fit.speed) << " ± "
-       << fmt(fit.stderr, 3) << " (" << fit.points << " tracers) | "
+       << "| wave speed from tracer first-motion times [m/s] | "
+       << (wave_detected ? fmt(fit.speed) + " ± " + fmt(fit.stderr, 3) + " (" +
+                               std::to_string(fit.points) + " tracers)"
+                         : std::string("no wave detected"))
+       << " | "
        << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
        << "| long-wave speed the lattice predicts, sqrt(C11/rho) [m/s] | " << fmt(c_pred)
        << " | - |\n"
@@ -403,8 +408,25 @@ int main(int argc, char** argv) {
            : su.problem.speed == 4000. ? "6866"
                                        : "-")
        << " |\n"
-       << "| rear-face spall | " << (spall ? "yes" : "no") << " | "
+       << "| rear-face spall, connectivity (a piece broken off the rear face) | "
+       << (spall ? "yes" : "no") << " | "
        << (su.problem.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
+       << "| rear-face spall, damage plane (mean slab damage >= " << su.problem.spall_damage_threshold
+       << ", rear part moving away) | "
+       << (res.damage_plane.found ? "yes: plane at x = " + fmt(res.damage_plane.x * 1e3, 4) +
+                                        " mm, " + fmt(res.damage_plane.thickness * 1e3, 3) +
+                                        " mm thick, first seen at " +
+                                        fmt(res.damage_plane_time * 1e6, 4) + " us"
+                                  : std::string("no"))
+       << " | Fig. 9: a section broken away at the right end by 1876 us |\n"
+       << "| rear-end ejection (rear " << 100. * su.problem.spall_rear_fraction
+       << " % faster than the median + " << su.problem.spall_speed_excess << " m/s) at the last output time | "
+       << (res.rear_ejection.empty()
+               ? std::string("-")
+               : fmt(100. * res.rear_ejection.back().mass_fraction, 3) + " % of the column mass at " +
+                     fmt(res.rear_ejection.back().mean_speed, 4) + " m/s; median " +
+                     fmt(res.rear_ejection.back().bulk_speed, 3) + " m/s")
+       << " | Sec. 6.2 at 250 us: spall leaves above 99 m/s, most of the column 20-30 m/s |\n"
        << "| momentum error, energy change | " << fmt(mom_err, 3) << ", " << fmt(en_err, 3)
        << " | - |\n\n"
        << (strong ? "At this speed the shock is strong (U above the longitudinal speed): the "
@@ -423,7 +445,7 @@ int main(int argc, char** argv) {
           "`tracer_velocity.csv`, `fragments.csv`, `energy.csv` (energies and momentum over "
           "time), `summary.json`, `parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
-    std::filesystem::remove(ckpt); // complete: the checkpoint has done its job
+    std::filesystem::remove(ctl.checkpoint_path); // complete: the checkpoint has done its job
     std::cerr << "[impact] wave speed " << fit.speed << " +- " << fit.stderr << " m/s, spall "
               << (spall ? "yes" : "no") << "; wrote " << app.output("report.md").string()
               << std::endl;

@@ -41,6 +41,13 @@ void declare(dealii::ParameterHandler& prm) {
                     "(paper 0 and 1.53 mm). 0: bonds crossing the plane start broken; > 0: "
                     "every bond touching or crossing the slab starts broken (nodes inside are "
                     "100 % damaged but keep mass and contact).");
+  prm.declare_entry("closed_crack", "true", P::Bool(),
+                    "Thickness 0: the cut faces form a closed crack, the cut bonds still carry "
+                    "compression through the bond law (no tension, no failure), the standard "
+                    "reading of a pre-existing crack under compression. false: open faces, "
+                    "compression crosses only by contact, which engages after 10 % compressive "
+                    "strain (0.9 of the lattice distance). Thicker joints are always open: their "
+                    "slab of fully broken nodes carries load by contact.");
   prm.declare_entry("angle_deg", "45", P::Double(0., 90.),
                     "Angle between the joint's normal and the impact direction x [deg] (normal "
                     "in the x-y plane; paper 45).");
@@ -58,6 +65,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   prm.enter_subsection("joint");
   const auto thick = parse_double_list(prm.get("thicknesses"));
   const double angle = prm.get_double("angle_deg");
+  const bool closed = prm.get_bool("closed_crack");
   prm.leave_subsection();
   for (double m : shapes) require_in_range("heterogeneity/weibull_shapes", m, 0., 1e3, true);
   require_in_range("heterogeneity/combined_shape", mboth, 0., 1e3, true);
@@ -138,6 +146,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     c.heterogeneity.joint.enabled = true;
     c.heterogeneity.joint.thickness = t;
     c.heterogeneity.joint.angle_deg = angle;
+    c.heterogeneity.joint.closed = closed;
     out.push_back(c);
   }
   for (auto& c : parse_custom_field(prm)) out.push_back(c);

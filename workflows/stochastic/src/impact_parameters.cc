@@ -120,6 +120,9 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
                     "A node faster than this [m/s] stops "
                     "the run as unstable.");
   prm.declare_entry("threads", "0", P::Integer(0), "OpenMP threads (0: OMP_NUM_THREADS).");
+  prm.declare_entry("max_energy_growth", "0.02", P::Double(0.),
+                    "Stop the run as unstable when the total energy exceeds the initial energy by "
+                    "this fraction (it can only fall: bonds break and yield).");
   prm.leave_subsection();
   prm.enter_subsection("contact");
   prm.declare_entry("enabled", "true", P::Bool(), "Short-range repulsive forces.");
@@ -132,6 +135,23 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
                     "micromodulus c.");
   prm.declare_entry("skin_factor", "0.3", P::Double(0., 2.),
                     "Verlet skin [h]; the contact list is rebuilt after skin/2 of motion.");
+  prm.declare_entry("max_travel_fraction", "0.2", P::Double(0., 1.),
+                    "Time-step bound of the contact: at the largest initial speed a node moves at "
+                    "most this fraction of the smallest contact distance (0.9 h) per step "
+                    "(dt <= f 0.9 h / v; not scaled by the safety factor; active at high impact "
+                    "speed: 1 mm, 4000 m/s).");
+  prm.leave_subsection();
+  prm.enter_subsection("spall");
+  prm.declare_entry("rear_fraction", "0.25", P::Double(0., 0.5),
+                    "Rear-end ejection criterion: the rear part of the column [fraction of its "
+                    "length] searched for fast material.");
+  prm.declare_entry("speed_excess", "50", P::Double(0.),
+                    "Rear-end ejection: a rear node is ejecting when its speed exceeds the "
+                    "column's median speed by this much [m/s] (paper Sec. 6.2: spall above 99 m/s, "
+                    "bulk 20-30 m/s at 100 m/s impact); ejecting when >= 0.1 % of the column mass.");
+  prm.declare_entry("damage_threshold", "0.4", P::Double(0., 1.),
+                    "Damage-plane criterion: the rear-most lattice slab in the rear half with at "
+                    "least this mean damage and the material behind it moving away.");
   prm.leave_subsection();
   prm.enter_subsection("tracers");
   prm.declare_entry("threshold_fraction", "1e-3", P::Double(0., 1.),
@@ -182,6 +202,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   if (speed_and_end_time) pb.end_time = prm.get_double("end_time");
   o.max_speed = prm.get_double("max_speed");
   s.threads = prm.get_integer("threads");
+  pb.max_energy_growth = prm.get_double("max_energy_growth");
   prm.leave_subsection();
   prm.enter_subsection("contact");
   o.contact.enabled = prm.get_bool("enabled");
@@ -189,6 +210,12 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   o.contact.max_distance_factor = prm.get_double("max_distance_factor");
   o.contact.contact_factor = prm.get_double("contact_factor");
   o.contact.skin_factor = prm.get_double("skin_factor");
+  o.contact.max_travel_fraction = prm.get_double("max_travel_fraction");
+  prm.leave_subsection();
+  prm.enter_subsection("spall");
+  pb.spall_rear_fraction = prm.get_double("rear_fraction");
+  pb.spall_speed_excess = prm.get_double("speed_excess");
+  pb.spall_damage_threshold = prm.get_double("damage_threshold");
   prm.leave_subsection();
   prm.enter_subsection("tracers");
   pb.threshold_fraction = prm.get_double("threshold_fraction");
@@ -205,9 +232,19 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
     require_in_range("geometry/impactor_size", isz[a], 2. * o.spacing, 10., false);
     require_in_range("geometry/column_size", csz[a], 4. * o.spacing, 10., false);
   }
-  const double yc = 0.5 * csz[1], zc = 0.5 * csz[2];
-  pb.bodies = {{"impactor", steel, {-isz[0], yc - 0.5 * isz[1], zc - 0.5 * isz[2]}, isz, {}},
-               {"column", granite, {0., 0., 0.}, csz, {0., 0., 0.}}};
+  // A body holds round(size / h) cells per axis, so its lattice may be longer than the size
+  // asked for (5 mm at h = 2 mm: 3 cells, 6 mm). Place the impactor by its lattice: its cells
+  // end where the column's begin (facing nodes one spacing apart) and it is centred on the
+  // column's cross-section. Placing it by the nominal size made the two lattices overlap by
+  // half a cell at 2 mm, and at 4000 m/s a node landed exactly on a column node (NaN).
+  std::array<double, 3> ilat{}, clat{};
+  for (int a = 0; a < 3; ++a) {
+    ilat[a] = double(std::max<long long>(1, std::llround(isz[a] / o.spacing))) * o.spacing;
+    clat[a] = double(std::max<long long>(1, std::llround(csz[a] / o.spacing))) * o.spacing;
+  }
+  const double yc = 0.5 * clat[1], zc = 0.5 * clat[2];
+  pb.bodies = {{"impactor", steel, {-ilat[0], yc - 0.5 * ilat[1], zc - 0.5 * ilat[2]}, ilat, {}},
+               {"column", granite, {0., 0., 0.}, clat, {0., 0., 0.}}};
   pb.target_body = 1;
   set_impact_speed(pb, speed);
   if (speed_and_end_time) pb.validate();

@@ -201,6 +201,16 @@ void write_result(const std::string& path, const std::string& signature, const I
   f.attribute("/", "spall_pieces", std::int64_t(r.spall.pieces));
   f.attribute("/", "spall_mass_kg", r.spall.mass);
   f.attribute("/", "spall_velocity_x_m_s", r.spall.velocity_x);
+  f.attribute("/", "spall_damage_plane", std::int64_t(r.damage_plane.found));
+  f.attribute("/", "spall_damage_plane_x_m", r.damage_plane.x);
+  f.attribute("/", "spall_damage_plane_time_s", r.damage_plane_time);
+  f.attribute("/", "rear_ejection_time_s", r.ejection_time);
+  f.attribute("/", "rear_ejection_final_field", std::int64_t(!r.rear_ejection.empty() &&
+                                                              r.rear_ejection.back().ejecting()));
+  f.attribute("/", "rear_ejection_mass_fraction",
+              r.rear_ejection.empty() ? NAN : r.rear_ejection.back().mass_fraction);
+  f.attribute("/", "wave_speed_before_joint_m_s", r.fit_before_joint.speed);
+  f.attribute("/", "wave_speed_across_joint_m_s", r.fit_across_joint.speed);
   f.attribute("/", "column_damage", r.column_damage);
   f.attribute("/", "steps", std::int64_t(r.steps));
   f.attribute("/", "dt_s", r.dt);
@@ -231,8 +241,8 @@ void write_result(const std::string& path, const std::string& signature, const I
 
 struct Loaded {
   double wave_speed = NAN, fit_stderr = NAN, spall_mass = 0., spall_velocity = NAN, damage = 0.,
-         seconds = 0.;
-  bool spall = false;
+         seconds = 0., before_joint = NAN, across_joint = NAN, ejection_mass = NAN;
+  bool spall = false, damage_plane = false, ejection = false;
   std::string hash;
   std::vector<double> history_time, history_vx, field_times, mid_x, mid_y;
   std::vector<float> mid_speed, final_speed, mid_xc, mid_yc;
@@ -249,6 +259,11 @@ Loaded load(const std::string& path) {
   l.spall_velocity = f.double_attribute("/", "spall_velocity_x_m_s");
   l.damage = f.double_attribute("/", "column_damage");
   l.seconds = f.double_attribute("/", "seconds");
+  l.damage_plane = f.double_attribute("/", "spall_damage_plane") != 0.;
+  l.ejection = f.double_attribute("/", "rear_ejection_final_field") != 0.;
+  l.ejection_mass = f.double_attribute("/", "rear_ejection_mass_fraction");
+  l.before_joint = f.double_attribute("/", "wave_speed_before_joint_m_s");
+  l.across_joint = f.double_attribute("/", "wave_speed_across_joint_m_s");
   l.hash = f.string_attribute("/", "state_hash");
   l.history_time = f.read_doubles("/history_time");
   l.history_vx = f.read_doubles("/history_vx");
@@ -309,7 +324,8 @@ std::pair<double, double> wilson(std::size_t k, std::size_t n) {
 }
 
 struct CaseStats {
-  std::size_t n = 0, spalls = 0;
+  std::size_t n = 0, spalls = 0, plane_spalls = 0, ejections = 0;
+  double before_joint = NAN, across_joint = NAN, ejection_mass = NAN;
   EnsembleSummary wave, damage, spall_mass;
   double naive_wave = NAN, naive_stderr = NAN, paper = NAN, seconds = 0.;
   bool naive_spall = false, has_naive = false;
@@ -407,6 +423,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       p.field_times.clear();
       for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
       if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
+      if (c.heterogeneity.joint.enabled) // where the centre line crosses the joint plane
+        p.joint_x = p.bodies.at(p.target_body).corner[0] +
+                    c.heterogeneity.joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
       return p;
     };
     std::vector<Job> jobs;
@@ -494,7 +513,11 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
              "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
              "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
              "spall_fraction_ci95_high,naive_spall,spall_mass_mean_kg,spall_velocity_mean_m_s,"
-             "column_damage_mean,column_damage_sd,seconds_per_realization\n"
+             "column_damage_mean,column_damage_sd,seconds_per_realization,wave_speed_n,"
+             "spall_damage_plane_fraction,spall_damage_plane_ci95_low,"
+             "spall_damage_plane_ci95_high,rear_ejection_fraction,rear_ejection_ci95_low,"
+             "rear_ejection_ci95_high,rear_ejection_mass_fraction_mean,"
+             "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s\n"
           << std::setprecision(8);
     conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
     hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
@@ -521,10 +544,23 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           smass.push_back(l.spall_mass);
           spall01.push_back(l.spall);
           st.spalls += l.spall;
+          st.plane_spalls += l.damage_plane;
+          st.ejections += l.ejection;
           if (l.spall) sv.push_back(l.spall_velocity);
           st.seconds += l.seconds / double(rs.size());
         }
         st.wave = summarize(w);
+        {
+          std::vector<double> em, bj, aj;
+          for (const auto& l : rs) {
+            if (std::isfinite(l.ejection_mass)) em.push_back(l.ejection_mass);
+            if (std::isfinite(l.before_joint)) bj.push_back(l.before_joint);
+            if (std::isfinite(l.across_joint)) aj.push_back(l.across_joint);
+          }
+          if (!em.empty()) st.ejection_mass = summarize(em).mean;
+          if (!bj.empty()) st.before_joint = summarize(bj).mean;
+          if (!aj.empty()) st.across_joint = summarize(aj).mean;
+        }
         st.damage = summarize(dmg);
         st.spall_mass = summarize(smass);
         if (!sv.empty()) st.spall_velocity = summarize(sv).mean;
@@ -553,7 +589,15 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
               << double(st.spalls) / double(std::max<std::size_t>(1, st.n)) << "," << wl << ","
               << wh << "," << (st.has_naive ? (st.naive_spall ? "1" : "0") : "") << ","
               << st.spall_mass.mean << "," << st.spall_velocity << "," << st.damage.mean << ","
-              << st.damage.sd << "," << st.seconds << "\n";
+              << st.damage.sd << "," << st.seconds << "," << w.size();
+        {
+          const auto [pl, ph] = wilson(st.plane_spalls, st.n);
+          const auto [el, eh] = wilson(st.ejections, st.n);
+          const double nn = double(std::max<std::size_t>(1, st.n));
+          table << "," << double(st.plane_spalls) / nn << "," << pl << "," << ph << ","
+                << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
+                << "," << st.before_joint << "," << st.across_joint << "\n";
+        }
         // convergence of the ensemble mean wave speed with N
         for (std::size_t n = 1; n <= w.size(); ++n) {
           const auto s = summarize(std::span<const double>(w.data(), n));
@@ -660,6 +704,11 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             {"heterogeneity", json_string(sc.heterogeneity.describe())},
             {"impact_speed_m_s", json_number(opt.speeds[v])},
             {"realizations", std::to_string(st.n)},
+            {"wave_speed_n", std::to_string(w.size())},
+            {"spall_damage_plane_fraction", json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
+            {"rear_ejection_fraction", json_number(double(st.ejections) / double(std::max<std::size_t>(1, st.n)))},
+            {"wave_speed_before_joint_m_s", json_number(st.before_joint)},
+            {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
             {"wave_speed_mean_m_s", json_number(st.wave.mean)},
             {"wave_speed_sd_m_s", json_number(st.wave.sd)},
             {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},

@@ -46,6 +46,11 @@ struct PropertyFieldSpec {
 // mass and still take part in contact.
 struct JointSpec {
   bool enabled = false;
+  // thickness 0 only: the cut faces are a closed crack (bond_cut: the cut bonds still carry
+  // compression, no tension), the physically standard reading of a pre-existing crack under
+  // compressive load; false: open faces, compression crosses only through contact, which
+  // engages after 10 % compressive strain (0.9 of the lattice distance).
+  bool closed = true;
   double thickness = 0.;  // [m]
   double angle_deg = 45.; // between the plane's normal and the impact direction
   std::array<double, 3> centre_fraction{0.5, 0.5, 0.5};

@@ -1,13 +1,16 @@
 #pragma once
-// One impact realization from start to end as a library call (the unit of work of the Monte
-// Carlo studies): build the bodies, let the caller prepare the heterogeneity, step to the end
-// time, and return what the studies average: the wave speed (paper's first-motion fit), tracer
-// velocity histories on a fixed time grid, damage, spall, mid-plane speed fields at the output
-// times and the final speed of every node.
+// One impact realization from start to end as a library call: the one driver of the `impact`
+// workflow and of every Monte Carlo study. Build the bodies, let the caller prepare the
+// heterogeneity, step to the end time (an integer number of steps lands exactly on it), and
+// return what the studies average: the wave speed (paper's first-motion fit, also before and
+// across a joint), tracer histories, damage, spall by three criteria, mid-plane speed fields at
+// the output times and the final speed of every node. Callers add output (snapshots, extra
+// tracers, progress) through an ImpactObserver and get checkpoint/resume through ImpactControl.
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
 
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace periscale::peridynamics {
@@ -20,8 +23,18 @@ struct ImpactProblem {
   double end_time = 250e-6; // [s]; the step is shortened so that an integer number lands on it
   double threshold_fraction = 1e-3;    // first motion: speed > fraction * impact speed
   double fit_from = 0.2, fit_to = 0.9; // fraction of the column length used in the fit
-  std::vector<double> field_times;     // mid-plane speed snapshots [s] (<= end_time)
-  std::size_t history_samples = 250;   // tracer histories on this many equal intervals
+  // Reference x [m] where the centre line crosses a joint (NaN: none): the wave speed is then
+  // also fitted before it (fit_from .. joint_x) and across it (joint_x .. fit_to).
+  double joint_x = NAN;
+  std::vector<double> field_times;   // mid-plane speed snapshots [s] (<= end_time)
+  std::size_t history_samples = 250; // tracer histories on this many equal intervals
+  // Spall criteria (measurements.h): rear region and speed excess of the ejection criterion,
+  // damage threshold of the damage-plane criterion.
+  double spall_rear_fraction = 0.25, spall_speed_excess = 50., spall_damage_threshold = 0.4;
+  // Stop as unstable when the total energy grows by more than this fraction of the initial
+  // energy (it can only fall: bonds break, yield, the impactor does no work on the system).
+  double max_energy_growth = 0.02;
+  std::size_t energy_interval = 50; // steps between energy/momentum samples
   void validate() const;
 };
 
@@ -33,24 +46,53 @@ struct MidplaneLayout {
 };
 MidplaneLayout midplane_layout(const System& s, std::size_t target_body);
 
+// Hooks for the caller's own output; every one optional.
+struct ImpactObserver {
+  std::function<void(const System&, bool resumed)> start; // after set-up (and any resume)
+  std::function<void(const System&, std::size_t field)> field; // at output time `field`
+  std::function<void(const System&)> step;                    // after every step
+  std::function<void(const System&)> finish;                  // the final state
+};
+
+// Checkpoint/resume (off when path is empty): the state, tracers, histories, field records and
+// energy samples are saved every `interval` steps under a signature; a run finding a matching
+// checkpoint resumes from it and ends bit-identical to an uninterrupted one.
+struct ImpactControl {
+  std::string checkpoint_path, signature;
+  std::size_t checkpoint_interval = 0;
+  std::function<void(h5::File&)> save_extra;       // the caller's own datasets
+  std::function<void(const h5::File&)> load_extra; // and their restore
+  std::function<void(std::size_t step)> after_checkpoint; // (testing: SIGKILL)
+};
+
 struct ImpactResult {
-  WaveSpeedFit fit;
+  WaveSpeedFit fit, fit_before_joint, fit_across_joint;
+  Tracers tracers;                           // the centre-line tracers, every step
   std::vector<double> history_time;          // [s], history_samples + 1 points from 0
   std::vector<double> history_vx;            // (samples + 1) x 4: x-velocity [m/s] of the centre-
                                              // line tracers at 1/4, 1/2, 3/4 and the rear face
   std::vector<double> field_times;           // actual times of the mid-plane snapshots [s]
   std::vector<float> midplane_speed;         // fields x midplane nodes [m/s]
   std::vector<float> midplane_x, midplane_y; // current positions, same shape [m]
+  std::vector<RearEjection> rear_ejection;   // at each field time
   std::vector<float> final_speed;            // every node at the end [m/s]
   std::vector<float> final_damage_midplane;
   double column_damage = 0.; // mean damage of the target body's nodes at the end
-  SpallResult spall;
+  SpallResult spall;         // connectivity criterion at the end
+  DamagePlane damage_plane;  // damage-plane criterion at the end
+  double damage_plane_time = NAN; // first history sample at which the damage plane held [s]
+  double ejection_time = NAN;     // first field time with rear ejection [s]
+  std::vector<double> energy_samples; // per sample: t, kinetic, elastic, contact, total [J],
+                                      // momentum x, y, z [kg m/s]
   std::size_t steps = 0, nodes = 0, half_bonds = 0;
-  double dt = 0., seconds = 0., energy_change = 0., momentum_error = 0.;
+  double dt = 0., seconds = 0., seconds_stepping = 0., energy_change = 0., momentum_error = 0.;
+  double initial_energy = 0.;
+  bool resumed = false;
   std::uint64_t state_hash = 0;
 };
 
 // prepare(sys) runs before finalize(): fill the property fields, perturb, cut joints.
-ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare = {});
+ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare = {},
+                        const ImpactObserver& observer = {}, const ImpactControl& control = {});
 
 } // namespace periscale::peridynamics

@@ -79,6 +79,10 @@ struct SolverOptions {
   void validate() const;
 };
 
+// The instruction set the bond kernel runs with in this process ("generic", "avx2" or
+// "avx512"): the best this CPU supports, or PERISCALE_KERNEL_ISA from the environment.
+std::string active_kernel_isa();
+
 struct Stencil {
   std::vector<std::array<int, 3>> offset; // lattice offsets with 0 < |offset| h <= delta
   std::vector<double> length;             // |offset| h [m]

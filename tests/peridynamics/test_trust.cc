@@ -1,0 +1,308 @@
+// Verification of the trustworthiness fixes (issue: "Trustworthy impact physics"):
+//  - the vectorized half-bond kernel against a plain scalar full-gather reference written here
+//    from the bond laws, on perturbed, heterogeneous, fractured (broken and closed-crack),
+//    compressed lattices with contact engaged, for every bond model (run by ctest once per
+//    instruction set: PERISCALE_KERNEL_ISA = generic, avx2 and the CPU's best);
+//  - each bond law's force is minus the derivative of its energy (central finite differences);
+//  - energy conservation at 4000 m/s without failure at the default safety factor;
+//  - the property streams of one realization are independent of each other (rank correlation
+//    within 4 standard errors of 0) and shared across cases (common random numbers);
+//  - a closed-crack joint transmits the compressive wave, an open one barely does.
+#include "periscale/peridynamics/bond_models.h"
+#include "periscale/peridynamics/heterogeneity.h"
+#include "periscale/peridynamics/impact_run.h"
+#include "periscale/peridynamics/system.h"
+#include "periscale/randomfields/rng.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+using namespace periscale;
+using namespace periscale::peridynamics;
+
+namespace {
+
+struct Reference {
+  std::vector<double> ax, ay, az, plastic;
+  std::vector<std::uint8_t> state;
+};
+
+// Plain scalar full gather: node i sums every present bond from its own end.
+Reference scalar_reference(const System& s) {
+  const std::size_t N = s.size(), K = s.stencil_size();
+  const auto& o = s.options();
+  const double delta = s.horizon(), V = s.node_volume(), h = o.spacing;
+  Reference r;
+  r.ax.assign(N, 0.);
+  r.ay.assign(N, 0.);
+  r.az.assign(N, 0.);
+  r.state = s.bond_state;
+  r.plastic = s.plastic_stretch;
+  for (const auto& b : s.bodies())
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        const auto st = s.bond_state[s.slot(i, k)];
+        if (st == bond_absent) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double r0 = std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
+                                    std::pow(s.rz[j] - s.rz[i], 2));
+        const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+        const double len = std::sqrt(dx * dx + dy * dy + dz * dz), str = (len - r0) / r0;
+        const double ci = micromodulus(s.bulk_modulus[i], delta);
+        const double cj = micromodulus(s.bulk_modulus[j], delta);
+        const double c = 2. * ci * cj / (ci + cj); // harmonic rule (the default)
+        const double w = c * s.stencil().volume_factor[k] * V;
+        const double Kij = c * M_PI * std::pow(delta, 4) / 18.;
+        const double sy = yield_stretch(Kij, std::min(s.yield_strength[i], s.yield_strength[j]));
+        const double s0 = std::min(s.critical_stretch[i], s.critical_stretch[j]);
+        double coef = 0.;
+        bool carries = st == bond_cut;
+        if (st == bond_intact) {
+          if (str > s0)
+            r.state[s.slot(i, k)] = bond_broken;
+          else
+            carries = true;
+        }
+        double p = 0.;
+        if (o.bond_model == BondModel::microplastic) {
+          p = s.plastic_stretch[s.slot(i, k)];
+          if (carries) {
+            const double se = st == bond_cut ? std::min(str, p) : str;
+            p = std::clamp(p, se - sy, se + sy);
+          }
+          r.plastic[s.slot(i, k)] = p;
+        }
+        if (carries) {
+          const double se = st == bond_cut ? std::min(str, p) : str;
+          double e = se;
+          if (o.bond_model == BondModel::microelastic) e = std::clamp(se, -sy, sy);
+          if (o.bond_model == BondModel::microplastic) e = se - p;
+          coef = w * e / len;
+        }
+        if (o.contact.enabled) {
+          const double d = std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
+          if (len < d) coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
+        }
+        r.ax[i] += coef * dx / s.density[i];
+        r.ay[i] += coef * dy / s.density[i];
+        r.az[i] += coef * dz / s.density[i];
+      }
+  return r;
+}
+
+// A fractured, heterogeneous, perturbed, compressed block: every branch of the kernel is hit.
+System hard_lattice(BondModel model, bool heterogeneous, bool perturbed) {
+  const double h = 1e-3;
+  SolverOptions o;
+  o.spacing = h;
+  o.bond_model = model;
+  Material g = Material::westerly_granite();
+  System s({{"block", g, {0, 0, 0}, {11 * h, 8 * h, 7 * h}, {0, 0, 0}}}, o);
+  if (heterogeneous)
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      randomfields::Xoshiro256pp rng(randomfields::stream_key(5, i));
+      s.bulk_modulus[i] *= 0.5 + rng.uniform_open();
+      s.critical_stretch[i] *= 0.5 + 20. * rng.uniform_open();
+      s.yield_strength[i] *= 0.5 + rng.uniform_open();
+    }
+  if (perturbed) s.perturb_reference_positions(0.2, 11);
+  s.break_bonds_through_slab({5.5 * h, 4 * h, 3.5 * h}, {1, 1, 0}, 0., -1, bond_cut);
+  s.break_bonds_through_slab({8.5 * h, 4 * h, 3.5 * h}, {1, 0, 1}, 0., -1, bond_broken);
+  s.finalize();
+  // 14 % compression along x engages family contact (d = 0.9 |xi|), plus noise that stretches
+  // some bonds past s0 and past the yield stretch
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(9, i));
+    s.px[i] = s.rx[i] * 0.86 + 0.02 * h * (2. * rng.uniform_open() - 1.);
+    s.py[i] = s.ry[i] + 0.02 * h * (2. * rng.uniform_open() - 1.);
+    s.pz[i] = s.rz[i] + 0.02 * h * (2. * rng.uniform_open() - 1.);
+  }
+  return s;
+}
+
+} // namespace
+
+class KernelVsScalar : public ::testing::TestWithParam<std::tuple<BondModel, bool, bool>> {};
+
+TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
+  const auto [model, heterogeneous, perturbed] = GetParam();
+  System s = hard_lattice(model, heterogeneous, perturbed);
+  // two passes: the second starts from evolved states (broken bonds, plastic stretch)
+  for (int pass = 0; pass < 2; ++pass) {
+    const Reference ref = scalar_reference(s);
+    s.compute_forces();
+    double scale = 0.;
+    for (double a : ref.ax) scale = std::max(scale, std::abs(a));
+    ASSERT_GT(scale, 0.);
+    std::size_t broken = 0, cut = 0;
+    for (auto st : s.bond_state) broken += st == bond_broken, cut += st == bond_cut;
+    EXPECT_GT(broken, 0u);
+    EXPECT_GT(cut, 0u);
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      ASSERT_TRUE(std::isfinite(s.ax[i]) && std::isfinite(s.ay[i]) && std::isfinite(s.az[i]))
+          << "node " << i << " kernel " << active_kernel_isa();
+      ASSERT_NEAR(s.ax[i], ref.ax[i], 1e-11 * scale) << "node " << i << " pass " << pass;
+      ASSERT_NEAR(s.ay[i], ref.ay[i], 1e-11 * scale) << "node " << i;
+      ASSERT_NEAR(s.az[i], ref.az[i], 1e-11 * scale) << "node " << i;
+    }
+    EXPECT_EQ(s.bond_state, ref.state);
+    if (model == BondModel::microplastic) {
+      for (std::size_t q = 0; q < ref.plastic.size(); ++q)
+        ASSERT_NEAR(s.plastic_stretch[q], ref.plastic[q], 1e-12) << "slot " << q;
+    }
+  }
+  EXPECT_GT(s.contact_pairs() + 1, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    AllModelsAndPaths, KernelVsScalar,
+    ::testing::Combine(::testing::Values(BondModel::elastic_brittle, BondModel::microelastic,
+                                         BondModel::microplastic),
+                       ::testing::Bool(), ::testing::Bool()));
+
+// The force law is minus the derivative of the micropotential (central differences), for every
+// bond model, inside and beyond the yield stretch (microplastic: at a fixed plastic stretch).
+TEST(BondLaws, ForceIsDerivativeOfPotential) {
+  const double sy = 2e-4, eps = 1e-9;
+  for (double p : {0., 1e-4}) {
+    for (double s = -8e-4; s <= 8e-4; s += 3.7e-5) {
+      auto check = [&](auto law, double e, bool plastic, const char* name) {
+        const double pp = plastic ? p : 0.;
+        if (plastic && std::abs(s - pp) > sy) return; // the plateau dissipates: no potential
+        const double d = (law.potential(s + eps, sy, pp) - law.potential(s - eps, sy, pp)) / (2 * eps);
+        EXPECT_NEAR(d, e, 1e-6 * sy) << name << " s=" << s << " p=" << pp;
+      };
+      check(BondLaw<BondModel::elastic_brittle>{},
+            BondLaw<BondModel::elastic_brittle>::elastic_stretch(s, sy, 0.), false, "elastic");
+      check(BondLaw<BondModel::microelastic>{},
+            BondLaw<BondModel::microelastic>::elastic_stretch(s, sy, 0.), false, "microelastic");
+      check(BondLaw<BondModel::microplastic>{},
+            BondLaw<BondModel::microplastic>::elastic_stretch(s, sy, p), true, "microplastic");
+    }
+  }
+}
+
+// The same through the System: the force on one node equals -dE/dx of the total elastic
+// energy (lattice sum), with bonds stretched beyond yield for microelastic.
+TEST(BondLaws, SystemForceIsMinusGradientOfElasticEnergy) {
+  for (auto model : {BondModel::elastic_brittle, BondModel::microelastic}) {
+    const double h = 1e-3;
+    SolverOptions o;
+    o.spacing = h;
+    o.bond_model = model;
+    o.contact.enabled = false;
+    Material g = Material::westerly_granite();
+    g.critical_stretch = 1.; // no failure
+    System s({{"block", g, {0, 0, 0}, {7 * h, 7 * h, 7 * h}, {0, 0, 0}}}, o);
+    s.finalize();
+    for (std::size_t i = 0; i < s.size(); ++i) s.px[i] = s.rx[i] * (1. + 6e-4); // past s_y
+    const std::size_t i = 3 * 49 + 3 * 7 + 3;
+    s.px[i] += 1e-3 * h;
+    s.compute_forces();
+    const double f = s.ax[i] * s.density[i] * s.node_volume();
+    const double dx = 1e-7 * h, x0 = s.px[i];
+    s.px[i] = x0 + dx;
+    const double Ep = s.energies().elastic;
+    s.px[i] = x0 - dx;
+    const double Em = s.energies().elastic;
+    s.px[i] = x0;
+    const double grad = (Ep - Em) / (2 * dx);
+    EXPECT_NEAR(f, -grad, 1e-5 * std::abs(f)) << to_string(model);
+  }
+}
+
+// Energy at 4000 m/s without failure or yield at the default S = 0.8 (was +3.1 % before the
+// contact springs and the travel bound entered the step): conservation law, below 0.5 %.
+TEST(TimeStep, EnergyConservedAt4000WithDefaultSafetyFactor) {
+  ImpactProblem p;
+  Material steel = Material::steel_4340(), granite = Material::westerly_granite();
+  steel.critical_stretch = granite.critical_stretch = 10.;
+  p.bodies = {{"impactor", steel, {-4e-3, 0, 0}, {4e-3, 6e-3, 6e-3}, {4000., 0, 0}},
+              {"column", granite, {0, 0, 0}, {16e-3, 6e-3, 6e-3}, {0, 0, 0}}};
+  p.options.spacing = 1e-3;
+  p.options.bond_model = BondModel::elastic_brittle;
+  p.speed = 4000.;
+  p.end_time = 3e-6;
+  const auto r = run_impact(p);
+  EXPECT_EQ(p.options.safety_factor, 0.8);
+  EXPECT_LT(std::abs(r.energy_change), 5e-3);
+  EXPECT_GT(r.steps, 20u);
+}
+
+// Rank correlation of the two properties of one realization (Weibull K and s0, m = 0.5): 0
+// within 4 standard errors (1/sqrt(n) each); K in the combined case equals K in the K-only case
+// (common random numbers across cases).
+TEST(Heterogeneity, PropertiesOfOneRealizationAreIndependentAndSharedAcrossCases) {
+  SolverOptions o;
+  o.spacing = 1e-3;
+  System s({{"column", Material::westerly_granite(), {0, 0, 0}, {2e-2, 1e-2, 1e-2}, {}}}, o);
+  auto weibull = [](NodeProperty pr, double mean) {
+    PropertyFieldSpec f;
+    f.property = pr;
+    f.marginal = randomfields::Marginal::weibull_with_mean(0.5, mean);
+    return f;
+  };
+  Heterogeneity both, konly;
+  both.fields = {weibull(NodeProperty::bulk_modulus, 3.7e10),
+                 weibull(NodeProperty::critical_stretch, 2.56e-4)};
+  konly.fields = {weibull(NodeProperty::bulk_modulus, 3.7e10)};
+  HeterogeneitySampler a(both, s.bodies()[0], 1e-3), b(konly, s.bodies()[0], 1e-3);
+  const auto K = a.field_values(0, 20161, 3), S0 = a.field_values(1, 20161, 3);
+  EXPECT_EQ(K, b.field_values(0, 20161, 3));
+  auto ranks = [](const std::vector<double>& v) {
+    std::vector<std::size_t> idx(v.size());
+    std::iota(idx.begin(), idx.end(), 0);
+    std::sort(idx.begin(), idx.end(), [&](auto x, auto y) { return v[x] < v[y]; });
+    std::vector<double> r(v.size());
+    for (std::size_t q = 0; q < idx.size(); ++q) r[idx[q]] = double(q);
+    return r;
+  };
+  const auto rk = ranks(K), rs = ranks(S0);
+  const double n = double(rk.size()), m = (n - 1) / 2.;
+  double sxy = 0., sxx = 0.;
+  for (std::size_t q = 0; q < rk.size(); ++q) {
+    sxy += (rk[q] - m) * (rs[q] - m);
+    sxx += (rk[q] - m) * (rk[q] - m);
+  }
+  const double spearman = sxy / sxx;
+  EXPECT_LT(std::abs(spearman), 4. / std::sqrt(n)) << spearman;
+}
+
+// A 0 mm joint (45 deg, through the column centre), closed crack (the default): the wave before
+// the joint is the homogeneous one (within 2 %) and passes on across it (within 10 %). Open
+// faces (contact only, engaging after 10 % strain) delay it badly; before such a joint the fit
+// is not the homogeneous one either (the free face reflects the front's foot), so it is not
+// compared.
+TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
+  auto run = [](bool joint, bool closed) {
+    ImpactProblem p;
+    p.bodies = {{"impactor", Material::steel_4340(), {-4e-3, 0, 0}, {4e-3, 8e-3, 8e-3}, {100., 0, 0}},
+                {"column", Material::westerly_granite(), {0, 0, 0}, {32e-3, 8e-3, 8e-3}, {}}};
+    p.options.spacing = 1e-3;
+    p.end_time = 9e-6;
+    p.joint_x = 16e-3;
+    JointSpec js;
+    js.enabled = joint;
+    js.closed = closed;
+    Heterogeneity het;
+    het.joint = js;
+    return run_impact(p, [&](System& s) {
+      HeterogeneitySampler smp(het, s.bodies()[1], 1e-3);
+      smp.apply(s, 1, 1, 0);
+    });
+  };
+  const auto hom = run(false, true), closed = run(true, true), open = run(true, false);
+  ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed) && std::isfinite(hom.fit_across_joint.speed));
+  EXPECT_NEAR(closed.fit_before_joint.speed, hom.fit_before_joint.speed,
+              0.02 * hom.fit_before_joint.speed);
+  EXPECT_NEAR(closed.fit_across_joint.speed, hom.fit_across_joint.speed,
+              0.10 * hom.fit_across_joint.speed);
+  // open faces: the first motion across is late or absent
+  if (std::isfinite(open.fit_across_joint.speed)) {
+    const double t_hom = hom.tracers.arrival_time(30, 0.1), t_open = open.tracers.arrival_time(30, 0.1);
+    EXPECT_TRUE(!std::isfinite(t_open) || t_open > 1.2 * t_hom) << t_open << " vs " << t_hom;
+  }
+}
