@@ -143,8 +143,11 @@ TEST(Heterogeneity, JointsBreakExactlyTheBondsTheirGeometrySays) {
         const bool expect = t == 0.
                                 ? (si < 0) != (sj < 0)
                                 : !((si >= t / 2 && sj >= t / 2) || (si <= -t / 2 && sj <= -t / 2));
-        EXPECT_EQ(st == 1, expect) << "bond " << i << "-" << j;
-        broken += st == 1;
+        // 0 mm: a closed crack (bond_cut = 3, the default); thicker joints: broken (1)
+        const std::uint8_t mark = t == 0. ? 3 : 1;
+        EXPECT_EQ(st == mark, expect) << "bond " << i << "-" << j;
+        EXPECT_TRUE(st == 0 || st == mark) << "bond " << i << "-" << j;
+        broken += st == mark;
       }
     EXPECT_EQ(broken, applied.joint_half_bonds_broken);
     s.finalize();
