@@ -22,7 +22,7 @@ namespace periscale::peridynamics {
 
 struct KernelBody {
   std::size_t first = 0, nx = 1, ny = 1, nz = 1;
-  const std::int64_t* linear_offset = nullptr; // [K]
+  const std::int64_t* linear_offset = nullptr;                         // [K]
   double micromodulus = 0., critical_stretch = 0., yield_stretch = 0.; // uniform bodies
 };
 
@@ -54,8 +54,14 @@ std::string to_string(KernelIsa);
 // unsupported request is an error).
 KernelIsa select_kernel_isa();
 
-namespace isa_generic { void bond_forces(const KernelData& d, const KernelBody& b); }
-namespace isa_avx2 { void bond_forces(const KernelData& d, const KernelBody& b); }
-namespace isa_avx512 { void bond_forces(const KernelData& d, const KernelBody& b); }
+namespace isa_generic {
+void bond_forces(const KernelData& d, const KernelBody& b);
+}
+namespace isa_avx2 {
+void bond_forces(const KernelData& d, const KernelBody& b);
+}
+namespace isa_avx512 {
+void bond_forces(const KernelData& d, const KernelBody& b);
+}
 
 } // namespace periscale::peridynamics

@@ -223,10 +223,9 @@ AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, 
     const double h = sys.options().spacing;
     std::array<double, 3> p{};
     for (int a = 0; a < 3; ++a) p[a] = b.origin[a] - 0.5 * h + c[a] * double(b.n[a]) * h;
-    out.joint_half_bonds_broken =
-        sys.break_bonds_through_slab(p, h_.joint.normal(), h_.joint.thickness, int(body),
-                                     h_.joint.thickness == 0. && h_.joint.closed ? bond_cut
-                                                                                 : bond_broken);
+    out.joint_half_bonds_broken = sys.break_bonds_through_slab(
+        p, h_.joint.normal(), h_.joint.thickness, int(body),
+        h_.joint.thickness == 0. && h_.joint.closed ? bond_cut : bond_broken);
   }
   return out;
 }

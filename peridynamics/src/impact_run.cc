@@ -44,8 +44,12 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target) {
 }
 
 namespace {
-std::vector<double> as_doubles(const std::vector<float>& v) { return {v.begin(), v.end()}; }
-std::vector<float> as_floats(const std::vector<double>& v) { return {v.begin(), v.end()}; }
+std::vector<double> as_doubles(const std::vector<float>& v) {
+  return {v.begin(), v.end()};
+}
+std::vector<float> as_floats(const std::vector<double>& v) {
+  return {v.begin(), v.end()};
+}
 } // namespace
 
 ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare,
@@ -88,12 +92,12 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     // growth beyond round-off means the integration is unstable (nothing here adds energy)
     if (r.initial_energy > 0 && E.total() > r.initial_energy * (1. + p.max_energy_growth)) {
       std::ostringstream os;
-      os << "unstable run: total energy grew by "
-         << 100. * (E.total() / r.initial_energy - 1.) << " % (limit solver/max_energy_growth = "
-         << 100. * p.max_energy_growth << " %) at step " << sys.steps_done() << " (t = "
-         << sys.time() << " s) with dt = " << sys.dt() << " s. Reduce solver/safety_factor (now "
-         << p.options.safety_factor << ") or contact/max_travel_fraction (now "
-         << p.options.contact.max_travel_fraction << ").";
+      os << "unstable run: total energy grew by " << 100. * (E.total() / r.initial_energy - 1.)
+         << " % (limit solver/max_energy_growth = " << 100. * p.max_energy_growth << " %) at step "
+         << sys.steps_done() << " (t = " << sys.time() << " s) with dt = " << sys.dt()
+         << " s. Reduce solver/safety_factor (now " << p.options.safety_factor
+         << ") or contact/max_travel_fraction (now " << p.options.contact.max_travel_fraction
+         << ").";
       throw std::runtime_error(os.str());
     }
   };
@@ -193,7 +197,8 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
       if (ctl.after_checkpoint) ctl.after_checkpoint(n);
     }
   }
-  r.seconds_stepping = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+  r.seconds_stepping =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
   if (std::isfinite(p.joint_x)) {

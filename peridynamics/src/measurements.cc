@@ -218,7 +218,8 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
   r.time = s.time();
   if (speed.empty()) return r;
   std::vector<double> sorted = speed;
-  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                   sorted.end());
   r.bulk_speed = sorted[sorted.size() / 2];
   double fast_mass = 0., fast_ms = 0.;
   std::size_t q = 0;

@@ -10,11 +10,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <limits>
 #include <numeric>
 #include <sstream>
-#include <cstdlib>
 #include <stdexcept>
 
 namespace periscale::peridynamics {
@@ -381,7 +381,8 @@ void System::finalize() {
   if (opt_.contact.enabled) {
     double vmax = 0.;
     for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
+      if (active_[i])
+        vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
     const double dmin =
         std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
     if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
@@ -415,8 +416,8 @@ std::vector<double> System::node_stable_time_steps() const {
       if (active_[i]) cmax = std::max(cmax, micromodulus_[i]);
     for (std::size_t i = 0; i < N; ++i) {
       const double c = std::max(micromodulus_[i], 0.5 * (micromodulus_[i] + cmax));
-      sum[i] += double(partners) *
-                ContactLaw::stiffness(opt_.contact.contact_factor, c, volume_, delta_);
+      sum[i] +=
+          double(partners) * ContactLaw::stiffness(opt_.contact.contact_factor, c, volume_, delta_);
     }
   }
   for (std::size_t i = 0; i < N; ++i)
@@ -443,16 +444,16 @@ KernelIsa select_kernel_isa() {
     __builtin_cpu_init();
     const bool has_avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
                           __builtin_cpu_supports("bmi2");
-    const bool has_avx512 = has_avx2 && __builtin_cpu_supports("avx512f") &&
-                            __builtin_cpu_supports("avx512bw") &&
-                            __builtin_cpu_supports("avx512dq") &&
-                            __builtin_cpu_supports("avx512vl") &&
-                            __builtin_cpu_supports("avx512cd");
+    const bool has_avx512 =
+        has_avx2 && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+        __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
+        __builtin_cpu_supports("avx512cd");
 #else
     const bool has_avx2 = false, has_avx512 = false;
 #endif
-    const KernelIsa best =
-        has_avx512 ? KernelIsa::avx512 : has_avx2 ? KernelIsa::avx2 : KernelIsa::generic;
+    const KernelIsa best = has_avx512 ? KernelIsa::avx512
+                           : has_avx2 ? KernelIsa::avx2
+                                      : KernelIsa::generic;
     const char* env = std::getenv("PERISCALE_KERNEL_ISA");
     if (!env || !*env || std::string(env) == "auto") return best;
     const std::string want = env;
@@ -464,13 +465,14 @@ KernelIsa select_kernel_isa() {
                                      to_string(best) + ")");
         return i;
       }
-    throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
-                           "auto|generic|avx2|avx512");
+    throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want, "auto|generic|avx2|avx512");
   }();
   return chosen;
 }
 
-std::string active_kernel_isa() { return to_string(select_kernel_isa()); }
+std::string active_kernel_isa() {
+  return to_string(select_kernel_isa());
+}
 
 void System::compute_bond_forces() {
   KernelData d;
@@ -845,9 +847,8 @@ void System::build_contact_list() {
     const double ci = micromodulus_[i];
     for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
       const double cj = micromodulus_[contact_j_[p]];
-      contact_k_[p] = ContactLaw::stiffness(opt_.contact.contact_factor,
-                                            ci == cj ? ci : pair_stiffness(ci, cj), volume_,
-                                            delta_);
+      contact_k_[p] = ContactLaw::stiffness(
+          opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
     }
   }
   bx_ = px;

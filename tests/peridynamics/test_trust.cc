@@ -47,8 +47,9 @@ Reference scalar_reference(const System& s) {
         const auto st = s.bond_state[s.slot(i, k)];
         if (st == bond_absent) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-        const double r0 = std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
-                                    std::pow(s.rz[j] - s.rz[i], 2));
+        const double r0 =
+            std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
+                      std::pow(s.rz[j] - s.rz[i], 2));
         const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
         const double len = std::sqrt(dx * dx + dy * dy + dz * dz), str = (len - r0) / r0;
         const double ci = micromodulus(s.bulk_modulus[i], delta);
@@ -83,7 +84,8 @@ Reference scalar_reference(const System& s) {
           coef = w * e / len;
         }
         if (o.contact.enabled) {
-          const double d = std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
+          const double d =
+              std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
           if (len < d) coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
         }
         r.ax[i] += coef * dx / s.density[i];
@@ -157,11 +159,11 @@ TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
   EXPECT_GT(s.contact_pairs() + 1, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllModelsAndPaths, KernelVsScalar,
-    ::testing::Combine(::testing::Values(BondModel::elastic_brittle, BondModel::microelastic,
-                                         BondModel::microplastic),
-                       ::testing::Bool(), ::testing::Bool()));
+INSTANTIATE_TEST_SUITE_P(AllModelsAndPaths, KernelVsScalar,
+                         ::testing::Combine(::testing::Values(BondModel::elastic_brittle,
+                                                              BondModel::microelastic,
+                                                              BondModel::microplastic),
+                                            ::testing::Bool(), ::testing::Bool()));
 
 // The force law is minus the derivative of the micropotential (central differences), for every
 // bond model, inside and beyond the yield stretch (microplastic: at a fixed plastic stretch).
@@ -172,7 +174,8 @@ TEST(BondLaws, ForceIsDerivativeOfPotential) {
       auto check = [&](auto law, double e, bool plastic, const char* name) {
         const double pp = plastic ? p : 0.;
         if (plastic && std::abs(s - pp) > sy) return; // the plateau dissipates: no potential
-        const double d = (law.potential(s + eps, sy, pp) - law.potential(s - eps, sy, pp)) / (2 * eps);
+        const double d =
+            (law.potential(s + eps, sy, pp) - law.potential(s - eps, sy, pp)) / (2 * eps);
         EXPECT_NEAR(d, e, 1e-6 * sy) << name << " s=" << s << " p=" << pp;
       };
       check(BondLaw<BondModel::elastic_brittle>{},
@@ -279,8 +282,9 @@ TEST(Heterogeneity, PropertiesOfOneRealizationAreIndependentAndSharedAcrossCases
 TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
   auto run = [](bool joint, bool closed) {
     ImpactProblem p;
-    p.bodies = {{"impactor", Material::steel_4340(), {-4e-3, 0, 0}, {4e-3, 8e-3, 8e-3}, {100., 0, 0}},
-                {"column", Material::westerly_granite(), {0, 0, 0}, {32e-3, 8e-3, 8e-3}, {}}};
+    p.bodies = {
+        {"impactor", Material::steel_4340(), {-4e-3, 0, 0}, {4e-3, 8e-3, 8e-3}, {100., 0, 0}},
+        {"column", Material::westerly_granite(), {0, 0, 0}, {32e-3, 8e-3, 8e-3}, {}}};
     p.options.spacing = 1e-3;
     p.end_time = 9e-6;
     p.joint_x = 16e-3;
@@ -295,14 +299,16 @@ TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
     });
   };
   const auto hom = run(false, true), closed = run(true, true), open = run(true, false);
-  ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed) && std::isfinite(hom.fit_across_joint.speed));
+  ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed) &&
+              std::isfinite(hom.fit_across_joint.speed));
   EXPECT_NEAR(closed.fit_before_joint.speed, hom.fit_before_joint.speed,
               0.02 * hom.fit_before_joint.speed);
   EXPECT_NEAR(closed.fit_across_joint.speed, hom.fit_across_joint.speed,
               0.10 * hom.fit_across_joint.speed);
   // open faces: the first motion across is late or absent
   if (std::isfinite(open.fit_across_joint.speed)) {
-    const double t_hom = hom.tracers.arrival_time(30, 0.1), t_open = open.tracers.arrival_time(30, 0.1);
+    const double t_hom = hom.tracers.arrival_time(30, 0.1),
+                 t_open = open.tracers.arrival_time(30, 0.1);
     EXPECT_TRUE(!std::isfinite(t_open) || t_open > 1.2 * t_hom) << t_open << " vs " << t_hom;
   }
 }

@@ -170,14 +170,13 @@ int main(int argc, char** argv) {
     obs.start = [&](const System& sys, bool was_resumed) {
       resumed = was_resumed;
       first_step = sys.steps_done();
-      const std::size_t total =
-          static_cast<std::size_t>(std::llround(problem.end_time / sys.dt()));
+      const std::size_t total = static_cast<std::size_t>(std::llround(problem.end_time / sys.dt()));
       std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
                 << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
                 << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
                 << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
-                << omp_get_max_threads() << " thread(s), kernel "
-                << active_kernel_isa() << std::endl;
+                << omp_get_max_threads() << " thread(s), kernel " << active_kernel_isa()
+                << std::endl;
       if (resumed)
         std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
       if (!resumed) {
@@ -187,9 +186,7 @@ int main(int argc, char** argv) {
       }
       prog = std::make_unique<Progress>("impact", total);
     };
-    obs.field = [&](const System& sys, std::size_t index) {
-      write_snapshot(app, sys, index);
-    };
+    obs.field = [&](const System& sys, std::size_t index) { write_snapshot(app, sys, index); };
     std::vector<Fragment> frags;
     obs.finish = [&](const System& sys) {
       const auto& b = sys.bodies()[column];
@@ -224,7 +221,8 @@ int main(int argc, char** argv) {
     resumed = res.resumed;
     // snapshots: every output time reached, at its actual time (also those written before a
     // resume: their times come back with the run's field records)
-    for (std::size_t k = 0; k < res.field_times.size(); ++k) snaps.emplace_back(k, res.field_times[k]);
+    for (std::size_t k = 0; k < res.field_times.size(); ++k)
+      snaps.emplace_back(k, res.field_times[k]);
     const std::size_t n_nodes = res.nodes;
     write_xdmf(app, snaps, n_nodes);
     const std::size_t steps_here = res.steps - first_step;
@@ -353,9 +351,12 @@ int main(int argc, char** argv) {
         {"spall_damage_plane_thickness_m", json_number(res.damage_plane.thickness)},
         {"spall_damage_plane_first_time_s", json_number(res.damage_plane_time)},
         {"rear_ejection_first_time_s", json_number(res.ejection_time)},
-        {"rear_ejection_mass_fraction_last", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mass_fraction)},
-        {"rear_ejection_mean_speed_last_m_s", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mean_speed)},
-        {"bulk_speed_last_m_s", json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().bulk_speed)},
+        {"rear_ejection_mass_fraction_last",
+         json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mass_fraction)},
+        {"rear_ejection_mean_speed_last_m_s",
+         json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().mean_speed)},
+        {"bulk_speed_last_m_s",
+         json_number(res.rear_ejection.empty() ? NAN : res.rear_ejection.back().bulk_speed)},
         {"fragments", std::to_string(frags.size())},
         {"momentum_rel_error", json_number(mom_err)},
         {"energy_rel_error", json_number(en_err)},
@@ -384,15 +385,14 @@ int main(int argc, char** argv) {
        << ", surface correction " << to_string(su.problem.options.surface_correction)
        << ", contact " << (su.problem.options.contact.enabled ? "on" : "off") << "; " << res.nodes
        << " nodes, " << res.half_bonds << " half-bonds; dt = " << fmt(res.dt, 4)
-       << " s (S = " << su.problem.options.safety_factor << "), " << res.steps
-       << " steps to " << fmt(double(res.steps) * res.dt * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
+       << " s (S = " << su.problem.options.safety_factor << "), " << res.steps << " steps to "
+       << fmt(double(res.steps) * res.dt * 1e6, 5) << " us; git " << git_revision() << ".\n\n"
        << "| quantity | this run | paper |\n|---|---|---|\n"
        << "| wave speed from tracer first-motion times [m/s] | "
        << (wave_detected ? fmt(fit.speed) + " ± " + fmt(fit.stderr, 3) + " (" +
                                std::to_string(fit.points) + " tracers)"
                          : std::string("no wave detected"))
-       << " | "
-       << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
+       << " | " << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
        << "| long-wave speed the lattice predicts, sqrt(C11/rho) [m/s] | " << fmt(c_pred)
        << " | - |\n"
        << "| bond-based continuum sqrt(9K/(5 rho)) [m/s] | " << fmt(c_cont) << " | - |\n"
@@ -411,21 +411,22 @@ int main(int argc, char** argv) {
        << "| rear-face spall, connectivity (a piece broken off the rear face) | "
        << (spall ? "yes" : "no") << " | "
        << (su.problem.speed == 100. ? "yes (Fig. 9, by 1876 us)" : "no") << " |\n"
-       << "| rear-face spall, damage plane (mean slab damage >= " << su.problem.spall_damage_threshold
-       << ", rear part moving away) | "
-       << (res.damage_plane.found ? "yes: plane at x = " + fmt(res.damage_plane.x * 1e3, 4) +
-                                        " mm, " + fmt(res.damage_plane.thickness * 1e3, 3) +
-                                        " mm thick, first seen at " +
-                                        fmt(res.damage_plane_time * 1e6, 4) + " us"
-                                  : std::string("no"))
+       << "| rear-face spall, damage plane (mean slab damage >= "
+       << su.problem.spall_damage_threshold << ", rear part moving away) | "
+       << (res.damage_plane.found
+               ? "yes: plane at x = " + fmt(res.damage_plane.x * 1e3, 4) + " mm, " +
+                     fmt(res.damage_plane.thickness * 1e3, 3) + " mm thick, first seen at " +
+                     fmt(res.damage_plane_time * 1e6, 4) + " us"
+               : std::string("no"))
        << " | Fig. 9: a section broken away at the right end by 1876 us |\n"
        << "| rear-end ejection (rear " << 100. * su.problem.spall_rear_fraction
-       << " % faster than the median + " << su.problem.spall_speed_excess << " m/s) at the last output time | "
+       << " % faster than the median + " << su.problem.spall_speed_excess
+       << " m/s) at the last output time | "
        << (res.rear_ejection.empty()
                ? std::string("-")
-               : fmt(100. * res.rear_ejection.back().mass_fraction, 3) + " % of the column mass at " +
-                     fmt(res.rear_ejection.back().mean_speed, 4) + " m/s; median " +
-                     fmt(res.rear_ejection.back().bulk_speed, 3) + " m/s")
+               : fmt(100. * res.rear_ejection.back().mass_fraction, 3) +
+                     " % of the column mass at " + fmt(res.rear_ejection.back().mean_speed, 4) +
+                     " m/s; median " + fmt(res.rear_ejection.back().bulk_speed, 3) + " m/s")
        << " | Sec. 6.2 at 250 us: spall leaves above 99 m/s, most of the column 20-30 m/s |\n"
        << "| momentum error, energy change | " << fmt(mom_err, 3) << ", " << fmt(en_err, 3)
        << " | - |\n\n"

@@ -145,10 +145,11 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.declare_entry("rear_fraction", "0.25", P::Double(0., 0.5),
                     "Rear-end ejection criterion: the rear part of the column [fraction of its "
                     "length] searched for fast material.");
-  prm.declare_entry("speed_excess", "50", P::Double(0.),
-                    "Rear-end ejection: a rear node is ejecting when its speed exceeds the "
-                    "column's median speed by this much [m/s] (paper Sec. 6.2: spall above 99 m/s, "
-                    "bulk 20-30 m/s at 100 m/s impact); ejecting when >= 0.1 % of the column mass.");
+  prm.declare_entry(
+      "speed_excess", "50", P::Double(0.),
+      "Rear-end ejection: a rear node is ejecting when its speed exceeds the "
+      "column's median speed by this much [m/s] (paper Sec. 6.2: spall above 99 m/s, "
+      "bulk 20-30 m/s at 100 m/s impact); ejecting when >= 0.1 % of the column mass.");
   prm.declare_entry("damage_threshold", "0.4", P::Double(0., 1.),
                     "Damage-plane criterion: the rear-most lattice slab in the rear half with at "
                     "least this mean damage and the material behind it moving away.");

@@ -205,8 +205,8 @@ void write_result(const std::string& path, const std::string& signature, const I
   f.attribute("/", "spall_damage_plane_x_m", r.damage_plane.x);
   f.attribute("/", "spall_damage_plane_time_s", r.damage_plane_time);
   f.attribute("/", "rear_ejection_time_s", r.ejection_time);
-  f.attribute("/", "rear_ejection_final_field", std::int64_t(!r.rear_ejection.empty() &&
-                                                              r.rear_ejection.back().ejecting()));
+  f.attribute("/", "rear_ejection_final_field",
+              std::int64_t(!r.rear_ejection.empty() && r.rear_ejection.back().ejecting()));
   f.attribute("/", "rear_ejection_mass_fraction",
               r.rear_ejection.empty() ? NAN : r.rear_ejection.back().mass_fraction);
   f.attribute("/", "wave_speed_before_joint_m_s", r.fit_before_joint.speed);
@@ -705,8 +705,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             {"impact_speed_m_s", json_number(opt.speeds[v])},
             {"realizations", std::to_string(st.n)},
             {"wave_speed_n", std::to_string(w.size())},
-            {"spall_damage_plane_fraction", json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
-            {"rear_ejection_fraction", json_number(double(st.ejections) / double(std::max<std::size_t>(1, st.n)))},
+            {"spall_damage_plane_fraction",
+             json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
+            {"rear_ejection_fraction",
+             json_number(double(st.ejections) / double(std::max<std::size_t>(1, st.n)))},
             {"wave_speed_before_joint_m_s", json_number(st.before_joint)},
             {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
             {"wave_speed_mean_m_s", json_number(st.wave.mean)},

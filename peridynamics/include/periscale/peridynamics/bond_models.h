@@ -49,7 +49,9 @@ template <> struct BondLaw<BondModel::elastic_brittle> {
 template <> struct BondLaw<BondModel::microelastic> {
   static constexpr bool has_plastic_stretch = false;
   static double plastic_update(double, double, double p) { return p; }
-  static double elastic_stretch(double s, double sy, double) { return std::max(-sy, std::min(s, sy)); }
+  static double elastic_stretch(double s, double sy, double) {
+    return std::max(-sy, std::min(s, sy));
+  }
   static double potential(double s, double sy, double) {
     const double a = s < 0. ? -s : s;
     return a <= sy ? 0.5 * s * s : sy * a - 0.5 * sy * sy;
@@ -70,7 +72,9 @@ template <> struct BondLaw<BondModel::microplastic> {
 
 // A pre-cut (closed-crack) bond acts like the intact law evaluated at min(s, p): compression
 // only, no tension, no failure. Force c e(min(s, p)), potential c |xi| phi(min(s, p)).
-inline double closed_crack_stretch(double s, double p) { return std::min(s, p); }
+inline double closed_crack_stretch(double s, double p) {
+  return std::min(s, p);
+}
 
 // Short-range contact (Silling & Askari 2005, Sec. 6; LAMMPS pair peri/pmb): between two nodes
 // closer than d = min(distance_factor |X_i - X_j|, max_distance_factor h), a repulsive force

@@ -48,10 +48,10 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target_body);
 
 // Hooks for the caller's own output; every one optional.
 struct ImpactObserver {
-  std::function<void(const System&, bool resumed)> start; // after set-up (and any resume)
+  std::function<void(const System&, bool resumed)> start;      // after set-up (and any resume)
   std::function<void(const System&, std::size_t field)> field; // at output time `field`
-  std::function<void(const System&)> step;                    // after every step
-  std::function<void(const System&)> finish;                  // the final state
+  std::function<void(const System&)> step;                     // after every step
+  std::function<void(const System&)> finish;                   // the final state
 };
 
 // Checkpoint/resume (off when path is empty): the state, tracers, histories, field records and
@@ -60,8 +60,8 @@ struct ImpactObserver {
 struct ImpactControl {
   std::string checkpoint_path, signature;
   std::size_t checkpoint_interval = 0;
-  std::function<void(h5::File&)> save_extra;       // the caller's own datasets
-  std::function<void(const h5::File&)> load_extra; // and their restore
+  std::function<void(h5::File&)> save_extra;              // the caller's own datasets
+  std::function<void(const h5::File&)> load_extra;        // and their restore
   std::function<void(std::size_t step)> after_checkpoint; // (testing: SIGKILL)
 };
 
@@ -77,11 +77,11 @@ struct ImpactResult {
   std::vector<RearEjection> rear_ejection;   // at each field time
   std::vector<float> final_speed;            // every node at the end [m/s]
   std::vector<float> final_damage_midplane;
-  double column_damage = 0.; // mean damage of the target body's nodes at the end
-  SpallResult spall;         // connectivity criterion at the end
-  DamagePlane damage_plane;  // damage-plane criterion at the end
-  double damage_plane_time = NAN; // first history sample at which the damage plane held [s]
-  double ejection_time = NAN;     // first field time with rear ejection [s]
+  double column_damage = 0.;          // mean damage of the target body's nodes at the end
+  SpallResult spall;                  // connectivity criterion at the end
+  DamagePlane damage_plane;           // damage-plane criterion at the end
+  double damage_plane_time = NAN;     // first history sample at which the damage plane held [s]
+  double ejection_time = NAN;         // first field time with rear ejection [s]
   std::vector<double> energy_samples; // per sample: t, kinetic, elastic, contact, total [J],
                                       // momentum x, y, z [kg m/s]
   std::size_t steps = 0, nodes = 0, half_bonds = 0;

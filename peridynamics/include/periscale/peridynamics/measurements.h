@@ -93,11 +93,13 @@ SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initia
 // faster than the body's median speed plus `speed_excess` [m/s] (Sec. 6.2: spall leaves above
 // 99 m/s while most of the column moves at 20-30 m/s at 100 m/s impact).
 struct RearEjection {
-  double time = NAN;               // [s]
-  double bulk_speed = NAN;         // median node speed of the body [m/s]
-  double mass_fraction = 0.;       // fast rear mass / body mass
-  double mean_speed = NAN;         // mass-weighted speed of the fast rear nodes [m/s]
-  bool ejecting(double min_mass_fraction = 1e-3) const { return mass_fraction >= min_mass_fraction; }
+  double time = NAN;         // [s]
+  double bulk_speed = NAN;   // median node speed of the body [m/s]
+  double mass_fraction = 0.; // fast rear mass / body mass
+  double mean_speed = NAN;   // mass-weighted speed of the fast rear nodes [m/s]
+  bool ejecting(double min_mass_fraction = 1e-3) const {
+    return mass_fraction >= min_mass_fraction;
+  }
 };
 RearEjection rear_ejection(const System& s, int target_body, double rear_fraction,
                            double speed_excess);
@@ -107,9 +109,9 @@ RearEjection rear_ejection(const System& s, int target_body, double rear_fractio
 // from the material ahead of it (mean x-velocity behind > ahead).
 struct DamagePlane {
   bool found = false;
-  double x = NAN;         // reference x of the plane [m]
-  double thickness = NAN; // from the plane to the rear face [m]
-  double damage = NAN;    // mean damage of that slab
+  double x = NAN;             // reference x of the plane [m]
+  double thickness = NAN;     // from the plane to the rear face [m]
+  double damage = NAN;        // mean damage of that slab
   double opening_speed = NAN; // mean vx behind - mean vx ahead [m/s]
 };
 DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int target_body,
