@@ -194,7 +194,6 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     if (obs.step) obs.step(sys);
     if (use_ckpt && ctl.checkpoint_interval && n % ctl.checkpoint_interval == 0 && n < total) {
       save();
-      if (ctl.after_checkpoint) ctl.after_checkpoint(n);
     }
   }
   r.seconds_stepping =
@@ -221,6 +220,9 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   r.nodes = sys.size();
   r.half_bonds = sys.half_bonds();
   r.dt = sys.dt();
+  r.stable_dt = sys.stable_time_step();
+  r.contact_travel_dt = sys.kinematic_time_step();
+  r.predicted_wave_speed = sys.predicted_wave_speed(p.target_body);
   const auto P1 = sys.momentum();
   const double pn = std::max(std::abs(P0[0]), 1e-300);
   r.momentum_error = std::sqrt(std::pow(P1[0] - P0[0], 2) + std::pow(P1[1] - P0[1], 2) +

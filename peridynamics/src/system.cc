@@ -367,10 +367,7 @@ void System::finalize() {
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
   const auto dts = node_stable_time_steps();
-  contact_partners_dt_ = 0;
-  if (opt_.contact.enabled)
-    for (std::size_t k = 0; k < K; ++k)
-      contact_partners_dt_ += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
+  contact_partners_dt_ = contact_partner_count();
   dt_stable_ = inf;
   for (std::size_t i = 0; i < N; ++i)
     if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
@@ -393,23 +390,28 @@ void System::finalize() {
   compute_forces();
 }
 
+std::size_t System::contact_partner_count() const {
+  std::size_t n = 0;
+  if (opt_.contact.enabled)
+    for (std::size_t k = 0; k < stencil_.size(); ++k)
+      n += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
+  return n;
+}
+
 std::vector<double> System::node_stable_time_steps() const {
   // Silling & Askari (2005) 1D linearized bound over node i's bonds, sum_j V_j c_ij / |xi_ij|
   // (every bond law's tangent stiffness is at most c), plus the contact springs: a contact
   // partner adds k = contact_factor c V / delta (ContactLaw). We count as partners the lattice
   // neighbours within the largest contact distance (the ones that engage first; 6 on a cubic
-  // lattice), each with the larger of the two ends' micromoduli.
-  const std::size_t N = size(), K = stencil_.size();
+  // lattice), each with (c_i + c_max)/2, an upper bound of the pair's (harmonic) stiffness.
+  const std::size_t N = size();
   std::vector<double> sum(N, 0.), dt(N, inf);
   for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
     const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
                      (surface_factor_[i] + surface_factor_[j]);
     sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
   });
-  std::size_t partners = 0;
-  if (opt_.contact.enabled)
-    for (std::size_t k = 0; k < K; ++k)
-      partners += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
+  const std::size_t partners = contact_partner_count();
   if (partners > 0) {
     double cmax = 0.;
     for (std::size_t i = 0; i < N; ++i)

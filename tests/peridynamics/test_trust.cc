@@ -28,6 +28,7 @@ namespace {
 struct Reference {
   std::vector<double> ax, ay, az, plastic;
   std::vector<std::uint8_t> state;
+  std::size_t contacts = 0; // family pairs inside their contact distance
 };
 
 // Plain scalar full gather: node i sums every present bond from its own end.
@@ -86,7 +87,10 @@ Reference scalar_reference(const System& s) {
         if (o.contact.enabled) {
           const double d =
               std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
-          if (len < d) coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
+          if (len < d) {
+            coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
+            ++r.contacts;
+          }
         }
         r.ax[i] += coef * dx / s.density[i];
         r.ay[i] += coef * dy / s.density[i];
@@ -139,6 +143,7 @@ TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
     double scale = 0.;
     for (double a : ref.ax) scale = std::max(scale, std::abs(a));
     ASSERT_GT(scale, 0.);
+    EXPECT_GT(ref.contacts, 0u); // the contact branch is exercised
     std::size_t broken = 0, cut = 0;
     for (auto st : s.bond_state) broken += st == bond_broken, cut += st == bond_cut;
     EXPECT_GT(broken, 0u);
@@ -156,7 +161,6 @@ TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
         ASSERT_NEAR(s.plastic_stretch[q], ref.plastic[q], 1e-12) << "slot " << q;
     }
   }
-  EXPECT_GT(s.contact_pairs() + 1, 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllModelsAndPaths, KernelVsScalar,

@@ -16,6 +16,7 @@
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
+#include "periscale/workflows/study.h"
 
 #include <deal.II/base/utilities.h>
 
@@ -218,7 +219,6 @@ int main(int argc, char** argv) {
     };
     const ImpactResult res = run_impact(problem, {}, obs, ctl);
     if (prog) prog->finish();
-    resumed = res.resumed;
     // snapshots: every output time reached, at its actual time (also those written before a
     // resume: their times come back with the run's field records)
     for (std::size_t k = 0; k < res.field_times.size(); ++k)
@@ -238,20 +238,10 @@ int main(int argc, char** argv) {
                                                      westerly_granite_hugoniot(), su.problem.speed);
     const auto hug = westerly_granite_hugoniot();
     const double U = hug.c0 + hug.s * up; // eq. (34)
-    // a fresh (unstepped) system of the same problem gives the lattice predictions
-    const System probe_sys(problem.bodies, problem.options);
-    const auto& cb = probe_sys.bodies()[column];
     const double h = su.problem.options.spacing;
-    const double Lx = double(cb.n[0]) * h;
-    const double c_pred = probe_sys.predicted_wave_speed(column);
-    const double probe_dt_stable = res.dt > 0 ? res.dt : NAN; // the step actually used
-    double probe_dt_kinematic = NAN;
-    {
-      System q(problem.bodies, problem.options);
-      q.finalize();
-      probe_dt_kinematic = q.kinematic_time_step();
-    }
-    const Material& g = cb.material;
+    const double Lx = problem.bodies[column].size[0];
+    const double c_pred = res.predicted_wave_speed;
+    const Material& g = problem.bodies[column].material;
     const double c_cont = std::sqrt(9. * g.bulk_modulus / (5. * g.density));
     const bool spall = res.spall.spalled;
     const double mom_err = res.momentum_error;
@@ -322,9 +312,11 @@ int main(int argc, char** argv) {
       }
     }
     const bool strong = su.problem.speed > 3000.;
-    const double paper_speed = su.problem.speed == 100.    ? 5334.
-                               : su.problem.speed == 4000. ? 6866.
-                                                           : NAN;
+    // the homogeneous rows of the paper's Tables 2 and 3 (reference-values.csv)
+    StudyCase homogeneous;
+    homogeneous.paper_case = "homogeneous";
+    const double paper_speed =
+        paper_value(default_reference_file(), homogeneous, su.problem.speed, {2, 3});
     const std::string summary = json_object({
         {"workflow", json_string("impact")},
         {"git_revision", json_string(git_revision())},
@@ -335,8 +327,8 @@ int main(int argc, char** argv) {
         {"wave_speed_m_s", json_number(wave_detected ? fit.speed : NAN)},
         {"wave_detected", wave_detected ? "true" : "false"},
         {"kernel_isa", json_string(active_kernel_isa())},
-        {"stable_dt_s", json_number(probe_dt_stable)},
-        {"contact_travel_dt_s", json_number(probe_dt_kinematic)},
+        {"stable_dt_s", json_number(res.stable_dt)},
+        {"contact_travel_dt_s", json_number(res.contact_travel_dt)},
         {"wave_speed_stderr_m_s", json_number(fit.stderr)},
         {"wave_speed_fit_points", std::to_string(fit.points)},
         {"predicted_lattice_wave_speed_m_s", json_number(c_pred)},

@@ -280,7 +280,12 @@ Loaded load(const std::string& path) {
   return l;
 }
 
-// Paper's value for a case at a speed from reference-values.csv ("" columns match empty).
+} // namespace
+
+std::string default_reference_file() {
+  return PERISCALE_REFERENCE_VALUES;
+}
+
 double paper_value(const std::string& file, const StudyCase& c, double speed,
                    const std::vector<int>& tables) {
   if (c.paper_case.empty()) return NAN;
@@ -307,6 +312,8 @@ double paper_value(const std::string& file, const StudyCase& c, double speed,
   }
   return NAN;
 }
+
+namespace {
 
 std::vector<EnsembleSummary> column_summaries(const std::vector<const std::vector<double>*>& v) {
   std::vector<std::vector<double>> s;

@@ -60,9 +60,8 @@ struct ImpactObserver {
 struct ImpactControl {
   std::string checkpoint_path, signature;
   std::size_t checkpoint_interval = 0;
-  std::function<void(h5::File&)> save_extra;              // the caller's own datasets
-  std::function<void(const h5::File&)> load_extra;        // and their restore
-  std::function<void(std::size_t step)> after_checkpoint; // (testing: SIGKILL)
+  std::function<void(h5::File&)> save_extra;       // the caller's own datasets
+  std::function<void(const h5::File&)> load_extra; // and their restore
 };
 
 struct ImpactResult {
@@ -87,6 +86,8 @@ struct ImpactResult {
   std::size_t steps = 0, nodes = 0, half_bonds = 0;
   double dt = 0., seconds = 0., seconds_stepping = 0., energy_change = 0., momentum_error = 0.;
   double initial_energy = 0.;
+  double stable_dt = 0., contact_travel_dt = 0.; // the step's two bounds [s] (dt <= both)
+  double predicted_wave_speed = 0.;              // lattice long-wave speed of the target [m/s]
   bool resumed = false;
   std::uint64_t state_hash = 0;
 };

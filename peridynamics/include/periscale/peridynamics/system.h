@@ -243,6 +243,7 @@ private:
   void compute_contact_forces();
   void check_state() const;
   template <BondModel M> double energy_density(std::size_t i) const;
+  std::size_t contact_partner_count() const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;
   double pair_strength(double a, double b, StrengthRule r) const;

@@ -55,6 +55,13 @@ struct StudyDefinition {
   std::function<std::string(const std::string& output_dir, bool plots)> extra_report;
 };
 
+// The paper's wave speed [m/s] for a case at an impact speed from reference-values.csv, the
+// rows of `tables` matching the case's paper_case / Weibull shapes / density SD ("" columns
+// match empty); NaN if no row (or no file). The installed table: default_reference_file().
+double paper_value(const std::string& file, const StudyCase& c, double speed,
+                   const std::vector<int>& tables);
+std::string default_reference_file();
+
 // The whole study: parameters (rank 0 reports errors), jobs over ranks, gather, outputs.
 int run_study(int argc, char** argv, const StudyDefinition& def);
 
