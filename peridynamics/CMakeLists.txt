@@ -11,5 +11,5 @@ target_link_libraries(periscale_peridynamics PUBLIC periscale::randomfields Open
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # source options come after the target's, so these -march win over PERISCALE_ARCH
   set_source_files_properties(src/kernel_avx2.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64-v3")
-  set_source_files_properties(src/kernel_avx512.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64-v4")
+  set_source_files_properties(src/kernel_avx512.cc PROPERTIES COMPILE_OPTIONS "-march=x86-64-v4;-mprefer-vector-width=512")
 endif()

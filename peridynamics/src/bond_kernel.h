@@ -24,6 +24,7 @@ struct KernelBody {
   std::size_t first = 0, nx = 1, ny = 1, nz = 1;
   const std::int64_t* linear_offset = nullptr;                         // [K]
   double micromodulus = 0., critical_stretch = 0., yield_stretch = 0.; // uniform bodies
+  bool has_cut = false; // any bond_cut in this body (closed-crack code path)
 };
 
 struct KernelData {

@@ -358,6 +358,18 @@ void System::finalize() {
     });
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
+  // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
+  // arise before finalize: nothing turns a bond into one later)
+  has_cut_.assign(bodies_.size(), 0);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const auto& b = bodies_[bi];
+    for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        if (bond_state[slot(i, k)] == bond_cut) {
+          has_cut_[bi] = 1;
+          break;
+        }
+  }
   // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
@@ -520,6 +532,7 @@ void System::compute_bond_forces() {
     kb.micromodulus = micromodulus(b.material.bulk_modulus, delta_);
     kb.critical_stretch = b.material.critical_stretch;
     kb.yield_stretch = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
+    kb.has_cut = has_cut_[std::size_t(&b - bodies_.data())] != 0;
     switch (isa) {
     case KernelIsa::avx512:
       isa_avx512::bond_forces(d, kb);

@@ -197,6 +197,7 @@ private:
   std::vector<BodyLattice> bodies_;
   std::vector<std::uint8_t> active_;
   std::vector<std::uint8_t> node_body_; // body index per node
+  std::vector<std::uint8_t> has_cut_;   // per body: any bond_cut (kernel variant)
   std::vector<int> lattice_ijk_;        // lattice coordinates per node (3 per node)
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., dt_kinematic_ = 0., time_ = 0.;
   std::size_t contact_partners_dt_ = 0;
