@@ -957,16 +957,29 @@ void System::step() {
 }
 
 std::vector<double> System::damage() const {
-  const std::size_t N = size(), K = stencil_.size();
-  std::vector<double> d(N, 0.);
-  for (std::size_t i = 0; i < N; ++i) {
-    std::size_t b = 0, all = 0;
-    for (std::size_t k = 0; k < K; ++k) {
-      const auto s = bond_state[slot(i, k)];
-      all += (s != absent);
-      b += (s == broken) | (s == bond_cut);
+  // per-offset rows: walk each row contiguously (a node-by-node walk strides by N per bond)
+  const std::int64_t N = std::int64_t(size());
+  const std::size_t K = stencil_.size();
+  std::vector<double> d(std::size_t(N), 0.);
+#pragma omp parallel
+  {
+    std::vector<std::uint16_t> all, b;
+#pragma omp for schedule(static)
+    for (std::int64_t c0 = 0; c0 < N; c0 += 4096) {
+      const std::size_t c1 = std::size_t(std::min<std::int64_t>(N, c0 + 4096)),
+                        n = c1 - std::size_t(c0);
+      all.assign(n, 0);
+      b.assign(n, 0);
+      for (std::size_t k = 0; k < K; ++k) {
+        const std::uint8_t* row = bond_state.data() + k * std::size_t(N) + std::size_t(c0);
+        for (std::size_t q = 0; q < n; ++q) {
+          all[q] += row[q] != absent;
+          b[q] += (row[q] == broken) | (row[q] == bond_cut);
+        }
+      }
+      for (std::size_t q = 0; q < n; ++q)
+        d[std::size_t(c0) + q] = all[q] ? double(b[q]) / double(all[q]) : 0.;
     }
-    d[i] = all ? double(b) / double(all) : 0.;
   }
   return d;
 }
