@@ -996,12 +996,26 @@ double System::elastic_energy_density(std::size_t i) const {
   return energy_density<BondModel::microplastic>(i);
 }
 
-template <BondModel M> double System::energy_density(std::size_t i) const {
-  // W_i = 1/2 sum_j w_ij V_j beta_ij with the micropotential w = c |xi| phi(s) of the bond law
-  // (bond_models.h); a pre-cut bond stores energy only in compression.
+template <BondModel M>
+double System::bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t state, double cb,
+                           double syb) const {
+  // half of the micropotential w = c |xi| phi(s) of the bond law (bond_models.h) times V_j
+  // beta_ij: node i's share; a pre-cut bond stores energy only in compression. cb, syb: the
+  // body's micromodulus and yield stretch (uniform bodies).
   using Law = BondLaw<M>;
+  const double r0 = bond_reference_length(i, k);
+  const double s = (r - r0) / r0;
+  const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
+  const double p = Law::has_plastic_stretch ? plastic_stretch[slot(i, k)] : 0.;
+  const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
+  const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[slot(i, k)];
+  return 0.5 * wv * r0 * Law::potential(se, sy, p);
+}
+
+template <BondModel M> double System::energy_density(std::size_t i) const {
+  // W_i = 1/2 sum_j w_ij V_j beta_ij
   const std::size_t K = stencil_.size();
-  const BodyLattice& b = bodies_[body_of(i)];
+  const BodyLattice& b = bodies_[node_body_[i]];
   const double cb = micromodulus(b.material.bulk_modulus, delta_);
   const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
   double W = 0.;
@@ -1010,41 +1024,73 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
     const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-    const double r0 = bond_reference_length(i, k);
-    const double s = (std::sqrt(dx * dx + dy * dy + dz * dz) - r0) / r0;
-    const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
-    const double p = Law::has_plastic_stretch ? plastic_stretch[slot(i, k)] : 0.;
-    const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
-    const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[slot(i, k)];
-    W += 0.5 * wv * r0 * Law::potential(se, sy, p);
+    W += bond_energy<M>(i, k, std::sqrt(dx * dx + dy * dy + dz * dz), state, cb, syb);
   }
   return W;
 }
 
 Energies System::energies() const {
-  Energies E;
-  for (std::size_t i = 0; i < size(); ++i) {
-    if (!active_[i]) continue;
-    E.kinetic += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-    E.elastic += elastic_energy_density(i) * volume_;
+  switch (opt_.bond_model) {
+  case BondModel::elastic_brittle:
+    return energies_of<BondModel::elastic_brittle>();
+  case BondModel::microelastic:
+    return energies_of<BondModel::microelastic>();
+  case BondModel::microplastic:
+    break;
   }
-  if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
-    const double df = opt_.contact.distance_factor;
-    const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
-      const double kc =
-          uniform_ ? ContactLaw::stiffness(
-                         opt_.contact.contact_factor,
-                         micromodulus(bodies_[node_body_[i]].material.bulk_modulus, delta_),
-                         volume_, delta_)
-                   : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
-                         (stencil_.volume_factor[k] * delta_);
-      // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
-      E.contact += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
-    });
+  return energies_of<BondModel::microplastic>();
+}
+
+template <BondModel M> Energies System::energies_of() const {
+  // Blocks of nodes, each walking the per-offset rows contiguously (node by node strides by N
+  // per bond and took 0.42 s on the paper problem); block sums added in block order, so the
+  // result does not depend on the thread count.
+  const std::size_t N = size(), K = stencil_.size(), B = 2048, nb = (N + B - 1) / B;
+  std::vector<double> kin(nb, 0.), el(nb, 0.), con(nb, 0.);
+  const double df = opt_.contact.distance_factor;
+  const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
+  std::vector<double> cb(bodies_.size()), syb(bodies_.size()), kcb(bodies_.size());
+  for (std::size_t q = 0; q < bodies_.size(); ++q) {
+    const auto& m = bodies_[q].material;
+    cb[q] = micromodulus(m.bulk_modulus, delta_);
+    syb[q] = yield_stretch(m.bulk_modulus, m.yield_strength);
+    kcb[q] = ContactLaw::stiffness(opt_.contact.contact_factor, cb[q], volume_, delta_);
+  }
+#pragma omp parallel for schedule(static)
+  for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
+    const std::size_t c0 = std::size_t(blk) * B, c1 = std::min(N, c0 + B);
+    double ek = 0., ee = 0., ec = 0.;
+    for (std::size_t i = c0; i < c1; ++i)
+      if (active_[i]) ek += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    for (std::size_t k = 0; k < K; ++k)
+      for (std::size_t i = c0; i < c1; ++i) {
+        const auto state = bond_state[slot(i, k)];
+        if (state == absent) continue;
+        const std::size_t bi = node_body_[i];
+        const std::size_t j = std::size_t(std::int64_t(i) + bodies_[bi].linear_offset[k]);
+        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+        const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+        if (state == intact || state == bond_cut)
+          ee += bond_energy<M>(i, k, r, state, cb[bi], syb[bi]);
+        if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
+          const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
+          if (r >= d) continue;
+          const double kc = uniform_ ? kcb[bi]
+                                     : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
+                                           (stencil_.volume_factor[k] * delta_);
+          // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
+          ec += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
+        }
+      }
+    kin[std::size_t(blk)] = ek;
+    el[std::size_t(blk)] = ee * volume_;
+    con[std::size_t(blk)] = ec;
+  }
+  Energies E;
+  for (std::size_t q = 0; q < nb; ++q) {
+    E.kinetic += kin[q];
+    E.elastic += el[q];
+    E.contact += con[q];
   }
   if (opt_.contact.enabled)
     for (std::size_t i = 0; i < size(); ++i)

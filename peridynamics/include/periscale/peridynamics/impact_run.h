@@ -34,7 +34,9 @@ struct ImpactProblem {
   // Stop as unstable when the total energy grows by more than this fraction of the initial
   // energy (it can only fall: bonds break, yield, the impactor does no work on the system).
   double max_energy_growth = 0.02;
-  std::size_t energy_interval = 50; // steps between energy/momentum samples
+  // steps between energy/momentum samples (one sample costs ~10 steps' work on the paper
+  // problem, so not every step)
+  std::size_t energy_interval = 100;
   void validate() const;
 };
 

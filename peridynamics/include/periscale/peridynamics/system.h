@@ -244,6 +244,10 @@ private:
   void compute_contact_forces();
   void check_state() const;
   template <BondModel M> double energy_density(std::size_t i) const;
+  template <BondModel M>
+  double bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t state, double cb,
+                     double syb) const;
+  template <BondModel M> Energies energies_of() const;
   std::size_t contact_partner_count() const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;
