@@ -163,7 +163,8 @@ int main(int argc, char** argv) {
     const std::size_t column = problem.target_body;
     std::vector<std::size_t> extra_nodes;
     Tracers extra;
-    std::vector<std::pair<std::size_t, double>> snaps; // (output index, actual time)
+    std::vector<double> saved_extra_times, saved_extra_data; // from a checkpoint
+    std::vector<std::pair<std::size_t, double>> snaps;       // (output index, actual time)
     std::unique_ptr<Progress> prog;
     bool resumed = false;
     std::size_t first_step = 0;
@@ -184,6 +185,9 @@ int main(int argc, char** argv) {
         for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
         extra = Tracers(sys, extra_nodes);
         if (!extra_nodes.empty()) extra.record(sys);
+      } else {
+        extra = Tracers(sys, extra_nodes);
+        extra.restore(std::move(saved_extra_times), std::move(saved_extra_data));
       }
       prog = std::make_unique<Progress>("impact", total);
     };
@@ -210,11 +214,11 @@ int main(int argc, char** argv) {
         f.write("/extra_tracer_data", extra.raw());
       }
     };
-    ctl.load_extra = [&](const h5::File& f) {
+    ctl.load_extra = [&](const h5::File& f) { // applied in obs.start, which has the System
       for (double v : f.read_doubles("/extra_tracer_nodes")) extra_nodes.push_back(std::size_t(v));
       if (!extra_nodes.empty()) {
-        extra = Tracers();
-        extra.restore(f.read_doubles("/extra_tracer_times"), f.read_doubles("/extra_tracer_data"));
+        saved_extra_times = f.read_doubles("/extra_tracer_times");
+        saved_extra_data = f.read_doubles("/extra_tracer_data");
       }
     };
     const ImpactResult res = run_impact(problem, {}, obs, ctl);
