@@ -74,6 +74,14 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const std::array<std::size_t, 4> probe{nq / 4, nq / 2, 3 * nq / 4, nq - 1};
   const auto mid = midplane_layout(sys, p.target_body);
   const auto initial_labels = fragment_labels(sys);
+  // damage present at t = 0 (joints) is not spall: the damage-plane criterion sees only the
+  // damage the run adds (a 0 mm joint in the rear half was reported as a spall plane)
+  const auto initial_damage = sys.damage();
+  auto added_damage = [&] {
+    auto d = sys.damage();
+    for (std::size_t i = 0; i < d.size(); ++i) d[i] -= initial_damage[i];
+    return d;
+  };
   const auto P0 = sys.momentum();
   r.initial_energy = sys.energies().total();
 
@@ -81,7 +89,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     r.history_time.push_back(sys.time());
     for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);
     if (!std::isfinite(r.damage_plane_time) &&
-        damage_plane(sys, sys.damage(), int(p.target_body), p.spall_damage_threshold).found)
+        damage_plane(sys, added_damage(), int(p.target_body), p.spall_damage_threshold).found)
       r.damage_plane_time = sys.time();
   };
   auto sample_energy = [&] {
@@ -215,7 +223,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   r.column_damage = dsum / double(cb.size());
   r.spall = detect_spall(sys, initial_labels, int(p.target_body),
                          cb.origin[0] + (double(cb.n[0]) - 1.5) * h);
-  r.damage_plane = damage_plane(sys, damage, int(p.target_body), p.spall_damage_threshold);
+  r.damage_plane = damage_plane(sys, added_damage(), int(p.target_body), p.spall_damage_threshold);
   r.steps = sys.steps_done();
   r.nodes = sys.size();
   r.half_bonds = sys.half_bonds();

@@ -105,7 +105,8 @@ RearEjection rear_ejection(const System& s, int target_body, double rear_fractio
                            double speed_excess);
 
 // Spall by a damage plane: the rear-most lattice slab (x = const) of the target body in its rear
-// half whose mean damage is at least `damage_threshold`, with the material behind it moving away
+// half whose mean damage (run_impact passes the damage added since t = 0) is at least
+// `damage_threshold`, with the material behind it moving away
 // from the material ahead of it (mean x-velocity behind > ahead).
 struct DamagePlane {
   bool found = false;
