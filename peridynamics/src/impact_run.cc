@@ -132,21 +132,24 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const bool use_ckpt = !ctl.checkpoint_path.empty();
   if (use_ckpt)
     r.resumed = sys.read_checkpoint(ctl.checkpoint_path, ctl.signature, [&](const h5::File& f) {
-      r.tracers.restore(f.read_doubles("/run/tracer_times"), f.read_doubles("/run/tracer_data"));
-      r.history_time = f.read_doubles("/run/history_time");
-      r.history_vx = f.read_doubles("/run/history_vx");
-      r.field_times = f.read_doubles("/run/field_times");
-      r.midplane_speed = as_floats(f.read_doubles("/run/midplane_speed"));
-      r.midplane_x = as_floats(f.read_doubles("/run/midplane_x"));
-      r.midplane_y = as_floats(f.read_doubles("/run/midplane_y"));
+      ImpactResult l = r; // read into a copy: a damaged file leaves r as it was
+      l.tracers.restore(f.read_doubles("/run/tracer_times"), f.read_doubles("/run/tracer_data"));
+      l.history_time = f.read_doubles("/run/history_time");
+      l.history_vx = f.read_doubles("/run/history_vx");
+      l.field_times = f.read_doubles("/run/field_times");
+      l.midplane_speed = as_floats(f.read_doubles("/run/midplane_speed"));
+      l.midplane_x = as_floats(f.read_doubles("/run/midplane_x"));
+      l.midplane_y = as_floats(f.read_doubles("/run/midplane_y"));
       const auto ej = f.read_doubles("/run/rear_ejection");
+      l.rear_ejection.clear();
       for (std::size_t k = 0; k + 4 <= ej.size(); k += 4)
-        r.rear_ejection.push_back({ej[k], ej[k + 1], ej[k + 2], ej[k + 3]});
-      r.energy_samples = f.read_doubles("/run/energy_samples");
-      r.initial_energy = f.double_attribute("/", "initial_energy_J");
-      r.damage_plane_time = f.double_attribute("/", "damage_plane_time_s");
-      r.ejection_time = f.double_attribute("/", "ejection_time_s");
+        l.rear_ejection.push_back({ej[k], ej[k + 1], ej[k + 2], ej[k + 3]});
+      l.energy_samples = f.read_doubles("/run/energy_samples");
+      l.initial_energy = f.double_attribute("/", "initial_energy_J");
+      l.damage_plane_time = f.double_attribute("/", "damage_plane_time_s");
+      l.ejection_time = f.double_attribute("/", "ejection_time_s");
       if (ctl.load_extra) ctl.load_extra(f);
+      r = std::move(l);
     });
   std::size_t next_field = r.field_times.size();
   std::size_t next_hist = r.history_time.size();

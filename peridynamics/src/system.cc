@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
@@ -1139,6 +1140,8 @@ std::size_t System::nearest_node(const std::array<double, 3>& p) const {
   return best;
 }
 
+std::string previous_checkpoint_path(const std::string& path) { return path + ".previous"; }
+
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
   auto f = h5::File::create(path);
@@ -1154,34 +1157,62 @@ void System::write_checkpoint(const std::string& path, const std::string& sig,
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   if (extra) extra(f);
+  // Two generations: the last good checkpoint becomes path.previous before the new one is
+  // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
+  // error) falls back to the one before it instead of blocking every rerun.
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec))
+    std::filesystem::rename(path, previous_checkpoint_path(path), ec);
   f.commit();
 }
 
 bool System::read_checkpoint(const std::string& path, const std::string& sig,
                              const std::function<void(const h5::File&)>& extra) {
-  if (!std::filesystem::exists(path)) return false;
-  auto f = h5::File::open_read(path);
-  if (f.string_attribute("/", "signature") != sig) return false;
-  const auto n = size();
-  auto load = [&](const char* name, std::vector<double>& v) {
-    auto d = f.read_doubles(name);
-    if (d.size() != n) throw std::runtime_error(path + ": wrong size of " + name);
-    v = std::move(d);
-  };
-  load("/px", px);
-  load("/py", py);
-  load("/pz", pz);
-  load("/vx", vx);
-  load("/vy", vy);
-  load("/vz", vz);
-  bond_state = f.read_bytes("/bond_state");
-  if (!plastic_stretch.empty()) plastic_stretch = f.read_doubles("/plastic_stretch");
-  step_ = std::size_t(f.double_attribute("/", "step"));
-  time_ = double(step_) * dt_;
-  if (extra) extra(f);
-  if (opt_.contact.enabled) build_contact_list();
-  compute_forces(); // accelerations of the saved state: a deterministic function of it
-  return true;
+  const std::string candidates[2] = {path, previous_checkpoint_path(path)};
+  for (int c = 0; c < 2; ++c) {
+    const std::string& file = candidates[c];
+    if (!std::filesystem::exists(file)) continue;
+    try {
+      auto f = h5::File::open_read(file);
+      if (f.string_attribute("/", "signature") != sig) continue; // another problem's state
+      const std::size_t n = size(), K = stencil_.size();
+      // Everything is read and checked before the system changes: an unusable file leaves the
+      // initial state intact, for the other candidate or for a fresh start.
+      auto load = [&](const char* name, std::size_t expected) {
+        auto d = f.read_doubles(name);
+        if (d.size() != expected)
+          throw std::runtime_error(std::string("wrong size of ") + name + " (" +
+                                   std::to_string(d.size()) + ", expected " +
+                                   std::to_string(expected) + ")");
+        return d;
+      };
+      auto npx = load("/px", n), npy = load("/py", n), npz = load("/pz", n);
+      auto nvx = load("/vx", n), nvy = load("/vy", n), nvz = load("/vz", n);
+      auto nbs = f.read_bytes("/bond_state");
+      if (nbs.size() != K * n) throw std::runtime_error("wrong size of /bond_state");
+      std::vector<double> nps;
+      if (!plastic_stretch.empty()) nps = load("/plastic_stretch", K * n);
+      const double step = f.double_attribute("/", "step");
+      if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
+      if (extra) extra(f);
+      px = std::move(npx), py = std::move(npy), pz = std::move(npz);
+      vx = std::move(nvx), vy = std::move(nvy), vz = std::move(nvz);
+      bond_state = std::move(nbs);
+      if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
+      step_ = std::size_t(step);
+      time_ = double(step_) * dt_;
+      if (opt_.contact.enabled) build_contact_list();
+      compute_forces(); // accelerations of the saved state: a deterministic function of it
+      if (c == 1)
+        std::cerr << "warning: resumed from the previous checkpoint " << file << std::endl;
+      return true;
+    } catch (const std::exception& e) {
+      std::cerr << "warning: checkpoint " << file << " is unusable (" << e.what() << "); "
+                << (c == 0 ? "trying " + candidates[1] : std::string("starting over"))
+                << std::endl;
+    }
+  }
+  return false;
 }
 
 std::uint64_t System::state_hash() const {

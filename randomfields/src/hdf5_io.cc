@@ -2,7 +2,14 @@
 
 #include <hdf5.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <random>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -36,35 +43,102 @@ File::File(File&& o) noexcept : id_(o.id_), path_(std::move(o.path_)), tmp_(std:
   o.id_ = -1;
 }
 
+std::string unique_temporary_name(const std::string& path) {
+  // pid + random: two processes (or two files of one process) never share a temporary file,
+  // so a failing or truncating create can never touch another writer's data.
+  static std::atomic<unsigned> counter{0};
+  std::random_device rd;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, ".tmp.%ld.%08x%02x", static_cast<long>(::getpid()), rd(),
+                counter.fetch_add(1) & 0xffu);
+  return path + buf;
+}
+
 File File::create(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors become exceptions, not stderr noise
-  const std::string tmp = path + ".tmp";
-  hid_t id = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  check_id(id, "cannot create " + tmp);
+  // The file is built in memory (core driver, no backing store) and written to disk by
+  // commit() with plain POSIX calls. A full disk or a failing write then fails one write(2),
+  // cleanly, instead of leaving HDF5 with dirty cache it retries to flush at library
+  // shutdown (which segfaulted inside MPI_Finalize: the OpenMPI build of HDF5 closes its files
+  // from an MPI attribute callback).
+  Closer fapl{check_id(H5Pcreate(H5P_FILE_ACCESS), "file access list"), H5Pclose};
+  check(H5Pset_fapl_core(fapl.id, 1 << 20, 0), "core driver");
+  const std::string tmp = unique_temporary_name(path);
+  hid_t id = H5Fcreate(tmp.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.id);
+  check_id(id, "cannot create " + path + " (in memory)");
   return File(id, path, tmp);
 }
 
 File File::open_read(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  check_id(id, "cannot open " + path);
+  if (id < 0) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+      throw std::runtime_error("HDF5 error: cannot open " + path + ": no such file");
+    throw std::runtime_error("HDF5 error: cannot open " + path +
+                             ": not a readable HDF5 file (truncated or corrupt?)");
+  }
   return File(id, path, "");
 }
 
 File::~File() {
-  if (id_ >= 0) {
-    H5Fclose(id_);
-    if (!tmp_.empty()) std::remove(tmp_.c_str());
-  }
+  if (id_ >= 0) H5Fclose(id_); // in memory: nothing reaches the disk without commit()
 }
 
 void File::commit() {
   if (id_ < 0) throw std::logic_error("h5::File::commit on a closed file");
-  check(H5Fflush(id_, H5F_SCOPE_GLOBAL), "flush " + tmp_);
-  check(H5Fclose(id_), "close " + tmp_);
+  const hid_t id = id_;
   id_ = -1;
-  std::filesystem::rename(tmp_, path_);
+  std::vector<char> image;
+  try {
+    check(H5Fflush(id, H5F_SCOPE_GLOBAL), "flush " + path_);
+    const ssize_t n = H5Fget_file_image(id, nullptr, 0);
+    check(n < 0 ? -1 : 0, "file image size of " + path_);
+    image.resize(static_cast<std::size_t>(n));
+    check(H5Fget_file_image(id, image.data(), image.size()) < 0 ? -1 : 0,
+          "file image of " + path_);
+  } catch (...) {
+    H5Fclose(id);
+    throw;
+  }
+  check(H5Fclose(id), "close " + path_);
+  write_bytes_atomic(path_, image.data(), image.size());
   tmp_.clear();
+}
+
+void write_bytes_atomic(const std::string& path, const char* data, std::size_t size) {
+  const std::string tmp = unique_temporary_name(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0)
+    throw std::runtime_error("cannot create " + tmp + ": " + std::strerror(errno));
+  auto fail = [&](const std::string& what) {
+    const int err = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(what + " " + path + ": " + std::strerror(err) +
+                             " (nothing written under that name)");
+  };
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t w = ::write(fd, data + done, size - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      fail("cannot write");
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) fail("cannot sync");
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot close " + tmp + ": " + std::strerror(err));
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(err));
+  }
 }
 
 namespace {
@@ -209,15 +283,7 @@ double File::double_attribute(const std::string& object, const std::string& name
 namespace periscale::randomfields {
 
 void write_text_atomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("cannot write " + tmp);
-    f << content;
-    f.flush();
-    if (!f) throw std::runtime_error("write failed: " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
+  h5::write_bytes_atomic(path, content.data(), content.size());
 }
 
 void write_fields_h5(const std::string& path, const Lattice& lat,

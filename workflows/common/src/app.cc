@@ -5,10 +5,15 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>
 
+#include <fcntl.h>
+#include <mpi.h>
 #include <unistd.h>
+
+#include <ctime>
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <regex>
@@ -122,6 +127,9 @@ bool App::parse(int argc, char** argv,
   if (!input_file_.empty()) {
     if (!std::filesystem::exists(input_file_))
       throw std::runtime_error("parameter file " + input_file_ + " does not exist");
+    if (!std::filesystem::is_regular_file(input_file_))
+      throw std::runtime_error("parameter file " + input_file_ +
+                               " is not a regular file (a directory?); give a .prm or .json file");
     index_input_file(input_file_);
     try {
       prm.parse_input(input_file_, "", false, false);
@@ -145,7 +153,63 @@ bool App::parse(int argc, char** argv,
   }
   output_dir_ = output;
   std::filesystem::create_directories(output_dir_);
+  lock_output_folder();
   return true;
+}
+
+App::~App() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+void App::lock_output_folder() {
+  // One run per output folder: a second process writing the same result names would mix two
+  // runs' files (or seeds) without any error. fcntl locks vanish with their process, so a
+  // killed run never leaves a stale lock. Under MPI rank 0 holds it for all ranks.
+  int initialized = 0, rank = 0;
+  MPI_Initialized(&initialized);
+  if (initialized) MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  std::string error;
+  if (rank == 0) {
+    const std::string lock = (output_dir_ / ".periscale.lock").string();
+    lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (lock_fd_ < 0) {
+      error = "cannot create the lock file " + lock + " of the output folder: " +
+              std::strerror(errno);
+    } else {
+      struct flock fl{};
+      fl.l_type = F_WRLCK;
+      fl.l_whence = SEEK_SET;
+      if (::fcntl(lock_fd_, F_SETLK, &fl) != 0) {
+        struct flock other{};
+        other.l_type = F_WRLCK;
+        other.l_whence = SEEK_SET;
+        ::fcntl(lock_fd_, F_GETLK, &other);
+        char info[256] = {0};
+        const ssize_t got = ::pread(lock_fd_, info, sizeof info - 1, 0);
+        std::string who = got > 0 ? trim(std::string(info, static_cast<std::size_t>(got))) : "";
+        error = "output folder " + output_dir_.string() + " is in use by another run (pid " +
+                std::to_string(other.l_pid) + (who.empty() ? "" : ": " + who) +
+                "); wait for it to finish or choose another --output";
+        ::close(lock_fd_);
+        lock_fd_ = -1;
+      } else {
+        char stamp[64];
+        const std::time_t now = std::time(nullptr);
+        std::strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+        const std::string who =
+            name_ + " pid " + std::to_string(::getpid()) + " started " + stamp + "\n";
+        if (::ftruncate(lock_fd_, 0) == 0 && ::pwrite(lock_fd_, who.data(), who.size(), 0) < 0) {
+          // informational only
+        }
+      }
+    }
+  }
+  if (initialized) {
+    int failed = error.empty() ? 0 : 1;
+    MPI_Bcast(&failed, 1, MPI_INT, 0, MPI_COMM_WORLD);
+    if (failed && rank != 0) error = "output folder " + output_dir_.string() + " is in use";
+  }
+  if (!error.empty()) throw std::runtime_error(error);
 }
 
 std::string App::origin(const std::string& path) const {

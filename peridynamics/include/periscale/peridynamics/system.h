@@ -185,7 +185,11 @@ public:
   // one atomic rename commits all of it.
   void write_checkpoint(const std::string& path, const std::string& setup_signature,
                         const std::function<void(h5::File&)>& extra = {}) const;
-  // Returns false (and changes nothing) if the file is absent or its signature differs.
+  // Two generations are kept (path and path.previous). Reads path, or path.previous when path is
+  // missing, truncated or inconsistent (with a warning on stderr); returns false (and changes
+  // nothing) when neither is usable or both belong to another set-up. `extra` is called after
+  // the system's data are read and checked, before they are applied: it must leave the
+  // caller's state unchanged when it throws.
   bool read_checkpoint(const std::string& path, const std::string& setup_signature,
                        const std::function<void(const h5::File&)>& extra = {});
   // FNV-1a hash of positions, velocities and bond states (for bit-identity checks).

@@ -14,7 +14,8 @@ namespace periscale::h5 {
 
 class File {
 public:
-  // Creates (truncates) `path + ".tmp"`; commit() closes and renames it to `path`.
+  // Builds the file in memory; commit() writes it to a unique temporary name next to `path`
+  // (pid + random), syncs and renames it. Without commit() nothing reaches the disk.
   static File create(const std::string& path);
   static File open_read(const std::string& path);
   File(File&&) noexcept;
@@ -56,6 +57,12 @@ private:
   std::int64_t id_ = -1;
   std::string path_, tmp_;
 };
+
+// "path.tmp.<pid>.<random>": unique per process and call.
+std::string unique_temporary_name(const std::string& path);
+// Writes bytes under a unique temporary name, fsyncs and renames to path; on any failure
+// (disk full, I/O error) the temporary file is removed and nothing appears under `path`.
+void write_bytes_atomic(const std::string& path, const char* data, std::size_t size);
 
 } // namespace periscale::h5
 

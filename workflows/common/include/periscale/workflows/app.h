@@ -22,10 +22,15 @@ namespace periscale::workflows {
 class App {
 public:
   App(std::string name, std::string description);
+  ~App();
+  App(const App&) = delete;
+  App& operator=(const App&) = delete;
 
   dealii::ParameterHandler prm;
 
-  // Declares (callback), reads the input file and --set overrides, creates the output folder.
+  // Declares (callback), reads the input file and --set overrides, creates the output folder
+  // and locks it (OUTPUT/.periscale.lock, held until exit; a second run into the same folder
+  // stops with the other run's pid).
   // Returns false when --help was printed: the caller exits 0.
   bool parse(int argc, char** argv, const std::function<void(dealii::ParameterHandler&)>& declare);
 
@@ -45,7 +50,9 @@ private:
   std::string name_, description_, input_file_;
   std::filesystem::path output_dir_;
   std::map<std::string, std::string> origins_;
+  int lock_fd_ = -1;
   void index_input_file(const std::string& file);
+  void lock_output_folder();
 };
 
 // Runs body() and turns every exception into a clear message on stderr and exit code 1.
