@@ -110,6 +110,15 @@ add_test(NAME workflow.study.timestep_small
 set_tests_properties(workflow.study.timestep_small PROPERTIES
   PASS_REGULAR_EXPRESSION "wrote .*report.md")
 
+# Fault injection (hardening): full disk under MPI, racing writers, damaged checkpoints, SIGKILL
+# while results are written.
+foreach(mode disk_full concurrent truncated_ckpt kill_writes)
+  add_test(NAME workflow.fault_injection.${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/fault_injection.sh ${mode}
+            $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fault_${mode} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(workflow.fault_injection.${mode} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()
+
 add_executable(test_homogenization homogenization/test_homogenization.cc)
 target_link_libraries(test_homogenization PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)

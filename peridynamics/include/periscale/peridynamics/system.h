@@ -106,6 +106,9 @@ struct Energies {
   double total() const { return kinetic + elastic + contact; }
 };
 
+// The older of the two checkpoint generations System keeps (see write_checkpoint).
+std::string previous_checkpoint_path(const std::string& checkpoint_path);
+
 class System {
 public:
   System(const std::vector<BodySpec>& bodies, const SolverOptions& options);
