@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace periscale::homogenization {
 
@@ -224,7 +225,21 @@ Microstructure read_microstructure_h5(const std::string& file, const std::string
   m.phases = phases;
   m.pixel_size = pixel_size;
   m.phase.resize(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) m.phase[i] = std::int32_t(std::lround(v[i]));
+  const std::string where = file + ":" + dataset;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    // ids are integers in [0, phases): NaN, inf, 1e20 or 0.6 are a wrong file, not a phase
+    if (!std::isfinite(v[i]) || v[i] != std::floor(v[i]) || v[i] < 0. ||
+        v[i] >= double(phases.size())) {
+      std::ostringstream val;
+      val << v[i] << " at flat index " << i;
+      throw InvalidParameter("microstructure/hdf5_file", where,
+                             "integer phase ids 0.." + std::to_string(phases.size() - 1) +
+                                 " (this window type has " + std::to_string(phases.size()) +
+                                 " phases)",
+                             "phase id " + val.str());
+    }
+    m.phase[i] = std::int32_t(v[i]);
+  }
   m.validate();
   return m;
 }

@@ -51,6 +51,25 @@
 
 namespace periscale::homogenization {
 
+namespace {
+// See WindowSolver::initialize_amg: ML's set-up and tear-down are not thread-safe.
+std::mutex& ml_mutex() {
+  static std::mutex m;
+  return m;
+}
+// A PreconditionAMG whose ML hierarchy is destroyed under ml_mutex().
+struct SerializedAMG {
+  dealii::TrilinosWrappers::PreconditionAMG amg;
+  SerializedAMG() = default;
+  SerializedAMG(const SerializedAMG&) = delete;
+  SerializedAMG& operator=(const SerializedAMG&) = delete;
+  ~SerializedAMG() {
+    std::lock_guard<std::mutex> lock(ml_mutex());
+    amg.clear();
+  }
+};
+} // namespace
+
 std::string to_string(Physics p) {
   return p == Physics::scalar ? "scalar" : "elasticity";
 }
@@ -369,9 +388,17 @@ private:
   // AMG with the full near-null space: translations and, in elasticity, the infinitesimal
   // rotations (3 in 2D, 6 modes in 3D). deal.II 9.4 has no rigid-body-mode extraction, so the
   // modes are built from the vertex positions and handed to ML directly.
+  // ML 13.2 keeps the coarse-grid "QR fix" data in a file-scope global (ml_qr_fix.cpp:
+  // `static ML_qr_fix* QRFixStructure`), written by ML_qr_fix_Create during the set-up and
+  // freed by ML_qr_fix_Destroy when a hierarchy is destroyed. Two threads setting up or
+  // destroying ML hierarchies at once crash in ML_qr_fix_Create (about 2 runs in 70 of
+  // `OMP_NUM_THREADS=3 bench_homogenization 256 8 scalar 2`). Every ML set-up and every ML
+  // destruction in this process therefore holds ml_mutex(); the solves (V-cycles) run
+  // concurrently.
   void initialize_amg(TrilinosWrappers::PreconditionAMG& amg,
                       const TrilinosWrappers::SparseMatrix& A,
                       const AffineConstraints<double>& cons) const {
+    std::lock_guard<std::mutex> lock(ml_mutex());
     const auto data = amg_data();
     Teuchos::ParameterList list;
     std::unique_ptr<Epetra_MultiVector> translations;
@@ -478,7 +505,8 @@ private:
     for (std::size_t i = 0; eps > 0. && i < dofs(); ++i) A.add(i, i, eps);
     SparseDirectUMFPACK lu;
     TrilinosWrappers::SparseMatrix tm;
-    TrilinosWrappers::PreconditionAMG amg;
+    SerializedAMG amg_holder;
+    auto& amg = amg_holder.amg;
     std::vector<Vector<double>> Q;
     if (direct)
       lu.initialize(A);
@@ -517,7 +545,8 @@ private:
       for (const auto i : owned_) A.add(i, i, eps);
       A.compress(VectorOperation::add);
     }
-    TrilinosWrappers::PreconditionAMG amg;
+    SerializedAMG amg_holder;
+    auto& amg = amg_holder.amg;
     initialize_amg(amg, A, cons);
     std::vector<TrilinosWrappers::MPI::Vector> Q;
     if (eps > 0.) Q = orthonormal_rigid_modes(TrilinosWrappers::MPI::Vector(owned_, comm_));

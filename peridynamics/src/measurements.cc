@@ -51,14 +51,16 @@ WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, 
     stx += (f.t[i] - mt) * (f.x[i] - mx);
   }
   if (stt <= 0) return f;
-  f.speed = stx / stt;
-  f.intercept = mx - f.speed * mt;
+  const double slope = stx / stt, intercept = mx - slope * mt;
   double ss = 0.;
   for (std::size_t i = 0; i < f.points; ++i) {
-    const double r = f.x[i] - f.intercept - f.speed * f.t[i];
+    const double r = f.x[i] - intercept - slope * f.t[i];
     ss += r * r;
   }
-  f.stderr = std::sqrt(ss / (n - 2.) / stt);
+  const double se = std::sqrt(ss / (n - 2.) / stt);
+  f.slope = slope;
+  f.detected = slope > 0. && slope > 3. * se;
+  if (f.detected) f.speed = slope, f.intercept = intercept, f.stderr = se;
   return f;
 }
 

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 #include <mpi.h>
+#include <omp.h>
 
 #include <cmath>
 
@@ -356,6 +357,32 @@ TEST(Homogenization, DistributedWindowMatchesSerial) {
   EXPECT_THROW(solve_window_distributed(random_checkerboard(2, 2, 2, 0.5, cond(1.), cond(2.), 1),
                                         direct, {BC::d}, MPI_COMM_WORLD),
                InvalidParameter);
+}
+
+// ML's set-up is not thread-safe (a global in ml_qr_fix.cpp); the solver serializes it. Large
+// windows solve their BC types on concurrent threads, each with its own ML hierarchy: repeated
+// threaded solves must not crash and must agree with the one-thread solve. CG + AMG results
+// are not bit-identical across thread counts (Epetra's threaded reductions sum in another
+// order); they agree to the CG tolerance: the documented bound is 1e3 x relative_tolerance.
+TEST(Homogenization, ThreadedAmgSetupIsSafeAndAgreesWithOneThreadWithinTolerance) {
+  const auto m = random_checkerboard(2, 40, 4, 0.5, cond(1.), cond(10.), 7); // 160^2 pixels
+  for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+    WindowOptions o;
+    o.physics = ph;
+    o.solver = LinearSolver::cg_amg;
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const auto ref = solve_window(m, o, all_bcs);
+    ASSERT_GT(ref.dofs, 20000u); // large enough for concurrent BC solves
+    omp_set_num_threads(std::max(3, threads));
+    for (int rep = 0; rep < 4; ++rep) {
+      const auto r = solve_window(m, o, all_bcs);
+      for (std::size_t k = 0; k < all_bcs.size(); ++k)
+        EXPECT_LT(max_rel_diff(r.tensors[k].C, ref.tensors[k].C), 1e3 * o.relative_tolerance)
+            << to_string(ph) << " " << to_string(all_bcs[k]);
+    }
+    omp_set_num_threads(threads);
+  }
 }
 
 int main(int argc, char** argv) {

@@ -15,7 +15,10 @@
 
 #include <mpi.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -39,7 +42,10 @@ void declare(ParameterHandler& prm) {
                     "(correlation length = d); hdf5: one window from hdf5_file.");
   prm.declare_entry("dim", "2", P::Integer(2, 3), "Space dimension.");
   prm.declare_entry("volume_fraction", "0.5", P::Double(0., 1.), "Volume fraction p of phase 1.");
-  prm.declare_entry("contrast", "10", P::Double(0.), "Phase-1 / phase-0 moduli and conductivity.");
+  prm.declare_entry("contrast", "10", P::Double(1e-12, 1e12),
+                    "Phase-1 / phase-0 moduli and conductivity. Bounded to [1e-12, 1e12]: the "
+                    "window matrix's condition number grows with the contrast and beyond 1e12 "
+                    "a double-precision solve keeps no correct digit.");
   prm.declare_entry("pixels_per_grain", "4", P::Integer(1),
                     "Elements (pixels) per grain edge d; the window of delta grains has "
                     "delta * pixels_per_grain pixels per side.");
@@ -70,6 +76,10 @@ void declare(ParameterHandler& prm) {
                     "direct: UMFPACK; cg_amg: CG with Trilinos ML AMG; automatic: direct up to "
                     "direct_max_dofs.");
   prm.declare_entry("direct_max_dofs", "60000", P::Integer(1), "See solver.");
+  prm.declare_entry("max_memory_gb", "0", P::Double(0.),
+                    "Memory a window may take per rank [GB]; the run stops before any work when "
+                    "the estimate for its largest window exceeds it. 0: 90% of the memory "
+                    "available (MemAvailable) divided by the number of ranks.");
   prm.declare_entry("distributed", "false", P::Bool(),
                     "true: every window is solved by all MPI ranks together (p4est-distributed "
                     "mesh, Trilinos CG + AMG; for windows too large for one rank); false: whole "
@@ -78,6 +88,17 @@ void declare(ParameterHandler& prm) {
   prm.enter_subsection("output");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
   prm.leave_subsection();
+}
+
+double available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0.;
+  while (in >> key >> kb) {
+    if (key == "MemAvailable:") return kb * 1024.;
+    in.ignore(256, '\n');
+  }
+  return 8e9; // not Linux: assume a modest machine
 }
 
 std::vector<std::string> split(const std::string& s) {
@@ -105,7 +126,7 @@ int main(int argc, char** argv) {
     auto& prm = app.prm;
     prm.enter_subsection("microstructure");
     const std::string type = prm.get("type");
-    const int dim = prm.get_integer("dim");
+    int dim = prm.get_integer("dim");
     const double p = prm.get_double("volume_fraction"), contrast = prm.get_double("contrast");
     const std::size_t ppg = std::size_t(prm.get_integer("pixels_per_grain"));
     Phase a;
@@ -137,6 +158,17 @@ int main(int argc, char** argv) {
     for (const auto& s : split(prm.get("boundary_conditions")))
       bcs.push_back(boundary_condition_from_string(s));
     prm.leave_subsection();
+    {
+      std::vector<double> dd(deltas.begin(), deltas.end());
+      require_distinct("study/deltas", dd);
+      std::vector<std::string> ps, bs;
+      for (auto ph : physics) ps.push_back(to_string(ph));
+      for (auto bc : bcs) bs.push_back(to_string(bc));
+      require_nonempty("study/physics", ps.size(), "scalar, elasticity");
+      require_nonempty("study/boundary_conditions", bs.size(), "d, t, dt");
+      require_distinct("study/physics", ps);
+      require_distinct("study/boundary_conditions", bs);
+    }
     WindowOptions wo;
     prm.enter_subsection("window");
     wo.elements_per_pixel = prm.get_integer("elements_per_pixel");
@@ -146,6 +178,7 @@ int main(int argc, char** argv) {
                                   : LinearSolver::automatic;
     wo.direct_max_dofs = std::size_t(prm.get_integer("direct_max_dofs"));
     const bool distributed = prm.get_bool("distributed");
+    const double max_window_memory_gb = prm.get_double("max_memory_gb");
     if (distributed && wo.solver == LinearSolver::direct)
       throw InvalidParameter("window/solver", "direct",
                              "automatic|cg_amg when window/distributed = true");
@@ -153,9 +186,69 @@ int main(int argc, char** argv) {
     prm.enter_subsection("output");
     const bool plots = prm.get_bool("plots");
     prm.leave_subsection();
+    std::array<std::size_t, 3> file_n{0, 0, 0};
     if (type == "hdf5") {
       if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
       deltas = {0};
+      // The window's dimension is the file array's rank: every buffer below is sized from it.
+      const auto probe = read_microstructure_h5(h5file, h5set, {a, b}, 1.);
+      if (probe.dim != dim && app.origin("microstructure/dim") != "default")
+        throw InvalidParameter("microstructure/dim", std::to_string(dim),
+                               std::to_string(probe.dim) + " (the rank of " + h5file + ":" +
+                                   h5set + "), or leave it unset for type = hdf5");
+      dim = probe.dim;
+      file_n = probe.n;
+    }
+    // Before any work: a window must fit in memory and a polycrystal's grains in its pixels.
+    // bytes per dof measured with /usr/bin/time on this build (deal.II 9.4, Q1, UMFPACK up to
+    // direct_max_dofs, else CG + ML): 2D elasticity 1.0-1.7 kB, 3D 4.6-5.3 kB, plus ~0.2 GB.
+    {
+      double max_dofs = 0.;
+      for (std::size_t d : deltas) {
+        double nodes = 1.;
+        for (int k = 0; k < dim; ++k)
+          nodes *= (type == "hdf5" ? double(file_n[k]) : double(d) * double(ppg)) *
+                       double(wo.elements_per_pixel) +
+                   1.;
+        const bool elastic =
+            std::find(physics.begin(), physics.end(), Physics::elasticity) != physics.end();
+        max_dofs = std::max(max_dofs, nodes * (elastic ? dim : 1));
+        if (type == "polycrystal") {
+          const double grains = gpw * std::pow(double(d), dim);
+          const double pixels = std::pow(double(d) * double(ppg), dim);
+          if (grains > pixels)
+            throw InvalidParameter("microstructure/grains_per_window", std::to_string(gpw),
+                                   "at most pixels_per_grain^dim = " +
+                                       std::to_string(std::pow(double(ppg), dim)) +
+                                       " (a grain needs at least one pixel)");
+        }
+      }
+      const double bytes = 2e8 + max_dofs * (dim == 3 ? 5.5e3 : 2e3);
+      const double per_rank = distributed ? bytes / double(ranks) + 2e8 : bytes;
+      const double limit = max_window_memory_gb > 0. ? max_window_memory_gb * 1e9
+                                                     : 0.9 * available_memory_bytes() / double(ranks);
+      if (per_rank > limit) {
+        std::ostringstream allowed, detail;
+        allowed << "windows within " << limit / 1e9
+                << " GB per rank (window/max_memory_gb; 0 = 90% of the available memory / ranks)";
+        detail << "the largest window has " << max_dofs << " dofs and needs about "
+               << per_rank / 1e9
+               << " GB per rank; use smaller study/deltas or microstructure/pixels_per_grain, "
+                  "or window/distributed = true over more ranks";
+        const std::string par = type == "hdf5"                              ? "microstructure/hdf5_file"
+                                : app.origin("study/deltas") != "default" ? "study/deltas"
+                                                                           : "microstructure/pixels_per_grain";
+        std::string value = std::to_string(ppg);
+        if (par == "study/deltas") {
+          value.clear();
+          for (auto d : deltas) {
+            if (!value.empty()) value.push_back(',');
+            value.append(std::to_string(d));
+          }
+        }
+        throw InvalidParameter(par, type == "hdf5" ? h5file : value, allowed.str(),
+                               detail.str());
+      }
     }
 
     auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {

@@ -97,6 +97,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   prm.enter_subsection("window");
   const auto sizes = parse_double_list(prm.get("sizes"));
   prm.leave_subsection();
+  require_distinct("window/sizes", sizes);
   prm.enter_subsection("study");
   const std::size_t N = std::size_t(prm.get_integer("realizations"));
   prm.leave_subsection();

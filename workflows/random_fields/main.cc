@@ -116,6 +116,18 @@ int main(int argc, char** argv) {
     op.parse(app.prm);
     const Lattice& lat = lp.lattice;
     const double h = lat.spacing[0];
+    {
+      // This workflow reports covariances and correlation lengths: a field of sd 0 is a
+      // constant whose correlation is 0/0. (The library allows it: studies use constant fields.)
+      app.prm.enter_subsection("marginal");
+      const std::string dist = app.prm.get("distribution");
+      const double sd = app.prm.get_double("sd");
+      app.prm.leave_subsection();
+      if ((dist == "gaussian" || dist == "lognormal") && !(sd > 0.))
+        throw InvalidParameter("marginal/sd", format_double(sd),
+                               "(0, inf) for random_fields (sd = 0 is a constant field: its "
+                               "correlation is undefined)");
+    }
     write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
 
     std::vector<CaseResult> results;
@@ -153,6 +165,28 @@ int main(int argc, char** argv) {
         for (auto& f : fields) mp.apply(f);
         prog.finish();
       }
+      {
+        // The statistics square the values: both must stay finite in double precision.
+        double vmax = 0.;
+        for (const auto& f : fields)
+          for (double x : f) vmax = std::isfinite(x) ? std::max(vmax, std::abs(x)) : INFINITY;
+        if (!(vmax < 1e150)) {
+          app.prm.enter_subsection("marginal");
+          const std::string dist = app.prm.get("distribution");
+          const double mean = app.prm.get_double("mean"), sd = app.prm.get_double("sd");
+          app.prm.leave_subsection();
+          const std::string par = dist == "weibull"   ? "marginal/weibull_scale"
+                                  : dist == "uniform" ? "marginal/upper"
+                                  : std::abs(mean) > sd ? "marginal/mean"
+                                                        : "marginal/sd";
+          std::ostringstream d;
+          d << "the field reaches |value| = " << vmax << "; nothing was written";
+          throw InvalidParameter(par, "(see marginal/*)",
+                                 "a marginal whose values stay below 1e150 in magnitude (the "
+                                 "covariance squares them)",
+                                 d.str());
+        }
+      }
 
       // 3. statistics per realization, then over the ensemble
       const double max_lag_m = sp.max_lag > 0 ? sp.max_lag : 5. * r.model_lc;
@@ -179,6 +213,15 @@ int main(int argc, char** argv) {
       r.variance = summarize(vars);
       r.lc = summarize(lcs);
       r.correlation = summarize_elementwise(corr);
+      // last guard: no table gets a non-finite number
+      for (double x : {r.mean.mean, r.variance.mean})
+        if (!std::isfinite(x))
+          throw std::runtime_error("non-finite sample statistics for " + r.label +
+                                   "; nothing was written for it");
+      for (const auto& c : r.correlation)
+        if (!std::isfinite(c.mean))
+          throw std::runtime_error("non-finite empirical correlation for " + r.label +
+                                   " (constant field?); nothing was written for it");
 
       // 4. outputs of this case
       {

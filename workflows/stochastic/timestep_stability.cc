@@ -33,6 +33,8 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
   prm.enter_subsection("study");
   const auto speeds = parse_double_list(prm.get("speeds"));
   prm.leave_subsection();
+  require_distinct("timestep/safety_factors_low_speed", low);
+  require_distinct("timestep/safety_factors_high_speed", high);
   std::vector<double> all = low;
   for (double s : high)
     if (std::find(all.begin(), all.end(), s) == all.end()) all.push_back(s);

@@ -68,6 +68,8 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   const bool closed = prm.get_bool("closed_crack");
   prm.leave_subsection();
   for (double m : shapes) require_in_range("heterogeneity/weibull_shapes", m, 0., 1e3, true);
+  require_distinct("heterogeneity/weibull_shapes", shapes);
+  require_distinct("joint/thicknesses", thick);
   require_in_range("heterogeneity/combined_shape", mboth, 0., 1e3, true);
 
   auto weibull = [](NodeProperty p, double m, double mean) {

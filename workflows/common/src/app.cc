@@ -332,6 +332,25 @@ bool run_plot_script(const std::string& script, const std::vector<std::string>& 
   return true;
 }
 
+void require_distinct(const std::string& parameter, const std::vector<double>& values) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (values[i] == values[j])
+        throw InvalidParameter(parameter, format_double(values[i]) + " (given twice)",
+                               "a list of distinct values");
+}
+
+void require_distinct(const std::string& parameter, const std::vector<std::string>& values) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (values[i] == values[j])
+        throw InvalidParameter(parameter, values[i] + " (given twice)", "a list of distinct values");
+}
+
+void require_nonempty(const std::string& parameter, std::size_t n, const std::string& allowed) {
+  if (n == 0) throw InvalidParameter(parameter, "", "at least one of " + allowed);
+}
+
 std::vector<double> parse_double_list(const std::string& s) {
   std::vector<double> v;
   for (const auto& item : dealii::Utilities::split_string_list(s, ','))

@@ -146,6 +146,8 @@ Options parse_study(ParameterHandler& prm) {
   prm.enter_subsection("debug");
   o.kill_after = std::size_t(prm.get_integer("sigkill_after_realizations"));
   prm.leave_subsection();
+  require_distinct("study/speeds", o.speeds);
+  require_distinct("study/cases", o.selected);
   if (o.end_times.size() != o.speeds.size())
     throw InvalidParameter("study/end_times", std::to_string(o.end_times.size()) + " values",
                            std::to_string(o.speeds.size()) + " values (one per speed)");

@@ -39,11 +39,15 @@ private:
 
 struct WaveSpeedFit {
   double speed = NAN, stderr = NAN, intercept = NAN; // x = intercept + speed * t
+  double slope = NAN;       // the least-squares slope, also when no wave is detected
+  bool detected = false;    // a wave: >= 3 arrivals and slope > 0 by more than 3 std errors
   std::size_t points = 0;
   std::vector<double> x, t; // the points used
 };
 // Least-squares line x(t) through the arrival times of the tracers whose reference x lies in
-// [x_from, x_to] (the part after the initial rise); standard error from the residuals.
+// [x_from, x_to] (the part after the initial rise); standard error from the residuals. Without
+// a wave (no first motion, motion that does not travel, arrivals from round-off) speed is NaN
+// ("no wave detected"): a negative or insignificant slope is never reported as a speed.
 WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to);
 
 // Linear Hugoniot U = c0 + s u (shock speed against particle speed).

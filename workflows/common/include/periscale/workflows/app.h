@@ -85,4 +85,11 @@ bool run_plot_script(const std::string& script, const std::vector<std::string>& 
 // Parses "a, b, c" (as validated by Patterns::List of Double) into numbers.
 std::vector<double> parse_double_list(const std::string& s);
 
+// Lists whose entries name result files or table rows: a repeated entry would run the same
+// work twice and then collide on a file name; stop before any work (InvalidParameter).
+void require_distinct(const std::string& parameter, const std::vector<double>& values);
+void require_distinct(const std::string& parameter, const std::vector<std::string>& values);
+// An empty selection would run nothing and write empty tables.
+void require_nonempty(const std::string& parameter, std::size_t n, const std::string& allowed);
+
 } // namespace periscale::workflows
