@@ -54,6 +54,40 @@ std::vector<double>& property_array(System& s, NodeProperty p) {
 std::vector<double> read_field(const PropertyFieldSpec& f, std::uint64_t r = 0) {
   return h5::File::open_read(f.file_of(r)).read_doubles(f.hdf5_dataset);
 }
+
+// A property array must have the body lattice's shape (nx, ny, nz), C order (z fastest), or
+// (1, nx, ny, nz) as random_fields writes one realization: a value count alone would accept a
+// transposed or flat array and scramble it. Values must be finite and positive (every node
+// property is a density, modulus, strength or stretch).
+std::vector<double> read_checked_field(const PropertyFieldSpec& f, std::uint64_t r,
+                                       const randomfields::Lattice& lat, const std::string& pre) {
+  std::vector<std::uint64_t> shape;
+  const std::string file = f.file_of(r);
+  auto v = h5::File::open_read(file).read_doubles(f.hdf5_dataset, &shape);
+  std::vector<std::uint64_t> want{lat.n[0], lat.n[1], lat.n[2]};
+  auto show = [](const std::vector<std::uint64_t>& s) {
+    std::string o = "(";
+    for (std::size_t k = 0; k < s.size(); ++k) o += (k ? ", " : "") + std::to_string(s[k]);
+    return o + ")";
+  };
+  std::vector<std::uint64_t> got = shape;
+  if (got.size() == 4 && got[0] == 1) got.erase(got.begin());
+  if (got != want)
+    throw InvalidParameter(pre + "/hdf5_dataset",
+                           file + ":" + f.hdf5_dataset + " of shape " + show(shape),
+                           "shape " + show(want) + " = (nx, ny, nz) of the body lattice " +
+                               lat.describe() + ", C order (z fastest), or " +
+                               show({1, want[0], want[1], want[2]}));
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]) || !(v[i] > 0.)) {
+      std::ostringstream val;
+      val << v[i];
+      throw InvalidParameter(pre + "/hdf5_dataset", file + ":" + f.hdf5_dataset,
+                             "finite values > 0 of " + to_string(f.property),
+                             "value " + val.str() + " at flat index " + std::to_string(i));
+    }
+  return v;
+}
 } // namespace
 
 std::string PropertyFieldSpec::file_of(std::uint64_t r) const {
@@ -142,13 +176,8 @@ HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& b
     generators_.emplace_back();
     file_values_.emplace_back();
     if (!spec.hdf5_file.empty()) {
-      file_values_[f] = read_field(spec); // realization 0: checks the shape once
-      if (file_values_[f].size() != lattice_.size())
-        throw InvalidParameter("field_" + std::to_string(f) + "/hdf5_dataset",
-                               spec.hdf5_file + ":" + spec.hdf5_dataset + " with " +
-                                   std::to_string(file_values_[f].size()) + " values",
-                               std::to_string(lattice_.size()) + " values (the body lattice " +
-                                   lattice_.describe() + ")");
+      // realization 0 now: a wrong file stops the run before any work
+      file_values_[f] = read_checked_field(spec, 0, lattice_, "field_" + std::to_string(f));
     } else if (spec.correlated && spec.marginal.distribution_sd() > 0.) {
       randomfields::EmbeddingOptions eo;
       eo.allow_approximation = true; // tau is reported by info(); small lattices embed exactly
@@ -165,11 +194,7 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
   const auto& spec = h_.fields.at(f);
   if (!spec.hdf5_file.empty()) {
     if (!spec.per_realization_file() || r == 0) return file_values_[f];
-    auto v = read_field(spec, r);
-    if (v.size() != lattice_.size())
-      throw InvalidParameter("field_" + std::to_string(f) + "/hdf5_dataset", spec.file_of(r),
-                             std::to_string(lattice_.size()) + " values");
-    return v;
+    return read_checked_field(spec, r, lattice_, "field_" + std::to_string(f));
   }
   // One stream per (seed, realization, property): independent of how realizations are spread,
   // the properties of one realization independent of each other, and the same property drawn

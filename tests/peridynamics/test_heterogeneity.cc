@@ -5,6 +5,7 @@
 #include "periscale/peridynamics/heterogeneity.h"
 #include "periscale/peridynamics/impact_run.h"
 #include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>
@@ -222,4 +223,44 @@ TEST(Heterogeneity, RejectsInvalidFieldsNamingTheParameter) {
   h.fields.clear();
   h.node_perturbation = 0.7;
   EXPECT_THROW(HeterogeneitySampler(h, s.bodies()[0], 1e-3), InvalidParameter);
+}
+
+// A property file must have the body lattice's shape: the same 288 values as (6, 6, 8) (a
+// transposed array) or flat would be scrambled onto the nodes; NaN or a negative modulus is a
+// wrong file. The error names the parameter and the expected shape.
+TEST(Heterogeneity, PropertyFileMustHaveTheLatticeShapeAndPositiveValues) {
+  System s = column({8, 6, 6}, 1e-3);
+  const std::string dir = ::testing::TempDir();
+  auto write = [&](const std::string& name, std::vector<std::uint64_t> shape, double bad) {
+    std::vector<double> v(288, 2627.);
+    v[17] = bad;
+    auto f = h5::File::create(dir + name);
+    f.write("/field", shape, v.data());
+    f.commit();
+    return dir + name;
+  };
+  auto sampler_error = [&](const std::string& file) -> std::string {
+    Heterogeneity h;
+    PropertyFieldSpec f;
+    f.property = NodeProperty::density;
+    f.hdf5_file = file;
+    f.hdf5_dataset = "/field";
+    h.fields.push_back(f);
+    try {
+      HeterogeneitySampler smp(h, s.bodies()[0], 1e-3);
+      EXPECT_EQ(mean_of(smp.field_values(0, 1, 0)), (287. * 2627. + 2627.) / 288.);
+      return "";
+    } catch (const InvalidParameter& e) {
+      return e.what();
+    }
+  };
+  EXPECT_EQ(sampler_error(write("good.h5", {8, 6, 6}, 2627.)), "");
+  EXPECT_EQ(sampler_error(write("good4.h5", {1, 8, 6, 6}, 2627.)), "");
+  const std::string transposed = sampler_error(write("transposed.h5", {6, 6, 8}, 2627.));
+  EXPECT_NE(transposed.find("field_0/hdf5_dataset"), std::string::npos) << transposed;
+  EXPECT_NE(transposed.find("(8, 6, 6)"), std::string::npos) << transposed;
+  EXPECT_NE(sampler_error(write("flat.h5", {288}, 2627.)).find("shape (288)"), std::string::npos);
+  EXPECT_NE(sampler_error(write("nan.h5", {8, 6, 6}, NAN)).find("flat index 17"),
+            std::string::npos);
+  EXPECT_NE(sampler_error(write("negative.h5", {8, 6, 6}, -1.)).find("> 0"), std::string::npos);
 }
