@@ -42,6 +42,33 @@ add_test(NAME workflow.random_fields.rejects_zero_size_grid
 set_tests_properties(workflow.random_fields.rejects_zero_size_grid PROPERTIES
   PASS_REGULAR_EXPRESSION "lattice/nx")
 
+# JSON parameter files with ordinary keys (deal.II wants mangled ones: translated by App), with
+# mangled keys, a bad value reported with its file and line, an unknown key by its name; a
+# directory given as the parameter file.
+add_test(NAME workflow.json.ordinary_keys
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/ordinary_keys.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json1)
+set_tests_properties(workflow.json.ordinary_keys PROPERTIES
+  PASS_REGULAR_EXPRESSION "wrote .*report.md" FAIL_REGULAR_EXPRESSION "error")
+add_test(NAME workflow.json.ordinary_keys_applied
+  COMMAND ${CMAKE_COMMAND} -E cat ${CMAKE_CURRENT_BINARY_DIR}/wf_json1/parameters.prm)
+set_tests_properties(workflow.json.ordinary_keys_applied PROPERTIES DEPENDS workflow.json.ordinary_keys
+  PASS_REGULAR_EXPRESSION "n_realizations *= 3.*seed *= 7")
+add_test(NAME workflow.json.mangled_keys
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/mangled_keys.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json2)
+set_tests_properties(workflow.json.mangled_keys PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*report.md")
+add_test(NAME workflow.json.bad_value_names_file_and_line
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/bad_sd.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json3)
+set_tests_properties(workflow.json.bad_value_names_file_and_line PROPERTIES
+  PASS_REGULAR_EXPRESSION "marginal/sd.*bad_sd.json:4")
+add_test(NAME workflow.json.unknown_key_by_name
+  COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json4)
+set_tests_properties(workflow.json.unknown_key_by_name PROPERTIES
+  PASS_REGULAR_EXPRESSION "unknown_key.json.*<n_realisations>")
+add_test(NAME workflow.rejects_directory_as_parameter_file
+  COMMAND ${RF} ${PERISCALE_TEST_DATA} --output ${CMAKE_CURRENT_BINARY_DIR}/wf_dir)
+set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES
+  PASS_REGULAR_EXPRESSION "not a regular file")
+
 add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc
                peridynamics/test_trust.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options

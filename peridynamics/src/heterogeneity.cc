@@ -108,15 +108,19 @@ double PropertyFieldSpec::mean() const {
 }
 
 void PropertyFieldSpec::validate(const std::string& prefix) const {
-  require_in_range(prefix + "/fluctuation_divisor", fluctuation_divisor, 1., INFINITY);
+  require_in_range(prefix + "/marginal/fluctuation_divisor", fluctuation_divisor, 1., INFINITY);
   if (!hdf5_file.empty()) return;
-  marginal.validate();
-  if (correlated) correlation.validate();
+  try {
+    marginal.validate();
+    if (correlated) correlation.validate();
+  } catch (const InvalidParameter& e) {
+    throw e.renamed(prefix + "/" + e.parameter()); // marginal/sd -> <prefix>/marginal/sd
+  }
   // Gaussian marginals reach zero and below; a property must stay positive (the solver checks
   // every node), so refuse a distribution whose mean is within 5 SD of zero.
   if (marginal.kind == randomfields::MarginalKind::gaussian &&
       marginal.mean - 5. * marginal.sd / fluctuation_divisor <= 0.)
-    throw InvalidParameter(prefix + "/sd", std::to_string(marginal.sd),
+    throw InvalidParameter(prefix + "/marginal/sd", std::to_string(marginal.sd),
                            "< mean/5 (a Gaussian property must stay positive)");
 }
 
@@ -172,12 +176,14 @@ HeterogeneitySampler::HeterogeneitySampler(Heterogeneity h, const BodyLattice& b
   require_in_range("heterogeneity/node_perturbation", h_.node_perturbation, 0., 0.5);
   for (std::size_t f = 0; f < h_.fields.size(); ++f) {
     const auto& spec = h_.fields[f];
-    spec.validate("field_" + std::to_string(f));
+    const std::string section =
+        spec.parameter_section.empty() ? "field_" + std::to_string(f) : spec.parameter_section;
+    spec.validate(section);
     generators_.emplace_back();
     file_values_.emplace_back();
     if (!spec.hdf5_file.empty()) {
       // realization 0 now: a wrong file stops the run before any work
-      file_values_[f] = read_checked_field(spec, 0, lattice_, "field_" + std::to_string(f));
+      file_values_[f] = read_checked_field(spec, 0, lattice_, section);
     } else if (spec.correlated && spec.marginal.distribution_sd() > 0.) {
       randomfields::EmbeddingOptions eo;
       eo.allow_approximation = true; // tau is reported by info(); small lattices embed exactly
@@ -194,7 +200,9 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
   const auto& spec = h_.fields.at(f);
   if (!spec.hdf5_file.empty()) {
     if (!spec.per_realization_file() || r == 0) return file_values_[f];
-    return read_checked_field(spec, r, lattice_, "field_" + std::to_string(f));
+    return read_checked_field(
+        spec, r, lattice_,
+        spec.parameter_section.empty() ? "field_" + std::to_string(f) : spec.parameter_section);
   }
   // One stream per (seed, realization, property): independent of how realizations are spread,
   // the properties of one realization independent of each other, and the same property drawn

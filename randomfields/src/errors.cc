@@ -20,7 +20,8 @@ std::string compose(const std::string& p, const std::string& v, const std::strin
 InvalidParameter::InvalidParameter(std::string parameter, std::string value, std::string allowed,
                                    std::string detail)
     : std::invalid_argument(compose(parameter, value, allowed, detail)),
-      parameter_(std::move(parameter)), value_(std::move(value)), allowed_(std::move(allowed)) {}
+      parameter_(std::move(parameter)), value_(std::move(value)), allowed_(std::move(allowed)),
+      detail_(std::move(detail)) {}
 
 std::string format_double(double x) {
   std::ostringstream os;

@@ -218,7 +218,7 @@ TEST(Heterogeneity, RejectsInvalidFieldsNamingTheParameter) {
     HeterogeneitySampler smp(h, s.bodies()[0], 1e-3);
     FAIL() << "accepted a Gaussian density that reaches zero";
   } catch (const InvalidParameter& e) {
-    EXPECT_NE(std::string(e.what()).find("field_0/sd"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("field_0/marginal/sd"), std::string::npos) << e.what();
   }
   h.fields.clear();
   h.node_perturbation = 0.7;

@@ -33,9 +33,14 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
   const double mean = prm.get_double("mean"), sd = prm.get_double("sd");
   const double divisor = prm.get_double("fluctuation_divisor");
   CorrelationParameters cp;
-  cp.parse(prm);
+  cp.parse(prm, "density/");
   prm.leave_subsection();
   require_in_range("density/mean", mean, 0., 1e5, true);
+  // the solver needs positive densities: refuse a Gaussian within 5 SD of zero (named here, as
+  // density/sd; the library would call it field_0/marginal/sd)
+  if (mean - 5. * sd <= 0.)
+    throw InvalidParameter("density/sd", format_double(sd),
+                           "< density/mean / 5 (a Gaussian density must stay positive)");
   if (cp.cases.size() != 1)
     throw InvalidParameter("density/correlation/alpha", std::to_string(cp.cases.size()),
                            "one exponent");

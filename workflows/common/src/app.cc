@@ -11,6 +11,7 @@
 
 #include <ctime>
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -57,32 +58,124 @@ void print_usage(const std::string& name, const std::string& description) {
 App::App(std::string name, std::string description)
     : name_(std::move(name)), description_(std::move(description)) {}
 
+namespace {
+// deal.II stores entry names mangled (every character outside [A-Za-z0-9] -> _XX, hex) and its
+// JSON reader expects them so: "n_realizations" must be written "n_5frealizations". Users write
+// ordinary keys; a key already in mangled form (every '_' followed by two hex digits) is kept.
+bool is_mangled(const std::string& k) {
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    const char c = k[i];
+    if (std::isalnum(static_cast<unsigned char>(c))) continue;
+    if (c != '_' || i + 2 >= k.size() + 0 || !std::isxdigit(static_cast<unsigned char>(k[i + 1])) ||
+        !std::isxdigit(static_cast<unsigned char>(k[i + 2])))
+      return false;
+    i += 2;
+  }
+  return true;
+}
+std::string mangle(const std::string& k) {
+  static const char hex[] = "0123456789abcdef";
+  std::string o;
+  for (char c : k) {
+    if (std::isalnum(static_cast<unsigned char>(c))) {
+      o.push_back(c);
+    } else {
+      o.push_back('_');
+      o.push_back(hex[static_cast<unsigned char>(c) >> 4]);
+      o.push_back(hex[static_cast<unsigned char>(c) & 15]);
+    }
+  }
+  return o;
+}
+std::string demangle(const std::string& k) {
+  std::string o;
+  for (std::size_t i = 0; i < k.size(); ++i) {
+    if (k[i] == '_' && i + 2 < k.size() + 0 && std::isxdigit(static_cast<unsigned char>(k[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(k[i + 2]))) {
+      o.push_back(char(std::stoi(k.substr(i + 1, 2), nullptr, 16)));
+      i += 2;
+    } else {
+      o.push_back(k[i]);
+    }
+  }
+  return o;
+}
+// Keys of deal.II's own JSON entry objects ({"value": ..., "documentation": ...}).
+bool reserved_json_key(const std::string& k) {
+  return k == "value" || k == "default_value" || k == "documentation" || k == "pattern" ||
+         k == "pattern_description" || k == "actions";
+}
+} // namespace
+
+// Rewrites the keys of a JSON parameter file into deal.II's mangled form and records the line
+// of every entry (by its ordinary path) for error messages.
+std::string App::normalize_json(const std::string& text, const std::string& file) {
+  std::string out;
+  out.reserve(text.size() + 64);
+  std::vector<std::string> stack;   // ordinary keys of the enclosing objects
+  std::vector<bool> keyed_object;   // whether each open '{' was opened by a key
+  std::string last_key;
+  int line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    if (c == '"') {
+      std::size_t j = i + 1;
+      std::string str;
+      while (j < text.size() && text[j] != '"') {
+        if (text[j] == '\\' && j + 1 < text.size()) str.push_back(text[j++]);
+        if (text[j] == '\n') ++line;
+        str.push_back(text[j++]);
+      }
+      std::size_t k = j + 1;
+      while (k < text.size() && std::isspace(static_cast<unsigned char>(text[k]))) ++k;
+      const bool is_key = k < text.size() && text[k] == ':';
+      if (is_key) {
+        const bool entry_field = reserved_json_key(str);
+        const std::string plain = entry_field || !is_mangled(str) ? str : demangle(str);
+        std::string path;
+        for (auto& s : stack) path += s + "/";
+        if (entry_field) {
+          if (str == "value" && !stack.empty()) origins_[path.substr(0, path.size() - 1)] =
+              file + ":" + std::to_string(line);
+        } else {
+          origins_[path + plain] = file + ":" + std::to_string(line);
+        }
+        last_key = plain;
+        out += '"' + (entry_field ? str : mangle(plain)) + '"';
+      } else {
+        out += text.substr(i, j - i + 1);
+        last_key.clear();
+      }
+      i = j;
+      continue;
+    }
+    if (c == '{') {
+      const bool by_key = !last_key.empty();
+      keyed_object.push_back(by_key);
+      if (by_key) stack.push_back(last_key);
+      last_key.clear();
+    } else if (c == '}') {
+      if (!keyed_object.empty()) {
+        if (keyed_object.back() && !stack.empty()) stack.pop_back();
+        keyed_object.pop_back();
+      }
+    } else if (c == ',' ) {
+      last_key.clear();
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
 void App::index_input_file(const std::string& file) {
   std::ifstream in(file);
   std::vector<std::string> stack;
   std::string line;
   int no = 0;
-  const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
   while (std::getline(in, line)) {
     ++no;
     const std::string t = trim(line.substr(0, line.find('#')));
-    if (json) {
-      // "key": value  or  "section": {   (nesting tracked by braces)
-      static const std::regex key(R"re(^"([^"]+)"\s*:\s*(\{)?)re");
-      std::smatch m;
-      if (std::regex_search(t, m, key)) {
-        if (m[2].matched) {
-          stack.push_back(m[1]);
-          continue;
-        }
-        std::string path;
-        for (auto& s : stack) path += s + "/";
-        origins_[path + std::string(m[1])] = file + ":" + std::to_string(no);
-      }
-      for (char c : t)
-        if (c == '}' && !stack.empty()) stack.pop_back();
-      continue;
-    }
     if (t.rfind("subsection ", 0) == 0) {
       stack.push_back(trim(t.substr(11)));
     } else if (t == "end") {
@@ -130,11 +223,21 @@ bool App::parse(int argc, char** argv,
     if (!std::filesystem::is_regular_file(input_file_))
       throw std::runtime_error("parameter file " + input_file_ +
                                " is not a regular file (a directory?); give a .prm or .json file");
-    index_input_file(input_file_);
+    const bool json = input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
     try {
-      prm.parse_input(input_file_, "", false, false);
+      if (json) {
+        std::ifstream in(input_file_);
+        std::stringstream text;
+        text << in.rdbuf();
+        std::istringstream normalized(normalize_json(text.str(), input_file_));
+        prm.parse_input_from_json(normalized, false);
+      } else {
+        index_input_file(input_file_);
+        prm.parse_input(input_file_, "", false, false);
+      }
     } catch (const std::exception& e) {
-      throw std::runtime_error("in parameter file " + input_file_ + ": " + dealii_message(e));
+      throw std::runtime_error("in parameter file " + input_file_ + ": " +
+                               (json ? demangle_message(dealii_message(e)) : dealii_message(e)));
     }
   }
   for (const auto& [path, value] : sets) {
@@ -210,6 +313,25 @@ void App::lock_output_folder() {
     if (failed && rank != 0) error = "output folder " + output_dir_.string() + " is in use";
   }
   if (!error.empty()) throw std::runtime_error(error);
+}
+
+// deal.II's messages about JSON entries quote mangled names (<n_5frealizations>) or names cut
+// at the first underscore; show the ordinary names.
+std::string App::demangle_message(const std::string& m) {
+  std::string o;
+  std::size_t i = 0;
+  while (i < m.size()) {
+    const auto a = m.find('<', i);
+    if (a == std::string::npos) break;
+    const auto b = m.find('>', a);
+    if (b == std::string::npos) break;
+    o += m.substr(i, a - i + 1);
+    const std::string inner = m.substr(a + 1, b - a - 1);
+    o += is_mangled(inner) ? demangle(inner) : inner;
+    o += '>';
+    i = b + 1;
+  }
+  return o + m.substr(i);
 }
 
 std::string App::origin(const std::string& path) const {

@@ -68,7 +68,15 @@ void CorrelationParameters::declare(ParameterHandler& prm, const std::string& de
   prm.leave_subsection();
 }
 
-void CorrelationParameters::parse(ParameterHandler& prm) {
+void CorrelationParameters::parse(ParameterHandler& prm, const std::string& section) {
+  try {
+    parse_here(prm);
+  } catch (const InvalidParameter& e) {
+    throw e.renamed(section + e.parameter());
+  }
+}
+
+void CorrelationParameters::parse_here(ParameterHandler& prm) {
   using namespace randomfields;
   prm.enter_subsection("correlation");
   const CorrelationFamily family = correlation_family_from_string(prm.get("model"));
@@ -131,7 +139,15 @@ void MarginalParameters::declare(ParameterHandler& prm) {
   prm.leave_subsection();
 }
 
-void MarginalParameters::parse(ParameterHandler& prm) {
+void MarginalParameters::parse(ParameterHandler& prm, const std::string& section) {
+  try {
+    parse_here(prm);
+  } catch (const InvalidParameter& e) {
+    throw e.renamed(section + e.parameter());
+  }
+}
+
+void MarginalParameters::parse_here(ParameterHandler& prm) {
   using namespace randomfields;
   prm.enter_subsection("marginal");
   const MarginalKind kind = marginal_kind_from_string(prm.get("distribution"));

@@ -38,7 +38,14 @@ std::string strip_subsections(std::string t, const std::vector<std::string>& sec
 }
 
 std::array<double, 3> parse3(const std::string& s, const std::string& name) {
-  const auto v = parse_double_list(s);
+  std::vector<double> v;
+  try {
+    v = parse_double_list(s);
+  } catch (const std::exception&) {
+    throw InvalidParameter(name, s, "three lengths [m]: x, y, z (numbers)");
+  }
+  for (double x : v)
+    if (!std::isfinite(x)) throw InvalidParameter(name, s, "three finite lengths [m]: x, y, z");
   if (v.size() != 3) throw InvalidParameter(name, s, "three lengths [m]: x, y, z");
   return {v[0], v[1], v[2]};
 }
@@ -60,11 +67,14 @@ static void declare_material(ParameterHandler& prm, const std::string& name, con
 static Material parse_material(ParameterHandler& prm, const std::string& name) {
   prm.enter_subsection(name);
   const double rho = prm.get_double("density"), c = prm.get_double("bulk_sound_speed");
-  Material m = Material::from_sound_speed(name, rho, c, prm.get_double("yield_strength"),
-                                          prm.get_double("critical_stretch"));
+  const double Y = prm.get_double("yield_strength"), s0 = prm.get_double("critical_stretch");
   prm.leave_subsection();
-  require_in_range(name + "/density", rho, 0., INFINITY, true, true);
-  require_in_range(name + "/bulk_sound_speed", c, 0., INFINITY, true, true);
+  // checked before K = rho c^2 is formed, so that an error names what the user set; the upper
+  // bounds (above osmium's density, above diamond's sound speed) keep K and the stable time
+  // step finite
+  require_in_range(name + "/density", rho, 0., 1e5, true, false);
+  require_in_range(name + "/bulk_sound_speed", c, 0., 1e5, true, false);
+  Material m = Material::from_sound_speed(name, rho, c, Y, s0);
   m.validate(name);
   return m;
 }

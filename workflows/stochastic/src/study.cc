@@ -59,10 +59,11 @@ std::vector<StudyCase> parse_custom_field(ParameterHandler& prm) {
   f.hdf5_file = prm.get("hdf5_file");
   f.hdf5_dataset = prm.get("hdf5_dataset");
   CorrelationParameters cp;
-  cp.parse(prm);
+  cp.parse(prm, "custom_field/");
   MarginalParameters mp;
-  mp.parse(prm);
+  mp.parse(prm, "custom_field/");
   prm.leave_subsection();
+  f.parameter_section = "custom_field";
   if (!on) return {};
   if (cp.cases.size() != 1)
     throw InvalidParameter("custom_field/correlation/alpha", std::to_string(cp.cases.size()),

@@ -30,6 +30,9 @@ struct PropertyFieldSpec {
   // (nx, ny, nz), instead of being drawn: the same field in every realization, or, if the name
   // contains "{r}", realization r's own file ("{r}" -> r as 5 digits, e.g. r00003).
   std::string hdf5_file, hdf5_dataset;
+  // The parameter section errors about this field name ("custom_field": its marginal is
+  // "custom_field/marginal/sd", ...); empty: "field_<index>".
+  std::string parameter_section;
   // Population mean of the property (what naive averaging, Strategy 2, puts everywhere). For an
   // HDF5 field: its spatial mean.
   double mean() const;

@@ -13,9 +13,15 @@ public:
   const std::string& parameter() const { return parameter_; }
   const std::string& value() const { return value_; }
   const std::string& allowed() const { return allowed_; }
+  const std::string& detail() const { return detail_; }
+  // The same error under the caller's name of the parameter (e.g. "marginal/sd" as parsed
+  // inside subsection custom_field -> "custom_field/marginal/sd").
+  InvalidParameter renamed(std::string parameter) const {
+    return InvalidParameter(std::move(parameter), value_, allowed_, detail_);
+  }
 
 private:
-  std::string parameter_, value_, allowed_;
+  std::string parameter_, value_, allowed_, detail_;
 };
 
 // Throws InvalidParameter unless lo <= x <= hi (open ends with the *_open flags).

@@ -52,6 +52,8 @@ private:
   std::map<std::string, std::string> origins_;
   int lock_fd_ = -1;
   void index_input_file(const std::string& file);
+  std::string normalize_json(const std::string& text, const std::string& file);
+  static std::string demangle_message(const std::string& m);
   void lock_output_folder();
 };
 

@@ -22,13 +22,18 @@ struct LatticeParameters {
   void parse(dealii::ParameterHandler& prm);
 };
 
+// `section`: the subsection path the parse runs in ("custom_field/"), prefixed to the names in
+// its errors so that they name the entry the user set.
 // The correlation model; `alpha` may list several exponents (one case each), as in Fig. 3.
 struct CorrelationParameters {
   std::vector<randomfields::CorrelationModel> cases;
   std::vector<std::string> labels;
   static void declare(dealii::ParameterHandler& prm, const std::string& default_alpha = "1, 2",
                       double default_lc = 0.02);
-  void parse(dealii::ParameterHandler& prm);
+  void parse(dealii::ParameterHandler& prm, const std::string& section = "");
+
+private:
+  void parse_here(dealii::ParameterHandler& prm);
 };
 
 struct MarginalParameters {
@@ -36,9 +41,12 @@ struct MarginalParameters {
   bool correlated = true;          // false: white noise with the same marginal
   double fluctuation_divisor = 1.; // the paper's "RVs/1000" case: 1000
   static void declare(dealii::ParameterHandler& prm);
-  void parse(dealii::ParameterHandler& prm);
+  void parse(dealii::ParameterHandler& prm, const std::string& section = "");
   // Transforms standard-normal values in place (marginal, then fluctuation scaling).
   void apply(std::vector<double>& values) const;
+
+private:
+  void parse_here(dealii::ParameterHandler& prm);
 };
 
 struct EmbeddingParameters {
