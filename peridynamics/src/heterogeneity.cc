@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <numeric>
 #include <sstream>
 
@@ -156,7 +157,10 @@ std::string Heterogeneity::describe() const {
   for (const auto& f : fields) {
     o << to_string(f.property) << " ";
     if (!f.hdf5_file.empty())
-      o << "from " << f.hdf5_file << ":" << f.hdf5_dataset;
+      // the file name without its folder: a description (and the study signatures built from
+      // it) must not change when the same output folder is spelled out vs ./out
+      o << "from " << std::filesystem::path(f.hdf5_file).filename().string() << ":"
+        << f.hdf5_dataset;
     else {
       o << f.marginal.describe();
       o << (f.correlated ? ", correlated: " + f.correlation.describe() : ", uncorrelated");

@@ -180,6 +180,20 @@ std::string job_file(const StudyCase& c, double v, long r) {
   return o.str();
 }
 
+// FNV-1a of a file's bytes ("missing" when absent: its run will fail with a clear error).
+std::string file_content_hash(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return "missing";
+  std::uint64_t h = 1469598103934665603ull;
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    for (std::streamsize i = 0; i < in.gcount(); ++i)
+      h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
+  }
+  return std::to_string(h);
+}
+
 bool done(const std::string& path, const std::string& signature) {
   if (!fs::exists(path)) return false;
   try {
@@ -455,6 +469,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
             << opt.end_times[v] << " safety " << cases[c].safety_factor << " fields";
           for (double f : opt.field_fractions) s << " " << f;
           s << "\nseed " << opt.seed << " realization " << r;
+          // a field read from a file enters by its content, not its path (the path depends on
+          // how the output folder is spelled; the content is what the physics sees)
+          for (const auto& f : cases[c].heterogeneity.fields)
+            if (!f.hdf5_file.empty()) s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
           j.signature = std::to_string(fnv(s.str())) + "-" + git_revision();
           jobs.push_back(j);
         }
