@@ -115,7 +115,8 @@ void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
                     "Also run N realizations and a naive run of deterministic cases "
                     "(a check: their SD must be 0 and the mean equal the naive run).");
   prm.declare_entry("reference_file", PERISCALE_REFERENCE_VALUES, P::Anything(),
-                    "The paper's tables (reference-values.csv) for side-by-side comparison.");
+                    "The paper's tables (reference-values.csv) for side-by-side comparison; "
+                    "must exist when given; empty: no paper column.");
   prm.leave_subsection();
   prm.enter_subsection("output");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
@@ -147,6 +148,24 @@ Options parse_study(ParameterHandler& prm) {
   prm.enter_subsection("debug");
   o.kill_after = std::size_t(prm.get_integer("sigkill_after_realizations"));
   prm.leave_subsection();
+  if (!o.reference_file.empty()) {
+    // a missing or foreign file would silently drop the paper column from every report
+    std::ifstream in(o.reference_file);
+    std::string line, header;
+    while (in && std::getline(in, line))
+      if (!line.empty() && line[0] != '#') {
+        header = line;
+        break;
+      }
+    if (!std::filesystem::is_regular_file(o.reference_file) || !in)
+      throw InvalidParameter("study/reference_file", o.reference_file,
+                             "an existing, readable CSV of the paper's tables, or empty (no "
+                             "paper column)");
+    if (header.rfind("table,case,", 0) != 0 || header.find("wave_speed_m_s") == std::string::npos)
+      throw InvalidParameter("study/reference_file", o.reference_file,
+                             "a CSV with the header table,case,...,wave_speed_m_s (as "
+                             "workflows/stochastic/data/reference-values.csv)");
+  }
   require_distinct("study/speeds", o.speeds);
   require_distinct("study/cases", o.selected);
   if (o.end_times.size() != o.speeds.size())
