@@ -21,6 +21,15 @@ option(PERISCALE_NATIVE "Compile the peridynamics library with -march=native (bi
 set(PERISCALE_ARCH "x86-64-v2" CACHE STRING
     "Target ISA of the peridynamics library when PERISCALE_NATIVE is off (the bond kernel is also built for x86-64-v3 and -v4 and chosen at run time)")
 
+# Sanitizer build (CI runs one): e.g. -DPERISCALE_SANITIZE=address,undefined. Applies to every
+# periscale target; UBSan findings abort (no recovery), so a test with one fails.
+set(PERISCALE_SANITIZE "" CACHE STRING "Comma-separated -fsanitize= list (address,undefined,thread); empty: none")
+if(PERISCALE_SANITIZE)
+  add_compile_options(-fsanitize=${PERISCALE_SANITIZE} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${PERISCALE_SANITIZE})
+endif()
+
 include(cmake/PeriscaleDependencies.cmake)
 include(cmake/PeriscaleWarnings.cmake)
 

@@ -116,7 +116,7 @@ set_tests_properties(workflow.study.kill_resume_ranks_naive PROPERTIES TIMEOUT 6
 add_test(NAME workflow.study.rejects_end_times_count
   COMMAND ${UH} --set study/end_times=1e-5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb1)
 set_tests_properties(workflow.study.rejects_end_times_count PROPERTIES
-  PASS_REGULAR_EXPRESSION "study/end_times.*one per speed.*--set")
+  PASS_REGULAR_EXPRESSION "study/end_times.*one per entry of study/speeds.*--set")
 add_test(NAME workflow.study.rejects_unknown_case
   COMMAND ${UH} --set study/cases=homogenous --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb2)
 set_tests_properties(workflow.study.rejects_unknown_case PROPERTIES

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <array>
+#include <tuple>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -147,6 +148,15 @@ int main(int argc, char** argv) {
     b.conductivity *= contrast;
     b.bulk_modulus *= contrast;
     b.shear_modulus *= contrast;
+    // phase 1 = phase 0 x contrast: both must be finite (checked here, before any window)
+    for (const auto& [key, v0, v1] :
+         {std::tuple{"conductivity", a.conductivity, b.conductivity},
+          std::tuple{"bulk_modulus", a.bulk_modulus, b.bulk_modulus},
+          std::tuple{"shear_modulus", a.shear_modulus, b.shear_modulus}})
+      if (!std::isfinite(v1) || !(v1 > 0.) || !(v1 < 1e300))
+        throw InvalidParameter(std::string("microstructure/phase0_") + key, format_double(v0),
+                               "a value whose phase-1 counterpart (x microstructure/contrast = " +
+                                   format_double(contrast) + ") stays in (0, 1e300)");
     prm.enter_subsection("study");
     std::vector<std::size_t> deltas;
     for (const auto& d : split(prm.get("deltas"))) deltas.push_back(std::stoul(d));

@@ -158,7 +158,9 @@ void MarginalParameters::parse_here(ParameterHandler& prm) {
   correlated = prm.get_bool("correlated");
   fluctuation_divisor = prm.get_double("fluctuation_divisor");
   prm.leave_subsection();
-  require_in_range("marginal/fluctuation_divisor", fluctuation_divisor, 0., INFINITY, true, true);
+  // above 1e12 the scaled fluctuation falls below double precision relative to the mean (or
+  // underflows about a zero mean): the "random" field is a constant in all but name
+  require_in_range("marginal/fluctuation_divisor", fluctuation_divisor, 0., 1e12, true, false);
   switch (kind) {
   case MarginalKind::gaussian:
     marginal = Marginal::gaussian(mean, sd);

@@ -239,6 +239,20 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   prm.leave_subsection();
   o.validate();
   require_in_range("tracers/fit_to", pb.fit_to, pb.fit_from, 1., true);
+  {
+    // the spacing is what the user changed when it does not fit the bodies: name it
+    double hmax = 10.;
+    for (int a = 0; a < 3; ++a) {
+      require_in_range("geometry/impactor_size", isz[a], 0., 10., true);
+      require_in_range("geometry/column_size", csz[a], 0., 10., true);
+      hmax = std::min({hmax, isz[a] / 2., csz[a] / 4.});
+    }
+    if (!(o.spacing <= hmax))
+      throw InvalidParameter("discretization/spacing", format_double(o.spacing),
+                             "(0, " + format_double(hmax) +
+                                 "] (at least 2 spacings across the impactor and 4 across the "
+                                 "column, geometry/*_size)");
+  }
   for (int a = 0; a < 3; ++a) {
     require_in_range("geometry/impactor_size", isz[a], 2. * o.spacing, 10., false);
     require_in_range("geometry/column_size", csz[a], 4. * o.spacing, 10., false);

@@ -170,7 +170,8 @@ Options parse_study(ParameterHandler& prm) {
   require_distinct("study/cases", o.selected);
   if (o.end_times.size() != o.speeds.size())
     throw InvalidParameter("study/end_times", std::to_string(o.end_times.size()) + " values",
-                           std::to_string(o.speeds.size()) + " values (one per speed)");
+                           std::to_string(o.speeds.size()) +
+                               " values (one per entry of study/speeds)");
   for (double v : o.speeds) require_in_range("study/speeds", v, 0., 2e4, true);
   for (double t : o.end_times) require_in_range("study/end_times", t, 0., 1., true);
   return o;
@@ -442,6 +443,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         if (c.safety_factor > 0)
           require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
       }
+    }
+    // every (speed, end time) problem is checked now, before any folder or file is made
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+      ImpactProblem p = base.problem;
+      set_impact_speed(p, opt.speeds[v]);
+      p.end_time = opt.end_times[v];
+      p.validate();
     }
     if (rank == 0)
       randomfields::write_text_atomic(app.output("parameters.prm").string(),

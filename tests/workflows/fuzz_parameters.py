@@ -1,0 +1,140 @@
+#!/usr/bin/env python3
+"""Fuzz-style input test (hardening issue): every workflow gets, for each of its numeric and
+list parameters (discovered from --help), a table of bad values. Each attempt must end in one of
+
+  rejected  exit code 1, one clear 'error:' line that names the parameter, no output files under
+            final names (parameters.prm and the folder lock are allowed), or
+  accepted  the value is legal: the run starts (it is stopped after a few seconds);
+
+never in a crash (signal, abort, uncaught exception, sanitizer report, deal.II stack trace) or a
+message that names nothing. Writes a table of counts per workflow and value kind to
+WORK/fuzz_table.md and lists every failure in full.
+
+Usage: fuzz_parameters.py BIN_DIR WORK_DIR [--kinds k1,k2] [workflow ...]
+  --kinds: only these value kinds (ctest runs the semantic ones, negative,huge,duplicate, to fit
+  the CI budget; without it every kind is tried: about 1,400 attempts, 11 min on 2 cores)
+"""
+import concurrent.futures as cf
+import os
+import re
+import shutil
+import subprocess
+import sys
+
+BIN, WORK = sys.argv[1], sys.argv[2]
+ARGS = sys.argv[3:]
+KINDS = None
+if ARGS[:1] == ["--kinds"]:
+    KINDS = set(ARGS[1].split(","))
+    ARGS = ARGS[2:]
+WORKFLOWS = ARGS or ["random_fields", "impact", "bounds_convergence",
+                             "uncorrelated_heterogeneity", "density_random_field",
+                             "timestep_stability", "pipeline"]
+# value kinds tried on every numeric entry; lists also get a duplicate and an empty entry
+NUMERIC = {"negative": "-1", "nan": "nan", "inf": "inf", "huge": "1e308", "empty": "",
+           "text": "abc"}
+ALLOWED_FILES = {"parameters.prm", ".periscale.lock"}
+RUN_SECONDS = 2
+CRASH = re.compile(r"terminate called|Segmentation|Aborted|bad_alloc|AddressSanitizer|"
+                   r"runtime error:|Stacktrace|core dumped|free\(\)|double free")
+
+
+def entries(workflow):
+    """(path, default) of every entry in --help whose default is a number or a number list."""
+    out = subprocess.run([os.path.join(BIN, workflow), "--help"], capture_output=True,
+                         text=True, timeout=60).stdout
+    stack, found = [], []
+    for line in out.splitlines():
+        t = line.strip()
+        if t.startswith("subsection "):
+            stack.append(t[len("subsection "):])
+        elif t == "end":
+            stack.pop()
+        elif t.startswith("set ") and "=" in t:
+            key, default = (x.strip() for x in t[4:].split("=", 1))
+            path = "/".join(stack + [key])
+            if path.startswith("debug/"):
+                continue  # testing hooks (SIGKILL after N steps)
+            items = [x.strip() for x in default.split(",")] if default else []
+            if items and all(re.fullmatch(r"[-+]?[0-9.]+(e[-+]?[0-9]+)?", x) for x in items):
+                found.append((path, default, len(items) > 1 or "," in default))
+    return found
+
+
+def attempt(workflow, path, kind, value, k):
+    out = os.path.join(WORK, f"{workflow}_{k}")
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [os.path.join(BIN, workflow), "--set", f"{path}={value}", "--output", out]
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_SECONDS, env=env)
+    except subprocess.TimeoutExpired as e:
+        shutil.rmtree(out, ignore_errors=True)
+        return ("accepted", workflow, path, kind, value, "")
+    err = p.stderr.strip()
+    last = err.splitlines()[-1] if err else ""
+    files = set(os.listdir(out)) if os.path.isdir(out) else set()
+    shutil.rmtree(out, ignore_errors=True)
+    if p.returncode == 0:
+        return ("accepted", workflow, path, kind, value, "")
+    key = path.split("/")[-1]
+    problems = []
+    if p.returncode != 1:
+        problems.append(f"exit code {p.returncode}")
+    if CRASH.search(err):
+        problems.append("crash output")
+    if not last.startswith(f"{workflow}: error:"):
+        problems.append("no one-line error")
+    elif key not in last:
+        problems.append("error does not name the parameter")
+    extra = files - ALLOWED_FILES
+    if extra:
+        problems.append(f"files under final names: {sorted(extra)}")
+    if problems:
+        return ("FAIL", workflow, path, kind, value, "; ".join(problems) + " | " + err[-400:])
+    return ("rejected", workflow, path, kind, value, "")
+
+
+def main():
+    os.makedirs(WORK, exist_ok=True)
+    jobs, k = [], 0
+    for wf in WORKFLOWS:
+        for path, default, is_list in entries(wf):
+            values = dict(NUMERIC)
+            if is_list:
+                first = default.split(",")[0].strip()
+                values["duplicate"] = f"{first}, {first}"
+                values["empty_item"] = f"{first},,{first}"
+            for kind, v in values.items():
+                if KINDS is not None and kind not in KINDS:
+                    continue
+                jobs.append((wf, path, kind, v, k))
+                k += 1
+    with cf.ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as ex:
+        results = list(ex.map(lambda j: attempt(*j), jobs))
+    table = {}
+    for r in results:
+        t = table.setdefault((r[1], r[3]), {"rejected": 0, "accepted": 0, "FAIL": 0})
+        t[r[0]] += 1
+    lines = ["| workflow | value kind | rejected cleanly | accepted (legal, ran) | failed |",
+             "|---|---|---|---|---|"]
+    for (wf, kind), t in sorted(table.items()):
+        lines.append(f"| {wf} | {kind} | {t['rejected']} | {t['accepted']} | {t['FAIL']} |")
+    fails = [r for r in results if r[0] == "FAIL"]
+    total = {s: sum(1 for r in results if r[0] == s) for s in ("rejected", "accepted", "FAIL")}
+    lines.append(f"\n{len(results)} attempts: {total['rejected']} rejected cleanly, "
+                 f"{total['accepted']} accepted, {total['FAIL']} failed")
+    for r in fails:
+        lines.append(f"- FAIL {r[1]} --set {r[2]}={r[4]!r} ({r[3]}): {r[5]}")
+    text = "\n".join(lines) + "\n"
+    accepted = [f"- {r[1]} --set {r[2]}={r[4]!r}" for r in results if r[0] == "accepted"]
+    with open(os.path.join(WORK, "fuzz_accepted.md"), "w") as f:
+        f.write("values accepted as legal (the run started):\n" + "\n".join(accepted) + "\n")
+    with open(os.path.join(WORK, "fuzz_table.md"), "w") as f:
+        f.write(text)
+    print(text)
+    return 1 if fails else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
