@@ -148,6 +148,22 @@ int main(int argc, char** argv) {
     // 1. parameters
     if (!app.parse(argc, argv, declare)) return 0;
     Setup su = parse(app.prm);
+    {
+      // a snapshot after the end would silently never be written: an error when the user asked
+      // for it; the default times are cut to the run (with a note)
+      std::vector<double> kept;
+      for (double t : su.output_times) {
+        if (t <= su.problem.end_time) {
+          kept.push_back(t);
+        } else if (app.origin("output/times") != "default") {
+          require_in_range("output/times", t, 0., su.problem.end_time);
+        }
+      }
+      if (kept.size() != su.output_times.size())
+        std::cerr << "[impact] note: default output/times after solver/end_time dropped"
+                  << std::endl;
+      su.output_times = kept;
+    }
     if (su.threads > 0) omp_set_num_threads(su.threads);
     randomfields::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());

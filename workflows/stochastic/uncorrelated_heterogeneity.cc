@@ -70,6 +70,11 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   for (double m : shapes) require_in_range("heterogeneity/weibull_shapes", m, 0., 1e3, true);
   require_distinct("heterogeneity/weibull_shapes", shapes);
   require_distinct("joint/thicknesses", thick);
+  {
+    // a joint is a slab inside the column: at most half its length along x
+    const auto& col = base.problem.bodies.at(base.problem.target_body);
+    for (double t : thick) require_in_range("joint/thicknesses", t, 0., 0.5 * col.size[0]);
+  }
   require_in_range("heterogeneity/combined_shape", mboth, 0., 1e3, true);
 
   auto weibull = [](NodeProperty p, double m, double mean) {
