@@ -146,6 +146,17 @@ foreach(mode disk_full concurrent truncated_ckpt kill_writes)
   set_tests_properties(workflow.fault_injection.${mode} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 endforeach()
 
+add_test(NAME workflow.bounds_convergence.hdf5_windows_and_sizes
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_bounds_hdf5.sh
+          $<TARGET_FILE_DIR:bounds_convergence> ${CMAKE_CURRENT_BINARY_DIR}/wf_bc_hdf5)
+set_tests_properties(workflow.bounds_convergence.hdf5_windows_and_sizes PROPERTIES TIMEOUT 300)
+# Bad values for every numeric/list parameter of every workflow (the semantic kinds; run the
+# script without --kinds for the full table, about 11 min on 2 cores).
+add_test(NAME workflow.fuzz_parameters
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/fuzz_parameters.py
+          $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fuzz --kinds negative,huge,duplicate)
+set_tests_properties(workflow.fuzz_parameters PROPERTIES TIMEOUT 1200)
+
 add_executable(test_homogenization homogenization/test_homogenization.cc)
 target_link_libraries(test_homogenization PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)
