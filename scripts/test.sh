@@ -6,3 +6,5 @@ bash scripts/install-deps.sh
 bash scripts/build.sh
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2}
 ctest --test-dir build --output-on-failure -j"$(nproc)"
+# second build with AddressSanitizer + UndefinedBehaviorSanitizer (see scripts/sanitize.sh)
+bash scripts/sanitize.sh

@@ -74,11 +74,10 @@ std::vector<double> read_checked_field(const PropertyFieldSpec& f, std::uint64_t
   std::vector<std::uint64_t> got = shape;
   if (got.size() == 4 && got[0] == 1) got.erase(got.begin());
   if (got != want)
-    throw InvalidParameter(pre + "/hdf5_dataset",
-                           file + ":" + f.hdf5_dataset + " of shape " + show(shape),
-                           "shape " + show(want) + " = (nx, ny, nz) of the body lattice " +
-                               lat.describe() + ", C order (z fastest), or " +
-                               show({1, want[0], want[1], want[2]}));
+    throw InvalidParameter(
+        pre + "/hdf5_dataset", file + ":" + f.hdf5_dataset + " of shape " + show(shape),
+        "shape " + show(want) + " = (nx, ny, nz) of the body lattice " + lat.describe() +
+            ", C order (z fastest), or " + show({1, want[0], want[1], want[2]}));
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i]) || !(v[i] > 0.)) {
       std::ostringstream val;
@@ -204,9 +203,9 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
   const auto& spec = h_.fields.at(f);
   if (!spec.hdf5_file.empty()) {
     if (!spec.per_realization_file() || r == 0) return file_values_[f];
-    return read_checked_field(
-        spec, r, lattice_,
-        spec.parameter_section.empty() ? "field_" + std::to_string(f) : spec.parameter_section);
+    return read_checked_field(spec, r, lattice_,
+                              spec.parameter_section.empty() ? "field_" + std::to_string(f)
+                                                             : spec.parameter_section);
   }
   // One stream per (seed, realization, property): independent of how realizations are spread,
   // the properties of one realization independent of each other, and the same property drawn

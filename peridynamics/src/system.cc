@@ -10,9 +10,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iostream>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -1140,7 +1140,9 @@ std::size_t System::nearest_node(const std::array<double, 3>& p) const {
   return best;
 }
 
-std::string previous_checkpoint_path(const std::string& path) { return path + ".previous"; }
+std::string previous_checkpoint_path(const std::string& path) {
+  return path + ".previous";
+}
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
@@ -1208,8 +1210,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       return true;
     } catch (const std::exception& e) {
       std::cerr << "warning: checkpoint " << file << " is unusable (" << e.what() << "); "
-                << (c == 0 ? "trying " + candidates[1] : std::string("starting over"))
-                << std::endl;
+                << (c == 0 ? "trying " + candidates[1] : std::string("starting over")) << std::endl;
     }
   }
   return false;

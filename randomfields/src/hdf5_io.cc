@@ -9,9 +9,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <random>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
@@ -96,8 +96,7 @@ void File::commit() {
     const ssize_t n = H5Fget_file_image(id, nullptr, 0);
     check(n < 0 ? -1 : 0, "file image size of " + path_);
     image.resize(static_cast<std::size_t>(n));
-    check(H5Fget_file_image(id, image.data(), image.size()) < 0 ? -1 : 0,
-          "file image of " + path_);
+    check(H5Fget_file_image(id, image.data(), image.size()) < 0 ? -1 : 0, "file image of " + path_);
   } catch (...) {
     H5Fclose(id);
     throw;
@@ -110,8 +109,7 @@ void File::commit() {
 void write_bytes_atomic(const std::string& path, const char* data, std::size_t size) {
   const std::string tmp = unique_temporary_name(path);
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0)
-    throw std::runtime_error("cannot create " + tmp + ": " + std::strerror(errno));
+  if (fd < 0) throw std::runtime_error("cannot create " + tmp + ": " + std::strerror(errno));
   auto fail = [&](const std::string& what) {
     const int err = errno;
     ::close(fd);

@@ -17,12 +17,12 @@
 
 #include <algorithm>
 #include <array>
-#include <tuple>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 using namespace periscale;
 using namespace periscale::homogenization;
@@ -204,8 +204,8 @@ int main(int argc, char** argv) {
       const auto probe = read_microstructure_h5(h5file, h5set, {a, b}, 1.);
       if (probe.dim != dim && app.origin("microstructure/dim") != "default")
         throw InvalidParameter("microstructure/dim", std::to_string(dim),
-                               std::to_string(probe.dim) + " (the rank of " + h5file + ":" +
-                                   h5set + "), or leave it unset for type = hdf5");
+                               std::to_string(probe.dim) + " (the rank of " + h5file + ":" + h5set +
+                                   "), or leave it unset for type = hdf5");
       dim = probe.dim;
       file_n = probe.n;
     }
@@ -227,16 +227,17 @@ int main(int argc, char** argv) {
           const double grains = gpw * std::pow(double(d), dim);
           const double pixels = std::pow(double(d) * double(ppg), dim);
           if (grains > pixels)
-            throw InvalidParameter("microstructure/grains_per_window", std::to_string(gpw),
-                                   "at most pixels_per_grain^dim = " +
-                                       std::to_string(std::pow(double(ppg), dim)) +
-                                       " (a grain needs at least one pixel)");
+            throw InvalidParameter(
+                "microstructure/grains_per_window", std::to_string(gpw),
+                "at most pixels_per_grain^dim = " + std::to_string(std::pow(double(ppg), dim)) +
+                    " (a grain needs at least one pixel)");
         }
       }
       const double bytes = 2e8 + max_dofs * (dim == 3 ? 5.5e3 : 2e3);
       const double per_rank = distributed ? bytes / double(ranks) + 2e8 : bytes;
-      const double limit = max_window_memory_gb > 0. ? max_window_memory_gb * 1e9
-                                                     : 0.9 * available_memory_bytes() / double(ranks);
+      const double limit = max_window_memory_gb > 0.
+                               ? max_window_memory_gb * 1e9
+                               : 0.9 * available_memory_bytes() / double(ranks);
       if (per_rank > limit) {
         std::ostringstream allowed, detail;
         allowed << "windows within " << limit / 1e9
@@ -245,9 +246,10 @@ int main(int argc, char** argv) {
                << per_rank / 1e9
                << " GB per rank; use smaller study/deltas or microstructure/pixels_per_grain, "
                   "or window/distributed = true over more ranks";
-        const std::string par = type == "hdf5"                              ? "microstructure/hdf5_file"
-                                : app.origin("study/deltas") != "default" ? "study/deltas"
-                                                                           : "microstructure/pixels_per_grain";
+        const std::string par = type == "hdf5" ? "microstructure/hdf5_file"
+                                : app.origin("study/deltas") != "default"
+                                    ? "study/deltas"
+                                    : "microstructure/pixels_per_grain";
         std::string value = std::to_string(ppg);
         if (par == "study/deltas") {
           value.clear();
@@ -256,8 +258,7 @@ int main(int argc, char** argv) {
             value.append(std::to_string(d));
           }
         }
-        throw InvalidParameter(par, type == "hdf5" ? h5file : value, allowed.str(),
-                               detail.str());
+        throw InvalidParameter(par, type == "hdf5" ? h5file : value, allowed.str(), detail.str());
       }
     }
 

@@ -175,8 +175,8 @@ int main(int argc, char** argv) {
           const std::string dist = app.prm.get("distribution");
           const double mean = app.prm.get_double("mean"), sd = app.prm.get_double("sd");
           app.prm.leave_subsection();
-          const std::string par = dist == "weibull"   ? "marginal/weibull_scale"
-                                  : dist == "uniform" ? "marginal/upper"
+          const std::string par = dist == "weibull"     ? "marginal/weibull_scale"
+                                  : dist == "uniform"   ? "marginal/upper"
                                   : std::abs(mean) > sd ? "marginal/mean"
                                                         : "marginal/sd";
           std::ostringstream d;

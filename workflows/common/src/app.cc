@@ -90,7 +90,8 @@ std::string mangle(const std::string& k) {
 std::string demangle(const std::string& k) {
   std::string o;
   for (std::size_t i = 0; i < k.size(); ++i) {
-    if (k[i] == '_' && i + 2 < k.size() + 0 && std::isxdigit(static_cast<unsigned char>(k[i + 1])) &&
+    if (k[i] == '_' && i + 2 < k.size() + 0 &&
+        std::isxdigit(static_cast<unsigned char>(k[i + 1])) &&
         std::isxdigit(static_cast<unsigned char>(k[i + 2]))) {
       o.push_back(char(std::stoi(k.substr(i + 1, 2), nullptr, 16)));
       i += 2;
@@ -112,8 +113,8 @@ bool reserved_json_key(const std::string& k) {
 std::string App::normalize_json(const std::string& text, const std::string& file) {
   std::string out;
   out.reserve(text.size() + 64);
-  std::vector<std::string> stack;   // ordinary keys of the enclosing objects
-  std::vector<bool> keyed_object;   // whether each open '{' was opened by a key
+  std::vector<std::string> stack; // ordinary keys of the enclosing objects
+  std::vector<bool> keyed_object; // whether each open '{' was opened by a key
   std::string last_key;
   int line = 1;
   for (std::size_t i = 0; i < text.size(); ++i) {
@@ -136,8 +137,8 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         std::string path;
         for (auto& s : stack) path += s + "/";
         if (entry_field) {
-          if (str == "value" && !stack.empty()) origins_[path.substr(0, path.size() - 1)] =
-              file + ":" + std::to_string(line);
+          if (str == "value" && !stack.empty())
+            origins_[path.substr(0, path.size() - 1)] = file + ":" + std::to_string(line);
         } else {
           origins_[path + plain] = file + ":" + std::to_string(line);
         }
@@ -160,7 +161,7 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         if (keyed_object.back() && !stack.empty()) stack.pop_back();
         keyed_object.pop_back();
       }
-    } else if (c == ',' ) {
+    } else if (c == ',') {
       last_key.clear();
     }
     out.push_back(c);
@@ -223,7 +224,8 @@ bool App::parse(int argc, char** argv,
     if (!std::filesystem::is_regular_file(input_file_))
       throw std::runtime_error("parameter file " + input_file_ +
                                " is not a regular file (a directory?); give a .prm or .json file");
-    const bool json = input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
+    const bool json =
+        input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
     try {
       if (json) {
         std::ifstream in(input_file_);
@@ -276,14 +278,14 @@ void App::lock_output_folder() {
     const std::string lock = (output_dir_ / ".periscale.lock").string();
     lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (lock_fd_ < 0) {
-      error = "cannot create the lock file " + lock + " of the output folder: " +
-              std::strerror(errno);
+      error =
+          "cannot create the lock file " + lock + " of the output folder: " + std::strerror(errno);
     } else {
-      struct flock fl{};
+      struct flock fl {};
       fl.l_type = F_WRLCK;
       fl.l_whence = SEEK_SET;
       if (::fcntl(lock_fd_, F_SETLK, &fl) != 0) {
-        struct flock other{};
+        struct flock other {};
         other.l_type = F_WRLCK;
         other.l_whence = SEEK_SET;
         ::fcntl(lock_fd_, F_GETLK, &other);
@@ -466,7 +468,8 @@ void require_distinct(const std::string& parameter, const std::vector<std::strin
   for (std::size_t i = 0; i < values.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
       if (values[i] == values[j])
-        throw InvalidParameter(parameter, values[i] + " (given twice)", "a list of distinct values");
+        throw InvalidParameter(parameter, values[i] + " (given twice)",
+                               "a list of distinct values");
 }
 
 void require_nonempty(const std::string& parameter, std::size_t n, const std::string& allowed) {

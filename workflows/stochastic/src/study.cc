@@ -499,7 +499,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           // a field read from a file enters by its content, not its path (the path depends on
           // how the output folder is spelled; the content is what the physics sees)
           for (const auto& f : cases[c].heterogeneity.fields)
-            if (!f.hdf5_file.empty()) s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
+            if (!f.hdf5_file.empty())
+              s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
           j.signature = std::to_string(fnv(s.str())) + "-" + git_revision();
           jobs.push_back(j);
         }

@@ -39,8 +39,8 @@ private:
 
 struct WaveSpeedFit {
   double speed = NAN, stderr = NAN, intercept = NAN; // x = intercept + speed * t
-  double slope = NAN;       // the least-squares slope, also when no wave is detected
-  bool detected = false;    // a wave: >= 3 arrivals and slope > 0 by more than 3 std errors
+  double slope = NAN;    // the least-squares slope, also when no wave is detected
+  bool detected = false; // a wave: >= 3 arrivals and slope > 0 by more than 3 std errors
   std::size_t points = 0;
   std::vector<double> x, t; // the points used
 };
