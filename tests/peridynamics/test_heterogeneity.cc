@@ -9,6 +9,7 @@
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <numeric>
@@ -230,7 +231,7 @@ TEST(Heterogeneity, RejectsInvalidFieldsNamingTheParameter) {
 // wrong file. The error names the parameter and the expected shape.
 TEST(Heterogeneity, PropertyFileMustHaveTheLatticeShapeAndPositiveValues) {
   System s = column({8, 6, 6}, 1e-3);
-  const std::string dir = ::testing::TempDir();
+  const std::string dir = ::testing::TempDir() + "periscale_" + std::to_string(::getpid()) + "_";
   auto write = [&](const std::string& name, std::vector<std::uint64_t> shape, double bad) {
     std::vector<double> v(288, 2627.);
     v[17] = bad;

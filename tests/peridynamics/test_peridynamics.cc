@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -326,8 +327,12 @@ TEST(Peridynamics, SameResultsWithOneAndTwoThreads) {
 }
 
 TEST(Peridynamics, CheckpointRestartIsBitIdentical) {
-  const auto path = (std::filesystem::temp_directory_path() / "periscale_ckpt_test.h5").string();
+  // one file per process: ctest runs this test in three processes at once (one per kernel ISA)
+  const auto path = (std::filesystem::temp_directory_path() /
+                     ("periscale_ckpt_test_" + std::to_string(::getpid()) + ".h5"))
+                        .string();
   std::filesystem::remove(path);
+  std::filesystem::remove(previous_checkpoint_path(path));
   System ref(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
   ref.finalize();
   for (int n = 0; n < 80; ++n) {
@@ -344,6 +349,8 @@ TEST(Peridynamics, CheckpointRestartIsBitIdentical) {
   EXPECT_EQ(again.vx, ref.vx);
   EXPECT_EQ(again.bond_state, ref.bond_state);
   EXPECT_EQ(again.plastic_stretch, ref.plastic_stretch);
+  std::filesystem::remove(path);
+  std::filesystem::remove(previous_checkpoint_path(path));
 }
 
 TEST(Peridynamics, FragmentsAndSpallDetection) {
