@@ -29,7 +29,7 @@ expect_error() { # name, regex, args...
 "$B" --set microstructure/type=hdf5 --set microstructure/hdf5_file="$work/w444.h5" \
   --set study/physics=scalar --set output/plots=false --output "$work/ok3d" >"$work/ok3d.log" 2>&1 ||
   fail "3D file under the default dim: $(tail -3 "$work/ok3d.log")"
-grep -q '"dim": 3\|dim.*3' "$work/ok3d/summary.json" || fail "3D window not reported as 3D"
+grep -q '"dim": 3,' "$work/ok3d/summary.json" || fail "3D window not reported as 3D"
 expect_error dim2 "microstructure/dim.*rank of" --set microstructure/type=hdf5 \
   --set microstructure/dim=2 --set microstructure/hdf5_file="$work/w444.h5"
 for n in nan frac three huge; do

@@ -66,7 +66,7 @@ bool is_mangled(const std::string& k) {
   for (std::size_t i = 0; i < k.size(); ++i) {
     const char c = k[i];
     if (std::isalnum(static_cast<unsigned char>(c))) continue;
-    if (c != '_' || i + 2 >= k.size() + 0 || !std::isxdigit(static_cast<unsigned char>(k[i + 1])) ||
+    if (c != '_' || i + 2 >= k.size() || !std::isxdigit(static_cast<unsigned char>(k[i + 1])) ||
         !std::isxdigit(static_cast<unsigned char>(k[i + 2])))
       return false;
     i += 2;
@@ -90,8 +90,7 @@ std::string mangle(const std::string& k) {
 std::string demangle(const std::string& k) {
   std::string o;
   for (std::size_t i = 0; i < k.size(); ++i) {
-    if (k[i] == '_' && i + 2 < k.size() + 0 &&
-        std::isxdigit(static_cast<unsigned char>(k[i + 1])) &&
+    if (k[i] == '_' && i + 2 < k.size() && std::isxdigit(static_cast<unsigned char>(k[i + 1])) &&
         std::isxdigit(static_cast<unsigned char>(k[i + 2]))) {
       o.push_back(char(std::stoi(k.substr(i + 1, 2), nullptr, 16)));
       i += 2;
