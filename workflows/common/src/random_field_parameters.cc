@@ -68,12 +68,20 @@ void CorrelationParameters::declare(ParameterHandler& prm, const std::string& de
   prm.leave_subsection();
 }
 
-void CorrelationParameters::parse(ParameterHandler& prm, const std::string& section) {
+namespace {
+// Runs a parse that names parameters relative to its subsection; its errors get `section`
+// prefixed, so they name the entry the user set.
+template <class F> void in_section(const std::string& section, F&& parse) {
   try {
-    parse_here(prm);
+    parse();
   } catch (const InvalidParameter& e) {
     throw e.renamed(section + e.parameter());
   }
+}
+} // namespace
+
+void CorrelationParameters::parse(ParameterHandler& prm, const std::string& section) {
+  in_section(section, [&] { parse_here(prm); });
 }
 
 void CorrelationParameters::parse_here(ParameterHandler& prm) {
@@ -140,11 +148,7 @@ void MarginalParameters::declare(ParameterHandler& prm) {
 }
 
 void MarginalParameters::parse(ParameterHandler& prm, const std::string& section) {
-  try {
-    parse_here(prm);
-  } catch (const InvalidParameter& e) {
-    throw e.renamed(section + e.parameter());
-  }
+  in_section(section, [&] { parse_here(prm); });
 }
 
 void MarginalParameters::parse_here(ParameterHandler& prm) {
