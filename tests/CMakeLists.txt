@@ -64,6 +64,11 @@ add_test(NAME workflow.json.unknown_key_by_name
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json4)
 set_tests_properties(workflow.json.unknown_key_by_name PROPERTIES
   PASS_REGULAR_EXPRESSION "unknown_key.json.*<n_realisations>")
+add_test(NAME workflow.cli.version_help_print_parameters
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_cli.sh ${CMAKE_BINARY_DIR}/bin
+          ${CMAKE_CURRENT_BINARY_DIR}/wf_cli)
+set_tests_properties(workflow.cli.version_help_print_parameters PROPERTIES
+  PASS_REGULAR_EXPRESSION "round trips: ok" FAIL_REGULAR_EXPRESSION "FAIL")
 add_test(NAME workflow.rejects_directory_as_parameter_file
   COMMAND ${RF} ${PERISCALE_TEST_DATA} --output ${CMAKE_CURRENT_BINARY_DIR}/wf_dir)
 set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES

@@ -1,12 +1,21 @@
 # Workflows: the only code that parses input (deal.II ParameterHandler). One folder per study.
-add_library(periscale_workflow_common common/src/app.cc common/src/random_field_parameters.cc ${PERISCALE_GIT_REVISION_FILE})
+add_library(periscale_workflow_common common/src/app.cc common/src/random_field_parameters.cc
+            common/src/version.cc ${PERISCALE_GIT_REVISION_FILE})
 add_library(periscale::workflow_common ALIAS periscale_workflow_common)
 add_dependencies(periscale_workflow_common periscale_git_revision_stamp)
 target_include_directories(periscale_workflow_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
 target_link_libraries(periscale_workflow_common PUBLIC periscale::randomfields periscale::dealii
-                      PRIVATE periscale::options)
+                      PRIVATE periscale::options periscale::hdf5 PkgConfig::FFTW3 PkgConfig::GSL)
+if(PERISCALE_NATIVE)
+  set(_periscale_isa "native (-march=native)")
+else()
+  set(_periscale_isa "${PERISCALE_ARCH}")
+endif()
 target_compile_definitions(periscale_workflow_common PRIVATE
-  PERISCALE_SCRIPTS_DIR="${CMAKE_SOURCE_DIR}/scripts")
+  PERISCALE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+  PERISCALE_VERSION="${PROJECT_VERSION}"
+  PERISCALE_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
+  PERISCALE_TARGET_ISA="${_periscale_isa}")
 
 add_subdirectory(random_fields)
 add_subdirectory(stochastic)

@@ -47,11 +47,17 @@ std::string dealii_message(const std::exception& e) {
 void print_usage(const std::string& name, const std::string& description) {
   std::cout << name << " — " << description << "\n\n"
             << "usage: " << name
-            << " [file.prm|file.json] [--set section/key=value ...] [--output DIR] [--help]\n"
-            << "  file.prm|.json  parameter file (deal.II ParameterHandler format)\n"
+            << " [file.prm|file.json] [--set section/key=value ...] [--output DIR]\n"
+            << "       [--print-parameters [prm|json]] [--version] [--help]\n"
+            << "  file.prm|.json  parameter file (deal.II ParameterHandler format; JSON with "
+               "ordinary keys)\n"
             << "  --set s/k=v     override one parameter (repeatable; applied after the file)\n"
-            << "  --output DIR    output folder (default results/" << name << ")\n\n"
-            << "Parameters (name, default, allowed values, documentation):\n\n";
+            << "  --output DIR    output folder (default results/" << name << ")\n"
+            << "  --print-parameters [prm|json]\n"
+            << "                  write the complete parameter file (defaults, then the file and\n"
+            << "                  --set values) with documentation to stdout, and exit\n"
+            << "  --version       revision, build, ISA and dependency versions, and exit\n\n"
+            << "Parameters (value = default; allowed values; documentation):\n\n";
 }
 } // namespace
 
@@ -61,7 +67,9 @@ App::App(std::string name, std::string description)
 namespace {
 // deal.II stores entry names mangled (every character outside [A-Za-z0-9] -> _XX, hex) and its
 // JSON reader expects them so: "n_realizations" must be written "n_5frealizations". Users write
-// ordinary keys; a key already in mangled form (every '_' followed by two hex digits) is kept.
+// ordinary keys; a key already in mangled form is kept. A key is taken as mangled only when
+// every '_' starts an escape of a printable ASCII character that deal.II escapes (not a letter or
+// digit): "contact_factor" holds "_fa", which would decode to byte 0xfa, so it is ordinary.
 bool is_mangled(const std::string& k) {
   for (std::size_t i = 0; i < k.size(); ++i) {
     const char c = k[i];
@@ -69,6 +77,8 @@ bool is_mangled(const std::string& k) {
     if (c != '_' || i + 2 >= k.size() || !std::isxdigit(static_cast<unsigned char>(k[i + 1])) ||
         !std::isxdigit(static_cast<unsigned char>(k[i + 2])))
       return false;
+    const int code = std::stoi(k.substr(i + 1, 2), nullptr, 16);
+    if (code < 0x20 || code > 0x7e || std::isalnum(code)) return false;
     i += 2;
   }
   return true;
@@ -106,6 +116,28 @@ bool reserved_json_key(const std::string& k) {
          k == "pattern_description" || k == "actions";
 }
 } // namespace
+
+// deal.II writes JSON with mangled keys ("n_5frealizations"); users read and edit ordinary ones.
+// Only object keys are translated, never values (documentation text stays as written).
+std::string plain_json_keys(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] != '"') {
+      out.push_back(text[i]);
+      continue;
+    }
+    std::size_t j = i + 1;
+    while (j < text.size() && text[j] != '"') j += text[j] == '\\' ? 2 : 1;
+    std::size_t k = j + 1;
+    while (k < text.size() && std::isspace(static_cast<unsigned char>(text[k]))) ++k;
+    const std::string str = text.substr(i + 1, j - i - 1);
+    const bool key = k < text.size() && text[k] == ':';
+    out += '"' + (key && !reserved_json_key(str) && is_mangled(str) ? demangle(str) : str) + '"';
+    i = j;
+  }
+  return out;
+}
 
 // Rewrites the keys of a JSON parameter file into deal.II's mangled form and records the line
 // of every entry (by its ordinary path) for error messages.
@@ -194,12 +226,20 @@ bool App::parse(int argc, char** argv,
   declare(prm);
   std::vector<std::pair<std::string, std::string>> sets; // path, value
   std::string output = "results/" + name_;
+  std::string print_format; // --print-parameters: "prm" or "json"
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       print_usage(name_, description_);
-      prm.print_parameters(std::cout, dealii::ParameterHandler::Text);
+      prm.print_parameters(std::cout, dealii::ParameterHandler::Description);
       return false;
+    } else if (a == "--version") {
+      std::cout << version_text(name_);
+      return false;
+    } else if (a == "--print-parameters") {
+      print_format = "prm";
+      if (i + 1 < argc && (std::string(argv[i + 1]) == "prm" || std::string(argv[i + 1]) == "json"))
+        print_format = argv[++i];
     } else if (a == "--set") {
       if (i + 1 >= argc) throw std::runtime_error("--set needs an argument section/key=value");
       const std::string kv = argv[++i];
@@ -254,6 +294,18 @@ bool App::parse(int argc, char** argv,
                                " (command line): " + dealii_message(e));
     }
     origins_[path] = "--set (command line)";
+  }
+  if (!print_format.empty()) {
+    // the file to edit: every parameter with its documentation, as resolved so far (nothing
+    // is validated beyond the patterns, no folder is created)
+    if (print_format == "json") {
+      std::ostringstream js;
+      prm.print_parameters(js, dealii::ParameterHandler::JSON);
+      std::cout << plain_json_keys(js.str()) << std::endl;
+    } else {
+      prm.print_parameters(std::cout, dealii::ParameterHandler::PRM);
+    }
+    return false;
   }
   output_dir_ = output;
   std::filesystem::create_directories(output_dir_);

@@ -1,6 +1,7 @@
 #pragma once
 // Shared conventions of every periscale workflow (the only layer that parses input):
-//   <workflow> [file.prm|file.json] [--set section/key=value ...] [--output DIR] [--help]
+//   <workflow> [file.prm|file.json] [--set section/key=value ...] [--output DIR]
+//              [--print-parameters [prm|json]] [--version] [--help]
 // Parameters are deal.II ParameterHandler entries with documentation, defaults and patterns.
 // Unknown keys, wrong types and out-of-range values stop the run before any work, naming the
 // parameter, the file and line (or the --set argument) and the allowed range.
@@ -31,7 +32,7 @@ public:
   // Declares (callback), reads the input file and --set overrides, creates the output folder
   // and locks it (OUTPUT/.periscale.lock, held until exit; a second run into the same folder
   // stops with the other run's pid).
-  // Returns false when --help was printed: the caller exits 0.
+  // Returns false when --help, --version or --print-parameters was printed: the caller exits 0.
   bool parse(int argc, char** argv, const std::function<void(dealii::ParameterHandler&)>& declare);
 
   // Where a parameter's value came from: "FILE:LINE", "--set (command line)" or "default".
@@ -56,6 +57,11 @@ private:
   static std::string demangle_message(const std::string& m);
   void lock_output_folder();
 };
+
+// `--version` text: periscale version, git revision, build type, target ISA, dependency versions.
+std::string version_text(const std::string& workflow);
+// deal.II's JSON output with its mangled keys ("n_5frealizations") turned into ordinary ones.
+std::string plain_json_keys(const std::string& text);
 
 // Runs body() and turns every exception into a clear message on stderr and exit code 1.
 int run_workflow(App& app, const std::function<int()>& body);
