@@ -25,13 +25,16 @@ target_include_directories(periscale_dealii SYSTEM INTERFACE ${DEAL_II_INCLUDE_D
 target_link_libraries(periscale_dealii INTERFACE ${DEAL_II_LIBRARIES_RELEASE})
 target_compile_definitions(periscale_dealii INTERFACE ${DEAL_II_USER_DEFINITIONS_RELEASE})
 
+# Small dense tensor algebra (inversion, Cholesky, Loewner order) in homogenization/.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
 find_package(GTest)
 find_package(benchmark)
 
 # Git revision stamped into every result file; refreshed at every build.
-set(PERISCALE_GIT_REVISION_FILE ${CMAKE_BINARY_DIR}/generated/periscale_git_revision.cc)
+set(PERISCALE_GIT_REVISION_FILE ${PROJECT_BINARY_DIR}/generated/periscale_git_revision.cc)
 add_custom_target(periscale_git_revision_stamp
-  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${PERISCALE_GIT_REVISION_FILE}
-          -P ${CMAKE_SOURCE_DIR}/cmake/GitRevision.cmake
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PERISCALE_GIT_REVISION_FILE}
+          -P ${PROJECT_SOURCE_DIR}/cmake/GitRevision.cmake
   BYPRODUCTS ${PERISCALE_GIT_REVISION_FILE}
   COMMENT "git revision stamp")

@@ -3,6 +3,8 @@
 add_library(periscale_homogenization src/microstructure.cc src/bounds.cc src/window_solver.cc
             src/bound_fields.cc)
 add_library(periscale::homogenization ALIAS periscale_homogenization)
-target_include_directories(periscale_homogenization PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(periscale_homogenization PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(periscale_homogenization PROPERTIES EXPORT_NAME homogenization)
 target_link_libraries(periscale_homogenization PUBLIC periscale::randomfields OpenMP::OpenMP_CXX MPI::MPI_CXX
-                      PRIVATE periscale::dealii periscale::options)
+                      PRIVATE periscale::dealii periscale::options Eigen3::Eigen)

@@ -5,7 +5,9 @@ add_library(periscale_peridynamics src/material.cc src/system.cc src/measurement
             src/heterogeneity.cc src/impact_run.cc src/kernel_generic.cc src/kernel_avx2.cc
             src/kernel_avx512.cc)
 add_library(periscale::peridynamics ALIAS periscale_peridynamics)
-target_include_directories(periscale_peridynamics PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(periscale_peridynamics PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(periscale_peridynamics PROPERTIES EXPORT_NAME peridynamics)
 target_link_libraries(periscale_peridynamics PUBLIC periscale::randomfields OpenMP::OpenMP_CXX
                       PRIVATE periscale::options periscale::native)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")

@@ -8,9 +8,12 @@ add_library(periscale_randomfields
   src/circulant_embedding.cc
   src/marginal.cc
   src/statistics.cc
-  src/hdf5_io.cc)
+  src/hdf5_io.cc
+  src/xdmf.cc)
 add_library(periscale::randomfields ALIAS periscale_randomfields)
-target_include_directories(periscale_randomfields PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(periscale_randomfields PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(periscale_randomfields PROPERTIES EXPORT_NAME randomfields)
 target_link_libraries(periscale_randomfields
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE periscale::options PkgConfig::FFTW3 PkgConfig::GSL periscale::hdf5)

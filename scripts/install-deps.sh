@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs every system dependency of periscale from Debian 12 packages.
 # Idempotent: packages already present are skipped by apt. Needs root (or sudo).
+#   install-deps.sh          what the build and the workflows need
+#   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF
 set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
@@ -11,6 +13,9 @@ PACKAGES=(
   libopenmpi-dev openmpi-bin
   python3-matplotlib python3-h5py python3-numpy
 )
+if [ "${1:-}" = "--test" ]; then
+  PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
+fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -67,8 +67,12 @@ def main(out):
             a.set_ylim(lo[1] * 1e3, hi[1] * 1e3)
             a.set_aspect("equal")
             a.set_title("%s, t = %.3g us" % (label.split()[0], tm * 1e6), fontsize=8)
+            a.set_xlabel("x [mm] (current)", fontsize=7)
+            a.set_ylabel("y [mm]", fontsize=7)
             a.tick_params(labelsize=6)
-            fig.colorbar(sc, ax=a, shrink=0.7).ax.tick_params(labelsize=6)
+            cb = fig.colorbar(sc, ax=a, shrink=0.7)
+            cb.set_label(label if row == 0 else "damage [-]", fontsize=7)
+            cb.ax.tick_params(labelsize=6)
     save_figure(fig, os.path.join(out, "midplane.png"))
 
 

@@ -70,6 +70,7 @@ def tracer_histories(f, out):
         by_speed.setdefault(speed, []).append((case, g))
     for speed, items in by_speed.items():
         fig, ax = plt.subplots(figsize=(7, 4.2))
+        any_naive = False
         for k, (case, g) in enumerate(items):
             t = g["history_time_s"][:] * 1e6
             m = g["history_vx_mean_m_s"][:, 3]
@@ -78,11 +79,14 @@ def tracer_histories(f, out):
             if np.isfinite(ci).any():
                 ax.fill_between(t, m - ci, m + ci, color=line.get_color(), alpha=0.2, lw=0)
             if "naive" in g:
+                any_naive = True
                 ax.plot(t, g["naive/history_vx_m_s"][:, 3], "--", color=line.get_color(), lw=0.8)
         ax.set_xlabel("time [us]")
         ax.set_ylabel("rear-face x-velocity [m/s]")
-        ax.set_title(f"{speed[1:]} m/s: ensemble mean ± 95 % CI (solid), naive averaging (dashed)",
-                     fontsize=9)
+        # the dashed lines are promised only where a naive run exists (the pipeline's bound-field
+        # cases compare with the naive Voigt/Reuss runs, which are cases of their own)
+        ax.set_title(f"{speed[1:]} m/s: ensemble mean ± 95 % CI (solid)" +
+                     (", naive averaging (dashed)" if any_naive else ""), fontsize=9)
         ax.legend(fontsize=6, ncol=2)
         save_figure(fig, os.path.join(out, f"tracer_velocity_{speed}.png"))
 
@@ -128,9 +132,15 @@ def property_fields(f, out):
                 items.append((case, name, g))
     if not items:
         return
-    fig, axes = plt.subplots(1, len(items), figsize=(3.4 * len(items), 2.6), squeeze=False)
+    units = {"density": "kg/m^3", "bulk_modulus": "Pa", "yield_strength": "Pa",
+             "critical_stretch": "-"}
+    ncol = min(3, len(items))
+    nrow = (len(items) + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 2.9 * nrow), squeeze=False)
+    for a in axes.flat[len(items):]:
+        a.set_visible(False)
     for k, (case, name, g) in enumerate(items):
-        ax = axes[0][k]
+        ax = axes[k // ncol][k % ncol]
         x = g["midplane_reference_x_m"][:] * 1e3
         y = g["midplane_reference_y_m"][:] * 1e3
         sel = x >= 0  # the column starts at x = 0, the impactor lies at x < 0
@@ -139,7 +149,10 @@ def property_fields(f, out):
         prop = name.split("realization0_midplane_")[1]
         ax.set_title(f"{case}\n{prop}: {v.min():.4g} .. {v.max():.4g}", fontsize=7)
         ax.set_aspect("equal")
-        fig.colorbar(sc, ax=ax, shrink=0.7)
+        ax.set_xlabel("x [mm]", fontsize=7)
+        ax.set_ylabel("y [mm]", fontsize=7)
+        ax.tick_params(labelsize=6)
+        fig.colorbar(sc, ax=ax, shrink=0.7).set_label(f"{prop} [{units.get(prop, '-')}]", fontsize=7)
     save_figure(fig, os.path.join(out, "property_fields.png"))
 
 

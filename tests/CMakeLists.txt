@@ -65,10 +65,26 @@ add_test(NAME workflow.json.unknown_key_by_name
 set_tests_properties(workflow.json.unknown_key_by_name PROPERTIES
   PASS_REGULAR_EXPRESSION "unknown_key.json.*<n_realisations>")
 add_test(NAME workflow.cli.version_help_print_parameters
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_cli.sh ${CMAKE_BINARY_DIR}/bin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_cli.sh ${PROJECT_BINARY_DIR}/bin
           ${CMAKE_CURRENT_BINARY_DIR}/wf_cli)
 set_tests_properties(workflow.cli.version_help_print_parameters PROPERTIES
   PASS_REGULAR_EXPRESSION "round trips: ok" FAIL_REGULAR_EXPRESSION "FAIL")
+add_test(NAME package.find_package_consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_install.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/pkg_install)
+set_tests_properties(package.find_package_consumer PROPERTIES
+  PASS_REGULAR_EXPRESSION "consumer: .*momentum error.*data found: ok" FAIL_REGULAR_EXPRESSION "FAIL")
+add_test(NAME workflow.paraview.every_xdmf
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_paraview.sh ${PROJECT_BINARY_DIR}/bin
+          ${CMAKE_CURRENT_BINARY_DIR}/wf_paraview)
+set_tests_properties(workflow.paraview.every_xdmf PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+  PASS_REGULAR_EXPRESSION "paraview check: ok" FAIL_REGULAR_EXPRESSION "FAIL")
+add_test(NAME workflow.examples.parse
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_examples.sh ${PROJECT_BINARY_DIR}/bin
+          ${PROJECT_SOURCE_DIR}/examples
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(workflow.examples.parse PROPERTIES
+  PASS_REGULAR_EXPRESSION "files read by their workflows: ok" FAIL_REGULAR_EXPRESSION "FAIL")
 add_test(NAME workflow.rejects_directory_as_parameter_file
   COMMAND ${RF} ${PERISCALE_TEST_DATA} --output ${CMAKE_CURRENT_BINARY_DIR}/wf_dir)
 set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES

@@ -3,16 +3,19 @@ add_library(periscale_workflow_common common/src/app.cc common/src/random_field_
             common/src/version.cc ${PERISCALE_GIT_REVISION_FILE})
 add_library(periscale::workflow_common ALIAS periscale_workflow_common)
 add_dependencies(periscale_workflow_common periscale_git_revision_stamp)
-target_include_directories(periscale_workflow_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common/include)
+target_include_directories(periscale_workflow_common PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/common/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(periscale_workflow_common PROPERTIES EXPORT_NAME workflow_common)
 target_link_libraries(periscale_workflow_common PUBLIC periscale::randomfields periscale::dealii
-                      PRIVATE periscale::options periscale::hdf5 PkgConfig::FFTW3 PkgConfig::GSL)
+                      PRIVATE periscale::options periscale::hdf5 PkgConfig::FFTW3 PkgConfig::GSL
+                              Eigen3::Eigen)
 if(PERISCALE_NATIVE)
   set(_periscale_isa "native (-march=native)")
 else()
   set(_periscale_isa "${PERISCALE_ARCH}")
 endif()
 target_compile_definitions(periscale_workflow_common PRIVATE
-  PERISCALE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts"
+  PERISCALE_SOURCE_DATA_DIR="${PROJECT_BINARY_DIR}/share/periscale"
   PERISCALE_VERSION="${PROJECT_VERSION}"
   PERISCALE_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   PERISCALE_TARGET_ISA="${_periscale_isa}")

@@ -3,6 +3,7 @@
 #include "periscale/homogenization/bounds.h"
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/xdmf.h"
 
 #include <chrono>
 #include <cmath>
@@ -89,28 +90,23 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
   h.attribute("/", "stride_pixels", std::int64_t(f.stride));
   h.attribute("/", "pixel_size_m", f.pixel_size);
   h.attribute("/", "seconds", f.seconds);
+  {
+    const double d = double(f.stride) * f.pixel_size,
+                 o0 = 0.5 * double(f.window_pixels) * f.pixel_size;
+    const auto lat =
+        randomfields::Lattice::make(f.dim, {f.n[0], f.n[1], f.dim == 3 ? f.n[2] : 1}, {d, d, d});
+    const auto xyz = randomfields::lattice_coordinates(lat, {o0, o0, f.dim == 3 ? o0 : 0.});
+    h.write("/window_centre_xyz_m", {f.size(), 3}, xyz.data());
+  }
   h.commit();
-  // XDMF: the window centres as a regular grid (origin = centre of the first window)
-  const double d = double(f.stride) * f.pixel_size,
-               o0 = 0.5 * double(f.window_pixels) * f.pixel_size;
+  // XDMF: the window centres as a lattice (origin = centre of the first window), with
+  // explicit coordinates so that it overlaps the impact snapshots of the same column
   const std::string name = std::filesystem::path(path).filename().string();
-  std::ostringstream dims, x;
-  for (std::size_t a = 0; a < std::size_t(f.dim); ++a) dims << (a ? " " : "") << f.n[a];
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n<Grid Name=\"bound_fields\">\n"
-    << "<Topology TopologyType=\"" << (f.dim == 3 ? "3DCoRectMesh" : "2DCoRectMesh")
-    << "\" Dimensions=\"" << dims.str() << "\"/>\n<Geometry GeometryType=\""
-    << (f.dim == 3 ? "ORIGIN_DXDYDZ" : "ORIGIN_DXDY") << "\">\n<DataItem Dimensions=\"" << f.dim
-    << "\" Format=\"XML\">" << o0 << " " << o0;
-  if (f.dim == 3) x << " " << o0;
-  x << "</DataItem>\n<DataItem Dimensions=\"" << f.dim << "\" Format=\"XML\">" << d << " " << d;
-  if (f.dim == 3) x << " " << d;
-  x << "</DataItem>\n</Geometry>\n";
+  xdmf::Grid g{"bound_fields", shape, {name, "/window_centre_xyz_m", {f.size(), 3}}, {}, NAN};
   for (const char* a : {"K_d", "K_t", "G_d", "G_t", "density"})
-    x << "<Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Format=\"HDF\" Dimensions=\""
-      << dims.str() << "\" NumberType=\"Float\" Precision=\"8\">" << name << ":/" << a
-      << "</DataItem></Attribute>\n";
-  x << "</Grid>\n</Domain>\n</Xdmf>\n";
-  randomfields::write_text_atomic(path.substr(0, path.size() - 3) + ".xdmf", x.str());
+    g.attributes.push_back({a, {name, std::string("/") + a, shape}});
+  xdmf::write(path.substr(0, path.size() - 3) + ".xdmf", "bound_fields", {g},
+              xdmf::Collection::none);
 }
 
 } // namespace periscale::homogenization

@@ -1,71 +1,53 @@
 #include "periscale/homogenization/bounds.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace periscale::homogenization {
 
+namespace {
+// Row-major n x n views of the tensors the window solver returns (Voigt/Mandel matrices).
+using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+Eigen::Map<const Matrix> view(const std::vector<double>& A, int n) {
+  if (A.size() != std::size_t(n) * std::size_t(n))
+    throw std::invalid_argument("tensor of " + std::to_string(A.size()) + " entries is not " +
+                                std::to_string(n) + " x " + std::to_string(n));
+  return {A.data(), n, n};
+}
+} // namespace
+
 std::vector<double> invert(const std::vector<double>& A, int n) {
-  std::vector<double> a = A, inv(std::size_t(n * n), 0.);
-  for (int i = 0; i < n; ++i) inv[std::size_t(i * n + i)] = 1.;
-  for (int c = 0; c < n; ++c) {
-    int p = c;
-    for (int r = c + 1; r < n; ++r)
-      if (std::abs(a[std::size_t(r * n + c)]) > std::abs(a[std::size_t(p * n + c)])) p = r;
-    if (std::abs(a[std::size_t(p * n + c)]) == 0.) throw std::runtime_error("singular tensor");
-    for (int k = 0; k < n; ++k) {
-      std::swap(a[std::size_t(c * n + k)], a[std::size_t(p * n + k)]);
-      std::swap(inv[std::size_t(c * n + k)], inv[std::size_t(p * n + k)]);
-    }
-    const double d = a[std::size_t(c * n + c)];
-    for (int k = 0; k < n; ++k) {
-      a[std::size_t(c * n + k)] /= d;
-      inv[std::size_t(c * n + k)] /= d;
-    }
-    for (int r = 0; r < n; ++r)
-      if (r != c) {
-        const double f = a[std::size_t(r * n + c)];
-        for (int k = 0; k < n; ++k) {
-          a[std::size_t(r * n + k)] -= f * a[std::size_t(c * n + k)];
-          inv[std::size_t(r * n + k)] -= f * inv[std::size_t(c * n + k)];
-        }
-      }
-  }
+  const Eigen::FullPivLU<Matrix> lu(view(A, n));
+  if (!lu.isInvertible()) throw std::runtime_error("singular tensor");
+  std::vector<double> inv(A.size());
+  Eigen::Map<Matrix>(inv.data(), n, n) = lu.inverse();
   return inv;
 }
 
 bool symmetric(const std::vector<double>& A, int n, double tol) {
-  double mx = 0.;
-  for (double x : A) mx = std::max(mx, std::abs(x));
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < i; ++j)
-      if (std::abs(A[std::size_t(i * n + j)] - A[std::size_t(j * n + i)]) > tol * mx) return false;
-  return true;
+  const auto M = view(A, n);
+  return (M - M.transpose()).cwiseAbs().maxCoeff() <= tol * M.cwiseAbs().maxCoeff();
 }
 
 bool positive_definite(const std::vector<double>& A, int n) {
-  std::vector<double> L(std::size_t(n * n), 0.);
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j <= i; ++j) {
-      double s = 0.5 * (A[std::size_t(i * n + j)] + A[std::size_t(j * n + i)]);
-      for (int k = 0; k < j; ++k) s -= L[std::size_t(i * n + k)] * L[std::size_t(j * n + k)];
-      if (i == j) {
-        if (!(s > 0)) return false;
-        L[std::size_t(i * n + i)] = std::sqrt(s);
-      } else
-        L[std::size_t(i * n + j)] = s / L[std::size_t(j * n + j)];
-    }
-  return true;
+  const auto M = view(A, n);
+  const Matrix sym = 0.5 * (M + M.transpose());
+  return Eigen::LLT<Matrix>(sym).info() == Eigen::Success; // Cholesky exists
 }
 
 bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int n, double tol) {
-  double mx = 0.;
-  for (double x : A) mx = std::max(mx, std::abs(x));
-  std::vector<double> D(A.size());
-  for (std::size_t i = 0; i < A.size(); ++i) D[i] = A[i] - B[i];
-  for (int i = 0; i < n; ++i) D[std::size_t(i * n + i)] += tol * mx; // semidefinite within tol
-  return positive_definite(D, n);
+  // A >= B in the Loewner order: A - B positive semidefinite (within tol of max |A|)
+  const auto MA = view(A, n);
+  Matrix D = MA - view(B, n);
+  D.diagonal().array() += tol * MA.cwiseAbs().maxCoeff();
+  const Matrix sym = 0.5 * (D + D.transpose());
+  return Eigen::LLT<Matrix>(sym).info() == Eigen::Success;
 }
 
 double voigt_mean(double k0, double k1, double p1) {

@@ -33,6 +33,7 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target) {
   const double h = s.options().spacing;
   const double zc = cb.origin[2] + double(cb.n[2] / 2) * h;
   MidplaneLayout m;
+  m.z = zc;
   for (std::size_t i = 0; i < s.size(); ++i)
     if (s.active(i) && std::abs(s.rz[i] - zc) < 0.5 * h) {
       m.x.push_back(s.rx[i]);

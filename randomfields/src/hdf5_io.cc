@@ -1,4 +1,5 @@
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/xdmf.h"
 
 #include <hdf5.h>
 
@@ -156,6 +157,38 @@ void write_any(hid_t file, const std::string& name, const std::vector<std::uint6
 }
 } // namespace
 
+void File::write_virtual_stack(const std::string& name, const std::vector<std::string>& sources,
+                               const std::vector<std::uint64_t>& item_shape) {
+  // Virtual dataset (HDF5 >= 1.10) over datasets of this same file ("."): readers see one
+  // array (n, item...) while each item stays a plain dataset that ParaView's XDMF readers open.
+  std::vector<hsize_t> item(item_shape.begin(), item_shape.end()), full{sources.size()};
+  full.insert(full.end(), item.begin(), item.end());
+  Closer vspace{check_id(H5Screate_simple(static_cast<int>(full.size()), full.data(), nullptr),
+                         "dataspace for " + name),
+                H5Sclose};
+  Closer sspace{check_id(H5Screate_simple(static_cast<int>(item.size()), item.data(), nullptr),
+                         "dataspace for " + name),
+                H5Sclose};
+  Closer dcpl{H5Pcreate(H5P_DATASET_CREATE), H5Pclose};
+  std::vector<hsize_t> start(full.size(), 0), count(full);
+  count[0] = 1;
+  for (std::size_t k = 0; k < sources.size(); ++k) {
+    start[0] = k;
+    check(H5Sselect_hyperslab(vspace.id, H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                              nullptr),
+          "select " + name);
+    check(H5Pset_virtual(dcpl.id, vspace.id, ".", sources[k].c_str(), sspace.id),
+          "map " + sources[k] + " into " + name);
+  }
+  H5Sselect_all(vspace.id);
+  Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
+  H5Pset_create_intermediate_group(lcpl.id, 1);
+  Closer ds{check_id(H5Dcreate2(id_, name.c_str(), H5T_NATIVE_DOUBLE, vspace.id, lcpl.id, dcpl.id,
+                                H5P_DEFAULT),
+                     "create virtual dataset " + name),
+            H5Dclose};
+}
+
 void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
                  const double* data) {
   write_any(id_, name, shape, H5T_NATIVE_DOUBLE, data);
@@ -276,6 +309,10 @@ double File::double_attribute(const std::string& object, const std::string& name
   return v;
 }
 
+bool File::has_attribute(const std::string& object, const std::string& name) const {
+  return H5Aexists_by_name(id_, object.c_str(), name.c_str(), H5P_DEFAULT) > 0;
+}
+
 } // namespace periscale::h5
 
 namespace periscale::randomfields {
@@ -287,16 +324,21 @@ void write_text_atomic(const std::string& path, const std::string& content) {
 void write_fields_h5(const std::string& path, const Lattice& lat,
                      const std::vector<std::vector<double>>& realizations,
                      const FieldFileMetadata& meta) {
-  std::vector<std::uint64_t> shape{realizations.size()};
-  for (int a = 0; a < lat.dim; ++a) shape.push_back(lat.n[a]);
-  std::vector<double> flat;
-  flat.reserve(realizations.size() * lat.size());
-  for (const auto& r : realizations) {
-    if (r.size() != lat.size()) throw std::invalid_argument("write_fields_h5: size mismatch");
-    flat.insert(flat.end(), r.begin(), r.end());
-  }
+  std::vector<std::uint64_t> item;
+  for (int a = 0; a < lat.dim; ++a) item.push_back(lat.n[a]);
   h5::File f = h5::File::create(path);
-  f.write("/realizations", shape, flat.data());
+  // one dataset per realization (what ParaView reads: its XDMF3 reader has no hyperslabs) and
+  // /realizations (n, nx, ...) as a virtual view of them for every other reader
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < realizations.size(); ++k) {
+    if (realizations[k].size() != lat.size())
+      throw std::invalid_argument("write_fields_h5: size mismatch");
+    names.push_back(realization_dataset(k));
+    f.write(names.back(), item, realizations[k].data());
+  }
+  f.write_virtual_stack("/realizations", names, item);
+  const auto xyz = lattice_coordinates(lat);
+  f.write("/lattice_xyz_m", {lat.size(), 3}, xyz.data());
   f.attribute("/realizations", "spacing_m",
               std::vector<double>(lat.spacing.begin(), lat.spacing.begin() + lat.dim));
   f.attribute("/realizations", "layout", std::string("C order (realization, x, y, z), z fastest"));
@@ -307,45 +349,39 @@ void write_fields_h5(const std::string& path, const Lattice& lat,
   f.commit();
 }
 
+std::string realization_dataset(std::size_t k) {
+  return "/fields/r" + std::to_string(k);
+}
+
+std::vector<double> lattice_coordinates(const Lattice& lat, std::array<double, 3> origin) {
+  std::vector<double> xyz(3 * lat.size());
+  std::size_t p = 0;
+  for (std::size_t i = 0; i < lat.n[0]; ++i)
+    for (std::size_t j = 0; j < lat.n[1]; ++j)
+      for (std::size_t k = 0; k < lat.n[2]; ++k, p += 3) {
+        xyz[p] = origin[0] + double(i) * lat.spacing[0];
+        xyz[p + 1] = origin[1] + (lat.dim > 1 ? double(j) * lat.spacing[1] : 0.);
+        xyz[p + 2] = origin[2] + (lat.dim > 2 ? double(k) * lat.spacing[2] : 0.);
+      }
+  return xyz;
+}
+
 void write_fields_xdmf(const std::string& xdmf_path, const std::string& h5_file_name,
                        const Lattice& lat, std::size_t n, const std::string& attribute_name) {
   if (lat.dim < 2) return; // ParaView needs a 2D/3D grid
-  // XDMF lists dimensions slowest first; our (x, y, z) storage has z fastest, so XDMF's
-  // Z-Y-X order is our x-y-z order and the spacing is given in the same order.
-  std::ostringstream dims, origin, spacing, full;
-  for (int a = 0; a < lat.dim; ++a) {
-    dims << (a ? " " : "") << lat.n[a];
-    origin << (a ? " " : "") << 0.0;
-    spacing << (a ? " " : "") << lat.spacing[a];
-  }
-  full << n << " " << dims.str();
-  const char* topo = lat.dim == 3 ? "3DCoRectMesh" : "2DCoRectMesh";
-  const char* geo = lat.dim == 3 ? "ORIGIN_DXDYDZ" : "ORIGIN_DXDY";
-  std::ostringstream x;
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
-    << "<Grid Name=\"realizations\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  std::vector<std::uint64_t> dims;
+  for (int a = 0; a < lat.dim; ++a) dims.push_back(lat.n[a]);
+  std::vector<xdmf::Grid> grids;
   for (std::size_t r = 0; r < n; ++r) {
-    x << " <Grid Name=\"realization_" << r << "\" GridType=\"Uniform\">\n"
-      << "  <Time Value=\"" << r << "\"/>\n"
-      << "  <Topology TopologyType=\"" << topo << "\" Dimensions=\"" << dims.str() << "\"/>\n"
-      << "  <Geometry GeometryType=\"" << geo << "\">\n"
-      << "   <DataItem Dimensions=\"" << lat.dim << "\" Format=\"XML\">" << origin.str()
-      << "</DataItem>\n"
-      << "   <DataItem Dimensions=\"" << lat.dim << "\" Format=\"XML\">" << spacing.str()
-      << "</DataItem>\n  </Geometry>\n"
-      << "  <Attribute Name=\"" << attribute_name << "\" Center=\"Node\">\n"
-      << "   <DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " << dims.str() << "\">\n"
-      << "    <DataItem Dimensions=\"3 " << lat.dim + 1 << "\" Format=\"XML\">" << r;
-    for (int a = 0; a < lat.dim; ++a) x << " 0";
-    x << "  1";
-    for (int a = 0; a < lat.dim; ++a) x << " 1";
-    x << "  1 " << dims.str() << "</DataItem>\n"
-      << "    <DataItem Format=\"HDF\" NumberType=\"Float\" Precision=\"8\" Dimensions=\""
-      << full.str() << "\">" << h5_file_name << ":/realizations</DataItem>\n"
-      << "   </DataItem>\n  </Attribute>\n </Grid>\n";
+    xdmf::Grid g;
+    g.name = "realization_" + std::to_string(r);
+    g.lattice_dims = dims;
+    g.coordinates = {h5_file_name, "/lattice_xyz_m", {lat.size(), 3}};
+    g.attributes.push_back({attribute_name, {h5_file_name, realization_dataset(r), dims}});
+    g.time = double(r); // realizations as time steps: ParaView's time slider walks through them
+    grids.push_back(std::move(g));
   }
-  x << "</Grid>\n</Domain>\n</Xdmf>\n";
-  write_text_atomic(xdmf_path, x.str());
+  xdmf::write(xdmf_path, "realizations", grids, xdmf::Collection::temporal);
 }
 
 } // namespace periscale::randomfields

@@ -1,7 +1,10 @@
 // HDF5 field files: round trip of data and attributes, atomic write (no temporary left), XDMF.
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/xdmf.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include <filesystem>
 #include <fstream>
@@ -33,8 +36,33 @@ TEST(FieldIo, RoundTripWithAttributesAndAtomicRename) {
   write_fields_xdmf((dir / "f.xdmf").string(), "f.h5", L, 2);
   std::ifstream x(dir / "f.xdmf");
   std::string s((std::istreambuf_iterator<char>(x)), {});
-  EXPECT_NE(s.find("2DCoRectMesh"), std::string::npos);
-  EXPECT_NE(s.find("f.h5:/realizations"), std::string::npos);
+  // ParaView reads whole datasets (no hyperslabs) on a structured grid with explicit node
+  // coordinates: /realizations is a virtual view of /fields/r<k>, /lattice_xyz_m puts node
+  // (i, j) at (i dx, j dy) whatever the storage order (paraview_check.py opens it in ParaView)
+  EXPECT_NE(s.find("2DSMesh"), std::string::npos);
+  EXPECT_NE(s.find("f.h5:/fields/r1"), std::string::npos);
+  EXPECT_EQ(s.find("HyperSlab"), std::string::npos);
+  EXPECT_EQ(f.read_doubles("/fields/r1"), r[1]);
+  std::vector<std::uint64_t> xs;
+  const auto xyz = f.read_doubles("/lattice_xyz_m", &xs);
+  ASSERT_EQ(xs, (std::vector<std::uint64_t>{12, 3}));
+  EXPECT_EQ(xyz[3 * 11], 1.0);     // node (2, 3): x = 2 * 0.5
+  EXPECT_EQ(xyz[3 * 11 + 1], 1.5); //             y = 3 * 0.5
+  EXPECT_EQ(xyz[3 * 11 + 2], 0.0);
+}
+
+TEST(Xdmf, RejectsAttributesThatDoNotMatchTheNodes) {
+  namespace x = periscale::xdmf;
+  x::Grid g{"g", {3, 4}, {"f.h5", "/xyz", {12, 3}}, {{"a", {"f.h5", "/a", {3, 4}}}}, 0.};
+  EXPECT_NO_THROW(x::to_xml("n", {g}, x::Collection::temporal));
+  g.attributes[0].data.dims = {3, 5};
+  EXPECT_THROW(x::to_xml("n", {g}, x::Collection::temporal), std::invalid_argument);
+  g.attributes[0].data.dims = {12};
+  g.lattice_dims = {4, 4};
+  EXPECT_THROW(x::to_xml("n", {g}, x::Collection::none), std::invalid_argument);
+  g.lattice_dims = {3, 4};
+  g.time = NAN;
+  EXPECT_THROW(x::to_xml("n", {g}, x::Collection::temporal), std::invalid_argument);
 }
 
 TEST(FieldIo, UncommittedFileLeavesNothing) {

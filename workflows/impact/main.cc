@@ -14,6 +14,7 @@
 #include "periscale/peridynamics/system.h"
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/xdmf.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
 #include "periscale/workflows/study.h"
@@ -117,27 +118,20 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
 
 void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,
                 std::size_t N) {
-  std::ostringstream x;
-  x << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n"
-    << "<Grid Name=\"impact\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  std::vector<xdmf::Grid> grids;
   for (const auto& [idx, t] : snaps) {
     std::ostringstream name;
     name << "snapshot_" << std::setw(3) << std::setfill('0') << idx << ".h5";
     const std::string f = name.str();
-    x << " <Grid Name=\"t" << idx << "\" GridType=\"Uniform\">\n  <Time Value=\"" << t << "\"/>\n"
-      << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << N << "\"/>\n"
-      << "  <Geometry GeometryType=\"XYZ\"><DataItem Format=\"HDF\" Dimensions=\"" << N
-      << " 3\" NumberType=\"Float\" Precision=\"8\">" << f << ":/position</DataItem></Geometry>\n";
+    std::string grid = "t"; // (not "t" + to_string: GCC 12 -Wrestrict false positive)
+    grid += std::to_string(idx);
+    xdmf::Grid g{grid, {}, {f, "/position", {N, 3}}, {}, t};
     for (const char* a : {"speed", "damage", "velocity_x"})
-      x << "  <Attribute Name=\"" << a << "\" Center=\"Node\"><DataItem Format=\"HDF\" "
-        << "Dimensions=\"" << N << "\" NumberType=\"Float\" Precision=\"8\">" << f << ":/" << a
-        << "</DataItem></Attribute>\n";
-    x << "  <Attribute Name=\"material\" Center=\"Node\"><DataItem Format=\"HDF\" Dimensions=\""
-      << N << "\" NumberType=\"Int\" Precision=\"4\">" << f
-      << ":/material</DataItem></Attribute>\n </Grid>\n";
+      g.attributes.push_back({a, {f, std::string("/") + a, {N}}});
+    g.attributes.push_back({"material", {f, "/material", {N}, xdmf::NumberType::int32}});
+    grids.push_back(std::move(g));
   }
-  x << "</Grid>\n</Domain>\n</Xdmf>\n";
-  randomfields::write_text_atomic(app.output("snapshots.xdmf").string(), x.str());
+  xdmf::write(app.output("snapshots.xdmf").string(), "impact", grids, xdmf::Collection::temporal);
 }
 
 } // namespace

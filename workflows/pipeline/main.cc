@@ -97,6 +97,12 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   prm.enter_subsection("window");
   const auto sizes = parse_double_list(prm.get("sizes"));
   prm.leave_subsection();
+  std::string resolved;
+  {
+    std::ostringstream os;
+    prm.print_parameters(os, dealii::ParameterHandler::ShortPRM);
+    resolved = os.str();
+  }
   require_distinct("window/sizes", sizes);
   prm.enter_subsection("study");
   const std::size_t N = std::size_t(prm.get_integer("realizations"));
@@ -202,6 +208,11 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
       f.attribute("/", "window_seconds", bf.seconds);
       f.attribute("/", "windows", std::int64_t(bf.size()));
       f.attribute("/", "delta", L / d);
+      // what made it: the resolved parameters, the microstructure seed and stream, the revision
+      f.attribute("/", "parameters", resolved);
+      f.attribute("/", "git_revision", std::string(git_revision()));
+      f.attribute("/", "seed", std::int64_t(mseed));
+      f.attribute("/", "realization", std::int64_t(r));
       f.commit();
       std::cerr << "[pipeline] rank " << rank << ": microstructure r" << r << ", L = " << mm(L)
                 << ": " << bf.size() << " windows in " << bf.seconds << " s" << std::endl;

@@ -5,6 +5,9 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>
 
+#include <boost/property_tree/json_parser.hpp>
+#include <boost/property_tree/ptree.hpp>
+
 #include <fcntl.h>
 #include <mpi.h>
 #include <unistd.h>
@@ -20,8 +23,8 @@
 #include <regex>
 #include <sstream>
 
-#ifndef PERISCALE_SCRIPTS_DIR
-#define PERISCALE_SCRIPTS_DIR "scripts"
+#ifndef PERISCALE_SOURCE_DATA_DIR
+#define PERISCALE_SOURCE_DATA_DIR ""
 #endif
 
 namespace periscale::workflows {
@@ -58,6 +61,37 @@ void print_usage(const std::string& name, const std::string& description) {
             << "                  --set values) with documentation to stdout, and exit\n"
             << "  --version       revision, build, ISA and dependency versions, and exit\n\n"
             << "Parameters (value = default; allowed values; documentation):\n\n";
+}
+// --help: every entry with its default, its allowed values and its documentation. deal.II's
+// PRM style omits the allowed values and its Description style the defaults, so the listing is
+// rendered from its JSON output, which has all three.
+void print_entries(const boost::property_tree::ptree& t, int depth) {
+  const std::string indent(std::size_t(2 * depth), ' ');
+  for (const auto& [raw, child] : t) {
+    const std::string key = raw;
+    if (child.count("value")) {
+      const std::string doc = child.get<std::string>("documentation", "");
+      if (!doc.empty()) std::cout << indent << "# " << doc << "\n";
+      std::cout << indent << "# allowed: " << child.get<std::string>("pattern_description", "")
+                << "\n"
+                << indent << "set " << key << " = " << child.get<std::string>("default_value", "")
+                << "\n\n";
+    }
+  }
+  for (const auto& [raw, child] : t)
+    if (!child.count("value") && !child.empty()) {
+      std::cout << indent << "subsection " << raw << "\n";
+      print_entries(child, depth + 1);
+      std::cout << indent << "end\n\n";
+    }
+}
+void print_help_listing(const dealii::ParameterHandler& prm) {
+  std::ostringstream js;
+  prm.print_parameters(js, dealii::ParameterHandler::JSON);
+  std::istringstream in(plain_json_keys(js.str()));
+  boost::property_tree::ptree t;
+  boost::property_tree::read_json(in, t);
+  print_entries(t, 0);
 }
 } // namespace
 
@@ -231,7 +265,7 @@ bool App::parse(int argc, char** argv,
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") {
       print_usage(name_, description_);
-      prm.print_parameters(std::cout, dealii::ParameterHandler::Description);
+      print_help_listing(prm);
       return false;
     } else if (a == "--version") {
       std::cout << version_text(name_);
@@ -422,15 +456,25 @@ Progress::Progress(std::string stage, std::size_t total)
 }
 
 void Progress::update(std::size_t done) {
-  if (!tty_) return;
   const auto now = std::chrono::steady_clock::now();
-  if (done < total_ && now - last_ < std::chrono::milliseconds(200)) return;
-  last_ = now;
   const double el = std::chrono::duration<double>(now - t0_).count();
-  const double rate = el > 0 ? done / el : 0.;
-  const double eta = rate > 0 ? (total_ - done) / rate : 0.;
-  std::fprintf(stderr, "\r[%s] %5.1f%%  %zu/%zu  %.2f/s  ETA %.0f s   ", stage_.c_str(),
-               total_ ? 100. * done / total_ : 100., done, total_, rate, eta);
+  const double rate = el > 0 ? double(done) / el : 0.;
+  const double eta = rate > 0 ? double(total_ - std::min(done, total_)) / rate : 0.;
+  const double percent = total_ ? 100. * double(done) / double(total_) : 100.;
+  if (tty_) {
+    if (done < total_ && now - last_ < std::chrono::milliseconds(200)) return;
+    last_ = now;
+    std::fprintf(stderr, "\r[%s] %5.1f%%  %zu/%zu  %.2f/s  ETA %.0f s   ", stage_.c_str(), percent,
+                 done, total_, rate, eta);
+    return;
+  }
+  // batch log (no terminal): one line per 10 % step or per 5 minutes, whichever comes first
+  const int decile = int(percent / 10.);
+  if (done >= total_ || (decile <= last_decile_ && now - last_ < std::chrono::minutes(5))) return;
+  last_decile_ = std::max(decile, last_decile_);
+  last_ = now;
+  std::fprintf(stderr, "[%s] %.1f%% (%zu/%zu) after %.0f s, ETA %.0f s\n", stage_.c_str(), percent,
+               done, total_, el, eta);
 }
 
 void Progress::finish() {
@@ -487,8 +531,35 @@ std::string json_object(const std::vector<std::pair<std::string, std::string>>& 
   return o + "}";
 }
 
+std::filesystem::path data_dir() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> tried;
+  if (const char* env = std::getenv("PERISCALE_DATA_DIR"); env && *env) {
+    if (fs::is_regular_file(fs::path(env) / "reference-values.csv")) return env;
+    throw std::runtime_error(std::string("PERISCALE_DATA_DIR=") + env +
+                             " holds no reference-values.csv (expected the folder "
+                             "share/periscale of a periscale build or installation)");
+  }
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) tried.push_back(exe.parent_path().parent_path() / "share" / "periscale");
+  if (*PERISCALE_SOURCE_DATA_DIR) tried.emplace_back(PERISCALE_SOURCE_DATA_DIR);
+  for (const auto& d : tried)
+    if (fs::is_regular_file(d / "reference-values.csv")) return d;
+  std::string list;
+  for (const auto& d : tried) list += (list.empty() ? "" : ", ") + d.string();
+  throw std::runtime_error("periscale's data folder (share/periscale with reference-values.csv "
+                           "and the plotting scripts) not found; looked in " +
+                           list + "; set PERISCALE_DATA_DIR");
+}
+
+std::string python_interpreter() {
+  const char* env = std::getenv("PERISCALE_PYTHON");
+  return env && *env ? env : "/usr/bin/python3";
+}
+
 bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
-  const std::string python = "/usr/bin/python3";
+  const std::string python = python_interpreter();
   if (!std::filesystem::exists(python) ||
       std::system((python + " -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1").c_str()) != 0) {
     std::cerr << "warning: " << python
@@ -497,7 +568,14 @@ bool run_plot_script(const std::string& script, const std::vector<std::string>& 
               << std::endl;
     return false;
   }
-  std::string cmd = python + " '" + std::string(PERISCALE_SCRIPTS_DIR) + "/" + script + "'";
+  std::filesystem::path scripts;
+  try {
+    scripts = data_dir() / "scripts";
+  } catch (const std::exception& e) {
+    std::cerr << "warning: " << e.what() << "; figures skipped" << std::endl;
+    return false;
+  }
+  std::string cmd = python + " '" + (scripts / script).string() + "'";
   for (const auto& a : args) cmd += " '" + a + "'";
   if (std::system(cmd.c_str()) != 0) {
     std::cerr << "warning: plotting script " << script << " failed; figures may be missing"

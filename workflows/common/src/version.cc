@@ -3,6 +3,7 @@
 
 #include <deal.II/base/config.h>
 
+#include <Eigen/Core>
 #include <fftw3.h>
 #include <gsl/gsl_version.h>
 #include <hdf5.h>
@@ -66,6 +67,8 @@ std::string version_text(const std::string& workflow) {
      << "\n"
      << "FFTW:          " << fftw_version << "\n"
      << "GSL:           " << GSL_VERSION << "\n"
+     << "Eigen:         " << EIGEN_WORLD_VERSION << "." << EIGEN_MAJOR_VERSION << "."
+     << EIGEN_MINOR_VERSION << "\n"
      << "MPI:           " << mpi_line << "\n";
   return os.str();
 }

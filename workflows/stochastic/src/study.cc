@@ -3,10 +3,13 @@
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/statistics.h"
+#include "periscale/randomfields/xdmf.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/random_field_parameters.h"
 
 #include <mpi.h>
+
+#include <chrono>
 #include <omp.h>
 #include <signal.h>
 #include <unistd.h>
@@ -114,9 +117,10 @@ void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
   prm.declare_entry("deterministic_as_ensembles", "false", P::Bool(),
                     "Also run N realizations and a naive run of deterministic cases "
                     "(a check: their SD must be 0 and the mean equal the naive run).");
-  prm.declare_entry("reference_file", PERISCALE_REFERENCE_VALUES, P::Anything(),
-                    "The paper's tables (reference-values.csv) for side-by-side comparison; "
-                    "must exist when given; empty: no paper column.");
+  prm.declare_entry("reference_file", "default", P::Anything(),
+                    "The paper's tables for side-by-side comparison: 'default' (the "
+                    "reference-values.csv shipped in share/periscale), a CSV path (must exist), "
+                    "or 'none' (or empty: no paper column).");
   prm.leave_subsection();
   prm.enter_subsection("output");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
@@ -141,6 +145,10 @@ Options parse_study(ParameterHandler& prm) {
   o.naive = prm.get_bool("naive_average");
   o.all_as_ensembles = prm.get_bool("deterministic_as_ensembles");
   o.reference_file = prm.get("reference_file");
+  if (o.reference_file == "none")
+    o.reference_file.clear();
+  else if (o.reference_file == "default")
+    o.reference_file = default_reference_file();
   prm.leave_subsection();
   prm.enter_subsection("output");
   o.plots = prm.get_bool("plots");
@@ -158,9 +166,10 @@ Options parse_study(ParameterHandler& prm) {
         break;
       }
     if (!std::filesystem::is_regular_file(o.reference_file) || !in)
-      throw InvalidParameter("study/reference_file", o.reference_file,
-                             "an existing, readable CSV of the paper's tables, or empty (no "
-                             "paper column)");
+      throw InvalidParameter(
+          "study/reference_file", o.reference_file,
+          "an existing, readable CSV of the paper's tables, 'default', or 'none' (no "
+          "paper column)");
     if (header.rfind("table,case,", 0) != 0 || header.find("wave_speed_m_s") == std::string::npos)
       throw InvalidParameter("study/reference_file", o.reference_file,
                              "a CSV with the header table,case,...,wave_speed_m_s (as "
@@ -226,8 +235,10 @@ bool done(const std::string& path, const std::string& signature) {
 void write_result(const std::string& path, const std::string& signature, const ImpactResult& r,
                   const MidplaneLayout& mid, const AppliedHeterogeneity& applied,
                   const std::vector<std::pair<std::string, std::vector<double>>>& mid_fields,
-                  long realization, const std::string& parameters) {
+                  long realization, const std::string& parameters, std::uint64_t seed) {
   auto f = h5::File::create(path);
+  // the ensemble seed; realization r's fields come from (seed, r, property), rng.h
+  f.attribute("/", "seed", std::int64_t(seed));
   const std::uint64_t M = mid.node.size(), F = r.field_times.size();
   f.attribute("/", "signature", signature);
   f.attribute("/", "realization", std::int64_t(realization));
@@ -270,6 +281,7 @@ void write_result(const std::string& path, const std::string& signature, const I
   f.write("/midplane_damage_final", {M}, r.final_damage_midplane.data());
   f.write("/midplane_reference_x", mid.x);
   f.write("/midplane_reference_y", mid.y);
+  f.attribute("/", "midplane_z_m", mid.z);
   f.write("/midplane_body", {M}, mid.body.data());
   f.write("/final_speed", {r.final_speed.size()}, r.final_speed.data());
   for (const auto& [name, v] : mid_fields) f.write("/midplane_" + name, v);
@@ -278,7 +290,7 @@ void write_result(const std::string& path, const std::string& signature, const I
 
 struct Loaded {
   double wave_speed = NAN, fit_stderr = NAN, spall_mass = 0., spall_velocity = NAN, damage = 0.,
-         seconds = 0., before_joint = NAN, across_joint = NAN, ejection_mass = NAN;
+         seconds = 0., before_joint = NAN, across_joint = NAN, ejection_mass = NAN, mid_z = 0.;
   bool spall = false, damage_plane = false, ejection = false;
   std::string hash;
   std::vector<double> history_time, history_vx, field_times, mid_x, mid_y;
@@ -310,6 +322,8 @@ Loaded load(const std::string& path) {
   l.mid_yc = f.read_floats("/midplane_y_current");
   l.mid_x = f.read_doubles("/midplane_reference_x");
   l.mid_y = f.read_doubles("/midplane_reference_y");
+  // files of an earlier build lack it (their mid-plane is then drawn at z = 0)
+  l.mid_z = f.has_attribute("/", "midplane_z_m") ? f.double_attribute("/", "midplane_z_m") : 0.;
   l.final_speed = f.read_floats("/final_speed");
   for (const char* p : {"density", "bulk_modulus", "yield_strength", "critical_stretch"})
     if (f.exists(std::string("/midplane_") + p))
@@ -320,7 +334,7 @@ Loaded load(const std::string& path) {
 } // namespace
 
 std::string default_reference_file() {
-  return PERISCALE_REFERENCE_VALUES;
+  return (data_dir() / "reference-values.csv").string();
 }
 
 double paper_value(const std::string& file, const StudyCase& c, double speed,
@@ -515,7 +529,10 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
 
     // ---- 3. run (round robin over ranks) ----------------------------------------------------
     computing = true;
-    std::size_t finished_here = 0;
+    std::size_t finished_here = 0, todo_here = 0;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+      todo_here += int(k % std::size_t(ranks)) == rank && !done(jobs[k].file, jobs[k].signature);
+    const auto run_start = std::chrono::steady_clock::now();
     const std::string params = app.resolved_parameters();
     for (std::size_t k = 0; k < jobs.size(); ++k) {
       if (int(k % std::size_t(ranks)) != rank) continue;
@@ -541,13 +558,24 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         }
       });
       fs::create_directories(fs::path(j.file).parent_path());
-      write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params);
+      write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params, opt.seed);
       ++finished_here;
       std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at "
                 << opt.speeds[j.v] << " m/s, "
                 << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r)) << ": wave speed "
                 << fmt(res.fit.speed) << " m/s, spall " << (res.spall.spalled ? "yes" : "no")
-                << ", " << fmt(res.seconds, 3) << " s" << std::endl;
+                << ", " << fmt(res.seconds, 3) << " s";
+      {
+        // progress in batch logs: runs left on this rank at this rank's mean time per run
+        const double el =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
+        std::cerr << " (" << finished_here << "/" << todo_here << " on this rank, ETA "
+                  << fmt(el / double(finished_here) *
+                             double(todo_here - std::min(todo_here, finished_here)),
+                         3)
+                  << " s)";
+      }
+      std::cerr << std::endl;
       if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
     }
     MPI_Barrier(MPI_COMM_WORLD);
@@ -564,7 +592,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     ens.attribute("/", "study", def.name);
     ens.attribute("/", "seed", std::int64_t(opt.seed));
     ens.attribute("/", "spacing_m", base.problem.options.spacing);
-    std::ostringstream table, conv, hist, json_cases, xdmf;
+    std::ostringstream table, conv, hist, json_cases;
+    std::vector<std::pair<std::string, std::vector<xdmf::Grid>>> midplane_xdmf;
     table << "case,label,impact_speed_m_s,realizations,wave_speed_mean_m_s,wave_speed_sd_m_s,"
              "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
              "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
@@ -578,7 +607,6 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
     hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
          << std::setprecision(7);
-    xdmf << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n<Domain>\n";
     std::vector<std::string> json_items;
     std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats;
     std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
@@ -715,11 +743,17 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
         std::vector<double> xyz;
         for (std::size_t m = 0; m < M; ++m)
-          xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], 0.});
+          xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], rs[0].mid_z});
         ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
         if (same) {
           ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
           ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
+          // one dataset per field time as well: ParaView's XDMF3 reader takes no hyperslabs
+          for (std::size_t f = 0; f < F; ++f) {
+            ens.write(g + "/midplane_speed_mean_m_s_t" + std::to_string(f), {M},
+                      fmean.data() + f * M);
+            ens.write(g + "/midplane_speed_sd_m_s_t" + std::to_string(f), {M}, fsd.data() + f * M);
+          }
         }
         ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
         ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
@@ -739,21 +773,24 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95",
                       std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
         ens.attribute(g + "/wave_speed_m_s", "paper_m_s", st.paper);
-        if (same)
+        if (same) {
+          // one time series per case and speed (the cases of a study occupy the same column,
+          // so one file each instead of overlapping blocks)
+          std::vector<xdmf::Grid> grids;
           for (std::size_t f = 0; f < F; ++f) {
-            xdmf << "<Grid Name=\"" << sc.name << "_" << speed_key(opt.speeds[v]) << "_t" << f
-                 << "\" GridType=\"Uniform\">\n <Time Value=\"" << rs[0].field_times[f] << "\"/>\n"
-                 << " <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << M << "\"/>\n"
-                 << " <Geometry GeometryType=\"XYZ\"><DataItem Format=\"HDF\" Dimensions=\"" << M
-                 << " 3\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
-                 << "/midplane_reference_xyz_m</DataItem></Geometry>\n"
-                 << " <Attribute Name=\"mean_speed\" Center=\"Node\"><DataItem "
-                    "ItemType=\"HyperSlab\" "
-                 << "Dimensions=\"" << M << "\"><DataItem Dimensions=\"3 2\" Format=\"XML\">" << f
-                 << " 0 1 1 1 " << M << "</DataItem><DataItem Format=\"HDF\" Dimensions=\"" << F
-                 << " " << M << "\" NumberType=\"Float\" Precision=\"8\">ensemble.h5:" << g
-                 << "/midplane_speed_mean_m_s</DataItem></DataItem></Attribute>\n</Grid>\n";
+            const std::string t = "_t" + std::to_string(f);
+            grids.push_back(
+                {"t" + std::to_string(f),
+                 {},
+                 {"ensemble.h5", g + "/midplane_reference_xyz_m", {M, 3}},
+                 {{"mean_speed", {"ensemble.h5", g + "/midplane_speed_mean_m_s" + t, {M}}},
+                  {"sd_speed", {"ensemble.h5", g + "/midplane_speed_sd_m_s" + t, {M}}}},
+                 rs[0].field_times[f]});
           }
+          midplane_xdmf.push_back(
+              {"ensemble_midplane_" + sc.name + "_" + speed_key(opt.speeds[v]) + ".xdmf",
+               std::move(grids)});
+        }
         json_items.push_back(json_object({
             {"case", json_string(sc.name)},
             {"label", json_string(sc.label)},
@@ -789,8 +826,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         first[{c, v}] = std::move(rs[0]);
       }
     ens.commit();
-    xdmf << "</Domain>\n</Xdmf>\n";
-    randomfields::write_text_atomic(app.output("ensemble_midplane.xdmf").string(), xdmf.str());
+    for (const auto& [file, grids] : midplane_xdmf)
+      xdmf::write(app.output(file).string(), "midplane", grids, xdmf::Collection::temporal);
     randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
     randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
     randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(),
@@ -945,7 +982,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
        << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
        << ", `ensemble.h5` (every realization's results and the statistics; "
-          "`ensemble_midplane.xdmf` shows the mean mid-plane speed in ParaView), "
+          "`ensemble_midplane_<case>_<speed>.xdmf` show the mean and SD of the mid-plane speed "
+          "over time in ParaView), "
           "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
           "`parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());

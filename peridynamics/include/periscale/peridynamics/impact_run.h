@@ -43,6 +43,7 @@ struct ImpactProblem {
 struct MidplaneLayout {
   std::vector<double> x, y; // reference positions of the mid-plane nodes (z nearest the
                             // column's centre) of every body [m]
+  double z = 0.;            // their reference z [m]
   std::vector<std::int32_t> body;
   std::vector<std::size_t> node;
 };

@@ -5,6 +5,7 @@
 // complete, so a killed run never leaves a result file that looks complete.
 #include "periscale/randomfields/lattice.h"
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -34,6 +35,10 @@ public:
   void write(const std::string& dataset, const std::vector<double>& v) {
     write(dataset, {v.size()}, v.data());
   }
+  // `dataset` of shape (n, item_shape...) made of the n double datasets `sources` of this file,
+  // without copying them (an HDF5 virtual dataset).
+  void write_virtual_stack(const std::string& dataset, const std::vector<std::string>& sources,
+                           const std::vector<std::uint64_t>& item_shape);
   std::vector<double> read_doubles(const std::string& dataset,
                                    std::vector<std::uint64_t>* shape = nullptr) const;
   std::vector<std::uint8_t> read_bytes(const std::string& dataset) const;
@@ -49,6 +54,7 @@ public:
                  const std::vector<double>& value);
   std::string string_attribute(const std::string& object, const std::string& name) const;
   double double_attribute(const std::string& object, const std::string& name) const;
+  bool has_attribute(const std::string& object, const std::string& name) const;
 
   const std::string& path() const { return path_; }
 
@@ -74,8 +80,9 @@ struct FieldFileMetadata {
   std::uint64_t seed = 0;
 };
 
-// Writes realizations (each lattice.size() values) to `path` (HDF5) with /realizations,
-// spacing, lattice and metadata as attributes. Returns the path.
+// Writes realizations (each lattice.size() values) to `path` (HDF5): /fields/r<k> per
+// realization, /realizations (n, nx[, ny[, nz]]) as a virtual view of them, /lattice_xyz_m
+// (node coordinates for ParaView), spacing, lattice and metadata as attributes.
 void write_fields_h5(const std::string& path, const Lattice& lattice,
                      const std::vector<std::vector<double>>& realizations,
                      const FieldFileMetadata& meta);
@@ -84,6 +91,12 @@ void write_fields_h5(const std::string& path, const Lattice& lattice,
 void write_fields_xdmf(const std::string& xdmf_path, const std::string& h5_file_name,
                        const Lattice& lattice, std::size_t n_realizations,
                        const std::string& attribute_name = "field");
+
+// "/fields/r<k>": the dataset of realization k in a field file.
+std::string realization_dataset(std::size_t k);
+// Node coordinates of a lattice in storage order (x slowest, z fastest), N x 3 [m], origin 0:
+// the XDMF geometry that puts every node where it is (see xdmf.h).
+std::vector<double> lattice_coordinates(const Lattice& lattice, std::array<double, 3> origin = {});
 
 // Writes `content` to path atomically (temporary name, then rename).
 void write_text_atomic(const std::string& path, const std::string& content);

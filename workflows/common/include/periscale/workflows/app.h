@@ -66,7 +66,8 @@ std::string plain_json_keys(const std::string& text);
 // Runs body() and turns every exception into a clear message on stderr and exit code 1.
 int run_workflow(App& app, const std::function<int()>& body);
 
-// Progress of long work: fraction, rate and ETA on a terminal; one line per stage otherwise.
+// Progress of long work: fraction, rate and ETA on a terminal (updated in place); in a batch log
+// (no terminal) one line with fraction and ETA per 10 % or per 5 minutes, and start/done lines.
 class Progress {
 public:
   Progress(std::string stage, std::size_t total);
@@ -77,6 +78,7 @@ private:
   std::string stage_;
   std::size_t total_;
   bool tty_;
+  int last_decile_ = 0; // batch logs: the last 10 % step reported
   std::chrono::steady_clock::time_point t0_, last_;
 };
 
@@ -86,8 +88,16 @@ std::string json_string(const std::string& s);
 std::string json_array(const std::vector<std::string>& items);
 std::string json_object(const std::vector<std::pair<std::string, std::string>>& members);
 
-// Runs a plotting script of scripts/ with Debian's /usr/bin/python3 (where python3-matplotlib
-// and python3-h5py live). A missing plotting stack only warns. Returns true if it ran cleanly.
+// periscale's data folder, share/periscale (reference-values.csv, scripts/): found relative to
+// the executable (<bin>/../share/periscale, in the build tree and in an installed tree), else in
+// the source tree it was built from; PERISCALE_DATA_DIR overrides. Throws when none has it.
+std::filesystem::path data_dir();
+// Python for the figure scripts: PERISCALE_PYTHON, default Debian's /usr/bin/python3 (where
+// python3-matplotlib and python3-h5py live).
+std::string python_interpreter();
+
+// Runs a plotting script of share/periscale/scripts with python_interpreter(). A missing
+// plotting stack only warns. Returns true if it ran cleanly.
 bool run_plot_script(const std::string& script, const std::vector<std::string>& args);
 
 // Parses "a, b, c" (as validated by Patterns::List of Double) into numbers.
