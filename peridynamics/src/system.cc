@@ -1,5 +1,7 @@
 #include "periscale/peridynamics/system.h"
 
+#include "periscale/randomfields/hash.h"
+
 #include "bond_kernel.h"
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/errors.h"
@@ -1217,14 +1219,10 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
 }
 
 std::uint64_t System::state_hash() const {
-  std::uint64_t h = 1469598103934665603ull;
-  auto mix = [&](const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ c[i]) * 1099511628211ull;
-  };
-  for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) mix(v->data(), v->size() * sizeof(double));
-  mix(bond_state.data(), bond_state.size());
-  return h;
+  Fnv1a h;
+  for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) h.add(v->data(), v->size() * sizeof(double));
+  h.add(bond_state.data(), bond_state.size());
+  return h.value();
 }
 
 } // namespace periscale::peridynamics

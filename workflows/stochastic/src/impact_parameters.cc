@@ -1,5 +1,7 @@
 #include "periscale/workflows/impact_parameters.h"
 
+#include "periscale/randomfields/hash.h"
+
 #include "periscale/randomfields/errors.h"
 #include "periscale/workflows/app.h"
 
@@ -277,9 +279,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
 }
 
 std::uint64_t fnv(const std::string& t) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : t) h = (h ^ c) * 1099511628211ull;
-  return h;
+  return fnv1a(t);
 }
 
 std::string fmt(double v, int p) {

@@ -1,5 +1,7 @@
 #include "periscale/workflows/study.h"
 
+#include "periscale/randomfields/hash.h"
+
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/statistics.h"
@@ -213,14 +215,13 @@ std::string job_file(const StudyCase& c, double v, long r) {
 std::string file_content_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return "missing";
-  std::uint64_t h = 1469598103934665603ull;
+  Fnv1a h;
   char buf[1 << 16];
   while (in) {
     in.read(buf, sizeof buf);
-    for (std::streamsize i = 0; i < in.gcount(); ++i)
-      h = (h ^ static_cast<unsigned char>(buf[i])) * 1099511628211ull;
+    h.add(buf, std::size_t(in.gcount()));
   }
-  return std::to_string(h);
+  return std::to_string(h.value());
 }
 
 bool done(const std::string& path, const std::string& signature) {
