@@ -338,8 +338,12 @@ std::string extra_report(const std::string& out, bool plots) {
       if (c.size() > 6) w[{c[0], c[2]}] = {std::atof(c[4].c_str()), std::atof(c[6].c_str())};
     }
   }
+  // the study table has no naive run for the bound-field cases (their naive counterparts are the
+  // Voigt and Reuss cases), so the ensemble - naive differences are given here: K^t against
+  // Reuss, K^d against Voigt, with the ensemble's 95 % half-width
   md << "| L | impact speed [m/s] | wave speed, K^t field | K^d field | naive Reuss | naive "
-        "Voigt | Reuss <= K^t <= K^d <= Voigt |\n|---|---|---|---|---|---|---|\n";
+        "Voigt | K^t − Reuss | K^d − Voigt | Reuss <= K^t <= K^d <= Voigt |\n"
+        "|---|---|---|---|---|---|---|---|---|\n";
   for (double L : state.sizes)
     for (const auto& [key, val] : w) {
       if (key.first != "bound_Kd_L" + mm(L)) continue;
@@ -349,7 +353,9 @@ std::string extra_report(const std::string& out, bool plots) {
       const bool br = re.first <= kt.first && kt.first <= kd.first && kd.first <= vo.first;
       md << "| " << mm(L) << " | " << v << " | " << fmt(kt.first) << " ± " << fmt(kt.second, 3)
          << " | " << fmt(kd.first) << " ± " << fmt(kd.second, 3) << " | " << fmt(re.first) << " | "
-         << fmt(vo.first) << " | " << (br ? "yes" : "no") << " |\n";
+         << fmt(vo.first) << " | " << fmt(kt.first - re.first) << " ± " << fmt(kt.second, 3)
+         << " | " << fmt(kd.first - vo.first) << " ± " << fmt(kd.second, 3) << " | "
+         << (br ? "yes" : "no") << " |\n";
     }
   md << "\n";
   if (plots && run_plot_script("plot_pipeline.py", {out}))
