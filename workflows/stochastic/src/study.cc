@@ -520,8 +520,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           jobs.push_back(j);
         }
       }
-    std::size_t todo = 0;
-    for (const auto& j : jobs) todo += !done(j.file, j.signature);
+    // one pass over the realization files: runs left overall and on this rank (for the ETA)
+    std::size_t todo = 0, todo_here = 0;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+      if (!done(jobs[k].file, jobs[k].signature)) {
+        ++todo;
+        todo_here += int(k % std::size_t(ranks)) == rank;
+      }
     if (rank == 0)
       std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
                 << " speed(s): " << jobs.size() << " runs, " << jobs.size() - todo
@@ -530,9 +535,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
 
     // ---- 3. run (round robin over ranks) ----------------------------------------------------
     computing = true;
-    std::size_t finished_here = 0, todo_here = 0;
-    for (std::size_t k = 0; k < jobs.size(); ++k)
-      todo_here += int(k % std::size_t(ranks)) == rank && !done(jobs[k].file, jobs[k].signature);
+    std::size_t finished_here = 0;
     const auto run_start = std::chrono::steady_clock::now();
     const std::string params = app.resolved_parameters();
     for (std::size_t k = 0; k < jobs.size(); ++k) {
