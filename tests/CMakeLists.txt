@@ -125,6 +125,16 @@ add_test(NAME workflow.impact.rejects_zero_safety_factor
   COMMAND ${IMPACT} --set solver/safety_factor=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib4)
 set_tests_properties(workflow.impact.rejects_zero_safety_factor PROPERTIES
   PASS_REGULAR_EXPRESSION "solver/safety_factor.*\\(0, 1\\]")
+# Issue 12 item 6: a resting lattice (1e-9 m/s) has no first-motion front; the report must say
+# so instead of fitting round-off (it printed -2786 m/s). Checked in the written report.md.
+add_test(NAME workflow.impact.no_wave_at_rest
+  COMMAND sh -c "rm -rf \"$1\" && \"$0\" --set impact/speed=1e-9 --set solver/end_time=6e-6 \
+    --set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006 \
+    --set geometry/column_size=0.016,0.006,0.006 --set output/plots=false --set output/times=6e-6 \
+    --output \"$1\" >/dev/null && grep 'wave speed from tracer' \"$1/report.md\""
+    ${IMPACT} ${CMAKE_CURRENT_BINARY_DIR}/wf_no_wave)
+set_tests_properties(workflow.impact.no_wave_at_rest PROPERTIES
+  PASS_REGULAR_EXPRESSION "no wave detected" FAIL_REGULAR_EXPRESSION "[0-9] ± ")
 
 # Stochastic studies (Monte Carlo ensembles): resume after SIGKILL, 1 vs 2 MPI ranks, naive
 # averaging of a homogeneous case, invalid inputs.

@@ -70,23 +70,6 @@ struct SerializedAMG {
 };
 } // namespace
 
-std::string to_string(Physics p) {
-  return p == Physics::scalar ? "scalar" : "elasticity";
-}
-std::string to_string(BoundaryCondition b) {
-  return b == BoundaryCondition::d ? "d" : b == BoundaryCondition::t ? "t" : "dt";
-}
-Physics physics_from_string(const std::string& s) {
-  if (s == "scalar") return Physics::scalar;
-  if (s == "elasticity") return Physics::elasticity;
-  throw InvalidParameter("physics", s, "scalar|elasticity");
-}
-BoundaryCondition boundary_condition_from_string(const std::string& s) {
-  if (s == "d") return BoundaryCondition::d;
-  if (s == "t") return BoundaryCondition::t;
-  if (s == "dt") return BoundaryCondition::dt;
-  throw InvalidParameter("boundary_conditions", s, "d|t|dt");
-}
 int voigt_size(Physics p, int dim) {
   return p == Physics::scalar ? dim : (dim == 2 ? 3 : 6);
 }

@@ -49,6 +49,8 @@ struct KernelData {
 };
 
 enum class KernelIsa { generic, avx2, avx512 };
+inline constexpr NameTable<KernelIsa, 3> kernel_isa_names{
+    {{{KernelIsa::generic, "generic"}, {KernelIsa::avx2, "avx2"}, {KernelIsa::avx512, "avx512"}}}};
 std::string to_string(KernelIsa);
 // The instruction set the kernel runs with: the best one this CPU supports, unless the
 // environment variable PERISCALE_KERNEL_ISA (generic | avx2 | avx512) asks for another (an

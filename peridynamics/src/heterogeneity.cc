@@ -15,28 +15,6 @@
 
 namespace periscale::peridynamics {
 
-std::string to_string(NodeProperty p) {
-  switch (p) {
-  case NodeProperty::density:
-    return "density";
-  case NodeProperty::bulk_modulus:
-    return "bulk_modulus";
-  case NodeProperty::yield_strength:
-    return "yield_strength";
-  case NodeProperty::critical_stretch:
-    return "critical_stretch";
-  }
-  return "?";
-}
-
-NodeProperty node_property_from_string(const std::string& s) {
-  for (auto p : {NodeProperty::density, NodeProperty::bulk_modulus, NodeProperty::yield_strength,
-                 NodeProperty::critical_stretch})
-    if (to_string(p) == s) return p;
-  throw InvalidParameter("field/property", s,
-                         "density|bulk_modulus|yield_strength|critical_stretch");
-}
-
 namespace {
 std::vector<double>& property_array(System& s, NodeProperty p) {
   switch (p) {

@@ -33,24 +33,6 @@ void Material::validate(const std::string& p) const {
   require_in_range(p + "/critical_stretch", critical_stretch, 0., inf, true, true);
 }
 
-std::string to_string(BondModel m) {
-  switch (m) {
-  case BondModel::elastic_brittle:
-    return "elastic_brittle";
-  case BondModel::microelastic:
-    return "microelastic";
-  case BondModel::microplastic:
-    return "microplastic";
-  }
-  return "?";
-}
-
-BondModel bond_model_from_string(const std::string& s) {
-  for (auto m : {BondModel::elastic_brittle, BondModel::microelastic, BondModel::microplastic})
-    if (to_string(m) == s) return m;
-  throw InvalidParameter("solver/bond_model", s, "elastic_brittle|microelastic|microplastic");
-}
-
 double micromodulus(double K, double delta) {
   return 18. * K / (M_PI * std::pow(delta, 4));
 }

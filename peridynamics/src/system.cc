@@ -25,47 +25,7 @@ namespace periscale::peridynamics {
 namespace {
 constexpr std::uint8_t intact = bond_intact, broken = bond_broken, absent = bond_absent;
 constexpr double inf = std::numeric_limits<double>::infinity();
-
-template <class E>
-E from_string(const std::string& s, std::initializer_list<E> all, const std::string& param,
-              const std::string& allowed) {
-  for (E e : all)
-    if (to_string(e) == s) return e;
-  throw InvalidParameter(param, s, allowed);
-}
 } // namespace
-
-std::string to_string(PartialVolume p) {
-  return p == PartialVolume::none ? "none" : "linear";
-}
-std::string to_string(SurfaceCorrection s) {
-  return s == SurfaceCorrection::none ? "none" : "energy";
-}
-std::string to_string(StiffnessRule r) {
-  return r == StiffnessRule::harmonic     ? "harmonic"
-         : r == StiffnessRule::arithmetic ? "arithmetic"
-                                          : "geometric";
-}
-std::string to_string(StrengthRule r) {
-  return r == StrengthRule::minimum ? "minimum" : "arithmetic";
-}
-PartialVolume partial_volume_from_string(const std::string& s) {
-  return from_string(s, {PartialVolume::none, PartialVolume::linear},
-                     "discretization/partial_volume", "none|linear");
-}
-SurfaceCorrection surface_correction_from_string(const std::string& s) {
-  return from_string(s, {SurfaceCorrection::none, SurfaceCorrection::energy},
-                     "discretization/surface_correction", "none|energy");
-}
-StiffnessRule stiffness_rule_from_string(const std::string& s) {
-  return from_string(s,
-                     {StiffnessRule::harmonic, StiffnessRule::arithmetic, StiffnessRule::geometric},
-                     "bond_rules/stiffness", "harmonic|arithmetic|geometric");
-}
-StrengthRule strength_rule_from_string(const std::string& s) {
-  return from_string(s, {StrengthRule::minimum, StrengthRule::arithmetic}, "bond_rules/strength",
-                     "minimum|arithmetic");
-}
 
 void SolverOptions::validate() const {
   require_in_range("discretization/spacing", spacing, 0., inf, true, true);
@@ -452,7 +412,7 @@ std::size_t System::half_bonds() const {
 // Bond forces: the kernel (bond_kernel.inc) is built for several instruction sets and chosen
 // once per process; every build runs on any x86-64 CPU.
 std::string to_string(KernelIsa i) {
-  return i == KernelIsa::generic ? "generic" : i == KernelIsa::avx2 ? "avx2" : "avx512";
+  return kernel_isa_names.name(i);
 }
 
 KernelIsa select_kernel_isa() {
@@ -474,15 +434,15 @@ KernelIsa select_kernel_isa() {
     const char* env = std::getenv("PERISCALE_KERNEL_ISA");
     if (!env || !*env || std::string(env) == "auto") return best;
     const std::string want = env;
-    for (auto i : {KernelIsa::generic, KernelIsa::avx2, KernelIsa::avx512})
-      if (to_string(i) == want) {
-        if (int(i) > int(best))
-          throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
-                                 "generic|avx2|avx512 up to what this CPU supports (" +
-                                     to_string(best) + ")");
-        return i;
-      }
-    throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want, "auto|generic|avx2|avx512");
+    if (const auto i = kernel_isa_names.find(want)) {
+      if (int(*i) > int(best))
+        throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
+                               kernel_isa_names.allowed() + " up to what this CPU supports (" +
+                                   to_string(best) + ")");
+      return *i;
+    }
+    throw InvalidParameter("PERISCALE_KERNEL_ISA (environment)", want,
+                           "auto|" + kernel_isa_names.allowed());
   }();
   return chosen;
 }

@@ -12,31 +12,6 @@
 
 namespace periscale::randomfields {
 
-std::string to_string(CorrelationFamily f) {
-  switch (f) {
-  case CorrelationFamily::stable:
-    return "stable";
-  case CorrelationFamily::exponential:
-    return "exponential";
-  case CorrelationFamily::gaussian:
-    return "gaussian";
-  case CorrelationFamily::matern:
-    return "matern";
-  case CorrelationFamily::generalized_cauchy:
-    return "generalized_cauchy";
-  }
-  return "?";
-}
-
-CorrelationFamily correlation_family_from_string(const std::string& s) {
-  for (auto f :
-       {CorrelationFamily::stable, CorrelationFamily::exponential, CorrelationFamily::gaussian,
-        CorrelationFamily::matern, CorrelationFamily::generalized_cauchy})
-    if (to_string(f) == s) return f;
-  throw InvalidParameter("correlation/model", s,
-                         "stable|exponential|gaussian|matern|generalized_cauchy");
-}
-
 double CorrelationModel::operator()(double r) const {
   const double t = std::abs(r) / scale_length;
   switch (family) {

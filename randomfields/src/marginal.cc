@@ -12,27 +12,6 @@ namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
 }
 
-std::string to_string(MarginalKind k) {
-  switch (k) {
-  case MarginalKind::gaussian:
-    return "gaussian";
-  case MarginalKind::weibull:
-    return "weibull";
-  case MarginalKind::lognormal:
-    return "lognormal";
-  case MarginalKind::uniform:
-    return "uniform";
-  }
-  return "?";
-}
-
-MarginalKind marginal_kind_from_string(const std::string& s) {
-  for (auto k : {MarginalKind::gaussian, MarginalKind::weibull, MarginalKind::lognormal,
-                 MarginalKind::uniform})
-    if (to_string(k) == s) return k;
-  throw InvalidParameter("marginal/distribution", s, "gaussian|weibull|lognormal|uniform");
-}
-
 Marginal Marginal::gaussian(double mean, double sd) {
   Marginal m;
   m.kind = MarginalKind::gaussian;

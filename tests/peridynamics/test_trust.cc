@@ -316,3 +316,67 @@ TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
     EXPECT_TRUE(!std::isfinite(t_open) || t_open > 1.2 * t_hom) << t_open << " vs " << t_hom;
   }
 }
+
+// Issue 12 item 6: a fit through arrival times that do not travel must say "no wave" (NaN), not
+// report a speed. The tracers sit on the x axis of a 20-node bar; their histories are synthetic,
+// so each case below is exactly the situation it names. Reference: the line x = x0 + c t itself.
+TEST(WaveSpeedFit, ReportsASpeedOnlyForATravellingFront) {
+  const double h = 1e-3;
+  SolverOptions o;
+  o.spacing = h;
+  System s({{"bar", Material::westerly_granite(), {0, 0, 0}, {20 * h, 3 * h, 3 * h}, {0, 0, 0}}},
+           o);
+  std::vector<std::size_t> nodes;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.ry[i] < 0.6 * h && s.rz[i] < 0.6 * h) nodes.push_back(i);
+  ASSERT_EQ(nodes.size(), 20u);
+  Tracers tr(s, nodes);
+  const std::size_t Q = nodes.size(), samples = 400;
+  const double dt = 1e-7, threshold = 1e-3;
+  // History in which tracer q first moves (speed 1 m/s) at sample arrival(q); never if < 0.
+  auto history = [&](auto arrival) {
+    std::vector<double> t(samples), data(samples * Q * 4, 0.);
+    for (std::size_t n = 0; n < samples; ++n) {
+      t[n] = double(n) * dt;
+      for (std::size_t q = 0; q < Q; ++q) {
+        const long a = arrival(q);
+        if (a >= 0 && long(n) >= a) data[(n * Q + q) * 4 + 1] = data[(n * Q + q) * 4 + 3] = 1.;
+      }
+    }
+    tr.restore(t, data);
+  };
+  const double c = 4500.; // m/s
+  history([&](std::size_t q) { return long(std::lround(tr.reference_x(q) / c / dt)); });
+  auto f = fit_wave_speed(tr, threshold, 0., 1.);
+  ASSERT_TRUE(f.detected);
+  EXPECT_NEAR(f.speed, c, 0.02 * c); // sampling at dt rounds each arrival by <= dt/2
+  EXPECT_EQ(f.points, Q);
+
+  // Round-off at rest: every tracer "moves" at the first step (what speed = 1e-9 m/s gave).
+  history([](std::size_t) { return 1L; });
+  f = fit_wave_speed(tr, threshold, 0., 1.);
+  EXPECT_FALSE(f.detected);
+  EXPECT_TRUE(std::isnan(f.speed));
+
+  // A front running backwards (slope < 0): reported -2786 m/s before the fix.
+  history([&](std::size_t q) { return long(std::lround((20 * h - tr.reference_x(q)) / c / dt)); });
+  f = fit_wave_speed(tr, threshold, 0., 1.);
+  EXPECT_FALSE(f.detected);
+  EXPECT_TRUE(std::isnan(f.speed));
+  EXPECT_LT(f.slope, 0.);
+
+  // Arrivals with no trend (scattered, fixed seed): slope within 3 standard errors of 0.
+  history([&](std::size_t q) {
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(3, q));
+    return long(50 + 300 * rng.uniform_open());
+  });
+  f = fit_wave_speed(tr, threshold, 0., 1.);
+  EXPECT_FALSE(f.detected);
+  EXPECT_TRUE(std::isnan(f.speed));
+
+  // Two arrivals only: no line to fit.
+  history([&](std::size_t q) { return q < 2 ? long(10 * q + 5) : -1L; });
+  f = fit_wave_speed(tr, threshold, 0., 1.);
+  EXPECT_FALSE(f.detected);
+  EXPECT_EQ(f.points, 2u);
+}

@@ -64,16 +64,17 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("realizations", "24", P::Integer(1), "Windows per delta.");
   prm.declare_entry("seed", "2016", P::Integer(0),
                     "Window r of size delta: seed (seed, delta, r).");
-  prm.declare_entry("physics", "scalar, elasticity", P::MultipleSelection("scalar|elasticity"),
+  prm.declare_entry("physics", "scalar, elasticity", P::MultipleSelection(physics_names.allowed()),
                     "scalar: conductivity / anti-plane elasticity (eq. (13)); elasticity: plane "
                     "strain in 2D.");
-  prm.declare_entry("boundary_conditions", "d, t, dt", P::MultipleSelection("d|t|dt"),
+  prm.declare_entry("boundary_conditions", "d, t, dt",
+                    P::MultipleSelection(boundary_condition_names.allowed()),
                     "d: uniform displacement (eq. (18)); t: uniform traction (eq. (19)); dt: "
                     "mixed-orthogonal (eq. (20)).");
   prm.leave_subsection();
   prm.enter_subsection("window");
   prm.declare_entry("elements_per_pixel", "1", P::Integer(1, 16), "Mesh refinement per pixel.");
-  prm.declare_entry("solver", "automatic", P::Selection("automatic|direct|cg_amg"),
+  prm.declare_entry("solver", "automatic", P::Selection(linear_solver_names.allowed()),
                     "direct: UMFPACK; cg_amg: CG with Trilinos ML AMG; automatic: direct up to "
                     "direct_max_dofs.");
   prm.declare_entry("direct_max_dofs", "60000", P::Integer(1), "See solver.");
@@ -163,10 +164,11 @@ int main(int argc, char** argv) {
     const std::size_t N = std::size_t(prm.get_integer("realizations"));
     const std::uint64_t seed = std::uint64_t(prm.get_integer("seed"));
     std::vector<Physics> physics;
-    for (const auto& s : split(prm.get("physics"))) physics.push_back(physics_from_string(s));
+    for (const auto& s : split(prm.get("physics")))
+      physics.push_back(physics_names.parse(s, "study/physics"));
     std::vector<BoundaryCondition> bcs;
     for (const auto& s : split(prm.get("boundary_conditions")))
-      bcs.push_back(boundary_condition_from_string(s));
+      bcs.push_back(boundary_condition_names.parse(s, "study/boundary_conditions"));
     prm.leave_subsection();
     {
       std::vector<double> dd(deltas.begin(), deltas.end());
@@ -182,10 +184,7 @@ int main(int argc, char** argv) {
     WindowOptions wo;
     prm.enter_subsection("window");
     wo.elements_per_pixel = prm.get_integer("elements_per_pixel");
-    const std::string sol = prm.get("solver");
-    wo.solver = sol == "direct"   ? LinearSolver::direct
-                : sol == "cg_amg" ? LinearSolver::cg_amg
-                                  : LinearSolver::automatic;
+    wo.solver = linear_solver_names.parse(prm.get("solver"), "window/solver");
     wo.direct_max_dofs = std::size_t(prm.get_integer("direct_max_dofs"));
     const bool distributed = prm.get_bool("distributed");
     const double max_window_memory_gb = prm.get_double("max_memory_gb");

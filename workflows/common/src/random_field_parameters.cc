@@ -42,7 +42,7 @@ void CorrelationParameters::declare(ParameterHandler& prm, const std::string& de
                                     double default_lc) {
   prm.enter_subsection("correlation");
   prm.declare_entry("model", "stable",
-                    P::Selection("stable|exponential|gaussian|matern|generalized_cauchy"),
+                    P::Selection(randomfields::correlation_family_names.allowed()),
                     "Correlation model rho(r): stable = powered exponential exp(-A r^alpha), "
                     "eq. (3); exponential; gaussian; matern (nu); generalized_cauchy "
                     "(1+(r/l)^alpha)^(-beta/alpha).");
@@ -127,7 +127,8 @@ void CorrelationParameters::parse_here(ParameterHandler& prm) {
 
 void MarginalParameters::declare(ParameterHandler& prm) {
   prm.enter_subsection("marginal");
-  prm.declare_entry("distribution", "gaussian", P::Selection("gaussian|weibull|lognormal|uniform"),
+  prm.declare_entry("distribution", "gaussian",
+                    P::Selection(randomfields::marginal_kind_names.allowed()),
                     "One-point distribution of the field (translation field F^-1(Phi(Z))).");
   prm.declare_entry("mean", "0", P::Double(),
                     "Mean (gaussian, lognormal; weibull if "

@@ -103,25 +103,24 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.declare_entry("spacing", num(d.spacing), P::Double(0.),
                     "Lattice spacing h [m] (paper 0.5 mm).");
   prm.declare_entry("horizon_factor", "3", P::Double(1., 20.), "Horizon delta = factor * h.");
-  prm.declare_entry("partial_volume", "linear", P::Selection("none|linear"),
+  prm.declare_entry("partial_volume", "linear", P::Selection(partial_volume_names.allowed()),
                     "Partial-volume factor of bonds near the horizon: none, or linear "
                     "(Parks et al. 2008, LAMMPS PERI: beta = (delta + h/2 - r)/h beyond "
                     "delta - h/2).");
-  prm.declare_entry("surface_correction", "none", P::Selection("none|energy"),
+  prm.declare_entry("surface_correction", "none", P::Selection(surface_correction_names.allowed()),
                     "Surface correction near free faces: none, or energy (bond factor "
                     "(g_i + g_j)/2, g = bulk/actual dilatation energy).");
   prm.leave_subsection();
   prm.enter_subsection("bond_rules");
-  prm.declare_entry("stiffness", "harmonic", P::Selection("harmonic|arithmetic|geometric"),
+  prm.declare_entry("stiffness", "harmonic", P::Selection(stiffness_rule_names.allowed()),
                     "Micromodulus of a bond between nodes of different K (series = harmonic).");
-  prm.declare_entry("critical_stretch", "minimum", P::Selection("minimum|arithmetic"),
+  prm.declare_entry("critical_stretch", "minimum", P::Selection(strength_rule_names.allowed()),
                     "s0 of a bond between nodes of different s0 (minimum = weakest link).");
-  prm.declare_entry("yield", "minimum", P::Selection("minimum|arithmetic"),
+  prm.declare_entry("yield", "minimum", P::Selection(strength_rule_names.allowed()),
                     "Yield strength of a bond between nodes of different Y.");
   prm.leave_subsection();
   prm.enter_subsection("solver");
-  prm.declare_entry("bond_model", "microplastic",
-                    P::Selection("elastic_brittle|microelastic|microplastic"),
+  prm.declare_entry("bond_model", "microplastic", P::Selection(bond_model_names.allowed()),
                     "Bond force law (Fig. 6): elastic_brittle (no yield), microelastic "
                     "(plateau, reversible), microplastic (plateau, keeps plastic stretch).");
   prm.declare_entry("safety_factor", num(d.safety_factor), P::Double(0., 1.),
@@ -206,8 +205,9 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   prm.leave_subsection();
   prm.enter_subsection("bond_rules");
   o.stiffness_rule = stiffness_rule_from_string(prm.get("stiffness"));
-  o.critical_stretch_rule = strength_rule_from_string(prm.get("critical_stretch"));
-  o.yield_rule = strength_rule_from_string(prm.get("yield"));
+  o.critical_stretch_rule =
+      strength_rule_from_string(prm.get("critical_stretch"), "bond_rules/critical_stretch");
+  o.yield_rule = strength_rule_from_string(prm.get("yield"), "bond_rules/yield");
   prm.leave_subsection();
   prm.enter_subsection("solver");
   o.bond_model = bond_model_from_string(prm.get("bond_model"));

@@ -43,8 +43,7 @@ void declare_custom_field(ParameterHandler& prm) {
                     "Add a case 'custom' with one property field of the column drawn from any "
                     "randomfields model and marginal (subsections correlation, marginal) or read "
                     "from an HDF5 array.");
-  prm.declare_entry("property", "density",
-                    P::Selection("density|bulk_modulus|yield_strength|critical_stretch"),
+  prm.declare_entry("property", "density", P::Selection(node_property_names.allowed()),
                     "Which node property the field sets (SI units: kg/m^3, Pa, Pa, -).");
   prm.declare_entry("hdf5_file", "", P::Anything(),
                     "If set: read the field from this HDF5 file (one double per column node, "
@@ -60,7 +59,7 @@ std::vector<StudyCase> parse_custom_field(ParameterHandler& prm) {
   prm.enter_subsection("custom_field");
   const bool on = prm.get_bool("enabled");
   PropertyFieldSpec f;
-  f.property = node_property_from_string(prm.get("property"));
+  f.property = node_property_names.parse(prm.get("property"), "custom_field/property");
   f.hdf5_file = prm.get("hdf5_file");
   f.hdf5_dataset = prm.get("hdf5_dataset");
   CorrelationParameters cp;

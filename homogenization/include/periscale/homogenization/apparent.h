@@ -18,6 +18,8 @@
 // rigid-body modes (translations and rotations) as its near-null space.
 #include "periscale/homogenization/microstructure.h"
 
+#include "periscale/randomfields/names.h"
+
 #include <mpi.h>
 
 #include <string>
@@ -28,10 +30,29 @@ namespace periscale::homogenization {
 enum class Physics { scalar, elasticity }; // elasticity: plane strain in 2D
 enum class BoundaryCondition { d, t, dt };
 enum class LinearSolver { automatic, direct, cg_amg };
-std::string to_string(Physics);
-std::string to_string(BoundaryCondition);
-Physics physics_from_string(const std::string&);
-BoundaryCondition boundary_condition_from_string(const std::string&);
+inline constexpr NameTable<Physics, 2> physics_names{
+    {{{Physics::scalar, "scalar"}, {Physics::elasticity, "elasticity"}}}};
+inline constexpr NameTable<BoundaryCondition, 3> boundary_condition_names{
+    {{{BoundaryCondition::d, "d"}, {BoundaryCondition::t, "t"}, {BoundaryCondition::dt, "dt"}}}};
+inline constexpr NameTable<LinearSolver, 3> linear_solver_names{
+    {{{LinearSolver::automatic, "automatic"},
+      {LinearSolver::direct, "direct"},
+      {LinearSolver::cg_amg, "cg_amg"}}}};
+inline std::string to_string(Physics p) {
+  return physics_names.name(p);
+}
+inline std::string to_string(BoundaryCondition b) {
+  return boundary_condition_names.name(b);
+}
+inline std::string to_string(LinearSolver s) {
+  return linear_solver_names.name(s);
+}
+inline Physics physics_from_string(const std::string& s) {
+  return physics_names.parse(s, "physics");
+}
+inline BoundaryCondition boundary_condition_from_string(const std::string& s) {
+  return boundary_condition_names.parse(s, "boundary_conditions");
+}
 
 int voigt_size(Physics p, int dim);
 

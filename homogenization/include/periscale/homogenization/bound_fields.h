@@ -3,8 +3,8 @@
 // of `window_pixels` per edge moved by `stride` pixels (stride = window: tiling; smaller:
 // sliding windows); each window gives C^d_delta, S^t_delta (and C^dt on request) at its
 // centre, the isotropic reductions K^d, K^t (pure dilatation / pure pressure) and G^d, G^t,
-// and the exact window-averaged density. Windows are independent and solved in sequence (see
-// bound_fields.cc for why not on threads), so the fields do not depend on the thread count.
+// and the exact window-averaged density. Windows are independent and solved on OpenMP threads (in
+// sequence under MPI without MPI_THREAD_MULTIPLE); the fields do not depend on the thread count.
 #include "periscale/homogenization/apparent.h"
 
 #include <string>

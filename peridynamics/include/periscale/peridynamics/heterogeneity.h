@@ -16,8 +16,17 @@
 namespace periscale::peridynamics {
 
 enum class NodeProperty { density, bulk_modulus, yield_strength, critical_stretch };
-std::string to_string(NodeProperty p);
-NodeProperty node_property_from_string(const std::string& s);
+inline constexpr NameTable<NodeProperty, 4> node_property_names{
+    {{{NodeProperty::density, "density"},
+      {NodeProperty::bulk_modulus, "bulk_modulus"},
+      {NodeProperty::yield_strength, "yield_strength"},
+      {NodeProperty::critical_stretch, "critical_stretch"}}}};
+inline std::string to_string(NodeProperty p) {
+  return node_property_names.name(p);
+}
+inline NodeProperty node_property_from_string(const std::string& s) {
+  return node_property_names.parse(s, "field/property");
+}
 
 struct PropertyFieldSpec {
   NodeProperty property = NodeProperty::density;

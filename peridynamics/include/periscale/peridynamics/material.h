@@ -2,6 +2,8 @@
 // Proportional microelastic (plastic) bond-based peridynamic materials, paper eq. (33), Fig. 6.
 // Physics only (CabanaPD style): constants derived once, the bond force as a small function;
 // the loops live in system.cc.
+#include "periscale/randomfields/names.h"
+
 #include <string>
 
 namespace periscale::peridynamics {
@@ -26,8 +28,16 @@ enum class BondModel {
   microelastic,    // linear, plateau at the yield force, unloads along the loading curve
   microplastic,    // linear, plateau, keeps its plastic stretch on unloading (Fig. 6)
 };
-std::string to_string(BondModel m);
-BondModel bond_model_from_string(const std::string& s);
+inline constexpr NameTable<BondModel, 3> bond_model_names{
+    {{{BondModel::elastic_brittle, "elastic_brittle"},
+      {BondModel::microelastic, "microelastic"},
+      {BondModel::microplastic, "microplastic"}}}};
+inline std::string to_string(BondModel m) {
+  return bond_model_names.name(m);
+}
+inline BondModel bond_model_from_string(const std::string& s) {
+  return bond_model_names.parse(s, "solver/bond_model");
+}
 
 // Micromodulus of the 3D bond-based model calibrated to the bulk modulus by energy equivalence
 // under isotropic dilatation: c = 18 K / (pi delta^4) (Silling & Askari 2005, eq. 10).

@@ -18,6 +18,7 @@
 #include "periscale/peridynamics/material.h"
 
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/names.h"
 
 #include <array>
 #include <cstdint>
@@ -39,14 +40,43 @@ enum class PartialVolume { none, linear };     // linear: Parks et al. 2008 (LAM
 enum class SurfaceCorrection { none, energy }; // energy method (Madenci & Oterkus 2014)
 enum class StiffnessRule { harmonic, arithmetic, geometric };
 enum class StrengthRule { minimum, arithmetic };
-std::string to_string(PartialVolume);
-std::string to_string(SurfaceCorrection);
-std::string to_string(StiffnessRule);
-std::string to_string(StrengthRule);
-PartialVolume partial_volume_from_string(const std::string&);
-SurfaceCorrection surface_correction_from_string(const std::string&);
-StiffnessRule stiffness_rule_from_string(const std::string&);
-StrengthRule strength_rule_from_string(const std::string&);
+inline constexpr NameTable<PartialVolume, 2> partial_volume_names{
+    {{{PartialVolume::none, "none"}, {PartialVolume::linear, "linear"}}}};
+inline constexpr NameTable<SurfaceCorrection, 2> surface_correction_names{
+    {{{SurfaceCorrection::none, "none"}, {SurfaceCorrection::energy, "energy"}}}};
+inline constexpr NameTable<StiffnessRule, 3> stiffness_rule_names{
+    {{{StiffnessRule::harmonic, "harmonic"},
+      {StiffnessRule::arithmetic, "arithmetic"},
+      {StiffnessRule::geometric, "geometric"}}}};
+inline constexpr NameTable<StrengthRule, 2> strength_rule_names{
+    {{{StrengthRule::minimum, "minimum"}, {StrengthRule::arithmetic, "arithmetic"}}}};
+inline std::string to_string(PartialVolume p) {
+  return partial_volume_names.name(p);
+}
+inline std::string to_string(SurfaceCorrection s) {
+  return surface_correction_names.name(s);
+}
+inline std::string to_string(StiffnessRule r) {
+  return stiffness_rule_names.name(r);
+}
+inline std::string to_string(StrengthRule r) {
+  return strength_rule_names.name(r);
+}
+inline PartialVolume partial_volume_from_string(const std::string& s) {
+  return partial_volume_names.parse(s, "discretization/partial_volume");
+}
+inline SurfaceCorrection surface_correction_from_string(const std::string& s) {
+  return surface_correction_names.parse(s, "discretization/surface_correction");
+}
+inline StiffnessRule stiffness_rule_from_string(const std::string& s) {
+  return stiffness_rule_names.parse(s, "bond_rules/stiffness");
+}
+// `parameter`: bond_rules/critical_stretch or bond_rules/yield (one rule type, two parameters).
+inline StrengthRule
+strength_rule_from_string(const std::string& s,
+                          const std::string& parameter = "bond_rules/strength") {
+  return strength_rule_names.parse(s, parameter);
+}
 
 struct ContactParameters {
   bool enabled = true;

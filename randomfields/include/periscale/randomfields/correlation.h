@@ -2,6 +2,8 @@
 // Isotropic correlation models rho(r) of wide-sense-stationary Gaussian fields (paper Sec. 2).
 // Every model is rho(r) = f(r / scale_length; shape); the model is defined by f alone and
 // everything else (correlation length, embedding spectrum) is derived from it.
+#include "periscale/randomfields/names.h"
+
 #include <string>
 
 namespace periscale::randomfields {
@@ -14,8 +16,18 @@ enum class CorrelationFamily {
   generalized_cauchy, // (1 + (r/l)^alpha)^(-beta/alpha), 0<alpha<=2, beta>0 (Cauchy: 2, 2)
 };
 
-std::string to_string(CorrelationFamily f);
-CorrelationFamily correlation_family_from_string(const std::string& s); // throws InvalidParameter
+inline constexpr NameTable<CorrelationFamily, 5> correlation_family_names{
+    {{{CorrelationFamily::stable, "stable"},
+      {CorrelationFamily::exponential, "exponential"},
+      {CorrelationFamily::gaussian, "gaussian"},
+      {CorrelationFamily::matern, "matern"},
+      {CorrelationFamily::generalized_cauchy, "generalized_cauchy"}}}};
+inline std::string to_string(CorrelationFamily f) {
+  return correlation_family_names.name(f);
+}
+inline CorrelationFamily correlation_family_from_string(const std::string& s) {
+  return correlation_family_names.parse(s, "correlation/model");
+}
 
 struct CorrelationModel {
   CorrelationFamily family = CorrelationFamily::stable;

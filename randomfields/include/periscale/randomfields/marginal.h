@@ -3,14 +3,25 @@
 // X(x) = F^-1(Phi(Z(x))) with the target distribution function F. The translation changes the
 // correlation of X away from that of Z (except for the Gaussian marginal); statistics of X are
 // measured, not assumed.
+#include "periscale/randomfields/names.h"
+
 #include <span>
 #include <string>
 
 namespace periscale::randomfields {
 
 enum class MarginalKind { gaussian, weibull, lognormal, uniform };
-std::string to_string(MarginalKind k);
-MarginalKind marginal_kind_from_string(const std::string& s);
+inline constexpr NameTable<MarginalKind, 4> marginal_kind_names{
+    {{{MarginalKind::gaussian, "gaussian"},
+      {MarginalKind::weibull, "weibull"},
+      {MarginalKind::lognormal, "lognormal"},
+      {MarginalKind::uniform, "uniform"}}}};
+inline std::string to_string(MarginalKind k) {
+  return marginal_kind_names.name(k);
+}
+inline MarginalKind marginal_kind_from_string(const std::string& s) {
+  return marginal_kind_names.parse(s, "marginal/distribution");
+}
 
 struct Marginal {
   MarginalKind kind = MarginalKind::gaussian;
