@@ -134,7 +134,7 @@ add_test(NAME workflow.impact.no_wave_at_rest
     --output \"$1\" >/dev/null && grep 'wave speed from tracer' \"$1/report.md\""
     ${IMPACT} ${CMAKE_CURRENT_BINARY_DIR}/wf_no_wave)
 set_tests_properties(workflow.impact.no_wave_at_rest PROPERTIES
-  PASS_REGULAR_EXPRESSION "no wave detected" FAIL_REGULAR_EXPRESSION "[0-9] ± ")
+  PASS_REGULAR_EXPRESSION "no wave detected.*no wave detected" FAIL_REGULAR_EXPRESSION "[0-9] (±|[+]-) ")
 
 # Stochastic studies (Monte Carlo ensembles): resume after SIGKILL, 1 vs 2 MPI ranks, naive
 # averaging of a homogeneous case, invalid inputs.
@@ -144,6 +144,13 @@ add_test(NAME workflow.study.kill_resume_ranks_naive
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_study
           -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_study_ensemble.cmake)
 set_tests_properties(workflow.study.kill_resume_ranks_naive PROPERTIES TIMEOUT 600)
+# A study split into realization-range jobs (concurrently, one on 2 ranks) + a gather equals the
+# one-job study; missing runs are named; a rebuild recomputes nothing (issue 13).
+add_test(NAME workflow.study.split_jobs_and_gather
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_study_split.sh
+          $<TARGET_FILE_DIR:uncorrelated_heterogeneity> ${CMAKE_CURRENT_BINARY_DIR}/wf_split
+          ${MPIEXEC_EXECUTABLE})
+set_tests_properties(workflow.study.split_jobs_and_gather PROPERTIES TIMEOUT 600)
 add_test(NAME workflow.study.rejects_end_times_count
   COMMAND ${UH} --set study/end_times=1e-5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb1)
 set_tests_properties(workflow.study.rejects_end_times_count PROPERTIES

@@ -13,5 +13,16 @@ for f in "$dir"/*.prm; do
   n=$((n + 1))
 done
 rm -f err.txt
-[ "$n" -ge 16 ] || { echo "FAIL: only $n example files"; exit 1; }
-echo "examples: $n files read by their workflows: ok"
+# batch scripts: valid bash, and every workflow and example file they name exists
+for f in "$dir"/slurm/*.sbatch; do
+  bash -n "$f" || { echo "FAIL: $f is not valid bash"; exit 1; }
+  for wf in $(grep -o 'build/bin/[a-z_]*' "$f" | sed 's|build/bin/||'); do
+    [ -x "$bin/$wf" ] || { echo "FAIL: $f names a missing workflow $wf"; exit 1; }
+  done
+  for ex in $(grep -o 'examples/[A-Za-z0-9_.-]*\.prm' "$f"); do
+    [ -f "$dir/$(basename "$ex")" ] || { echo "FAIL: $f names a missing example $ex"; exit 1; }
+  done
+  n=$((n + 1))
+done
+[ "$n" -ge 19 ] || { echo "FAIL: only $n example files"; exit 1; }
+echo "examples: $n files (parameter files read by their workflows, batch scripts checked): ok"

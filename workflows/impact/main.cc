@@ -454,8 +454,10 @@ int main(int argc, char** argv) {
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::filesystem::remove(ctl.checkpoint_path); // complete: the checkpoint has done its job
     std::filesystem::remove(peridynamics::previous_checkpoint_path(ctl.checkpoint_path));
-    std::cerr << "[impact] wave speed " << fit.speed << " +- " << fit.stderr << " m/s, spall "
-              << (spall ? "yes" : "no") << "; wrote " << app.output("report.md").string()
+    std::cerr << "[impact] wave speed "
+              << (wave_detected ? fmt(fit.speed) + " +- " + fmt(fit.stderr, 3) + " m/s"
+                                : std::string("no wave detected"))
+              << ", spall " << (spall ? "yes" : "no") << "; wrote " << app.output("report.md").string()
               << std::endl;
     return 0;
   });

@@ -360,7 +360,8 @@ void App::lock_output_folder() {
   if (initialized) MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   std::string error;
   if (rank == 0) {
-    const std::string lock = (output_dir_ / ".periscale.lock").string();
+    const std::string lock =
+        (output_dir_ / (lock_name ? lock_name(prm) : std::string(".periscale.lock"))).string();
     lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (lock_fd_ < 0) {
       error =

@@ -22,9 +22,12 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
+#include <tuple>
 
 namespace periscale::workflows {
 
@@ -93,7 +96,43 @@ struct Options {
   bool naive = true, all_as_ensembles = false, plots = true;
   std::string reference_file;
   std::size_t kill_after = 0;
+  // realizations [range_begin, range_end) run in this job (the naive run and deterministic
+  // cases belong to the range holding 0); stage: run and/or gather
+  std::size_t range_begin = 0, range_end = std::numeric_limits<std::size_t>::max();
+  bool range_set = false;
+  std::string stage = "all";
+  bool runs() const { return stage != "gather"; }
+  bool gathers() const { return stage != "run"; }
+  bool in_range(long r) const {
+    const std::size_t k = std::size_t(std::max(0L, r));
+    return k >= range_begin && k < range_end;
+  }
 };
+
+// Bump when the layout or meaning of a realization file changes: files of another format are
+// recomputed. Physics changes that should invalidate finished realizations bump it too; a
+// rebuild alone (a new git revision) does not (issue 13: realization files are keyed by their
+// physics inputs, the revision is only recorded).
+constexpr const char* result_format = "f2";
+
+// "a:b" -> [a, b); empty -> everything.
+std::pair<std::size_t, std::size_t> parse_realization_range(const std::string& text) {
+  const std::string allowed =
+      "empty (every realization) or a:b with integers 0 <= a < b (realizations a .. b-1)";
+  const std::string t = dealii::Utilities::trim(text);
+  if (t.empty()) return {0, std::numeric_limits<std::size_t>::max()};
+  const auto colon = t.find(':');
+  if (colon == std::string::npos) throw InvalidParameter("study/realization_range", t, allowed);
+  auto number = [&](const std::string& x) -> std::size_t {
+    const std::string y = dealii::Utilities::trim(x);
+    if (y.empty() || y.find_first_not_of("0123456789") != std::string::npos || y.size() > 9)
+      throw InvalidParameter("study/realization_range", t, allowed);
+    return std::size_t(std::stoul(y));
+  };
+  const std::size_t a = number(t.substr(0, colon)), b = number(t.substr(colon + 1));
+  if (!(a < b)) throw InvalidParameter("study/realization_range", t, allowed);
+  return {a, b};
+}
 
 void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
   prm.enter_subsection("study");
@@ -118,6 +157,16 @@ void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
   prm.declare_entry("deterministic_as_ensembles", "false", P::Bool(),
                     "Also run N realizations and a naive run of deterministic cases "
                     "(a check: their SD must be 0 and the mean equal the naive run).");
+  prm.declare_entry("realization_range", "", P::Anything(),
+                    "Run only realizations a .. b-1 of every random case ('a:b'; empty: all), "
+                    "e.g. one range per job of a batch job array. The naive run and the "
+                    "deterministic cases belong to the range that holds 0. Jobs with "
+                    "different ranges may share one output folder at the same time.");
+  prm.declare_entry("stage", "all", P::Selection("all|run|gather"),
+                    "run: compute this job's realizations (study/realization_range) and stop; "
+                    "gather: compute nothing, build ensemble.h5, tables, figures and report "
+                    "from the realization files present, listing the missing ones; all: run, "
+                    "then gather.");
   prm.declare_entry("reference_file", "default", P::Anything(),
                     "The paper's tables for side-by-side comparison: 'default' (the "
                     "reference-values.csv shipped in share/periscale), a CSV path (must exist), "
@@ -146,6 +195,12 @@ Options parse_study(ParameterHandler& prm) {
   o.naive = prm.get_bool("naive_average");
   o.all_as_ensembles = prm.get_bool("deterministic_as_ensembles");
   o.reference_file = prm.get("reference_file");
+  std::tie(o.range_begin, o.range_end) = parse_realization_range(prm.get("realization_range"));
+  o.range_set = !dealii::Utilities::trim(prm.get("realization_range")).empty();
+  o.stage = prm.get("stage");
+  if (o.stage == "gather" && o.range_set)
+    throw InvalidParameter("study/realization_range", prm.get("realization_range"),
+                           "empty when study/stage = gather (a gather reads every realization)");
   if (o.reference_file == "none")
     o.reference_file.clear();
   else if (o.reference_file == "default")
@@ -292,7 +347,7 @@ struct Loaded {
   double wave_speed = NAN, fit_stderr = NAN, spall_mass = 0., spall_velocity = NAN, damage = 0.,
          seconds = 0., before_joint = NAN, across_joint = NAN, ejection_mass = NAN, mid_z = 0.;
   bool spall = false, damage_plane = false, ejection = false;
-  std::string hash;
+  std::string hash, revision;
   std::vector<double> history_time, history_vx, field_times, mid_x, mid_y;
   std::vector<float> mid_speed, final_speed, mid_xc, mid_yc;
   std::map<std::string, std::vector<double>> fields;
@@ -314,6 +369,7 @@ Loaded load(const std::string& path) {
   l.before_joint = f.double_attribute("/", "wave_speed_before_joint_m_s");
   l.across_joint = f.double_attribute("/", "wave_speed_across_joint_m_s");
   l.hash = f.string_attribute("/", "state_hash");
+  l.revision = f.string_attribute("/", "git_revision");
   l.history_time = f.read_doubles("/history_time");
   l.history_vx = f.read_doubles("/history_vx");
   l.field_times = f.read_doubles("/field_times");
@@ -401,6 +457,18 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   App app(def.name, def.description);
+  // a job running one realization range shares the folder with the other ranges' jobs: it
+  // takes a lock of its own (two jobs of one range still exclude each other)
+  app.lock_name = [](ParameterHandler& prm) {
+    prm.enter_subsection("study");
+    std::string range = dealii::Utilities::trim(prm.get("realization_range"));
+    const std::string stage = prm.get("stage");
+    prm.leave_subsection();
+    if (stage != "run" || range.empty()) return std::string(".periscale.lock");
+    for (char& ch : range)
+      if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+    return ".periscale.run_" + range + ".lock";
+  };
   int rc = 0;
   bool computing = false;
   try {
@@ -465,9 +533,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       p.end_time = opt.end_times[v];
       p.validate();
     }
+    const std::string range_tag = opt.range_set ? "_run_" + std::to_string(opt.range_begin) + "_" +
+                                                      std::to_string(opt.range_end)
+                                                : std::string();
     if (rank == 0)
-      randomfields::write_text_atomic(app.output("parameters.prm").string(),
-                                      app.resolved_parameters());
+      randomfields::write_text_atomic(
+          app.output(opt.gathers() ? "parameters.prm" : "parameters" + range_tag + ".prm").string(),
+          app.resolved_parameters());
     fs::create_directories(app.output("realizations"));
     fs::create_directories(app.output("naive"));
 
@@ -515,31 +587,42 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           for (const auto& f : cases[c].heterogeneity.fields)
             if (!f.hdf5_file.empty())
               s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
-          j.signature = std::to_string(fnv(s.str())) + "-" + git_revision();
+          // keyed by the physics inputs and the file format, not the git revision: a rebuild
+          // keeps the finished realizations (the revision is recorded in each file)
+          j.signature = std::to_string(fnv(s.str())) + "-" + result_format;
           jobs.push_back(j);
         }
       }
+    // this job's runs (its realization range; none when only gathering), dealt round robin
+    std::vector<std::size_t> mine;
+    for (std::size_t k = 0; k < jobs.size(); ++k)
+      if (opt.runs() && opt.in_range(jobs[k].r)) mine.push_back(k);
     // one pass over the realization files: runs left overall and on this rank (for the ETA)
     std::size_t todo = 0, todo_here = 0;
-    for (std::size_t k = 0; k < jobs.size(); ++k)
-      if (!done(jobs[k].file, jobs[k].signature)) {
+    for (std::size_t q = 0; q < mine.size(); ++q)
+      if (!done(jobs[mine[q]].file, jobs[mine[q]].signature)) {
         ++todo;
-        todo_here += int(k % std::size_t(ranks)) == rank;
+        todo_here += int(q % std::size_t(ranks)) == rank;
       }
     if (rank == 0)
       std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
-                << " speed(s): " << jobs.size() << " runs, " << jobs.size() - todo
-                << " already done; " << ranks << " rank(s) x " << omp_get_max_threads()
-                << " thread(s)" << std::endl;
+                << " speed(s): " << jobs.size() << " runs"
+                << (opt.range_set
+                        ? ", " + std::to_string(mine.size()) + " in realization range " +
+                              std::to_string(opt.range_begin) + ":" + std::to_string(opt.range_end)
+                        : std::string())
+                << ", " << (opt.runs() ? mine.size() - todo : 0) << " already done"
+                << (opt.runs() ? "" : " (gather only)") << "; " << ranks << " rank(s) x "
+                << omp_get_max_threads() << " thread(s)" << std::endl;
 
     // ---- 3. run (round robin over ranks) ----------------------------------------------------
     computing = true;
     std::size_t finished_here = 0;
     const auto run_start = std::chrono::steady_clock::now();
     const std::string params = app.resolved_parameters();
-    for (std::size_t k = 0; k < jobs.size(); ++k) {
-      if (int(k % std::size_t(ranks)) != rank) continue;
-      const Job& j = jobs[k];
+    for (std::size_t q = 0; q < mine.size(); ++q) {
+      if (int(q % std::size_t(ranks)) != rank) continue;
+      const Job& j = jobs[mine[q]];
       if (done(j.file, j.signature)) continue;
       const StudyCase& c = cases[j.c];
       const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
@@ -587,6 +670,19 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       MPI_Finalize();
       return 0;
     }
+    if (!opt.gathers()) {
+      std::size_t present = 0;
+      for (const auto& j : jobs) present += done(j.file, j.signature);
+      std::cerr << "[" << def.name << "] stage run: " << present << " of " << jobs.size()
+                << " runs of the study are done; build the ensemble with --set study/stage=gather"
+                << std::endl;
+      MPI_Finalize();
+      return 0;
+    }
+    std::map<std::string, std::string> signature_of;
+    for (const auto& j : jobs) signature_of[j.file] = j.signature;
+    std::vector<std::string> missing; // runs of the plan without a finished file
+    std::set<std::string> revisions;  // git revisions that computed the gathered runs
 
     // ---- 4. gather (rank 0): statistics, ensemble.h5, tables -------------------------------
     auto ens = h5::File::create(app.output("ensemble.h5").string());
@@ -621,8 +717,18 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
         CaseStats st;
         std::vector<Loaded> rs;
-        for (long r = 0; r < long(n_of[c]); ++r)
-          rs.push_back(load(app.output(job_file(sc, opt.speeds[v], r)).string()));
+        std::vector<double> indices; // realization index of each entry of rs
+        for (long r = 0; r < long(n_of[c]); ++r) {
+          const std::string file = app.output(job_file(sc, opt.speeds[v], r)).string();
+          if (!done(file, signature_of[file])) {
+            missing.push_back(job_file(sc, opt.speeds[v], r));
+            continue;
+          }
+          rs.push_back(load(file));
+          revisions.insert(rs.back().revision);
+          indices.push_back(double(r));
+        }
+        if (rs.empty()) continue; // nothing to gather for this case and speed
         st.n = rs.size();
         std::vector<double> w, dmg, smass, sv, spall01;
         for (const auto& l : rs) {
@@ -654,9 +760,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         st.paper = paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables);
         Loaded naive;
         const std::string nf = app.output(job_file(sc, opt.speeds[v], -1)).string();
-        if (fs::exists(nf) && (opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles))) {
+        const bool wants_naive = opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles);
+        if (wants_naive && done(nf, signature_of[nf])) {
           naive = load(nf);
+          revisions.insert(naive.revision);
           st.has_naive = true;
+        } else if (wants_naive) {
+          missing.push_back(job_file(sc, opt.speeds[v], -1));
         } else if (!sc.heterogeneity.random() && !rs.empty()) {
           naive = rs[0]; // deterministic: Strategy 1 = Strategy 2
           st.has_naive = true;
@@ -726,6 +836,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           wse.push_back(l.fit_stderr);
         }
         ens.write(g + "/wave_speed_m_s", ws);
+        ens.write(g + "/realization_index", indices);
         ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
         ens.write(g + "/spall", spall01);
         ens.write(g + "/spall_mass_kg", smass);
@@ -878,6 +989,16 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
                      {"ranks", std::to_string(ranks)},
                      {"threads_per_rank", std::to_string(omp_get_max_threads())},
                      {"cases", json_array(json_items)},
+                     {"missing_runs", json_array([&] {
+                        std::vector<std::string> m;
+                        for (const auto& x : missing) m.push_back(json_string(x));
+                        return m;
+                      }())},
+                     {"revisions_of_runs", json_array([&] {
+                        std::vector<std::string> m;
+                        for (const auto& x : revisions) m.push_back(json_string(x));
+                        return m;
+                      }())},
                      {"field_differences", json_array(diff_items)}});
     randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
 
@@ -979,6 +1100,23 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
     if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
     if (def.extra_report) md << def.extra_report(app.output_dir().string(), opt.plots);
+    if (!missing.empty()) {
+      md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
+         << " planned runs have no finished file**; the statistics above use the runs present "
+            "(N per row). Run them (e.g. `--set study/realization_range=a:b --set "
+            "study/stage=run`) and gather again:\n\n";
+      for (std::size_t k = 0; k < missing.size() && k < 50; ++k) md << "- `" << missing[k] << "`\n";
+      if (missing.size() > 50) md << "- ... and " << missing.size() - 50 << " more\n";
+      md << "\n";
+    }
+    if (revisions.size() > 1) {
+      md << "**The gathered runs come from " << revisions.size() << " git revisions** (";
+      std::size_t k = 0;
+      for (const auto& r : revisions) md << (k++ ? ", " : "") << "`" << r << "`";
+      md << "): realization files are keyed by their physics inputs and file format, so a "
+            "rebuild does not recompute them; check that the revisions do not differ in the "
+            "physics.\n\n";
+    }
     md << "Cases:\n\n";
     for (const auto& c : cases)
       md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
@@ -990,6 +1128,13 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
           "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
           "`parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    if (!missing.empty())
+      std::cerr << "[" << def.name << "] warning: " << missing.size() << " of " << jobs.size()
+                << " planned runs are missing (first: " << missing.front()
+                << "); the report lists them" << std::endl;
+    if (revisions.size() > 1)
+      std::cerr << "[" << def.name << "] note: the gathered runs come from " << revisions.size()
+                << " git revisions (see report.md)" << std::endl;
     std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
   } catch (const std::exception& e) {
     if (rank == 0 || computing)

@@ -28,6 +28,10 @@ public:
   App& operator=(const App&) = delete;
 
   dealii::ParameterHandler prm;
+  // Name of the output folder's lock file, from the parsed parameters (default
+  // ".periscale.lock"). Jobs that may share a folder by design (a study's realization ranges)
+  // take a lock of their own.
+  std::function<std::string(dealii::ParameterHandler&)> lock_name;
 
   // Declares (callback), reads the input file and --set overrides, creates the output folder
   // and locks it (OUTPUT/.periscale.lock, held until exit; a second run into the same folder
