@@ -2,7 +2,8 @@
 # Installs every system dependency of periscale from Debian 12 packages.
 # Idempotent: packages already present are skipped by apt. Needs root (or sudo).
 #   install-deps.sh          what the build and the workflows need
-#   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF
+#   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF, and
+#                            clang-14 + libomp-14-dev for the ThreadSanitizer run (scripts/tsan.sh)
 set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
@@ -15,6 +16,7 @@ PACKAGES=(
 )
 if [ "${1:-}" = "--test" ]; then
   PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
+  PACKAGES+=(clang-14 libomp-14-dev)    # TSan with LLVM OpenMP + Archer
 fi
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -5,8 +5,11 @@
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/xdmf.h"
 
+#include <omp.h>
+
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <sstream>
 
@@ -43,15 +46,24 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   f.G_d.assign(N, NAN);
   f.G_t.assign(N, NAN);
   f.density.assign(N, NAN);
-  // Windows are solved one after the other: building deal.II triangulations/DoF handlers from
-  // several OpenMP threads at once crashed intermittently (about 1 run in 6, also with
-  // MPI_THREAD_MULTIPLE; cause not found). Parallelism comes from MPI ranks (the pipeline
-  // spreads microstructure realizations over ranks).
+  // Windows are independent: solved on OpenMP threads, each writing only its own slots, so the
+  // fields do not depend on the thread count or schedule. They ran in sequence while an
+  // intermittent crash was blamed on threaded deal.II set-up; its backtrace (reproduced by the
+  // test BoundFieldsOnThreadsEqualOneThreadBitForBit) is concurrent MPI collectives on
+  // MPI_COMM_SELF from Trilinos objects, fixed in window_solver.cc (SelfCommunicator). Without
+  // MPI_THREAD_MULTIPLE no thread but the main one may call MPI, so then the windows stay in
+  // sequence.
+  WindowOptions wo = o;
+  wo.concurrent_bcs = false; // the threads are spent on windows
+  const bool threaded =
+      N > 1 && omp_get_max_threads() > 1 && !omp_in_parallel() && mpi_allows_threads();
+  std::exception_ptr failure; // exceptions must not leave the parallel region
+#pragma omp parallel for schedule(dynamic) if (threaded)
   for (std::size_t w = 0; w < N; ++w) {
-    {
+    try {
       const std::size_t i = w / (f.n[1] * f.n[2]), j = (w / f.n[2]) % f.n[1], k = w % f.n[2];
       const auto win = m.window({i * stride, j * stride, k * stride}, {W, W, m.dim == 3 ? W : 1});
-      const auto r = solve_window(win, o, bcs);
+      const auto r = solve_window(win, wo, bcs);
       f.density[w] = r.density;
       for (std::size_t b = 0; b < bcs.size(); ++b) {
         const auto& t = r.tensors[b];
@@ -65,8 +77,12 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
           if (o.physics == Physics::elasticity) f.G_t[w] = shear_modulus_t(t.S, m.dim);
         }
       }
+    } catch (...) {
+#pragma omp critical(periscale_bound_field_failure)
+      if (!failure) failure = std::current_exception();
     }
   }
+  if (failure) std::rethrow_exception(failure);
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return f;
 }

@@ -57,9 +57,64 @@ std::mutex& ml_mutex() {
   static std::mutex m;
   return m;
 }
-// A PreconditionAMG whose ML hierarchy is destroyed under ml_mutex().
+// Trilinos objects need a communicator, and building them calls collectives (an Epetra map's
+// constructor calls MPI_Allreduce). MPI forbids concurrent collectives on one communicator,
+// even under MPI_THREAD_MULTIPLE: serial windows solved on several threads, all on
+// MPI_COMM_SELF, crashed intermittently in Epetra_MpiComm::MinAll (the bound-field stress
+// test: 1 of 25 runs; this, not deal.II's triangulations, was the crash that kept bound-field
+// windows in sequence). Each serial solve borrows a duplicate of MPI_COMM_SELF of its own.
+// Duplicates are made under comm_self_mutex() (MPI_Comm_dup is itself a collective on
+// MPI_COMM_SELF), returned to the pool after the solve and reused; MPI_Finalize frees them.
+// deal.II's own default-constructed Trilinos objects use one global Epetra communicator on
+// MPI_COMM_SELF (a default TrilinosWrappers::SparseMatrix builds an Epetra_Map on it, whose
+// constructor calls MPI_Allreduce: the backtrace of the remaining crash, two threads in
+// Epetra_MpiComm::MinAll under SparseMatrix::SparseMatrix()), so those are built under the
+// same lock, and only where needed.
+std::mutex& comm_self_mutex() {
+  static std::mutex m;
+  return m;
+}
+class SelfCommunicator {
+public:
+  SelfCommunicator() {
+    int init = 0, fin = 0;
+    MPI_Initialized(&init);
+    MPI_Finalized(&fin);
+    if (!init || fin) return; // no MPI: nothing to collide (Trilinos's serial stub)
+    std::lock_guard<std::mutex> lock(comm_self_mutex());
+    auto& free = pool();
+    if (free.empty()) {
+      MPI_Comm_dup(MPI_COMM_SELF, &comm_);
+    } else {
+      comm_ = free.back();
+      free.pop_back();
+    }
+  }
+  ~SelfCommunicator() {
+    if (comm_ == MPI_COMM_SELF) return;
+    std::lock_guard<std::mutex> lock(comm_self_mutex());
+    pool().push_back(comm_);
+  }
+  SelfCommunicator(const SelfCommunicator&) = delete;
+  SelfCommunicator& operator=(const SelfCommunicator&) = delete;
+  MPI_Comm get() const { return comm_; }
+
+private:
+  static std::vector<MPI_Comm>& pool() {
+    static std::vector<MPI_Comm> p;
+    return p;
+  }
+  MPI_Comm comm_ = MPI_COMM_SELF;
+};
+
+// A PreconditionAMG built under comm_self_mutex() (deal.II's default Trilinos objects live on
+// MPI_COMM_SELF, see SelfCommunicator) whose ML hierarchy is destroyed under ml_mutex().
 struct SerializedAMG {
-  dealii::TrilinosWrappers::PreconditionAMG amg;
+  std::unique_ptr<dealii::TrilinosWrappers::PreconditionAMG> holder = [] {
+    std::lock_guard<std::mutex> lock(comm_self_mutex());
+    return std::make_unique<dealii::TrilinosWrappers::PreconditionAMG>();
+  }();
+  dealii::TrilinosWrappers::PreconditionAMG& amg = *holder;
   SerializedAMG() = default;
   SerializedAMG(const SerializedAMG&) = delete;
   SerializedAMG& operator=(const SerializedAMG&) = delete;
@@ -487,16 +542,22 @@ private:
     const double eps = floating(bc) ? floating_shift() : 0.;
     for (std::size_t i = 0; eps > 0. && i < dofs(); ++i) A.add(i, i, eps);
     SparseDirectUMFPACK lu;
-    TrilinosWrappers::SparseMatrix tm;
+    const SelfCommunicator self; // outlives the Trilinos matrix and the AMG built on it
+    std::unique_ptr<TrilinosWrappers::SparseMatrix> tm; // iterative solves only
     SerializedAMG amg_holder;
     auto& amg = amg_holder.amg;
     std::vector<Vector<double>> Q;
     if (direct)
       lu.initialize(A);
     else {
-      tm.reinit(A);
+      const IndexSet all = complete_index_set(dofs());
+      {
+        std::lock_guard<std::mutex> lock(comm_self_mutex()); // see SelfCommunicator
+        tm = std::make_unique<TrilinosWrappers::SparseMatrix>();
+      }
+      tm->reinit(all, all, A, self.get());
       A.clear(); // Trilinos holds its own copy: keep one matrix per concurrent solve
-      initialize_amg(amg, tm, cons);
+      initialize_amg(amg, *tm, cons);
       if (eps > 0.) Q = orthonormal_rigid_modes(Vector<double>(dofs()));
     }
     for (int k : loads) {
@@ -506,7 +567,7 @@ private:
         w = b;
         lu.solve(w);
       } else
-        solve_iterative(bc, k, tm, amg, eps, Q, w, b, r);
+        solve_iterative(bc, k, *tm, amg, eps, Q, w, b, r);
       cons.distribute(w);
       averages(bc, k, w, r);
     }

@@ -385,6 +385,43 @@ TEST(Homogenization, ThreadedAmgSetupIsSafeAndAgreesWithOneThreadWithinTolerance
   }
 }
 
+// Bound-field windows run on OpenMP threads (issue 12): each window is one independent solve
+// on one thread, so the fields must equal the one-thread fields bit for bit, with the direct
+// solver and with CG + AMG. Repeated to give an intermittent crash a chance to show: before
+// the fix in window_solver.cc (SelfCommunicator, comm_self_mutex), threads built Trilinos
+// objects on one MPI_COMM_SELF at once and crashed in Epetra_MpiComm::MinAll (this test: 1 of
+// 50 runs, and again 1 in 8 x 5 repetitions with only the explicit matrices moved off it).
+class BoundFieldsOnThreads : public ::testing::TestWithParam<LinearSolver> {};
+TEST_P(BoundFieldsOnThreads, EqualOneThreadBitForBit) {
+  const auto ph = granite_minerals();
+  const auto m = random_multiphase_checkerboard(3, {6, 3, 3}, 2, granite_fractions(), ph, 5);
+  {
+    const LinearSolver solver = GetParam();
+    WindowOptions o;
+    o.physics = Physics::elasticity;
+    o.solver = solver;
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    const auto ref = bound_fields(m, 4, 2, o, {BC::d, BC::t});
+    ASSERT_EQ(ref.size(), 5u * 2u * 2u);
+    omp_set_num_threads(std::max(3, threads));
+    for (int rep = 0; rep < 3; ++rep) {
+      const auto f = bound_fields(m, 4, 2, o, {BC::d, BC::t});
+      for (std::size_t w = 0; w < f.size(); ++w) {
+        EXPECT_EQ(f.K_d[w], ref.K_d[w]) << to_string(solver) << " window " << w;
+        EXPECT_EQ(f.K_t[w], ref.K_t[w]) << to_string(solver) << " window " << w;
+        EXPECT_EQ(f.G_d[w], ref.G_d[w]) << to_string(solver) << " window " << w;
+        EXPECT_EQ(f.G_t[w], ref.G_t[w]) << to_string(solver) << " window " << w;
+      }
+      for (std::size_t b = 0; b < f.C.size(); ++b) EXPECT_EQ(f.C[b], ref.C[b]);
+    }
+    omp_set_num_threads(threads);
+  }
+}
+INSTANTIATE_TEST_SUITE_P(Homogenization, BoundFieldsOnThreads,
+                         ::testing::Values(LinearSolver::direct, LinearSolver::cg_amg),
+                         [](const auto& info) { return to_string(info.param); });
+
 int main(int argc, char** argv) {
   int provided = 0; // MULTIPLE: concurrent window solves call MPI inside deal.II/Trilinos
   MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided); // Trilinos (AMG) needs MPI
