@@ -24,15 +24,20 @@ def main(out):
         rho = f["density"][:]
         ph = f["microstructure_midplane_phase"][:]
     z = kd.shape[2] // 2
-    fig, ax = plt.subplots(2, 3, figsize=(13, 6.5))
+    fig, ax = plt.subplots(2, 3, figsize=(13, 6.5), constrained_layout=True)
     im = ax[0][0].imshow(ph.T, origin="lower", cmap="tab10", vmin=0, vmax=9)
     ax[0][0].set_title("microstructure mid-plane (phase id)\nquartz, plagioclase, K-feldspar, biotite")
+    ax[0][0].set_xlabel("x [voxel index]")
+    ax[0][0].set_ylabel("y [voxel index]")
+    fig.colorbar(im, ax=ax[0][0], shrink=0.7, label="phase id")
     for a, (name, v, sc) in zip([ax[0][1], ax[0][2], ax[1][0]],
                                 [("K^d [GPa]", kd, 1e-9), ("K^t [GPa]", kt, 1e-9),
                                  ("rho [kg/m^3]", rho, 1.)]):
         im = a.imshow(v[:, :, z].T * sc, origin="lower", cmap="viridis")
         a.set_title(f"{name}, {sizes[0]}, realization 0")
-        fig.colorbar(im, ax=a, shrink=0.7)
+        a.set_xlabel("x [PD node index]")
+        a.set_ylabel("y [PD node index]")
+        fig.colorbar(im, ax=a, shrink=0.7, label=name)
     for s in sizes:
         allkd, allkt = [], []
         for f in files:
@@ -43,6 +48,7 @@ def main(out):
         ax[1][1].hist(np.concatenate(allkd) * 1e-9, bins=40, alpha=0.5, label=f"K^d {s}")
         ax[1][1].hist(np.concatenate(allkt) * 1e-9, bins=40, alpha=0.5, label=f"K^t {s}")
     ax[1][1].set_xlabel("bulk modulus [GPa]")
+    ax[1][1].set_ylabel("nodes (count)")
     ax[1][1].legend(fontsize=7)
     ax[1][1].set_title("bound-field histograms (all nodes, realizations)")
     ax[1][2].axis("off")

@@ -35,7 +35,7 @@ def main(out):
         else:
             ext = [0, field.shape[1] * spacing[1], 0, field.shape[0] * spacing[0]]
             im = ax.imshow(field, origin="lower", cmap="viridis", extent=ext)
-            fig.colorbar(im, ax=ax, shrink=0.8)
+            fig.colorbar(im, ax=ax, shrink=0.8, label="field value X(x) [units of the marginal]")
             ax.set_xlabel("y [m]")
             ax.set_ylabel("x [m]")
         ax.set_title("%s, l_c = %.3g m" % (c["label"], c["model_correlation_length_m"]))

@@ -51,6 +51,8 @@ def speed_maps(f, out):
                            c=g["midplane_speed_mean_m_s"][-1], s=2, cmap="jet", vmin=0, vmax=vmax)
             ax.set_title(f"{case}\nmean, N={len(g['wave_speed_m_s'])}", fontsize=7)
             ax.set_aspect("equal")
+            ax.set_xlabel("reference x [mm]", fontsize=7)
+            ax.set_ylabel("reference y [mm]", fontsize=7)
             ax = axes[1][k]
             sc = ax.scatter(g["realization0_midplane_x_current_m"][-1] * 1e3,
                             g["realization0_midplane_y_current_m"][-1] * 1e3,
@@ -58,7 +60,8 @@ def speed_maps(f, out):
                             vmax=vmax)
             ax.set_title(f"realization 0, {t:.1f} us", fontsize=7)
             ax.set_aspect("equal")
-            ax.set_xlabel("x [mm]", fontsize=7)
+            ax.set_xlabel("current x [mm]", fontsize=7)
+            ax.set_ylabel("current y [mm]", fontsize=7)
         fig.colorbar(sc, ax=grid, shrink=0.6, label="speed [m/s]")
         fig.suptitle(f"Mid-plane speed at {speed[1:]} m/s")
         save_figure(fig, os.path.join(out, f"midplane_speed_{speed}.png"))
@@ -100,6 +103,8 @@ def convergence(out):
         if k not in keys:
             keys.append(k)
     speeds = sorted({k[1] for k in keys}, key=float)
+    if not speeds:  # no realization detected a wave: nothing to draw
+        return
     fig, axes = plt.subplots(1, len(speeds), figsize=(5.5 * len(speeds), 4), squeeze=False)
     for a, s in enumerate(speeds):
         ax = axes[0][a]

@@ -79,6 +79,13 @@ add_test(NAME workflow.paraview.every_xdmf
           ${CMAKE_CURRENT_BINARY_DIR}/wf_paraview)
 set_tests_properties(workflow.paraview.every_xdmf PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
   PASS_REGULAR_EXPRESSION "paraview check: ok" FAIL_REGULAR_EXPRESSION "FAIL")
+# Every figure of a small run of each workflow is made and passes the label check of
+# scripts/periscale_plot.py (axes and colour bars labelled with units); progress lines with ETA.
+add_test(NAME workflow.figures.labelled
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_figures.sh ${PROJECT_BINARY_DIR}/bin
+          ${CMAKE_CURRENT_BINARY_DIR}/wf_figures)
+set_tests_properties(workflow.figures.labelled PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+  PASS_REGULAR_EXPRESSION "every axis and colour bar labelled" FAIL_REGULAR_EXPRESSION "FAIL")
 add_test(NAME workflow.examples.parse
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_examples.sh ${PROJECT_BINARY_DIR}/bin
           ${PROJECT_SOURCE_DIR}/examples
