@@ -3,7 +3,7 @@
 # ("#   build/bin/<workflow> examples/<file>"): keys, patterns and values must be accepted.
 # Usage: check_examples.sh BIN_DIR EXAMPLES_DIR
 set -u
-bin=$1 dir=$2 n=0
+bin=$1 dir=$2 n=0 ns=0
 for f in "$dir"/*.prm; do
   wf=$(grep -o 'build/bin/[a-z_]*' "$f" | head -1 | sed 's|build/bin/||')
   [ -n "$wf" ] && [ -x "$bin/$wf" ] || { echo "FAIL: $f names no workflow"; exit 1; }
@@ -22,7 +22,7 @@ for f in "$dir"/slurm/*.sbatch; do
   for ex in $(grep -o 'examples/[A-Za-z0-9_.-]*\.prm' "$f"); do
     [ -f "$dir/$(basename "$ex")" ] || { echo "FAIL: $f names a missing example $ex"; exit 1; }
   done
-  n=$((n + 1))
+  ns=$((ns + 1))
 done
-[ "$n" -ge 19 ] || { echo "FAIL: only $n example files"; exit 1; }
-echo "examples: $n files (parameter files read by their workflows, batch scripts checked): ok"
+[ "$n" -ge 16 ] && [ "$ns" -ge 3 ] || { echo "FAIL: only $n example files"; exit 1; }
+echo "examples: $n parameter files and $ns batch scripts checked; files read by their workflows: ok"
