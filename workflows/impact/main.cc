@@ -457,8 +457,8 @@ int main(int argc, char** argv) {
     std::cerr << "[impact] wave speed "
               << (wave_detected ? fmt(fit.speed) + " +- " + fmt(fit.stderr, 3) + " m/s"
                                 : std::string("no wave detected"))
-              << ", spall " << (spall ? "yes" : "no") << "; wrote " << app.output("report.md").string()
-              << std::endl;
+              << ", spall " << (spall ? "yes" : "no") << "; wrote "
+              << app.output("report.md").string() << std::endl;
     return 0;
   });
 }
