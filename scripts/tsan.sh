@@ -4,7 +4,7 @@
 # synchronization: GCC's libgomp does not (every parallel region would be reported), so this
 # build uses clang with LLVM's libomp and its Archer tool (OMP_TOOL_LIBRARIES), both in
 # Debian 12's clang-14 / libomp-14-dev. Built into ./build-tsan: randomfields, peridynamics and
-# their unit tests, run on 2 and 3 threads. Not covered: homogenization, whose deal.II and
+# their unit tests, run on 3 threads. Not covered: homogenization, whose deal.II and
 # Trilinos libraries link libgomp themselves (two OpenMP runtimes in one process); its threaded
 # paths are covered by the ASan run and the bit-identity / stress tests instead.
 # A finding fails the run (halt_on_error).
@@ -21,9 +21,10 @@ CC=clang-14 CXX=clang++-14 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=Debug \
 export OMP_TOOL_LIBRARIES=$LLVM/lib/libarcher.so ARCHER_OPTIONS=verbose=0
 export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 ignore_noninstrumented_modules=1"
 cmake --build build-tsan -j"$JOBS" --target test_randomfields test_peridynamics
-for n in 2 3; do
-  OMP_NUM_THREADS=$n build-tsan/bin/test_randomfields
-  OMP_NUM_THREADS=$n build-tsan/bin/test_peridynamics \
-    --gtest_filter='Peridynamics.SameResults*:Peridynamics.Momentum*:Peridynamics.Checkpoint*:Peridynamics.ContactList*:Peridynamics.Fragments*:*KernelVsScalar*:TimeStep.*:Joint.*'
-done
+# one pass at 3 threads on however many cores (oversubscribed threads interleave more); the
+# 128^3 embedding cases are skipped (not threaded differently, 10x slower under TSan)
+export OMP_NUM_THREADS=3
+build-tsan/bin/test_randomfields --gtest_filter='-*Hard3D*'
+build-tsan/bin/test_peridynamics \
+  --gtest_filter='Peridynamics.SameResults*:Peridynamics.Momentum*:Peridynamics.Checkpoint*:Peridynamics.ContactList*:Peridynamics.Fragments*:*KernelVsScalar*:TimeStep.*:Joint.*'
 echo "thread sanitizer run (randomfields, peridynamics; clang + libomp + Archer): clean"
