@@ -35,6 +35,21 @@ bool symmetric(const std::vector<double>& A, int n, double tol) {
   return (M - M.transpose()).cwiseAbs().maxCoeff() <= tol * M.cwiseAbs().maxCoeff();
 }
 
+std::vector<double> symmetric_part(const std::vector<double>& A, int n, double* asymmetry) {
+  std::vector<double> S(A.size());
+  double skew = 0., diag = 0.;
+  for (int i = 0; i < n; ++i) {
+    diag = std::max(diag, std::abs(A[std::size_t(i * n + i)]));
+    for (int j = 0; j < n; ++j) {
+      const double a = A[std::size_t(i * n + j)], b = A[std::size_t(j * n + i)];
+      S[std::size_t(i * n + j)] = 0.5 * (a + b);
+      skew = std::max(skew, std::abs(a - b));
+    }
+  }
+  if (asymmetry) *asymmetry = diag > 0. ? skew / diag : skew;
+  return S;
+}
+
 bool positive_definite(const std::vector<double>& A, int n) {
   const auto M = view(A, n);
   const Matrix sym = 0.5 * (M + M.transpose());

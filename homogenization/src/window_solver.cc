@@ -351,14 +351,21 @@ public:
       else
         solve_serial(bc, loads, cons, r);
     }
-    // apparent tensor over the load cases: <sigma> = C <eps>
-    r.C.assign(std::size_t(nv_ * nv_), 0.);
-    const auto Einv = invert(r.mean_strain, nv_);
-    for (int i = 0; i < nv_; ++i)
-      for (int j = 0; j < nv_; ++j)
-        for (int k = 0; k < nv_; ++k)
-          r.C[std::size_t(i * nv_ + j)] +=
-              r.mean_stress[std::size_t(i * nv_ + k)] * Einv[std::size_t(k * nv_ + j)];
+    // apparent tensor over the load cases (see apparent.h): d, t: M = <sigma> <eps>^-1; dt:
+    // M = <sigma> eps0^-1 = <sigma> (unit eps0 per load case), whose diagonal is each load
+    // case's energy <sigma . eps> by the mixed Hill-Mandel identity. C = sym(M).
+    std::vector<double> M(std::size_t(nv_ * nv_), 0.);
+    if (bc == BoundaryCondition::dt)
+      M = r.mean_stress;
+    else {
+      const auto Einv = invert(r.mean_strain, nv_);
+      for (int i = 0; i < nv_; ++i)
+        for (int j = 0; j < nv_; ++j)
+          for (int k = 0; k < nv_; ++k)
+            M[std::size_t(i * nv_ + j)] +=
+                r.mean_stress[std::size_t(i * nv_ + k)] * Einv[std::size_t(k * nv_ + j)];
+    }
+    r.C = symmetric_part(M, nv_, &r.asymmetry);
     r.S = invert(r.C, nv_);
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;

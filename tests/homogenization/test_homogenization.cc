@@ -16,6 +16,7 @@
 #include <omp.h>
 
 #include <cmath>
+#include <iostream>
 
 using namespace periscale;
 using namespace periscale::homogenization;
@@ -106,6 +107,61 @@ TEST(Homogenization, HierarchyPerWindowAndVoigtReuss) {
       for (double hm : r.get(bc).hill_mandel)
         EXPECT_LT(std::abs(hm), 1e-9 * (*std::max_element(Cd.begin(), Cd.end())));
   }
+}
+
+// C = sym(M) (apparent.h). Checked per window, 2D plane strain and 3D elasticity and the 2D
+// scalar problem, contrast 10: C is exactly symmetric; under d and t, M itself is symmetric to
+// the solver tolerance (reciprocity) and C's quadratic form gives each load case's energy
+// <sigma . eps> (Hill-Mandel); under dt, C's diagonal is each load case's energy and the block
+// of the normal loads, one linear problem, is symmetric before symmetrizing (reciprocity), while
+// the cross-pattern skew part is real (the test fails if it were zero: nothing to symmetrize).
+TEST(Homogenization, MixedTensorIsSymmetricAndCarriesTheLoadCaseEnergies) {
+  for (int dim : {2, 3})
+    for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+      if (dim == 3 && ph == Physics::scalar) continue;
+      const auto m = dim == 2 ? random_checkerboard(2, 8, 2, 0.5, cond(1.), cond(10.), 5)
+                              : random_checkerboard(3, 3, 2, 0.5, cond(1.), cond(10.), 5);
+      WindowOptions o;
+      o.physics = ph;
+      o.solver = LinearSolver::direct;
+      const auto r = solve_window(m, o, all_bcs);
+      const int nv = voigt_size(ph, dim);
+      const std::string what = std::to_string(dim) + "D " + to_string(ph) + " ";
+      for (const auto& t : r.tensors) {
+        for (int i = 0; i < nv; ++i)
+          for (int j = 0; j < nv; ++j)
+            EXPECT_EQ(t.C[std::size_t(i * nv + j)], t.C[std::size_t(j * nv + i)]);
+        for (int k = 0; k < nv; ++k) {
+          const double W = t.energy[std::size_t(k)];
+          if (t.bc == BC::dt) {
+            EXPECT_NEAR(t.C[std::size_t(k * nv + k)], W, 1e-10 * W) << what << "load " << k;
+            continue;
+          }
+          double quad = 0.; // d: <eps>^T C <eps>; t: <sigma>^T S <sigma>
+          const auto& x = t.bc == BC::d ? t.mean_strain : t.mean_stress;
+          const auto& A = t.bc == BC::d ? t.C : t.S;
+          for (int i = 0; i < nv; ++i)
+            for (int j = 0; j < nv; ++j)
+              quad += x[std::size_t(i * nv + k)] * A[std::size_t(i * nv + j)] *
+                      x[std::size_t(j * nv + k)];
+          EXPECT_NEAR(quad, W, 1e-9 * W) << what << to_string(t.bc) << " load " << k;
+        }
+        if (t.bc != BC::dt) {
+          EXPECT_LT(t.asymmetry, 1e-9) << what << to_string(t.bc);
+        }
+      }
+      const auto& dt = r.get(BC::dt);
+      if (ph == Physics::elasticity) { // the normal loads' block: one linear problem
+        for (int i = 0; i < dim; ++i)
+          for (int j = 0; j < dim; ++j) {
+            EXPECT_NEAR(dt.mean_stress[std::size_t(i * nv + j)],
+                        dt.mean_stress[std::size_t(j * nv + i)], 1e-10 * dt.C[0])
+                << what << i << j;
+          }
+      }
+      std::cout << what << "dt: skew part of M = " << dt.asymmetry << " x max diagonal\n";
+      EXPECT_GT(dt.asymmetry, 1e-6) << what << "M symmetric: the test shows nothing";
+    }
 }
 
 // Partition inequality (Huet 1990): C^d of a window <= mean of C^d over its aligned

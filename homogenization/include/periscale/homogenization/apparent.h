@@ -7,8 +7,19 @@
 //      (t - sigma0 n).(u - eps0 x) = 0 pointwise                             -> C^dt_delta
 // Tensors in Voigt form with engineering shear strains (n_v = dim for scalar problems,
 // 3 in plane strain, 6 in 3D): sigma_v = C eps_v and energy density sigma_v . eps_v. One
-// unit load case per Voigt component; the apparent tensor is <sigma> <eps>^-1 over the load
-// cases, cross-checked by the energy <sigma . eps>.
+// unit load case per Voigt component (unit eps0 for d and dt, unit sigma0 for t); the apparent
+// tensor is the symmetric part C = (M + M^T) / 2 of a response matrix M over the load cases:
+//   d, t: M = <sigma> <eps>^-1. Every load case is the same linear problem, so M is symmetric
+//         by reciprocity (Betti) to the solver tolerance and symmetrizing removes round-off.
+//   dt:   M = <sigma> eps0^-1, i.e. column k = <sigma> of the unit load eps0 = e_k: defined from
+//         energy, M_kk = <sigma . eps> of load case k (the mixed Hill-Mandel identity
+//         <sigma . eps> = <sigma> . eps0, checked as `hill_mandel`). Loads that share a constraint
+//         pattern (the normal loads of elasticity) are one linear problem, so their block of M
+//         is symmetric by reciprocity; each shear load has its own pattern, and M_kl, M_lk from
+//         different patterns differ (0.3-1.9 % of C11 measured). C keeps the energies on the
+//         diagonal and takes the mean of the two cross responses; the dropped skew part is
+//         reported as `asymmetry`. The former <sigma> <eps>^-1 was neither symmetric nor equal
+//         to the energies on its diagonal (dt leaves off-axis mean strains free, <eps> != eps0).
 //
 // Formulation: u = eps0 x + w (d and dt: the lifting carries the load, w = 0 where u is
 // prescribed), or u = w (t: load sigma0 n on the boundary, written as the volume integral
@@ -74,6 +85,7 @@ struct ApparentTensor {
   BoundaryCondition bc = BoundaryCondition::d;
   int nv = 0;
   std::vector<double> C, S;         // nv x nv row-major: apparent stiffness and compliance
+  double asymmetry = 0.;            // max |M_ij - M_ji| / max |M_ii| of M = <sigma><eps>^-1
   std::vector<double> mean_stress;  // nv x nv: column k = <sigma> of load case k
   std::vector<double> mean_strain;  // nv x nv: column k = <eps> of load case k
   std::vector<double> energy;       // <sigma . eps> per load case

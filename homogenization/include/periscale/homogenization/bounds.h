@@ -11,6 +11,9 @@ namespace periscale::homogenization {
 
 std::vector<double> invert(const std::vector<double>& A, int n); // throws if singular
 bool symmetric(const std::vector<double>& A, int n, double rel_tol);
+// (A + A^T) / 2, exactly symmetric; *asymmetry (if given) = max |A_ij - A_ji| / max |A_ii|.
+std::vector<double> symmetric_part(const std::vector<double>& A, int n,
+                                   double* asymmetry = nullptr);
 bool positive_definite(const std::vector<double>& A, int n); // Cholesky
 // A - B positive semidefinite within rel_tol * |A| (the "A >= B" of eq. (21)).
 bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int n, double rel_tol);
