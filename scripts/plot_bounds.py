@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Hierarchy of scale-dependent bounds against the window size delta (paper Fig. 4 analog):
 <C^d>_11 falling and <S^t>^-1_11 rising toward the effective value, C^dt between, with 95 %
-bands; Voigt/Reuss, Hashin-Shtrikman and the exact value where one exists.
+bands; every window's value as a dot (from windows.h5, the scatter of Fig. 4a); Voigt/Reuss,
+Hashin-Shtrikman and the exact value where one exists.
 Usage: plot_bounds.py OUTPUT_DIR   (Debian's /usr/bin/python3)."""
 import csv
 import json
@@ -11,6 +12,20 @@ import sys
 import numpy as np
 
 from periscale_plot import plt, save_figure
+
+
+def window_values(out, ph, bc):
+    """delta and the stiffness-like C11 of every window: C^d, C^dt; 1 / S^t_11 for t."""
+    path = os.path.join(out, "windows.h5")
+    if not os.path.exists(path):
+        return None
+    import h5py
+    with h5py.File(path, "r") as f:
+        g = f"/{ph}/{bc}"
+        if g not in f:
+            return None
+        v = f[g + "/S"][:, 0, 0] if bc == "t" else f[g + "/C"][:, 0, 0]
+        return np.asarray(f["/delta"][:]), (1.0 / v if bc == "t" else v)
 
 
 def main(out):
@@ -32,6 +47,10 @@ def main(out):
             label = {"d": "<C^d>", "dt": "<C^dt>", "t": "<S^t>^-1"}[bc]
             line, = ax.plot(d, m, style, ms=4, label=label)
             ax.fill_between(d, m - ci, m + ci, color=line.get_color(), alpha=0.2, lw=0)
+            w = window_values(out, ph, bc)
+            if w is not None:  # one dot per window, jittered along delta to show the density
+                jitter = np.exp(np.random.default_rng(0).uniform(-0.08, 0.08, w[0].size))
+                ax.plot(w[0] * jitter, w[1], ".", color=line.get_color(), ms=2, alpha=0.35)
             naive = float(rr[0]["naive_arithmetic"])
             naive_h = float(rr[0]["naive_harmonic"])
         ax.axhline(naive, color="0.3", ls=":", lw=1, label="Voigt / naive arithmetic")
@@ -43,7 +62,7 @@ def main(out):
                 ax.axhline(s["scalar_exact"], color="k", lw=1, label="exact sqrt(k1 k2)")
         ax.set_xscale("log", base=2)
         ax.set_xlabel("delta = L / d")
-        ax.set_ylabel("C11 (apparent)")
+        ax.set_ylabel("C11 (apparent; dots: single windows)")
         ax.set_title(f"{ph}, {s['microstructure']} {s['dim']}D, contrast {s['contrast']}")
         ax.legend(fontsize=7)
     if bulk:  # elasticity: K^d falling, K^t rising, inside the Hashin-Shtrikman bulk bounds

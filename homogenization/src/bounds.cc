@@ -84,6 +84,25 @@ std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int 
   return {std::min(a, b), std::max(a, b)};
 }
 
+std::pair<double, double> hashin_shtrikman(const std::vector<double>& k,
+                                           const std::vector<double>& c, int dim) {
+  if (k.size() != c.size() || k.empty())
+    throw std::invalid_argument("hashin_shtrikman: one volume fraction per phase");
+  // k_HS(k*) = [sum c_i / (k_i + (d-1) k*)]^-1 - (d-1) k*, k* = min k (lower), max k (upper)
+  auto hs = [&](double ks) {
+    double s = 0.;
+    for (std::size_t i = 0; i < k.size(); ++i) s += c[i] / (k[i] + (dim - 1) * ks);
+    return 1. / s - (dim - 1) * ks;
+  };
+  double lo = INFINITY, hi = -INFINITY;
+  for (std::size_t i = 0; i < k.size(); ++i)
+    if (c[i] > 0.) {
+      lo = std::min(lo, k[i]);
+      hi = std::max(hi, k[i]);
+    }
+  return {hs(lo), hs(hi)};
+}
+
 IsotropicBounds hashin_shtrikman_elastic(const std::vector<double>& bulk_modulus,
                                          const std::vector<double>& shear_modulus,
                                          const std::vector<double>& fraction, int dim) {

@@ -164,6 +164,34 @@ TEST(Homogenization, MixedTensorIsSymmetricAndCarriesTheLoadCaseEnergies) {
     }
 }
 
+// N-phase scalar Hashin-Shtrikman against the two-phase closed form (a different formula:
+// k_ref + p_o / (1/(k_o - k_ref) + p_ref/(d k_ref))), inside Voigt/Reuss, equal phases exact, a
+// phase of zero fraction ignored.
+TEST(Homogenization, MultiphaseScalarHashinShtrikman) {
+  for (int dim : {2, 3})
+    for (double p : {0.1, 0.5, 0.8}) {
+      const auto two = hashin_shtrikman(1., 10., p, dim);
+      const auto n = hashin_shtrikman(std::vector<double>{1., 10.}, {1. - p, p}, dim);
+      EXPECT_NEAR(n.first, two.first, 1e-13 * two.second);
+      EXPECT_NEAR(n.second, two.second, 1e-13 * two.second);
+      const auto z = hashin_shtrikman(std::vector<double>{1., 10., 1e6}, {1. - p, p, 0.}, dim);
+      EXPECT_NEAR(z.second, two.second, 1e-13 * two.second);
+    }
+  const std::vector<double> k{1., 4., 20.}, c{0.3, 0.5, 0.2};
+  const auto [lo, hi] = hashin_shtrikman(k, c, 3);
+  double voigt = 0., reuss = 0.;
+  for (int i = 0; i < 3; ++i) {
+    voigt += c[i] * k[i];
+    reuss += c[i] / k[i];
+  }
+  EXPECT_LT(1. / reuss, lo);
+  EXPECT_LT(lo, hi);
+  EXPECT_LT(hi, voigt);
+  const auto same = hashin_shtrikman(std::vector<double>{3., 3., 3.}, c, 2);
+  EXPECT_NEAR(same.first, 3., 1e-14);
+  EXPECT_NEAR(same.second, 3., 1e-14);
+}
+
 // Partition inequality (Huet 1990): C^d of a window <= mean of C^d over its aligned
 // sub-windows, and S^t likewise, exactly, per realization.
 TEST(Homogenization, PartitionInequalityPerRealization) {

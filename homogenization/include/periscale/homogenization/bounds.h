@@ -22,6 +22,12 @@ bool loewner_geq(const std::vector<double>& A, const std::vector<double>& B, int
 double voigt_mean(double k0, double k1, double p1);
 double reuss_mean(double k0, double k1, double p1);
 std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int dim);
+// The same for N phases of conductivities k_i, volume fractions c_i (sum 1), in the form
+//   k_HS(k*) = [sum c_i / (k_i + (d-1) k*)]^-1 - (d-1) k*,  k* = min k_i (lower), max k_i (upper)
+// (Hashin & Shtrikman 1962; Torquato, Random Heterogeneous Materials, 2002, eq. (21.23)); phases
+// of zero fraction do not set k*. Two phases: equal to the two-phase form above.
+std::pair<double, double> hashin_shtrikman(const std::vector<double>& k,
+                                           const std::vector<double>& c, int dim);
 
 // Hashin-Shtrikman bounds for a multi-phase mixture of isotropic phases (bulk moduli K_i of 3D
 // elasticity, shear moduli G_i, volume fractions c_i), in the Walpole (1966) form that holds
