@@ -221,6 +221,12 @@ add_test(NAME workflow.bounds_convergence.small_run
           --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc)
 set_tests_properties(workflow.bounds_convergence.small_run PROPERTIES
   PASS_REGULAR_EXPRESSION "wrote .*report.md")
+add_test(NAME workflow.bounds_convergence.statistics_and_phases
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_bounds_statistics.sh
+          $<TARGET_FILE_DIR:bounds_convergence> ${CMAKE_CURRENT_BINARY_DIR}/wf_bc_stats
+          ${MPIEXEC_EXECUTABLE})
+set_tests_properties(workflow.bounds_convergence.statistics_and_phases PROPERTIES TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "statistics and N-phase windows: all as expected")
 add_test(NAME workflow.bounds_convergence.rejects_negative_modulus
   COMMAND ${BCV} --set microstructure/phase0_bulk_modulus=-2 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc1)
 set_tests_properties(workflow.bounds_convergence.rejects_negative_modulus PROPERTIES

@@ -32,7 +32,10 @@ expect_error() { # name, regex, args...
 grep -q '"dim": 3,' "$work/ok3d/summary.json" || fail "3D window not reported as 3D"
 expect_error dim2 "microstructure/dim.*rank of" --set microstructure/type=hdf5 \
   --set microstructure/dim=2 --set microstructure/hdf5_file="$work/w444.h5"
-for n in nan frac three huge; do
+# an id beyond the phases: the phase table is what is missing (issue 16), not the file
+expect_error id_three "microstructure/phase_table.*every id 0..2 of .*w_three.h5" --set microstructure/type=hdf5 \
+  --set microstructure/hdf5_file="$work/w_three.h5"
+for n in nan frac huge; do
   expect_error id_$n "w_$n.h5.*microstructure/hdf5_file.*integer phase ids 0..1" --set microstructure/type=hdf5 \
     --set microstructure/hdf5_file="$work/w_$n.h5"
 done
