@@ -9,3 +9,6 @@ target_link_libraries(bench_homogenization PRIVATE periscale::homogenization MPI
 add_executable(bench_neighbour_list bench_neighbour_list.cc)
 target_link_libraries(bench_neighbour_list PRIVATE periscale::peridynamics periscale::options
                       periscale::native)
+add_executable(bench_window_family bench_window_family.cc)
+target_link_libraries(bench_window_family PRIVATE periscale::homogenization MPI::MPI_CXX
+                      periscale::options)

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 
 namespace periscale::homogenization {
@@ -58,12 +59,19 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   const bool threaded =
       N > 1 && omp_get_max_threads() > 1 && !omp_in_parallel() && mpi_allows_threads();
   std::exception_ptr failure; // exceptions must not leave the parallel region
+  // Every window has the same shape: one WindowFamily per thread reuses the mesh, DoFs,
+  // sparsity and constraints (bit-identical to solve_window; issue 15, window-stage speed).
+  const std::array<std::size_t, 3> shape{W, W, m.dim == 3 ? W : 1};
+  std::vector<std::unique_ptr<WindowFamily>> family(
+      std::size_t(threaded ? omp_get_max_threads() : 1));
 #pragma omp parallel for schedule(dynamic) if (threaded)
   for (std::size_t w = 0; w < N; ++w) {
     try {
       const std::size_t i = w / (f.n[1] * f.n[2]), j = (w / f.n[2]) % f.n[1], k = w % f.n[2];
-      const auto win = m.window({i * stride, j * stride, k * stride}, {W, W, m.dim == 3 ? W : 1});
-      const auto r = solve_window(win, wo, bcs);
+      const auto win = m.window({i * stride, j * stride, k * stride}, shape);
+      auto& fam = family[std::size_t(threaded ? omp_get_thread_num() : 0)];
+      if (!fam) fam = std::make_unique<WindowFamily>(win, wo);
+      const auto r = fam->solve(win, bcs);
       f.density[w] = r.density;
       for (std::size_t b = 0; b < bcs.size(); ++b) {
         const auto& t = r.tensors[b];

@@ -32,6 +32,8 @@
 #include <deal.II/lac/vector.h>
 #include <deal.II/numerics/vector_tools.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
 #include <Epetra_MultiVector.h>
 #include <Teuchos_ParameterList.hpp>
 #include <Teuchos_TimeMonitor.hpp>
@@ -221,7 +223,7 @@ public:
   // distributed: a parallel::distributed::Triangulation over comm (p4est), Trilinos matrices and
   // vectors, CG + AMG; otherwise a serial triangulation (UMFPACK or CG + AMG).
   WindowSolver(const Microstructure& m, const WindowOptions& o, MPI_Comm comm, bool distributed)
-      : m_(m), o_(o), comm_(comm), distributed_(distributed),
+      : n_(m.n), o_(o), comm_(comm), distributed_(distributed),
         ncomp_(o.physics == Physics::scalar ? 1 : dim), nv_(voigt_size(o.physics, dim)),
         tria_(distributed ? std::make_unique<parallel::distributed::Triangulation<dim>>(comm)
                           : std::make_unique<Triangulation<dim>>()),
@@ -249,24 +251,16 @@ public:
     dof_.distribute_dofs(fe_);
     owned_ = dof_.locally_owned_dofs();
     DoFTools::extract_locally_relevant_dofs(dof_, relevant_);
-    // material per cell (phase, grain) -> index into D_, computed once per distinct material
-    std::map<std::pair<int, int>, int> key;
+    // the pixel under every cell (fixed for the mesh; materials change per window)
     for (const auto& cell : tria_->active_cell_iterators()) {
       if (cell->is_artificial()) continue;
       const auto c = cell->center();
       std::array<std::size_t, 3> ix{0, 0, 0};
-      for (int a = 0; a < dim; ++a) ix[a] = std::min(m.n[a] - 1, std::size_t(std::floor(c[a])));
-      const std::size_t px = m.index(ix[0], ix[1], ix[2]);
-      const int ph = m.phase[px];
-      const bool cubic = m.phases[std::size_t(ph)].cubic && o.physics == Physics::elasticity;
-      const std::pair<int, int> k{ph, cubic && !m.grain.empty() ? m.grain[px] : -1};
-      auto it = key.find(k);
-      if (it == key.end()) {
-        it = key.emplace(k, int(D_.size())).first;
-        D_.push_back(local_stiffness(m, px, o.physics));
-      }
-      cell->set_user_index(unsigned(it->second));
+      for (int a = 0; a < dim; ++a) ix[a] = std::min(n_[a] - 1, std::size_t(std::floor(c[a])));
+      cell->set_user_index(unsigned(cell_pixel_.size()));
+      cell_pixel_.push_back((ix[0] * n_[1] + ix[1]) * n_[2] + ix[2]);
     }
+    cell_material_.assign(cell_pixel_.size(), 0);
     // B matrices at the quadrature points (identical for every cell of the uniform mesh),
     // from one cell of the mesh's size: a distributed mesh's first active cell may be an
     // artificial, unrefined one
@@ -298,6 +292,38 @@ public:
         }
       }
     }
+    // our constraints only fix dofs to zero (no couplings), so the plain pattern serves all
+    if (distributed) {
+      dsparsity_ = std::make_unique<DynamicSparsityPattern>(relevant_); // (not copyable)
+      DoFTools::make_sparsity_pattern(dof_, *dsparsity_);
+      SparsityTools::distribute_sparsity_pattern(*dsparsity_, owned_, comm_, relevant_);
+    } else {
+      DynamicSparsityPattern dsp(dof_.n_dofs());
+      DoFTools::make_sparsity_pattern(dof_, dsp);
+      sparsity_.copy_from(dsp);
+    }
+  }
+
+  // The window's materials: per distinct (phase, grain) its stiffness D and element matrix
+  // (the mesh, DoFs, sparsity and constraints stay: windows of one shape share them).
+  void set_materials(const Microstructure& m) {
+    if (m.dim != dim || m.n != n_)
+      throw std::logic_error("WindowSolver: a window of another shape than the mesh");
+    D_.clear();
+    Ke_.clear();
+    std::map<std::pair<int, int>, int> key;
+    for (std::size_t c = 0; c < cell_pixel_.size(); ++c) {
+      const std::size_t px = cell_pixel_[c];
+      const int ph = m.phase[px];
+      const bool cubic = m.phases[std::size_t(ph)].cubic && o_.physics == Physics::elasticity;
+      const std::pair<int, int> k{ph, cubic && !m.grain.empty() ? m.grain[px] : -1};
+      auto it = key.find(k);
+      if (it == key.end()) {
+        it = key.emplace(k, int(D_.size())).first;
+        D_.push_back(local_stiffness(m, px, o_.physics));
+      }
+      cell_material_[c] = it->second;
+    }
     // element matrices per material
     for (const auto& D : D_) {
       FullMatrix<double> K(dpc_, dpc_);
@@ -314,18 +340,37 @@ public:
         }
       Ke_.push_back(K);
     }
-    // our constraints only fix dofs to zero (no couplings), so the plain pattern serves all
-    if (distributed) {
-      dsparsity_ = std::make_unique<DynamicSparsityPattern>(relevant_); // (not copyable)
-      DoFTools::make_sparsity_pattern(dof_, *dsparsity_);
-      SparsityTools::distribute_sparsity_pattern(*dsparsity_, owned_, comm_, relevant_);
-    } else {
-      DynamicSparsityPattern dsp(dof_.n_dofs());
-      DoFTools::make_sparsity_pattern(dof_, dsp);
-      sparsity_.copy_from(dsp);
+  }
+  // Constraints of every load-case pattern of these BCs, built once per mesh (before any
+  // concurrent solve: solve() only reads them).
+  void prepare(const std::vector<BoundaryCondition>& bcs) {
+    for (BoundaryCondition bc : bcs)
+      for (int k = 0; k < nv_; ++k) {
+        const std::pair<int, int> key{int(bc), pattern(bc, k)};
+        if (constraints_.count(key)) continue;
+        auto& cons = constraints_[key];
+        cons.reinit(relevant_);
+        make_constraints(bc, k, cons);
+        cons.close();
+        if (!dense_ || distributed_) continue;
+        auto& red = reduced_[key]; // the free dofs of this pattern (solve_dense)
+        red.index.assign(dofs(), -1);
+        for (std::size_t i = 0; i < dofs(); ++i)
+          if (!cons.is_constrained(i)) red.index[i] = red.n++;
+      }
+    if (dense_ && !distributed_ && cell_dofs_.empty()) {
+      std::vector<types::global_dof_index> idx(dpc_);
+      for (const auto& cell : dof_.active_cell_iterators()) {
+        cell->get_dof_indices(idx);
+        cell_dofs_.insert(cell_dofs_.end(), idx.begin(), idx.end());
+      }
     }
   }
 
+  // Windows with at most dense_max_free unconstrained dofs are solved by a dense Cholesky of
+  // the reduced (free-dof) matrix instead of UMFPACK: for the pipeline's small 3D windows
+  // (4^3 voxels: 375 dofs) the sparse factorization's overhead dominated the window time.
+  void use_dense_direct(bool on) { dense_ = on; }
   std::size_t dofs() const { return dof_.n_dofs(); }
   std::size_t cells() const { return tria_->n_global_active_cells(); }
 
@@ -343,11 +388,11 @@ public:
     std::map<int, std::vector<int>> groups;
     for (int k = 0; k < nv_; ++k) groups[pattern(bc, k)].push_back(k);
     for (const auto& [pat, loads] : groups) {
-      AffineConstraints<double> cons(relevant_);
-      make_constraints(bc, loads.front(), cons);
-      cons.close();
+      const auto& cons = constraints_.at({int(bc), pat});
       if (distributed_)
         solve_distributed(bc, loads, cons, r);
+      else if (dense_ && direct_solve())
+        solve_dense(bc, pat, loads, cons, r);
       else
         solve_serial(bc, loads, cons, r);
     }
@@ -372,10 +417,11 @@ public:
   }
 
 private:
-  const Microstructure& m_;
+  std::array<std::size_t, 3> n_; // pixels per axis (unit pixels)
   WindowOptions o_;
   MPI_Comm comm_;
   bool distributed_;
+  bool dense_ = false; // WindowFamily: small direct windows by dense Cholesky (solve_dense)
   int ncomp_, nv_;
   std::unique_ptr<Triangulation<dim>> tria_;
   FESystem<dim> fe_;
@@ -385,6 +431,15 @@ private:
   std::vector<std::vector<double>> D_;
   std::vector<FullMatrix<double>> Ke_;
   std::vector<double> B_, JxW_;
+  std::vector<std::size_t> cell_pixel_; // per active non-artificial cell (its user index)
+  std::vector<int> cell_material_;      // per such cell: index into D_, Ke_
+  std::map<std::pair<int, int>, AffineConstraints<double>> constraints_; // (bc, pattern)
+  struct Reduced {
+    std::vector<int> index; // global dof -> free index, or -1 if constrained
+    int n = 0;
+  };
+  std::map<std::pair<int, int>, Reduced> reduced_; // (bc, pattern)
+  std::vector<types::global_dof_index> cell_dofs_; // dpc_ per cell, in cell order
   unsigned nq_ = 0, dpc_ = 0;
   SparsityPattern sparsity_;                          // serial
   std::unique_ptr<DynamicSparsityPattern> dsparsity_; // distributed: locally relevant rows
@@ -417,7 +472,7 @@ private:
   // f(global dof, component, position - centre) once or more per locally owned, unconstrained dof
   template <class F> void for_free_owned_dofs(const AffineConstraints<double>& cons, F f) const {
     Point<dim> centre;
-    for (int a = 0; a < dim; ++a) centre[a] = 0.5 * double(m_.n[a]);
+    for (int a = 0; a < dim; ++a) centre[a] = 0.5 * double(n_[a]);
     std::vector<types::global_dof_index> idx(dpc_);
     for (const auto& cell : dof_.active_cell_iterators()) {
       if (!cell->is_locally_owned()) continue;
@@ -537,13 +592,59 @@ private:
     r.iterations[std::size_t(k)] = ctl.last_step();
   }
 
+  // Reduced-system direct solve (WindowFamily): free dofs of the pattern's constraints (which
+  // only fix dofs to zero), the dense matrix assembled from the element matrices, Eigen's LLT
+  // (SPD: every pattern removes the rigid modes), all load cases of the pattern at once. The
+  // same linear system as solve_serial, so the tensors agree to round-off (tested to 1e-12).
+  static constexpr int dense_max_free = 1500;
+  void solve_dense(BoundaryCondition bc, int pat, const std::vector<int>& loads,
+                   const AffineConstraints<double>& cons, ApparentTensor& r) {
+    const auto& red = reduced_.at({int(bc), pat}); // built by prepare()
+    if (red.n > dense_max_free) {
+      solve_serial(bc, loads, cons, r);
+      return;
+    }
+    const int n = red.n;
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+    std::vector<int> ri(dpc_);
+    std::size_t c = 0;
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      for (unsigned i = 0; i < dpc_; ++i) ri[i] = red.index[cell_dofs_[c * dpc_ + i]];
+      const auto& K = Ke_[std::size_t(cell_material_[cell->user_index()])];
+      for (unsigned j = 0; j < dpc_; ++j) {
+        if (ri[j] < 0) continue;
+        for (unsigned i = 0; i < dpc_; ++i)
+          if (ri[i] >= 0) A(ri[i], ri[j]) += K(i, j);
+      }
+      ++c;
+    }
+    Eigen::LLT<Eigen::MatrixXd> llt(A);
+    if (llt.info() != Eigen::Success)
+      throw std::runtime_error("window solve: reduced matrix not positive definite");
+    Eigen::MatrixXd B(n, Eigen::Index(loads.size()));
+    std::vector<Vector<double>> full(loads.size(), Vector<double>(dofs()));
+    for (std::size_t l = 0; l < loads.size(); ++l) {
+      assemble_rhs(bc, loads[l], cons, full[l]);
+      for (std::size_t i = 0; i < dofs(); ++i)
+        if (red.index[i] >= 0) B(red.index[i], Eigen::Index(l)) = full[l][i];
+    }
+    const Eigen::MatrixXd X = llt.solve(B);
+    for (std::size_t l = 0; l < loads.size(); ++l) {
+      Vector<double>& w = full[l];
+      for (std::size_t i = 0; i < dofs(); ++i)
+        w[i] = red.index[i] >= 0 ? X(red.index[i], Eigen::Index(l)) : 0.;
+      cons.distribute(w);
+      averages(bc, loads[l], w, r);
+    }
+  }
+
   void solve_serial(BoundaryCondition bc, const std::vector<int>& loads,
                     const AffineConstraints<double>& cons, ApparentTensor& r) const {
     SparseMatrix<double> A(sparsity_);
     std::vector<types::global_dof_index> idx(dpc_);
     for (const auto& cell : dof_.active_cell_iterators()) {
       cell->get_dof_indices(idx);
-      cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
+      cons.distribute_local_to_global(Ke_[std::size_t(cell_material_[cell->user_index()])], idx, A);
     }
     const bool direct = direct_solve();
     const double eps = floating(bc) ? floating_shift() : 0.;
@@ -588,7 +689,7 @@ private:
     for (const auto& cell : dof_.active_cell_iterators()) {
       if (!cell->is_locally_owned()) continue;
       cell->get_dof_indices(idx);
-      cons.distribute_local_to_global(Ke_[cell->user_index()], idx, A);
+      cons.distribute_local_to_global(Ke_[std::size_t(cell_material_[cell->user_index()])], idx, A);
     }
     A.compress(VectorOperation::add);
     const double eps = floating(bc) ? floating_shift() : 0.;
@@ -633,8 +734,8 @@ private:
       // minimal pin: origin fully; elasticity: (L,0[,0]) in y [and z], (0,L,0) in z (3D)
       std::vector<std::pair<Point<dim>, std::vector<int>>> pins;
       Point<dim> o, ex, ey;
-      ex[0] = double(m_.n[0]);
-      ey[1] = double(m_.n[1]);
+      ex[0] = double(n_[0]);
+      ey[1] = double(n_[1]);
       std::vector<int> all;
       for (int comp = 0; comp < ncomp_; ++comp) all.push_back(comp);
       pins.push_back({o, all});
@@ -693,7 +794,8 @@ private:
     for (const auto& cell : dof_.active_cell_iterators()) {
       if (!cell->is_locally_owned()) continue;
       cell->get_dof_indices(idx);
-      cons.distribute_local_to_global(fe_rhs[cell->user_index()], idx, b);
+      cons.distribute_local_to_global(fe_rhs[std::size_t(cell_material_[cell->user_index()])], idx,
+                                      b);
     }
   }
   template <class VectorType>
@@ -709,7 +811,7 @@ private:
       if (!cell->is_locally_owned()) continue;
       cell->get_dof_indices(idx);
       for (unsigned i = 0; i < dpc_; ++i) we[i] = w[idx[i]];
-      const auto& D = D_[cell->user_index()];
+      const auto& D = D_[std::size_t(cell_material_[cell->user_index()])];
       for (unsigned q = 0; q < nq_; ++q) {
         for (int a = 0; a < nv_; ++a) {
           double e = bc == BoundaryCondition::t ? 0. : (a == k ? 1. : 0.);
@@ -753,11 +855,26 @@ void disable_trilinos_stacked_timer() {
 }
 
 template <int dim>
+WindowResult solve_with(WindowSolver<dim>& s, const Microstructure& m, const WindowOptions& o,
+                        const std::vector<BoundaryCondition>& bcs, bool distributed,
+                        std::chrono::steady_clock::time_point t0);
+
+template <int dim>
 WindowResult solve_dim(const Microstructure& m, const WindowOptions& o,
                        const std::vector<BoundaryCondition>& bcs, MPI_Comm comm, bool distributed) {
   const auto t0 = std::chrono::steady_clock::now();
   disable_trilinos_stacked_timer();
   WindowSolver<dim> s(m, o, comm, distributed);
+  s.set_materials(m);
+  s.prepare(bcs);
+  return solve_with(s, m, o, bcs, distributed, t0);
+}
+
+// The BC types of one window on a prepared solver (mesh, materials and constraints set).
+template <int dim>
+WindowResult solve_with(WindowSolver<dim>& s, const Microstructure& m, const WindowOptions& o,
+                        const std::vector<BoundaryCondition>& bcs, bool distributed,
+                        std::chrono::steady_clock::time_point t0) {
   WindowResult r;
   r.dofs = s.dofs();
   r.cells = s.cells();
@@ -813,6 +930,43 @@ WindowResult solve_window_distributed(const Microstructure& m, const WindowOptio
     throw InvalidParameter("window/solver", "direct",
                            "automatic|cg_amg (a distributed window is solved with CG + AMG)");
   return m.dim == 2 ? solve_dim<2>(m, o, bcs, comm, true) : solve_dim<3>(m, o, bcs, comm, true);
+}
+
+struct WindowFamily::Impl {
+  WindowOptions options;
+  std::unique_ptr<WindowSolver<2>> s2;
+  std::unique_ptr<WindowSolver<3>> s3;
+  std::vector<BoundaryCondition> prepared;
+};
+
+WindowFamily::WindowFamily(const Microstructure& shape, const WindowOptions& o)
+    : impl_(std::make_unique<Impl>()) {
+  validate_window_options(shape, o);
+  disable_trilinos_stacked_timer();
+  impl_->options = o;
+  if (shape.dim == 2)
+    impl_->s2 = std::make_unique<WindowSolver<2>>(shape, o, MPI_COMM_SELF, false);
+  else
+    impl_->s3 = std::make_unique<WindowSolver<3>>(shape, o, MPI_COMM_SELF, false);
+  if (impl_->s2) impl_->s2->use_dense_direct(true);
+  if (impl_->s3) impl_->s3->use_dense_direct(true);
+}
+WindowFamily::~WindowFamily() = default;
+WindowFamily::WindowFamily(WindowFamily&&) noexcept = default;
+
+WindowResult WindowFamily::solve(const Microstructure& m,
+                                 const std::vector<BoundaryCondition>& bcs) {
+  const auto t0 = std::chrono::steady_clock::now();
+  m.validate();
+  auto run = [&](auto& s) {
+    s.set_materials(m); // throws if m has another shape than the family
+    if (bcs != impl_->prepared) {
+      s.prepare(bcs);
+      impl_->prepared = bcs;
+    }
+    return solve_with(s, m, impl_->options, bcs, false, t0);
+  };
+  return impl_->s2 ? run(*impl_->s2) : run(*impl_->s3);
 }
 
 } // namespace periscale::homogenization

@@ -192,6 +192,44 @@ TEST(Homogenization, MultiphaseScalarHashinShtrikman) {
   EXPECT_NEAR(same.second, 3., 1e-14);
 }
 
+// WindowFamily (mesh, DoFs and constraints reused; small windows by dense Cholesky of the
+// reduced system) against solve_window (everything per window, UMFPACK): the same tensors to
+// 1e-12 relative, every BC, 2D/3D, scalar/elasticity, isotropic phases and rotated cubic grains,
+// windows of one family solved in turn (materials really change); a window above the dense
+// limit falls back to UMFPACK and then agrees bit for bit; another shape is refused.
+TEST(Homogenization, WindowFamilyMatchesSolveWindow) {
+  for (int dim : {2, 3})
+    for (Physics ph : {Physics::scalar, Physics::elasticity}) {
+      WindowOptions o;
+      o.physics = ph;
+      std::vector<Microstructure> ms;
+      for (std::uint64_t seed = 1; seed <= 3; ++seed)
+        ms.push_back(random_checkerboard(dim, 2, dim == 2 ? 4 : 2, 0.5, cond(1.), cond(10.), seed));
+      ms.push_back(voronoi_polycrystal(dim, dim == 2 ? 8 : 4, 3, Phase::tantalum(), 9));
+      WindowFamily fam(ms.front(), o);
+      for (const auto& m : ms) {
+        const auto ref = solve_window(m, o, all_bcs);
+        const auto got = fam.solve(m, all_bcs);
+        ASSERT_EQ(got.dofs, ref.dofs);
+        for (std::size_t b = 0; b < all_bcs.size(); ++b) {
+          EXPECT_LT(max_rel_diff(got.tensors[b].C, ref.tensors[b].C), 1e-12)
+              << dim << "D " << to_string(ph) << " " << to_string(all_bcs[b]);
+          EXPECT_LT(max_rel_diff(got.tensors[b].S, ref.tensors[b].S), 1e-12);
+        }
+        EXPECT_EQ(got.density, ref.density);
+      }
+    }
+  // 2D elasticity 32^2 pixels: 2178 dofs, > 1500 free under t: UMFPACK, as solve_window
+  const auto big = random_checkerboard(2, 8, 4, 0.5, cond(1.), cond(10.), 4);
+  WindowOptions o;
+  o.physics = Physics::elasticity;
+  WindowFamily fam(big, o);
+  const auto ref = solve_window(big, o, {BC::t});
+  EXPECT_EQ(fam.solve(big, {BC::t}).get(BC::t).C, ref.get(BC::t).C);
+  EXPECT_THROW(fam.solve(random_checkerboard(2, 4, 4, 0.5, cond(1.), cond(10.), 4), {BC::t}),
+               std::logic_error);
+}
+
 // Partition inequality (Huet 1990): C^d of a window <= mean of C^d over its aligned
 // sub-windows, and S^t likewise, exactly, per realization.
 TEST(Homogenization, PartitionInequalityPerRealization) {

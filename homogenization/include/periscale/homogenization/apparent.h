@@ -33,6 +33,7 @@
 
 #include <mpi.h>
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -108,6 +109,26 @@ bool mpi_allows_threads();
 
 WindowResult solve_window(const Microstructure& m, const WindowOptions& o,
                           const std::vector<BoundaryCondition>& bcs);
+
+// Many windows of one shape (dim, pixels per axis) and options, e.g. the bound-field windows of
+// a realization: the mesh, DoF numbering, sparsity pattern, quadrature data and boundary
+// constraints are built once; per window only the materials (element matrices per distinct
+// phase/grain), the matrix values and the right-hand sides change. The results are those of
+// solve_window, bit for bit. One object per thread (not thread-safe); serial windows only.
+class WindowFamily {
+public:
+  WindowFamily(const Microstructure& shape, const WindowOptions& o);
+  ~WindowFamily();
+  WindowFamily(WindowFamily&&) noexcept;
+  WindowFamily(const WindowFamily&) = delete;
+  WindowFamily& operator=(const WindowFamily&) = delete;
+  // m must have the shape given to the constructor (std::logic_error otherwise)
+  WindowResult solve(const Microstructure& m, const std::vector<BoundaryCondition>& bcs);
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // One window solved by all ranks of comm together (collective: every rank passes the same
 // microstructure and options and gets the same result): parallel::distributed::Triangulation
