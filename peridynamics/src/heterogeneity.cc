@@ -77,10 +77,16 @@ std::string PropertyFieldSpec::file_of(std::uint64_t r) const {
   return f.replace(at, 3, buf);
 }
 
-double PropertyFieldSpec::mean() const {
+double PropertyFieldSpec::mean(std::size_t realizations) const {
   if (!hdf5_file.empty()) {
-    const auto v = read_field(*this);
-    return std::accumulate(v.begin(), v.end(), 0.) / double(std::max<std::size_t>(1, v.size()));
+    // the files have one value per node each: the mean of the per-file means is the mean of all
+    const std::size_t files = per_realization_file() ? std::max<std::size_t>(1, realizations) : 1;
+    double sum = 0.;
+    for (std::size_t r = 0; r < files; ++r) {
+      const auto v = read_field(*this, r);
+      sum += std::accumulate(v.begin(), v.end(), 0.) / double(std::max<std::size_t>(1, v.size()));
+    }
+    return sum / double(files);
   }
   return marginal.distribution_mean();
 }
@@ -115,13 +121,13 @@ bool Heterogeneity::random() const {
   return false;
 }
 
-Heterogeneity Heterogeneity::naive_average() const {
+Heterogeneity Heterogeneity::naive_average(std::size_t realizations) const {
   Heterogeneity n;
   n.joint = joint;
   for (const auto& f : fields) {
     PropertyFieldSpec c;
     c.property = f.property;
-    c.marginal = randomfields::Marginal::gaussian(f.mean(), 0.); // SD 0: a constant
+    c.marginal = randomfields::Marginal::gaussian(f.mean(realizations), 0.); // SD 0: constant
     n.fields.push_back(c);
   }
   return n;

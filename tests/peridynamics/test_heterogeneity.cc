@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 using namespace periscale;
@@ -264,4 +265,32 @@ TEST(Heterogeneity, PropertyFileMustHaveTheLatticeShapeAndPositiveValues) {
   EXPECT_NE(sampler_error(write("nan.h5", {8, 6, 6}, NAN)).find("flat index 17"),
             std::string::npos);
   EXPECT_NE(sampler_error(write("negative.h5", {8, 6, 6}, -1.)).find("> 0"), std::string::npos);
+}
+
+// Naive averaging of a per-realization HDF5 field ({r} in the file name): the constant put
+// everywhere is the ensemble mean over all N realizations' fields (exact arithmetic here:
+// fields 1, 2 and 6 with one node changed), not realization 0's spatial mean.
+TEST(Heterogeneity, NaiveAverageOfPerRealizationFilesIsTheEnsembleMean) {
+  const std::string dir = ::testing::TempDir() + "periscale_naive_" + std::to_string(::getpid());
+  const double level[3] = {1., 2., 6.};
+  double expected = 0.;
+  for (int r = 0; r < 3; ++r) {
+    std::vector<double> v(288, level[r] * 1e9);
+    v[5] = 2. * level[r] * 1e9; // a non-uniform field: the spatial mean enters
+    char name[64];
+    std::snprintf(name, sizeof name, "_r%05d.h5", r);
+    auto f = h5::File::create(dir + name);
+    f.write("/field", {8, 6, 6}, v.data());
+    f.commit();
+    expected += level[r] * 1e9 * 289. / 288. / 3.;
+  }
+  Heterogeneity h;
+  PropertyFieldSpec f;
+  f.property = NodeProperty::bulk_modulus;
+  f.hdf5_file = dir + "_{r}.h5";
+  f.hdf5_dataset = "/field";
+  h.fields.push_back(f);
+  ASSERT_TRUE(h.random());
+  EXPECT_NEAR(h.naive_average(3).fields[0].mean(), expected, 1e-12 * expected);
+  EXPECT_NEAR(h.naive_average(1).fields[0].mean(), 1e9 * 289. / 288., 1e-3); // N = 1: r0 only
 }

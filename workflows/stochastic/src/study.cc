@@ -521,7 +521,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         samplers.push_back(std::make_unique<HeterogeneitySampler>(c.heterogeneity, col,
                                                                   base.problem.options.spacing));
         naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
-            c.heterogeneity.naive_average(), col, base.problem.options.spacing));
+            c.heterogeneity.naive_average(opt.realizations), col, base.problem.options.spacing));
         if (c.safety_factor > 0)
           require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
       }

@@ -43,8 +43,10 @@ struct PropertyFieldSpec {
   // "custom_field/marginal/sd", ...); empty: "field_<index>".
   std::string parameter_section;
   // Population mean of the property (what naive averaging, Strategy 2, puts everywhere). For an
-  // HDF5 field: its spatial mean.
-  double mean() const;
+  // HDF5 field: its spatial mean; for one file per realization ({r} in the name): the ensemble
+  // mean over the files of realizations 0 .. realizations-1 (all nodes of all of them), not
+  // realization 0's spatial mean.
+  double mean(std::size_t realizations = 1) const;
   void validate(const std::string& prefix) const;
   bool per_realization_file() const { return hdf5_file.find("{r}") != std::string::npos; }
   std::string file_of(std::uint64_t r) const;
@@ -76,7 +78,8 @@ struct Heterogeneity {
   bool random() const; // does anything change from realization to realization?
   // Strategy 2 (eqs. (31)-(32)): every random property replaced by its mean, nodes on the
   // lattice; the (deterministic) joint stays.
-  Heterogeneity naive_average() const;
+  // realizations: the ensemble size, for per-realization HDF5 fields (see PropertyFieldSpec::mean).
+  Heterogeneity naive_average(std::size_t realizations = 1) const;
   std::string describe() const;
 };
 
