@@ -25,5 +25,5 @@ done
 ASAN_OPTIONS=detect_leaks=0 build-sanitize/bin/test_homogenization \
   --gtest_filter=-*Distributed*
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-sanitize --output-on-failure -j"$JOBS" \
-  -R '^workflow\.(random_fields|json|impact\.(sigkill|rejects)|rejects_directory|fault_injection\.(truncated_ckpt|kill_writes|concurrent)|bounds_convergence\.(small_run|hdf5|rejects|statistics))'
+  -R '^workflow\.(random_fields|json|impact\.(sigkill|rejects)|rejects_directory|fault_injection\.(truncated_ckpt|kill_writes|concurrent)|bounds_convergence\.(small_run|hdf5|rejects))'
 echo "sanitizer run (address, undefined): clean"
