@@ -24,8 +24,9 @@ double reuss_mean(double k0, double k1, double p1);
 std::pair<double, double> hashin_shtrikman(double k0, double k1, double p1, int dim);
 // The same for N phases of conductivities k_i, volume fractions c_i (sum 1), in the form
 //   k_HS(k*) = [sum c_i / (k_i + (d-1) k*)]^-1 - (d-1) k*,  k* = min k_i (lower), max k_i (upper)
-// (Hashin & Shtrikman 1962; Torquato, Random Heterogeneous Materials, 2002, eq. (21.23)); phases
-// of zero fraction do not set k*. Two phases: equal to the two-phase form above.
+// (Hashin & Shtrikman 1962, the d-dimensional form as in Torquato, Random Heterogeneous
+// Materials, 2002); phases of zero fraction do not set k*. Two phases: equal to the two-phase
+// form above.
 std::pair<double, double> hashin_shtrikman(const std::vector<double>& k,
                                            const std::vector<double>& c, int dim);
 
