@@ -54,10 +54,12 @@ int main(int argc, char** argv) {
   };
   std::vector<double> t_old, t_new;
   double max_rel = 0.;
+  std::size_t dofs = 0;
   for (int rep = 0; rep < repeats; ++rep) {
     std::vector<WindowResult> r_old, r_new;
     auto t0 = std::chrono::steady_clock::now();
     for (const auto& m : ms) r_old.push_back(solve_window(m, o, bcs));
+    dofs = r_old.front().dofs;
     auto t1 = std::chrono::steady_clock::now();
     WindowFamily fam(ms.front(), o);
     for (const auto& m : ms) r_new.push_back(fam.solve(m, bcs));
@@ -84,9 +86,8 @@ int main(int argc, char** argv) {
               "%zu, \"repeats\": %d, \"dofs\": %zu, \"ms_per_window_solve_window\": %.4f, "
               "\"ms_per_window_family\": %.4f, \"speedup\": %.2f, \"max_rel_difference\": %.3g, "
               "\"peak_rss_mb\": %.1f}\n",
-              px, dim, to_string(ph).c_str(), which.c_str(), windows, repeats,
-              solve_window(ms.front(), o, bcs).dofs, 1e3 * mo, 1e3 * mn, mo / mn, max_rel,
-              double(ru.ru_maxrss) / 1024.);
+              px, dim, to_string(ph).c_str(), which.c_str(), windows, repeats, dofs, 1e3 * mo,
+              1e3 * mn, mo / mn, max_rel, double(ru.ru_maxrss) / 1024.);
   MPI_Finalize();
   return max_rel <= 1e-12 ? 0 : 1;
 }

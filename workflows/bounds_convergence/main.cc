@@ -582,22 +582,19 @@ int main(int argc, char** argv) {
     auto converged = [&](std::size_t di) {
       for (std::size_t pi = 0; pi < physics.size(); ++pi) {
         const int nv = voigt_size(physics[pi], dim);
+        std::vector<Stats> st; // each BC's statistics once
+        for (std::size_t bi = 0; bi < bcs.size(); ++bi) st.push_back(stats(di, pi, bi));
         std::vector<double> gap(static_cast<std::size_t>(nv), 0.);
         const auto id = bc_index(BoundaryCondition::d), it = bc_index(BoundaryCondition::t);
-        if (id >= 0 && it >= 0) {
-          const auto sd = stats(di, pi, std::size_t(id)), stt = stats(di, pi, std::size_t(it));
-          for (int i = 0; i < nv; ++i)
-            gap[std::size_t(i)] =
-                sd.shown[std::size_t(i * nv + i)] - stt.shown[std::size_t(i * nv + i)];
-        } else
-          for (int i = 0; i < nv; ++i)
-            gap[std::size_t(i)] = std::abs(naive_a[pi][std::size_t(i * nv + i)] -
-                                           naive_h[pi][std::size_t(i * nv + i)]);
-        for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
-          const auto st = stats(di, pi, bi);
-          for (int i = 0; i < nv; ++i)
-            if (!(st.shown_ci[std::size_t(i)] <= target_ci * gap[std::size_t(i)])) return false;
+        for (int i = 0; i < nv; ++i) {
+          const std::size_t e = std::size_t(i * nv + i);
+          gap[std::size_t(i)] = id >= 0 && it >= 0
+                                    ? st[std::size_t(id)].shown[e] - st[std::size_t(it)].shown[e]
+                                    : std::abs(naive_a[pi][e] - naive_h[pi][e]);
         }
+        for (const auto& s : st)
+          for (int i = 0; i < nv; ++i)
+            if (!(s.shown_ci[std::size_t(i)] <= target_ci * gap[std::size_t(i)])) return false;
       }
       return true;
     };
