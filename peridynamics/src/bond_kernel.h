@@ -11,6 +11,10 @@
 //   bond_c, bond_sy [K * N]   heterogeneous media only (c beta V with corrections; s_y), else null
 //   bond_length [K * N]       perturbed lattices only (reference lengths), else null
 //   reaction [R * 3 * N]      zero on entry and on exit (half-bond reactions per slab distance)
+// State-based (LPS, state_kernel.inc) only, per node [N]:
+//   bulk_modulus, shear_modulus  K, G [Pa]
+//   weighted_volume, dilatation  out: m, theta over the bonds that carry force now
+//   lps_a, lps_b                 out: (3K - 5G) theta / m and 15 G / m (pair force, pass 2)
 #include "periscale/peridynamics/material.h"
 
 #include <array>
@@ -46,6 +50,10 @@ struct KernelData {
   double volume = 0., delta = 0.;
   bool minimum_strength_rule = true; // critical stretch of a pair: min (else arithmetic mean)
   double contact_distance_factor = 0.9, contact_max_distance = 0., contact_factor = 15.;
+  // state-based only
+  const double *bulk_modulus = nullptr, *shear_modulus = nullptr;
+  double *weighted_volume = nullptr, *dilatation = nullptr, *lps_a = nullptr, *lps_b = nullptr;
+  bool influence_inverse_distance = false; // omega = delta / |xi| (else 1)
 };
 
 enum class KernelIsa { generic, avx2, avx512 };
@@ -59,12 +67,15 @@ KernelIsa select_kernel_isa();
 
 namespace isa_generic {
 void bond_forces(const KernelData& d, const KernelBody& b);
-}
+void state_forces(const KernelData& d, const KernelBody& b); // LPS (state_kernel.inc)
+} // namespace isa_generic
 namespace isa_avx2 {
 void bond_forces(const KernelData& d, const KernelBody& b);
-}
+void state_forces(const KernelData& d, const KernelBody& b); // LPS (state_kernel.inc)
+} // namespace isa_avx2
 namespace isa_avx512 {
 void bond_forces(const KernelData& d, const KernelBody& b);
-}
+void state_forces(const KernelData& d, const KernelBody& b); // LPS (state_kernel.inc)
+} // namespace isa_avx512
 
 } // namespace periscale::peridynamics

@@ -218,6 +218,8 @@ void bond_forces(const KernelData& d, const KernelBody& b) {
     return with_flags<BondModel::microelastic>(d, b);
   case BondModel::microplastic:
     return with_flags<BondModel::microplastic>(d, b);
+  case BondModel::lps: // state-based: two passes (state_kernel.inc)
+    return state_forces(d, b);
   }
 }
 

@@ -226,6 +226,13 @@ AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, 
     const auto v = field_values(f, seed, r);
     auto& dst = property_array(sys, h_.fields[f].property);
     std::copy(v.begin(), v.end(), dst.begin() + std::ptrdiff_t(b.first));
+    // A random bulk modulus carries the shear modulus with it at the body's Poisson ratio
+    // (G_i = G K_i / K): the state-based model then sees one random stiffness, as the paper's
+    // bond-based cases do. (G is unused by bond-based models.)
+    if (h_.fields[f].property == NodeProperty::bulk_modulus)
+      for (std::size_t q = 0; q < v.size(); ++q)
+        sys.shear_modulus[b.first + q] =
+            b.material.shear_modulus * (v[q] / b.material.bulk_modulus);
     FieldSummary s;
     s.property = h_.fields[f].property;
     const double n = double(v.size());

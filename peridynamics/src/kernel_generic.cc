@@ -1,3 +1,5 @@
-// The bond kernel built for one instruction set (see bond_kernel.inc and CMakeLists.txt).
+// The bond and state-based kernels built for one instruction set (see bond_kernel.inc and
+// CMakeLists.txt).
 #define PERISCALE_KERNEL_ISA isa_generic
 #include "bond_kernel.inc"
+#include "state_kernel.inc"

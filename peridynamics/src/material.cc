@@ -15,14 +15,25 @@ Material Material::from_sound_speed(std::string name, double density, double cb,
   m.bulk_modulus = density * cb * cb;
   m.yield_strength = Y;
   m.critical_stretch = s0;
+  m.shear_modulus = 0.6 * m.bulk_modulus; // nu = 1/4, the bond-based value, until set
   return m;
 }
 
+double shear_modulus_from_longitudinal_speed(double density, double bulk_modulus,
+                                             double longitudinal_speed) {
+  // rho c_L^2 = K + 4 G / 3
+  return 0.75 * (density * longitudinal_speed * longitudinal_speed - bulk_modulus);
+}
+
 Material Material::westerly_granite() {
-  return from_sound_speed("westerly_granite", 2627., 3750., 9.8e6, 0.000256);
+  Material m = from_sound_speed("westerly_granite", 2627., 3750., 9.8e6, 0.000256);
+  m.shear_modulus = shear_modulus_from_longitudinal_speed(m.density, m.bulk_modulus, 5330.);
+  return m;
 }
 Material Material::steel_4340() {
-  return from_sound_speed("steel_4340", 7850., 3212., 750e6, 0.11);
+  Material m = from_sound_speed("steel_4340", 7850., 3212., 750e6, 0.11);
+  m.shear_modulus = 7.95e10; // handbook AISI 4340: E = 205 GPa, nu = 0.29 (not in Table 1)
+  return m;
 }
 
 void Material::validate(const std::string& p) const {
@@ -31,6 +42,7 @@ void Material::validate(const std::string& p) const {
   require_in_range(p + "/bulk_modulus", bulk_modulus, 0., inf, true, true);
   require_in_range(p + "/yield_strength", yield_strength, 0., inf, true, true);
   require_in_range(p + "/critical_stretch", critical_stretch, 0., inf, true, true);
+  require_in_range(p + "/shear_modulus", shear_modulus, 0., inf, true, true);
 }
 
 double micromodulus(double K, double delta) {

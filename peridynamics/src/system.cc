@@ -105,7 +105,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
                            "too many bonds");
   auto resize = [&](std::vector<double>& v) { v.assign(total, 0.); };
   for (auto* v : {&px, &py, &pz, &vx, &vy, &vz, &ax, &ay, &az, &rx, &ry, &rz, &density,
-                  &bulk_modulus, &yield_strength, &critical_stretch})
+                  &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus})
     resize(*v);
   active_.assign(total, 1);
   if (bodies_.size() > 255)
@@ -132,6 +132,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
           vz[q] = s.velocity[2];
           density[q] = s.material.density;
           bulk_modulus[q] = s.material.bulk_modulus;
+          shear_modulus[q] = s.material.shear_modulus;
           yield_strength[q] = s.material.yield_strength;
           critical_stretch[q] = s.material.critical_stretch;
           for (std::size_t m = 0; m < K; ++m) {
@@ -272,7 +273,13 @@ void System::finalize() {
     check("bulk_modulus", bulk_modulus[i]);
     check("yield_strength", yield_strength[i]);
     check("critical_stretch", critical_stretch[i]);
+    if (is_state_based(opt_.bond_model)) check("shear_modulus", shear_modulus[i]);
   }
+  // The state-based model's weighted volume already accounts for a node's missing bonds.
+  if (is_state_based(opt_.bond_model) && opt_.surface_correction != SurfaceCorrection::none)
+    throw InvalidParameter("discretization/surface_correction", to_string(opt_.surface_correction),
+                           "none with solver/bond_model = " + to_string(opt_.bond_model) +
+                               " (its weighted volume m already follows free surfaces)");
   inv_density_.resize(N);
   micromodulus_.resize(N);
   for (std::size_t i = 0; i < N; ++i) {
@@ -321,6 +328,8 @@ void System::finalize() {
     });
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
+  if (is_state_based(opt_.bond_model))
+    for (auto* v : {&weighted_volume_, &dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later)
   has_cut_.assign(bodies_.size(), 0);
@@ -381,11 +390,14 @@ std::vector<double> System::node_stable_time_steps() const {
   // lattice), each with (c_i + c_max)/2, an upper bound of the pair's (harmonic) stiffness.
   const std::size_t N = size();
   std::vector<double> sum(N, 0.), dt(N, inf);
-  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-    const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
-                     (surface_factor_[i] + surface_factor_[j]);
-    sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
-  });
+  if (is_state_based(opt_.bond_model))
+    add_lps_stiffness_bound(sum);
+  else
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+      const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
+                       (surface_factor_[i] + surface_factor_[j]);
+      sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+    });
   const std::size_t partners = contact_partner_count();
   if (partners > 0) {
     double cmax = 0.;
@@ -400,6 +412,47 @@ std::vector<double> System::node_stable_time_steps() const {
   for (std::size_t i = 0; i < N; ++i)
     if (active_[i] && sum[i] > 0) dt[i] = std::sqrt(2. * density[i] / sum[i]);
   return dt;
+}
+
+void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
+  // Per-node Gershgorin-type bound of the linearized LPS operator (ours, docs/peridynamics.md),
+  // in the form of the Silling-Askari sum: with t_ij = omega (b_i e + a_i |xi|) (state_kernel.inc),
+  //   sum_i = sum_j omega (b_i + b_j) beta V                     (direct bond stiffness)
+  //         + 3 |3K_i - 5G_i| S_i^2 / m_i^2                       (theta_i through all of i's
+  //         bonds)
+  //         + sum_j omega |xi| beta V 3 |3K_j - 5G_j| S_j / m_j^2 (theta_j of each neighbour),
+  // S_i = sum_j omega |xi| beta V. For nu = 1/4 (3K = 5G) and omega = delta/|xi| it is the
+  // bond-based sum with c = 30 G delta / m, the model's exact bond-based equivalent.
+  const std::size_t N = size();
+  std::vector<double> m(N, 0.), S(N, 0.);
+  auto carries = [&](std::size_t i, std::size_t k) {
+    const auto st = bond_state[slot(i, k)];
+    return st == intact || st == bond_cut;
+  };
+  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
+    if (!carries(i, k)) return;
+    const double r0 = bond_reference_length(i, k);
+    const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
+    m[i] += w * r0 * r0;
+    S[i] += w * r0;
+  });
+  auto bfac = [&](std::size_t i) { return m[i] > 0. ? 15. * shear_modulus[i] / m[i] : 0.; };
+  auto afac = [&](std::size_t i) {
+    return m[i] > 0.
+               ? 3. * std::abs(3. * bulk_modulus[i] - 5. * shear_modulus[i]) * S[i] / (m[i] * m[i])
+               : 0.;
+  };
+  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
+    if (!carries(i, k)) return;
+    const double r0 = bond_reference_length(i, k);
+    const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
+    sum[i] += w * (bfac(i) + bfac(j)) + w * r0 * afac(j);
+  });
+  for (std::size_t i = 0; i < N; ++i) sum[i] += afac(i) * S[i];
+}
+
+double System::influence(double r0) const {
+  return opt_.influence_function == InfluenceFunction::one ? 1. : delta_ / r0;
 }
 
 std::size_t System::half_bonds() const {
@@ -484,6 +537,15 @@ void System::compute_bond_forces() {
   d.contact_distance_factor = opt_.contact.distance_factor;
   d.contact_max_distance = opt_.contact.max_distance_factor * opt_.spacing;
   d.contact_factor = opt_.contact.contact_factor;
+  if (is_state_based(opt_.bond_model)) {
+    d.bulk_modulus = bulk_modulus.data();
+    d.shear_modulus = shear_modulus.data();
+    d.weighted_volume = weighted_volume_.data();
+    d.dilatation = dilatation_.data();
+    d.lps_a = lps_a_.data();
+    d.lps_b = lps_b_.data();
+    d.influence_inverse_distance = opt_.influence_function == InfluenceFunction::inverse_distance;
+  }
   const KernelIsa isa = select_kernel_isa();
   for (const auto& b : bodies_) {
     KernelBody kb;
@@ -947,8 +1009,49 @@ std::vector<double> System::damage() const {
   return d;
 }
 
+std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) const {
+  // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
+  const BodyLattice& b = bodies_[node_body_[i]];
+  double m = 0., t = 0.;
+  for (std::size_t k = 0; k < stencil_.size(); ++k) {
+    const auto state = bond_state[slot(i, k)];
+    if (state != intact && state != bond_cut) continue;
+    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    const double r0 = bond_reference_length(i, k);
+    const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
+    const double w = influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
+    m += w * r0;
+    t += w * (state == bond_cut ? std::min(e, 0.) : e);
+  }
+  return {m, m > 0. ? 3. * t / m : 0.};
+}
+
+double System::lps_energy_density(std::size_t i) const {
+  // W_i = K theta^2 / 2 + 15 G / (2 m) sum_j omega (e - theta |xi| / 3)^2 beta V (Silling et al.
+  // 2007, eq. (40)); a pre-cut bond's extension counts as min(e, 0)
+  const auto [m, theta] = weighted_volume_and_dilatation(i);
+  if (!(m > 0.)) return 0.;
+  const BodyLattice& b = bodies_[node_body_[i]];
+  double dev = 0.;
+  for (std::size_t k = 0; k < stencil_.size(); ++k) {
+    const auto state = bond_state[slot(i, k)];
+    if (state != intact && state != bond_cut) continue;
+    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    const double r0 = bond_reference_length(i, k);
+    double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
+    if (state == bond_cut) e = std::min(e, 0.);
+    const double ed = e - theta * r0 / 3.;
+    dev += influence(r0) * stencil_.volume_factor[k] * volume_ * ed * ed;
+  }
+  return 0.5 * bulk_modulus[i] * theta * theta + 7.5 * shear_modulus[i] / m * dev;
+}
+
 double System::elastic_energy_density(std::size_t i) const {
   switch (opt_.bond_model) {
+  case BondModel::lps:
+    return lps_energy_density(i);
   case BondModel::elastic_brittle:
     return energy_density<BondModel::elastic_brittle>(i);
   case BondModel::microelastic:
@@ -994,6 +1097,23 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
 
 Energies System::energies() const {
   switch (opt_.bond_model) {
+  case BondModel::lps: {
+    // kinetic and contact as for any model; the bond-based elastic part it also forms is
+    // replaced by the state-based energy, summed in blocks of nodes in a fixed order
+    Energies E = energies_of<BondModel::elastic_brittle>();
+    const std::size_t N = size(), B = 2048, nb = (N + B - 1) / B;
+    std::vector<double> el(nb, 0.);
+#pragma omp parallel for schedule(static)
+    for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
+      double w = 0.;
+      for (std::size_t i = std::size_t(blk) * B; i < std::min(N, std::size_t(blk + 1) * B); ++i)
+        if (active_[i]) w += lps_energy_density(i);
+      el[std::size_t(blk)] = w * volume_;
+    }
+    E.elastic = 0.;
+    for (double w : el) E.elastic += w;
+    return E;
+  }
   case BondModel::elastic_brittle:
     return energies_of<BondModel::elastic_brittle>();
   case BondModel::microelastic:
@@ -1081,6 +1201,21 @@ std::array<double, 3> System::momentum() const {
 
 double System::predicted_wave_speed(std::size_t body) const {
   const auto& b = bodies_.at(body);
+  if (is_state_based(opt_.bond_model)) {
+    double m = 0.;
+    for (std::size_t k = 0; k < stencil_.size(); ++k) {
+      const double r = stencil_.length[k];
+      m += influence(r) * stencil_.volume_factor[k] * volume_ * r * r;
+    }
+    double dev = 0.;
+    for (std::size_t k = 0; k < stencil_.size(); ++k) {
+      const double xx = stencil_.offset[k][0] * opt_.spacing, r = stencil_.length[k];
+      const double q = xx * xx / r - r / 3.;
+      dev += influence(r) * stencil_.volume_factor[k] * volume_ * q * q;
+    }
+    const double C11 = b.material.bulk_modulus + 15. * b.material.shear_modulus / m * dev;
+    return std::sqrt(C11 / b.material.density);
+  }
   const double c = micromodulus(b.material.bulk_modulus, delta_);
   double C11 = 0.;
   for (std::size_t k = 0; k < stencil_.size(); ++k) {

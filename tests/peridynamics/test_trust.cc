@@ -99,6 +99,75 @@ Reference scalar_reference(const System& s) {
   return r;
 }
 
+// The state-based model (LPS, Silling et al. 2007 eqs. (40)-(43)), plain scalar full gather in
+// three sweeps: failure, then m and theta per node, then t_ij + t_ji per bond; contact as above.
+Reference scalar_lps_reference(const System& s) {
+  const std::size_t N = s.size(), K = s.stencil_size();
+  const auto& o = s.options();
+  const double delta = s.horizon(), V = s.node_volume(), h = o.spacing;
+  Reference r;
+  r.ax.assign(N, 0.);
+  r.ay.assign(N, 0.);
+  r.az.assign(N, 0.);
+  r.state = s.bond_state;
+  std::vector<double> m(N, 0.), theta(N, 0.);
+  auto geometry = [&](std::size_t i, std::size_t k, std::size_t j) {
+    const double r0 = std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
+                                std::pow(s.rz[j] - s.rz[i], 2));
+    const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+    const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double omega = o.influence_function == InfluenceFunction::one ? 1. : delta / r0;
+    return std::array<double, 6>{r0, dx, dy, dz, len, omega * s.stencil().volume_factor[k] * V};
+  };
+  for (int sweep = 0; sweep < 3; ++sweep)
+    for (const auto& b : s.bodies())
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        for (std::size_t k = 0; k < K; ++k) {
+          auto& st = r.state[s.slot(i, k)];
+          if (st == bond_absent) continue;
+          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+          const auto [r0, dx, dy, dz, len, wbv] = geometry(i, k, j);
+          const double e = len - r0;
+          if (sweep == 0) {
+            if (st == bond_intact &&
+                e / r0 > std::min(s.critical_stretch[i], s.critical_stretch[j]))
+              st = bond_broken;
+            continue;
+          }
+          const bool cut = st == bond_cut, carries = st == bond_intact || cut;
+          const double eb = cut ? std::min(e, 0.) : e;
+          if (sweep == 1) {
+            if (carries) m[i] += wbv * r0 * r0, theta[i] += wbv * r0 * eb;
+            continue;
+          }
+          double coef = 0.;
+          if (st == bond_intact || (cut && e < 0.)) {
+            auto t = [&](std::size_t q) { // t_qp for the bond seen from q
+              const double th = 3. * theta[q] / m[q];
+              return (3. * s.bulk_modulus[q] * th * r0 +
+                      15. * s.shear_modulus[q] * (eb - th * r0 / 3.)) /
+                     m[q];
+            };
+            coef = wbv * (t(i) + t(j)) / len;
+          }
+          if (o.contact.enabled) {
+            const double ci = micromodulus(s.bulk_modulus[i], delta);
+            const double cj = micromodulus(s.bulk_modulus[j], delta);
+            const double c = 2. * ci * cj / (ci + cj);
+            const double d =
+                std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
+            if (len < d) {
+              coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
+              ++r.contacts;
+            }
+          }
+          r.ax[i] += coef * dx / s.density[i];
+          r.ay[i] += coef * dy / s.density[i];
+          r.az[i] += coef * dz / s.density[i];
+        }
+  return r;
+}
+
 // A fractured, heterogeneous, perturbed, compressed block: every branch of the kernel is hit.
 System hard_lattice(BondModel model, bool heterogeneous, bool perturbed) {
   const double h = 1e-3;
@@ -113,6 +182,7 @@ System hard_lattice(BondModel model, bool heterogeneous, bool perturbed) {
       s.bulk_modulus[i] *= 0.5 + rng.uniform_open();
       s.critical_stretch[i] *= 0.5 + 20. * rng.uniform_open();
       s.yield_strength[i] *= 0.5 + rng.uniform_open();
+      s.shear_modulus[i] *= 0.3 + 2. * rng.uniform_open(); // Poisson ratio varies too (lps)
     }
   if (perturbed) s.perturb_reference_positions(0.2, 11);
   s.break_bonds_through_slab({5.5 * h, 4 * h, 3.5 * h}, {1, 1, 0}, 0., -1, bond_cut);
@@ -138,7 +208,7 @@ TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
   System s = hard_lattice(model, heterogeneous, perturbed);
   // two passes: the second starts from evolved states (broken bonds, plastic stretch)
   for (int pass = 0; pass < 2; ++pass) {
-    const Reference ref = scalar_reference(s);
+    const Reference ref = is_state_based(model) ? scalar_lps_reference(s) : scalar_reference(s);
     s.compute_forces();
     double scale = 0.;
     for (double a : ref.ax) scale = std::max(scale, std::abs(a));
@@ -163,11 +233,46 @@ TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(AllModelsAndPaths, KernelVsScalar,
-                         ::testing::Combine(::testing::Values(BondModel::elastic_brittle,
-                                                              BondModel::microelastic,
-                                                              BondModel::microplastic),
-                                            ::testing::Bool(), ::testing::Bool()));
+INSTANTIATE_TEST_SUITE_P(
+    AllModelsAndPaths, KernelVsScalar,
+    ::testing::Combine(::testing::Values(BondModel::elastic_brittle, BondModel::microelastic,
+                                         BondModel::microplastic, BondModel::lps),
+                       ::testing::Bool(), ::testing::Bool()));
+
+// The state-based kernel with the other influence function, omega = delta / |xi| (perturbed,
+// heterogeneous, fractured, compressed), against the scalar reference.
+TEST(KernelVsScalar, StateBasedInverseDistanceInfluence) {
+  const double h = 1e-3;
+  SolverOptions o;
+  o.spacing = h;
+  o.bond_model = BondModel::lps;
+  o.influence_function = InfluenceFunction::inverse_distance;
+  System s({{"block", Material::westerly_granite(), {0, 0, 0}, {10 * h, 8 * h, 7 * h}, {}}}, o);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(7, i));
+    s.bulk_modulus[i] *= 0.5 + rng.uniform_open();
+    s.shear_modulus[i] *= 0.3 + 2. * rng.uniform_open();
+  }
+  s.perturb_reference_positions(0.2, 3);
+  s.break_bonds_through_slab({5.5 * h, 4 * h, 3.5 * h}, {1, 1, 0}, 0., -1, bond_cut);
+  s.finalize();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(8, i));
+    s.px[i] = s.rx[i] * 0.9 + 0.02 * h * (2. * rng.uniform_open() - 1.);
+    s.py[i] = s.ry[i] + 0.02 * h * (2. * rng.uniform_open() - 1.);
+  }
+  const Reference ref = scalar_lps_reference(s);
+  s.compute_forces();
+  double scale = 0.;
+  for (double a : ref.ax) scale = std::max(scale, std::abs(a));
+  ASSERT_GT(scale, 0.);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    ASSERT_NEAR(s.ax[i], ref.ax[i], 1e-11 * scale) << "node " << i;
+    ASSERT_NEAR(s.ay[i], ref.ay[i], 1e-11 * scale) << "node " << i;
+    ASSERT_NEAR(s.az[i], ref.az[i], 1e-11 * scale) << "node " << i;
+  }
+  EXPECT_EQ(s.bond_state, ref.state);
+}
 
 // The force law is minus the derivative of the micropotential (central differences), for every
 // bond model, inside and beyond the yield stretch (microplastic: at a fixed plastic stretch).

@@ -14,8 +14,13 @@ struct Material {
   double bulk_modulus = 3.694e10;    // K [Pa]
   double yield_strength = 9.8e6;     // Y [Pa]
   double critical_stretch = 2.56e-4; // s0 [-]
+  // G [Pa]: used only by the state-based model (BondModel::lps); bond-based peridynamics fixes
+  // Poisson's ratio at 1/4 and takes K alone. Granite: from the measured longitudinal speed
+  // 5.33 km/s (paper Sec. 6.2), G = 3/4 (rho c_L^2 - K) = 28.27 GPa (nu = 0.195).
+  double shear_modulus = 2.827e10;
 
-  // Table 1 gives the bulk sound speed c_b = sqrt(K / rho) instead of K.
+  // Table 1 gives the bulk sound speed c_b = sqrt(K / rho) instead of K. G is set to 3K/5
+  // (Poisson's ratio 1/4, what bond-based peridynamics implies) until set otherwise.
   static Material from_sound_speed(std::string name, double density, double bulk_sound_speed,
                                    double yield_strength, double critical_stretch);
   static Material westerly_granite();             // Table 1
@@ -27,11 +32,18 @@ enum class BondModel {
   elastic_brittle, // linear in stretch to failure at s0 (PMB; LAMMPS peri/pmb)
   microelastic,    // linear, plateau at the yield force, unloads along the loading curve
   microplastic,    // linear, plateau, keeps its plastic stretch on unloading (Fig. 6)
+  // Ordinary state-based linear peridynamic solid (Silling et al. 2007; Peridigm "Elastic",
+  // LAMMPS peri/lps): K and G per node, elastic to failure at the critical stretch.
+  lps,
 };
-inline constexpr NameTable<BondModel, 3> bond_model_names{
+inline constexpr NameTable<BondModel, 4> bond_model_names{
     {{{BondModel::elastic_brittle, "elastic_brittle"},
       {BondModel::microelastic, "microelastic"},
-      {BondModel::microplastic, "microplastic"}}}};
+      {BondModel::microplastic, "microplastic"},
+      {BondModel::lps, "lps"}}}};
+inline bool is_state_based(BondModel m) {
+  return m == BondModel::lps;
+}
 inline std::string to_string(BondModel m) {
   return bond_model_names.name(m);
 }
@@ -50,5 +62,9 @@ double micromodulus(double bulk_modulus, double horizon);
 // s_y = Y / E = 2 Y / (3 K). Under pure dilatation the same plateau caps the pressure at
 // 3 K s_y = 2 Y.
 double yield_stretch(double bulk_modulus, double yield_strength);
+
+// G from rho c_L^2 = K + 4 G / 3 (isotropic linear elasticity) [Pa].
+double shear_modulus_from_longitudinal_speed(double density, double bulk_modulus,
+                                             double longitudinal_speed);
 
 } // namespace periscale::peridynamics

@@ -39,6 +39,17 @@ struct BodySpec {
 enum class PartialVolume { none, linear };     // linear: Parks et al. 2008 (LAMMPS PERI)
 enum class SurfaceCorrection { none, energy }; // energy method (Madenci & Oterkus 2014)
 enum class StiffnessRule { harmonic, arithmetic, geometric };
+// Influence function omega(|xi|) of the state-based model (Silling et al. 2007; Peridigm, LAMMPS
+// peri/lps use 1): one or delta / |xi|.
+enum class InfluenceFunction { one, inverse_distance };
+inline constexpr NameTable<InfluenceFunction, 2> influence_function_names{
+    {{{InfluenceFunction::one, "one"}, {InfluenceFunction::inverse_distance, "inverse_distance"}}}};
+inline std::string to_string(InfluenceFunction f) {
+  return influence_function_names.name(f);
+}
+inline InfluenceFunction influence_function_from_string(const std::string& s) {
+  return influence_function_names.parse(s, "solver/influence_function");
+}
 enum class StrengthRule { minimum, arithmetic };
 inline constexpr NameTable<PartialVolume, 2> partial_volume_names{
     {{{PartialVolume::none, "none"}, {PartialVolume::linear, "linear"}}}};
@@ -98,6 +109,7 @@ struct SolverOptions {
   double spacing = 0.5e-3;    // lattice spacing h [m]
   double horizon_factor = 3.; // delta = horizon_factor * h
   BondModel bond_model = BondModel::microplastic;
+  InfluenceFunction influence_function = InfluenceFunction::one; // state-based (lps) only
   PartialVolume partial_volume = PartialVolume::linear;
   SurfaceCorrection surface_correction = SurfaceCorrection::none;
   StiffnessRule stiffness_rule = StiffnessRule::harmonic;
@@ -147,6 +159,8 @@ public:
   // Per-node property fields, initialised from each body's material; edit freely (random
   // fields), then call finalize().
   std::vector<double> density, bulk_modulus, yield_strength, critical_stretch;
+  // G [Pa], used by the state-based model only (bond-based: nu = 1/4, K alone).
+  std::vector<double> shear_modulus;
   // Perturb reference (and current) positions: uniform in [-a, a]^3 per node, a = amplitude
   // * spacing (the bond family stays that of the lattice). Reproducible from the seed: node i's
   // displacement depends only on (seed, i). body >= 0: only that body's nodes move.
@@ -191,6 +205,9 @@ public:
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
+  // State-based model: weighted volume m [m^5 for omega = 1] and dilatation theta of node i over
+  // the bonds that carry force in the current state and positions (computed, not cached).
+  std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
   std::array<double, 3> momentum() const;
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
@@ -202,8 +219,10 @@ public:
   double node_volume() const { return volume_; }
   std::size_t contact_pairs() const { return contact_j_.size(); }
   std::size_t contact_rebuilds() const { return contact_rebuilds_; }
-  // Long-wave speed the discretization predicts along x for an interior node:
-  // sqrt(C11 / rho) with C11 = 1/2 sum_k c beta V xi_x^4 / |xi|^3 (lattice sum).
+  // Long-wave speed the discretization predicts along x for an interior node: sqrt(C11 / rho),
+  // bond-based C11 = 1/2 sum_k c beta V xi_x^4 / |xi|^3; state-based (lps) C11 = K + 15 G / m
+  // sum_k omega beta V (xi_x^2 / |xi| - |xi| / 3)^2 (uniaxial strain; the lattice's m). Lattice
+  // sums over the stencil.
   double predicted_wave_speed(std::size_t body = 0) const;
   // Index of the active node nearest to a point (reference configuration).
   std::size_t nearest_node(const std::array<double, 3>& p) const;
@@ -246,6 +265,8 @@ private:
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
   std::vector<double> surface_factor_;   // per node (energy method)
   std::vector<double> inv_density_, micromodulus_;
+  // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m
+  std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (zero between)
   std::size_t reaction_slabs_ = 0;
   // contact Verlet list (CSR, each node's partners sorted by index)
@@ -285,6 +306,9 @@ private:
   double bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t state, double cb,
                      double syb) const;
   template <BondModel M> Energies energies_of() const;
+  double lps_energy_density(std::size_t i) const;
+  double influence(double reference_length) const;
+  void add_lps_stiffness_bound(std::vector<double>& sum) const;
   std::size_t contact_partner_count() const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;

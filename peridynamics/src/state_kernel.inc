@@ -1,0 +1,251 @@
+// The state-based force kernel (linear peridynamic solid, LPS; Silling et al. 2007, J. Elast. 88,
+// eqs. (41)-(43) and Sec. 15), included once per instruction set by kernel_<isa>.cc after
+// bond_kernel.inc (same namespace, same layout, same rules: branch-free selects, masks joined
+// with &, a fixed summation order).
+//
+// Notation per bond of node i (reference length |xi| = r0, current length r, extension
+// e = r - r0, influence omega, partial volume beta, node volume V):
+//   m_i     = sum_j omega |xi|^2 beta V                         weighted volume (eq. 41)
+//   theta_i = 3 / m_i sum_j omega |xi| e beta V                 dilatation (eq. 42)
+//   t_ij    = 3 K_i theta_i / m_i omega |xi| + 15 G_i / m_i omega e^d,  e^d = e - theta_i |xi| / 3
+//           = omega (b_i e + a_i |xi|),  a_i = (3 K_i - 5 G_i) theta_i / m_i,  b_i = 15 G_i / m_i
+//   f_i     = sum_j (t_ij + t_ji) M_ij beta V                   (M: deformed bond direction)
+// Both sums run over the node's bonds that carry force now (intact, and pre-cut bonds, whose
+// extension counts as min(e, 0): a closed crack, see bond_models.h), so m_i follows bond failure
+// and a free surface needs no correction. Heterogeneous pairs need no mixing rule: each end
+// contributes its own K, G, theta, m (t_ij + t_ji).
+//
+// Pass 1 (gather, every offset of every node; each node writes only its own copy of the bond
+// state, and both ends reach the same failure decision from bit-identical stretches) decides
+// failure and forms m, theta, a, b. Pass 2 is the half-bond pass of bond_kernel.inc with the
+// pair force omega ((b_i + b_j) e + (a_i + a_j) |xi|) in place of the bond law, plus the same
+// contact.
+#include "bond_kernel.h"
+#include "periscale/peridynamics/bond_models.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace periscale::peridynamics::PERISCALE_KERNEL_ISA {
+
+namespace {
+
+// The slab's lanes [lo, hi) that have a neighbour at in-slab offset `shift` (either sign).
+inline bool lane_range(long shift, std::size_t slab, std::size_t& lo, std::size_t& hi) {
+  const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
+  if (hi_l <= lo_l) return false;
+  lo = std::size_t(lo_l);
+  hi = std::size_t(hi_l);
+  return true;
+}
+
+template <bool Uniform, bool Perturbed, bool Cut>
+void lps_dilatation(const KernelData& D, const KernelBody& b) {
+  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz;
+  const double s0b = b.critical_stretch, w_min = D.minimum_strength_rule ? 1. : 0.;
+  const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
+  const double om_one = D.influence_inverse_distance ? 0. : 1.;
+#pragma omp parallel
+  {
+    std::vector<double> mq(slab), tq(slab);
+#pragma omp for schedule(static)
+    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+      const std::size_t i0 = b.first + std::size_t(sx) * slab;
+      std::fill(mq.begin(), mq.end(), 0.);
+      std::fill(tq.begin(), tq.end(), 0.);
+      double* __restrict MQ = mq.data();
+      double* __restrict TQ = tq.data();
+      for (std::size_t k = 0; k < K; ++k) { // every offset, ascending: a fixed order per node
+        const auto& o = D.offset[k];
+        const long jx = long(sx) + o[0];
+        if (jx < 0 || jx >= long(nx)) continue;
+        std::size_t lo, hi;
+        if (!lane_range(long(o[1]) * long(b.nz) + o[2], slab, lo, hi)) continue;
+        const std::int64_t d = b.linear_offset[k];
+        std::uint8_t* __restrict st = D.bond_state + k * N + i0;
+        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
+        const double om_k = om_one + om_inv / len_k;
+        const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
+        const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
+        const double* s0i = D.critical_stretch + i0;
+        const double* s0j = s0i + d;
+#pragma omp simd
+        for (std::size_t z = lo; z < hi; ++z) {
+          const std::uint8_t state = st[z];
+          const bool ok = state == bond_intact;
+          const bool cut = Cut && state == bond_cut;
+          const bool present = state != bond_absent;
+          const double r0 = Perturbed ? (present ? bl[z] : len_k) : len_k;
+          const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double e = r - r0;
+          const double s = Perturbed ? e / r0 : r / len_k - 1.;
+          const double s0 =
+              Uniform ? s0b
+                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
+          const bool fails = ok & (s > s0);
+          st[z] = fails ? bond_broken : state;
+          const bool carries = (ok & !fails) | cut;
+          const double ebar = cut ? std::min(e, 0.) : e;
+          const double wv = (Perturbed ? om_one + om_inv / r0 : om_k) * bV * r0;
+          MQ[z] += carries ? wv * r0 : 0.;
+          TQ[z] += carries ? wv * ebar : 0.;
+        }
+      }
+      for (std::size_t q = 0; q < slab; ++q) {
+        const std::size_t i = i0 + q;
+        const double m = MQ[q];
+        const double theta = m > 0. ? 3. * TQ[q] / m : 0.;
+        D.weighted_volume[i] = m;
+        D.dilatation[i] = theta;
+        D.lps_a[i] = m > 0. ? (3. * D.bulk_modulus[i] - 5. * D.shear_modulus[i]) * theta / m : 0.;
+        D.lps_b[i] = m > 0. ? 15. * D.shear_modulus[i] / m : 0.;
+      }
+    }
+  }
+}
+
+template <bool Uniform, bool Perturbed, bool Contact, bool Cut>
+void lps_pair_forces(const KernelData& D, const KernelBody& b) {
+  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz;
+  const double cb = b.micromodulus;
+  const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
+  const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
+  const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
+  const double om_one = D.influence_inverse_distance ? 0. : 1.;
+  const std::size_t R = D.reaction_slabs;
+  double* const G = D.reaction;
+  const double* A = D.lps_a;
+  const double* B = D.lps_b;
+#pragma omp parallel
+  {
+    std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
+#pragma omp for schedule(static)
+    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+      const std::size_t i0 = b.first + std::size_t(sx) * slab;
+      for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
+      double* __restrict FX = fx.data();
+      double* __restrict FY = fy.data();
+      double* __restrict FZ = fz.data();
+      for (std::size_t k = K / 2; k < K; ++k) { // forward offsets: each bond once
+        const auto& o = D.offset[k];
+        if (long(sx) + o[0] >= long(nx)) continue;
+        const long shift = long(o[1]) * long(b.nz) + o[2];
+        std::size_t lo, hi;
+        if (!lane_range(shift, slab, lo, hi)) continue;
+        const std::int64_t d = b.linear_offset[k];
+        const std::uint8_t* st = D.bond_state + k * N + i0; // decided in pass 1
+        const double* bc = Uniform ? nullptr : D.bond_c + k * N + i0;
+        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        double* __restrict TX;
+        double* __restrict TY;
+        double* __restrict TZ;
+        if (o[0] == 0) {
+          TX = bx.data() + shift;
+          TY = by.data() + shift;
+          TZ = bz.data() + shift;
+        } else {
+          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
+          TX = Gm + std::int64_t(i0) + d;
+          TY = Gm + N + std::int64_t(i0) + d;
+          TZ = Gm + 2 * N + std::int64_t(i0) + d;
+        }
+        const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
+        const double om_k = om_one + om_inv / len_k;
+        const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
+        const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
+        const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
+        const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
+        const double *Ai = A + i0, *Bi = B + i0, *Aj = A + std::int64_t(i0) + d,
+                     *Bj = B + std::int64_t(i0) + d;
+#pragma omp simd
+        for (std::size_t z = lo; z < hi; ++z) {
+          const std::uint8_t state = st[z];
+          const bool ok = state == bond_intact;
+          const bool cut = Cut && state == bond_cut;
+          const bool present = state != bond_absent;
+          const double r0 = Perturbed ? (present ? bl[z] : len_k) : len_k;
+          const double dx = Xj[z] - Xi[z], dy = Yj[z] - Yi[z], dz = Zj[z] - Zi[z];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          const double e = r - r0;
+          // a closed crack pushes only while compressed (t = H(-e) t(min(e, 0)))
+          const bool carries = ok | (cut & (e < 0.));
+          const double ebar = cut ? std::min(e, 0.) : e;
+          const double om = Perturbed ? om_one + om_inv / r0 : om_k;
+          const double T = om * ((Bi[z] + Bj[z]) * ebar + (Ai[z] + Aj[z]) * r0);
+          const double inv_r = 1. / r;
+          double coef = carries ? bV * T * inv_r : 0.;
+          if constexpr (Contact) {
+            const double dc = Perturbed ? ContactLaw::distance(c_df, c_dmax, r0) : dk;
+            const double kc = Uniform ? c_kb : bc[z] * kc_scale;
+            const double pen = dc - r;
+            coef -= (present & (pen > 0.)) ? kc * pen * inv_r : 0.;
+          }
+          const double gx = coef * dx, gy = coef * dy, gz = coef * dz;
+          FX[z] += gx;
+          FY[z] += gy;
+          FZ[z] += gz;
+          TX[z] -= gx;
+          TY[z] -= gy;
+          TZ[z] -= gz;
+        }
+      }
+      for (std::size_t q = 0; q < slab; ++q) {
+        const std::size_t i = i0 + q;
+        D.ax[i] = FX[q] + bx[q];
+        D.ay[i] = FY[q] + by[q];
+        D.az[i] = FZ[q] + bz[q];
+      }
+    }
+    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(nx * slab);
+#pragma omp for schedule(static)
+    for (std::int64_t i = first; i < last; ++i) {
+      double f[3] = {D.ax[i], D.ay[i], D.az[i]};
+      for (std::size_t m = 0; m < R; ++m)
+        for (std::size_t c = 0; c < 3; ++c) {
+          double& g = G[(m * 3 + c) * N + std::size_t(i)];
+          f[c] += g;
+          g = 0.;
+        }
+      const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
+      D.ax[i] = f[0] * inv_rho;
+      D.ay[i] = f[1] * inv_rho;
+      D.az[i] = f[2] * inv_rho;
+    }
+  }
+}
+
+template <bool U, bool P, bool Cut>
+void lps_with_contact(const KernelData& d, const KernelBody& b) {
+  lps_dilatation<U, P, Cut>(d, b);
+  if (d.contact)
+    lps_pair_forces<U, P, true, Cut>(d, b);
+  else
+    lps_pair_forces<U, P, false, Cut>(d, b);
+}
+
+template <bool U, bool P> void lps_with_cut(const KernelData& d, const KernelBody& b) {
+  if (b.has_cut)
+    lps_with_contact<U, P, true>(d, b);
+  else
+    lps_with_contact<U, P, false>(d, b);
+}
+
+} // namespace
+
+void state_forces(const KernelData& d, const KernelBody& b) {
+  if (d.uniform && !d.perturbed)
+    lps_with_cut<true, false>(d, b);
+  else if (d.uniform)
+    lps_with_cut<true, true>(d, b);
+  else if (!d.perturbed)
+    lps_with_cut<false, false>(d, b);
+  else
+    lps_with_cut<false, true>(d, b);
+}
+
+} // namespace periscale::peridynamics::PERISCALE_KERNEL_ISA
