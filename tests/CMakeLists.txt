@@ -98,7 +98,7 @@ set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES
   PASS_REGULAR_EXPRESSION "not a regular file")
 
 add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc
-               peridynamics/test_trust.cc)
+               peridynamics/test_trust.cc peridynamics/test_state_based.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
                       GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
@@ -106,7 +106,7 @@ gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 6
 # above uses the CPU's best): every build must give the scalar reference's forces on each.
 foreach(isa generic avx2)
   add_test(NAME peridynamics.kernel_isa_${isa}
-    COMMAND $<TARGET_FILE:test_peridynamics> --gtest_filter=*KernelVsScalar*:*Impact*:*Threads*:*Checkpoint*:TimeStep.*:Joint.*)
+    COMMAND $<TARGET_FILE:test_peridynamics> --gtest_filter=*KernelVsScalar*:*Impact*:*Threads*:*Checkpoint*:TimeStep.*:Joint.*:StateBased.*)
   set_tests_properties(peridynamics.kernel_isa_${isa} PROPERTIES TIMEOUT 900
     ENVIRONMENT "PERISCALE_KERNEL_ISA=${isa}")
 endforeach()

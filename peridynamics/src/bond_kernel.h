@@ -13,7 +13,8 @@
 //   reaction [R * 3 * N]      zero on entry and on exit (half-bond reactions per slab distance)
 // State-based (LPS, state_kernel.inc) only, per node [N]:
 //   bulk_modulus, shear_modulus  K, G [Pa]
-//   weighted_volume, dilatation  out: m, theta over the bonds that carry force now
+//   weighted_volume              m over the initial family (System::finalize)
+//   dilatation                   out: theta over the bonds that carry force now
 //   lps_a, lps_b                 out: (3K - 5G) theta / m and 15 G / m (pair force, pass 2)
 #include "periscale/peridynamics/material.h"
 
@@ -52,7 +53,8 @@ struct KernelData {
   double contact_distance_factor = 0.9, contact_max_distance = 0., contact_factor = 15.;
   // state-based only
   const double *bulk_modulus = nullptr, *shear_modulus = nullptr;
-  double *weighted_volume = nullptr, *dilatation = nullptr, *lps_a = nullptr, *lps_b = nullptr;
+  const double* weighted_volume = nullptr;
+  double *dilatation = nullptr, *lps_a = nullptr, *lps_b = nullptr;
   bool influence_inverse_distance = false; // omega = delta / |xi| (else 1)
 };
 

@@ -18,8 +18,8 @@
 // (a byte compare and a double compare joined by && inside `omp simd`) was miscompiled by
 // GCC 12.2 at 512-bit vector width (one lane received ~1e256 on perturbed lattices).
 // bond_models.h first: it opens the ISA namespace as an inline namespace
-#include "periscale/peridynamics/bond_models.h"
 #include "bond_kernel.h"
+#include "periscale/peridynamics/bond_models.h"
 
 #include <omp.h>
 
@@ -70,9 +70,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
         std::uint8_t* __restrict st = D.bond_state + k * N + i0;
         std::uint8_t* __restrict st_r = D.bond_state + kr * N + std::int64_t(i0) + d;
         double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + k * N + i0 : nullptr;
-        double* __restrict sp_r = Law::has_plastic_stretch
-                                      ? D.plastic_stretch + kr * N + std::int64_t(i0) + d
-                                      : nullptr;
+        double* __restrict sp_r =
+            Law::has_plastic_stretch ? D.plastic_stretch + kr * N + std::int64_t(i0) + d : nullptr;
         const double* bc = Uniform ? nullptr : D.bond_c + k * N + i0;
         const double* bsy = Uniform ? nullptr : D.bond_sy + k * N + i0;
         const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;

@@ -10,14 +10,18 @@
 //   t_ij    = 3 K_i theta_i / m_i omega |xi| + 15 G_i / m_i omega e^d,  e^d = e - theta_i |xi| / 3
 //           = omega (b_i e + a_i |xi|),  a_i = (3 K_i - 5 G_i) theta_i / m_i,  b_i = 15 G_i / m_i
 //   f_i     = sum_j (t_ij + t_ji) M_ij beta V                   (M: deformed bond direction)
-// Both sums run over the node's bonds that carry force now (intact, and pre-cut bonds, whose
-// extension counts as min(e, 0): a closed crack, see bond_models.h), so m_i follows bond failure
-// and a free surface needs no correction. Heterogeneous pairs need no mixing rule: each end
-// contributes its own K, G, theta, m (t_ij + t_ji).
+// m_i is summed once, in System::finalize, over the family the node starts with (its bonds
+// inside the body, pre-cut ones included, initially broken ones not), so a free surface needs no
+// correction; it is then fixed, as in LAMMPS peri/lps and Peridigm. theta_i sums over the bonds
+// that carry force now (intact, and pre-cut bonds, whose extension counts as min(e, 0): a closed
+// crack, see bond_models.h). Recomputing m over the intact bonds after failure was tried and is
+// unstable at a fixed step: a node left with a few short bonds has m ~ |xi|^2 and a stiffness
+// 15 G / m up to ~5x the interior one (energy +429 % at 100 m/s, 1 mm). Heterogeneous pairs
+// need no mixing rule: each end contributes its own K, G, theta, m (t_ij + t_ji).
 //
 // Pass 1 (gather, every offset of every node; each node writes only its own copy of the bond
 // state, and both ends reach the same failure decision from bit-identical stretches) decides
-// failure and forms m, theta, a, b. Pass 2 is the half-bond pass of bond_kernel.inc with the
+// failure and forms theta, a, b. Pass 2 is the half-bond pass of bond_kernel.inc with the
 // pair force omega ((b_i + b_j) e + (a_i + a_j) |xi|) in place of the bond law, plus the same
 // contact.
 #include "bond_kernel.h"
@@ -50,13 +54,11 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
   const double om_one = D.influence_inverse_distance ? 0. : 1.;
 #pragma omp parallel
   {
-    std::vector<double> mq(slab), tq(slab);
+    std::vector<double> tq(slab);
 #pragma omp for schedule(static)
     for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
       const std::size_t i0 = b.first + std::size_t(sx) * slab;
-      std::fill(mq.begin(), mq.end(), 0.);
       std::fill(tq.begin(), tq.end(), 0.);
-      double* __restrict MQ = mq.data();
       double* __restrict TQ = tq.data();
       for (std::size_t k = 0; k < K; ++k) { // every offset, ascending: a fixed order per node
         const auto& o = D.offset[k];
@@ -92,15 +94,13 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
           const bool carries = (ok & !fails) | cut;
           const double ebar = cut ? std::min(e, 0.) : e;
           const double wv = (Perturbed ? om_one + om_inv / r0 : om_k) * bV * r0;
-          MQ[z] += carries ? wv * r0 : 0.;
           TQ[z] += carries ? wv * ebar : 0.;
         }
       }
       for (std::size_t q = 0; q < slab; ++q) {
         const std::size_t i = i0 + q;
-        const double m = MQ[q];
+        const double m = D.weighted_volume[i];
         const double theta = m > 0. ? 3. * TQ[q] / m : 0.;
-        D.weighted_volume[i] = m;
         D.dilatation[i] = theta;
         D.lps_a[i] = m > 0. ? (3. * D.bulk_modulus[i] - 5. * D.shear_modulus[i]) * theta / m : 0.;
         D.lps_b[i] = m > 0. ? 15. * D.shear_modulus[i] / m : 0.;

@@ -328,8 +328,16 @@ void System::finalize() {
     });
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
-  if (is_state_based(opt_.bond_model))
+  if (is_state_based(opt_.bond_model)) {
     for (auto* v : {&weighted_volume_, &dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
+    // m over the family the node starts with, then fixed (state_kernel.inc says why)
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
+      const auto st = bond_state[slot(i, k)];
+      if (st != intact && st != bond_cut) return;
+      const double r0 = bond_reference_length(i, k);
+      weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
+    });
+  }
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later)
   has_cut_.assign(bodies_.size(), 0);
@@ -424,7 +432,8 @@ void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
   // S_i = sum_j omega |xi| beta V. For nu = 1/4 (3K = 5G) and omega = delta/|xi| it is the
   // bond-based sum with c = 30 G delta / m, the model's exact bond-based equivalent.
   const std::size_t N = size();
-  std::vector<double> m(N, 0.), S(N, 0.);
+  const std::vector<double>& m = weighted_volume_;
+  std::vector<double> S(N, 0.);
   auto carries = [&](std::size_t i, std::size_t k) {
     const auto st = bond_state[slot(i, k)];
     return st == intact || st == bond_cut;
@@ -432,9 +441,7 @@ void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
   for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
     if (!carries(i, k)) return;
     const double r0 = bond_reference_length(i, k);
-    const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
-    m[i] += w * r0 * r0;
-    S[i] += w * r0;
+    S[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
   });
   auto bfac = [&](std::size_t i) { return m[i] > 0. ? 15. * shear_modulus[i] / m[i] : 0.; };
   auto afac = [&](std::size_t i) {
@@ -1012,7 +1019,8 @@ std::vector<double> System::damage() const {
 std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) const {
   // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
   const BodyLattice& b = bodies_[node_body_[i]];
-  double m = 0., t = 0.;
+  const double m = weighted_volume_.at(i);
+  double t = 0.;
   for (std::size_t k = 0; k < stencil_.size(); ++k) {
     const auto state = bond_state[slot(i, k)];
     if (state != intact && state != bond_cut) continue;
@@ -1021,7 +1029,6 @@ std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) cons
     const double r0 = bond_reference_length(i, k);
     const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
     const double w = influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
-    m += w * r0;
     t += w * (state == bond_cut ? std::min(e, 0.) : e);
   }
   return {m, m > 0. ? 3. * t / m : 0.};

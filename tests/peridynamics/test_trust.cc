@@ -101,7 +101,28 @@ Reference scalar_reference(const System& s) {
 
 // The state-based model (LPS, Silling et al. 2007 eqs. (40)-(43)), plain scalar full gather in
 // three sweeps: failure, then m and theta per node, then t_ij + t_ji per bond; contact as above.
-Reference scalar_lps_reference(const System& s) {
+// m: each node's weighted volume over its initial family (the kernel keeps it fixed).
+std::vector<double> initial_weighted_volume(const System& s) {
+  const std::size_t N = s.size(), K = s.stencil_size();
+  std::vector<double> m(N, 0.);
+  const double delta = s.horizon();
+  for (const auto& b : s.bodies())
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        const auto st = s.bond_state[s.slot(i, k)];
+        if (st != bond_intact && st != bond_cut) continue;
+        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+        const double r0 =
+            std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
+                      std::pow(s.rz[j] - s.rz[i], 2));
+        const double omega =
+            s.options().influence_function == InfluenceFunction::one ? 1. : delta / r0;
+        m[i] += omega * s.stencil().volume_factor[k] * s.node_volume() * r0 * r0;
+      }
+  return m;
+}
+
+Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
   const double delta = s.horizon(), V = s.node_volume(), h = o.spacing;
@@ -110,7 +131,7 @@ Reference scalar_lps_reference(const System& s) {
   r.ay.assign(N, 0.);
   r.az.assign(N, 0.);
   r.state = s.bond_state;
-  std::vector<double> m(N, 0.), theta(N, 0.);
+  std::vector<double> theta(N, 0.);
   auto geometry = [&](std::size_t i, std::size_t k, std::size_t j) {
     const double r0 = std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
                                 std::pow(s.rz[j] - s.rz[i], 2));
@@ -137,7 +158,7 @@ Reference scalar_lps_reference(const System& s) {
           const bool cut = st == bond_cut, carries = st == bond_intact || cut;
           const double eb = cut ? std::min(e, 0.) : e;
           if (sweep == 1) {
-            if (carries) m[i] += wbv * r0 * r0, theta[i] += wbv * r0 * eb;
+            if (carries) theta[i] += wbv * r0 * eb;
             continue;
           }
           double coef = 0.;
@@ -206,9 +227,10 @@ class KernelVsScalar : public ::testing::TestWithParam<std::tuple<BondModel, boo
 TEST_P(KernelVsScalar, SameForcesStatesAndPlasticStretch) {
   const auto [model, heterogeneous, perturbed] = GetParam();
   System s = hard_lattice(model, heterogeneous, perturbed);
+  const auto m0 = initial_weighted_volume(s); // before any failure
   // two passes: the second starts from evolved states (broken bonds, plastic stretch)
   for (int pass = 0; pass < 2; ++pass) {
-    const Reference ref = is_state_based(model) ? scalar_lps_reference(s) : scalar_reference(s);
+    const Reference ref = is_state_based(model) ? scalar_lps_reference(s, m0) : scalar_reference(s);
     s.compute_forces();
     double scale = 0.;
     for (double a : ref.ax) scale = std::max(scale, std::abs(a));
@@ -261,7 +283,7 @@ TEST(KernelVsScalar, StateBasedInverseDistanceInfluence) {
     s.px[i] = s.rx[i] * 0.9 + 0.02 * h * (2. * rng.uniform_open() - 1.);
     s.py[i] = s.ry[i] + 0.02 * h * (2. * rng.uniform_open() - 1.);
   }
-  const Reference ref = scalar_lps_reference(s);
+  const Reference ref = scalar_lps_reference(s, initial_weighted_volume(s));
   s.compute_forces();
   double scale = 0.;
   for (double a : ref.ax) scale = std::max(scale, std::abs(a));

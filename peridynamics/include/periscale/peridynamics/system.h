@@ -205,8 +205,9 @@ public:
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
-  // State-based model: weighted volume m [m^5 for omega = 1] and dilatation theta of node i over
-  // the bonds that carry force in the current state and positions (computed, not cached).
+  // State-based model (after finalize): weighted volume m [m^5 for omega = 1] of node i's
+  // initial family, and its dilatation theta over the bonds that carry force in the current
+  // state and positions (computed, not cached).
   std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
   std::array<double, 3> momentum() const;
   double node_mass(std::size_t i) const { return density[i] * volume_; }

@@ -1,0 +1,295 @@
+// Verification of the state-based model (linear peridynamic solid, LPS; Silling et al. 2007):
+//  - an exact relation to bond-based peridynamics: for nu = 1/4 (3K = 5G) and omega = delta/|xi|
+//    the LPS pair force is the bond-based one with micromodulus c = 30 G delta / m, node by node
+//    wherever the families are complete;
+//  - affine strains: pure dilatation gives K theta^2 / 2 exactly, simple shear the lattice sum of
+//    eq. (40) and, within the lattice's anisotropy, the continuum G gamma^2 / 2;
+//  - force = -grad of the elastic energy (central differences) on a perturbed, heterogeneous
+//    lattice with broken and closed-crack bonds;
+//  - conservation: momentum to round-off in an impact with contact, the energy at 4000 m/s
+//    without failure at the default safety factor (checks the time-step bound), one vs two
+//    threads bit-identical;
+//  - plane P- and S-waves at the lattice's sqrt(C11 / rho) and sqrt(C66 / rho), within 4 % of
+//    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %).
+#include "periscale/peridynamics/bond_models.h"
+#include "periscale/peridynamics/heterogeneity.h"
+#include "periscale/peridynamics/impact_run.h"
+#include "periscale/peridynamics/system.h"
+#include "periscale/randomfields/rng.h"
+
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cmath>
+
+using namespace periscale;
+using namespace periscale::peridynamics;
+
+namespace {
+
+SolverOptions lps_options(double h = 1e-3) {
+  SolverOptions o;
+  o.spacing = h;
+  o.bond_model = BondModel::lps;
+  return o;
+}
+
+// Nodes at least `layers` spacings from every face of a cube body of n^3 nodes.
+std::vector<std::size_t> interior(const System& s, std::size_t n, std::size_t layers) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = layers; i + layers < n; ++i)
+    for (std::size_t j = layers; j + layers < n; ++j)
+      for (std::size_t k = layers; k + layers < n; ++k) out.push_back((i * n + j) * n + k);
+  (void)s;
+  return out;
+}
+
+std::vector<BodySpec> column_impact(double speed, double column_length, double s0 = 2.56e-4) {
+  Material g = Material::westerly_granite(), steel = Material::steel_4340();
+  g.critical_stretch = s0;
+  return {{"impactor", steel, {-4e-3, 0, 0}, {4e-3, 6e-3, 6e-3}, {speed, 0, 0}},
+          {"column", g, {0, 0, 0}, {column_length, 6e-3, 6e-3}, {0, 0, 0}}};
+}
+
+} // namespace
+
+TEST(StateBased, PoissonQuarterWithInverseDistanceInfluenceIsBondBased) {
+  const double h = 1e-3;
+  const std::size_t n = 15;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  g.shear_modulus = 0.6 * g.bulk_modulus; // 3K = 5G
+  SolverOptions o = lps_options(h);
+  o.influence_function = InfluenceFunction::inverse_distance;
+  o.contact.enabled = false;
+  const BodySpec block{"block", g, {0, 0, 0}, {n * h, n * h, n * h}, {}};
+  System lps({block}, o);
+  lps.finalize();
+  // the interior weighted volume m (lattice sum) fixes the equivalent micromodulus
+  const std::size_t centre = (7 * n + 7) * n + 7;
+  const double m = lps.weighted_volume_and_dilatation(centre)[0];
+  const double c = 30. * g.shear_modulus * lps.horizon() / m;
+  Material gb = g;
+  gb.bulk_modulus = c * M_PI * std::pow(lps.horizon(), 4) / 18.; // micromodulus(K) = c
+  SolverOptions ob = o;
+  ob.bond_model = BondModel::elastic_brittle;
+  System bb({{"block", gb, {0, 0, 0}, {n * h, n * h, n * h}, {}}}, ob);
+  bb.finalize();
+  for (System* s : {&lps, &bb}) {
+    for (std::size_t i = 0; i < s->size(); ++i) {
+      randomfields::Xoshiro256pp rng(randomfields::stream_key(21, i));
+      s->px[i] = s->rx[i] + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+      s->py[i] = s->ry[i] + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+      s->pz[i] = s->rz[i] + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+    }
+    s->compute_forces();
+  }
+  // complete families at i and at every neighbour of i: 2 delta from the faces
+  const auto nodes = interior(lps, n, 6);
+  ASSERT_EQ(nodes.size(), 27u);
+  for (std::size_t i : nodes) {
+    const double fb = std::hypot(bb.ax[i], bb.ay[i], bb.az[i]) * g.density;
+    ASSERT_GT(fb, 0.);
+    EXPECT_NEAR(lps.ax[i] * lps.density[i], bb.ax[i] * bb.density[i], 1e-10 * fb) << i;
+    EXPECT_NEAR(lps.ay[i] * lps.density[i], bb.ay[i] * bb.density[i], 1e-10 * fb) << i;
+    EXPECT_NEAR(lps.az[i] * lps.density[i], bb.az[i] * bb.density[i], 1e-10 * fb) << i;
+  }
+  // and near a free face the state-based node differs (its m is smaller): not a tautology
+  const std::size_t face = (0 * n + 7) * n + 7;
+  EXPECT_GT(std::abs(lps.ax[face] - bb.ax[face]), 1e-3 * std::abs(bb.ax[face]));
+  // the stable-step bounds agree there too (the same stiffness sum)
+  const auto dl = lps.node_stable_time_steps(), db = bb.node_stable_time_steps();
+  EXPECT_NEAR(dl[centre], db[centre], 1e-12 * db[centre]);
+}
+
+TEST(StateBased, AffineStrainEnergyDensity) {
+  const double h = 1e-3;
+  const std::size_t n = 9;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  SolverOptions o = lps_options(h);
+  o.contact.enabled = false;
+  System s({{"block", g, {0, 0, 0}, {n * h, n * h, n * h}, {}}}, o);
+  s.finalize();
+  const std::size_t i = (4 * n + 4) * n + 4; // complete family
+  const double K = g.bulk_modulus, G = g.shear_modulus;
+  // pure dilatation eps: theta = 3 eps exactly (cubic lattice sum), no deviatoric part
+  const double eps = 1e-5;
+  for (std::size_t q = 0; q < s.size(); ++q) {
+    s.px[q] = s.rx[q] * (1. + eps);
+    s.py[q] = s.ry[q] * (1. + eps);
+    s.pz[q] = s.rz[q] * (1. + eps);
+  }
+  EXPECT_NEAR(s.weighted_volume_and_dilatation(i)[1], 3. * eps, 1e-12);
+  EXPECT_NEAR(s.elastic_energy_density(i), 0.5 * K * 9. * eps * eps, 1e-9 * K * eps * eps);
+  // simple shear gamma in x-y: the lattice sum W = 15 G / (2 m) sum omega beta V (xi_x xi_y /
+  // |xi|)^2 gamma^2 (theta = 0 to first order), and the continuum G gamma^2 / 2
+  const double gamma = 1e-6;
+  for (std::size_t q = 0; q < s.size(); ++q) {
+    s.px[q] = s.rx[q] + gamma * s.ry[q];
+    s.py[q] = s.ry[q];
+    s.pz[q] = s.rz[q];
+  }
+  double m = 0., sum = 0.;
+  for (std::size_t k = 0; k < s.stencil_size(); ++k) {
+    const auto& off = s.stencil().offset[k];
+    const double r = s.stencil().length[k], bV = s.stencil().volume_factor[k] * s.node_volume();
+    const double xy = off[0] * off[1] * h * h / r;
+    m += bV * r * r;
+    sum += bV * xy * xy;
+  }
+  const double lattice = 7.5 * G / m * sum * gamma * gamma;
+  const double W = s.elastic_energy_density(i);
+  EXPECT_NEAR(W, lattice, 1e-5 * lattice);
+  const double continuum = 0.5 * G * gamma * gamma;
+  EXPECT_NEAR(W, continuum, 0.10 * continuum); // cubic lattice, delta = 3h: anisotropy < 10 %
+  // predicted (lattice) C11 close to K + 4G/3
+  const double c_cont = std::sqrt((K + 4. * G / 3.) / g.density);
+  EXPECT_NEAR(s.predicted_wave_speed(0), c_cont, 0.05 * c_cont);
+}
+
+TEST(StateBased, ForceIsMinusGradientOfEnergyOnFracturedHeterogeneousLattice) {
+  const double h = 1e-3;
+  SolverOptions o = lps_options(h);
+  o.contact.enabled = false;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  System s({{"block", g, {0, 0, 0}, {8 * h, 7 * h, 7 * h}, {}}}, o);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(31, i));
+    s.bulk_modulus[i] *= 0.5 + rng.uniform_open();
+    s.shear_modulus[i] *= 0.3 + 2. * rng.uniform_open();
+  }
+  s.perturb_reference_positions(0.2, 5);
+  s.break_bonds_through_slab({3.5 * h, 3.5 * h, 3.5 * h}, {1, 1, 0}, 0., -1, bond_cut);
+  s.break_bonds_through_slab({6.5 * h, 3.5 * h, 3.5 * h}, {1, 0, 1}, 0., -1, bond_broken);
+  s.finalize();
+  for (std::size_t i = 0; i < s.size(); ++i) { // compress along x (closed crack active) + noise
+    randomfields::Xoshiro256pp rng(randomfields::stream_key(32, i));
+    s.px[i] = s.rx[i] * (1. - 2e-4) + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+    s.py[i] = s.ry[i] + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+    s.pz[i] = s.rz[i] + 1e-4 * h * (2. * rng.uniform_open() - 1.);
+  }
+  s.compute_forces();
+  std::size_t checked = 0;
+  for (std::size_t i : {std::size_t(0), std::size_t(3 * 49 + 3 * 7 + 3), std::size_t(200),
+                        std::size_t(5 * 49 + 2 * 7 + 6)}) {
+    for (int a = 0; a < 3; ++a) {
+      std::vector<double>* pos[3] = {&s.px, &s.py, &s.pz};
+      const std::vector<double>* acc[3] = {&s.ax, &s.ay, &s.az};
+      const double f = (*acc[a])[i] * s.density[i] * s.node_volume();
+      const double d = 1e-6 * h, x0 = (*pos[a])[i];
+      (*pos[a])[i] = x0 + d;
+      const double Ep = s.energies().elastic;
+      (*pos[a])[i] = x0 - d;
+      const double Em = s.energies().elastic;
+      (*pos[a])[i] = x0;
+      const double grad = (Ep - Em) / (2. * d);
+      EXPECT_NEAR(f, -grad, 1e-5 * std::abs(f) + 1e-12) << "node " << i << " axis " << a;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 12u);
+}
+
+TEST(StateBased, MomentumConservedAndThreadCountIndependent) {
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    System sys(column_impact(400., 16e-3), lps_options());
+    sys.finalize();
+    const auto p0 = sys.momentum();
+    for (int n = 0; n < 150; ++n) sys.step();
+    const auto p1 = sys.momentum();
+    EXPECT_GT(sys.contact_pairs(), 0u);
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(p1[a], p0[a], 1e-11 * std::abs(p0[0])) << a;
+    return sys;
+  };
+  System a = run(1), b = run(2);
+  omp_set_num_threads(2);
+  EXPECT_EQ(a.state_hash(), b.state_hash());
+  EXPECT_EQ(a.px, b.px);
+  double damage = 0.;
+  for (double d : a.damage()) damage += d;
+  EXPECT_GT(damage, 0.); // failure happened, so the comparison covers it
+}
+
+// Energy at 4000 m/s without failure, default S = 0.8: the Gershgorin-type step bound holds
+// (conservation law, below 0.5 %).
+TEST(StateBased, EnergyConservedAt4000WithDefaultSafetyFactor) {
+  ImpactProblem p;
+  p.bodies = column_impact(4000., 16e-3, 10.);
+  p.bodies[0].material.critical_stretch = 10.;
+  p.options = lps_options();
+  p.speed = 4000.;
+  p.end_time = 3e-6;
+  const auto r = run_impact(p);
+  EXPECT_EQ(p.options.safety_factor, 0.8);
+  EXPECT_LT(std::abs(r.energy_change), 5e-3);
+  EXPECT_GT(r.steps, 20u);
+}
+
+// A random bulk modulus carries G at the body's Poisson ratio (heterogeneity.cc).
+TEST(StateBased, RandomBulkModulusCarriesShearModulus) {
+  SolverOptions o = lps_options();
+  System s({{"column", Material::westerly_granite(), {0, 0, 0}, {8e-3, 4e-3, 4e-3}, {}}}, o);
+  Heterogeneity het;
+  PropertyFieldSpec f;
+  f.property = NodeProperty::bulk_modulus;
+  f.marginal = randomfields::Marginal::weibull_with_mean(2., 3.7e10);
+  het.fields = {f};
+  HeterogeneitySampler(het, s.bodies()[0], 1e-3).apply(s, 0, 7, 0);
+  const Material g = Material::westerly_granite();
+  double spread = 0.;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    EXPECT_NEAR(s.shear_modulus[i] / s.bulk_modulus[i], g.shear_modulus / g.bulk_modulus, 1e-14);
+    spread = std::max(spread, std::abs(s.bulk_modulus[i] / 3.7e10 - 1.));
+  }
+  EXPECT_GT(spread, 0.1);
+}
+
+// Plane waves (a standing cosine along x in the interior of a block, no failure, no contact):
+// the phase speed sqrt(-a / u) / k at long wavelength is the lattice's sqrt(C11 / rho) for the
+// P-wave (u along x) and sqrt(C66 / rho) for the S-wave (u along y), C66 = 15 G / m sum omega
+// beta V (xi_x xi_y / |xi|)^2 (lattice sums); within 4 % and 5 % of the continuum sqrt((K +
+// 4G/3) / rho) and sqrt(G / rho) at delta = 3h; phase speed falls as the wavelength nears the
+// horizon (normal dispersion).
+TEST(StateBased, PlanePAndSWaveSpeeds) {
+  const double h = 1e-3;
+  const std::size_t nx = 41, n = 13, c = (20 * n + 6) * n + 6; // c: 2 delta from every face
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  SolverOptions o = lps_options(h);
+  o.contact.enabled = false;
+  System s({{"block", g, {0, 0, 0}, {nx * h, n * h, n * h}, {}}}, o);
+  s.finalize();
+  double m = 0., c66 = 0.;
+  for (std::size_t k = 0; k < s.stencil_size(); ++k) {
+    const auto& off = s.stencil().offset[k];
+    const double r = s.stencil().length[k], bV = s.stencil().volume_factor[k] * s.node_volume();
+    const double xy = off[0] * off[1] * h * h / r;
+    m += bV * r * r;
+    c66 += bV * xy * xy;
+  }
+  c66 *= 15. * g.shear_modulus / m;
+  const double cp_lattice = s.predicted_wave_speed(0), cs_lattice = std::sqrt(c66 / g.density);
+  const double cp = std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density);
+  const double cs = std::sqrt(g.shear_modulus / g.density);
+  EXPECT_NEAR(cp_lattice, cp, 0.04 * cp);
+  EXPECT_NEAR(cs_lattice, cs, 0.05 * cs); // measured: P -3.2 %, S +4.1 % (cubic lattice, 3h)
+  auto phase_speed = [&](double wavelength, bool transverse) {
+    const double k = 2. * M_PI / wavelength, A = 1e-9 * h;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double u = A * std::cos(k * (s.rx[i] - s.rx[c]));
+      s.px[i] = s.rx[i] + (transverse ? 0. : u);
+      s.py[i] = s.ry[i] + (transverse ? u : 0.);
+      s.pz[i] = s.rz[i];
+    }
+    s.compute_forces();
+    return std::sqrt(-(transverse ? s.ay[c] : s.ax[c]) / A) / k;
+  };
+  const double p40 = phase_speed(40. * h, false), s40 = phase_speed(40. * h, true);
+  EXPECT_NEAR(p40, cp_lattice, 0.01 * cp_lattice);
+  EXPECT_NEAR(s40, cs_lattice, 0.01 * cs_lattice);
+  EXPECT_LT(phase_speed(10. * h, false), p40);
+  EXPECT_LT(phase_speed(10. * h, true), s40);
+}
