@@ -18,8 +18,9 @@
 // (a byte compare and a double compare joined by && inside `omp simd`) was miscompiled by
 // GCC 12.2 at 512-bit vector width (one lane received ~1e256 on perturbed lattices).
 // bond_models.h first: it opens the ISA namespace as an inline namespace
-#include "bond_kernel.h"
 #include "periscale/peridynamics/bond_models.h"
+// (bond_models.h opens the ISA namespace as inline: it must come before bond_kernel.h)
+#include "bond_kernel.h"
 
 #include <omp.h>
 

@@ -24,8 +24,9 @@
 // failure and forms theta, a, b. Pass 2 is the half-bond pass of bond_kernel.inc with the
 // pair force omega ((b_i + b_j) e + (a_i + a_j) |xi|) in place of the bond law, plus the same
 // contact.
-#include "bond_kernel.h"
 #include "periscale/peridynamics/bond_models.h"
+// (bond_models.h opens the ISA namespace as inline: it must come before bond_kernel.h)
+#include "bond_kernel.h"
 
 #include <omp.h>
 

@@ -256,7 +256,12 @@ int main(int argc, char** argv) {
     const double Lx = problem.bodies[column].size[0];
     const double c_pred = res.predicted_wave_speed;
     const Material& g = problem.bodies[column].material;
-    const double c_cont = std::sqrt(9. * g.bulk_modulus / (5. * g.density));
+    // continuum P-wave speed of the model: bond-based sqrt(9K / 5rho) (nu = 1/4), state-based
+    // sqrt((K + 4G/3) / rho)
+    const bool state_based = is_state_based(su.problem.options.bond_model);
+    const double c_cont =
+        state_based ? std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density)
+                    : std::sqrt(9. * g.bulk_modulus / (5. * g.density));
     const bool spall = res.spall.spalled;
     const double mom_err = res.momentum_error;
     const double en_err = std::abs(res.energy_change);
@@ -384,8 +389,11 @@ int main(int argc, char** argv) {
 
     std::ostringstream md;
     md << "# Impact: steel on Westerly granite at " << su.problem.speed << " m/s\n\n"
-       << "Bond-based peridynamics (" << to_string(su.problem.options.bond_model)
-       << " bonds, eq. (33)), "
+       << (state_based ? "State-based peridynamics (linear peridynamic solid, influence "
+                       : "Bond-based peridynamics (")
+       << (state_based ? to_string(su.problem.options.influence_function) + ")"
+                       : to_string(su.problem.options.bond_model) + " bonds, eq. (33))")
+       << ", "
        << "spacing " << h * 1e3 << " mm, horizon " << su.problem.options.horizon_factor
        << " spacings, partial volume " << to_string(su.problem.options.partial_volume)
        << ", surface correction " << to_string(su.problem.options.surface_correction)
@@ -401,7 +409,9 @@ int main(int argc, char** argv) {
        << " | " << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
        << "| long-wave speed the lattice predicts, sqrt(C11/rho) [m/s] | " << fmt(c_pred)
        << " | - |\n"
-       << "| bond-based continuum sqrt(9K/(5 rho)) [m/s] | " << fmt(c_cont) << " | - |\n"
+       << (state_based ? "| state-based continuum sqrt((K + 4G/3)/rho) [m/s] | "
+                       : "| bond-based continuum sqrt(9K/(5 rho)) [m/s] | ")
+       << fmt(c_cont) << " | - |\n"
        << "| measured longitudinal speed of Westerly granite [m/s] | - | 5330 |\n"
        << "| particle speed u_p, impedance match (Steinberg 4340 / eq. (34)) [m/s] | " << fmt(up)
        << " | "

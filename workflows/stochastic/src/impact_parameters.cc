@@ -63,6 +63,11 @@ static void declare_material(ParameterHandler& prm, const std::string& name, con
                     "Yield strength Y [Pa] (Table 1); bond yield stretch 2Y/(3K).");
   prm.declare_entry("critical_stretch", std::to_string(m.critical_stretch), P::Double(),
                     "Critical bond stretch s0 [-] (Table 1).");
+  prm.declare_entry("shear_modulus", num(m.shear_modulus), P::Double(),
+                    "Shear modulus G [Pa], used only by solver/bond_model = lps (bond-based "
+                    "peridynamics has nu = 1/4 and takes K alone). Granite: from the measured "
+                    "longitudinal speed 5.33 km/s, G = 3/4 (rho c_L^2 - K); steel: handbook AISI "
+                    "4340 (E 205 GPa, nu 0.29). A random bulk modulus field scales G with it.");
   prm.leave_subsection();
 }
 
@@ -70,6 +75,7 @@ static Material parse_material(ParameterHandler& prm, const std::string& name) {
   prm.enter_subsection(name);
   const double rho = prm.get_double("density"), c = prm.get_double("bulk_sound_speed");
   const double Y = prm.get_double("yield_strength"), s0 = prm.get_double("critical_stretch");
+  const double G = prm.get_double("shear_modulus");
   prm.leave_subsection();
   // checked before K = rho c^2 is formed, so that an error names what the user set; the upper
   // bounds (above osmium's density, above diamond's sound speed) keep K and the stable time
@@ -77,6 +83,7 @@ static Material parse_material(ParameterHandler& prm, const std::string& name) {
   require_in_range(name + "/density", rho, 0., 1e5, true, false);
   require_in_range(name + "/bulk_sound_speed", c, 0., 1e5, true, false);
   Material m = Material::from_sound_speed(name, rho, c, Y, s0);
+  m.shear_modulus = G;
   m.validate(name);
   return m;
 }
@@ -122,7 +129,14 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.enter_subsection("solver");
   prm.declare_entry("bond_model", "microplastic", P::Selection(bond_model_names.allowed()),
                     "Bond force law (Fig. 6): elastic_brittle (no yield), microelastic "
-                    "(plateau, reversible), microplastic (plateau, keeps plastic stretch).");
+                    "(plateau, reversible), microplastic (plateau, keeps plastic stretch); or "
+                    "lps: state-based linear peridynamic solid (Silling et al. 2007) with K and "
+                    "the materials' shear_modulus G, elastic to failure at the critical stretch "
+                    "(no yield; docs/peridynamics.md).");
+  prm.declare_entry("influence_function", "one",
+                    P::Selection(influence_function_names.allowed()),
+                    "lps only: influence function omega(|xi|), one (Peridigm, LAMMPS peri/lps) "
+                    "or inverse_distance (delta / |xi|).");
   prm.declare_entry("safety_factor", num(d.safety_factor), P::Double(0., 1.),
                     "dt = S * min_i dt_i, Silling-Askari stable step (paper used 0.1).");
   if (speed_and_end_time)
@@ -211,6 +225,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   prm.leave_subsection();
   prm.enter_subsection("solver");
   o.bond_model = bond_model_from_string(prm.get("bond_model"));
+  o.influence_function = influence_function_from_string(prm.get("influence_function"));
   o.safety_factor = prm.get_double("safety_factor");
   if (speed_and_end_time) pb.end_time = prm.get_double("end_time");
   o.max_speed = prm.get_double("max_speed");
