@@ -1,6 +1,6 @@
 // Benchmark of the paper's full impact problem (Fig. 8): 0.5 mm spacing, 128,000 granite +
 // 16,000 steel nodes, horizon 3 spacings, 100 m/s, bonds intact, contact on.
-//   bench_peridynamics [steps=20] [bond_model=elastic_brittle|microelastic|microplastic]
+//   bench_peridynamics [steps=20] [bond_model=elastic_brittle|microelastic|microplastic|lps]
 //                      [spacing_m=0.5e-3] [skin_factor=0.3] [contact=1]
 // Threads from OMP_NUM_THREADS. Last line: JSON with ms_per_step (mean over the steps, contact
 // list rebuilds included) and its median,

@@ -252,11 +252,12 @@ add_test(NAME workflow.pipeline.rejects_window_not_fitting_lattice
 set_tests_properties(workflow.pipeline.rejects_window_not_fitting_lattice PROPERTIES
   PASS_REGULAR_EXPRESSION "window/sizes.*whole number of lattice spacings")
 
-# Every case a user can select runs dynamically in every study workflow, for every bond model:
+# Every case a user can select runs dynamically in every study workflow, for every bond model
+# (the state-based lps included):
 # 2 mm lattice; at 100 m/s dt ~ 2.3e-7 s (6 us: >= 20 steps), at 4000 m/s the contact travel
 # bound gives dt ~ 9e-8 s (2 us: >= 20 steps). Perturbed lattices, joints and both Weibull
 # properties included (the node-perturbation case used to crash at step 1 on AVX-512).
-foreach(model elastic_brittle microelastic microplastic)
+foreach(model elastic_brittle microelastic microplastic lps)
   foreach(wf uncorrelated_heterogeneity density_random_field timestep_stability)
     add_test(NAME workflow.study.every_case_runs.${wf}.${model}
       COMMAND $<TARGET_FILE:${wf}> --set discretization/spacing=2e-3 --set study/speeds=100,4000
