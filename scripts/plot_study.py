@@ -131,14 +131,15 @@ def property_fields(f, out):
     for case, speed, g in groups(f):
         names = [k for k in g if k.startswith("realization0_midplane_") and
                  k.split("realization0_midplane_")[1] in
-                 ("density", "bulk_modulus", "yield_strength", "critical_stretch")]
+                 ("density", "bulk_modulus", "yield_strength", "critical_stretch",
+                  "shear_modulus")]
         for name in names:
             if (case, name) not in [(c, n) for c, n, _ in items]:
                 items.append((case, name, g))
     if not items:
         return
     units = {"density": "kg/m^3", "bulk_modulus": "Pa", "yield_strength": "Pa",
-             "critical_stretch": "-"}
+             "critical_stretch": "-", "shear_modulus": "Pa"}
     ncol = min(3, len(items))
     nrow = (len(items) + ncol - 1) // ncol
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 2.9 * nrow), squeeze=False)

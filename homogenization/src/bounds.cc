@@ -159,17 +159,30 @@ double pressure_modulus(const std::vector<double>& S, Physics p, int dim) {
 }
 
 double shear_modulus_d(const std::vector<double>& C, int dim) {
+  // isotropic projection: G = (C_ijij - C_iijj / d) / ((d - 1)(d + 2)); Voigt C with tensor
+  // shear entries (C_44 = C_2323), so C_ijij = sum of the normal diagonal + 2 x the shear one
   const int nv = dim == 2 ? 3 : 6;
-  double s = 0.;
-  for (int i = dim; i < nv; ++i) s += C[std::size_t(i * nv + i)];
-  return s / (nv - dim);
+  double cijij = 0., ciijj = 0.;
+  for (int i = 0; i < dim; ++i) {
+    cijij += C[std::size_t(i * nv + i)];
+    for (int j = 0; j < dim; ++j) ciijj += C[std::size_t(i * nv + j)];
+  }
+  for (int i = dim; i < nv; ++i) cijij += 2. * C[std::size_t(i * nv + i)];
+  return (cijij - ciijj / dim) / ((dim - 1) * (dim + 2));
 }
 
 double shear_modulus_t(const std::vector<double>& S, int dim) {
+  // isotropic projection of the compliance: 1 / (2G) = 2 (S_ijij - S_iijj / d) / ((d - 1)(d +
+  // 2)); Voigt S with engineering shear (S_44 = 4 S_2323), so S_ijij = normal diagonal + shear
+  // diagonal / 2
   const int nv = dim == 2 ? 3 : 6;
-  double s = 0.;
-  for (int i = dim; i < nv; ++i) s += S[std::size_t(i * nv + i)];
-  return (nv - dim) / s;
+  double sijij = 0., siijj = 0.;
+  for (int i = 0; i < dim; ++i) {
+    sijij += S[std::size_t(i * nv + i)];
+    for (int j = 0; j < dim; ++j) siijj += S[std::size_t(i * nv + j)];
+  }
+  for (int i = dim; i < nv; ++i) sijij += 0.5 * S[std::size_t(i * nv + i)];
+  return (dim - 1) * (dim + 2) / (4. * (sijij - siijj / dim));
 }
 
 } // namespace periscale::homogenization

@@ -15,8 +15,7 @@
 
 namespace periscale::peridynamics {
 
-namespace {
-std::vector<double>& property_array(System& s, NodeProperty p) {
+std::vector<double>& property_values(System& s, NodeProperty p) {
   switch (p) {
   case NodeProperty::density:
     return s.density;
@@ -24,11 +23,19 @@ std::vector<double>& property_array(System& s, NodeProperty p) {
     return s.bulk_modulus;
   case NodeProperty::yield_strength:
     return s.yield_strength;
+  case NodeProperty::shear_modulus:
+    return s.shear_modulus;
   case NodeProperty::critical_stretch:
     break;
   }
   return s.critical_stretch;
 }
+
+const std::vector<double>& property_values(const System& s, NodeProperty p) {
+  return property_values(const_cast<System&>(s), p);
+}
+
+namespace {
 
 std::vector<double> read_field(const PropertyFieldSpec& f, std::uint64_t r = 0) {
   return h5::File::open_read(f.file_of(r)).read_doubles(f.hdf5_dataset);
@@ -224,11 +231,12 @@ AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, 
         h_.node_perturbation, randomfields::stream_key(seed, 0x4e4f4445ull /*NODE*/, r), int(body));
   for (std::size_t f = 0; f < h_.fields.size(); ++f) {
     const auto v = field_values(f, seed, r);
-    auto& dst = property_array(sys, h_.fields[f].property);
+    auto& dst = property_values(sys, h_.fields[f].property);
     std::copy(v.begin(), v.end(), dst.begin() + std::ptrdiff_t(b.first));
     // A random bulk modulus carries the shear modulus with it at the body's Poisson ratio
     // (G_i = G K_i / K): the state-based model then sees one random stiffness, as the paper's
-    // bond-based cases do. (G is unused by bond-based models.)
+    // bond-based cases do. A shear-modulus field listed after it replaces that (the pipeline's
+    // G^d, G^t). (G is unused by bond-based models.)
     if (h_.fields[f].property == NodeProperty::bulk_modulus)
       for (std::size_t q = 0; q < v.size(); ++q)
         sys.shear_modulus[b.first + q] =

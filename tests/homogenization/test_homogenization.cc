@@ -167,6 +167,34 @@ TEST(Homogenization, MixedTensorIsSymmetricAndCarriesTheLoadCaseEnergies) {
 // N-phase scalar Hashin-Shtrikman against the two-phase closed form (a different formula:
 // k_ref + p_o / (1/(k_o - k_ref) + p_ref/(d k_ref))), inside Voigt/Reuss, equal phases exact, a
 // phase of zero fraction ignored.
+// The isotropic projections G^d (of C) and G^t (of S) are, for a cubic crystal, Hill's (1952)
+// Voigt and Reuss averages G_V = (C11 - C12 + 3 C44) / 5 and G_R = 5 / (4 (S11 - S12) + 3 S44)
+// (published closed forms), and exact for an isotropic tensor (3D and 2D plane strain).
+TEST(Homogenization, ShearProjectionsAreHillsVoigtAndReussAverages) {
+  const double c11 = 107.3, c12 = 60.9, c44 = 28.3; // aluminium-like cubic constants [GPa]
+  std::vector<double> C(36, 0.), S(36, 0.);
+  const double den = (c11 - c12) * (c11 + 2. * c12);
+  const double s11 = (c11 + c12) / den, s12 = -c12 / den, s44 = 1. / c44;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      C[std::size_t(i * 6 + j)] = i == j ? c11 : c12;
+      S[std::size_t(i * 6 + j)] = i == j ? s11 : s12;
+    }
+  for (int i = 3; i < 6; ++i) C[std::size_t(i * 7)] = c44, S[std::size_t(i * 7)] = s44;
+  EXPECT_NEAR(shear_modulus_d(C, 3), (c11 - c12 + 3. * c44) / 5., 1e-12);
+  EXPECT_NEAR(shear_modulus_t(S, 3), 5. / (4. * (s11 - s12) + 3. * s44), 1e-12);
+  EXPECT_LT(shear_modulus_t(S, 3), shear_modulus_d(C, 3));
+  EXPECT_NEAR(dilatational_modulus(C, Physics::elasticity, 3), (c11 + 2. * c12) / 3., 1e-12);
+  // isotropic, 2D plane strain: C11 = lambda + 2G, C12 = lambda, C33 = G (Voigt 3x3)
+  const double lambda = 40., G = 25.;
+  std::vector<double> C2{lambda + 2 * G, lambda, 0., lambda, lambda + 2 * G, 0., 0., 0., G};
+  const double e = 1. / ((lambda + 2 * G) * (lambda + 2 * G) - lambda * lambda);
+  std::vector<double> S2{(lambda + 2 * G) * e, -lambda * e, 0., -lambda * e, (lambda + 2 * G) * e,
+                         0., 0., 0., 1. / G};
+  EXPECT_NEAR(shear_modulus_d(C2, 2), G, 1e-12);
+  EXPECT_NEAR(shear_modulus_t(S2, 2), G, 1e-12);
+}
+
 TEST(Homogenization, MultiphaseScalarHashinShtrikman) {
   for (int dim : {2, 3})
     for (double p : {0.1, 0.5, 0.8}) {

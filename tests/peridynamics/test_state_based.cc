@@ -293,3 +293,30 @@ TEST(StateBased, PlanePAndSWaveSpeeds) {
   EXPECT_LT(phase_speed(10. * h, false), p40);
   EXPECT_LT(phase_speed(10. * h, true), s40);
 }
+
+// The impact wave speed follows the P-wave modulus (paper geometry, Fig. 8, at 1 mm, 100 m/s):
+// with G from the measured 5.33 km/s the state-based column is faster than the elastic-brittle
+// bond-based one (nu = 1/4) by the ratio of the two lattice predictions sqrt(C11 / rho), within
+// 3 %. The first-motion speed itself is the foot of a dispersive front (~11 % above each model's
+// lattice speed at 1 mm), so each model is compared with its own lattice prediction. In a thin
+// column (every node within delta of a face) the ratio is not this one: docs/peridynamics.md.
+TEST(StateBased, ImpactWaveSpeedFollowsPWaveModulus) {
+  auto run = [](BondModel m) {
+    ImpactProblem p;
+    p.bodies = {
+        {"impactor", Material::steel_4340(), {-5e-3, 0, 0}, {5e-3, 20e-3, 20e-3}, {100., 0, 0}},
+        {"column", Material::westerly_granite(), {0, 0, 0}, {40e-3, 20e-3, 20e-3}, {}}};
+    p.options.spacing = 1e-3;
+    p.options.bond_model = m;
+    p.end_time = 9e-6;
+    return run_impact(p);
+  };
+  const auto lps = run(BondModel::lps), bb = run(BondModel::elastic_brittle);
+  ASSERT_TRUE(lps.fit.detected && bb.fit.detected);
+  const double measured = lps.fit.speed / bb.fit.speed;
+  const double predicted = lps.predicted_wave_speed / bb.predicted_wave_speed;
+  EXPECT_GT(predicted, 1.05);
+  EXPECT_NEAR(measured, predicted, 0.03 * predicted)
+      << "lps " << lps.fit.speed << " (lattice " << lps.predicted_wave_speed << "), bond-based "
+      << bb.fit.speed << " (lattice " << bb.predicted_wave_speed << ") m/s";
+}

@@ -1,9 +1,10 @@
 # Pipeline end to end on a tiny column (2 mm lattice, 1 mm grains, 2 mm windows):
-#  1. it runs; every node has K^t <= K^d (checked in the report table);
+#  1. it runs; every node has K^t <= K^d and G^t <= G^d (checked in the report table);
 #  2. rerunning after deleting the impact results reuses the cached window stage (no window is
 #     solved again) and gives bit-identical impact results;
-#  3. a homogeneous microstructure (all quartz) gives K^d = K^t = K (to round-off, relative
-#     ~1e-15) and the K^d / K^t impacts give the homogeneous (naive Voigt = Reuss) wave speed.
+#  3. a homogeneous microstructure (all quartz) gives K^d = K^t = K and G^d = G^t = G (to
+#     round-off, relative ~1e-15) and, with the state-based model (which reads the G fields),
+#     the d / t impacts give the homogeneous (naive Voigt = Reuss) wave speed.
 # Args: EXE, OUT.
 set(ENV{OMP_NUM_THREADS} 2)
 file(REMOVE_RECURSE ${OUT}_a ${OUT}_h)
@@ -16,8 +17,8 @@ if(NOT rc EQUAL 0)
   message(FATAL_ERROR "pipeline failed: ${err}")
 endif()
 file(READ ${OUT}_a/report.md md)
-if(NOT md MATCHES "\\| 2mm \\| 2 \\| [^|]+\\| [^|]+\\| yes \\|")
-  message(FATAL_ERROR "K^t <= K^d not reported at every node:\n${md}")
+if(NOT md MATCHES "\\| 2mm \\| 2 \\| [^|]+\\| [^|]+\\| [^|]+\\| [^|]+\\| yes \\|")
+  message(FATAL_ERROR "K^t <= K^d, G^t <= G^d not reported at every node:\n${md}")
 endif()
 file(READ ${OUT}_a/summary.json A)
 file(REMOVE_RECURSE ${OUT}_a/realizations ${OUT}_a/naive)
@@ -48,15 +49,15 @@ foreach(c RANGE ${last})
 endforeach()
 
 execute_process(COMMAND ${EXE} ${ARGS} --set microstructure/volume_fractions=1,0,0,0
-                --output ${OUT}_h RESULT_VARIABLE rc ERROR_VARIABLE err)
+                --set solver/bond_model=lps --output ${OUT}_h RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "homogeneous pipeline failed: ${err}")
 endif()
 file(READ ${OUT}_h/report.md mh)
-# K^d and K^t equal 37 GPa up to round-off: SD 0 or below 1e-10 GPa
+# K^d and K^t equal 37 GPa, G^d and G^t 44 GPa up to round-off: SD 0 or below 1e-10 GPa
 set(ro "(0|[0-9.]+e-1[0-9])")
-if(NOT mh MATCHES "\\| 2mm \\| 2 \\| 37 ± ${ro} \\| 37 ± ${ro} \\| yes \\|")
-  message(FATAL_ERROR "homogeneous microstructure: K^d, K^t should both be 37 GPa:\n${mh}")
+if(NOT mh MATCHES "\\| 2mm \\| 2 \\| 37 ± ${ro} \\| 37 ± ${ro} \\| 44 ± ${ro} \\| 44 ± ${ro} \\| yes \\|")
+  message(FATAL_ERROR "homogeneous microstructure: K^d, K^t should be 37 GPa, G^d, G^t 44:\n${mh}")
 endif()
 file(READ ${OUT}_h/summary.json H)
 string(JSON w0 GET "${H}" cases 0 wave_speed_mean_m_s)
@@ -69,5 +70,8 @@ endif()
 # ... so the ensemble - naive columns of the bound-field rows are exactly 0 (not blank)
 if(NOT mh MATCHES "K\\^t − Reuss" OR NOT mh MATCHES "\\| 0 ± [^|]+\\| 0 ± [^|]+\\| yes \\|")
   message(FATAL_ERROR "homogeneous: K^t - Reuss and K^d - Voigt should read 0:\n${mh}")
+endif()
+if(NOT mh MATCHES "state-based peridynamics")
+  message(FATAL_ERROR "homogeneous run: the report does not name the state-based model:\n${mh}")
 endif()
 message(STATUS "pipeline: bounds ordered, cache reused bit-identically, homogeneous exact: OK")

@@ -1,15 +1,16 @@
 // Workflow pipeline (the main job): random microstructure of the column -> mesoscale windows
 // of size L around the peridynamic nodes solved under d and t (homogenization, deal.II) ->
-// bound fields K^d(x), K^t(x) and the exact window density rho(x) on the lattice -> Monte Carlo
-// impact ensembles for the K^d and the K^t field (Strategy 1 over microstructure realizations)
-// against naive averaging (homogeneous Voigt and Reuss averages of the phases with the mean
-// density, Strategy 2). A list of window sizes L sweeps the mesoscale.
+// bound fields K^d(x), G^d(x), K^t(x), G^t(x) and the exact window density rho(x) on the lattice
+// -> Monte Carlo impact ensembles for the d and the t fields (Strategy 1 over microstructure
+// realizations) against naive averaging (homogeneous Voigt and Reuss averages of the phases' K
+// and G with the mean density, Strategy 2). A list of window sizes L sweeps the mesoscale.
 //
 // Windows: 3D elastic windows tile the column; a window is `window size / lattice spacing`
 // lattice cells per edge (1: each node's own cell), and every node inside takes its window's
 // values (piecewise-constant interpolation). K^d = (1/9) sum C^d_iijj, K^t = 1 / sum S^t_iijj
-// (pure dilatation / pure pressure); the impact solver's bonds use K (bond-based: Poisson 1/4),
-// so the shear moduli are recorded but not used. Y and s0 stay those of Table 1 granite.
+// (pure dilatation / pure pressure); G^d, G^t the isotropic projections of C^d and S^t
+// (homogenization/bounds.h). Bond-based models (Poisson 1/4) use K only; the state-based model
+// (solver/bond_model = lps) uses K and G. Y and s0 stay those of Table 1 granite.
 // Stage 1 is cached per (microstructure seed, parameters): fields/*.h5 are reused when the
 // impact stage is rerun alone.
 #include "periscale/homogenization/bound_fields.h"
@@ -145,7 +146,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   state.fractions = fr;
   state.column_nodes = nodes;
   std::ostringstream sig;
-  sig << std::setprecision(17) << d << " " << vpg << " " << mseed << " " << h;
+  sig << std::setprecision(17) << "KGrho " << d << " " << vpg << " " << mseed << " " << h;
   for (double x : fr) sig << " " << x;
   for (int a = 0; a < 3; ++a) sig << " " << col.size[a];
   const auto t0 = std::chrono::steady_clock::now();
@@ -183,7 +184,8 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
                          bf, signature);
       // node fields: each node takes the values of the window that contains it
       const std::size_t c = std::size_t(std::lround(L / h));
-      std::vector<double> Kd(nodes[0] * nodes[1] * nodes[2]), Kt(Kd.size()), rho(Kd.size());
+      std::vector<double> Kd(nodes[0] * nodes[1] * nodes[2]), Kt(Kd.size()), rho(Kd.size()),
+          Gd(Kd.size()), Gt(Kd.size());
       for (std::size_t i = 0; i < nodes[0]; ++i)
         for (std::size_t j = 0; j < nodes[1]; ++j)
           for (std::size_t k = 0; k < nodes[2]; ++k) {
@@ -191,12 +193,16 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
             const std::size_t n = (i * nodes[1] + j) * nodes[2] + k;
             Kd[n] = bf.K_d[w];
             Kt[n] = bf.K_t[w];
+            Gd[n] = bf.G_d[w];
+            Gt[n] = bf.G_t[w];
             rho[n] = bf.density[w];
           }
       auto f = h5::File::create(file);
       const std::vector<std::uint64_t> shape{nodes[0], nodes[1], nodes[2]};
       f.write("/bulk_modulus_d", shape, Kd.data());
       f.write("/bulk_modulus_t", shape, Kt.data());
+      f.write("/shear_modulus_d", shape, Gd.data());
+      f.write("/shear_modulus_t", shape, Gt.data());
       f.write("/density", shape, rho.data());
       // a slice of the microstructure (phase ids, mid-plane z) for the report's figure
       std::vector<std::int32_t> slice;
@@ -223,13 +229,16 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   // impact cases
-  double Kv = 0., Kr = 0., rho = 0.;
+  double Kv = 0., Kr = 0., Gv = 0., Gr = 0., rho = 0.;
   for (std::size_t q = 0; q < fr.size(); ++q) {
     Kv += fr[q] * state.phases[q].bulk_modulus;
     Kr += fr[q] / state.phases[q].bulk_modulus;
+    Gv += fr[q] * state.phases[q].shear_modulus;
+    Gr += fr[q] / state.phases[q].shear_modulus;
     rho += fr[q] * state.phases[q].density;
   }
   Kr = 1. / Kr;
+  Gr = 1. / Gr;
   auto constant = [](NodeProperty p, double v) {
     PropertyFieldSpec f;
     f.property = p;
@@ -248,18 +257,23 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     for (const char* b : {"d", "t"}) {
       StudyCase c;
       c.name = std::string("bound_K") + b + "_L" + mm(L);
-      c.label = std::string("K^") + b + " field, L = " + mm(L) + " (delta " + fmt(L / d, 3) + ")";
+      c.label = std::string("K^") + b + ", G^" + b + " fields, L = " + mm(L) + " (delta " +
+                fmt(L / d, 3) + ")";
+      // G after K: it replaces the G that a K field scales at fixed Poisson ratio
       c.heterogeneity.fields = {
           from_file(NodeProperty::bulk_modulus, L, std::string("/bulk_modulus_") + b),
+          from_file(NodeProperty::shear_modulus, L, std::string("/shear_modulus_") + b),
           from_file(NodeProperty::density, L, "/density")};
       out.push_back(c);
     }
   }
-  StudyCase v{"naive_voigt", "naive: Voigt <K>, <rho>", {}, 0., "", "", "", "", {}};
+  StudyCase v{"naive_voigt", "naive: Voigt <K>, <G>, <rho>", {}, 0., "", "", "", "", {}};
   v.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kv),
+                            constant(NodeProperty::shear_modulus, Gv),
                             constant(NodeProperty::density, rho)};
-  StudyCase re{"naive_reuss", "naive: Reuss K, <rho>", {}, 0., "", "", "", "", {}};
+  StudyCase re{"naive_reuss", "naive: Reuss K, G, <rho>", {}, 0., "", "", "", "", {}};
   re.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kr),
+                             constant(NodeProperty::shear_modulus, Gr),
                              constant(NodeProperty::density, rho)};
   out.push_back(v);
   out.push_back(re);
@@ -276,21 +290,26 @@ std::string extra_report(const std::string& out, bool plots) {
      << " mm; 3D elastic windows under d and t tiling the column; " << state.realizations
      << " microstructure realizations; stage wall time " << fmt(state.window_seconds, 3)
      << " s (cached files are reused).\n\n"
-     << "| L | delta | K^d mean ± SD [GPa] | K^t mean ± SD [GPa] | K^t <= K^d at every node | "
+     << "| L | delta | K^d mean ± SD [GPa] | K^t mean ± SD [GPa] | G^d mean ± SD [GPa] | G^t "
+        "mean ± SD [GPa] | K^t <= K^d and G^t <= G^d at every node | "
         "rho mean ± SD [kg/m^3] | windows per realization | s per window |\n"
-        "|---|---|---|---|---|---|---|---|\n";
+        "|---|---|---|---|---|---|---|---|---|---|\n";
   for (double L : state.sizes) {
-    std::vector<double> kd, kt, rho;
+    std::vector<double> kd, kt, gd, gt, rho;
     double secs = 0.;
     std::int64_t windows = 0;
     bool ordered = true;
     for (std::size_t r = 0; r < state.realizations; ++r) {
       const auto f = h5::File::open_read(out + "/fields/L" + mm(L) + "_" + rtag(r) + ".h5");
       const auto a = f.read_doubles("/bulk_modulus_d"), t = f.read_doubles("/bulk_modulus_t"),
-                 p = f.read_doubles("/density");
-      for (std::size_t i = 0; i < a.size(); ++i) ordered = ordered && t[i] <= a[i] * (1 + 1e-12);
+                 p = f.read_doubles("/density"), ga = f.read_doubles("/shear_modulus_d"),
+                 gb = f.read_doubles("/shear_modulus_t");
+      for (std::size_t i = 0; i < a.size(); ++i)
+        ordered = ordered && t[i] <= a[i] * (1 + 1e-12) && gb[i] <= ga[i] * (1 + 1e-12);
       kd.insert(kd.end(), a.begin(), a.end());
       kt.insert(kt.end(), t.begin(), t.end());
+      gd.insert(gd.end(), ga.begin(), ga.end());
+      gt.insert(gt.end(), gb.begin(), gb.end());
       rho.insert(rho.end(), p.begin(), p.end());
       secs += f.double_attribute("/", "window_seconds");
       windows = std::int64_t(f.double_attribute("/", "windows"));
@@ -302,19 +321,27 @@ std::string extra_report(const std::string& out, bool plots) {
       return fmt(m * scale, 4) + " ± " + fmt(std::sqrt(s / double(v.size() - 1)) * scale, 3);
     };
     md << "| " << mm(L) << " | " << fmt(L / state.grain, 3) << " | " << ms(kd, 1e-9) << " | "
-       << ms(kt, 1e-9) << " | " << (ordered ? "yes" : "NO") << " | " << ms(rho, 1.) << " | "
+       << ms(kt, 1e-9) << " | " << ms(gd, 1e-9) << " | " << ms(gt, 1e-9) << " | "
+       << (ordered ? "yes" : "NO") << " | " << ms(rho, 1.) << " | "
        << windows << " | "
        << fmt(secs / double(std::max<std::int64_t>(1, windows * std::int64_t(state.realizations))),
               3)
        << " (1 thread each) |\n";
   }
-  double Kv = 0., Kr = 0.;
+  double Kv = 0., Kr = 0., Gv = 0., Gr = 0.;
   for (std::size_t q = 0; q < state.fractions.size(); ++q) {
     Kv += state.fractions[q] * state.phases[q].bulk_modulus;
     Kr += state.fractions[q] / state.phases[q].bulk_modulus;
+    Gv += state.fractions[q] * state.phases[q].shear_modulus;
+    Gr += state.fractions[q] / state.phases[q].shear_modulus;
   }
+  const Material table1 = Material::westerly_granite();
   md << "\nPhase averages: Voigt K " << fmt(Kv * 1e-9, 4) << " GPa, Reuss K " << fmt(1e-9 / Kr, 4)
-     << " GPa (Table 1 granite: 36.9 GPa).\n\n";
+     << " GPa; Voigt G " << fmt(Gv * 1e-9, 4) << " GPa, Reuss G " << fmt(1e-9 / Gr, 4)
+     << " GPa (Table 1 granite: K " << fmt(table1.bulk_modulus * 1e-9, 4)
+     << " GPa; G from the measured 5.33 km/s: " << fmt(table1.shear_modulus * 1e-9, 4)
+     << " GPa). The minerals are stiffer than the rock of Table 1 (no microcracks or pores "
+        "here). G enters the impact runs only with solver/bond_model = lps.\n\n";
   // Do the bound fields bracket the response? Ensemble-mean wave speeds from table.csv.
   std::map<std::pair<std::string, std::string>, std::pair<double, double>> w; // mean, ci
   {
@@ -373,8 +400,8 @@ int main(int argc, char** argv) {
     if (std::string(argv[i]) == "--output") state.out = argv[i + 1];
   StudyDefinition def;
   def.name = "pipeline";
-  def.description = "microstructure -> bound fields K^d, K^t, rho -> impact ensembles vs naive "
-                    "averaging";
+  def.description = "microstructure -> bound fields K^d, G^d, K^t, G^t, rho -> impact ensembles "
+                    "vs naive averaging";
   def.default_speeds = "100";
   def.default_end_times = "100e-6";
   def.default_field_fractions = "0.5, 1";

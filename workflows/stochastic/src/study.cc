@@ -47,7 +47,8 @@ void declare_custom_field(ParameterHandler& prm) {
                     "randomfields model and marginal (subsections correlation, marginal) or read "
                     "from an HDF5 array.");
   prm.declare_entry("property", "density", P::Selection(node_property_names.allowed()),
-                    "Which node property the field sets (SI units: kg/m^3, Pa, Pa, -).");
+                    "Which node property the field sets (SI units: kg/m^3, Pa, Pa, -, Pa; "
+                    "shear_modulus is read by solver/bond_model = lps only).");
   prm.declare_entry("hdf5_file", "", P::Anything(),
                     "If set: read the field from this HDF5 file (one double per column node, "
                     "shape nx x ny x nz in C order, z fastest) instead of drawing it; the same "
@@ -381,7 +382,8 @@ Loaded load(const std::string& path) {
   // files of an earlier build lack it (their mid-plane is then drawn at z = 0)
   l.mid_z = f.has_attribute("/", "midplane_z_m") ? f.double_attribute("/", "midplane_z_m") : 0.;
   l.final_speed = f.read_floats("/final_speed");
-  for (const char* p : {"density", "bulk_modulus", "yield_strength", "critical_stretch"})
+  for (const char* p :
+       {"density", "bulk_modulus", "yield_strength", "critical_stretch", "shear_modulus"})
     if (f.exists(std::string("/midplane_") + p))
       l.fields[p] = f.read_doubles(std::string("/midplane_") + p);
   return l;
@@ -634,12 +636,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
         applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
         mid = midplane_layout(s, p.target_body);
         for (const auto& f : smp.heterogeneity().fields) {
-          const auto* arr = f.property == NodeProperty::density          ? &s.density
-                            : f.property == NodeProperty::bulk_modulus   ? &s.bulk_modulus
-                            : f.property == NodeProperty::yield_strength ? &s.yield_strength
-                                                                         : &s.critical_stretch;
+          const auto& arr = property_values(s, f.property);
           std::vector<double> v;
-          for (auto i : mid.node) v.push_back((*arr)[i]);
+          for (auto i : mid.node) v.push_back(arr[i]);
           mid_fields.emplace_back(to_string(f.property), v);
         }
       });

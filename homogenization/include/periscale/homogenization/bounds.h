@@ -52,7 +52,13 @@ IsotropicBounds hashin_shtrikman_elastic(const std::vector<double>& bulk_modulus
 // plane strain; for scalar problems the mean diagonal of C (resp. 1/mean diagonal of S).
 double dilatational_modulus(const std::vector<double>& C, Physics p, int dim);
 double pressure_modulus(const std::vector<double>& S, Physics p, int dim);
-// Shear moduli: mean of the shear diagonal of C, resp. 1 / mean of the shear diagonal of S.
+// Shear moduli: the isotropic projections (the isotropic tensor nearest in the Frobenius norm,
+// with K^d above the same projection's bulk part): G^d = (C_ijij - C_iijj / d) / ((d-1)(d+2))
+// from C, and from S the G of the nearest isotropic compliance, 1/(2 G^t) = 2 (S_ijij -
+// S_iijj / d) / ((d-1)(d+2)). Both use the normal block as well as the shear diagonal (an
+// earlier version averaged only the shear diagonal, C_44..C_66, which ignores (C_11 - C_12)/2).
+// Exact for an isotropic tensor; linear in C resp. S, so the Voigt/Reuss and d/t orders carry
+// over: G^t <= G^d.
 double shear_modulus_d(const std::vector<double>& C, int dim);
 double shear_modulus_t(const std::vector<double>& S, int dim);
 

@@ -15,18 +15,24 @@
 
 namespace periscale::peridynamics {
 
-enum class NodeProperty { density, bulk_modulus, yield_strength, critical_stretch };
-inline constexpr NameTable<NodeProperty, 4> node_property_names{
+// shear_modulus is read only by the state-based model (BondModel::lps). Appended last: the
+// random stream of a field is keyed by the property's index, so existing keys stay the same.
+enum class NodeProperty { density, bulk_modulus, yield_strength, critical_stretch, shear_modulus };
+inline constexpr NameTable<NodeProperty, 5> node_property_names{
     {{{NodeProperty::density, "density"},
       {NodeProperty::bulk_modulus, "bulk_modulus"},
       {NodeProperty::yield_strength, "yield_strength"},
-      {NodeProperty::critical_stretch, "critical_stretch"}}}};
+      {NodeProperty::critical_stretch, "critical_stretch"},
+      {NodeProperty::shear_modulus, "shear_modulus"}}}};
 inline std::string to_string(NodeProperty p) {
   return node_property_names.name(p);
 }
 inline NodeProperty node_property_from_string(const std::string& s) {
   return node_property_names.parse(s, "field/property");
 }
+// The system's per-node array of a property.
+std::vector<double>& property_values(System& s, NodeProperty p);
+const std::vector<double>& property_values(const System& s, NodeProperty p);
 
 struct PropertyFieldSpec {
   NodeProperty property = NodeProperty::density;
