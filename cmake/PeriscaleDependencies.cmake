@@ -7,16 +7,40 @@ pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 
 # Debian's deal.II links the OpenMPI build of HDF5; every executable must use that same one,
-# so we take it by its pkg-config name and never the serial build.
-pkg_check_modules(HDF5_MPI REQUIRED IMPORTED_TARGET hdf5-openmpi)
+# so we take it by its pkg-config name (Debian: hdf5-openmpi) and never the serial build. Where
+# that name does not exist (a cluster's module or spack HDF5), set PERISCALE_HDF5_PKG to its
+# pkg-config name, or to empty for CMake's FindHDF5 (HDF5_ROOT or h5pcc on PATH), which must
+# then find a parallel build: the one deal.II was built with.
+set(PERISCALE_HDF5_PKG "hdf5-openmpi" CACHE STRING
+    "pkg-config name of the MPI-parallel HDF5; empty: CMake's FindHDF5 (HDF5_ROOT)")
 find_package(MPI REQUIRED COMPONENTS C CXX)
 add_library(periscale_hdf5 INTERFACE)
 add_library(periscale::hdf5 ALIAS periscale_hdf5)
-target_link_libraries(periscale_hdf5 INTERFACE PkgConfig::HDF5_MPI MPI::MPI_C)
+if(PERISCALE_HDF5_PKG)
+  pkg_check_modules(HDF5_MPI IMPORTED_TARGET ${PERISCALE_HDF5_PKG})
+endif()
+if(HDF5_MPI_FOUND)
+  set(PERISCALE_HDF5_SOURCE pkgconfig)
+  target_link_libraries(periscale_hdf5 INTERFACE PkgConfig::HDF5_MPI MPI::MPI_C)
+else()
+  set(HDF5_PREFER_PARALLEL ON)
+  find_package(HDF5 REQUIRED COMPONENTS C)
+  if(NOT HDF5_IS_PARALLEL)
+    message(FATAL_ERROR "periscale: the HDF5 found (${HDF5_C_INCLUDE_DIRS}) is a serial build; "
+                        "deal.II links the MPI-parallel one, and two HDF5s must not meet in one "
+                        "executable. Point HDF5_ROOT at the parallel build (or set "
+                        "PERISCALE_HDF5_PKG to its pkg-config name).")
+  endif()
+  set(PERISCALE_HDF5_SOURCE cmake)
+  target_link_libraries(periscale_hdf5 INTERFACE HDF5::HDF5 MPI::MPI_C)
+endif()
+message(STATUS "periscale: parallel HDF5 from ${PERISCALE_HDF5_SOURCE} "
+               "(PERISCALE_HDF5_PKG = '${PERISCALE_HDF5_PKG}')")
 
 # deal.II is only for homogenization/ and the workflows (parameter handling). We wrap its
 # imported target so that its include directories come in as SYSTEM (no warnings from them).
-find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II)
+# Elsewhere than Debian: -DDEAL_II_DIR=<prefix>/lib/cmake/deal.II (spack, modules).
+find_package(deal.II 9.4 REQUIRED HINTS /usr/share/cmake/deal.II $ENV{DEAL_II_DIR})
 add_library(periscale_dealii INTERFACE)
 add_library(periscale::dealii ALIAS periscale_dealii)
 target_include_directories(periscale_dealii SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS})

@@ -326,20 +326,24 @@ TEST(Peridynamics, SameResultsWithOneAndTwoThreads) {
   EXPECT_GT(damage, 0.); // bonds did break, so the comparison covers failure too
 }
 
-TEST(Peridynamics, CheckpointRestartIsBitIdentical) {
+class CheckpointRestart : public ::testing::TestWithParam<BondModel> {};
+
+// for the bond-based default and the state-based model (whose m and theta are derived state)
+TEST_P(CheckpointRestart, IsBitIdentical) {
+  const BondModel model = GetParam();
   // one file per process: ctest runs this test in three processes at once (one per kernel ISA)
   const auto path = (std::filesystem::temp_directory_path() /
                      ("periscale_ckpt_test_" + std::to_string(::getpid()) + ".h5"))
                         .string();
   std::filesystem::remove(path);
   std::filesystem::remove(previous_checkpoint_path(path));
-  System ref(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+  System ref(small_impact(2.56e-4, 300.), impact_options(model));
   ref.finalize();
   for (int n = 0; n < 80; ++n) {
     ref.step();
     if (n == 39) ref.write_checkpoint(path, "sig");
   }
-  System again(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+  System again(small_impact(2.56e-4, 300.), impact_options(model));
   again.finalize();
   EXPECT_FALSE(again.read_checkpoint(path, "other-signature"));
   ASSERT_TRUE(again.read_checkpoint(path, "sig"));
@@ -352,6 +356,8 @@ TEST(Peridynamics, CheckpointRestartIsBitIdentical) {
   std::filesystem::remove(path);
   std::filesystem::remove(previous_checkpoint_path(path));
 }
+INSTANTIATE_TEST_SUITE_P(BondAndStateBased, CheckpointRestart,
+                         ::testing::Values(BondModel::microplastic, BondModel::lps));
 
 TEST(Peridynamics, FragmentsAndSpallDetection) {
   const double h = 1e-3;
