@@ -26,7 +26,7 @@ def main(out):
     z = kd.shape[2] // 2
     fig, ax = plt.subplots(2, 3, figsize=(13, 6.5), constrained_layout=True)
     im = ax[0][0].imshow(ph.T, origin="lower", cmap="tab10", vmin=0, vmax=9)
-    ax[0][0].set_title("microstructure mid-plane (phase id)\nquartz, plagioclase, K-feldspar, biotite")
+    ax[0][0].set_title("microstructure mid-plane (phase id)\nquartz, plagioclase, K-feldspar, biotite, compliant")
     ax[0][0].set_xlabel("x [voxel index]")
     ax[0][0].set_ylabel("y [voxel index]")
     fig.colorbar(im, ax=ax[0][0], shrink=0.7, label="phase id")

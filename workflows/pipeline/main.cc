@@ -63,6 +63,21 @@ void declare(dealii::ParameterHandler& prm) {
                     "Volume fractions of quartz, plagioclase, K-feldspar, biotite (sum 1; "
                     "moduli and densities: approximate handbook values, Mavko et al.).");
   prm.declare_entry("seed", "1957", P::Integer(0), "Microstructure r is drawn from (seed, r).");
+  prm.declare_entry(
+      "compliant_fraction", "0.2", P::Double(0., 0.5),
+      "Volume fraction of voxels that become the compliant phase (microcracks smeared over "
+      "voxels), each voxel independently, drawn from (seed, r). Real granite is softer than "
+      "its minerals because of microcracks; the default (with the compliant moduli) makes "
+      "the window bounds bracket Table 1's K and the G of the measured 5.33 km/s (README, "
+      "'pipeline'). 0: the minerals alone.");
+  prm.declare_entry("compliant_bulk_modulus", "1e9", P::Double(0.),
+                    "K [Pa] of the compliant phase (> 0). Dry cracks are compliant in "
+                    "dilatation far more than in shear.");
+  prm.declare_entry("compliant_shear_modulus", "16.5e9", P::Double(0.),
+                    "G [Pa] of the compliant phase (> 0).");
+  prm.declare_entry("compliant_density", "2636", P::Double(0.),
+                    "Density [kg/m^3] of the compliant phase (default: the minerals' mean, so "
+                    "that a smeared crack adds no porosity).");
   prm.leave_subsection();
   prm.enter_subsection("window");
   prm.declare_entry("sizes", "2e-3", P::List(P::Double(0.), 1),
@@ -94,7 +109,17 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   const std::size_t vpg = std::size_t(prm.get_integer("voxels_per_grain"));
   const auto fr = parse_double_list(prm.get("volume_fractions"));
   const std::uint64_t mseed = std::uint64_t(prm.get_integer("seed"));
+  const double pc = prm.get_double("compliant_fraction");
+  Phase compliant;
+  compliant.name = "compliant";
+  compliant.bulk_modulus = compliant.conductivity = prm.get_double("compliant_bulk_modulus");
+  compliant.shear_modulus = prm.get_double("compliant_shear_modulus");
+  compliant.density = prm.get_double("compliant_density");
   prm.leave_subsection();
+  require_in_range("microstructure/compliant_bulk_modulus", compliant.bulk_modulus, 0., 1e13, true);
+  require_in_range("microstructure/compliant_shear_modulus", compliant.shear_modulus, 0., 1e13,
+                   true);
+  require_in_range("microstructure/compliant_density", compliant.density, 0., 1e5, true);
   prm.enter_subsection("window");
   const auto sizes = parse_double_list(prm.get("sizes"));
   prm.leave_subsection();
@@ -144,10 +169,16 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   state.spacing = h;
   state.phases = granite_minerals();
   state.fractions = fr;
+  // the compliant phase is phase 4; nominal fractions: minerals scaled by 1 - pc
+  state.phases.push_back(compliant);
+  for (double& x : state.fractions) x *= 1. - pc;
+  state.fractions.push_back(pc);
   state.column_nodes = nodes;
   std::ostringstream sig;
   sig << std::setprecision(17) << "KGrho " << d << " " << vpg << " " << mseed << " " << h;
   for (double x : fr) sig << " " << x;
+  sig << " compliant " << pc << " " << compliant.bulk_modulus << " " << compliant.shear_modulus
+      << " " << compliant.density;
   for (int a = 0; a < 3; ++a) sig << " " << col.size[a];
   const auto t0 = std::chrono::steady_clock::now();
   WindowOptions wo;
@@ -170,10 +201,18 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
         }
       }
       if (!made) {
-        m = random_multiphase_checkerboard(3, {vox[0] / vpg, vox[1] / vpg, vox[2] / vpg}, vpg, fr,
-                                           state.phases,
-                                           randomfields::stream_key(mseed, 0x4d494352ull, r));
+        m = random_multiphase_checkerboard(
+            3, {vox[0] / vpg, vox[1] / vpg, vox[2] / vpg}, vpg, fr,
+            std::vector<Phase>(state.phases.begin(), state.phases.begin() + 4),
+            randomfields::stream_key(mseed, 0x4d494352ull, r));
         m.pixel_size = voxel;
+        m.phases = state.phases; // + the compliant phase (id 4)
+        if (pc > 0.) {
+          randomfields::Xoshiro256pp rng(
+              randomfields::stream_key(mseed, 0x43524b53ull /*CRKS*/, r));
+          for (auto& ph : m.phase)
+            if (rng.uniform_open() < pc) ph = 4;
+        }
         made = true;
       }
       const std::size_t W = std::size_t(std::lround(L / voxel));
@@ -230,12 +269,13 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
 
   // impact cases
   double Kv = 0., Kr = 0., Gv = 0., Gr = 0., rho = 0.;
-  for (std::size_t q = 0; q < fr.size(); ++q) {
-    Kv += fr[q] * state.phases[q].bulk_modulus;
-    Kr += fr[q] / state.phases[q].bulk_modulus;
-    Gv += fr[q] * state.phases[q].shear_modulus;
-    Gr += fr[q] / state.phases[q].shear_modulus;
-    rho += fr[q] * state.phases[q].density;
+  const auto& fq = state.fractions; // nominal, compliant phase included
+  for (std::size_t q = 0; q < fq.size(); ++q) {
+    Kv += fq[q] * state.phases[q].bulk_modulus;
+    Kr += fq[q] / state.phases[q].bulk_modulus;
+    Gv += fq[q] * state.phases[q].shear_modulus;
+    Gr += fq[q] / state.phases[q].shear_modulus;
+    rho += fq[q] * state.phases[q].density;
   }
   Kr = 1. / Kr;
   Gr = 1. / Gr;
@@ -283,8 +323,8 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
 std::string extra_report(const std::string& out, bool plots) {
   std::ostringstream md;
   md << "## Window stage (homogenization)\n\n"
-     << "Granite-like random checkerboard of quartz / plagioclase / K-feldspar / biotite "
-        "(fractions";
+     << "Granite-like random checkerboard of quartz / plagioclase / K-feldspar / biotite, "
+        "plus compliant voxels (fractions";
   for (double x : state.fractions) md << " " << x;
   md << "), grain " << state.grain * 1e3 << " mm, voxel " << state.voxel * 1e3
      << " mm; 3D elastic windows under d and t tiling the column; " << state.realizations
@@ -322,8 +362,7 @@ std::string extra_report(const std::string& out, bool plots) {
     };
     md << "| " << mm(L) << " | " << fmt(L / state.grain, 3) << " | " << ms(kd, 1e-9) << " | "
        << ms(kt, 1e-9) << " | " << ms(gd, 1e-9) << " | " << ms(gt, 1e-9) << " | "
-       << (ordered ? "yes" : "NO") << " | " << ms(rho, 1.) << " | "
-       << windows << " | "
+       << (ordered ? "yes" : "NO") << " | " << ms(rho, 1.) << " | " << windows << " | "
        << fmt(secs / double(std::max<std::int64_t>(1, windows * std::int64_t(state.realizations))),
               3)
        << " (1 thread each) |\n";
@@ -340,8 +379,9 @@ std::string extra_report(const std::string& out, bool plots) {
      << " GPa; Voigt G " << fmt(Gv * 1e-9, 4) << " GPa, Reuss G " << fmt(1e-9 / Gr, 4)
      << " GPa (Table 1 granite: K " << fmt(table1.bulk_modulus * 1e-9, 4)
      << " GPa; G from the measured 5.33 km/s: " << fmt(table1.shear_modulus * 1e-9, 4)
-     << " GPa). The minerals are stiffer than the rock of Table 1 (no microcracks or pores "
-        "here). G enters the impact runs only with solver/bond_model = lps.\n\n";
+     << " GPa). Averages over the nominal fractions, the compliant phase included; the minerals "
+        "alone are stiffer than Table 1's rock. G enters the impact runs only with "
+        "solver/bond_model = lps.\n\n";
   // Do the bound fields bracket the response? Ensemble-mean wave speeds from table.csv.
   std::map<std::pair<std::string, std::string>, std::pair<double, double>> w; // mean, ci
   {
