@@ -408,8 +408,8 @@ std::string extra_report(const std::string& out, bool plots) {
   // the study table has no naive run for the bound-field cases (their naive counterparts are the
   // Voigt and Reuss cases), so the ensemble - naive differences are given here: K^t against
   // Reuss, K^d against Voigt, with the ensemble's 95 % half-width
-  md << "| L | impact speed [m/s] | wave speed, K^t field | K^d field | naive Reuss | naive "
-        "Voigt | K^t − Reuss | K^d − Voigt | Reuss <= K^t <= K^d <= Voigt |\n"
+  md << "| L | impact speed [m/s] | wave speed, t fields (K^t, G^t) | d fields (K^d, G^d) | "
+        "naive Reuss | naive Voigt | t − Reuss | d − Voigt | Reuss <= t <= d <= Voigt |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
   for (double L : state.sizes)
     for (const auto& [key, val] : w) {
