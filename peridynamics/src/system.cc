@@ -1018,6 +1018,8 @@ std::vector<double> System::damage() const {
 
 std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) const {
   // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
+  if (!finalized_ || !is_state_based(opt_.bond_model))
+    throw std::logic_error("weighted_volume_and_dilatation: state-based model, after finalize()");
   const BodyLattice& b = bodies_[node_body_[i]];
   const double m = weighted_volume_.at(i);
   double t = 0.;

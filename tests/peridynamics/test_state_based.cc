@@ -35,12 +35,11 @@ SolverOptions lps_options(double h = 1e-3) {
 }
 
 // Nodes at least `layers` spacings from every face of a cube body of n^3 nodes.
-std::vector<std::size_t> interior(const System& s, std::size_t n, std::size_t layers) {
+std::vector<std::size_t> interior(std::size_t n, std::size_t layers) {
   std::vector<std::size_t> out;
   for (std::size_t i = layers; i + layers < n; ++i)
     for (std::size_t j = layers; j + layers < n; ++j)
       for (std::size_t k = layers; k + layers < n; ++k) out.push_back((i * n + j) * n + k);
-  (void)s;
   return out;
 }
 
@@ -85,7 +84,7 @@ TEST(StateBased, PoissonQuarterWithInverseDistanceInfluenceIsBondBased) {
     s->compute_forces();
   }
   // complete families at i and at every neighbour of i: 2 delta from the faces
-  const auto nodes = interior(lps, n, 6);
+  const auto nodes = interior(n, 6);
   ASSERT_EQ(nodes.size(), 27u);
   for (std::size_t i : nodes) {
     const double fb = std::hypot(bb.ax[i], bb.ay[i], bb.az[i]) * g.density;
