@@ -32,6 +32,40 @@ namespace periscale::peridynamics::PERISCALE_KERNEL_ISA {
 
 namespace {
 
+// The slab's lanes [lo, hi) that have a neighbour at in-slab offset `shift` (either sign); false
+// when none has (thin bodies).
+inline bool lane_range(long shift, std::size_t slab, std::size_t& lo, std::size_t& hi) {
+  const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
+  if (hi_l <= lo_l) return false;
+  lo = std::size_t(lo_l);
+  hi = std::size_t(hi_l);
+  return true;
+}
+
+// Inside the force kernels' parallel region, after every slab is done (the implicit barrier of
+// the slab loop): add the reactions from the slabs behind, in order, leave the buffers zero for
+// the next step, and divide by rho. A node's force is ((own + same-slab reactions) + reactions
+// from m = 1) + ... + m = R, whatever the number of threads.
+inline void add_reactions_and_divide_by_density(const KernelData& D, const KernelBody& b) {
+  const std::size_t N = D.N, R = D.reaction_slabs;
+  double* const G = D.reaction;
+  const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(b.nx * b.ny * b.nz);
+#pragma omp for schedule(static)
+  for (std::int64_t i = first; i < last; ++i) {
+    double f[3] = {D.ax[i], D.ay[i], D.az[i]};
+    for (std::size_t m = 0; m < R; ++m)
+      for (std::size_t c = 0; c < 3; ++c) {
+        double& g = G[(m * 3 + c) * N + std::size_t(i)];
+        f[c] += g;
+        g = 0.;
+      }
+    const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
+    D.ax[i] = f[0] * inv_rho;
+    D.ay[i] = f[1] * inv_rho;
+    D.az[i] = f[2] * inv_rho;
+  }
+}
+
 template <BondModel M, bool Uniform, bool Perturbed, bool Contact, bool Cut>
 void kernel(const KernelData& D, const KernelBody& b) {
   using Law = BondLaw<M>;
@@ -46,7 +80,6 @@ void kernel(const KernelData& D, const KernelBody& b) {
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
   const std::size_t slab = ny * nz;
-  const std::size_t R = D.reaction_slabs;
   double* const G = D.reaction; // [m - 1][component][node]
 #pragma omp parallel
   {
@@ -63,9 +96,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const long jx = long(sx) + o[0]; // o[0] >= 0 for forward offsets
         if (jx >= long(nx)) continue;
         const long shift = long(o[1]) * long(nz) + o[2]; // within-slab offset of the neighbour
-        const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
-        if (hi_l <= lo_l) continue; // thin bodies: no node of the slab has this neighbour
-        const std::size_t lo = std::size_t(lo_l), hi = std::size_t(hi_l);
+        std::size_t lo, hi;
+        if (!lane_range(shift, slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
         const std::size_t kr = K - 1 - k; // the same bond seen from node j
         std::uint8_t* __restrict st = D.bond_state + k * N + i0;
@@ -160,23 +192,7 @@ void kernel(const KernelData& D, const KernelBody& b) {
         D.az[i] = FZ[q] + bz[q];
       }
     }
-    // every slab is done (implicit barrier): add the reactions from the slabs behind, in
-    // order, and leave the buffers zero for the next step
-    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(nx * slab);
-#pragma omp for schedule(static)
-    for (std::int64_t i = first; i < last; ++i) {
-      double f[3] = {D.ax[i], D.ay[i], D.az[i]};
-      for (std::size_t m = 0; m < R; ++m)
-        for (std::size_t c = 0; c < 3; ++c) {
-          double& g = G[(m * 3 + c) * N + std::size_t(i)];
-          f[c] += g;
-          g = 0.;
-        }
-      const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
-      D.ax[i] = f[0] * inv_rho;
-      D.ay[i] = f[1] * inv_rho;
-      D.az[i] = f[2] * inv_rho;
-    }
+    add_reactions_and_divide_by_density(D, b);
   }
 }
 

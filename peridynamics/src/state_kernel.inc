@@ -38,14 +38,8 @@ namespace periscale::peridynamics::PERISCALE_KERNEL_ISA {
 
 namespace {
 
-// The slab's lanes [lo, hi) that have a neighbour at in-slab offset `shift` (either sign).
-inline bool lane_range(long shift, std::size_t slab, std::size_t& lo, std::size_t& hi) {
-  const long lo_l = std::max(0L, -shift), hi_l = std::min(long(slab), long(slab) - shift);
-  if (hi_l <= lo_l) return false;
-  lo = std::size_t(lo_l);
-  hi = std::size_t(hi_l);
-  return true;
-}
+// lane_range and add_reactions_and_divide_by_density come from bond_kernel.inc (same
+// translation unit, same anonymous namespace).
 
 template <bool Uniform, bool Perturbed, bool Cut>
 void lps_dilatation(const KernelData& D, const KernelBody& b) {
@@ -118,7 +112,6 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
   const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
   const double om_one = D.influence_inverse_distance ? 0. : 1.;
-  const std::size_t R = D.reaction_slabs;
   double* const G = D.reaction;
   const double* A = D.lps_a;
   const double* B = D.lps_b;
@@ -202,21 +195,7 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         D.az[i] = FZ[q] + bz[q];
       }
     }
-    const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(nx * slab);
-#pragma omp for schedule(static)
-    for (std::int64_t i = first; i < last; ++i) {
-      double f[3] = {D.ax[i], D.ay[i], D.az[i]};
-      for (std::size_t m = 0; m < R; ++m)
-        for (std::size_t c = 0; c < 3; ++c) {
-          double& g = G[(m * 3 + c) * N + std::size_t(i)];
-          f[c] += g;
-          g = 0.;
-        }
-      const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
-      D.ax[i] = f[0] * inv_rho;
-      D.ay[i] = f[1] * inv_rho;
-      D.az[i] = f[2] * inv_rho;
-    }
+    add_reactions_and_divide_by_density(D, b);
   }
 }
 
