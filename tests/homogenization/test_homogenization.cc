@@ -189,8 +189,8 @@ TEST(Homogenization, ShearProjectionsAreHillsVoigtAndReussAverages) {
   const double lambda = 40., G = 25.;
   std::vector<double> C2{lambda + 2 * G, lambda, 0., lambda, lambda + 2 * G, 0., 0., 0., G};
   const double e = 1. / ((lambda + 2 * G) * (lambda + 2 * G) - lambda * lambda);
-  std::vector<double> S2{(lambda + 2 * G) * e, -lambda * e, 0., -lambda * e, (lambda + 2 * G) * e,
-                         0., 0., 0., 1. / G};
+  std::vector<double> S2{
+      (lambda + 2 * G) * e, -lambda * e, 0., -lambda * e, (lambda + 2 * G) * e, 0., 0., 0., 1. / G};
   EXPECT_NEAR(shear_modulus_d(C2, 2), G, 1e-12);
   EXPECT_NEAR(shear_modulus_t(S2, 2), G, 1e-12);
 }

@@ -259,9 +259,9 @@ int main(int argc, char** argv) {
     // continuum P-wave speed of the model: bond-based sqrt(9K / 5rho) (nu = 1/4), state-based
     // sqrt((K + 4G/3) / rho)
     const bool state_based = is_state_based(su.problem.options.bond_model);
-    const double c_cont =
-        state_based ? std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density)
-                    : std::sqrt(9. * g.bulk_modulus / (5. * g.density));
+    const double c_cont = state_based
+                              ? std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density)
+                              : std::sqrt(9. * g.bulk_modulus / (5. * g.density));
     const bool spall = res.spall.spalled;
     const double mom_err = res.momentum_error;
     const double en_err = std::abs(res.energy_change);

@@ -133,8 +133,7 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
                     "lps: state-based linear peridynamic solid (Silling et al. 2007) with K and "
                     "the materials' shear_modulus G, elastic to failure at the critical stretch "
                     "(no yield; docs/peridynamics.md).");
-  prm.declare_entry("influence_function", "one",
-                    P::Selection(influence_function_names.allowed()),
+  prm.declare_entry("influence_function", "one", P::Selection(influence_function_names.allowed()),
                     "lps only: influence function omega(|xi|), one (Peridigm, LAMMPS peri/lps) "
                     "or inverse_distance (delta / |xi|).");
   prm.declare_entry("safety_factor", num(d.safety_factor), P::Double(0., 1.),

@@ -1013,8 +1013,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
                ? "state-based peridynamics (linear peridynamic solid, influence " +
                      to_string(o.influence_function) + ")"
                : "bond-based peridynamics (" + to_string(o.bond_model) + " bonds, eq. (33))")
-       << ", spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon "
-       << o.horizon_factor << " spacings, safety factor " << o.safety_factor
+       << ", spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon " << o.horizon_factor
+       << " spacings, safety factor " << o.safety_factor
        << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
        << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
        << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
