@@ -1016,13 +1016,10 @@ std::vector<double> System::damage() const {
   return d;
 }
 
-std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) const {
-  // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
-  if (!finalized_ || !is_state_based(opt_.bond_model))
-    throw std::logic_error("weighted_volume_and_dilatation: state-based model, after finalize()");
+template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
+  // f(r0, e, omega beta V) over node i's bonds that carry force; a pre-cut bond's extension
+  // counts as min(e, 0) (state_kernel.inc)
   const BodyLattice& b = bodies_[node_body_[i]];
-  const double m = weighted_volume_.at(i);
-  double t = 0.;
   for (std::size_t k = 0; k < stencil_.size(); ++k) {
     const auto state = bond_state[slot(i, k)];
     if (state != intact && state != bond_cut) continue;
@@ -1030,30 +1027,31 @@ std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) cons
     const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
     const double r0 = bond_reference_length(i, k);
     const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
-    const double w = influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
-    t += w * (state == bond_cut ? std::min(e, 0.) : e);
+    f(r0, state == bond_cut ? std::min(e, 0.) : e,
+      influence(r0) * stencil_.volume_factor[k] * volume_);
   }
+}
+
+std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) const {
+  // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
+  if (!finalized_ || !is_state_based(opt_.bond_model))
+    throw std::logic_error("weighted_volume_and_dilatation: state-based model, after finalize()");
+  const double m = weighted_volume_.at(i);
+  double t = 0.;
+  for_each_lps_bond(i, [&](double r0, double e, double w) { t += w * r0 * e; });
   return {m, m > 0. ? 3. * t / m : 0.};
 }
 
 double System::lps_energy_density(std::size_t i) const {
   // W_i = K theta^2 / 2 + 15 G / (2 m) sum_j omega (e - theta |xi| / 3)^2 beta V (Silling et al.
-  // 2007, eq. (40)); a pre-cut bond's extension counts as min(e, 0)
+  // 2007, eq. (40))
   const auto [m, theta] = weighted_volume_and_dilatation(i);
   if (!(m > 0.)) return 0.;
-  const BodyLattice& b = bodies_[node_body_[i]];
   double dev = 0.;
-  for (std::size_t k = 0; k < stencil_.size(); ++k) {
-    const auto state = bond_state[slot(i, k)];
-    if (state != intact && state != bond_cut) continue;
-    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-    const double r0 = bond_reference_length(i, k);
-    double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
-    if (state == bond_cut) e = std::min(e, 0.);
-    const double ed = e - theta * r0 / 3.;
-    dev += influence(r0) * stencil_.volume_factor[k] * volume_ * ed * ed;
-  }
+  for_each_lps_bond(i, [&, th = theta](double r0, double e, double w) {
+    const double ed = e - th * r0 / 3.;
+    dev += w * ed * ed;
+  });
   return 0.5 * bulk_modulus[i] * theta * theta + 7.5 * shear_modulus[i] / m * dev;
 }
 

@@ -6,9 +6,9 @@
 //    eq. (40) and, within the lattice's anisotropy, the continuum G gamma^2 / 2;
 //  - force = -grad of the elastic energy (central differences) on a perturbed, heterogeneous
 //    lattice with broken and closed-crack bonds;
-//  - conservation: momentum to round-off in an impact with contact, the energy at 4000 m/s
-//    without failure at the default safety factor (checks the time-step bound), one vs two
-//    threads bit-identical;
+//  - conservation: momentum to round-off in an impact with contact, one vs two threads
+//    bit-identical (the energy at 4000 m/s at the default safety factor, which checks the
+//    time-step bound: TimeStep.EnergyConservedAt4000WithDefaultSafetyFactor in test_trust.cc);
 //  - plane P- and S-waves at the lattice's sqrt(C11 / rho) and sqrt(C66 / rho), within 4 % of
 //    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %).
 #include "periscale/peridynamics/bond_models.h"
@@ -210,21 +210,6 @@ TEST(StateBased, MomentumConservedAndThreadCountIndependent) {
   double damage = 0.;
   for (double d : a.damage()) damage += d;
   EXPECT_GT(damage, 0.); // failure happened, so the comparison covers it
-}
-
-// Energy at 4000 m/s without failure, default S = 0.8: the Gershgorin-type step bound holds
-// (conservation law, below 0.5 %).
-TEST(StateBased, EnergyConservedAt4000WithDefaultSafetyFactor) {
-  ImpactProblem p;
-  p.bodies = column_impact(4000., 16e-3, 10.);
-  p.bodies[0].material.critical_stretch = 10.;
-  p.options = lps_options();
-  p.speed = 4000.;
-  p.end_time = 3e-6;
-  const auto r = run_impact(p);
-  EXPECT_EQ(p.options.safety_factor, 0.8);
-  EXPECT_LT(std::abs(r.energy_change), 5e-3);
-  EXPECT_GT(r.steps, 20u);
 }
 
 // A random bulk modulus carries G at the body's Poisson ratio (heterogeneity.cc).

@@ -31,11 +31,32 @@ struct Reference {
   std::size_t contacts = 0; // family pairs inside their contact distance
 };
 
+// Harmonic-rule micromodulus of the pair (the default bond rule).
+double pair_micromodulus(const System& s, std::size_t i, std::size_t j) {
+  const double ci = micromodulus(s.bulk_modulus[i], s.horizon());
+  const double cj = micromodulus(s.bulk_modulus[j], s.horizon());
+  return 2. * ci * cj / (ci + cj);
+}
+
+// The contact term of a family pair (reference length r0, current length len) added to the
+// pair coefficient, counted in r.contacts when engaged.
+double contact_coefficient(const System& s, std::size_t i, std::size_t j, double r0, double len,
+                           Reference& r) {
+  const auto& o = s.options();
+  if (!o.contact.enabled) return 0.;
+  const double d =
+      std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * o.spacing);
+  if (len >= d) return 0.;
+  ++r.contacts;
+  return -o.contact.contact_factor * pair_micromodulus(s, i, j) * s.node_volume() / s.horizon() *
+         (d - len) / len;
+}
+
 // Plain scalar full gather: node i sums every present bond from its own end.
 Reference scalar_reference(const System& s) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
-  const double delta = s.horizon(), V = s.node_volume(), h = o.spacing;
+  const double delta = s.horizon(), V = s.node_volume();
   Reference r;
   r.ax.assign(N, 0.);
   r.ay.assign(N, 0.);
@@ -53,9 +74,7 @@ Reference scalar_reference(const System& s) {
                       std::pow(s.rz[j] - s.rz[i], 2));
         const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
         const double len = std::sqrt(dx * dx + dy * dy + dz * dz), str = (len - r0) / r0;
-        const double ci = micromodulus(s.bulk_modulus[i], delta);
-        const double cj = micromodulus(s.bulk_modulus[j], delta);
-        const double c = 2. * ci * cj / (ci + cj); // harmonic rule (the default)
+        const double c = pair_micromodulus(s, i, j);
         const double w = c * s.stencil().volume_factor[k] * V;
         const double Kij = c * M_PI * std::pow(delta, 4) / 18.;
         const double sy = yield_stretch(Kij, std::min(s.yield_strength[i], s.yield_strength[j]));
@@ -84,14 +103,7 @@ Reference scalar_reference(const System& s) {
           if (o.bond_model == BondModel::microplastic) e = se - p;
           coef = w * e / len;
         }
-        if (o.contact.enabled) {
-          const double d =
-              std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
-          if (len < d) {
-            coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
-            ++r.contacts;
-          }
-        }
+        coef += contact_coefficient(s, i, j, r0, len, r);
         r.ax[i] += coef * dx / s.density[i];
         r.ay[i] += coef * dy / s.density[i];
         r.az[i] += coef * dz / s.density[i];
@@ -125,7 +137,7 @@ std::vector<double> initial_weighted_volume(const System& s) {
 Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
-  const double delta = s.horizon(), V = s.node_volume(), h = o.spacing;
+  const double delta = s.horizon(), V = s.node_volume();
   Reference r;
   r.ax.assign(N, 0.);
   r.ay.assign(N, 0.);
@@ -171,17 +183,7 @@ Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
             };
             coef = wbv * (t(i) + t(j)) / len;
           }
-          if (o.contact.enabled) {
-            const double ci = micromodulus(s.bulk_modulus[i], delta);
-            const double cj = micromodulus(s.bulk_modulus[j], delta);
-            const double c = 2. * ci * cj / (ci + cj);
-            const double d =
-                std::min(o.contact.distance_factor * r0, o.contact.max_distance_factor * h);
-            if (len < d) {
-              coef -= o.contact.contact_factor * c * V / delta * (d - len) / len;
-              ++r.contacts;
-            }
-          }
+          coef += contact_coefficient(s, i, j, r0, len, r);
           r.ax[i] += coef * dx / s.density[i];
           r.ay[i] += coef * dy / s.density[i];
           r.az[i] += coef * dz / s.density[i];
@@ -349,21 +351,24 @@ TEST(BondLaws, SystemForceIsMinusGradientOfElasticEnergy) {
 }
 
 // Energy at 4000 m/s without failure or yield at the default S = 0.8 (was +3.1 % before the
-// contact springs and the travel bound entered the step): conservation law, below 0.5 %.
+// contact springs and the travel bound entered the step): conservation law, below 0.5 %. For
+// the bond-based model and for the state-based one (whose step is its Gershgorin-type bound).
 TEST(TimeStep, EnergyConservedAt4000WithDefaultSafetyFactor) {
-  ImpactProblem p;
-  Material steel = Material::steel_4340(), granite = Material::westerly_granite();
-  steel.critical_stretch = granite.critical_stretch = 10.;
-  p.bodies = {{"impactor", steel, {-4e-3, 0, 0}, {4e-3, 6e-3, 6e-3}, {4000., 0, 0}},
-              {"column", granite, {0, 0, 0}, {16e-3, 6e-3, 6e-3}, {0, 0, 0}}};
-  p.options.spacing = 1e-3;
-  p.options.bond_model = BondModel::elastic_brittle;
-  p.speed = 4000.;
-  p.end_time = 3e-6;
-  const auto r = run_impact(p);
-  EXPECT_EQ(p.options.safety_factor, 0.8);
-  EXPECT_LT(std::abs(r.energy_change), 5e-3);
-  EXPECT_GT(r.steps, 20u);
+  for (BondModel model : {BondModel::elastic_brittle, BondModel::lps}) {
+    ImpactProblem p;
+    Material steel = Material::steel_4340(), granite = Material::westerly_granite();
+    steel.critical_stretch = granite.critical_stretch = 10.;
+    p.bodies = {{"impactor", steel, {-4e-3, 0, 0}, {4e-3, 6e-3, 6e-3}, {4000., 0, 0}},
+                {"column", granite, {0, 0, 0}, {16e-3, 6e-3, 6e-3}, {0, 0, 0}}};
+    p.options.spacing = 1e-3;
+    p.options.bond_model = model;
+    p.speed = 4000.;
+    p.end_time = 3e-6;
+    const auto r = run_impact(p);
+    EXPECT_EQ(p.options.safety_factor, 0.8);
+    EXPECT_LT(std::abs(r.energy_change), 5e-3) << to_string(model);
+    EXPECT_GT(r.steps, 20u) << to_string(model);
+  }
 }
 
 // Rank correlation of the two properties of one realization (Weibull K and s0, m = 0.5): 0

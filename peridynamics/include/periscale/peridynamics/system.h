@@ -308,6 +308,7 @@ private:
                      double syb) const;
   template <BondModel M> Energies energies_of() const;
   double lps_energy_density(std::size_t i) const;
+  template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
   void add_lps_stiffness_bound(std::vector<double>& sum) const;
   std::size_t contact_partner_count() const;
