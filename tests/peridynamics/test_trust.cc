@@ -159,7 +159,10 @@ Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
           auto& st = r.state[s.slot(i, k)];
           if (st == bond_absent) continue;
           const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-          const auto [r0, dx, dy, dz, len, wbv] = geometry(i, k, j);
+          // plain variables, not a structured binding: the lambda below captures r0 (clang
+          // before 16 refuses captured bindings)
+          const auto g = geometry(i, k, j);
+          const double r0 = g[0], dx = g[1], dy = g[2], dz = g[3], len = g[4], wbv = g[5];
           const double e = len - r0;
           if (sweep == 0) {
             if (st == bond_intact &&
