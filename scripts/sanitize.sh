@@ -16,7 +16,10 @@ ASAN_OPTIONS=detect_leaks=0 cmake --build build-sanitize -j"$JOBS" --target test
   test_homogenization random_fields impact bounds_convergence
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ASAN_OPTIONS=detect_leaks=1 build-sanitize/bin/test_randomfields
-ASAN_OPTIONS=detect_leaks=1 build-sanitize/bin/test_peridynamics
+# (the state-based wave-speed ratio test, 25 s under ASan, is left to the main suite: its kernel
+# and driver paths run here in the other StateBased tests)
+ASAN_OPTIONS=detect_leaks=1 build-sanitize/bin/test_peridynamics \
+  --gtest_filter=-StateBased.ImpactWaveSpeedFollowsPWaveModulus
 for isa in generic avx2; do
   ASAN_OPTIONS=detect_leaks=1 PERISCALE_KERNEL_ISA=$isa build-sanitize/bin/test_peridynamics \
     --gtest_filter='*KernelVsScalar*:TimeStep.*:Joint.*'
