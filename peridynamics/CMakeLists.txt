@@ -8,7 +8,7 @@ add_library(periscale::peridynamics ALIAS periscale_peridynamics)
 target_include_directories(periscale_peridynamics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(periscale_peridynamics PROPERTIES EXPORT_NAME peridynamics)
-target_link_libraries(periscale_peridynamics PUBLIC periscale::randomfields OpenMP::OpenMP_CXX
+target_link_libraries(periscale_peridynamics PUBLIC periscale::randomfields OpenMP::OpenMP_CXX MPI::MPI_CXX
                       PRIVATE periscale::options periscale::native)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # source options come after the target's, so these -march win over PERISCALE_ARCH

@@ -46,10 +46,18 @@ inline bool lane_range(long shift, std::size_t slab, std::size_t& lo, std::size_
 // the slab loop): add the reactions from the slabs behind, in order, leave the buffers zero for
 // the next step, and divide by rho. A node's force is ((own + same-slab reactions) + reactions
 // from m = 1) + ... + m = R, whatever the number of threads.
+// The half-bond pass computes slabs [force_begin(b, R), b.own_end).
+inline std::size_t force_begin(const KernelBody& b, std::size_t R) {
+  return b.own_begin > R ? b.own_begin - R : 0;
+}
+
 inline void add_reactions_and_divide_by_density(const KernelData& D, const KernelBody& b) {
-  const std::size_t N = D.N, R = D.reaction_slabs;
+  const std::size_t N = D.N, R = D.reaction_slabs, slab = b.ny * b.nz;
   double* const G = D.reaction;
-  const std::int64_t first = std::int64_t(b.first), last = first + std::int64_t(b.nx * b.ny * b.nz);
+  // reactions reach up to R slabs past the last computed one: those buffers are only cleared
+  const std::int64_t first = std::int64_t(b.first + force_begin(b, R) * slab),
+                     computed = std::int64_t(b.first + b.own_end * slab),
+                     last = std::int64_t(b.first + std::min(b.nx, b.own_end + R) * slab);
 #pragma omp for schedule(static)
   for (std::int64_t i = first; i < last; ++i) {
     double f[3] = {D.ax[i], D.ay[i], D.az[i]};
@@ -59,6 +67,7 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
         f[c] += g;
         g = 0.;
       }
+    if (i >= computed) continue;
     const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
     D.ax[i] = f[0] * inv_rho;
     D.ay[i] = f[1] * inv_rho;
@@ -85,7 +94,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
   {
     std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
 #pragma omp for schedule(static)
-    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+    for (std::int64_t sx = std::int64_t(force_begin(b, D.reaction_slabs));
+         sx < std::int64_t(b.own_end); ++sx) {
       const std::size_t i0 = b.first + std::size_t(sx) * slab; // node (ix, 0, 0)
       for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
       double* __restrict FX = fx.data();

@@ -50,8 +50,11 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
 #pragma omp parallel
   {
     std::vector<double> tq(slab);
+    // theta, a, b of every node the half-bond pass reads: its slabs and R more ahead
+    const std::size_t R = D.reaction_slabs;
 #pragma omp for schedule(static)
-    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+    for (std::int64_t sx = std::int64_t(force_begin(b, R));
+         sx < std::int64_t(std::min(nx, b.own_end + R)); ++sx) {
       const std::size_t i0 = b.first + std::size_t(sx) * slab;
       std::fill(tq.begin(), tq.end(), 0.);
       double* __restrict TQ = tq.data();
@@ -119,7 +122,8 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
   {
     std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
 #pragma omp for schedule(static)
-    for (std::int64_t sx = 0; sx < std::int64_t(nx); ++sx) {
+    for (std::int64_t sx = std::int64_t(force_begin(b, D.reaction_slabs));
+         sx < std::int64_t(b.own_end); ++sx) {
       const std::size_t i0 = b.first + std::size_t(sx) * slab;
       for (auto* v : {&fx, &fy, &fz, &bx, &by, &bz}) std::fill(v->begin(), v->end(), 0.);
       double* __restrict FX = fx.data();

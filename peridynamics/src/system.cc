@@ -19,6 +19,7 @@
 #include <numeric>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace periscale::peridynamics {
 
@@ -144,6 +145,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
           }
         }
   }
+  decompose(); // one rank until distribute(); finalize() decomposes again
 }
 
 int System::body_of(std::size_t i) const {
@@ -355,6 +357,7 @@ void System::finalize() {
   for (const auto& o : stencil_.offset)
     if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
   reaction_.assign(reaction_slabs_ * 3 * N, 0.);
+  decompose();
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
@@ -463,9 +466,11 @@ double System::influence(double r0) const {
 }
 
 std::size_t System::half_bonds() const {
-  std::size_t n = 0;
-  for (auto s : bond_state) n += (s != absent);
-  return n;
+  std::uint64_t n = 0; // each rank its own nodes' rows (exact on the owner)
+  for (std::size_t k = 0; k < stencil_.size(); ++k)
+    for (std::size_t i = own_begin_; i < own_end_; ++i) n += (bond_state[slot(i, k)] != absent);
+  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UINT64_T, MPI_SUM, comm_);
+  return std::size_t(n);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -564,7 +569,11 @@ void System::compute_bond_forces() {
     kb.micromodulus = micromodulus(b.material.bulk_modulus, delta_);
     kb.critical_stretch = b.material.critical_stretch;
     kb.yield_stretch = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
-    kb.has_cut = has_cut_[std::size_t(&b - bodies_.data())] != 0;
+    const std::size_t bi = std::size_t(&b - bodies_.data());
+    kb.has_cut = has_cut_[bi] != 0;
+    kb.own_begin = slab_own_[2 * bi];
+    kb.own_end = slab_own_[2 * bi + 1];
+    if (kb.own_begin >= kb.own_end) continue; // none of this body's slabs is on this rank
     switch (isa) {
     case KernelIsa::avx512:
       isa_avx512::bond_forces(d, kb);
@@ -588,27 +597,39 @@ bool System::contact_list_stale() const {
   // centre of the displacements' bounding box, so a rigid drift of everything (or half of a
   // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
   if (bx_.size() != size()) return true;
-  const std::int64_t N = std::int64_t(size());
+  // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
+  const std::int64_t i0 = std::int64_t(own_begin_), N = std::int64_t(own_end_);
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
          hi2 = -INFINITY;
 #pragma omp parallel for schedule(static) reduction(min                                            \
                                                     : lo0, lo1, lo2) reduction(max                 \
                                                                                : hi0, hi1, hi2)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
     const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
     lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
     lo2 = std::min(lo2, dz), hi2 = std::max(hi2, dz);
   }
+  if (distributed()) {
+    double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
+    MPI_Allreduce(MPI_IN_PLACE, lo, 3, MPI_DOUBLE, MPI_MIN, comm_);
+    MPI_Allreduce(MPI_IN_PLACE, hi, 3, MPI_DOUBLE, MPI_MAX, comm_);
+    lo0 = lo[0], lo1 = lo[1], lo2 = lo[2], hi0 = hi[0], hi1 = hi[1], hi2 = hi[2];
+  }
   const double c0 = 0.5 * (lo0 + hi0), c1 = 0.5 * (lo1 + hi1), c2 = 0.5 * (lo2 + hi2);
   const double lim = 0.25 * std::pow(opt_.contact.skin_factor * opt_.spacing, 2);
   bool stale = false;
 #pragma omp parallel for schedule(static) reduction(|| : stale)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
     const double dx = px[i] - bx_[i] - c0, dy = py[i] - by_[i] - c1, dz = pz[i] - bz_[i] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
+  }
+  if (distributed()) {
+    int any = stale ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, comm_);
+    stale = any != 0;
   }
   return stale;
 }
@@ -906,9 +927,9 @@ void System::build_contact_list() {
 
 void System::compute_contact_forces() {
   if (contact_list_stale()) build_contact_list();
-  const std::int64_t N = std::int64_t(size());
+  const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
     for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
       const std::size_t j = contact_j_[p];
@@ -938,23 +959,35 @@ void System::compute_forces() {
 }
 
 void System::check_state() const {
-  const std::int64_t N = std::int64_t(size());
+  const std::int64_t N = std::int64_t(size()), i0 = std::int64_t(own_begin_),
+                     i1 = std::int64_t(own_end_);
   const double vmax2 = opt_.max_speed * opt_.max_speed;
   std::int64_t bad = N;
 #pragma omp parallel for schedule(static) reduction(min : bad)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < i1; ++i) {
     const double v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
     if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[i] + py[i] + pz[i]) ||
         !std::isfinite(ax[i] + ay[i] + az[i]))
       bad = std::min(bad, i);
   }
+  double a[3] = {0., 0., 0.};
+  if (distributed()) { // every rank stops, with the owner's accelerations in the message
+    MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT64_T, MPI_MIN, comm_);
+    if (bad == N) return;
+    const int owner = int(std::upper_bound(node_offset_.begin(), node_offset_.end(), int(bad)) -
+                          node_offset_.begin()) -
+                      1;
+    a[0] = ax[std::size_t(bad)], a[1] = ay[std::size_t(bad)], a[2] = az[std::size_t(bad)];
+    MPI_Bcast(a, 3, MPI_DOUBLE, owner, comm_);
+  }
   if (bad == N) return;
   std::ostringstream os;
   const std::size_t i = std::size_t(bad);
+  if (!distributed()) a[0] = ax[i], a[1] = ay[i], a[2] = az[i];
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
      << " of body '" << bodies_[body_of(i)].name << "': position (" << px[i] << ", " << py[i]
      << ", " << pz[i] << ") m, velocity (" << vx[i] << ", " << vy[i] << ", " << vz[i]
-     << ") m/s, acceleration (" << ax[i] << ", " << ay[i] << ", " << az[i]
+     << ") m/s, acceleration (" << a[0] << ", " << a[1] << ", " << a[2]
      << ") m/s^2; limit |v| <= solver/max_speed = " << opt_.max_speed
      << " m/s. Reduce solver/safety_factor (now " << opt_.safety_factor << ").";
   throw std::runtime_error(os.str());
@@ -962,11 +995,11 @@ void System::check_state() const {
 
 void System::step() {
   if (!finalized_) throw std::logic_error("System::finalize() must be called first");
-  const std::int64_t N = std::int64_t(size());
+  const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
   const double dt = dt_, h = 0.5 * dt_;
-  // velocity Verlet: half kick, drift, forces, half kick
+  // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
     vx[i] += h * ax[i];
     vy[i] += h * ay[i];
@@ -975,13 +1008,19 @@ void System::step() {
     py[i] += dt * vy[i];
     pz[i] += dt * vz[i];
   }
+  if (distributed())
+    for (auto* v : {&px, &py, &pz}) allgather_nodes(v->data());
   compute_forces();
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < N; ++i) {
+  for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
     vx[i] += h * ax[i];
     vy[i] += h * ay[i];
     vz[i] += h * az[i];
+  }
+  if (distributed()) {
+    for (auto* v : {&vx, &vy, &vz}) allgather_nodes(v->data());
+    synced_ = false;
   }
   ++step_;
   time_ = double(step_) * dt_;
@@ -990,20 +1029,21 @@ void System::step() {
 
 std::vector<double> System::damage() const {
   // per-offset rows: walk each row contiguously (a node-by-node walk strides by N per bond)
-  const std::int64_t N = std::int64_t(size());
+  // (each rank its own nodes, then gathered: a node's damage reads only its own bond rows)
+  const std::int64_t N = std::int64_t(own_end_), n0 = std::int64_t(own_begin_);
   const std::size_t K = stencil_.size();
-  std::vector<double> d(std::size_t(N), 0.);
+  std::vector<double> d(size(), 0.);
 #pragma omp parallel
   {
     std::vector<std::uint16_t> all, b;
 #pragma omp for schedule(static)
-    for (std::int64_t c0 = 0; c0 < N; c0 += 4096) {
+    for (std::int64_t c0 = n0; c0 < N; c0 += 4096) {
       const std::size_t c1 = std::size_t(std::min<std::int64_t>(N, c0 + 4096)),
                         n = c1 - std::size_t(c0);
       all.assign(n, 0);
       b.assign(n, 0);
       for (std::size_t k = 0; k < K; ++k) {
-        const std::uint8_t* row = bond_state.data() + k * std::size_t(N) + std::size_t(c0);
+        const std::uint8_t* row = bond_state.data() + k * size() + std::size_t(c0);
         for (std::size_t q = 0; q < n; ++q) {
           all[q] += row[q] != absent;
           b[q] += (row[q] == broken) | (row[q] == bond_cut);
@@ -1013,6 +1053,7 @@ std::vector<double> System::damage() const {
         d[std::size_t(c0) + q] = all[q] ? double(b[q]) / double(all[q]) : 0.;
     }
   }
+  if (distributed()) allgather_nodes(d.data());
   return d;
 }
 
@@ -1103,40 +1144,53 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
 }
 
 Energies System::energies() const {
+  // Per-node energies of this rank's nodes, gathered, then summed in blocks of nodes in a fixed
+  // order: the same numbers on any number of ranks and threads.
+  const std::size_t N = size(), B = 2048, nb = (N + B - 1) / B;
+  std::vector<double> ek(N, 0.), ee(N, 0.), ec(N, 0.);
   switch (opt_.bond_model) {
-  case BondModel::lps: {
-    // kinetic and contact as for any model; the bond-based elastic part it also forms is
-    // replaced by the state-based energy, summed in blocks of nodes in a fixed order
-    Energies E = energies_of<BondModel::elastic_brittle>();
-    const std::size_t N = size(), B = 2048, nb = (N + B - 1) / B;
-    std::vector<double> el(nb, 0.);
-#pragma omp parallel for schedule(static)
-    for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
-      double w = 0.;
-      for (std::size_t i = std::size_t(blk) * B; i < std::min(N, std::size_t(blk + 1) * B); ++i)
-        if (active_[i]) w += lps_energy_density(i);
-      el[std::size_t(blk)] = w * volume_;
-    }
-    E.elastic = 0.;
-    for (double w : el) E.elastic += w;
-    return E;
-  }
+  case BondModel::lps:
+    // kinetic and contact as for any model; the elastic part is the state-based energy
+    node_energies<BondModel::lps>(ek.data(), ee.data(), ec.data());
+    break;
   case BondModel::elastic_brittle:
-    return energies_of<BondModel::elastic_brittle>();
+    node_energies<BondModel::elastic_brittle>(ek.data(), ee.data(), ec.data());
+    break;
   case BondModel::microelastic:
-    return energies_of<BondModel::microelastic>();
+    node_energies<BondModel::microelastic>(ek.data(), ee.data(), ec.data());
+    break;
   case BondModel::microplastic:
+    node_energies<BondModel::microplastic>(ek.data(), ee.data(), ec.data());
     break;
   }
-  return energies_of<BondModel::microplastic>();
+  if (distributed())
+    for (auto* v : {&ek, &ee, &ec}) allgather_nodes(v->data());
+  std::vector<double> kin(nb, 0.), el(nb, 0.), con(nb, 0.);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
+    const std::size_t c0 = std::size_t(blk) * B, c1 = std::min(N, c0 + B);
+    double a = 0., b = 0., c = 0.;
+    for (std::size_t i = c0; i < c1; ++i) a += ek[i], b += ee[i], c += ec[i];
+    kin[std::size_t(blk)] = a, el[std::size_t(blk)] = b, con[std::size_t(blk)] = c;
+  }
+  Energies E;
+  for (std::size_t q = 0; q < nb; ++q) {
+    E.kinetic += kin[q];
+    E.elastic += el[q];
+    E.contact += con[q];
+  }
+  return E;
 }
 
-template <BondModel M> Energies System::energies_of() const {
-  // Blocks of nodes, each walking the per-offset rows contiguously (node by node strides by N
-  // per bond and took 0.42 s on the paper problem); block sums added in block order, so the
-  // result does not depend on the thread count.
-  const std::size_t N = size(), K = stencil_.size(), B = 2048, nb = (N + B - 1) / B;
-  std::vector<double> kin(nb, 0.), el(nb, 0.), con(nb, 0.);
+template <BondModel M>
+void System::node_energies(double* kinetic, double* elastic, double* contact) const {
+  // Blocks of this rank's nodes, each walking the per-offset rows contiguously (node by node
+  // strides by N per bond and took 0.42 s on the paper problem).
+  constexpr bool state_based = M == BondModel::lps;
+  using BondM = std::conditional_t<state_based, std::integral_constant<BondModel, BondModel::elastic_brittle>,
+                                   std::integral_constant<BondModel, M>>;
+  const std::size_t K = stencil_.size(), B = 2048;
+  const std::size_t n0 = own_begin_, n1 = own_end_, nb = (n1 - n0 + B - 1) / B;
   const double df = opt_.contact.distance_factor;
   const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
   std::vector<double> cb(bodies_.size()), syb(bodies_.size()), kcb(bodies_.size());
@@ -1148,10 +1202,14 @@ template <BondModel M> Energies System::energies_of() const {
   }
 #pragma omp parallel for schedule(static)
   for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
-    const std::size_t c0 = std::size_t(blk) * B, c1 = std::min(N, c0 + B);
-    double ek = 0., ee = 0., ec = 0.;
-    for (std::size_t i = c0; i < c1; ++i)
-      if (active_[i]) ek += 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
+    for (std::size_t i = c0; i < c1; ++i) {
+      kinetic[i] = active_[i]
+                       ? 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i])
+                       : 0.;
+      elastic[i] = 0.;
+      contact[i] = 0.;
+    }
     for (std::size_t k = 0; k < K; ++k)
       for (std::size_t i = c0; i < c1; ++i) {
         const auto state = bond_state[slot(i, k)];
@@ -1160,8 +1218,8 @@ template <BondModel M> Energies System::energies_of() const {
         const std::size_t j = std::size_t(std::int64_t(i) + bodies_[bi].linear_offset[k]);
         const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (state == intact || state == bond_cut)
-          ee += bond_energy<M>(i, k, r, state, cb[bi], syb[bi]);
+        if (!state_based && (state == intact || state == bond_cut))
+          elastic[i] += bond_energy<BondM::value>(i, k, r, state, cb[bi], syb[bi]);
         if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
           const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
           if (r >= d) continue;
@@ -1169,29 +1227,22 @@ template <BondModel M> Energies System::energies_of() const {
                                      : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
                                            (stencil_.volume_factor[k] * delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
-          ec += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
+          contact[i] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
         }
       }
-    kin[std::size_t(blk)] = ek;
-    el[std::size_t(blk)] = ee * volume_;
-    con[std::size_t(blk)] = ec;
+    for (std::size_t i = c0; i < c1; ++i) {
+      if (state_based) elastic[i] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
+      else elastic[i] *= volume_;
+      if (opt_.contact.enabled)
+        for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
+          const std::size_t j = contact_j_[p];
+          const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
+          // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
+          contact[i] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
+        }
+    }
   }
-  Energies E;
-  for (std::size_t q = 0; q < nb; ++q) {
-    E.kinetic += kin[q];
-    E.elastic += el[q];
-    E.contact += con[q];
-  }
-  if (opt_.contact.enabled)
-    for (std::size_t i = 0; i < size(); ++i)
-      for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
-        const std::size_t j = contact_j_[p];
-        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-        const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
-        // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
-        E.contact += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
-      }
-  return E;
 }
 
 std::array<double, 3> System::momentum() const {
@@ -1250,6 +1301,26 @@ std::string previous_checkpoint_path(const std::string& path) {
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
+  require_synchronized("System::write_checkpoint");
+  if (distributed()) { // rank 0 writes the whole (gathered) state; all ranks learn the outcome
+    std::string error;
+    if (rank_ == 0) try {
+        write_checkpoint_file(path, sig, extra);
+      } catch (const std::exception& e) {
+        error = e.what();
+      }
+    int len = int(error.size());
+    MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+    error.resize(std::size_t(len));
+    MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm_);
+    if (len) throw std::runtime_error(error);
+    return;
+  }
+  write_checkpoint_file(path, sig, extra);
+}
+
+void System::write_checkpoint_file(const std::string& path, const std::string& sig,
+                                   const std::function<void(h5::File&)>& extra) const {
   auto f = h5::File::create(path);
   const std::uint64_t N = size(), K = stencil_.size();
   f.write("/px", {N}, px.data());
@@ -1307,6 +1378,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
       step_ = std::size_t(step);
       time_ = double(step_) * dt_;
+      synced_ = true; // every rank read the whole state
       if (opt_.contact.enabled) build_contact_list();
       compute_forces(); // accelerations of the saved state: a deterministic function of it
       if (c == 1)
@@ -1321,10 +1393,109 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
 }
 
 std::uint64_t System::state_hash() const {
+  require_synchronized("System::state_hash");
   Fnv1a h;
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) h.add(v->data(), v->size() * sizeof(double));
   h.add(bond_state.data(), bond_state.size());
   return h.value();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Domain decomposition (system.h says how it works).
+void System::distribute(MPI_Comm comm) {
+  if (finalized_) throw std::logic_error("System::distribute must come before finalize()");
+  int initialized = 0;
+  MPI_Initialized(&initialized);
+  if (!initialized) throw std::logic_error("System::distribute needs MPI_Init");
+  comm_ = comm;
+  MPI_Comm_rank(comm, &rank_);
+  MPI_Comm_size(comm, &ranks_);
+}
+
+void System::decompose() {
+  // Work of a slab: its forward half-bonds (the kernel computes each bond once, from there).
+  // Slabs of all bodies in body order are cut into ranks_ contiguous runs of equal work, so a
+  // rank's nodes are one index range. Every rank computes the same cut from the same state.
+  const std::size_t K = stencil_.size(), N = size();
+  if (!distributed()) {
+    own_begin_ = 0, own_end_ = N;
+    node_count_ = {int(N)}, node_offset_ = {0};
+    slab_own_.clear();
+    for (const auto& b : bodies_) slab_own_.insert(slab_own_.end(), {0, b.n[0]});
+    return;
+  }
+  std::vector<std::size_t> slab_node, slab_body; // first node and body of every slab
+  std::vector<double> work;
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const auto& b = bodies_[bi];
+    const std::size_t sl = b.n[1] * b.n[2];
+    for (std::size_t ix = 0; ix < b.n[0]; ++ix) {
+      const std::size_t i0 = b.first + ix * sl;
+      std::size_t w = 0;
+      for (std::size_t k = K / 2; k < K; ++k)
+        for (std::size_t q = 0; q < sl; ++q) w += bond_state[slot(i0 + q, k)] != absent;
+      slab_node.push_back(i0);
+      slab_body.push_back(bi);
+      work.push_back(double(w) + 1.); // + 1: nodes of a bondless slab still cost a little
+    }
+  }
+  const std::size_t S = work.size();
+  double total = 0.;
+  for (double w : work) total += w;
+  std::vector<std::size_t> cut(std::size_t(ranks_) + 1, S); // first slab of each rank
+  cut[0] = 0;
+  double acc = 0.;
+  std::size_t r = 1;
+  for (std::size_t g = 0; g < S && r < std::size_t(ranks_); ++g) {
+    while (r < std::size_t(ranks_) && acc >= total * double(r) / double(ranks_)) cut[r++] = g;
+    acc += work[g];
+  }
+  auto node_of = [&](std::size_t g) { return g < S ? slab_node[g] : N; };
+  node_count_.assign(std::size_t(ranks_), 0);
+  node_offset_.assign(std::size_t(ranks_), 0);
+  for (int q = 0; q < ranks_; ++q) {
+    const std::size_t a = node_of(cut[std::size_t(q)]), b = node_of(cut[std::size_t(q) + 1]);
+    node_offset_[std::size_t(q)] = int(a);
+    node_count_[std::size_t(q)] = int(b - a);
+  }
+  own_begin_ = node_of(cut[std::size_t(rank_)]);
+  own_end_ = node_of(cut[std::size_t(rank_) + 1]);
+  slab_own_.assign(2 * bodies_.size(), 0);
+  for (std::size_t g = cut[std::size_t(rank_)]; g < cut[std::size_t(rank_) + 1]; ++g) {
+    const std::size_t bi = slab_body[g], sl = bodies_[bi].n[1] * bodies_[bi].n[2];
+    const std::size_t ix = (slab_node[g] - bodies_[bi].first) / sl;
+    if (slab_own_[2 * bi] == slab_own_[2 * bi + 1]) slab_own_[2 * bi] = ix;
+    slab_own_[2 * bi + 1] = ix + 1;
+  }
+  if (N > std::size_t(std::numeric_limits<int>::max()))
+    throw std::runtime_error("domain decomposition: more than 2^31 nodes");
+}
+
+template <class T> void System::allgather_nodes(T* data) const {
+  MPI_Datatype type;
+  if constexpr (std::is_same_v<T, double>)
+    type = MPI_DOUBLE;
+  else
+    type = MPI_UINT8_T;
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data, node_count_.data(),
+                 node_offset_.data(), type, comm_);
+}
+
+void System::synchronize() {
+  if (!distributed() || synced_) return;
+  for (auto* v : {&ax, &ay, &az}) allgather_nodes(v->data());
+  const std::size_t N = size();
+  for (std::size_t k = 0; k < stencil_.size(); ++k) {
+    allgather_nodes(bond_state.data() + k * N);
+    if (!plastic_stretch.empty()) allgather_nodes(plastic_stretch.data() + k * N);
+  }
+  synced_ = true;
+}
+
+void System::require_synchronized(const char* what) const {
+  if (!synced_)
+    throw std::logic_error(std::string(what) +
+                           " needs the whole state on every rank: call System::synchronize()");
 }
 
 } // namespace periscale::peridynamics

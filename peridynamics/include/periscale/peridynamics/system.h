@@ -15,7 +15,19 @@
 // into the other end in a fixed order, so results are bit-identical for any thread count. The
 // bond laws themselves live in bond_models.h. Bond failure is decided from the current
 // positions, which both ends see identically.
+//
+// Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
+// rank holds the whole state (replicated arrays) and owns one contiguous range of x-slabs (of
+// nodes), balanced by forward-bond count over all bodies. A rank integrates only its nodes and
+// runs the kernel on its slabs plus the R = max |offset_x| slabs behind them (their bonds into its
+// slabs are recomputed there, bit for bit as on their owner, so no reaction is sent back and the
+// summation order stays that of one rank); positions and velocities of every node are
+// all-gathered after each update (the contact fallback: partners may be anywhere). Bond state,
+// plastic stretch and accelerations are exact on a rank for its own nodes only, until
+// synchronize() gathers them. P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/material.h"
+
+#include <mpi.h>
 
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/names.h"
@@ -179,6 +191,20 @@ public:
                                        int body = -1, std::uint8_t mark = 1 /*bond_broken*/);
   void finalize();
 
+  // ---- domain decomposition ------------------------------------------------------------------
+  // Spread this system over the ranks of comm (every rank builds the same system, calls this
+  // before finalize, then steps in lockstep). A communicator of one rank changes nothing.
+  void distribute(MPI_Comm comm);
+  int rank() const { return rank_; }
+  int ranks() const { return ranks_; }
+  // [first, last) node range this rank integrates (all nodes on one rank)
+  std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
+  // Gather what only the owners hold (accelerations, bond states, plastic stretch), so that
+  // every rank has the whole state; collective. state_hash, write_checkpoint and connectivity
+  // measurements (fragment_labels) need it after stepping on several ranks.
+  void synchronize();
+  bool synchronized() const { return synced_; }
+
   // ---- dynamics ------------------------------------------------------------------------------
   void step(); // one velocity-Verlet step of dt()
   double dt() const { return dt_; }
@@ -201,9 +227,12 @@ public:
   // Index of bond k of node i in the per-bond arrays (per-offset rows: k * N + i).
   std::size_t slot(std::size_t i, std::size_t k) const { return k * density.size() + i; }
   std::size_t stencil_size() const { return stencil_.size(); }
+  // The next three are collective under distribute() (each rank computes its own nodes, the
+  // results are gathered and summed in the order of one rank).
   std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
+  // (per node: exact on its owner, or anywhere after synchronize())
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
   // State-based model (after finalize): weighted volume m [m^5 for omega = 1] of node i's
   // initial family, and its dilatation theta over the bonds that carry force in the current
@@ -236,6 +265,7 @@ public:
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
   // one atomic rename commits all of it.
+  // Under distribute(): collective, after synchronize(); rank 0 writes (and alone calls extra).
   void write_checkpoint(const std::string& path, const std::string& setup_signature,
                         const std::function<void(h5::File&)>& extra = {}) const;
   // Two generations are kept (path and path.previous). Reads path, or path.previous when path is
@@ -245,7 +275,8 @@ public:
   // caller's state unchanged when it throws.
   bool read_checkpoint(const std::string& path, const std::string& setup_signature,
                        const std::function<void(const h5::File&)>& extra = {});
-  // FNV-1a hash of positions, velocities and bond states (for bit-identity checks).
+  // FNV-1a hash of positions, velocities and bond states (for bit-identity checks); needs
+  // synchronized().
   std::uint64_t state_hash() const;
 
 private:
@@ -276,6 +307,20 @@ private:
   std::vector<double> contact_d_, contact_k_;
   std::vector<double> bx_, by_, bz_; // positions at the last list build
   std::size_t contact_rebuilds_ = 0;
+  // domain decomposition: rank, owned node range, every rank's node counts/offsets, and per
+  // body the owned slab range [slab_own_[2b], slab_own_[2b+1]) (empty: none)
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  int rank_ = 0, ranks_ = 1;
+  std::size_t own_begin_ = 0, own_end_ = 0;
+  std::vector<int> node_count_, node_offset_;
+  std::vector<std::size_t> slab_own_;
+  bool synced_ = true;
+  bool distributed() const { return ranks_ > 1; }
+  void decompose();
+  template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
+  void require_synchronized(const char* what) const;
+  void write_checkpoint_file(const std::string& path, const std::string& sig,
+                             const std::function<void(h5::File&)>& extra) const;
   struct ContactScratch {
     std::vector<std::uint64_t> node_key, sorted_keys;
     std::vector<std::uint32_t> cell_start, order, fill, count;
@@ -306,7 +351,8 @@ private:
   template <BondModel M>
   double bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t state, double cb,
                      double syb) const;
-  template <BondModel M> Energies energies_of() const;
+  template <BondModel M>
+  void node_energies(double* kinetic, double* elastic, double* contact) const; // owned nodes
   double lps_energy_density(std::size_t i) const;
   template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
