@@ -111,6 +111,17 @@ foreach(isa generic avx2)
     ENVIRONMENT "PERISCALE_KERNEL_ISA=${isa}")
 endforeach()
 
+# One impact run over 1, 2 and 3 ranks (domain decomposition) against the same run on one rank.
+add_executable(test_decomposition peridynamics/test_decomposition.cc)
+target_link_libraries(test_decomposition PRIVATE periscale::peridynamics periscale::options
+                      GTest::gtest)
+foreach(np 1 2 3)
+  add_test(NAME peridynamics.decomposition_np${np}
+    COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe -np ${np} $<TARGET_FILE:test_decomposition>)
+  set_tests_properties(peridynamics.decomposition_np${np} PROPERTIES TIMEOUT 600
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
+endforeach()
+
 set(IMPACT $<TARGET_FILE:impact>)
 add_test(NAME workflow.impact.sigkill_resume_bit_identical
   COMMAND ${CMAKE_COMMAND} -DEXE=${IMPACT} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_impact

@@ -59,6 +59,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const auto t0 = std::chrono::steady_clock::now();
   System sys(p.bodies, p.options);
   if (prepare) prepare(sys);
+  if (ctl.domain != MPI_COMM_NULL) sys.distribute(ctl.domain);
   sys.finalize();
   // an integer number of steps ends exactly at end_time (same end time for any safety factor)
   const std::size_t total = std::size_t(std::ceil(p.end_time / sys.dt() - 1e-9));
@@ -166,6 +167,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   }
   if (obs.start) obs.start(sys, r.resumed);
   auto save = [&] {
+    sys.synchronize();
     sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
       f.write("/run/tracer_times", r.tracers.times());
       f.write("/run/tracer_data", r.tracers.raw());
@@ -210,6 +212,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   }
   r.seconds_stepping =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
+  sys.synchronize(); // the end state whole on every rank (connectivity, hash, observers)
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
   if (std::isfinite(p.joint_x)) {

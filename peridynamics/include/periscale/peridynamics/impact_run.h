@@ -65,6 +65,11 @@ struct ImpactControl {
   std::size_t checkpoint_interval = 0;
   std::function<void(h5::File&)> save_extra;       // the caller's own datasets
   std::function<void(const h5::File&)> load_extra; // and their restore
+  // Spread this one run over the ranks of `domain` (System::distribute; MPI_COMM_NULL: this
+  // process alone). Every rank calls run_impact with the same problem and gets the same
+  // result, bit-identical to one rank; observers see the positions and velocities of every
+  // node, damage() and energies() are collective, and rank 0 alone writes the checkpoint.
+  MPI_Comm domain = MPI_COMM_NULL;
 };
 
 struct ImpactResult {

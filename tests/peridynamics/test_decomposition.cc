@@ -1,0 +1,260 @@
+// Domain decomposition of one impact run over MPI ranks (System::distribute), run by ctest under
+// mpirun with 1, 2 and 3 ranks. The independent reference is the same problem on one rank
+// (MPI_COMM_SELF), which every rank also computes: P ranks must give a bit-identical state
+// (positions, velocities, bond states, plastic stretch), the same energies, damage and bond
+// counts, for every bond model, on a lattice that is perturbed, heterogeneous, pre-cut (closed
+// crack and open joint), fractured, in contact, and crossed by an ejected fragment; a checkpoint
+// written on P ranks restarts on one; run_impact over the ranks gives the one-rank result.
+#include "periscale/peridynamics/bond_models.h"
+#include "periscale/peridynamics/impact_run.h"
+#include "periscale/peridynamics/measurements.h"
+#include "periscale/peridynamics/system.h"
+#include "periscale/randomfields/rng.h"
+
+#include <gtest/gtest.h>
+#include <mpi.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+
+using namespace periscale;
+using namespace periscale::peridynamics;
+
+namespace {
+
+int world_rank() {
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+int world_size() {
+  int r = 0;
+  MPI_Comm_size(MPI_COMM_WORLD, &r);
+  return r;
+}
+
+std::vector<BodySpec> bodies(double speed) {
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 2.56e-4;
+  return {{"impactor", Material::steel_4340(), {-4e-3, 0, 0}, {4e-3, 6e-3, 6e-3}, {speed, 0, 0}},
+          {"column", g, {0, 0, 0}, {20e-3, 6e-3, 6e-3}, {0, 0, 0}}};
+}
+
+SolverOptions options(BondModel m) {
+  SolverOptions o;
+  o.spacing = 1e-3;
+  o.bond_model = m;
+  return o;
+}
+
+// Every feature the kernel has a code path for: heterogeneous K, s0 and yield per node,
+// perturbed reference positions, removed nodes, a closed-crack joint and an open cut, and a rear
+// fragment thrown back at 1500 m/s through a slot cut into the column (it flies 8-13 mm in 100
+// steps, past a rank cut, sliding in contact along the slot's walls, so its contact partners
+// change owner while it flies).
+bool in_slot(const System& s, std::size_t i) {
+  return s.body_of(i) == 1 && s.ry[i] < 2.5e-3 && s.rz[i] < 2.5e-3;
+}
+void prepare(System& s) {
+  randomfields::Xoshiro256pp rng(randomfields::stream_key(7, 0));
+  const auto& col = s.bodies()[1];
+  for (std::size_t i = col.first; i < col.first + col.size(); ++i) {
+    s.bulk_modulus[i] *= 0.7 + 0.6 * rng.uniform_open();
+    s.critical_stretch[i] *= 0.5 + rng.uniform_open();
+    s.yield_strength[i] *= 0.6 + 0.8 * rng.uniform_open();
+    s.shear_modulus[i] *= 0.7 + 0.6 * rng.uniform_open();
+  }
+  s.perturb_reference_positions(0.05, 11);
+  s.break_bonds_through_slab({8e-3, 0, 0}, {1, 0, 0}, 0., 1, bond_cut);
+  s.break_bonds_through_slab({17.5e-3, 0, 0}, {1, 0, 0}, 0., 1, bond_broken);
+  for (std::size_t i = col.first; i < col.first + col.size(); ++i) {
+    if (!in_slot(s, i)) continue;
+    if (s.rx[i] > 17.5e-3)
+      s.vx[i] = -1500.;
+    else if (s.rx[i] > 4.5e-3)
+      s.remove_node(i);
+  }
+}
+
+// the leading x of the fragment [m]
+double fragment_front(const System& s) {
+  double x = 1.;
+  for (std::size_t i = s.bodies()[1].first; i < s.size(); ++i)
+    if (in_slot(s, i) && s.rx[i] > 17.5e-3) x = std::min(x, s.px[i]);
+  return x;
+}
+
+struct Outcome {
+  std::uint64_t hash = 0;
+  Energies energies;
+  std::vector<double> damage, px, vx, plastic;
+  std::vector<std::uint8_t> state;
+  std::size_t half_bonds = 0;
+  double fragment_front = 0.;
+  std::vector<double> cuts; // column x [m] where a rank's nodes begin
+};
+
+Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint = "",
+        int checkpoint_at = -1) {
+  System s(bodies(300.), options(m));
+  prepare(s);
+  if (comm != MPI_COMM_NULL) s.distribute(comm);
+  s.finalize();
+  for (int n = 0; n < steps; ++n) {
+    s.step();
+    if (n + 1 == checkpoint_at) {
+      s.synchronize();
+      s.write_checkpoint(checkpoint, "sig");
+    }
+  }
+  Outcome r;
+  r.energies = s.energies(); // collective: before synchronize, from the owners' rows
+  r.damage = s.damage();
+  r.half_bonds = s.half_bonds();
+  r.fragment_front = fragment_front(s);
+  if (comm != MPI_COMM_NULL) {
+    const std::size_t first = s.owned_nodes()[0];
+    double x = first < s.size() && s.body_of(first) == 1 ? s.rx[first] : -1.;
+    r.cuts.resize(std::size_t(world_size()));
+    MPI_Allgather(&x, 1, MPI_DOUBLE, r.cuts.data(), 1, MPI_DOUBLE, comm);
+  }
+  s.synchronize();
+  r.hash = s.state_hash();
+  r.px = s.px;
+  r.vx = s.vx;
+  r.state = s.bond_state;
+  r.plastic = s.plastic_stretch;
+  return r;
+}
+
+void expect_identical(const Outcome& a, const Outcome& b) {
+  EXPECT_EQ(a.hash, b.hash);
+  EXPECT_EQ(a.px, b.px);
+  EXPECT_EQ(a.vx, b.vx);
+  EXPECT_EQ(a.state, b.state);
+  EXPECT_EQ(a.plastic, b.plastic);
+  EXPECT_EQ(a.damage, b.damage);
+  EXPECT_EQ(a.half_bonds, b.half_bonds);
+  EXPECT_EQ(a.energies.kinetic, b.energies.kinetic);
+  EXPECT_EQ(a.energies.elastic, b.energies.elastic);
+  EXPECT_EQ(a.energies.contact, b.energies.contact);
+}
+
+class Decomposition : public ::testing::TestWithParam<BondModel> {};
+
+TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
+  const BondModel m = GetParam();
+  const int steps = 100;
+  const Outcome one = run(m, MPI_COMM_NULL, steps);
+  const Outcome many = run(m, MPI_COMM_WORLD, steps);
+  expect_identical(one, many);
+  // the comparison covers failure, contact and the fragment's flight
+  double damage = 0.;
+  for (double d : one.damage) damage += d;
+  EXPECT_GT(damage, 1.);
+  EXPECT_GT(one.energies.contact, 0.);
+  // it flew from x = 18 mm past a rank cut
+  EXPECT_LT(one.fragment_front, 13e-3);
+  if (world_size() > 1)
+    EXPECT_TRUE(std::any_of(many.cuts.begin(), many.cuts.end(), [&](double x) {
+      return x > one.fragment_front && x < 18e-3;
+    })) << "front " << one.fragment_front;
+}
+
+TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
+  const BondModel m = GetParam();
+  const auto path = (std::filesystem::temp_directory_path() /
+                     ("periscale_dd_ckpt_" + std::to_string(world_size()) + "_" +
+                      std::to_string(int(m)) + ".h5"))
+                        .string();
+  if (world_rank() == 0) std::filesystem::remove(path);
+  MPI_Barrier(MPI_COMM_WORLD);
+  const Outcome ref = run(m, MPI_COMM_NULL, 50);
+  run(m, MPI_COMM_WORLD, 30, path, 30); // writes at step 30 on every rank count
+  // restart on one rank (each rank on its own) and on all ranks again
+  for (MPI_Comm comm : {MPI_COMM_NULL, MPI_COMM_WORLD}) {
+    System s(bodies(300.), options(m));
+    prepare(s);
+    if (comm != MPI_COMM_NULL) s.distribute(comm);
+    s.finalize();
+    ASSERT_TRUE(s.read_checkpoint(path, "sig"));
+    EXPECT_EQ(s.steps_done(), 30u);
+    while (s.steps_done() < 50) s.step();
+    s.synchronize();
+    EXPECT_EQ(s.state_hash(), ref.hash);
+    EXPECT_EQ(s.px, ref.px);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (world_rank() == 0) {
+    std::filesystem::remove(path);
+    std::filesystem::remove(previous_checkpoint_path(path));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllBondModels, Decomposition,
+                         ::testing::Values(BondModel::elastic_brittle, BondModel::microelastic,
+                                           BondModel::microplastic, BondModel::lps),
+                         [](const auto& i) { return to_string(i.param); });
+
+TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
+  System s(bodies(300.), options(BondModel::microplastic));
+  s.distribute(MPI_COMM_WORLD);
+  s.finalize();
+  const auto own = s.owned_nodes();
+  std::vector<unsigned long> range{own[0], own[1]};
+  std::vector<unsigned long> all(2 * std::size_t(world_size()));
+  MPI_Allgather(range.data(), 2, MPI_UNSIGNED_LONG, all.data(), 2, MPI_UNSIGNED_LONG,
+                MPI_COMM_WORLD);
+  EXPECT_EQ(all.front(), 0u);
+  EXPECT_EQ(all.back(), s.size());
+  for (int q = 1; q < world_size(); ++q) EXPECT_EQ(all[2 * q], all[2 * q - 1]);
+  // forward half-bonds per rank within one slab's bonds of the mean (slab-granular cut)
+  const auto& col = s.bodies()[1];
+  const std::size_t K = s.stencil_size(), slab = col.n[1] * col.n[2];
+  unsigned long mine = 0;
+  for (std::size_t k = K / 2; k < K; ++k)
+    for (std::size_t i = own[0]; i < own[1]; ++i) mine += s.bond_state[s.slot(i, k)] != bond_absent;
+  unsigned long lo = mine, hi = mine;
+  MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_UNSIGNED_LONG, MPI_MIN, MPI_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_UNSIGNED_LONG, MPI_MAX, MPI_COMM_WORLD);
+  EXPECT_LE(double(hi - lo), double(2 * slab * K / 2)) << "lo " << lo << " hi " << hi;
+}
+
+TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
+  ImpactProblem p;
+  p.bodies = bodies(200.);
+  p.options = options(BondModel::microplastic);
+  p.speed = 200.;
+  p.end_time = 8e-6;
+  p.field_times = {4e-6};
+  p.energy_interval = 10;
+  const auto a = run_impact(p, prepare);
+  ImpactControl ctl;
+  ctl.domain = MPI_COMM_WORLD;
+  const auto b = run_impact(p, prepare, {}, ctl);
+  EXPECT_EQ(a.state_hash, b.state_hash);
+  EXPECT_EQ(a.steps, b.steps);
+  EXPECT_EQ(a.energy_samples, b.energy_samples);
+  EXPECT_EQ(a.history_vx, b.history_vx);
+  EXPECT_EQ(a.midplane_speed, b.midplane_speed);
+  EXPECT_EQ(a.final_speed, b.final_speed);
+  EXPECT_EQ(a.column_damage, b.column_damage);
+  EXPECT_EQ(a.half_bonds, b.half_bonds);
+  EXPECT_EQ(a.spall.spalled, b.spall.spalled);
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  if (world_rank() != 0) // one rank's report is enough; failures still set the exit status
+    delete ::testing::UnitTest::GetInstance()->listeners().Release(
+        ::testing::UnitTest::GetInstance()->listeners().default_result_printer());
+  const int failed = RUN_ALL_TESTS();
+  int any = failed;
+  MPI_Allreduce(&failed, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+  MPI_Finalize();
+  return any;
+}
