@@ -2,11 +2,14 @@
 // 16,000 steel nodes, horizon 3 spacings, 100 m/s, bonds intact, contact on.
 //   bench_peridynamics [steps=20] [bond_model=elastic_brittle|microelastic|microplastic|lps]
 //                      [spacing_m=0.5e-3] [skin_factor=0.3] [contact=1]
-// Threads from OMP_NUM_THREADS. Last line: JSON with ms_per_step (mean over the steps, contact
-// list rebuilds included) and its median,
-// half_bond_updates_per_s, peak_rss_mb, nodes, half_bonds.
+// Threads from OMP_NUM_THREADS; under `mpirun -np P` the one run is spread over P ranks (domain
+// decomposition, System::distribute). Last line (rank 0): JSON with ms_per_step (mean over the
+// steps, contact list rebuilds included) and its median, half_bond_updates_per_s, peak_rss_mb
+// (rank 0) and its maximum over ranks, nodes, half_bonds, ranks, and the state hash after the
+// steps (equal for every P: bit-identity).
 #include "periscale/peridynamics/system.h"
 
+#include <mpi.h>
 #include <omp.h>
 #include <sys/resource.h>
 
@@ -20,6 +23,10 @@
 using namespace periscale::peridynamics;
 
 int main(int argc, char** argv) {
+  int provided = 0, rank = 0, ranks = 1;
+  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   const int steps = argc > 1 ? std::atoi(argv[1]) : 20;
   const std::string model = argc > 2 ? argv[2] : "elastic_brittle";
   const double h = argc > 3 ? std::atof(argv[3]) : 0.5e-3;
@@ -34,10 +41,12 @@ int main(int argc, char** argv) {
       "column", Material::westerly_granite(), {0., 0., 0.}, {0.04, 0.02, 0.02}, {0., 0., 0.}};
   auto t0 = std::chrono::steady_clock::now();
   System s({steel, granite}, opt);
+  if (ranks > 1) s.distribute(MPI_COMM_WORLD);
   s.finalize();
   const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<double> ms;
   for (int n = 0; n < steps; ++n) {
+    MPI_Barrier(MPI_COMM_WORLD);
     auto a = std::chrono::steady_clock::now();
     s.step();
     ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
@@ -52,15 +61,25 @@ int main(int argc, char** argv) {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   const double hb = double(s.half_bonds());
+  const double rss = u.ru_maxrss / 1024.;
+  double rss_max = rss;
+  MPI_Allreduce(&rss, &rss_max, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  s.synchronize();
+  const unsigned long long hash = s.state_hash();
+  const auto own = s.owned_nodes();
+  std::fprintf(stderr, "rank %d: nodes [%zu, %zu), peak RSS %.1f MB\n", rank, own[0], own[1], rss);
+  MPI_Finalize();
+  if (rank != 0) return 0;
   std::printf(
-      "%s, %d threads: %zu nodes, %.0f half-bonds, setup %.2f s, dt %.3g s, mean %.2f "
+      "%s, %d threads x %d ranks: %zu nodes, %.0f half-bonds, setup %.2f s, dt %.3g s, mean %.2f "
       "ms/step, median %.2f (min %.2f, max %.2f), %zu contact rebuilds, %zu contact pairs\n",
-      model.c_str(), omp_get_max_threads(), s.size(), hb, setup, s.dt(), mean, med, ms.front(),
+      model.c_str(), omp_get_max_threads(), ranks, s.size(), hb, setup, s.dt(), mean, med, ms.front(),
       ms.back(), s.contact_rebuilds(), s.contact_pairs());
   std::printf("{\"bond_model\": \"%s\", \"threads\": %d, \"ms_per_step\": %.4g, "
               "\"ms_per_step_median\": %.4g, \"half_bond_updates_per_s\": %.4g, "
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "
-              "\"contact_rebuilds\": %zu}\n",
-              model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3),
-              u.ru_maxrss / 1024., s.size(), hb, steps, s.contact_rebuilds());
+              "\"contact_rebuilds\": %zu, \"ranks\": %d, \"peak_rss_mb_max_over_ranks\": %.1f, "
+              "\"state_hash\": \"%llu\"}\n",
+              model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3), rss, s.size(),
+              hb, steps, s.contact_rebuilds(), ranks, rss_max, hash);
 }

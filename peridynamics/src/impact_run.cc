@@ -88,6 +88,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   r.initial_energy = sys.energies().total();
 
   auto record_history = [&] {
+    sys.synchronize_kinematics(); // (domain decomposition: every node's p, v on every rank)
     r.history_time.push_back(sys.time());
     for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);
     if (!std::isfinite(r.damage_plane_time) &&
@@ -95,6 +96,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
       r.damage_plane_time = sys.time();
   };
   auto sample_energy = [&] {
+    sys.synchronize_kinematics();
     const auto E = sys.energies();
     const auto P = sys.momentum();
     r.energy_samples.insert(r.energy_samples.end(), {sys.time(), E.kinetic, E.elastic, E.contact,
@@ -116,6 +118,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     if (t <= p.end_time * (1 + 1e-12)) ftimes.push_back(t);
   std::sort(ftimes.begin(), ftimes.end());
   auto record_field = [&](std::size_t index) {
+    sys.synchronize_kinematics();
     r.field_times.push_back(sys.time());
     for (auto i : mid.node) {
       r.midplane_speed.push_back(
@@ -166,6 +169,9 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     }
   }
   if (obs.start) obs.start(sys, r.resumed);
+  std::vector<std::size_t> shared = line; // current on every rank after each step
+  if (obs.step_nodes)
+    for (auto i : obs.step_nodes(sys)) shared.push_back(i);
   auto save = [&] {
     sys.synchronize();
     sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
@@ -193,6 +199,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const double dt = sys.dt();
   while (sys.steps_done() < total) {
     sys.step();
+    sys.share_nodes(shared);
     r.tracers.record(sys);
     const std::size_t n = sys.steps_done();
     while (next_hist <= p.history_samples &&

@@ -923,10 +923,16 @@ void System::build_contact_list() {
   by_ = py;
   bz_ = pz;
   ++contact_rebuilds_;
+  build_exchange(); // the new partners' positions come every step
 }
 
 void System::compute_contact_forces() {
-  if (contact_list_stale()) build_contact_list();
+  if (contact_list_stale()) {
+    // the new list may pair any two nodes: it is built from everyone's positions
+    if (distributed())
+      for (auto* v : {&px, &py, &pz}) allgather_nodes(v->data());
+    build_contact_list();
+  }
   const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
@@ -970,24 +976,17 @@ void System::check_state() const {
         !std::isfinite(ax[i] + ay[i] + az[i]))
       bad = std::min(bad, i);
   }
-  double a[3] = {0., 0., 0.};
-  if (distributed()) { // every rank stops, with the owner's accelerations in the message
-    MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT64_T, MPI_MIN, comm_);
-    if (bad == N) return;
-    const int owner = int(std::upper_bound(node_offset_.begin(), node_offset_.end(), int(bad)) -
-                          node_offset_.begin()) -
-                      1;
-    a[0] = ax[std::size_t(bad)], a[1] = ay[std::size_t(bad)], a[2] = az[std::size_t(bad)];
-    MPI_Bcast(a, 3, MPI_DOUBLE, owner, comm_);
-  }
+  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT64_T, MPI_MIN, comm_);
   if (bad == N) return;
-  std::ostringstream os;
   const std::size_t i = std::size_t(bad);
-  if (!distributed()) a[0] = ax[i], a[1] = ay[i], a[2] = az[i];
+  // the owner's values (every rank stops with the same message)
+  double a[9] = {px[i], py[i], pz[i], vx[i], vy[i], vz[i], ax[i], ay[i], az[i]};
+  if (distributed()) MPI_Bcast(a, 9, MPI_DOUBLE, owner_of(i), comm_);
+  std::ostringstream os;
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
-     << " of body '" << bodies_[body_of(i)].name << "': position (" << px[i] << ", " << py[i]
-     << ", " << pz[i] << ") m, velocity (" << vx[i] << ", " << vy[i] << ", " << vz[i]
-     << ") m/s, acceleration (" << a[0] << ", " << a[1] << ", " << a[2]
+     << " of body '" << bodies_[body_of(i)].name << "': position (" << a[0] << ", " << a[1]
+     << ", " << a[2] << ") m, velocity (" << a[3] << ", " << a[4] << ", " << a[5]
+     << ") m/s, acceleration (" << a[6] << ", " << a[7] << ", " << a[8]
      << ") m/s^2; limit |v| <= solver/max_speed = " << opt_.max_speed
      << " m/s. Reduce solver/safety_factor (now " << opt_.safety_factor << ").";
   throw std::runtime_error(os.str());
@@ -1008,8 +1007,7 @@ void System::step() {
     py[i] += dt * vy[i];
     pz[i] += dt * vz[i];
   }
-  if (distributed())
-    for (auto* v : {&px, &py, &pz}) allgather_nodes(v->data());
+  if (distributed()) exchange_positions();
   compute_forces();
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
@@ -1018,10 +1016,7 @@ void System::step() {
     vy[i] += h * ay[i];
     vz[i] += h * az[i];
   }
-  if (distributed()) {
-    for (auto* v : {&vx, &vy, &vz}) allgather_nodes(v->data());
-    synced_ = false;
-  }
+  if (distributed()) synced_ = kin_synced_ = false;
   ++step_;
   time_ = double(step_) * dt_;
   check_state();
@@ -1246,6 +1241,9 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
 }
 
 std::array<double, 3> System::momentum() const {
+  if (!kin_synced_)
+    throw std::logic_error("System::momentum needs every node's velocity: call "
+                           "System::synchronize_kinematics()");
   std::array<double, 3> p{0., 0., 0.};
   for (std::size_t i = 0; i < size(); ++i) {
     if (!active_[i]) continue;
@@ -1378,7 +1376,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
       step_ = std::size_t(step);
       time_ = double(step_) * dt_;
-      synced_ = true; // every rank read the whole state
+      synced_ = kin_synced_ = true; // every rank read the whole state
       if (opt_.contact.enabled) build_contact_list();
       compute_forces(); // accelerations of the saved state: a deterministic function of it
       if (c == 1)
@@ -1469,7 +1467,127 @@ void System::decompose() {
   }
   if (N > std::size_t(std::numeric_limits<int>::max()))
     throw std::runtime_error("domain decomposition: more than 2^31 nodes");
+  halo_slabs_ = (is_state_based(opt_.bond_model) ? 2 : 1) * reaction_slabs_;
+  build_exchange();
 }
+
+int System::owner_of(std::size_t node) const {
+  return int(std::upper_bound(node_offset_.begin(), node_offset_.end(), int(node)) -
+             node_offset_.begin()) -
+         1;
+}
+
+void System::build_exchange() {
+  if (!distributed()) return;
+  const std::size_t N = size(), W = halo_slabs_;
+  std::vector<std::uint8_t> need(N, 0);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) { // halo slabs of every body held here
+    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
+    if (s0 >= s1) continue;
+    const auto& b = bodies_[bi];
+    const std::size_t sl = b.n[1] * b.n[2], a = s0 > W ? s0 - W : 0, e = std::min(b.n[0], s1 + W);
+    std::fill(need.begin() + std::int64_t(b.first + a * sl),
+              need.begin() + std::int64_t(b.first + e * sl), 1);
+  }
+  if (contact_start_.size() == N + 1) // contact partners of this rank's nodes
+    for (std::size_t i = own_begin_; i < own_end_; ++i)
+      for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p)
+        need[contact_j_[p]] = 1;
+  std::fill(need.begin() + std::int64_t(own_begin_), need.begin() + std::int64_t(own_end_), 0);
+  recv_nodes_.assign(std::size_t(ranks_), {});
+  for (std::size_t i = 0; i < N; ++i)
+    if (need[i]) recv_nodes_[std::size_t(owner_of(i))].push_back(std::uint32_t(i));
+  // each owner learns what to send: counts, then the indices
+  const std::size_t P = std::size_t(ranks_);
+  std::vector<int> rc(P), sc(P), rd(P), sd(P);
+  for (std::size_t q = 0; q < P; ++q) rc[q] = int(recv_nodes_[q].size());
+  MPI_Alltoall(rc.data(), 1, MPI_INT, sc.data(), 1, MPI_INT, comm_);
+  std::vector<std::uint32_t> rflat, sflat;
+  for (std::size_t q = 0; q < P; ++q) {
+    rd[q] = int(rflat.size());
+    rflat.insert(rflat.end(), recv_nodes_[q].begin(), recv_nodes_[q].end());
+  }
+  int total = 0;
+  for (std::size_t q = 0; q < P; ++q) sd[q] = total, total += sc[q];
+  sflat.resize(std::size_t(total));
+  MPI_Alltoallv(rflat.data(), rc.data(), rd.data(), MPI_UINT32_T, sflat.data(), sc.data(),
+                sd.data(), MPI_UINT32_T, comm_);
+  send_nodes_.assign(P, {});
+  for (std::size_t q = 0; q < P; ++q)
+    send_nodes_[q].assign(sflat.begin() + sd[q], sflat.begin() + sd[q] + sc[q]);
+  recv_buf_.resize(3 * rflat.size());
+  send_buf_.resize(3 * sflat.size());
+}
+
+void System::exchange_positions() {
+  // halo and contact partners: packed x, y, z per node, one message per peer
+  std::vector<MPI_Request> req;
+  req.reserve(2 * std::size_t(ranks_));
+  std::size_t ro = 0, so = 0;
+  for (int q = 0; q < ranks_; ++q) {
+    const auto& r = recv_nodes_[std::size_t(q)];
+    if (!r.empty()) {
+      req.emplace_back();
+      MPI_Irecv(recv_buf_.data() + ro, int(3 * r.size()), MPI_DOUBLE, q, 7, comm_, &req.back());
+    }
+    ro += 3 * r.size();
+  }
+  for (int q = 0; q < ranks_; ++q) {
+    const auto& snd = send_nodes_[std::size_t(q)];
+    double* buf = send_buf_.data() + so;
+    for (std::size_t n = 0; n < snd.size(); ++n) {
+      buf[3 * n] = px[snd[n]];
+      buf[3 * n + 1] = py[snd[n]];
+      buf[3 * n + 2] = pz[snd[n]];
+    }
+    if (!snd.empty()) {
+      req.emplace_back();
+      MPI_Isend(buf, int(3 * snd.size()), MPI_DOUBLE, q, 7, comm_, &req.back());
+    }
+    so += 3 * snd.size();
+  }
+  MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
+  ro = 0;
+  for (int q = 0; q < ranks_; ++q) {
+    const auto& r = recv_nodes_[std::size_t(q)];
+    const double* buf = recv_buf_.data() + ro;
+    for (std::size_t n = 0; n < r.size(); ++n) {
+      px[r[n]] = buf[3 * n];
+      py[r[n]] = buf[3 * n + 1];
+      pz[r[n]] = buf[3 * n + 2];
+    }
+    ro += 3 * r.size();
+  }
+}
+
+void System::synchronize_kinematics() {
+  if (!distributed() || kin_synced_) return;
+  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz}) allgather_nodes(v->data());
+  kin_synced_ = true;
+}
+
+void System::share_nodes(const std::vector<std::size_t>& nodes) {
+  if (!distributed() || kin_synced_ || nodes.empty()) return;
+  // each owner's listed nodes in list order, 6 values each, gathered in rank order
+  const std::size_t P = std::size_t(ranks_);
+  std::vector<int> count(P, 0), offset(P, 0);
+  for (auto i : nodes) count[std::size_t(owner_of(i))] += 6;
+  for (std::size_t q = 1; q < P; ++q) offset[q] = offset[q - 1] + count[q - 1];
+  std::vector<double> mine, all(6 * nodes.size());
+  for (auto i : nodes)
+    if (i >= own_begin_ && i < own_end_)
+      mine.insert(mine.end(), {px[i], py[i], pz[i], vx[i], vy[i], vz[i]});
+  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), count.data(),
+                 offset.data(), MPI_DOUBLE, comm_);
+  std::vector<int> at = offset;
+  for (auto i : nodes) {
+    int& o = at[std::size_t(owner_of(i))];
+    const double* v = all.data() + o;
+    o += 6;
+    px[i] = v[0], py[i] = v[1], pz[i] = v[2], vx[i] = v[3], vy[i] = v[4], vz[i] = v[5];
+  }
+}
+
 
 template <class T> void System::allgather_nodes(T* data) const {
   MPI_Datatype type;
@@ -1483,6 +1601,7 @@ template <class T> void System::allgather_nodes(T* data) const {
 
 void System::synchronize() {
   if (!distributed() || synced_) return;
+  synchronize_kinematics();
   for (auto* v : {&ax, &ay, &az}) allgather_nodes(v->data());
   const std::size_t N = size();
   for (std::size_t k = 0; k < stencil_.size(); ++k) {

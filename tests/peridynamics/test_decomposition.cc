@@ -156,10 +156,11 @@ TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
   EXPECT_GT(one.energies.contact, 0.);
   // it flew from x = 18 mm past a rank cut
   EXPECT_LT(one.fragment_front, 13e-3);
-  if (world_size() > 1)
+  if (world_size() > 1) {
     EXPECT_TRUE(std::any_of(many.cuts.begin(), many.cuts.end(), [&](double x) {
       return x > one.fragment_front && x < 18e-3;
     })) << "front " << one.fragment_front;
+  }
 }
 
 TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {

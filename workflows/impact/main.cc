@@ -85,7 +85,10 @@ Setup parse(ParameterHandler& prm) {
 }
 
 // Snapshot at one output time: positions, speed, damage, body id, for ParaView (Polyvertex).
+// (damage() is collective under a domain decomposition: every rank forms it, rank 0 writes.)
 void write_snapshot(const App& app, const System& s, std::size_t index) {
+  const auto damage = s.damage();
+  if (s.rank() != 0) return;
   const std::uint64_t N = s.size();
   std::vector<double> xyz(3 * N), speed(N);
   std::vector<std::int32_t> body(N);
@@ -96,7 +99,6 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
     speed[i] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
     body[i] = s.active(i) ? s.body_of(i) : -1;
   }
-  const auto damage = s.damage();
   std::ostringstream name;
   name << "snapshot_" << std::setw(3) << std::setfill('0') << index << ".h5";
   auto f = h5::File::create(app.output(name.str()).string());
@@ -136,7 +138,21 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
 
 } // namespace
 
+// MPI for the whole process: `mpirun -np P impact` spreads the one run over P ranks (domain
+// decomposition, bit-identical to one rank); rank 0 writes every output.
+struct MpiSession {
+  int rank = 0, ranks = 1;
+  MpiSession(int& argc, char**& argv) {
+    int provided = 0;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  }
+  ~MpiSession() { MPI_Finalize(); }
+};
+
 int main(int argc, char** argv) {
+  MpiSession mpi(argc, argv);
   App app("impact", "bond-based peridynamic impact of steel on granite (paper Secs. 5-6)");
   return run_workflow(app, [&]() -> int {
     // 1. parameters
@@ -159,8 +175,10 @@ int main(int argc, char** argv) {
       su.output_times = kept;
     }
     if (su.threads > 0) omp_set_num_threads(su.threads);
-    randomfields::write_text_atomic(app.output("parameters.prm").string(),
-                                    app.resolved_parameters());
+    const bool root = mpi.rank == 0;
+    if (root)
+      randomfields::write_text_atomic(app.output("parameters.prm").string(),
+                                      app.resolved_parameters());
     // the checkpoint must match everything but the output/debug choices
     const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
@@ -183,13 +201,15 @@ int main(int argc, char** argv) {
       resumed = was_resumed;
       first_step = sys.steps_done();
       const std::size_t total = static_cast<std::size_t>(std::llround(problem.end_time / sys.dt()));
-      std::cerr << "[impact] " << sys.size() << " nodes, " << sys.half_bonds() << " half-bonds, "
+      const std::size_t half_bonds = sys.half_bonds(); // collective
+      if (root)
+        std::cerr << "[impact] " << sys.size() << " nodes, " << half_bonds << " half-bonds, "
                 << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
                 << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
                 << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
-                << omp_get_max_threads() << " thread(s), kernel " << active_kernel_isa()
-                << std::endl;
-      if (resumed)
+                << omp_get_max_threads() << " thread(s) x " << mpi.ranks << " rank(s), kernel "
+                << active_kernel_isa() << std::endl;
+      if (resumed && root)
         std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
       if (!resumed) {
         for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
@@ -199,8 +219,9 @@ int main(int argc, char** argv) {
         extra = Tracers(sys, extra_nodes);
         extra.restore(std::move(saved_extra_times), std::move(saved_extra_data));
       }
-      prog = std::make_unique<Progress>("impact", total);
+      if (root) prog = std::make_unique<Progress>("impact", total);
     };
+    obs.step_nodes = [&](const System&) { return extra_nodes; };
     obs.field = [&](const System& sys, std::size_t index) { write_snapshot(app, sys, index); };
     std::vector<Fragment> frags;
     obs.finish = [&](const System& sys) {
@@ -209,7 +230,7 @@ int main(int argc, char** argv) {
     };
     obs.step = [&](const System& sys) {
       if (!extra_nodes.empty()) extra.record(sys);
-      prog->update(sys.steps_done());
+      if (prog) prog->update(sys.steps_done());
       if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
     };
     ImpactControl ctl;
@@ -231,8 +252,17 @@ int main(int argc, char** argv) {
         saved_extra_data = f.read_doubles("/extra_tracer_data");
       }
     };
+    if (mpi.ranks > 1) ctl.domain = MPI_COMM_WORLD;
     const ImpactResult res = run_impact(problem, {}, obs, ctl);
     if (prog) prog->finish();
+    double rss_mb = 0.; // the largest peak resident set of any rank
+    {
+      rusage r{};
+      getrusage(RUSAGE_SELF, &r);
+      const double mine = double(r.ru_maxrss) / 1024.;
+      MPI_Reduce(&mine, &rss_mb, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+    }
+    if (!root) return 0; // every rank holds the same result: rank 0 writes it
     // snapshots: every output time reached, at its actual time (also those written before a
     // resume: their times come back with the run's field records)
     for (std::size_t k = 0; k < res.field_times.size(); ++k)
@@ -378,7 +408,9 @@ int main(int argc, char** argv) {
         {"seconds_stepping", json_number(run_s)},
         {"seconds_setup", json_number(setup_s)},
         {"peak_rss_mb", json_number(ru.ru_maxrss / 1024.)},
+        {"peak_rss_mb_max_over_ranks", json_number(rss_mb)},
         {"threads", std::to_string(omp_get_max_threads())},
+        {"ranks", std::to_string(mpi.ranks)},
         {"resumed_from_checkpoint", resumed ? "true" : "false"},
         {"state_hash", json_string(std::to_string(res.state_hash))},
     });

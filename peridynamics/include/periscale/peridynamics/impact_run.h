@@ -54,6 +54,10 @@ struct ImpactObserver {
   std::function<void(const System&, bool resumed)> start;      // after set-up (and any resume)
   std::function<void(const System&, std::size_t field)> field; // at output time `field`
   std::function<void(const System&)> step;                     // after every step
+  // Under a domain decomposition the step observer sees current positions and velocities only
+  // of the centre-line tracers and of these nodes (asked once, after start); the other
+  // observers see every node.
+  std::function<std::vector<std::size_t>(const System&)> step_nodes;
   std::function<void(const System&)> finish;                   // the final state
 };
 
@@ -67,8 +71,8 @@ struct ImpactControl {
   std::function<void(const h5::File&)> load_extra; // and their restore
   // Spread this one run over the ranks of `domain` (System::distribute; MPI_COMM_NULL: this
   // process alone). Every rank calls run_impact with the same problem and gets the same
-  // result, bit-identical to one rank; observers see the positions and velocities of every
-  // node, damage() and energies() are collective, and rank 0 alone writes the checkpoint.
+  // result, bit-identical to one rank; damage() and energies() are collective (every rank's
+  // observer must call them alike), and rank 0 alone writes the checkpoint.
   MPI_Comm domain = MPI_COMM_NULL;
 };
 

@@ -17,14 +17,17 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds the whole state (replicated arrays) and owns one contiguous range of x-slabs (of
-// nodes), balanced by forward-bond count over all bodies. A rank integrates only its nodes and
-// runs the kernel on its slabs plus the R = max |offset_x| slabs behind them (their bonds into its
-// slabs are recomputed there, bit for bit as on their owner, so no reaction is sent back and the
-// summation order stays that of one rank); positions and velocities of every node are
-// all-gathered after each update (the contact fallback: partners may be anywhere). Bond state,
-// plastic stretch and accelerations are exact on a rank for its own nodes only, until
-// synchronize() gathers them. P ranks give results bit-identical to one rank.
+// rank holds arrays for the whole system (replicated layout: memory is not divided) and owns
+// one contiguous range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
+// A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
+// slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
+// owner, so no reaction is sent back and the summation order stays that of one rank). Each step
+// it receives the positions of its halo (R slabs each side; 2R for the state-based model, whose
+// dilatation pass reaches one family further) and of its nodes' contact partners wherever they
+// are (the list is rebuilt from all positions, gathered then, so ejecta and fragments need no
+// migration). Everything else is exact on a rank for its own nodes only: velocities of other
+// nodes until synchronize_kinematics() or share_nodes(), accelerations, bond states and plastic
+// stretch until synchronize(). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/material.h"
 
 #include <mpi.h>
@@ -199,11 +202,17 @@ public:
   int ranks() const { return ranks_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
   std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
-  // Gather what only the owners hold (accelerations, bond states, plastic stretch), so that
-  // every rank has the whole state; collective. state_hash, write_checkpoint and connectivity
-  // measurements (fragment_labels) need it after stepping on several ranks.
+  // Gather what only the owners hold, so that every rank has the whole state; collective, and
+  // free when already done or on one rank. synchronize_kinematics(): positions and velocities of
+  // every node (for measurements that read them: momentum, rear ejection, snapshots);
+  // synchronize(): those, accelerations, bond states and plastic stretch (state_hash,
+  // write_checkpoint, connectivity: fragment_labels). share_nodes(list): positions and
+  // velocities of the listed nodes only (tracers, every step).
+  void synchronize_kinematics();
   void synchronize();
+  void share_nodes(const std::vector<std::size_t>& nodes);
   bool synchronized() const { return synced_; }
+  bool kinematics_synchronized() const { return kin_synced_; }
 
   // ---- dynamics ------------------------------------------------------------------------------
   void step(); // one velocity-Verlet step of dt()
@@ -238,7 +247,7 @@ public:
   // initial family, and its dilatation theta over the bonds that carry force in the current
   // state and positions (computed, not cached).
   std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
-  std::array<double, 3> momentum() const;
+  std::array<double, 3> momentum() const; // needs kinematics_synchronized()
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
   bool active(std::size_t i) const { return active_[i] != 0; }
@@ -314,7 +323,14 @@ private:
   std::size_t own_begin_ = 0, own_end_ = 0;
   std::vector<int> node_count_, node_offset_;
   std::vector<std::size_t> slab_own_;
-  bool synced_ = true;
+  std::size_t halo_slabs_ = 0;
+  bool synced_ = true, kin_synced_ = true;
+  // per step: node indices whose positions this rank receives from / sends to each rank
+  std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
+  std::vector<double> recv_buf_, send_buf_;
+  int owner_of(std::size_t node) const;
+  void build_exchange();    // halo + contact partners (after each contact-list build)
+  void exchange_positions(); // per step
   bool distributed() const { return ranks_ > 1; }
   void decompose();
   template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
