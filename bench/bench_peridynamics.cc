@@ -73,8 +73,8 @@ int main(int argc, char** argv) {
   std::printf(
       "%s, %d threads x %d ranks: %zu nodes, %.0f half-bonds, setup %.2f s, dt %.3g s, mean %.2f "
       "ms/step, median %.2f (min %.2f, max %.2f), %zu contact rebuilds, %zu contact pairs\n",
-      model.c_str(), omp_get_max_threads(), ranks, s.size(), hb, setup, s.dt(), mean, med, ms.front(),
-      ms.back(), s.contact_rebuilds(), s.contact_pairs());
+      model.c_str(), omp_get_max_threads(), ranks, s.size(), hb, setup, s.dt(), mean, med,
+      ms.front(), ms.back(), s.contact_rebuilds(), s.contact_pairs());
   std::printf("{\"bond_model\": \"%s\", \"threads\": %d, \"ms_per_step\": %.4g, "
               "\"ms_per_step_median\": %.4g, \"half_bond_updates_per_s\": %.4g, "
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "

@@ -127,6 +127,12 @@ add_test(NAME workflow.impact.sigkill_resume_bit_identical
   COMMAND ${CMAKE_COMMAND} -DEXE=${IMPACT} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_impact
           -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_impact_restart.cmake)
 set_tests_properties(workflow.impact.sigkill_resume_bit_identical PROPERTIES TIMEOUT 600)
+add_test(NAME workflow.impact.ranks_bit_identical
+  COMMAND ${CMAKE_COMMAND} -DEXE=${IMPACT} -DMPIEXEC=${MPIEXEC_EXECUTABLE}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/wf_impact_ranks
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_impact_ranks.cmake)
+set_tests_properties(workflow.impact.ranks_bit_identical PROPERTIES TIMEOUT 600
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1")
 add_test(NAME workflow.impact.rejects_negative_density
   COMMAND ${IMPACT} --set column/density=-1 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib1)
 set_tests_properties(workflow.impact.rejects_negative_density PROPERTIES

@@ -984,9 +984,9 @@ void System::check_state() const {
   if (distributed()) MPI_Bcast(a, 9, MPI_DOUBLE, owner_of(i), comm_);
   std::ostringstream os;
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
-     << " of body '" << bodies_[body_of(i)].name << "': position (" << a[0] << ", " << a[1]
-     << ", " << a[2] << ") m, velocity (" << a[3] << ", " << a[4] << ", " << a[5]
-     << ") m/s, acceleration (" << a[6] << ", " << a[7] << ", " << a[8]
+     << " of body '" << bodies_[body_of(i)].name << "': position (" << a[0] << ", " << a[1] << ", "
+     << a[2] << ") m, velocity (" << a[3] << ", " << a[4] << ", " << a[5] << ") m/s, acceleration ("
+     << a[6] << ", " << a[7] << ", " << a[8]
      << ") m/s^2; limit |v| <= solver/max_speed = " << opt_.max_speed
      << " m/s. Reduce solver/safety_factor (now " << opt_.safety_factor << ").";
   throw std::runtime_error(os.str());
@@ -1182,8 +1182,9 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   // Blocks of this rank's nodes, each walking the per-offset rows contiguously (node by node
   // strides by N per bond and took 0.42 s on the paper problem).
   constexpr bool state_based = M == BondModel::lps;
-  using BondM = std::conditional_t<state_based, std::integral_constant<BondModel, BondModel::elastic_brittle>,
-                                   std::integral_constant<BondModel, M>>;
+  using BondM =
+      std::conditional_t<state_based, std::integral_constant<BondModel, BondModel::elastic_brittle>,
+                         std::integral_constant<BondModel, M>>;
   const std::size_t K = stencil_.size(), B = 2048;
   const std::size_t n0 = own_begin_, n1 = own_end_, nb = (n1 - n0 + B - 1) / B;
   const double df = opt_.contact.distance_factor;
@@ -1199,9 +1200,8 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
     const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
     for (std::size_t i = c0; i < c1; ++i) {
-      kinetic[i] = active_[i]
-                       ? 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i])
-                       : 0.;
+      kinetic[i] =
+          active_[i] ? 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) : 0.;
       elastic[i] = 0.;
       contact[i] = 0.;
     }
@@ -1226,8 +1226,10 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         }
       }
     for (std::size_t i = c0; i < c1; ++i) {
-      if (state_based) elastic[i] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
-      else elastic[i] *= volume_;
+      if (state_based)
+        elastic[i] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
+      else
+        elastic[i] *= volume_;
       if (opt_.contact.enabled)
         for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
           const std::size_t j = contact_j_[p];
@@ -1577,8 +1579,8 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
   for (auto i : nodes)
     if (i >= own_begin_ && i < own_end_)
       mine.insert(mine.end(), {px[i], py[i], pz[i], vx[i], vy[i], vz[i]});
-  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), count.data(),
-                 offset.data(), MPI_DOUBLE, comm_);
+  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), count.data(), offset.data(),
+                 MPI_DOUBLE, comm_);
   std::vector<int> at = offset;
   for (auto i : nodes) {
     int& o = at[std::size_t(owner_of(i))];
@@ -1588,15 +1590,14 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
   }
 }
 
-
 template <class T> void System::allgather_nodes(T* data) const {
   MPI_Datatype type;
   if constexpr (std::is_same_v<T, double>)
     type = MPI_DOUBLE;
   else
     type = MPI_UINT8_T;
-  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data, node_count_.data(),
-                 node_offset_.data(), type, comm_);
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data, node_count_.data(), node_offset_.data(),
+                 type, comm_);
 }
 
 void System::synchronize() {

@@ -96,7 +96,7 @@ struct Outcome {
 };
 
 Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint = "",
-        int checkpoint_at = -1) {
+            int checkpoint_at = -1) {
   System s(bodies(300.), options(m));
   prepare(s);
   if (comm != MPI_COMM_NULL) s.distribute(comm);
@@ -157,18 +157,18 @@ TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
   // it flew from x = 18 mm past a rank cut
   EXPECT_LT(one.fragment_front, 13e-3);
   if (world_size() > 1) {
-    EXPECT_TRUE(std::any_of(many.cuts.begin(), many.cuts.end(), [&](double x) {
-      return x > one.fragment_front && x < 18e-3;
-    })) << "front " << one.fragment_front;
+    EXPECT_TRUE(std::any_of(many.cuts.begin(), many.cuts.end(),
+                            [&](double x) { return x > one.fragment_front && x < 18e-3; }))
+        << "front " << one.fragment_front;
   }
 }
 
 TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
   const BondModel m = GetParam();
-  const auto path = (std::filesystem::temp_directory_path() /
-                     ("periscale_dd_ckpt_" + std::to_string(world_size()) + "_" +
-                      std::to_string(int(m)) + ".h5"))
-                        .string();
+  const auto path =
+      (std::filesystem::temp_directory_path() /
+       ("periscale_dd_ckpt_" + std::to_string(world_size()) + "_" + std::to_string(int(m)) + ".h5"))
+          .string();
   if (world_rank() == 0) std::filesystem::remove(path);
   MPI_Barrier(MPI_COMM_WORLD);
   const Outcome ref = run(m, MPI_COMM_NULL, 50);

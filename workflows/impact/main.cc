@@ -204,11 +204,11 @@ int main(int argc, char** argv) {
       const std::size_t half_bonds = sys.half_bonds(); // collective
       if (root)
         std::cerr << "[impact] " << sys.size() << " nodes, " << half_bonds << " half-bonds, "
-                << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
-                << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
-                << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
-                << omp_get_max_threads() << " thread(s) x " << mpi.ranks << " rank(s), kernel "
-                << active_kernel_isa() << std::endl;
+                  << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
+                  << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
+                  << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
+                  << omp_get_max_threads() << " thread(s) x " << mpi.ranks << " rank(s), kernel "
+                  << active_kernel_isa() << std::endl;
       if (resumed && root)
         std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
       if (!resumed) {

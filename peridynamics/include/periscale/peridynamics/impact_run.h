@@ -58,7 +58,7 @@ struct ImpactObserver {
   // of the centre-line tracers and of these nodes (asked once, after start); the other
   // observers see every node.
   std::function<std::vector<std::size_t>(const System&)> step_nodes;
-  std::function<void(const System&)> finish;                   // the final state
+  std::function<void(const System&)> finish; // the final state
 };
 
 // Checkpoint/resume (off when path is empty): the state, tracers, histories, field records and

@@ -29,11 +29,10 @@
 // nodes until synchronize_kinematics() or share_nodes(), accelerations, bond states and plastic
 // stretch until synchronize(). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/material.h"
-
-#include <mpi.h>
-
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/names.h"
+
+#include <mpi.h>
 
 #include <array>
 #include <cstdint>
@@ -329,7 +328,7 @@ private:
   std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
   std::vector<double> recv_buf_, send_buf_;
   int owner_of(std::size_t node) const;
-  void build_exchange();    // halo + contact partners (after each contact-list build)
+  void build_exchange();     // halo + contact partners (after each contact-list build)
   void exchange_positions(); // per step
   bool distributed() const { return ranks_ > 1; }
   void decompose();
