@@ -51,7 +51,7 @@ struct PipelineState {
   double window_seconds = 0.;
   std::size_t windows = 0;
   std::array<std::size_t, 3> column_nodes{};
-} state;
+};
 
 void declare(dealii::ParameterHandler& prm) {
   prm.enter_subsection("microstructure");
@@ -98,12 +98,14 @@ std::string mm(double L) {
   return o.str();
 }
 
-// Stage 1 on every rank for its realizations (r % ranks), then a barrier: the impact jobs of
-// any rank may need any realization's fields.
-std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& base) {
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+// The window stage (the study's `prepare` stage, before the plan): the microstructure and
+// window parameters checked, then the bound fields of every rank's realizations (r % ranks),
+// then a barrier: the impact jobs of any rank may need any realization's fields.
+void window_stage(const StudyContext& ctx, PipelineState& state) {
+  const int rank = ctx.rank, ranks = ctx.ranks;
+  dealii::ParameterHandler& prm = *ctx.prm;
+  const ImpactSetup& base = *ctx.base;
+  state.out = ctx.output_dir;
   prm.enter_subsection("microstructure");
   const double d = prm.get_double("grain_size");
   const std::size_t vpg = std::size_t(prm.get_integer("voxels_per_grain"));
@@ -266,8 +268,12 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   MPI_Barrier(MPI_COMM_WORLD);
   state.window_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
-  // impact cases
+// The impact cases: the d and t bound fields of every window size, and the naive Voigt and
+// Reuss averages of the phases (from the window stage's state).
+std::vector<StudyCase> pipeline_cases(const PipelineState& state) {
+  const double d = state.grain;
   double Kv = 0., Kr = 0., Gv = 0., Gr = 0., rho = 0.;
   const auto& fq = state.fractions; // nominal, compliant phase included
   for (std::size_t q = 0; q < fq.size(); ++q) {
@@ -293,7 +299,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     return f;
   };
   std::vector<StudyCase> out;
-  for (double L : sizes) {
+  for (double L : state.sizes) {
     for (const char* b : {"d", "t"}) {
       StudyCase c;
       c.name = std::string("bound_K") + b + "_L" + mm(L);
@@ -320,7 +326,10 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
   return out;
 }
 
-std::string extra_report(const std::string& out, bool plots) {
+std::string extra_report(const StudyContext& ctx, const std::vector<StudyRow>& rows,
+                         const PipelineState& state) {
+  const std::string& out = ctx.output_dir;
+  const bool plots = ctx.plots;
   std::ostringstream md;
   md << "## Window stage (homogenization)\n\n"
      << "Granite-like random checkerboard of quartz / plagioclase / K-feldspar / biotite, "
@@ -382,28 +391,12 @@ std::string extra_report(const std::string& out, bool plots) {
      << " GPa). Averages over the nominal fractions, the compliant phase included; the minerals "
         "alone are stiffer than Table 1's rock. G enters the impact runs only with "
         "solver/bond_model = lps.\n\n";
-  // Do the bound fields bracket the response? Ensemble-mean wave speeds from table.csv.
+  // Do the bound fields bracket the response? The gathered ensemble-mean wave speeds.
   std::map<std::pair<std::string, std::string>, std::pair<double, double>> w; // mean, ci
-  {
-    std::ifstream in(out + "/table.csv");
-    std::string line;
-    std::getline(in, line);
-    while (std::getline(in, line)) {
-      std::vector<std::string> c;
-      bool quoted = false;
-      std::string cur;
-      for (char ch : line) {
-        if (ch == '"')
-          quoted = !quoted;
-        else if (ch == ',' && !quoted) {
-          c.push_back(cur);
-          cur.clear();
-        } else
-          cur += ch;
-      }
-      c.push_back(cur);
-      if (c.size() > 6) w[{c[0], c[2]}] = {std::atof(c[4].c_str()), std::atof(c[6].c_str())};
-    }
+  for (const auto& r : rows) {
+    std::ostringstream v;
+    v << std::setprecision(8) << r.impact_speed;
+    w[{r.case_name, v.str()}] = {r.wave_speed_mean, r.wave_speed_ci95};
   }
   // the study table has no naive run for the bound-field cases (their naive counterparts are the
   // Voigt and Reuss cases), so the ensemble - naive differences are given here: K^t against
@@ -434,10 +427,7 @@ std::string extra_report(const std::string& out, bool plots) {
 } // namespace
 
 int main(int argc, char** argv) {
-  // the output folder is needed inside cases(); read it from the command line as App does
-  state.out = "results/pipeline";
-  for (int i = 1; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--output") state.out = argv[i + 1];
+  PipelineState state; // window stage -> cases -> report
   StudyDefinition def;
   def.name = "pipeline";
   def.description = "microstructure -> bound fields K^d, G^d, K^t, G^t, rho -> impact ensembles "
@@ -448,7 +438,10 @@ int main(int argc, char** argv) {
   def.default_realizations = 3;
   def.naive_by_default = false;
   def.declare = declare;
-  def.cases = cases;
-  def.extra_report = extra_report;
+  def.prepare = [&](const StudyContext& ctx) { window_stage(ctx, state); };
+  def.cases = [&](dealii::ParameterHandler&, const ImpactSetup&) { return pipeline_cases(state); };
+  def.extra_report = [&](const StudyContext& ctx, const std::vector<StudyRow>& rows) {
+    return extra_report(ctx, rows, state);
+  };
   return run_study(argc, argv, def);
 }

@@ -450,6 +450,746 @@ struct CaseStats {
 
 } // namespace
 
+namespace {
+
+// Everything the stages of one study share: each stage reads and writes only this (no stage
+// reaches into another's locals), so a job can stop after any stage (study/stage).
+struct StudyRun {
+  StudyRun(App& a, const StudyDefinition& d, int r, int n) : app(a), def(d), rank(r), ranks(n) {}
+  App& app;
+  const StudyDefinition& def;
+  int rank = 0, ranks = 1;
+  // plan
+  ImpactSetup base;
+  Options opt;
+  std::vector<StudyCase> cases;
+  std::vector<std::unique_ptr<HeterogeneitySampler>> samplers, naive_samplers;
+  std::function<ImpactProblem(const StudyCase&, std::size_t)> problem_for; // case, speed index
+  std::vector<Job> jobs;         // cases x speeds x realizations and the naive runs
+  std::vector<std::size_t> n_of; // realizations per case
+  std::vector<std::size_t> mine; // this job's jobs (its realization range)
+  std::size_t todo = 0, todo_here = 0;
+  std::string params; // resolved parameters
+  // gather -> report
+  std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats; // (case, speed)
+  std::vector<std::string> missing;
+  std::set<std::string> revisions;
+  std::string field_differences_csv;
+  bool figures = false;
+};
+
+StudyContext context(const StudyRun& S) {
+  return {S.app.output_dir().string(), S.rank, S.ranks, &S.app.prm, &S.base, S.opt.plots};
+}
+
+// Stage 1, plan (every rank): the study's options and cases, every case's sampler checked on
+// the column lattice, every problem validated, then the jobs (cases x speeds x realizations,
+// and the naive runs) with their physics keys, and this job's share of them.
+void plan_study(StudyRun& S) {
+  App& app = S.app;
+  const StudyDefinition& def = S.def;
+  const int rank = S.rank, ranks = S.ranks;
+  S.base = parse_impact_problem(app.prm, false);
+  S.opt = parse_study(app.prm);
+  const ImpactSetup& base = S.base;
+  const Options& opt = S.opt;
+  // the workflow's own stage before the plan (the pipeline's window stage), then its cases
+  if (def.prepare) def.prepare(context(S));
+  std::vector<StudyCase> all = def.cases(app.prm, base);
+  auto& cases = S.cases;
+  for (auto& c : all)
+    if (opt.selected.size() == 1 && opt.selected[0] == "all")
+      cases.push_back(c);
+    else if (std::find(opt.selected.begin(), opt.selected.end(), c.name) != opt.selected.end())
+      cases.push_back(c);
+  for (const auto& s : opt.selected) {
+    if (s == "all") continue;
+    if (std::none_of(all.begin(), all.end(), [&](const StudyCase& c) { return c.name == s; })) {
+      std::string names;
+      for (const auto& c : all) names += (names.empty() ? "" : "|") + c.name;
+      throw InvalidParameter("study/cases", s, names + " or all");
+    }
+  }
+  if (cases.empty()) throw InvalidParameter("study/cases", "(none)", "at least one case");
+
+  // threads: an explicit solver/threads wins; otherwise share the node's cores among ranks
+  MPI_Comm node;
+  MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node);
+  int node_ranks = 1;
+  MPI_Comm_size(node, &node_ranks);
+  MPI_Comm_free(&node);
+  if (base.threads > 0)
+    omp_set_num_threads(base.threads);
+  else if (node_ranks > 1)
+    omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
+
+  // validate every case's heterogeneity on the column lattice and set up its sampler once
+  auto& samplers = S.samplers;
+  auto& naive_samplers = S.naive_samplers;
+  {
+    System probe(base.problem.bodies, base.problem.options);
+    const auto& col = probe.bodies()[base.problem.target_body];
+    for (const auto& c : cases) {
+      samplers.push_back(std::make_unique<HeterogeneitySampler>(c.heterogeneity, col,
+                                                                base.problem.options.spacing));
+      naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
+          c.heterogeneity.naive_average(opt.realizations), col, base.problem.options.spacing));
+      if (c.safety_factor > 0)
+        require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
+    }
+  }
+  // every (speed, end time) problem is checked now, before any folder or file is made
+  for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+    ImpactProblem p = base.problem;
+    set_impact_speed(p, opt.speeds[v]);
+    p.end_time = opt.end_times[v];
+    p.validate();
+  }
+  const std::string range_tag = opt.range_set ? "_run_" + std::to_string(opt.range_begin) + "_" +
+                                                    std::to_string(opt.range_end)
+                                              : std::string();
+  if (rank == 0)
+    randomfields::write_text_atomic(
+        app.output(opt.gathers() ? "parameters.prm" : "parameters" + range_tag + ".prm").string(),
+        app.resolved_parameters());
+  fs::create_directories(app.output("realizations"));
+  fs::create_directories(app.output("naive"));
+
+  // ---- 2. jobs --------------------------------------------------------------------------
+  std::string base_sig = strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
+  {
+    std::string t;
+    std::istringstream in(base_sig);
+    for (std::string line; std::getline(in, line);)
+      if (line.find("set threads") == std::string::npos) t += line + "\n";
+    base_sig = t;
+  }
+  S.problem_for = [&S](const StudyCase& c, std::size_t v) {
+    const ImpactSetup& base = S.base;
+    const Options& opt = S.opt;
+    ImpactProblem p = base.problem;
+    set_impact_speed(p, opt.speeds[v]);
+    p.end_time = opt.end_times[v];
+    p.field_times.clear();
+    for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
+    if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
+    if (c.heterogeneity.joint.enabled) // where the centre line crosses the joint plane
+      p.joint_x = p.bodies.at(p.target_body).corner[0] +
+                  c.heterogeneity.joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
+    return p;
+  };
+  auto& jobs = S.jobs;
+  auto& n_of = S.n_of;
+  n_of.assign(cases.size(), 0);
+  for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      if (!cases[c].runs_at(opt.speeds[v])) continue;
+      const bool random = cases[c].heterogeneity.random();
+      const std::size_t n = random || opt.all_as_ensembles ? opt.realizations : 1;
+      n_of[c] = n;
+      const bool naive = opt.naive && (random || opt.all_as_ensembles);
+      for (long r = naive ? -1 : 0; r < long(n); ++r) {
+        Job j{c, v, r, app.output(job_file(cases[c], opt.speeds[v], r)).string(), ""};
+        std::ostringstream s;
+        s << std::setprecision(17) << base_sig << "\ncase " << cases[c].name << " "
+          << cases[c].heterogeneity.describe() << "\nspeed " << opt.speeds[v] << " end "
+          << opt.end_times[v] << " safety " << cases[c].safety_factor << " fields";
+        for (double f : opt.field_fractions) s << " " << f;
+        s << "\nseed " << opt.seed << " realization " << r;
+        // a field read from a file enters by its content, not its path (the path depends on
+        // how the output folder is spelled; the content is what the physics sees)
+        for (const auto& f : cases[c].heterogeneity.fields)
+          if (!f.hdf5_file.empty())
+            s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
+        // keyed by the physics inputs and the file format, not the git revision: a rebuild
+        // keeps the finished realizations (the revision is recorded in each file)
+        j.signature = std::to_string(fnv(s.str())) + "-" + result_format;
+        jobs.push_back(j);
+      }
+    }
+  // this job's runs (its realization range; none when only gathering), dealt round robin
+  auto& mine = S.mine;
+  for (std::size_t k = 0; k < jobs.size(); ++k)
+    if (opt.runs() && opt.in_range(jobs[k].r)) mine.push_back(k);
+  // one pass over the realization files: runs left overall and on this rank (for the ETA)
+  std::size_t& todo = S.todo;
+  std::size_t& todo_here = S.todo_here;
+  for (std::size_t q = 0; q < mine.size(); ++q)
+    if (!done(jobs[mine[q]].file, jobs[mine[q]].signature)) {
+      ++todo;
+      todo_here += int(q % std::size_t(ranks)) == rank;
+    }
+  if (rank == 0)
+    std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
+              << " speed(s): " << jobs.size() << " runs"
+              << (opt.range_set
+                      ? ", " + std::to_string(mine.size()) + " in realization range " +
+                            std::to_string(opt.range_begin) + ":" + std::to_string(opt.range_end)
+                      : std::string())
+              << ", " << (opt.runs() ? mine.size() - todo : 0) << " already done"
+              << (opt.runs() ? "" : " (gather only)") << "; " << ranks << " rank(s) x "
+              << omp_get_max_threads() << " thread(s)" << std::endl;
+
+  S.params = app.resolved_parameters();
+}
+
+// Stage 2, run (every rank): this job's runs round robin over the ranks, each written to its
+// realization file (a finished file is skipped: resume).
+void run_jobs(StudyRun& S) {
+  const StudyDefinition& def = S.def;
+  const int rank = S.rank, ranks = S.ranks;
+  const Options& opt = S.opt;
+  const auto& cases = S.cases;
+  const auto& jobs = S.jobs;
+  const auto& mine = S.mine;
+  const auto& samplers = S.samplers;
+  const auto& naive_samplers = S.naive_samplers;
+  const std::size_t todo_here = S.todo_here;
+  std::size_t finished_here = 0;
+  const auto run_start = std::chrono::steady_clock::now();
+  const std::string& params = S.params;
+  for (std::size_t q = 0; q < mine.size(); ++q) {
+    if (int(q % std::size_t(ranks)) != rank) continue;
+    const Job& j = jobs[mine[q]];
+    if (done(j.file, j.signature)) continue;
+    const StudyCase& c = cases[j.c];
+    const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
+    AppliedHeterogeneity applied;
+    MidplaneLayout mid;
+    std::vector<std::pair<std::string, std::vector<double>>> mid_fields;
+    const ImpactProblem p = S.problem_for(c, j.v);
+    const auto res = run_impact(p, [&](System& s) {
+      applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
+      mid = midplane_layout(s, p.target_body);
+      for (const auto& f : smp.heterogeneity().fields) {
+        const auto& arr = property_values(s, f.property);
+        std::vector<double> v;
+        for (auto i : mid.node) v.push_back(arr[i]);
+        mid_fields.emplace_back(to_string(f.property), v);
+      }
+    });
+    fs::create_directories(fs::path(j.file).parent_path());
+    write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params, opt.seed);
+    ++finished_here;
+    std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at " << opt.speeds[j.v]
+              << " m/s, " << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r))
+              << ": wave speed " << fmt(res.fit.speed) << " m/s, spall "
+              << (res.spall.spalled ? "yes" : "no") << ", " << fmt(res.seconds, 3) << " s";
+    {
+      // progress in batch logs: runs left on this rank at this rank's mean time per run
+      const double el =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
+      std::cerr << " (" << finished_here << "/" << todo_here << " on this rank, ETA "
+                << fmt(el / double(finished_here) *
+                           double(todo_here - std::min(todo_here, finished_here)),
+                       3)
+                << " s)";
+    }
+    std::cerr << std::endl;
+    if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
+  }
+}
+
+// Stage 3, gather (rank 0): from whatever realization files of the plan exist, the statistics
+// per case and speed, ensemble.h5 (+ XDMF), the CSV tables and summary.json; missing runs and
+// the revisions of the gathered ones are noted for the report.
+void gather_study(StudyRun& S) {
+  const App& app = S.app;
+  const StudyDefinition& def = S.def;
+  const int ranks = S.ranks;
+  const ImpactSetup& base = S.base;
+  const Options& opt = S.opt;
+  const auto& cases = S.cases;
+  const auto& jobs = S.jobs;
+  const auto& n_of = S.n_of;
+  const std::string& params = S.params;
+  std::map<std::string, std::string> signature_of;
+  for (const auto& j : jobs) signature_of[j.file] = j.signature;
+  auto& missing = S.missing;     // runs of the plan without a finished file
+  auto& revisions = S.revisions; // git revisions that computed the gathered runs
+
+  // ---- 4. gather (rank 0): statistics, ensemble.h5, tables -------------------------------
+  auto ens = h5::File::create(app.output("ensemble.h5").string());
+  ens.attribute("/", "parameters", params);
+  ens.attribute("/", "git_revision", std::string(git_revision()));
+  ens.attribute("/", "study", def.name);
+  ens.attribute("/", "seed", std::int64_t(opt.seed));
+  ens.attribute("/", "spacing_m", base.problem.options.spacing);
+  std::ostringstream table, conv, hist, json_cases;
+  std::vector<std::pair<std::string, std::vector<xdmf::Grid>>> midplane_xdmf;
+  table << "case,label,impact_speed_m_s,realizations,wave_speed_mean_m_s,wave_speed_sd_m_s,"
+           "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
+           "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
+           "spall_fraction_ci95_high,naive_spall,spall_mass_mean_kg,spall_velocity_mean_m_s,"
+           "column_damage_mean,column_damage_sd,seconds_per_realization,wave_speed_n,"
+           "spall_damage_plane_fraction,spall_damage_plane_ci95_low,"
+           "spall_damage_plane_ci95_high,rear_ejection_fraction,rear_ejection_ci95_low,"
+           "rear_ejection_ci95_high,rear_ejection_mass_fraction_mean,"
+           "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s\n"
+        << std::setprecision(8);
+  conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
+  hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
+       << std::setprecision(7);
+  std::vector<std::string> json_items;
+  auto& stats = S.stats;
+  std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
+  const char* probes[4] = {"quarter", "half", "three_quarter", "rear"};
+  for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      const StudyCase& sc = cases[c];
+      if (!sc.runs_at(opt.speeds[v])) continue;
+      const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
+      CaseStats st;
+      std::vector<Loaded> rs;
+      std::vector<double> indices; // realization index of each entry of rs
+      for (long r = 0; r < long(n_of[c]); ++r) {
+        const std::string file = app.output(job_file(sc, opt.speeds[v], r)).string();
+        if (!done(file, signature_of[file])) {
+          missing.push_back(job_file(sc, opt.speeds[v], r));
+          continue;
+        }
+        rs.push_back(load(file));
+        revisions.insert(rs.back().revision);
+        indices.push_back(double(r));
+      }
+      if (rs.empty()) continue; // nothing to gather for this case and speed
+      st.n = rs.size();
+      std::vector<double> w, dmg, smass, sv, spall01;
+      for (const auto& l : rs) {
+        if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
+        dmg.push_back(l.damage);
+        smass.push_back(l.spall_mass);
+        spall01.push_back(l.spall);
+        st.spalls += l.spall;
+        st.plane_spalls += l.damage_plane;
+        st.ejections += l.ejection;
+        if (l.spall) sv.push_back(l.spall_velocity);
+        st.seconds += l.seconds / double(rs.size());
+      }
+      st.wave = summarize(w);
+      {
+        std::vector<double> em, bj, aj;
+        for (const auto& l : rs) {
+          if (std::isfinite(l.ejection_mass)) em.push_back(l.ejection_mass);
+          if (std::isfinite(l.before_joint)) bj.push_back(l.before_joint);
+          if (std::isfinite(l.across_joint)) aj.push_back(l.across_joint);
+        }
+        if (!em.empty()) st.ejection_mass = summarize(em).mean;
+        if (!bj.empty()) st.before_joint = summarize(bj).mean;
+        if (!aj.empty()) st.across_joint = summarize(aj).mean;
+      }
+      st.damage = summarize(dmg);
+      st.spall_mass = summarize(smass);
+      if (!sv.empty()) st.spall_velocity = summarize(sv).mean;
+      st.paper = paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables);
+      Loaded naive;
+      const std::string nf = app.output(job_file(sc, opt.speeds[v], -1)).string();
+      const bool wants_naive = opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles);
+      if (wants_naive && done(nf, signature_of[nf])) {
+        naive = load(nf);
+        revisions.insert(naive.revision);
+        st.has_naive = true;
+      } else if (wants_naive) {
+        missing.push_back(job_file(sc, opt.speeds[v], -1));
+      } else if (!sc.heterogeneity.random() && !rs.empty()) {
+        naive = rs[0]; // deterministic: Strategy 1 = Strategy 2
+        st.has_naive = true;
+      }
+      if (st.has_naive) {
+        st.naive_wave = naive.wave_speed;
+        st.naive_stderr = naive.fit_stderr;
+        st.naive_spall = naive.spall;
+        st.diff = st.wave.mean - st.naive_wave;
+        const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
+        st.diff_ci = std::sqrt(std::pow(st.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
+      }
+      const auto [wl, wh] = wilson(st.spalls, st.n);
+      table << sc.name << ",\"" << sc.label << "\"," << opt.speeds[v] << "," << st.n << ","
+            << st.wave.mean << "," << st.wave.sd << "," << st.wave.ci95 << "," << st.naive_wave
+            << "," << st.diff << "," << st.diff_ci << "," << st.paper << ","
+            << double(st.spalls) / double(std::max<std::size_t>(1, st.n)) << "," << wl << "," << wh
+            << "," << (st.has_naive ? (st.naive_spall ? "1" : "0") : "") << ","
+            << st.spall_mass.mean << "," << st.spall_velocity << "," << st.damage.mean << ","
+            << st.damage.sd << "," << st.seconds << "," << w.size();
+      {
+        const auto [pl, ph] = wilson(st.plane_spalls, st.n);
+        const auto [el, eh] = wilson(st.ejections, st.n);
+        const double nn = double(std::max<std::size_t>(1, st.n));
+        table << "," << double(st.plane_spalls) / nn << "," << pl << "," << ph << ","
+              << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
+              << "," << st.before_joint << "," << st.across_joint << "\n";
+      }
+      // convergence of the ensemble mean wave speed with N
+      for (std::size_t n = 1; n <= w.size(); ++n) {
+        const auto s = summarize(std::span<const double>(w.data(), n));
+        conv << sc.name << "," << opt.speeds[v] << "," << n << "," << s.mean << ","
+             << (n > 1 ? s.ci95 : NAN) << "\n";
+      }
+      // tracer histories: element-wise statistics
+      std::vector<const std::vector<double>*> hv;
+      for (const auto& l : rs) hv.push_back(&l.history_vx);
+      const auto hs = column_summaries(hv);
+      const auto& ht = rs[0].history_time;
+      for (std::size_t n = 0; n < ht.size(); ++n)
+        for (int q = 0; q < 4; ++q) {
+          const auto& s = hs[n * 4 + q];
+          hist << sc.name << "," << opt.speeds[v] << "," << ht[n] << "," << probes[q] << ","
+               << s.mean << "," << s.sd << "," << (s.n > 1 ? s.ci95 : NAN) << ","
+               << (st.has_naive && naive.history_vx.size() == hs.size()
+                       ? naive.history_vx[n * 4 + q]
+                       : NAN)
+               << "\n";
+        }
+      // mid-plane speed fields: per node over realizations (same nodes in every realization)
+      const std::size_t M = rs[0].mid_x.size(), F = rs[0].field_times.size();
+      std::vector<double> fmean(F * M, 0.), fsd(F * M, 0.);
+      bool same = true;
+      for (const auto& l : rs) same = same && l.mid_speed.size() == F * M;
+      if (same) {
+        for (const auto& l : rs)
+          for (std::size_t e = 0; e < F * M; ++e) fmean[e] += l.mid_speed[e] / double(rs.size());
+        for (const auto& l : rs)
+          for (std::size_t e = 0; e < F * M; ++e)
+            fsd[e] += std::pow(l.mid_speed[e] - fmean[e], 2) /
+                      double(std::max<std::size_t>(1, rs.size() - 1));
+        for (auto& x : fsd) x = std::sqrt(x);
+      }
+      std::vector<double> ws, wse; // every realization, NaN where a fit failed
+      for (const auto& l : rs) {
+        ws.push_back(l.wave_speed);
+        wse.push_back(l.fit_stderr);
+      }
+      ens.write(g + "/wave_speed_m_s", ws);
+      ens.write(g + "/realization_index", indices);
+      ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
+      ens.write(g + "/spall", spall01);
+      ens.write(g + "/spall_mass_kg", smass);
+      ens.write(g + "/column_damage", dmg);
+      ens.write(g + "/history_time_s", ht);
+      std::vector<double> hall;
+      for (const auto& l : rs) hall.insert(hall.end(), l.history_vx.begin(), l.history_vx.end());
+      ens.write(g + "/history_vx_m_s", {rs.size(), ht.size(), 4}, hall.data());
+      std::vector<double> hm, hc;
+      for (const auto& s : hs) {
+        hm.push_back(s.mean);
+        hc.push_back(s.n > 1 ? s.ci95 : NAN);
+      }
+      ens.write(g + "/history_vx_mean_m_s", {ht.size(), 4}, hm.data());
+      ens.write(g + "/history_vx_ci95_m_s", {ht.size(), 4}, hc.data());
+      ens.write(g + "/field_times_s", rs[0].field_times);
+      ens.write(g + "/midplane_reference_x_m", rs[0].mid_x);
+      ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
+      std::vector<double> xyz;
+      for (std::size_t m = 0; m < M; ++m)
+        xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], rs[0].mid_z});
+      ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
+      if (same) {
+        ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
+        ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
+        // one dataset per field time as well: ParaView's XDMF3 reader takes no hyperslabs
+        for (std::size_t f = 0; f < F; ++f) {
+          ens.write(g + "/midplane_speed_mean_m_s_t" + std::to_string(f), {M},
+                    fmean.data() + f * M);
+          ens.write(g + "/midplane_speed_sd_m_s_t" + std::to_string(f), {M}, fsd.data() + f * M);
+        }
+      }
+      ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
+      ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
+      ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data());
+      for (const auto& [name, vals] : rs[0].fields)
+        ens.write(g + "/realization0_midplane_" + name, vals);
+      if (st.has_naive) {
+        ens.write(g + "/naive/midplane_speed_m_s",
+                  {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)},
+                  naive.mid_speed.data());
+        ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4},
+                  naive.history_vx.data());
+        ens.attribute(g + "/naive/midplane_speed_m_s", "wave_speed_m_s", naive.wave_speed);
+      }
+      ens.attribute(g + "/wave_speed_m_s", "label", sc.label);
+      ens.attribute(g + "/wave_speed_m_s", "heterogeneity", sc.heterogeneity.describe());
+      ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95",
+                    std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
+      ens.attribute(g + "/wave_speed_m_s", "paper_m_s", st.paper);
+      if (same) {
+        // one time series per case and speed (the cases of a study occupy the same column,
+        // so one file each instead of overlapping blocks)
+        std::vector<xdmf::Grid> grids;
+        for (std::size_t f = 0; f < F; ++f) {
+          // (appends, not "literal" + to_string: a GCC 12 -Wrestrict false positive)
+          std::string grid = "t";
+          grid += std::to_string(f);
+          const std::string t = "_" + grid;
+          grids.push_back(
+              {grid,
+               {},
+               {"ensemble.h5", g + "/midplane_reference_xyz_m", {M, 3}},
+               {{"mean_speed", {"ensemble.h5", g + "/midplane_speed_mean_m_s" + t, {M}}},
+                {"sd_speed", {"ensemble.h5", g + "/midplane_speed_sd_m_s" + t, {M}}}},
+               rs[0].field_times[f]});
+        }
+        midplane_xdmf.push_back(
+            {"ensemble_midplane_" + sc.name + "_" + speed_key(opt.speeds[v]) + ".xdmf",
+             std::move(grids)});
+      }
+      json_items.push_back(json_object({
+          {"case", json_string(sc.name)},
+          {"label", json_string(sc.label)},
+          {"heterogeneity", json_string(sc.heterogeneity.describe())},
+          {"impact_speed_m_s", json_number(opt.speeds[v])},
+          {"realizations", std::to_string(st.n)},
+          {"wave_speed_n", std::to_string(w.size())},
+          {"spall_damage_plane_fraction",
+           json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
+          {"rear_ejection_fraction",
+           json_number(double(st.ejections) / double(std::max<std::size_t>(1, st.n)))},
+          {"wave_speed_before_joint_m_s", json_number(st.before_joint)},
+          {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
+          {"wave_speed_mean_m_s", json_number(st.wave.mean)},
+          {"wave_speed_sd_m_s", json_number(st.wave.sd)},
+          {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},
+          {"naive_wave_speed_m_s", json_number(st.naive_wave)},
+          {"difference_m_s", json_number(st.diff)},
+          {"difference_ci95_m_s", json_number(st.diff_ci)},
+          {"paper_wave_speed_m_s", json_number(st.paper)},
+          {"spall_fraction",
+           json_number(double(st.spalls) / double(std::max<std::size_t>(1, st.n)))},
+          {"naive_spall", st.has_naive ? (st.naive_spall ? "true" : "false") : "null"},
+          {"column_damage_mean", json_number(st.damage.mean)},
+          {"seconds_per_realization", json_number(st.seconds)},
+          {"state_hashes", json_array([&] {
+             std::vector<std::string> h;
+             for (const auto& l : rs) h.push_back(json_string(l.hash));
+             return h;
+           }())},
+      }));
+      stats[{c, v}] = st;
+      first[{c, v}] = std::move(rs[0]);
+    }
+  ens.commit();
+  for (const auto& [file, grids] : midplane_xdmf)
+    xdmf::write(app.output(file).string(), "midplane", grids, xdmf::Collection::temporal);
+  randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
+  randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
+  randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
+
+  // field differences between cases (time-step study): every node's final speed
+  std::vector<std::string> diff_items;
+  std::ostringstream dcsv;
+  dcsv << "impact_speed_m_s,case_a,case_b,max_abs_speed_difference_m_s,max_speed_m_s,"
+          "relative_max_difference,rms_speed_difference_m_s\n"
+       << std::setprecision(8);
+  if (def.compare_cases_fields)
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+      for (std::size_t a = 0; a < cases.size(); ++a)
+        for (std::size_t b = a + 1; b < cases.size(); ++b) {
+          if (!first.count({a, v}) || !first.count({b, v})) continue;
+          const auto& fa = first[{a, v}].final_speed;
+          const auto& fb = first[{b, v}].final_speed;
+          if (fa.size() != fb.size()) continue;
+          double mx = 0., vmax = 0., ss = 0.;
+          for (std::size_t i = 0; i < fa.size(); ++i) {
+            const double d = std::abs(double(fa[i]) - double(fb[i]));
+            mx = std::max(mx, d);
+            vmax = std::max({vmax, double(fa[i]), double(fb[i])});
+            ss += d * d;
+          }
+          const double rms = std::sqrt(ss / double(std::max<std::size_t>(1, fa.size())));
+          dcsv << opt.speeds[v] << "," << cases[a].name << "," << cases[b].name << "," << mx << ","
+               << vmax << "," << mx / vmax << "," << rms << "\n";
+          diff_items.push_back(json_object({{"impact_speed_m_s", json_number(opt.speeds[v])},
+                                            {"case_a", json_string(cases[a].name)},
+                                            {"case_b", json_string(cases[b].name)},
+                                            {"max_abs_speed_difference_m_s", json_number(mx)},
+                                            {"max_speed_m_s", json_number(vmax)},
+                                            {"rms_speed_difference_m_s", json_number(rms)}}));
+        }
+  if (def.compare_cases_fields)
+    randomfields::write_text_atomic(app.output("field_differences.csv").string(), dcsv.str());
+
+  const std::string summary =
+      json_object({{"workflow", json_string(def.name)},
+                   {"git_revision", json_string(git_revision())},
+                   {"spacing_m", json_number(base.problem.options.spacing)},
+                   {"seed", std::to_string(opt.seed)},
+                   {"ranks", std::to_string(ranks)},
+                   {"threads_per_rank", std::to_string(omp_get_max_threads())},
+                   {"cases", json_array(json_items)},
+                   {"missing_runs", json_array([&] {
+                      std::vector<std::string> m;
+                      for (const auto& x : missing) m.push_back(json_string(x));
+                      return m;
+                    }())},
+                   {"revisions_of_runs", json_array([&] {
+                      std::vector<std::string> m;
+                      for (const auto& x : revisions) m.push_back(json_string(x));
+                      return m;
+                    }())},
+                   {"field_differences", json_array(diff_items)}});
+  randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+
+  S.field_differences_csv = dcsv.str();
+  if (opt.plots) S.figures = run_plot_script("plot_study.py", {app.output_dir().string()});
+}
+
+// Stage 4, report (rank 0): report.md beside the paper's values, from the gathered statistics.
+void report_study(const StudyRun& S) {
+  const App& app = S.app;
+  const StudyDefinition& def = S.def;
+  const int ranks = S.ranks;
+  const ImpactSetup& base = S.base;
+  const Options& opt = S.opt;
+  const auto& cases = S.cases;
+  const auto& jobs = S.jobs;
+  const auto& stats = S.stats;
+  const auto& missing = S.missing;
+  const auto& revisions = S.revisions;
+  const bool figures = S.figures;
+  // ---- 5. report ----------------------------------------------------------------------------
+  const auto& o = base.problem.options;
+  std::ostringstream md;
+  std::vector<StudyRow> rows; // for the workflow's own report section
+  md << "# " << def.name << ": " << def.description << "\n\n"
+     << "Steel on Westerly granite (Fig. 8), "
+     << (is_state_based(o.bond_model)
+             ? "state-based peridynamics (linear peridynamic solid, influence " +
+                   to_string(o.influence_function) + ")"
+             : "bond-based peridynamics (" + to_string(o.bond_model) + " bonds, eq. (33))")
+     << ", spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon " << o.horizon_factor
+     << " spacings, safety factor " << o.safety_factor
+     << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
+     << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
+     << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
+     << "), " << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
+     << "Strategy 1 (ensemble): mean ± 95 % CI (Student t) over realizations. Strategy 2 "
+        "(naive averaging): one run with every random property replaced by its mean "
+        "(eq. (32)). Difference = ensemble mean − naive, with the 95 % half-width of the "
+        "ensemble mean combined with the naive run's own fit error. Paper values are for "
+        "comparison only (its resolution, safety factor and, for random cases, a single "
+        "realization).\n\n";
+  for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+    md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
+       << "| case | N | wave speed, ensemble [m/s] | naive [m/s] | difference [m/s] | paper "
+          "[m/s] | rear spall (fraction of realizations) | naive spall | mean damage | s / "
+          "realization |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (std::size_t c = 0; c < cases.size(); ++c) {
+      if (!stats.count({c, v})) continue;
+      const auto& st = stats.at({c, v});
+      const auto [wl, wh] = wilson(st.spalls, st.n);
+      md << "| " << cases[c].label << " | " << st.n << " | " << fmt(st.wave.mean);
+      if (st.n > 1) md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
+      md << " | " << (st.has_naive ? fmt(st.naive_wave) : "-") << " | "
+         << (st.has_naive && st.n > 1 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3) : "-") << " | "
+         << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/" << st.n;
+      if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
+      md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
+         << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
+    }
+    md << "\n";
+    if (!def.toughness_cases.empty()) {
+      md << "**Disorder toughness** (paper: no rear spall with ";
+      for (std::size_t k = 0; k < def.toughness_cases.size(); ++k)
+        md << (k ? ", " : "") << def.toughness_cases[k];
+      md << "; spall in the homogeneous column at 100 m/s): ";
+      std::size_t hom = cases.size();
+      for (std::size_t c = 0; c < cases.size(); ++c)
+        if (cases[c].name == "homogeneous" && stats.count({c, v})) hom = c;
+      if (hom < cases.size())
+        md << "homogeneous column spalls here: " << (stats.at({hom, v}).spalls ? "yes" : "no")
+           << "; ";
+      for (std::size_t c = 0; c < cases.size(); ++c)
+        if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(),
+                                             cases[c].name) != def.toughness_cases.end())
+          md << cases[c].label << ": " << stats.at({c, v}).spalls << "/" << stats.at({c, v}).n
+             << " realizations spall; ";
+      const bool hom_spalls = hom < cases.size() && stats.at({hom, v}).spalls > 0;
+      bool none = true;
+      for (std::size_t c = 0; c < cases.size(); ++c)
+        if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(),
+                                             cases[c].name) != def.toughness_cases.end())
+          none = none && stats.at({c, v}).spalls == 0;
+      md << (hom_spalls && none ? "the contrast is **reproduced** at this resolution and time."
+             : !hom_spalls
+                 ? "**not testable here**: the homogeneous column does not spall by the end "
+                   "time, so absence of spall in the disordered cases says nothing."
+                 : "**not reproduced**: some disordered realizations spall.")
+         << "\n\n";
+    }
+    if (figures)
+      md << "![Mid-plane speed, ensemble mean and realization 0, at " << speed_key(opt.speeds[v])
+         << "](midplane_speed_" << speed_key(opt.speeds[v]) << ".png)\n\n"
+         << "![Rear-face velocity, ensemble mean ± 95 % CI and naive](tracer_velocity_"
+         << speed_key(opt.speeds[v]) << ".png)\n\n";
+  }
+  if (def.compare_cases_fields) {
+    md << "## Largest differences of the velocity-magnitude fields between cases (all nodes, "
+          "end time)\n\n| speed [m/s] | case a | case b | max abs difference [m/s] | max "
+          "speed [m/s] | relative | RMS difference [m/s] |\n|---|---|---|---|---|---|---|\n";
+    std::istringstream in(S.field_differences_csv);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::string x;
+      std::stringstream ss(line);
+      md << "|";
+      while (std::getline(ss, x, ',')) md << " " << x << " |";
+      md << "\n";
+    }
+    md << "\n";
+  }
+  if (figures) md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
+  if (figures && fs::exists(app.output("property_fields.png")))
+    md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
+  if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
+  if (def.extra_report) {
+    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+      for (std::size_t c = 0; c < cases.size(); ++c)
+        if (stats.count({c, v})) {
+          const auto& st = stats.at({c, v});
+          rows.push_back({cases[c].name, cases[c].label, opt.speeds[v], st.n, st.wave.mean,
+                          st.wave.ci95, st.naive_wave});
+        }
+    md << def.extra_report(context(S), rows);
+  }
+  if (!missing.empty()) {
+    md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
+       << " planned runs have no finished file**; the statistics above use the runs present "
+          "(N per row). Run them (e.g. `--set study/realization_range=a:b --set "
+          "study/stage=run`) and gather again:\n\n";
+    for (std::size_t k = 0; k < missing.size() && k < 50; ++k) md << "- `" << missing[k] << "`\n";
+    if (missing.size() > 50) md << "- ... and " << missing.size() - 50 << " more\n";
+    md << "\n";
+  }
+  if (revisions.size() > 1) {
+    md << "**The gathered runs come from " << revisions.size() << " git revisions** (";
+    std::size_t k = 0;
+    for (const auto& r : revisions) md << (k++ ? ", " : "") << "`" << r << "`";
+    md << "): realization files are keyed by their physics inputs and file format, so a "
+          "rebuild does not recompute them; check that the revisions do not differ in the "
+          "physics.\n\n";
+  }
+  md << "Cases:\n\n";
+  for (const auto& c : cases) md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
+  md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
+     << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
+     << ", `ensemble.h5` (every realization's results and the statistics; "
+        "`ensemble_midplane_<case>_<speed>.xdmf` show the mean and SD of the mid-plane speed "
+        "over time in ParaView), "
+        "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
+        "`parameters.prm`.\n";
+  randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+  if (!missing.empty())
+    std::cerr << "[" << def.name << "] warning: " << missing.size() << " of " << jobs.size()
+              << " planned runs are missing (first: " << missing.front()
+              << "); the report lists them" << std::endl;
+  if (revisions.size() > 1)
+    std::cerr << "[" << def.name << "] note: the gathered runs come from " << revisions.size()
+              << " git revisions (see report.md)" << std::endl;
+  std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
+}
+
+} // namespace
+
 int run_study(int argc, char** argv, const StudyDefinition& def) {
   int provided = 0;
   // MULTIPLE: window solves (pipeline) run on OpenMP threads, and deal.II/Trilinos call MPI
@@ -473,6 +1213,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   };
   int rc = 0;
   bool computing = false;
+  StudyRun S(app, def, rank, ranks);
   try {
     // ---- 1. parameters (every rank; nothing runs on invalid input) --------------------------
     const bool go = app.parse(argc, argv, [&](ParameterHandler& prm) {
@@ -484,661 +1225,26 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       MPI_Finalize();
       return 0;
     }
-    ImpactSetup base = parse_impact_problem(app.prm, false);
-    const Options opt = parse_study(app.prm);
-    std::vector<StudyCase> all = def.cases(app.prm, base);
-    std::vector<StudyCase> cases;
-    for (auto& c : all)
-      if (opt.selected.size() == 1 && opt.selected[0] == "all")
-        cases.push_back(c);
-      else if (std::find(opt.selected.begin(), opt.selected.end(), c.name) != opt.selected.end())
-        cases.push_back(c);
-    for (const auto& s : opt.selected) {
-      if (s == "all") continue;
-      if (std::none_of(all.begin(), all.end(), [&](const StudyCase& c) { return c.name == s; })) {
-        std::string names;
-        for (const auto& c : all) names += (names.empty() ? "" : "|") + c.name;
-        throw InvalidParameter("study/cases", s, names + " or all");
-      }
-    }
-    if (cases.empty()) throw InvalidParameter("study/cases", "(none)", "at least one case");
-
-    // threads: an explicit solver/threads wins; otherwise share the node's cores among ranks
-    MPI_Comm node;
-    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node);
-    int node_ranks = 1;
-    MPI_Comm_size(node, &node_ranks);
-    MPI_Comm_free(&node);
-    if (base.threads > 0)
-      omp_set_num_threads(base.threads);
-    else if (node_ranks > 1)
-      omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
-
-    // validate every case's heterogeneity on the column lattice and set up its sampler once
-    std::vector<std::unique_ptr<HeterogeneitySampler>> samplers, naive_samplers;
-    {
-      System probe(base.problem.bodies, base.problem.options);
-      const auto& col = probe.bodies()[base.problem.target_body];
-      for (const auto& c : cases) {
-        samplers.push_back(std::make_unique<HeterogeneitySampler>(c.heterogeneity, col,
-                                                                  base.problem.options.spacing));
-        naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
-            c.heterogeneity.naive_average(opt.realizations), col, base.problem.options.spacing));
-        if (c.safety_factor > 0)
-          require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
-      }
-    }
-    // every (speed, end time) problem is checked now, before any folder or file is made
-    for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
-      ImpactProblem p = base.problem;
-      set_impact_speed(p, opt.speeds[v]);
-      p.end_time = opt.end_times[v];
-      p.validate();
-    }
-    const std::string range_tag = opt.range_set ? "_run_" + std::to_string(opt.range_begin) + "_" +
-                                                      std::to_string(opt.range_end)
-                                                : std::string();
-    if (rank == 0)
-      randomfields::write_text_atomic(
-          app.output(opt.gathers() ? "parameters.prm" : "parameters" + range_tag + ".prm").string(),
-          app.resolved_parameters());
-    fs::create_directories(app.output("realizations"));
-    fs::create_directories(app.output("naive"));
-
-    // ---- 2. jobs --------------------------------------------------------------------------
-    std::string base_sig =
-        strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
-    {
-      std::string t;
-      std::istringstream in(base_sig);
-      for (std::string line; std::getline(in, line);)
-        if (line.find("set threads") == std::string::npos) t += line + "\n";
-      base_sig = t;
-    }
-    auto problem_for = [&](const StudyCase& c, std::size_t v) {
-      ImpactProblem p = base.problem;
-      set_impact_speed(p, opt.speeds[v]);
-      p.end_time = opt.end_times[v];
-      p.field_times.clear();
-      for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
-      if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
-      if (c.heterogeneity.joint.enabled) // where the centre line crosses the joint plane
-        p.joint_x = p.bodies.at(p.target_body).corner[0] +
-                    c.heterogeneity.joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
-      return p;
-    };
-    std::vector<Job> jobs;
-    std::vector<std::size_t> n_of(cases.size());
-    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
-      for (std::size_t c = 0; c < cases.size(); ++c) {
-        if (!cases[c].runs_at(opt.speeds[v])) continue;
-        const bool random = cases[c].heterogeneity.random();
-        const std::size_t n = random || opt.all_as_ensembles ? opt.realizations : 1;
-        n_of[c] = n;
-        const bool naive = opt.naive && (random || opt.all_as_ensembles);
-        for (long r = naive ? -1 : 0; r < long(n); ++r) {
-          Job j{c, v, r, app.output(job_file(cases[c], opt.speeds[v], r)).string(), ""};
-          std::ostringstream s;
-          s << std::setprecision(17) << base_sig << "\ncase " << cases[c].name << " "
-            << cases[c].heterogeneity.describe() << "\nspeed " << opt.speeds[v] << " end "
-            << opt.end_times[v] << " safety " << cases[c].safety_factor << " fields";
-          for (double f : opt.field_fractions) s << " " << f;
-          s << "\nseed " << opt.seed << " realization " << r;
-          // a field read from a file enters by its content, not its path (the path depends on
-          // how the output folder is spelled; the content is what the physics sees)
-          for (const auto& f : cases[c].heterogeneity.fields)
-            if (!f.hdf5_file.empty())
-              s << "\nfield file " << file_content_hash(f.file_of(std::uint64_t(std::max(0L, r))));
-          // keyed by the physics inputs and the file format, not the git revision: a rebuild
-          // keeps the finished realizations (the revision is recorded in each file)
-          j.signature = std::to_string(fnv(s.str())) + "-" + result_format;
-          jobs.push_back(j);
-        }
-      }
-    // this job's runs (its realization range; none when only gathering), dealt round robin
-    std::vector<std::size_t> mine;
-    for (std::size_t k = 0; k < jobs.size(); ++k)
-      if (opt.runs() && opt.in_range(jobs[k].r)) mine.push_back(k);
-    // one pass over the realization files: runs left overall and on this rank (for the ETA)
-    std::size_t todo = 0, todo_here = 0;
-    for (std::size_t q = 0; q < mine.size(); ++q)
-      if (!done(jobs[mine[q]].file, jobs[mine[q]].signature)) {
-        ++todo;
-        todo_here += int(q % std::size_t(ranks)) == rank;
-      }
-    if (rank == 0)
-      std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
-                << " speed(s): " << jobs.size() << " runs"
-                << (opt.range_set
-                        ? ", " + std::to_string(mine.size()) + " in realization range " +
-                              std::to_string(opt.range_begin) + ":" + std::to_string(opt.range_end)
-                        : std::string())
-                << ", " << (opt.runs() ? mine.size() - todo : 0) << " already done"
-                << (opt.runs() ? "" : " (gather only)") << "; " << ranks << " rank(s) x "
-                << omp_get_max_threads() << " thread(s)" << std::endl;
-
-    // ---- 3. run (round robin over ranks) ----------------------------------------------------
+    plan_study(S);
     computing = true;
-    std::size_t finished_here = 0;
-    const auto run_start = std::chrono::steady_clock::now();
-    const std::string params = app.resolved_parameters();
-    for (std::size_t q = 0; q < mine.size(); ++q) {
-      if (int(q % std::size_t(ranks)) != rank) continue;
-      const Job& j = jobs[mine[q]];
-      if (done(j.file, j.signature)) continue;
-      const StudyCase& c = cases[j.c];
-      const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
-      AppliedHeterogeneity applied;
-      MidplaneLayout mid;
-      std::vector<std::pair<std::string, std::vector<double>>> mid_fields;
-      const ImpactProblem p = problem_for(c, j.v);
-      const auto res = run_impact(p, [&](System& s) {
-        applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
-        mid = midplane_layout(s, p.target_body);
-        for (const auto& f : smp.heterogeneity().fields) {
-          const auto& arr = property_values(s, f.property);
-          std::vector<double> v;
-          for (auto i : mid.node) v.push_back(arr[i]);
-          mid_fields.emplace_back(to_string(f.property), v);
-        }
-      });
-      fs::create_directories(fs::path(j.file).parent_path());
-      write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params, opt.seed);
-      ++finished_here;
-      std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at "
-                << opt.speeds[j.v] << " m/s, "
-                << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r)) << ": wave speed "
-                << fmt(res.fit.speed) << " m/s, spall " << (res.spall.spalled ? "yes" : "no")
-                << ", " << fmt(res.seconds, 3) << " s";
-      {
-        // progress in batch logs: runs left on this rank at this rank's mean time per run
-        const double el =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
-        std::cerr << " (" << finished_here << "/" << todo_here << " on this rank, ETA "
-                  << fmt(el / double(finished_here) *
-                             double(todo_here - std::min(todo_here, finished_here)),
-                         3)
-                  << " s)";
-      }
-      std::cerr << std::endl;
-      if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
-    }
+    run_jobs(S);
     MPI_Barrier(MPI_COMM_WORLD);
     computing = false;
     if (rank != 0) {
       MPI_Finalize();
       return 0;
     }
-    if (!opt.gathers()) {
+    if (!S.opt.gathers()) {
       std::size_t present = 0;
-      for (const auto& j : jobs) present += done(j.file, j.signature);
-      std::cerr << "[" << def.name << "] stage run: " << present << " of " << jobs.size()
+      for (const auto& j : S.jobs) present += done(j.file, j.signature);
+      std::cerr << "[" << def.name << "] stage run: " << present << " of " << S.jobs.size()
                 << " runs of the study are done; build the ensemble with --set study/stage=gather"
                 << std::endl;
       MPI_Finalize();
       return 0;
     }
-    std::map<std::string, std::string> signature_of;
-    for (const auto& j : jobs) signature_of[j.file] = j.signature;
-    std::vector<std::string> missing; // runs of the plan without a finished file
-    std::set<std::string> revisions;  // git revisions that computed the gathered runs
-
-    // ---- 4. gather (rank 0): statistics, ensemble.h5, tables -------------------------------
-    auto ens = h5::File::create(app.output("ensemble.h5").string());
-    ens.attribute("/", "parameters", params);
-    ens.attribute("/", "git_revision", std::string(git_revision()));
-    ens.attribute("/", "study", def.name);
-    ens.attribute("/", "seed", std::int64_t(opt.seed));
-    ens.attribute("/", "spacing_m", base.problem.options.spacing);
-    std::ostringstream table, conv, hist, json_cases;
-    std::vector<std::pair<std::string, std::vector<xdmf::Grid>>> midplane_xdmf;
-    table << "case,label,impact_speed_m_s,realizations,wave_speed_mean_m_s,wave_speed_sd_m_s,"
-             "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
-             "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
-             "spall_fraction_ci95_high,naive_spall,spall_mass_mean_kg,spall_velocity_mean_m_s,"
-             "column_damage_mean,column_damage_sd,seconds_per_realization,wave_speed_n,"
-             "spall_damage_plane_fraction,spall_damage_plane_ci95_low,"
-             "spall_damage_plane_ci95_high,rear_ejection_fraction,rear_ejection_ci95_low,"
-             "rear_ejection_ci95_high,rear_ejection_mass_fraction_mean,"
-             "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s\n"
-          << std::setprecision(8);
-    conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
-    hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
-         << std::setprecision(7);
-    std::vector<std::string> json_items;
-    std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats;
-    std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
-    const char* probes[4] = {"quarter", "half", "three_quarter", "rear"};
-    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
-      for (std::size_t c = 0; c < cases.size(); ++c) {
-        const StudyCase& sc = cases[c];
-        if (!sc.runs_at(opt.speeds[v])) continue;
-        const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
-        CaseStats st;
-        std::vector<Loaded> rs;
-        std::vector<double> indices; // realization index of each entry of rs
-        for (long r = 0; r < long(n_of[c]); ++r) {
-          const std::string file = app.output(job_file(sc, opt.speeds[v], r)).string();
-          if (!done(file, signature_of[file])) {
-            missing.push_back(job_file(sc, opt.speeds[v], r));
-            continue;
-          }
-          rs.push_back(load(file));
-          revisions.insert(rs.back().revision);
-          indices.push_back(double(r));
-        }
-        if (rs.empty()) continue; // nothing to gather for this case and speed
-        st.n = rs.size();
-        std::vector<double> w, dmg, smass, sv, spall01;
-        for (const auto& l : rs) {
-          if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
-          dmg.push_back(l.damage);
-          smass.push_back(l.spall_mass);
-          spall01.push_back(l.spall);
-          st.spalls += l.spall;
-          st.plane_spalls += l.damage_plane;
-          st.ejections += l.ejection;
-          if (l.spall) sv.push_back(l.spall_velocity);
-          st.seconds += l.seconds / double(rs.size());
-        }
-        st.wave = summarize(w);
-        {
-          std::vector<double> em, bj, aj;
-          for (const auto& l : rs) {
-            if (std::isfinite(l.ejection_mass)) em.push_back(l.ejection_mass);
-            if (std::isfinite(l.before_joint)) bj.push_back(l.before_joint);
-            if (std::isfinite(l.across_joint)) aj.push_back(l.across_joint);
-          }
-          if (!em.empty()) st.ejection_mass = summarize(em).mean;
-          if (!bj.empty()) st.before_joint = summarize(bj).mean;
-          if (!aj.empty()) st.across_joint = summarize(aj).mean;
-        }
-        st.damage = summarize(dmg);
-        st.spall_mass = summarize(smass);
-        if (!sv.empty()) st.spall_velocity = summarize(sv).mean;
-        st.paper = paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables);
-        Loaded naive;
-        const std::string nf = app.output(job_file(sc, opt.speeds[v], -1)).string();
-        const bool wants_naive = opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles);
-        if (wants_naive && done(nf, signature_of[nf])) {
-          naive = load(nf);
-          revisions.insert(naive.revision);
-          st.has_naive = true;
-        } else if (wants_naive) {
-          missing.push_back(job_file(sc, opt.speeds[v], -1));
-        } else if (!sc.heterogeneity.random() && !rs.empty()) {
-          naive = rs[0]; // deterministic: Strategy 1 = Strategy 2
-          st.has_naive = true;
-        }
-        if (st.has_naive) {
-          st.naive_wave = naive.wave_speed;
-          st.naive_stderr = naive.fit_stderr;
-          st.naive_spall = naive.spall;
-          st.diff = st.wave.mean - st.naive_wave;
-          const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
-          st.diff_ci = std::sqrt(std::pow(st.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
-        }
-        const auto [wl, wh] = wilson(st.spalls, st.n);
-        table << sc.name << ",\"" << sc.label << "\"," << opt.speeds[v] << "," << st.n << ","
-              << st.wave.mean << "," << st.wave.sd << "," << st.wave.ci95 << "," << st.naive_wave
-              << "," << st.diff << "," << st.diff_ci << "," << st.paper << ","
-              << double(st.spalls) / double(std::max<std::size_t>(1, st.n)) << "," << wl << ","
-              << wh << "," << (st.has_naive ? (st.naive_spall ? "1" : "0") : "") << ","
-              << st.spall_mass.mean << "," << st.spall_velocity << "," << st.damage.mean << ","
-              << st.damage.sd << "," << st.seconds << "," << w.size();
-        {
-          const auto [pl, ph] = wilson(st.plane_spalls, st.n);
-          const auto [el, eh] = wilson(st.ejections, st.n);
-          const double nn = double(std::max<std::size_t>(1, st.n));
-          table << "," << double(st.plane_spalls) / nn << "," << pl << "," << ph << ","
-                << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
-                << "," << st.before_joint << "," << st.across_joint << "\n";
-        }
-        // convergence of the ensemble mean wave speed with N
-        for (std::size_t n = 1; n <= w.size(); ++n) {
-          const auto s = summarize(std::span<const double>(w.data(), n));
-          conv << sc.name << "," << opt.speeds[v] << "," << n << "," << s.mean << ","
-               << (n > 1 ? s.ci95 : NAN) << "\n";
-        }
-        // tracer histories: element-wise statistics
-        std::vector<const std::vector<double>*> hv;
-        for (const auto& l : rs) hv.push_back(&l.history_vx);
-        const auto hs = column_summaries(hv);
-        const auto& ht = rs[0].history_time;
-        for (std::size_t n = 0; n < ht.size(); ++n)
-          for (int q = 0; q < 4; ++q) {
-            const auto& s = hs[n * 4 + q];
-            hist << sc.name << "," << opt.speeds[v] << "," << ht[n] << "," << probes[q] << ","
-                 << s.mean << "," << s.sd << "," << (s.n > 1 ? s.ci95 : NAN) << ","
-                 << (st.has_naive && naive.history_vx.size() == hs.size()
-                         ? naive.history_vx[n * 4 + q]
-                         : NAN)
-                 << "\n";
-          }
-        // mid-plane speed fields: per node over realizations (same nodes in every realization)
-        const std::size_t M = rs[0].mid_x.size(), F = rs[0].field_times.size();
-        std::vector<double> fmean(F * M, 0.), fsd(F * M, 0.);
-        bool same = true;
-        for (const auto& l : rs) same = same && l.mid_speed.size() == F * M;
-        if (same) {
-          for (const auto& l : rs)
-            for (std::size_t e = 0; e < F * M; ++e) fmean[e] += l.mid_speed[e] / double(rs.size());
-          for (const auto& l : rs)
-            for (std::size_t e = 0; e < F * M; ++e)
-              fsd[e] += std::pow(l.mid_speed[e] - fmean[e], 2) /
-                        double(std::max<std::size_t>(1, rs.size() - 1));
-          for (auto& x : fsd) x = std::sqrt(x);
-        }
-        std::vector<double> ws, wse; // every realization, NaN where a fit failed
-        for (const auto& l : rs) {
-          ws.push_back(l.wave_speed);
-          wse.push_back(l.fit_stderr);
-        }
-        ens.write(g + "/wave_speed_m_s", ws);
-        ens.write(g + "/realization_index", indices);
-        ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
-        ens.write(g + "/spall", spall01);
-        ens.write(g + "/spall_mass_kg", smass);
-        ens.write(g + "/column_damage", dmg);
-        ens.write(g + "/history_time_s", ht);
-        std::vector<double> hall;
-        for (const auto& l : rs) hall.insert(hall.end(), l.history_vx.begin(), l.history_vx.end());
-        ens.write(g + "/history_vx_m_s", {rs.size(), ht.size(), 4}, hall.data());
-        std::vector<double> hm, hc;
-        for (const auto& s : hs) {
-          hm.push_back(s.mean);
-          hc.push_back(s.n > 1 ? s.ci95 : NAN);
-        }
-        ens.write(g + "/history_vx_mean_m_s", {ht.size(), 4}, hm.data());
-        ens.write(g + "/history_vx_ci95_m_s", {ht.size(), 4}, hc.data());
-        ens.write(g + "/field_times_s", rs[0].field_times);
-        ens.write(g + "/midplane_reference_x_m", rs[0].mid_x);
-        ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
-        std::vector<double> xyz;
-        for (std::size_t m = 0; m < M; ++m)
-          xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], rs[0].mid_z});
-        ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
-        if (same) {
-          ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
-          ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
-          // one dataset per field time as well: ParaView's XDMF3 reader takes no hyperslabs
-          for (std::size_t f = 0; f < F; ++f) {
-            ens.write(g + "/midplane_speed_mean_m_s_t" + std::to_string(f), {M},
-                      fmean.data() + f * M);
-            ens.write(g + "/midplane_speed_sd_m_s_t" + std::to_string(f), {M}, fsd.data() + f * M);
-          }
-        }
-        ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
-        ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
-        ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data());
-        for (const auto& [name, vals] : rs[0].fields)
-          ens.write(g + "/realization0_midplane_" + name, vals);
-        if (st.has_naive) {
-          ens.write(g + "/naive/midplane_speed_m_s",
-                    {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)},
-                    naive.mid_speed.data());
-          ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4},
-                    naive.history_vx.data());
-          ens.attribute(g + "/naive/midplane_speed_m_s", "wave_speed_m_s", naive.wave_speed);
-        }
-        ens.attribute(g + "/wave_speed_m_s", "label", sc.label);
-        ens.attribute(g + "/wave_speed_m_s", "heterogeneity", sc.heterogeneity.describe());
-        ens.attribute(g + "/wave_speed_m_s", "mean_sd_ci95",
-                      std::vector<double>{st.wave.mean, st.wave.sd, st.wave.ci95});
-        ens.attribute(g + "/wave_speed_m_s", "paper_m_s", st.paper);
-        if (same) {
-          // one time series per case and speed (the cases of a study occupy the same column,
-          // so one file each instead of overlapping blocks)
-          std::vector<xdmf::Grid> grids;
-          for (std::size_t f = 0; f < F; ++f) {
-            const std::string t = "_t" + std::to_string(f);
-            grids.push_back(
-                {"t" + std::to_string(f),
-                 {},
-                 {"ensemble.h5", g + "/midplane_reference_xyz_m", {M, 3}},
-                 {{"mean_speed", {"ensemble.h5", g + "/midplane_speed_mean_m_s" + t, {M}}},
-                  {"sd_speed", {"ensemble.h5", g + "/midplane_speed_sd_m_s" + t, {M}}}},
-                 rs[0].field_times[f]});
-          }
-          midplane_xdmf.push_back(
-              {"ensemble_midplane_" + sc.name + "_" + speed_key(opt.speeds[v]) + ".xdmf",
-               std::move(grids)});
-        }
-        json_items.push_back(json_object({
-            {"case", json_string(sc.name)},
-            {"label", json_string(sc.label)},
-            {"heterogeneity", json_string(sc.heterogeneity.describe())},
-            {"impact_speed_m_s", json_number(opt.speeds[v])},
-            {"realizations", std::to_string(st.n)},
-            {"wave_speed_n", std::to_string(w.size())},
-            {"spall_damage_plane_fraction",
-             json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
-            {"rear_ejection_fraction",
-             json_number(double(st.ejections) / double(std::max<std::size_t>(1, st.n)))},
-            {"wave_speed_before_joint_m_s", json_number(st.before_joint)},
-            {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
-            {"wave_speed_mean_m_s", json_number(st.wave.mean)},
-            {"wave_speed_sd_m_s", json_number(st.wave.sd)},
-            {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},
-            {"naive_wave_speed_m_s", json_number(st.naive_wave)},
-            {"difference_m_s", json_number(st.diff)},
-            {"difference_ci95_m_s", json_number(st.diff_ci)},
-            {"paper_wave_speed_m_s", json_number(st.paper)},
-            {"spall_fraction",
-             json_number(double(st.spalls) / double(std::max<std::size_t>(1, st.n)))},
-            {"naive_spall", st.has_naive ? (st.naive_spall ? "true" : "false") : "null"},
-            {"column_damage_mean", json_number(st.damage.mean)},
-            {"seconds_per_realization", json_number(st.seconds)},
-            {"state_hashes", json_array([&] {
-               std::vector<std::string> h;
-               for (const auto& l : rs) h.push_back(json_string(l.hash));
-               return h;
-             }())},
-        }));
-        stats[{c, v}] = st;
-        first[{c, v}] = std::move(rs[0]);
-      }
-    ens.commit();
-    for (const auto& [file, grids] : midplane_xdmf)
-      xdmf::write(app.output(file).string(), "midplane", grids, xdmf::Collection::temporal);
-    randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
-    randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
-    randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(),
-                                    hist.str());
-
-    // field differences between cases (time-step study): every node's final speed
-    std::vector<std::string> diff_items;
-    std::ostringstream dcsv;
-    dcsv << "impact_speed_m_s,case_a,case_b,max_abs_speed_difference_m_s,max_speed_m_s,"
-            "relative_max_difference,rms_speed_difference_m_s\n"
-         << std::setprecision(8);
-    if (def.compare_cases_fields)
-      for (std::size_t v = 0; v < opt.speeds.size(); ++v)
-        for (std::size_t a = 0; a < cases.size(); ++a)
-          for (std::size_t b = a + 1; b < cases.size(); ++b) {
-            if (!first.count({a, v}) || !first.count({b, v})) continue;
-            const auto& fa = first[{a, v}].final_speed;
-            const auto& fb = first[{b, v}].final_speed;
-            if (fa.size() != fb.size()) continue;
-            double mx = 0., vmax = 0., ss = 0.;
-            for (std::size_t i = 0; i < fa.size(); ++i) {
-              const double d = std::abs(double(fa[i]) - double(fb[i]));
-              mx = std::max(mx, d);
-              vmax = std::max({vmax, double(fa[i]), double(fb[i])});
-              ss += d * d;
-            }
-            const double rms = std::sqrt(ss / double(std::max<std::size_t>(1, fa.size())));
-            dcsv << opt.speeds[v] << "," << cases[a].name << "," << cases[b].name << "," << mx
-                 << "," << vmax << "," << mx / vmax << "," << rms << "\n";
-            diff_items.push_back(json_object({{"impact_speed_m_s", json_number(opt.speeds[v])},
-                                              {"case_a", json_string(cases[a].name)},
-                                              {"case_b", json_string(cases[b].name)},
-                                              {"max_abs_speed_difference_m_s", json_number(mx)},
-                                              {"max_speed_m_s", json_number(vmax)},
-                                              {"rms_speed_difference_m_s", json_number(rms)}}));
-          }
-    if (def.compare_cases_fields)
-      randomfields::write_text_atomic(app.output("field_differences.csv").string(), dcsv.str());
-
-    const std::string summary =
-        json_object({{"workflow", json_string(def.name)},
-                     {"git_revision", json_string(git_revision())},
-                     {"spacing_m", json_number(base.problem.options.spacing)},
-                     {"seed", std::to_string(opt.seed)},
-                     {"ranks", std::to_string(ranks)},
-                     {"threads_per_rank", std::to_string(omp_get_max_threads())},
-                     {"cases", json_array(json_items)},
-                     {"missing_runs", json_array([&] {
-                        std::vector<std::string> m;
-                        for (const auto& x : missing) m.push_back(json_string(x));
-                        return m;
-                      }())},
-                     {"revisions_of_runs", json_array([&] {
-                        std::vector<std::string> m;
-                        for (const auto& x : revisions) m.push_back(json_string(x));
-                        return m;
-                      }())},
-                     {"field_differences", json_array(diff_items)}});
-    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
-
-    bool figures = false;
-    if (opt.plots) figures = run_plot_script("plot_study.py", {app.output_dir().string()});
-
-    // ---- 5. report ----------------------------------------------------------------------------
-    const auto& o = base.problem.options;
-    std::ostringstream md;
-    md << "# " << def.name << ": " << def.description << "\n\n"
-       << "Steel on Westerly granite (Fig. 8), "
-       << (is_state_based(o.bond_model)
-               ? "state-based peridynamics (linear peridynamic solid, influence " +
-                     to_string(o.influence_function) + ")"
-               : "bond-based peridynamics (" + to_string(o.bond_model) + " bonds, eq. (33))")
-       << ", spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon " << o.horizon_factor
-       << " spacings, safety factor " << o.safety_factor
-       << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
-       << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
-       << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
-       << "), " << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
-       << "Strategy 1 (ensemble): mean ± 95 % CI (Student t) over realizations. Strategy 2 "
-          "(naive averaging): one run with every random property replaced by its mean "
-          "(eq. (32)). Difference = ensemble mean − naive, with the 95 % half-width of the "
-          "ensemble mean combined with the naive run's own fit error. Paper values are for "
-          "comparison only (its resolution, safety factor and, for random cases, a single "
-          "realization).\n\n";
-    for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
-      md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
-         << "| case | N | wave speed, ensemble [m/s] | naive [m/s] | difference [m/s] | paper "
-            "[m/s] | rear spall (fraction of realizations) | naive spall | mean damage | s / "
-            "realization |\n|---|---|---|---|---|---|---|---|---|---|\n";
-      for (std::size_t c = 0; c < cases.size(); ++c) {
-        if (!stats.count({c, v})) continue;
-        const auto& st = stats[{c, v}];
-        const auto [wl, wh] = wilson(st.spalls, st.n);
-        md << "| " << cases[c].label << " | " << st.n << " | " << fmt(st.wave.mean);
-        if (st.n > 1) md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
-        md << " | " << (st.has_naive ? fmt(st.naive_wave) : "-") << " | "
-           << (st.has_naive && st.n > 1 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3) : "-")
-           << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/"
-           << st.n;
-        if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
-        md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
-           << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
-      }
-      md << "\n";
-      if (!def.toughness_cases.empty()) {
-        md << "**Disorder toughness** (paper: no rear spall with ";
-        for (std::size_t k = 0; k < def.toughness_cases.size(); ++k)
-          md << (k ? ", " : "") << def.toughness_cases[k];
-        md << "; spall in the homogeneous column at 100 m/s): ";
-        std::size_t hom = cases.size();
-        for (std::size_t c = 0; c < cases.size(); ++c)
-          if (cases[c].name == "homogeneous" && stats.count({c, v})) hom = c;
-        if (hom < cases.size())
-          md << "homogeneous column spalls here: " << (stats[{hom, v}].spalls ? "yes" : "no")
-             << "; ";
-        for (std::size_t c = 0; c < cases.size(); ++c)
-          if (stats.count({c, v}) &&
-              std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
-                  def.toughness_cases.end())
-            md << cases[c].label << ": " << stats[{c, v}].spalls << "/" << stats[{c, v}].n
-               << " realizations spall; ";
-        const bool hom_spalls = hom < cases.size() && stats[{hom, v}].spalls > 0;
-        bool none = true;
-        for (std::size_t c = 0; c < cases.size(); ++c)
-          if (stats.count({c, v}) &&
-              std::find(def.toughness_cases.begin(), def.toughness_cases.end(), cases[c].name) !=
-                  def.toughness_cases.end())
-            none = none && stats[{c, v}].spalls == 0;
-        md << (hom_spalls && none ? "the contrast is **reproduced** at this resolution and time."
-               : !hom_spalls
-                   ? "**not testable here**: the homogeneous column does not spall by the end "
-                     "time, so absence of spall in the disordered cases says nothing."
-                   : "**not reproduced**: some disordered realizations spall.")
-           << "\n\n";
-      }
-      if (figures)
-        md << "![Mid-plane speed, ensemble mean and realization 0, at " << speed_key(opt.speeds[v])
-           << "](midplane_speed_" << speed_key(opt.speeds[v]) << ".png)\n\n"
-           << "![Rear-face velocity, ensemble mean ± 95 % CI and naive](tracer_velocity_"
-           << speed_key(opt.speeds[v]) << ".png)\n\n";
-    }
-    if (def.compare_cases_fields) {
-      md << "## Largest differences of the velocity-magnitude fields between cases (all nodes, "
-            "end time)\n\n| speed [m/s] | case a | case b | max abs difference [m/s] | max "
-            "speed [m/s] | relative | RMS difference [m/s] |\n|---|---|---|---|---|---|---|\n";
-      std::istringstream in(dcsv.str());
-      std::string line;
-      std::getline(in, line);
-      while (std::getline(in, line)) {
-        std::string x;
-        std::stringstream ss(line);
-        md << "|";
-        while (std::getline(ss, x, ',')) md << " " << x << " |";
-        md << "\n";
-      }
-      md << "\n";
-    }
-    if (figures) md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
-    if (figures && fs::exists(app.output("property_fields.png")))
-      md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
-    if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
-    if (def.extra_report) md << def.extra_report(app.output_dir().string(), opt.plots);
-    if (!missing.empty()) {
-      md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
-         << " planned runs have no finished file**; the statistics above use the runs present "
-            "(N per row). Run them (e.g. `--set study/realization_range=a:b --set "
-            "study/stage=run`) and gather again:\n\n";
-      for (std::size_t k = 0; k < missing.size() && k < 50; ++k) md << "- `" << missing[k] << "`\n";
-      if (missing.size() > 50) md << "- ... and " << missing.size() - 50 << " more\n";
-      md << "\n";
-    }
-    if (revisions.size() > 1) {
-      md << "**The gathered runs come from " << revisions.size() << " git revisions** (";
-      std::size_t k = 0;
-      for (const auto& r : revisions) md << (k++ ? ", " : "") << "`" << r << "`";
-      md << "): realization files are keyed by their physics inputs and file format, so a "
-            "rebuild does not recompute them; check that the revisions do not differ in the "
-            "physics.\n\n";
-    }
-    md << "Cases:\n\n";
-    for (const auto& c : cases)
-      md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
-    md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
-       << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
-       << ", `ensemble.h5` (every realization's results and the statistics; "
-          "`ensemble_midplane_<case>_<speed>.xdmf` show the mean and SD of the mid-plane speed "
-          "over time in ParaView), "
-          "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
-          "`parameters.prm`.\n";
-    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
-    if (!missing.empty())
-      std::cerr << "[" << def.name << "] warning: " << missing.size() << " of " << jobs.size()
-                << " planned runs are missing (first: " << missing.front()
-                << "); the report lists them" << std::endl;
-    if (revisions.size() > 1)
-      std::cerr << "[" << def.name << "] note: the gathered runs come from " << revisions.size()
-                << " git revisions (see report.md)" << std::endl;
-    std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
+    gather_study(S);
+    report_study(S);
   } catch (const std::exception& e) {
     if (rank == 0 || computing)
       std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;

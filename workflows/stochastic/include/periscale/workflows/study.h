@@ -17,6 +17,7 @@
 #include <deal.II/base/parameter_handler.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -37,6 +38,26 @@ struct StudyCase {
   }
 };
 
+// What a study workflow's own stages see of the run (study.cc's StudyRun holds the rest).
+struct StudyContext {
+  std::string output_dir;
+  int rank = 0, ranks = 1; // MPI_COMM_WORLD
+  dealii::ParameterHandler* prm = nullptr;
+  const ImpactSetup* base = nullptr; // the parsed impact problem
+  bool plots = true;
+};
+
+// One gathered row of the study table (a case at an impact speed), for extra_report.
+struct StudyRow {
+  std::string case_name, label;
+  double impact_speed = 0.; // [m/s]
+  std::size_t realizations = 0;
+  double wave_speed_mean = NAN, wave_speed_ci95 = NAN, naive_wave_speed = NAN; // [m/s]
+};
+
+// A study runs in stages over an explicit context: plan (the workflow's `prepare` stage, then
+// its cases x speeds x realizations, validated), run (any subset: study/realization_range, any
+// ranks), gather (statistics, ensemble.h5, tables from the files present), report.
 struct StudyDefinition {
   std::string name, description;
   std::string default_speeds = "100, 4000";
@@ -49,10 +70,13 @@ struct StudyDefinition {
   bool compare_cases_fields = false;        // timestep study: largest field differences
   bool naive_by_default = true;
   std::function<void(dealii::ParameterHandler&)> declare;
+  // Optional: the workflow's own stage before the plan, on every rank after the parameters are
+  // parsed (the pipeline's window stage: bound fields the cases then read).
+  std::function<void(const StudyContext&)> prepare;
   std::function<std::vector<StudyCase>(dealii::ParameterHandler&, const ImpactSetup&)> cases;
   // Optional (rank 0, after the gather): more Markdown for report.md (e.g. the pipeline's
-  // window-stage results); gets the output folder and whether figures are wanted.
-  std::function<std::string(const std::string& output_dir, bool plots)> extra_report;
+  // window-stage results and bracketing table), from the gathered rows.
+  std::function<std::string(const StudyContext&, const std::vector<StudyRow>&)> extra_report;
 };
 
 // The paper's wave speed [m/s] for a case at an impact speed from reference-values.csv, the
