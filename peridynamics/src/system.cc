@@ -636,285 +636,32 @@ bool System::contact_list_stale() const {
 
 void System::build_contact_list() {
   const std::size_t N = size();
-  const double h = opt_.spacing, skin = opt_.contact.skin_factor * h;
-  const double dmax = opt_.contact.max_distance_factor * h;
-  const double cell = dmax + skin;
-  double lo[3] = {inf, inf, inf}, hi[3] = {-inf, -inf, -inf};
-  for (std::size_t i = 0; i < N; ++i) {
-    if (!active_[i]) continue;
-    lo[0] = std::min(lo[0], px[i]), hi[0] = std::max(hi[0], px[i]);
-    lo[1] = std::min(lo[1], py[i]), hi[1] = std::max(hi[1], py[i]);
-    lo[2] = std::min(lo[2], pz[i]), hi[2] = std::max(hi[2], pz[i]);
-  }
-  std::int64_t nc[3];
-  for (int a = 0; a < 3; ++a)
-    nc[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo[a]) / cell) + 1);
-  const double cells = double(nc[0]) * nc[1] * nc[2];
-  // Nodes sorted by cell. Dense grid (counting sort) when the bounding box is compact; sorted
-  // keys with binary search when fragments have spread far (any spread works).
-  auto cell_of = [&](double x, int a) {
-    return std::clamp<std::int64_t>(std::int64_t((x - lo[a]) / cell), 0, nc[a] - 1);
-  };
-  auto key = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
-    return std::uint64_t((a * nc[1] + b) * nc[2] + c);
-  };
-  // Scratch arrays persist between rebuilds: fresh memory costs page faults on every build.
-  auto& node_key = scratch_.node_key;
-  node_key.resize(N);
-  for (std::size_t i = 0; i < N; ++i)
-    node_key[i] = active_[i] ? key(cell_of(px[i], 0), cell_of(py[i], 1), cell_of(pz[i], 2))
-                             : std::numeric_limits<std::uint64_t>::max();
-  const bool dense = cells <= 8. * double(N) + 1024.;
-  auto& cell_start = scratch_.cell_start;
-  auto& order = scratch_.order;
-  auto& sorted_keys = scratch_.sorted_keys;
-  order.clear();
-  sorted_keys.clear();
-  if (dense) {
-    cell_start.assign(std::size_t(cells) + 1, 0);
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) ++cell_start[node_key[i] + 1];
-    for (std::size_t c = 0; c < std::size_t(cells); ++c) cell_start[c + 1] += cell_start[c];
-    order.resize(cell_start.back());
-    auto& fill = scratch_.fill;
-    fill.assign(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) order[fill[node_key[i]]++] = std::uint32_t(i);
-  } else {
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) order.push_back(std::uint32_t(i));
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::uint32_t x, std::uint32_t y) { return node_key[x] < node_key[y]; });
-    for (auto i : order) sorted_keys.push_back(node_key[i]);
-  }
-  // Sparse layout: occupied cells in an open-addressing hash table (key -> run in `order`).
-  auto& ukey = scratch_.ukey;
-  auto& ustart = scratch_.ustart;
-  auto& table = scratch_.table;
-  int table_bits = 1;
-  if (!dense) {
-    ukey.clear();
-    ustart.clear();
-    for (std::size_t q = 0; q < sorted_keys.size(); ++q)
-      if (q == 0 || sorted_keys[q] != sorted_keys[q - 1]) {
-        ukey.push_back(sorted_keys[q]);
-        ustart.push_back(std::uint32_t(q));
-      }
-    ustart.push_back(std::uint32_t(sorted_keys.size()));
-    while ((std::size_t(1) << table_bits) < 2 * ukey.size()) ++table_bits;
-    table.assign(std::size_t(1) << table_bits, -1);
-    for (std::size_t u = 0; u < ukey.size(); ++u) {
-      std::size_t h = std::size_t((ukey[u] * 0x9E3779B97F4A7C15ull) >> (64 - table_bits));
-      while (table[h] >= 0) h = (h + 1) & ((std::size_t(1) << table_bits) - 1);
-      table[h] = std::int32_t(u);
-    }
-  }
-  auto cell_range = [&](std::uint64_t c) -> std::pair<const std::uint32_t*, const std::uint32_t*> {
-    if (dense) return {order.data() + cell_start[c], order.data() + cell_start[c + 1]};
-    const std::size_t mask = (std::size_t(1) << table_bits) - 1;
-    for (std::size_t h = std::size_t((c * 0x9E3779B97F4A7C15ull) >> (64 - table_bits));;
-         h = (h + 1) & mask) {
-      const std::int32_t u = table[h];
-      if (u < 0) return {order.data(), order.data()}; // empty cell
-      if (ukey[u] == c) return {order.data() + ustart[u], order.data() + ustart[u + 1]};
-    }
-  };
-  const double df = opt_.contact.distance_factor;
-  auto pair_distance = [&](std::size_t i, std::size_t j) {
-    const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
-    return std::min(df * std::sqrt(dx * dx + dy * dy + dz * dz), dmax);
-  };
-  const double reach2 = (dmax + skin) * (dmax + skin); // no pair beyond this can qualify
-  const int m2 = int(std::floor(opt_.horizon_factor * opt_.horizon_factor * (1 + 1e-12)));
-  auto same_family = [&](std::size_t i, std::size_t j) {
-    if (node_body_[i] != node_body_[j]) return false;
-    const int dx = lattice_ijk_[3 * j] - lattice_ijk_[3 * i];
-    const int dy = lattice_ijk_[3 * j + 1] - lattice_ijk_[3 * i + 1];
-    const int dz = lattice_ijk_[3 * j + 2] - lattice_ijk_[3 * i + 2];
-    return dx * dx + dy * dy + dz * dz <= m2;
-  };
-  // Moved nodes: a pair of one body outside each other's family starts at least sqrt(m2 + 1) h
-  // apart on the lattice, less twice the largest perturbation; it can come within reach only if
-  // the two ends moved relative to each other by the rest (the margin), so at least one of them
-  // moved by half the margin from the centre c of the body's displacement box. Only such
-  // "moved" nodes, nodes in a cell next to one, and nodes near another body need a search, and
-  // a pair of two unmoved nodes of one body is never listed. This is exact (the list is the one
-  // the full search finds) and skips the search for all but the contact layer while the bodies
-  // are intact and not heavily deformed.
-  const std::size_t nb = bodies_.size();
-  std::vector<std::array<double, 6>> box(nb, {inf, inf, inf, -inf, -inf, -inf}), ubox = box;
-  for (std::size_t i = 0; i < N; ++i) {
-    if (!active_[i]) continue;
-    auto& bb = box[node_body_[i]];
-    auto& ub = ubox[node_body_[i]];
-    const double x[3] = {px[i], py[i], pz[i]};
-    const double u[3] = {px[i] - rx[i], py[i] - ry[i], pz[i] - rz[i]};
-    for (int a = 0; a < 3; ++a) {
-      bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
-      ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
-    }
-  }
-  const double margin = std::sqrt(double(m2 + 1)) * h - 2. * max_perturbation_ - std::sqrt(reach2);
-  auto& moved = scratch_.moved;
-  moved.assign(N, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
-  if (margin > 0.) {
-#pragma omp parallel for schedule(static)
-    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
-      const std::size_t i = std::size_t(ii);
-      if (!active_[i]) continue;
-      const auto& ub = ubox[node_body_[i]];
-      const double ux = px[i] - rx[i] - 0.5 * (ub[0] + ub[3]);
-      const double uy = py[i] - ry[i] - 0.5 * (ub[1] + ub[4]);
-      const double uz = pz[i] - rz[i] - 0.5 * (ub[2] + ub[5]);
-      moved[i] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
-    }
-  }
-  // cells holding a moved node (dense layout; the sparse one searches every node of a body
-  // that has a moved node)
-  auto& hot = scratch_.hot;
-  std::vector<std::uint8_t> body_moved(nb, 0);
-  if (dense) hot.assign(std::size_t(cells), 0);
-  for (std::size_t i = 0; i < N; ++i)
-    if (active_[i] && moved[i]) {
-      body_moved[node_body_[i]] = 1;
-      if (dense) hot[node_key[i]] = 1;
-    }
-  const double reach = std::sqrt(reach2);
-  auto near_other_body = [&](std::size_t i) {
-    for (std::size_t bi = 0; bi < nb; ++bi) {
-      if (bi == node_body_[i]) continue;
-      const auto& bb = box[bi];
-      if (px[i] > bb[0] - reach && px[i] < bb[3] + reach && py[i] > bb[1] - reach &&
-          py[i] < bb[4] + reach && pz[i] > bb[2] - reach && pz[i] < bb[5] + reach)
-        return true;
-    }
-    return false;
-  };
-  auto needs_search = [&](std::size_t i, std::int64_t c0, std::int64_t c1, std::int64_t c2) {
-    if (moved[i] || near_other_body(i)) return true;
-    if (!body_moved[node_body_[i]]) return false;
-    if (!dense) return true;
-    for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1); ++a)
-      for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
-           ++b)
-        for (std::int64_t c = std::max<std::int64_t>(0, c2 - 1); c <= std::min(nc[2] - 1, c2 + 1);
-             ++c)
-          if (hot[key(a, b, c)]) return true;
-    return false;
-  };
-  // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
-  // the buffers are then joined in thread order, which is node order.
-  const int nt = omp_get_max_threads();
-  auto& buf = scratch_.partners;
-  auto& buf_d = scratch_.partner_distance;
-  buf.resize(nt);
-  buf_d.resize(nt);
-  auto& count = scratch_.count;
-  count.assign(N, 0);
-  // Positions in cell order: a run of candidates is then contiguous in memory and its
-  // distances are computed in one vectorized loop; only the few close ones go further.
-  auto& sx = scratch_.sx;
-  auto& sy = scratch_.sy;
-  auto& sz = scratch_.sz;
-  const std::size_t M = order.size();
-  sx.resize(M);
-  sy.resize(M);
-  sz.resize(M);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t q = 0; q < std::int64_t(M); ++q) {
-    sx[q] = px[order[q]];
-    sy[q] = py[order[q]];
-    sz[q] = pz[order[q]];
-  }
-  const std::uint32_t* ord = order.data();
-#pragma omp parallel num_threads(nt)
-  {
-    auto& mine = buf[omp_get_thread_num()];
-    auto& mine_d = buf_d[omp_get_thread_num()];
-    mine.clear();
-    mine_d.clear();
-    std::vector<double> r2buf;
-#pragma omp for schedule(static)
-    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
-      const std::size_t i = std::size_t(ii);
-      if (!active_[i]) continue;
-      const std::size_t begin = mine.size();
-      const double xi = px[i], yi = py[i], zi = pz[i];
-      const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
-      if (!needs_search(i, c0, c1, c2)) continue;
-      const bool i_moved = moved[i] != 0;
-      for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc[0] - 1, c0 + 1);
-           ++a)
-        for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc[1] - 1, c1 + 1);
-             ++b) {
-          const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1),
-                             cz1 = std::min(nc[2] - 1, c2 + 1);
-          // dense: cells (a, b, cz0..cz1) have consecutive keys, one run in cell order;
-          // sparse: one run per occupied cell
-          for (std::int64_t cz = cz0; cz <= (dense ? cz0 : cz1); ++cz) {
-            std::size_t q0, q1;
-            if (dense) {
-              q0 = std::size_t(cell_range(key(a, b, cz0)).first - ord);
-              q1 = std::max(q0, std::size_t(cell_range(key(a, b, cz1)).second - ord));
-            } else {
-              const auto r = cell_range(key(a, b, cz));
-              q0 = std::size_t(r.first - ord);
-              q1 = std::size_t(r.second - ord);
-            }
-            const std::size_t n = q1 - q0;
-            if (r2buf.size() < n) r2buf.resize(2 * n);
-            double* r2v = r2buf.data();
-            const double* X = sx.data() + q0;
-            const double* Y = sy.data() + q0;
-            const double* Z = sz.data() + q0;
-#pragma omp simd
-            for (std::size_t q = 0; q < n; ++q) {
-              const double dx = X[q] - xi, dy = Y[q] - yi, dz = Z[q] - zi;
-              r2v[q] = dx * dx + dy * dy + dz * dz;
-            }
-            for (std::size_t q = 0; q < n; ++q) {
-              if (r2v[q] >= reach2) continue;
-              const std::uint32_t j = ord[q0 + q];
-              if (j == i || (!i_moved && !moved[j] && node_body_[j] == node_body_[i]) ||
-                  same_family(i, j))
-                continue; // family pairs: in the bond kernel; two unmoved: out of reach
-              const double d = pair_distance(i, j);
-              if (r2v[q] < (d + skin) * (d + skin)) {
-                mine.push_back(j);
-                mine_d.push_back(d);
-              }
-            }
-          } // cz
-        }
-      // partners in index order: the summation order never depends on the cell layout
-      for (std::size_t a = begin + 1; a < mine.size(); ++a)
-        for (std::size_t q = a; q > begin && mine[q - 1] > mine[q]; --q) {
-          std::swap(mine[q - 1], mine[q]);
-          std::swap(mine_d[q - 1], mine_d[q]);
-        }
-      count[i] = std::uint32_t(mine.size() - begin);
-    }
-  }
-  contact_start_.assign(N + 1, 0);
-  for (std::size_t i = 0; i < N; ++i) contact_start_[i + 1] = contact_start_[i] + count[i];
-  contact_j_.clear();
-  contact_d_.clear();
-  if (contact_j_.capacity() < contact_start_[N]) { // grow with headroom: fresh pages are slow
-    contact_j_.reserve(contact_start_[N] * 5 / 4);
-    contact_d_.reserve(contact_start_[N] * 5 / 4);
-    contact_k_.reserve(contact_start_[N] * 5 / 4);
-  }
-  for (int t = 0; t < nt; ++t) {
-    contact_j_.insert(contact_j_.end(), buf[t].begin(), buf[t].end());
-    contact_d_.insert(contact_d_.end(), buf_d[t].begin(), buf_d[t].end());
-  }
-  contact_k_.resize(contact_start_[N]);
+  ContactSearch in;
+  in.nodes = N;
+  in.bodies = bodies_.size();
+  // a rank lists its own nodes' partners (the only ones its force and energy loops read)
+  in.search_begin = own_begin_;
+  in.search_end = own_end_;
+  in.px = px.data(), in.py = py.data(), in.pz = pz.data();
+  in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
+  in.active = active_.data();
+  in.node_body = node_body_.data();
+  in.lattice_ijk = lattice_ijk_.data();
+  in.spacing = opt_.spacing;
+  in.skin = opt_.contact.skin_factor * opt_.spacing;
+  in.max_distance = opt_.contact.max_distance_factor * opt_.spacing;
+  in.distance_factor = opt_.contact.distance_factor;
+  in.horizon_factor = opt_.horizon_factor;
+  in.max_perturbation = max_perturbation_;
+  contact_.build(in);
+  const auto& start = contact_.start;
+  contact_k_.resize(start[N]);
 #pragma omp parallel for schedule(static)
   for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
     const std::size_t i = std::size_t(ii);
     const double ci = micromodulus_[i];
-    for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
-      const double cj = micromodulus_[contact_j_[p]];
+    for (std::size_t p = start[i]; p < start[i + 1]; ++p) {
+      const double cj = micromodulus_[contact_.j[p]];
       contact_k_[p] = ContactLaw::stiffness(
           opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
     }
@@ -937,10 +684,10 @@ void System::compute_contact_forces() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
-    for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
-      const std::size_t j = contact_j_[p];
+    for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p) {
+      const std::size_t j = contact_.j[p];
       const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-      const double r2 = dx * dx + dy * dy + dz * dz, d = contact_d_[p];
+      const double r2 = dx * dx + dy * dy + dz * dz, d = contact_.d[p];
       if (r2 >= d * d) continue;
       const double r = std::sqrt(r2);
       // repulsive: along -(x_j - x_i); coincident nodes get no force rather than a NaN
@@ -1231,10 +978,10 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
       else
         elastic[i] *= volume_;
       if (opt_.contact.enabled)
-        for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p) {
-          const std::size_t j = contact_j_[p];
+        for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p) {
+          const std::size_t j = contact_.j[p];
           const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_d_[p];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
           // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
           contact[i] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
         }
@@ -1491,10 +1238,10 @@ void System::build_exchange() {
     std::fill(need.begin() + std::int64_t(b.first + a * sl),
               need.begin() + std::int64_t(b.first + e * sl), 1);
   }
-  if (contact_start_.size() == N + 1) // contact partners of this rank's nodes
+  if (contact_.start.size() == N + 1) // contact partners of this rank's nodes
     for (std::size_t i = own_begin_; i < own_end_; ++i)
-      for (std::size_t p = contact_start_[i]; p < contact_start_[i + 1]; ++p)
-        need[contact_j_[p]] = 1;
+      for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p)
+        need[contact_.j[p]] = 1;
   std::fill(need.begin() + std::int64_t(own_begin_), need.begin() + std::int64_t(own_end_), 0);
   recv_nodes_.assign(std::size_t(ranks_), {});
   for (std::size_t i = 0; i < N; ++i)

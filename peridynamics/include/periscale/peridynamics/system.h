@@ -28,6 +28,7 @@
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
 // nodes until synchronize_kinematics() or share_nodes(), accelerations, bond states and plastic
 // stretch until synchronize(). P ranks give results bit-identical to one rank.
+#include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/material.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/names.h"
@@ -255,7 +256,7 @@ public:
   const SolverOptions& options() const { return opt_; }
   double horizon() const { return delta_; }
   double node_volume() const { return volume_; }
-  std::size_t contact_pairs() const { return contact_j_.size(); }
+  std::size_t contact_pairs() const { return contact_.j.size(); } // of this rank's nodes
   std::size_t contact_rebuilds() const { return contact_rebuilds_; }
   // Long-wave speed the discretization predicts along x for an interior node: sqrt(C11 / rho),
   // bond-based C11 = 1/2 sum_k c beta V xi_x^4 / |xi|^3; state-based (lps) C11 = K + 15 G / m
@@ -309,10 +310,9 @@ private:
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (zero between)
   std::size_t reaction_slabs_ = 0;
-  // contact Verlet list (CSR, each node's partners sorted by index)
-  std::vector<std::size_t> contact_start_;
-  std::vector<std::uint32_t> contact_j_;
-  std::vector<double> contact_d_, contact_k_;
+  // contact Verlet list (contact_list.h) and each pair's spring stiffness
+  ContactList contact_;
+  std::vector<double> contact_k_;
   std::vector<double> bx_, by_, bz_; // positions at the last list build
   std::size_t contact_rebuilds_ = 0;
   // domain decomposition: rank, owned node range, every rank's node counts/offsets, and per
@@ -336,17 +336,6 @@ private:
   void require_synchronized(const char* what) const;
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
-  struct ContactScratch {
-    std::vector<std::uint64_t> node_key, sorted_keys;
-    std::vector<std::uint32_t> cell_start, order, fill, count;
-    std::vector<std::vector<std::uint32_t>> partners;
-    std::vector<std::vector<double>> partner_distance;
-    std::vector<double> sx, sy, sz;  // positions in cell order
-    std::vector<std::uint64_t> ukey; // sparse layout: occupied cells
-    std::vector<std::uint32_t> ustart;
-    std::vector<std::int32_t> table;
-    std::vector<std::uint8_t> moved, hot; // per node, per dense cell
-  } scratch_;
 
   // f(i, k, j) for every bond that exists (intact or broken), node by node, k ascending.
   template <class F> void for_each_present_bond(F&& f) const {

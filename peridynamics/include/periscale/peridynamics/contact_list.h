@@ -1,0 +1,88 @@
+#pragma once
+// The contact Verlet list: every pair of nodes closer than their contact distance plus a skin,
+// except family pairs (bonded or broken, handled in the bond kernel), in CSR form with each
+// node's partners sorted by index (the summation order never depends on the cell layout).
+// Built in named steps (build() runs them in order):
+//   1. bin_nodes:  cell grid of the current positions; a dense grid (counting sort) when the
+//                  bounding box is compact, sorted keys and an open-addressing table of the
+//                  occupied cells when fragments have spread far (any spread works);
+//   2. mark_moved: nodes that may have come within reach of a non-family node of their body
+//                  (displacement from the centre of the body's displacement box above half the
+//                  lattice margin), and the cells and bodies holding one;
+//   3. search:     for each searched node, the 27 neighbour cells (runs in cell order, distances
+//                  in one vectorized loop), one buffer per thread joined in node order;
+//   4. assemble:   the CSR arrays.
+// The list is exactly the one a full search finds (test
+// ContactListMatchesBruteForceDenseAndSparse). Only the nodes [search_begin, search_end) get
+// partners: a rank of a domain decomposition lists its own nodes (their partners may be anywhere).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace periscale::peridynamics {
+
+struct ContactSearch {
+  std::size_t nodes = 0, bodies = 1;
+  std::size_t search_begin = 0, search_end = 0;             // nodes whose partners are listed
+  const double *px = nullptr, *py = nullptr, *pz = nullptr; // current positions [m]
+  const double *rx = nullptr, *ry = nullptr, *rz = nullptr; // reference positions [m]
+  const std::uint8_t* active = nullptr;
+  const std::uint8_t* node_body = nullptr;
+  const int* lattice_ijk = nullptr; // 3 per node
+  double spacing = 0.;              // h [m]
+  double skin = 0.;                 // Verlet skin [m]
+  double max_distance = 0.;         // largest contact distance [m]
+  double distance_factor = 0.9;     // d_ij = min(factor |X_i - X_j|, max_distance)
+  double horizon_factor = 3.;       // family: lattice distance <= horizon_factor h
+  double max_perturbation = 0.;     // bound on |reference - lattice position| [m]
+};
+
+class ContactList {
+public:
+  // node i's partners are j[start[i] .. start[i + 1]), their contact distances d [m]
+  std::vector<std::size_t> start;
+  std::vector<std::uint32_t> j;
+  std::vector<double> d;
+
+  void build(const ContactSearch& in);
+
+private:
+  void bin_nodes();
+  void mark_moved();
+  void search();
+  void assemble();
+
+  std::pair<const std::uint32_t*, const std::uint32_t*> cell_range(std::uint64_t c) const;
+  std::int64_t cell_of(double x, int a) const;
+  std::uint64_t key(std::int64_t a, std::int64_t b, std::int64_t c) const {
+    return std::uint64_t((a * nc_[1] + b) * nc_[2] + c);
+  }
+  bool same_family(std::size_t i, std::size_t j) const;
+  bool near_other_body(std::size_t i) const;
+  bool needs_search(std::size_t i, std::int64_t c0, std::int64_t c1, std::int64_t c2) const;
+
+  ContactSearch in_;
+  // grid
+  double lo_[3] = {0., 0., 0.}, cell_ = 1.;
+  std::int64_t nc_[3] = {1, 1, 1};
+  double cells_ = 1.;
+  bool dense_ = true;
+  int table_bits_ = 1;
+  double reach2_ = 0.;
+  int m2_ = 0;
+  std::vector<std::array<double, 6>> box_; // per body: current bounding box
+  std::vector<std::uint8_t> body_moved_;
+  // scratch, kept between builds (fresh memory costs page faults on every build)
+  std::vector<std::uint64_t> node_key_, sorted_keys_;
+  std::vector<std::uint32_t> cell_start_, order_, fill_, count_;
+  std::vector<std::vector<std::uint32_t>> partners_;
+  std::vector<std::vector<double>> partner_distance_;
+  std::vector<double> sx_, sy_, sz_;  // positions in cell order
+  std::vector<std::uint64_t> ukey_;   // sparse layout: occupied cells
+  std::vector<std::uint32_t> ustart_; // and their runs in order_
+  std::vector<std::int32_t> table_;
+  std::vector<std::uint8_t> moved_, hot_; // per node, per dense cell
+};
+
+} // namespace periscale::peridynamics

@@ -1,0 +1,294 @@
+#include "periscale/peridynamics/contact_list.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace periscale::peridynamics {
+
+namespace {
+constexpr double inf = std::numeric_limits<double>::infinity();
+}
+
+void ContactList::build(const ContactSearch& in) {
+  in_ = in;
+  bin_nodes();
+  mark_moved();
+  search();
+  assemble();
+}
+
+std::int64_t ContactList::cell_of(double x, int a) const {
+  return std::clamp<std::int64_t>(std::int64_t((x - lo_[a]) / cell_), 0, nc_[a] - 1);
+}
+
+void ContactList::bin_nodes() {
+  const std::size_t N = in_.nodes;
+  cell_ = in_.max_distance + in_.skin;
+  double hi[3] = {-inf, -inf, -inf};
+  lo_[0] = lo_[1] = lo_[2] = inf;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!in_.active[i]) continue;
+    lo_[0] = std::min(lo_[0], in_.px[i]), hi[0] = std::max(hi[0], in_.px[i]);
+    lo_[1] = std::min(lo_[1], in_.py[i]), hi[1] = std::max(hi[1], in_.py[i]);
+    lo_[2] = std::min(lo_[2], in_.pz[i]), hi[2] = std::max(hi[2], in_.pz[i]);
+  }
+  for (int a = 0; a < 3; ++a)
+    nc_[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo_[a]) / cell_) + 1);
+  cells_ = double(nc_[0]) * nc_[1] * nc_[2];
+  node_key_.resize(N);
+  for (std::size_t i = 0; i < N; ++i)
+    node_key_[i] = in_.active[i]
+                       ? key(cell_of(in_.px[i], 0), cell_of(in_.py[i], 1), cell_of(in_.pz[i], 2))
+                       : std::numeric_limits<std::uint64_t>::max();
+  dense_ = cells_ <= 8. * double(N) + 1024.;
+  order_.clear();
+  sorted_keys_.clear();
+  if (dense_) {
+    cell_start_.assign(std::size_t(cells_) + 1, 0);
+    for (std::size_t i = 0; i < N; ++i)
+      if (in_.active[i]) ++cell_start_[node_key_[i] + 1];
+    for (std::size_t c = 0; c < std::size_t(cells_); ++c) cell_start_[c + 1] += cell_start_[c];
+    order_.resize(cell_start_.back());
+    fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
+    for (std::size_t i = 0; i < N; ++i)
+      if (in_.active[i]) order_[fill_[node_key_[i]]++] = std::uint32_t(i);
+  } else {
+    for (std::size_t i = 0; i < N; ++i)
+      if (in_.active[i]) order_.push_back(std::uint32_t(i));
+    std::stable_sort(order_.begin(), order_.end(),
+                     [&](std::uint32_t x, std::uint32_t y) { return node_key_[x] < node_key_[y]; });
+    for (auto i : order_) sorted_keys_.push_back(node_key_[i]);
+    // occupied cells in an open-addressing hash table (key -> run in order_)
+    ukey_.clear();
+    ustart_.clear();
+    for (std::size_t q = 0; q < sorted_keys_.size(); ++q)
+      if (q == 0 || sorted_keys_[q] != sorted_keys_[q - 1]) {
+        ukey_.push_back(sorted_keys_[q]);
+        ustart_.push_back(std::uint32_t(q));
+      }
+    ustart_.push_back(std::uint32_t(sorted_keys_.size()));
+    table_bits_ = 1;
+    while ((std::size_t(1) << table_bits_) < 2 * ukey_.size()) ++table_bits_;
+    table_.assign(std::size_t(1) << table_bits_, -1);
+    for (std::size_t u = 0; u < ukey_.size(); ++u) {
+      std::size_t h = std::size_t((ukey_[u] * 0x9E3779B97F4A7C15ull) >> (64 - table_bits_));
+      while (table_[h] >= 0) h = (h + 1) & ((std::size_t(1) << table_bits_) - 1);
+      table_[h] = std::int32_t(u);
+    }
+  }
+  // positions in cell order: a run of candidates is contiguous in memory, and its distances
+  // are computed in one vectorized loop
+  const std::size_t M = order_.size();
+  sx_.resize(M);
+  sy_.resize(M);
+  sz_.resize(M);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t q = 0; q < std::int64_t(M); ++q) {
+    sx_[q] = in_.px[order_[q]];
+    sy_[q] = in_.py[order_[q]];
+    sz_[q] = in_.pz[order_[q]];
+  }
+}
+
+std::pair<const std::uint32_t*, const std::uint32_t*>
+ContactList::cell_range(std::uint64_t c) const {
+  if (dense_) return {order_.data() + cell_start_[c], order_.data() + cell_start_[c + 1]};
+  const std::size_t mask = (std::size_t(1) << table_bits_) - 1;
+  for (std::size_t h = std::size_t((c * 0x9E3779B97F4A7C15ull) >> (64 - table_bits_));;
+       h = (h + 1) & mask) {
+    const std::int32_t u = table_[h];
+    if (u < 0) return {order_.data(), order_.data()}; // empty cell
+    if (ukey_[u] == c) return {order_.data() + ustart_[u], order_.data() + ustart_[u + 1]};
+  }
+}
+
+bool ContactList::same_family(std::size_t i, std::size_t j) const {
+  if (in_.node_body[i] != in_.node_body[j]) return false;
+  const int* a = in_.lattice_ijk + 3 * i;
+  const int* b = in_.lattice_ijk + 3 * j;
+  const int dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
+  return dx * dx + dy * dy + dz * dz <= m2_;
+}
+
+void ContactList::mark_moved() {
+  // A pair of one body outside each other's family starts at least sqrt(m2 + 1) h apart on the
+  // lattice, less twice the largest perturbation; it can come within reach only if the two ends
+  // moved relative to each other by the rest (the margin), so at least one of them moved by half
+  // the margin from the centre c of the body's displacement box. Only such "moved" nodes, nodes
+  // in a cell next to one, and nodes near another body need a search, and a pair of two unmoved
+  // nodes of one body is never listed. This is exact (the list is the one the full search
+  // finds) and skips the search for all but the contact layer while the bodies are intact and
+  // not heavily deformed.
+  const std::size_t N = in_.nodes, nb = in_.bodies;
+  const double h = in_.spacing;
+  reach2_ = (in_.max_distance + in_.skin) * (in_.max_distance + in_.skin);
+  m2_ = int(std::floor(in_.horizon_factor * in_.horizon_factor * (1 + 1e-12)));
+  box_.assign(nb, {inf, inf, inf, -inf, -inf, -inf});
+  std::vector<std::array<double, 6>> ubox = box_;
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!in_.active[i]) continue;
+    auto& bb = box_[in_.node_body[i]];
+    auto& ub = ubox[in_.node_body[i]];
+    const double x[3] = {in_.px[i], in_.py[i], in_.pz[i]};
+    const double u[3] = {in_.px[i] - in_.rx[i], in_.py[i] - in_.ry[i], in_.pz[i] - in_.rz[i]};
+    for (int a = 0; a < 3; ++a) {
+      bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
+      ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
+    }
+  }
+  const double margin =
+      std::sqrt(double(m2_ + 1)) * h - 2. * in_.max_perturbation - std::sqrt(reach2_);
+  moved_.assign(N, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
+  if (margin > 0.) {
+#pragma omp parallel for schedule(static)
+    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+      const std::size_t i = std::size_t(ii);
+      if (!in_.active[i]) continue;
+      const auto& ub = ubox[in_.node_body[i]];
+      const double ux = in_.px[i] - in_.rx[i] - 0.5 * (ub[0] + ub[3]);
+      const double uy = in_.py[i] - in_.ry[i] - 0.5 * (ub[1] + ub[4]);
+      const double uz = in_.pz[i] - in_.rz[i] - 0.5 * (ub[2] + ub[5]);
+      moved_[i] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
+    }
+  }
+  // cells holding a moved node (dense layout; the sparse one searches every node of a body
+  // that has a moved node)
+  body_moved_.assign(nb, 0);
+  if (dense_) hot_.assign(std::size_t(cells_), 0);
+  for (std::size_t i = 0; i < N; ++i)
+    if (in_.active[i] && moved_[i]) {
+      body_moved_[in_.node_body[i]] = 1;
+      if (dense_) hot_[node_key_[i]] = 1;
+    }
+}
+
+bool ContactList::near_other_body(std::size_t i) const {
+  const double reach = std::sqrt(reach2_);
+  for (std::size_t bi = 0; bi < in_.bodies; ++bi) {
+    if (bi == in_.node_body[i]) continue;
+    const auto& bb = box_[bi];
+    if (in_.px[i] > bb[0] - reach && in_.px[i] < bb[3] + reach && in_.py[i] > bb[1] - reach &&
+        in_.py[i] < bb[4] + reach && in_.pz[i] > bb[2] - reach && in_.pz[i] < bb[5] + reach)
+      return true;
+  }
+  return false;
+}
+
+bool ContactList::needs_search(std::size_t i, std::int64_t c0, std::int64_t c1,
+                               std::int64_t c2) const {
+  if (moved_[i] || near_other_body(i)) return true;
+  if (!body_moved_[in_.node_body[i]]) return false;
+  if (!dense_) return true;
+  for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1); ++a)
+    for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc_[1] - 1, c1 + 1); ++b)
+      for (std::int64_t c = std::max<std::int64_t>(0, c2 - 1); c <= std::min(nc_[2] - 1, c2 + 1);
+           ++c)
+        if (hot_[key(a, b, c)]) return true;
+  return false;
+}
+
+void ContactList::search() {
+  // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
+  // the buffers are then joined in thread order, which is node order.
+  const std::size_t N = in_.nodes;
+  const double skin = in_.skin, dmax = in_.max_distance, df = in_.distance_factor;
+  const int nt = omp_get_max_threads();
+  partners_.resize(std::size_t(nt));
+  partner_distance_.resize(std::size_t(nt));
+  for (auto& v : partners_) v.clear(); // (a thread the runtime did not start adds nothing)
+  for (auto& v : partner_distance_) v.clear();
+  count_.assign(N, 0);
+  const std::uint32_t* ord = order_.data();
+  const std::int64_t i0 = std::int64_t(in_.search_begin), i1 = std::int64_t(in_.search_end);
+#pragma omp parallel num_threads(nt)
+  {
+    auto& mine = partners_[std::size_t(omp_get_thread_num())];
+    auto& mine_d = partner_distance_[std::size_t(omp_get_thread_num())];
+    mine.clear();
+    mine_d.clear();
+    std::vector<double> r2buf;
+#pragma omp for schedule(static)
+    for (std::int64_t ii = i0; ii < i1; ++ii) {
+      const std::size_t i = std::size_t(ii);
+      if (!in_.active[i]) continue;
+      const std::size_t begin = mine.size();
+      const double xi = in_.px[i], yi = in_.py[i], zi = in_.pz[i];
+      const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
+      if (!needs_search(i, c0, c1, c2)) continue;
+      const bool i_moved = moved_[i] != 0;
+      for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1);
+           ++a)
+        for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc_[1] - 1, c1 + 1);
+             ++b) {
+          const std::int64_t cz0 = std::max<std::int64_t>(0, c2 - 1),
+                             cz1 = std::min(nc_[2] - 1, c2 + 1);
+          // dense: cells (a, b, cz0..cz1) have consecutive keys, one run in cell order;
+          // sparse: one run per occupied cell
+          for (std::int64_t cz = cz0; cz <= (dense_ ? cz0 : cz1); ++cz) {
+            std::size_t q0, q1;
+            if (dense_) {
+              q0 = std::size_t(cell_range(key(a, b, cz0)).first - ord);
+              q1 = std::max(q0, std::size_t(cell_range(key(a, b, cz1)).second - ord));
+            } else {
+              const auto r = cell_range(key(a, b, cz));
+              q0 = std::size_t(r.first - ord);
+              q1 = std::size_t(r.second - ord);
+            }
+            const std::size_t n = q1 - q0;
+            if (r2buf.size() < n) r2buf.resize(2 * n);
+            double* r2v = r2buf.data();
+            const double* X = sx_.data() + q0;
+            const double* Y = sy_.data() + q0;
+            const double* Z = sz_.data() + q0;
+#pragma omp simd
+            for (std::size_t q = 0; q < n; ++q) {
+              const double dx = X[q] - xi, dy = Y[q] - yi, dz = Z[q] - zi;
+              r2v[q] = dx * dx + dy * dy + dz * dz;
+            }
+            for (std::size_t q = 0; q < n; ++q) {
+              if (r2v[q] >= reach2_) continue;
+              const std::uint32_t j = ord[q0 + q];
+              if (j == i || (!i_moved && !moved_[j] && in_.node_body[j] == in_.node_body[i]) ||
+                  same_family(i, j))
+                continue; // family pairs: in the bond kernel; two unmoved: out of reach
+              const double ex = in_.rx[j] - in_.rx[i], ey = in_.ry[j] - in_.ry[i],
+                           ez = in_.rz[j] - in_.rz[i];
+              const double dij = std::min(df * std::sqrt(ex * ex + ey * ey + ez * ez), dmax);
+              if (r2v[q] < (dij + skin) * (dij + skin)) {
+                mine.push_back(j);
+                mine_d.push_back(dij);
+              }
+            }
+          } // cz
+        }
+      // partners in index order: the summation order never depends on the cell layout
+      for (std::size_t a = begin + 1; a < mine.size(); ++a)
+        for (std::size_t q = a; q > begin && mine[q - 1] > mine[q]; --q) {
+          std::swap(mine[q - 1], mine[q]);
+          std::swap(mine_d[q - 1], mine_d[q]);
+        }
+      count_[i] = std::uint32_t(mine.size() - begin);
+    }
+  }
+}
+
+void ContactList::assemble() {
+  const std::size_t N = in_.nodes;
+  start.assign(N + 1, 0);
+  for (std::size_t i = 0; i < N; ++i) start[i + 1] = start[i] + count_[i];
+  j.clear();
+  d.clear();
+  if (j.capacity() < start[N]) { // grow with headroom: fresh pages are slow
+    j.reserve(start[N] * 5 / 4);
+    d.reserve(start[N] * 5 / 4);
+  }
+  for (std::size_t t = 0; t < partners_.size(); ++t) {
+    j.insert(j.end(), partners_[t].begin(), partners_[t].end());
+    d.insert(d.end(), partner_distance_[t].begin(), partner_distance_[t].end());
+  }
+}
+
+} // namespace periscale::peridynamics
