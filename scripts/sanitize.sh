@@ -18,7 +18,7 @@ cmake -S . -B build-sanitize -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-
   -DPERISCALE_SANITIZE=address,undefined -DPERISCALE_BUILD_BENCH=OFF >/dev/null
 # gtest discovery runs the test programs at build time (MPI: no leak check)
 ASAN_OPTIONS=detect_leaks=0 cmake --build build-sanitize -j"$JOBS" --target test_randomfields test_peridynamics \
-  random_fields impact
+  test_decomposition random_fields impact
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-2} UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 ASAN_OPTIONS=detect_leaks=1 build-sanitize/bin/test_randomfields
 # (the state-based wave-speed ratio test, 25 s under ASan, is left to the main suite: its kernel
@@ -29,6 +29,9 @@ for isa in generic avx2; do
   ASAN_OPTIONS=detect_leaks=1 PERISCALE_KERNEL_ISA=$isa build-sanitize/bin/test_peridynamics \
     --gtest_filter='*KernelVsScalar*:TimeStep.*:Joint.*'
 done
+# one impact run over 2 MPI ranks (halo exchange, gathers) against one rank; MPI: no leak check
+OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 ASAN_OPTIONS=detect_leaks=0 OMP_NUM_THREADS=1 \
+  mpirun --oversubscribe -np 2 build-sanitize/bin/test_decomposition
 ASAN_OPTIONS=detect_leaks=0 ctest --test-dir build-sanitize --output-on-failure -j"$JOBS" \
   -R '^workflow\.(random_fields|json|impact\.(sigkill|rejects)|rejects_directory|fault_injection\.(truncated_ckpt|kill_writes|concurrent))'
 echo "sanitizer run (address, undefined): clean"
