@@ -87,16 +87,16 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const auto P0 = sys.momentum();
   r.initial_energy = sys.energies().total();
 
+  // (domain decomposition: the probes are shared every step; damage() and damage_plane() are
+  // collective and need only each rank's own nodes)
   auto record_history = [&] {
-    sys.synchronize_kinematics(); // (domain decomposition: every node's p, v on every rank)
     r.history_time.push_back(sys.time());
     for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);
     if (!std::isfinite(r.damage_plane_time) &&
         damage_plane(sys, added_damage(), int(p.target_body), p.spall_damage_threshold).found)
       r.damage_plane_time = sys.time();
   };
-  auto sample_energy = [&] {
-    sys.synchronize_kinematics();
+  auto sample_energy = [&] { // energies() and momentum() are collective
     const auto E = sys.energies();
     const auto P = sys.momentum();
     r.energy_samples.insert(r.energy_samples.end(), {sys.time(), E.kinetic, E.elastic, E.contact,

@@ -242,17 +242,26 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
   const auto& b = s.bodies().at(std::size_t(body));
   const std::size_t nx = b.n[0], slab = b.n[1] * b.n[2];
   const double h = s.options().spacing;
-  std::vector<double> dsum(nx, 0.), mv(nx, 0.), m(nx, 0.);
-  std::vector<std::size_t> count(nx, 0);
-  for (std::size_t ix = 0; ix < nx; ++ix)
+  // per slab: damage sum, active nodes, mass, x-momentum; slab-granular ownership, so each
+  // slab's sums come whole from one rank, in the one-rank order
+  std::vector<double> acc(4 * nx, 0.);
+  double *dsum = acc.data(), *count = dsum + nx, *m = count + nx, *mv = m + nx;
+  const auto own = s.owned_nodes();
+  for (std::size_t ix = 0; ix < nx; ++ix) {
+    const std::size_t i0 = b.first + ix * slab;
+    if (i0 < own[0] || i0 >= own[1]) continue;
     for (std::size_t q = 0; q < slab; ++q) {
-      const std::size_t i = b.first + ix * slab + q;
+      const std::size_t i = i0 + q;
       if (!s.active(i)) continue;
       dsum[ix] += damage[i];
-      ++count[ix];
+      count[ix] += 1.;
       m[ix] += s.node_mass(i);
       mv[ix] += s.node_mass(i) * s.vx[i];
     }
+  }
+  // the other ranks add exact zeros
+  if (s.ranks() > 1)
+    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
   DamagePlane p;
   // prefix sums of momentum and mass ahead of each slab
   std::vector<double> m_ahead(nx + 1, 0.), p_ahead(nx + 1, 0.);
@@ -261,8 +270,8 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
     p_ahead[ix + 1] = p_ahead[ix] + mv[ix];
   }
   for (std::size_t ix = nx - 1; ix >= nx / 2 && ix > 0; --ix) {
-    if (count[ix] == 0) continue;
-    const double d = dsum[ix] / double(count[ix]);
+    if (count[ix] == 0.) continue;
+    const double d = dsum[ix] / count[ix];
     if (d < threshold) continue;
     const double mb = m_ahead[nx] - m_ahead[ix + 1], pb = p_ahead[nx] - p_ahead[ix + 1];
     const double ma = m_ahead[ix], pa = p_ahead[ix];

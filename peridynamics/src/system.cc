@@ -990,16 +990,22 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
 }
 
 std::array<double, 3> System::momentum() const {
-  if (!kin_synced_)
-    throw std::logic_error("System::momentum needs every node's velocity: call "
-                           "System::synchronize_kinematics()");
+  // summed over every node in index order; on several ranks the owners' velocities are
+  // gathered first (into a copy: the state is not touched)
+  const double *ux = vx.data(), *uy = vy.data(), *uz = vz.data();
+  std::vector<double> gx, gy, gz;
+  if (distributed() && !kin_synced_) {
+    gx = vx, gy = vy, gz = vz;
+    for (auto* v : {&gx, &gy, &gz}) allgather_nodes(v->data());
+    ux = gx.data(), uy = gy.data(), uz = gz.data();
+  }
   std::array<double, 3> p{0., 0., 0.};
   for (std::size_t i = 0; i < size(); ++i) {
     if (!active_[i]) continue;
     const double m = node_mass(i);
-    p[0] += m * vx[i];
-    p[1] += m * vy[i];
-    p[2] += m * vz[i];
+    p[0] += m * ux[i];
+    p[1] += m * uy[i];
+    p[2] += m * uz[i];
   }
   return p;
 }

@@ -16,7 +16,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <memory>
 
 using namespace periscale;
 using namespace periscale::peridynamics;
@@ -222,6 +224,29 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   EXPECT_LE(double(hi - lo), double(2 * slab * K / 2)) << "lo " << lo << " hi " << hi;
 }
 
+// The damage-plane measurement sums slabs on their owners: the same plane on every rank count,
+// for a column cut at x = 15.5 mm whose rear part moves away.
+TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
+  auto make = [](MPI_Comm comm) {
+    auto s = std::make_unique<System>(bodies(0.), options(BondModel::microplastic));
+    s->break_bonds_through_slab({15.5e-3, 0, 0}, {1, 0, 0}, 0., 1, bond_broken);
+    for (std::size_t i = s->bodies()[1].first; i < s->size(); ++i)
+      if (s->rx[i] > 15.5e-3) s->vx[i] = 5.;
+    if (comm != MPI_COMM_NULL) s->distribute(comm);
+    s->finalize();
+    return s;
+  };
+  const auto one = make(MPI_COMM_NULL), many = make(MPI_COMM_WORLD);
+  const auto a = damage_plane(*one, one->damage(), 1, 0.2);
+  const auto b = damage_plane(*many, many->damage(), 1, 0.2);
+  ASSERT_TRUE(a.found);
+  EXPECT_EQ(a.found, b.found);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.damage, b.damage);
+  EXPECT_EQ(a.opening_speed, b.opening_speed);
+  EXPECT_EQ(one->momentum(), many->momentum());
+}
+
 TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
   ImpactProblem p;
   p.bodies = bodies(200.);
@@ -243,6 +268,13 @@ TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
   EXPECT_EQ(a.column_damage, b.column_damage);
   EXPECT_EQ(a.half_bonds, b.half_bonds);
   EXPECT_EQ(a.spall.spalled, b.spall.spalled);
+  EXPECT_EQ(a.damage_plane.found, b.damage_plane.found);
+  EXPECT_EQ(
+      a.damage_plane.opening_speed == b.damage_plane.opening_speed ||
+          (std::isnan(a.damage_plane.opening_speed) && std::isnan(b.damage_plane.opening_speed)),
+      true);
+  EXPECT_EQ(a.momentum_error, b.momentum_error);
+  EXPECT_EQ(a.rear_ejection.size(), b.rear_ejection.size());
 }
 
 } // namespace

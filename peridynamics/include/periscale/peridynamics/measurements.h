@@ -119,6 +119,8 @@ struct DamagePlane {
   double damage = NAN;        // mean damage of that slab
   double opening_speed = NAN; // mean vx behind - mean vx ahead [m/s]
 };
+// Collective under a domain decomposition: each rank sums its own slabs (a slab is owned whole),
+// so it needs current velocities and damage of its own nodes only.
 DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int target_body,
                          double damage_threshold);
 

@@ -199,6 +199,7 @@ public:
   // before finalize, then steps in lockstep). A communicator of one rank changes nothing.
   void distribute(MPI_Comm comm);
   int rank() const { return rank_; }
+  MPI_Comm communicator() const { return comm_; } // MPI_COMM_NULL on one rank
   int ranks() const { return ranks_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
   std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
@@ -247,7 +248,7 @@ public:
   // initial family, and its dilatation theta over the bonds that carry force in the current
   // state and positions (computed, not cached).
   std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
-  std::array<double, 3> momentum() const; // needs kinematics_synchronized()
+  std::array<double, 3> momentum() const; // collective (velocities of every node gathered)
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
   bool active(std::size_t i) const { return active_[i] != 0; }
