@@ -97,12 +97,19 @@ struct Outcome {
   std::vector<double> cuts; // column x [m] where a rank's nodes begin
 };
 
+// The prepared problem on one rank (MPI_COMM_NULL) or spread over comm.
+std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm) {
+  auto s = std::make_unique<System>(bodies(300.), options(m));
+  prepare(*s);
+  if (comm != MPI_COMM_NULL) s->distribute(comm);
+  s->finalize();
+  return s;
+}
+
 Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint = "",
             int checkpoint_at = -1) {
-  System s(bodies(300.), options(m));
-  prepare(s);
-  if (comm != MPI_COMM_NULL) s.distribute(comm);
-  s.finalize();
+  const auto sys = prepared_system(m, comm);
+  System& s = *sys;
   for (int n = 0; n < steps; ++n) {
     s.step();
     if (n + 1 == checkpoint_at) {
@@ -177,10 +184,8 @@ TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
   run(m, MPI_COMM_WORLD, 30, path, 30); // writes at step 30 on every rank count
   // restart on one rank (each rank on its own) and on all ranks again
   for (MPI_Comm comm : {MPI_COMM_NULL, MPI_COMM_WORLD}) {
-    System s(bodies(300.), options(m));
-    prepare(s);
-    if (comm != MPI_COMM_NULL) s.distribute(comm);
-    s.finalize();
+    const auto sys = prepared_system(m, comm);
+    System& s = *sys;
     ASSERT_TRUE(s.read_checkpoint(path, "sig"));
     EXPECT_EQ(s.steps_done(), 30u);
     while (s.steps_done() < 50) s.step();

@@ -1,10 +1,7 @@
 # `mpirun -np 2 impact` (domain decomposition) against the same run on one rank: the same state
 # hash and the same histories; then a run on 2 ranks killed with SIGKILL resumes on 3 ranks and
 # still ends bit-identical (the checkpoint does not depend on the rank count).
-set(common --set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
-    --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
-    --set output/times=2e-6,12e-6 --set output/plots=false --set output/checkpoint_interval=20
-    --set impact/speed=300 --set tracers/extra_points=0.008,0.003,0.0005|0.015,0.0005,0.003)
+include(${CMAKE_CURRENT_LIST_DIR}/impact_small_problem.cmake)
 set(mpi ${MPIEXEC} --oversubscribe)
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${EXE} ${common} --output ${OUT}/one RESULT_VARIABLE rc ERROR_VARIABLE err)

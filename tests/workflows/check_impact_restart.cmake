@@ -1,9 +1,6 @@
 # An impact run killed with SIGKILL and rerun with the same command must end bit-identical to an
 # uninterrupted run (state_hash in summary.json), and the small run must produce its outputs.
-set(common --set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
-    --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
-    --set output/times=2e-6,12e-6 --set output/plots=false --set output/checkpoint_interval=20
-    --set impact/speed=300 --set tracers/extra_points=0.008,0.003,0.0005|0.015,0.0005,0.003)
+include(${CMAKE_CURRENT_LIST_DIR}/impact_small_problem.cmake)
 file(REMOVE_RECURSE ${OUT})
 execute_process(COMMAND ${EXE} ${common} --output ${OUT}/whole RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)

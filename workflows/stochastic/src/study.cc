@@ -472,10 +472,16 @@ struct StudyRun {
   std::string params; // resolved parameters
   // gather -> report
   std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats; // (case, speed)
-  std::vector<std::string> missing;
-  std::set<std::string> revisions;
+  std::vector<std::string> missing; // runs of the plan without a finished file
+  std::set<std::string> revisions;  // git revisions that computed the gathered runs
   std::string field_differences_csv;
   bool figures = false;
+
+  // the stages, in order (below)
+  void plan();
+  void run();
+  void gather();
+  void report() const;
 };
 
 StudyContext context(const StudyRun& S) {
@@ -485,18 +491,12 @@ StudyContext context(const StudyRun& S) {
 // Stage 1, plan (every rank): the study's options and cases, every case's sampler checked on
 // the column lattice, every problem validated, then the jobs (cases x speeds x realizations,
 // and the naive runs) with their physics keys, and this job's share of them.
-void plan_study(StudyRun& S) {
-  App& app = S.app;
-  const StudyDefinition& def = S.def;
-  const int rank = S.rank, ranks = S.ranks;
-  S.base = parse_impact_problem(app.prm, false);
-  S.opt = parse_study(app.prm);
-  const ImpactSetup& base = S.base;
-  const Options& opt = S.opt;
+void StudyRun::plan() {
+  base = parse_impact_problem(app.prm, false);
+  opt = parse_study(app.prm);
   // the workflow's own stage before the plan (the pipeline's window stage), then its cases
-  if (def.prepare) def.prepare(context(S));
+  if (def.prepare) def.prepare(context(*this));
   std::vector<StudyCase> all = def.cases(app.prm, base);
-  auto& cases = S.cases;
   for (auto& c : all)
     if (opt.selected.size() == 1 && opt.selected[0] == "all")
       cases.push_back(c);
@@ -524,8 +524,6 @@ void plan_study(StudyRun& S) {
     omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
 
   // validate every case's heterogeneity on the column lattice and set up its sampler once
-  auto& samplers = S.samplers;
-  auto& naive_samplers = S.naive_samplers;
   {
     System probe(base.problem.bodies, base.problem.options);
     const auto& col = probe.bodies()[base.problem.target_body];
@@ -564,9 +562,7 @@ void plan_study(StudyRun& S) {
       if (line.find("set threads") == std::string::npos) t += line + "\n";
     base_sig = t;
   }
-  S.problem_for = [&S](const StudyCase& c, std::size_t v) {
-    const ImpactSetup& base = S.base;
-    const Options& opt = S.opt;
+  problem_for = [this](const StudyCase& c, std::size_t v) {
     ImpactProblem p = base.problem;
     set_impact_speed(p, opt.speeds[v]);
     p.end_time = opt.end_times[v];
@@ -578,8 +574,6 @@ void plan_study(StudyRun& S) {
                   c.heterogeneity.joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
     return p;
   };
-  auto& jobs = S.jobs;
-  auto& n_of = S.n_of;
   n_of.assign(cases.size(), 0);
   for (std::size_t v = 0; v < opt.speeds.size(); ++v)
     for (std::size_t c = 0; c < cases.size(); ++c) {
@@ -608,12 +602,9 @@ void plan_study(StudyRun& S) {
       }
     }
   // this job's runs (its realization range; none when only gathering), dealt round robin
-  auto& mine = S.mine;
   for (std::size_t k = 0; k < jobs.size(); ++k)
     if (opt.runs() && opt.in_range(jobs[k].r)) mine.push_back(k);
   // one pass over the realization files: runs left overall and on this rank (for the ETA)
-  std::size_t& todo = S.todo;
-  std::size_t& todo_here = S.todo_here;
   for (std::size_t q = 0; q < mine.size(); ++q)
     if (!done(jobs[mine[q]].file, jobs[mine[q]].signature)) {
       ++todo;
@@ -630,24 +621,14 @@ void plan_study(StudyRun& S) {
               << (opt.runs() ? "" : " (gather only)") << "; " << ranks << " rank(s) x "
               << omp_get_max_threads() << " thread(s)" << std::endl;
 
-  S.params = app.resolved_parameters();
+  params = app.resolved_parameters();
 }
 
 // Stage 2, run (every rank): this job's runs round robin over the ranks, each written to its
 // realization file (a finished file is skipped: resume).
-void run_jobs(StudyRun& S) {
-  const StudyDefinition& def = S.def;
-  const int rank = S.rank, ranks = S.ranks;
-  const Options& opt = S.opt;
-  const auto& cases = S.cases;
-  const auto& jobs = S.jobs;
-  const auto& mine = S.mine;
-  const auto& samplers = S.samplers;
-  const auto& naive_samplers = S.naive_samplers;
-  const std::size_t todo_here = S.todo_here;
+void StudyRun::run() {
   std::size_t finished_here = 0;
   const auto run_start = std::chrono::steady_clock::now();
-  const std::string& params = S.params;
   for (std::size_t q = 0; q < mine.size(); ++q) {
     if (int(q % std::size_t(ranks)) != rank) continue;
     const Job& j = jobs[mine[q]];
@@ -657,7 +638,7 @@ void run_jobs(StudyRun& S) {
     AppliedHeterogeneity applied;
     MidplaneLayout mid;
     std::vector<std::pair<std::string, std::vector<double>>> mid_fields;
-    const ImpactProblem p = S.problem_for(c, j.v);
+    const ImpactProblem p = problem_for(c, j.v);
     const auto res = run_impact(p, [&](System& s) {
       applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
       mid = midplane_layout(s, p.target_body);
@@ -693,20 +674,9 @@ void run_jobs(StudyRun& S) {
 // Stage 3, gather (rank 0): from whatever realization files of the plan exist, the statistics
 // per case and speed, ensemble.h5 (+ XDMF), the CSV tables and summary.json; missing runs and
 // the revisions of the gathered ones are noted for the report.
-void gather_study(StudyRun& S) {
-  const App& app = S.app;
-  const StudyDefinition& def = S.def;
-  const int ranks = S.ranks;
-  const ImpactSetup& base = S.base;
-  const Options& opt = S.opt;
-  const auto& cases = S.cases;
-  const auto& jobs = S.jobs;
-  const auto& n_of = S.n_of;
-  const std::string& params = S.params;
+void StudyRun::gather() {
   std::map<std::string, std::string> signature_of;
   for (const auto& j : jobs) signature_of[j.file] = j.signature;
-  auto& missing = S.missing;     // runs of the plan without a finished file
-  auto& revisions = S.revisions; // git revisions that computed the gathered runs
 
   // ---- 4. gather (rank 0): statistics, ensemble.h5, tables -------------------------------
   auto ens = h5::File::create(app.output("ensemble.h5").string());
@@ -731,7 +701,6 @@ void gather_study(StudyRun& S) {
   hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
        << std::setprecision(7);
   std::vector<std::string> json_items;
-  auto& stats = S.stats;
   std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
   const char* probes[4] = {"quarter", "half", "three_quarter", "rear"};
   for (std::size_t v = 0; v < opt.speeds.size(); ++v)
@@ -1028,23 +997,12 @@ void gather_study(StudyRun& S) {
                    {"field_differences", json_array(diff_items)}});
   randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
 
-  S.field_differences_csv = dcsv.str();
-  if (opt.plots) S.figures = run_plot_script("plot_study.py", {app.output_dir().string()});
+  field_differences_csv = dcsv.str();
+  if (opt.plots) figures = run_plot_script("plot_study.py", {app.output_dir().string()});
 }
 
 // Stage 4, report (rank 0): report.md beside the paper's values, from the gathered statistics.
-void report_study(const StudyRun& S) {
-  const App& app = S.app;
-  const StudyDefinition& def = S.def;
-  const int ranks = S.ranks;
-  const ImpactSetup& base = S.base;
-  const Options& opt = S.opt;
-  const auto& cases = S.cases;
-  const auto& jobs = S.jobs;
-  const auto& stats = S.stats;
-  const auto& missing = S.missing;
-  const auto& revisions = S.revisions;
-  const bool figures = S.figures;
+void StudyRun::report() const {
   // ---- 5. report ----------------------------------------------------------------------------
   const auto& o = base.problem.options;
   std::ostringstream md;
@@ -1125,7 +1083,7 @@ void report_study(const StudyRun& S) {
     md << "## Largest differences of the velocity-magnitude fields between cases (all nodes, "
           "end time)\n\n| speed [m/s] | case a | case b | max abs difference [m/s] | max "
           "speed [m/s] | relative | RMS difference [m/s] |\n|---|---|---|---|---|---|---|\n";
-    std::istringstream in(S.field_differences_csv);
+    std::istringstream in(field_differences_csv);
     std::string line;
     std::getline(in, line);
     while (std::getline(in, line)) {
@@ -1149,7 +1107,7 @@ void report_study(const StudyRun& S) {
           rows.push_back({cases[c].name, cases[c].label, opt.speeds[v], st.n, st.wave.mean,
                           st.wave.ci95, st.naive_wave});
         }
-    md << def.extra_report(context(S), rows);
+    md << def.extra_report(context(*this), rows);
   }
   if (!missing.empty()) {
     md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
@@ -1225,9 +1183,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       MPI_Finalize();
       return 0;
     }
-    plan_study(S);
+    S.plan();
     computing = true;
-    run_jobs(S);
+    S.run();
     MPI_Barrier(MPI_COMM_WORLD);
     computing = false;
     if (rank != 0) {
@@ -1243,8 +1201,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       MPI_Finalize();
       return 0;
     }
-    gather_study(S);
-    report_study(S);
+    S.gather();
+    S.report();
   } catch (const std::exception& e) {
     if (rank == 0 || computing)
       std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
