@@ -2,6 +2,8 @@
 // 16,000 steel nodes, horizon 3 spacings, 100 m/s, bonds intact, contact on.
 //   bench_peridynamics [steps=20] [bond_model=elastic_brittle|microelastic|microplastic|lps]
 //                      [spacing_m=0.5e-3] [skin_factor=0.3] [contact=1]
+//                      [influence_function=one|inverse_distance]   (lps only; LAMMPS peri/lps
+//                      uses omega = 1/|xi|, i.e. inverse_distance)
 // Threads from OMP_NUM_THREADS; under `mpirun -np P` the one run is spread over P ranks (domain
 // decomposition, System::distribute). Last line (rank 0): JSON with ms_per_step (mean over the
 // steps, contact list rebuilds included) and its median, half_bond_updates_per_s, peak_rss_mb
@@ -35,6 +37,7 @@ int main(int argc, char** argv) {
   opt.bond_model = bond_model_from_string(model);
   if (argc > 4) opt.contact.skin_factor = std::atof(argv[4]);
   if (argc > 5) opt.contact.enabled = std::atoi(argv[5]) != 0;
+  if (argc > 6) opt.influence_function = influence_function_from_string(argv[6]);
   BodySpec steel{
       "impactor", Material::steel_4340(), {-0.005, 0., 0.}, {0.005, 0.02, 0.02}, {100., 0., 0.}};
   BodySpec granite{
@@ -79,7 +82,8 @@ int main(int argc, char** argv) {
               "\"ms_per_step_median\": %.4g, \"half_bond_updates_per_s\": %.4g, "
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "
               "\"contact_rebuilds\": %zu, \"ranks\": %d, \"peak_rss_mb_max_over_ranks\": %.1f, "
-              "\"state_hash\": \"%llu\"}\n",
+              "\"state_hash\": \"%llu\", \"dt_s\": %.6g, \"influence_function\": \"%s\"}\n",
               model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3), rss, s.size(),
-              hb, steps, s.contact_rebuilds(), ranks, rss_max, hash);
+              hb, steps, s.contact_rebuilds(), ranks, rss_max, hash, s.dt(),
+              to_string(opt.influence_function).c_str());
 }

@@ -4,6 +4,8 @@
 #   install-deps.sh          what the build and the workflows need
 #   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF, and
 #                            clang-14 + libomp-14-dev for the ThreadSanitizer run (scripts/tsan.sh)
+#   install-deps.sh --bench  also LAMMPS (lmp, with the PERI package), for the side-by-side
+#                            benchmarks in bench/lammps/ (options combine: --test --bench)
 set -euo pipefail
 PACKAGES=(
   build-essential cmake pkg-config git
@@ -14,10 +16,15 @@ PACKAGES=(
   libopenmpi-dev openmpi-bin
   python3-matplotlib python3-h5py python3-numpy
 )
-if [ "${1:-}" = "--test" ]; then
-  PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
-  PACKAGES+=(clang-14 libomp-14-dev)    # TSan with LLVM OpenMP + Archer
-fi
+for option in "$@"; do
+  case "$option" in
+    --test)
+      PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
+      PACKAGES+=(clang-14 libomp-14-dev) ;; # TSan with LLVM OpenMP + Archer
+    --bench) PACKAGES+=(lammps) ;;          # LAMMPS 2022 (peri/pmb, peri/lps)
+    *) echo "install-deps.sh: unknown option '$option' (allowed: --test, --bench)" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -54,8 +54,8 @@ struct BodySpec {
 enum class PartialVolume { none, linear };     // linear: Parks et al. 2008 (LAMMPS PERI)
 enum class SurfaceCorrection { none, energy }; // energy method (Madenci & Oterkus 2014)
 enum class StiffnessRule { harmonic, arithmetic, geometric };
-// Influence function omega(|xi|) of the state-based model (Silling et al. 2007; Peridigm, LAMMPS
-// peri/lps use 1): one or delta / |xi|.
+// Influence function omega(|xi|) of the state-based model (Silling et al. 2007): one (Peridigm's
+// "Elastic") or delta / |xi| (LAMMPS peri/lps: 1/|xi|; a constant factor cancels through m).
 enum class InfluenceFunction { one, inverse_distance };
 inline constexpr NameTable<InfluenceFunction, 2> influence_function_names{
     {{{InfluenceFunction::one, "one"}, {InfluenceFunction::inverse_distance, "inverse_distance"}}}};
