@@ -2,8 +2,9 @@
 # Installs every system dependency of periscale from Debian 12 packages.
 # Idempotent: packages already present are skipped by apt. Needs root (or sudo).
 #   install-deps.sh          what the build and the workflows need
-#   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF, and
+#   install-deps.sh --test   also ParaView (pvpython), for the test that opens every XDMF,
 #                            clang-14 + libomp-14-dev for the ThreadSanitizer run (scripts/tsan.sh)
+#                            and LAMMPS (lmp), the independent code the PERI tests compare with
 #   install-deps.sh --bench  also LAMMPS (lmp, with the PERI package), for the side-by-side
 #                            benchmarks in bench/lammps/ (options combine: --test --bench)
 set -euo pipefail
@@ -20,7 +21,8 @@ for option in "$@"; do
   case "$option" in
     --test)
       PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
-      PACKAGES+=(clang-14 libomp-14-dev) ;; # TSan with LLVM OpenMP + Archer
+      PACKAGES+=(clang-14 libomp-14-dev)    # TSan with LLVM OpenMP + Archer
+      PACKAGES+=(lammps) ;;                 # peri/lps, peri/pmb: StateBased.*Lammps* tests
     --bench) PACKAGES+=(lammps) ;;          # LAMMPS 2022 (peri/pmb, peri/lps)
     *) echo "install-deps.sh: unknown option '$option' (allowed: --test, --bench)" >&2; exit 2 ;;
   esac

@@ -10,7 +10,10 @@
 //    bit-identical (the energy at 4000 m/s at the default safety factor, which checks the
 //    time-step bound: TimeStep.EnergyConservedAt4000WithDefaultSafetyFactor in test_trust.cc);
 //  - plane P- and S-waves at the lattice's sqrt(C11 / rho) and sqrt(C66 / rho), within 4 % of
-//    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %).
+//    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %);
+//  - an independent code: LAMMPS pair_style peri/lps (and peri/pmb for the bond-based model;
+//    Debian's lammps, installed by install-deps.sh --test) on the same lattice, velocity pulse
+//    and step gives the same velocities node by node, to 1e-8 m/s of a 1 m/s pulse.
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/heterogeneity.h"
 #include "periscale/peridynamics/impact_run.h"
@@ -20,7 +23,16 @@
 #include <gtest/gtest.h>
 #include <omp.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <string>
 
 using namespace periscale;
 using namespace periscale::peridynamics;
@@ -303,4 +315,124 @@ TEST(StateBased, ImpactWaveSpeedFollowsPWaveModulus) {
   EXPECT_NEAR(measured, predicted, 0.03 * predicted)
       << "lps " << lps.fit.speed << " (lattice " << lps.predicted_wave_speed << "), bond-based "
       << bb.fit.speed << " (lattice " << bb.predicted_wave_speed << ") m/s";
+}
+
+namespace {
+
+// Independent code: LAMMPS's PERI package (Parks et al., PDLAMMPS: peri/lps with omega = 1/|xi|
+// and the weighted volume over the reference family; peri/pmb; both with linear partial volumes
+// and velocity Verlet) against ours on a free granite bar of 40 x 12 x 12 nodes, 1 mm spacing,
+// horizon 3 h, whose first 4 layers start at 1 m/s (no failure, no contact: the strains stay
+// ~1e-4). After 120 of our stable steps, returns the largest difference of any velocity
+// component between the two codes [m/s] and the number of nodes past the bar's middle that
+// move (> 1e-3 m/s). The codes can differ only in round-off and in LAMMPS's horizon, which must
+// lie a little above 3 h to keep the |xi| = 3 h bonds (a relative 1e-12: it shifts LAMMPS's
+// partial volumes by ~3e-12).
+struct LammpsComparison {
+  double largest_difference = 0., largest_speed = 0.;
+  std::size_t moving_past_middle = 0;
+};
+LammpsComparison compare_with_lammps(BondModel model, InfluenceFunction influence) {
+  const double h = 1e-3, pulse = 1., margin = 1e-12;
+  const int nx = 40, ny = 12, nz = 12, steps = 120;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  SolverOptions o = lps_options(h);
+  o.bond_model = model;
+  o.contact.enabled = false;
+  o.influence_function = influence;
+  System s({{"bar", g, {0, 0, 0}, {nx * h, ny * h, nz * h}, {}}}, o);
+  s.finalize();
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.rx[i] < 4. * h) s.vx[i] = pulse;
+  for (int n = 0; n < steps; ++n) s.step();
+
+  const auto dir = std::filesystem::temp_directory_path() / "periscale_lammps_lps";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream in(dir / "bar.in");
+    in.precision(17);
+    in << "units si\nboundary s s s\natom_style peri\natom_modify map array\n"
+       << "lattice sc " << h << " origin 0.5 0.5 0.5\n"
+       << "region box block 0 " << nx << " 0 " << ny << " 0 " << nz << " units lattice\n"
+       << "create_box 1 box\ncreate_atoms 1 box\n"
+       << (model == BondModel::lps ? "pair_style peri/lps\npair_coeff 1 1 "
+                                   : "pair_style peri/pmb\npair_coeff 1 1 ");
+    if (model == BondModel::lps)
+      in << g.bulk_modulus << " " << g.shear_modulus;
+    else
+      in << micromodulus(g.bulk_modulus, 3. * h); // c = 18 K / (pi delta^4), our delta
+    in << " " << 3. * h * (1. + margin) << " 1.0 0.0\n"
+       << "set group all density " << g.density << "\nset group all volume " << h * h * h << "\n"
+       << "region pulse block INF 4 INF INF INF INF units lattice\n"
+       << "group pulse region pulse\nvelocity pulse set " << pulse << " 0 0 units box\n"
+       << "neighbor " << 0.1 * h << " bin\nfix 1 all nve\ntimestep " << s.dt() << "\n"
+       << "thermo " << steps << "\nrun " << steps << "\n"
+       << "write_dump all custom " << (dir / "bar.dump").string()
+       << " x y z vx vy vz modify format float %.17g\n";
+  }
+  const std::string cmd = "cd '" + dir.string() +
+                          "' && OMP_NUM_THREADS=1 lmp -log none -echo none " +
+                          "-screen none -in bar.in";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  // Match the nodes by lattice index (displacements are ~1e-6 h).
+  std::map<std::array<long, 3>, std::array<double, 3>> lammps;
+  std::ifstream dump(dir / "bar.dump");
+  std::string line;
+  for (int k = 0; k < 9 && std::getline(dump, line); ++k) {
+  } // header: timestep, number, box, column names
+  while (std::getline(dump, line)) {
+    std::istringstream r(line);
+    double x, y, z, vx, vy, vz;
+    if (!(r >> x >> y >> z >> vx >> vy >> vz)) continue;
+    lammps[{std::lround(x / h - 0.5), std::lround(y / h - 0.5), std::lround(z / h - 0.5)}] = {
+        vx, vy, vz};
+  }
+  EXPECT_EQ(lammps.size(), s.size());
+  LammpsComparison out;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const std::array<long, 3> key{std::lround(s.rx[i] / h - 0.5), std::lround(s.ry[i] / h - 0.5),
+                                  std::lround(s.rz[i] / h - 0.5)};
+    const auto it = lammps.find(key);
+    if (it == lammps.end()) {
+      ADD_FAILURE() << "node " << i << " has no LAMMPS atom";
+      return {std::numeric_limits<double>::infinity(), 0., 0};
+    }
+    const std::array<double, 3> ours{s.vx[i], s.vy[i], s.vz[i]};
+    for (int d = 0; d < 3; ++d)
+      out.largest_difference = std::max(out.largest_difference, std::abs(ours[d] - it->second[d]));
+    out.largest_speed = std::max(out.largest_speed, std::abs(s.vx[i]));
+    if (s.rx[i] > 20. * h && std::abs(s.vx[i]) > 1e-3 * pulse) ++out.moving_past_middle;
+  }
+  std::printf("LAMMPS vs ours (%s): largest velocity difference %.3g m/s (max |vx| %.3g m/s, %zu "
+              "moving nodes past the middle)\n",
+              to_string(model).c_str(), out.largest_difference, out.largest_speed,
+              out.moving_past_middle);
+  std::filesystem::remove_all(dir);
+  return out;
+}
+
+bool lammps_installed() {
+  return std::system("command -v lmp >/dev/null 2>&1") == 0;
+}
+
+} // namespace
+
+// peri/lps against our lps with omega = delta/|xi| (a constant factor in omega cancels through
+// m). Measured: 5.3e-10 m/s of a 0.46 m/s peak; with omega = 1 on our side (another model) the
+// difference is 0.41 m/s.
+TEST(StateBased, MatchesLammpsPeriLpsNodeByNode) {
+  if (!lammps_installed()) GTEST_SKIP() << "LAMMPS (lmp) not installed: install-deps.sh --test";
+  const auto r = compare_with_lammps(BondModel::lps, InfluenceFunction::inverse_distance);
+  EXPECT_GT(r.moving_past_middle, 100u) << "the pulse has not crossed the middle: vacuous check";
+  EXPECT_LT(r.largest_difference, 1e-8) << "largest velocity difference to peri/lps [m/s]";
+}
+
+// The bond-based elastic-brittle model against peri/pmb, c = 18 K / (pi delta^4).
+TEST(StateBased, BondBasedMatchesLammpsPeriPmbNodeByNode) {
+  if (!lammps_installed()) GTEST_SKIP() << "LAMMPS (lmp) not installed: install-deps.sh --test";
+  const auto r = compare_with_lammps(BondModel::elastic_brittle, InfluenceFunction::one);
+  EXPECT_GT(r.moving_past_middle, 100u) << "the pulse has not crossed the middle: vacuous check";
+  EXPECT_LT(r.largest_difference, 1e-8) << "largest velocity difference to peri/pmb [m/s]";
 }
