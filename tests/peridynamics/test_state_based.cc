@@ -10,7 +10,10 @@
 //    bit-identical (the energy at 4000 m/s at the default safety factor, which checks the
 //    time-step bound: TimeStep.EnergyConservedAt4000WithDefaultSafetyFactor in test_trust.cc);
 //  - plane P- and S-waves at the lattice's sqrt(C11 / rho) and sqrt(C66 / rho), within 4 % of
-//    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %);
+//    the continuum sqrt((K + 4G/3) / rho) and sqrt(G / rho) (4 %, 5 %), converging to them
+//    under refinement at a fixed horizon (delta / h = 3 ... 8: below 1 % at 8);
+//  - heterogeneous K, G: bar speeds between the Reuss and Voigt averages (Hill 1952), with
+//    series and parallel laminates at the two limits;
 //  - an independent code: LAMMPS pair_style peri/lps (and peri/pmb for the bond-based model;
 //    Debian's lammps, installed by install-deps.sh --test) on the same lattice, velocity pulse
 //    and step gives the same velocities node by node, to 1e-8 m/s of a 1 m/s pulse.
@@ -288,6 +291,173 @@ TEST(StateBased, PlanePAndSWaveSpeeds) {
   EXPECT_NEAR(s40, cs_lattice, 0.01 * cs_lattice);
   EXPECT_LT(phase_speed(10. * h, false), p40);
   EXPECT_LT(phase_speed(10. * h, true), s40);
+}
+
+// Refinement at a fixed horizon (delta = 3 mm, delta / h = 3 ... 8: the m-convergence of
+// peridynamics, Bobaru et al. 2009): the lattice's long-wave P and S speeds, sqrt(C11 / rho) and
+// sqrt(C66 / rho) from the stencil sums, approach the continuum sqrt((K + 4G/3) / rho) and
+// sqrt(G / rho) for both influence functions. At delta / h = 3 the cubic lattice's anisotropy
+// leaves -3 % (P) and +4 % (S); the test asserts the errors at delta / h = 8 are below 1 % and
+// at most half of those at 3, and that the plane-wave phase speed of a 40 h wave (the force
+// on a node, not only the sums) is the lattice's own within 1 % at delta / h = 3 and 4.
+// Measured (omega = 1): P -3.21, -0.90, -0.89, -0.30 %; S +4.08, +1.18, +1.16, +0.40 % at
+// delta / h = 3, 4, 6, 8 (not monotone: the lattice shells enter the horizon in steps).
+TEST(StateBased, PAndSWaveSpeedsConvergeUnderRefinementAtFixedHorizon) {
+  const double delta = 3e-3;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  const double cp = std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density);
+  const double cs = std::sqrt(g.shear_modulus / g.density);
+  for (auto influence : {InfluenceFunction::one, InfluenceFunction::inverse_distance}) {
+    std::map<int, std::array<double, 2>> error; // delta / h -> relative P, S error
+    for (int ratio : {3, 4, 6, 8}) {
+      const double h = delta / ratio;
+      SolverOptions o = lps_options(h);
+      o.horizon_factor = ratio;
+      o.influence_function = influence;
+      o.contact.enabled = false;
+      // The phase speed needs a centre node 2 delta from every face (its neighbours' dilatations
+      // must see complete families); the sums alone need delta. Phase speeds for delta/h <= 4
+      // (35^3 nodes with ~2100 bonds each at delta/h = 8 would take ~1 GB).
+      const bool phase = ratio <= 4;
+      const std::size_t n = (phase ? 4 : 2) * ratio + 3;
+      System s({{"block", g, {0, 0, 0}, {n * h, n * h, n * h}, {}}}, o);
+      s.finalize();
+      double m = 0., c66 = 0.;
+      for (std::size_t k = 0; k < s.stencil_size(); ++k) {
+        const auto& off = s.stencil().offset[k];
+        const double r = s.stencil().length[k];
+        const double w = influence == InfluenceFunction::one ? 1. : delta / r;
+        const double bV = w * s.stencil().volume_factor[k] * s.node_volume();
+        const double xy = off[0] * off[1] * h * h / r;
+        m += bV * r * r;
+        c66 += bV * xy * xy;
+      }
+      c66 *= 15. * g.shear_modulus / m;
+      const double cp_lattice = s.predicted_wave_speed(0), cs_lattice = std::sqrt(c66 / g.density);
+      error[ratio] = {cp_lattice / cp - 1., cs_lattice / cs - 1.};
+      // Phase speed of a plane wave of wavelength 40 h from the force on the centre node.
+      const std::size_t c = ((n / 2) * n + n / 2) * n + n / 2;
+      auto phase_speed = [&](bool transverse) {
+        const double k = 2. * M_PI / (40. * h), A = 1e-9 * h;
+        for (std::size_t i = 0; i < s.size(); ++i) {
+          const double u = A * std::cos(k * (s.rx[i] - s.rx[c]));
+          s.px[i] = s.rx[i] + (transverse ? 0. : u);
+          s.py[i] = s.ry[i] + (transverse ? u : 0.);
+          s.pz[i] = s.rz[i];
+        }
+        s.compute_forces();
+        return std::sqrt(-(transverse ? s.ay[c] : s.ax[c]) / A) / k;
+      };
+      if (phase) {
+        EXPECT_NEAR(phase_speed(false), cp_lattice, 0.01 * cp_lattice) << ratio;
+        EXPECT_NEAR(phase_speed(true), cs_lattice, 0.01 * cs_lattice) << ratio;
+      }
+      std::printf("%s, delta/h = %d: P %+.3f %%, S %+.3f %%\n", to_string(influence).c_str(), ratio,
+                  100. * error[ratio][0], 100. * error[ratio][1]);
+    }
+    for (int w = 0; w < 2; ++w) {
+      EXPECT_LT(std::abs(error[8][w]), 0.01) << (w ? "S" : "P") << " " << to_string(influence);
+      EXPECT_LT(std::abs(error[8][w]), 0.5 * std::abs(error[3][w]))
+          << (w ? "S" : "P") << " " << to_string(influence);
+    }
+  }
+}
+
+namespace {
+
+// Bar speed of a free granite bar (80 x 6 x 6 nodes, 1 mm, lps, no failure, no contact) whose
+// node moduli are (K, G) * a_i: released from the fundamental free-free mode u = A cos(pi x / L),
+// the mode's amplitude q(t) = sum u_x cos(pi x / L) / sum cos^2 first crosses zero at a quarter
+// period T/4 = L / (2 c) (linear interpolation between the two steps around it; the projection
+// ignores the fast lateral ringing of the thin bar, which the kinetic energy does not). dt is
+// fixed for every bar so that the time discretization is alike.
+double fundamental_bar_speed(const std::vector<double>& a, double dt) {
+  const double h = 1e-3, L = 80e-3;
+  Material g = Material::westerly_granite();
+  g.critical_stretch = 1.;
+  SolverOptions o = lps_options(h);
+  o.contact.enabled = false;
+  System s({{"bar", g, {0, 0, 0}, {L, 6 * h, 6 * h}, {}}}, o);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.bulk_modulus[i] *= a[i];
+    s.shear_modulus[i] *= a[i];
+  }
+  s.finalize();
+  s.set_time_step(dt);
+  auto amplitude = [&] {
+    double num = 0., den = 0.;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double phi = std::cos(M_PI * s.rx[i] / L);
+      num += (s.px[i] - s.rx[i]) * phi;
+      den += phi * phi;
+    }
+    return num / den;
+  };
+  for (std::size_t i = 0; i < s.size(); ++i)
+    s.px[i] = s.rx[i] + 1e-7 * std::cos(M_PI * s.rx[i] / L);
+  double previous = amplitude();
+  for (int n = 1; n < 100000; ++n) {
+    s.step();
+    const double q = amplitude();
+    if (q <= 0.) return L / (2. * (n - 1 + previous / (previous - q)) * dt);
+    previous = q;
+  }
+  return std::nan("");
+}
+
+} // namespace
+
+// Heterogeneous K, G fields bracket the wave speed between the Voigt and Reuss averages
+// (Hill 1952): the node moduli are (K, G) * a with a = 0.5 or 1.5 (same Poisson ratio, so the
+// averages of the moduli are <a> = 1 and <1/a>^-1 = 0.75 times the rock's), arranged as
+//  - layers 8 mm thick normal to the bar (in series: the continuum bar speed is Reuss's),
+//  - layers 3 mm thick along the bar (in parallel: Voigt's),
+//  - uncorrelated per node (fixed seed): between the two laminates,
+// against homogeneous bars with a = 1 (Voigt) and a = 0.75 (Reuss), all by the same estimator
+// in the same geometry. Asserted: c_Reuss <= c_series < c_random < c_parallel <= c_Voigt, each
+// laminate within 5 % of its continuum limit (the horizon smooths the interfaces). Measured:
+// Reuss 4625, series 4813 (+4.1 %), random 5274, parallel 5324 (-0.2 %), Voigt 5336 m/s; the
+// homogeneous pair's ratio 1.1537 is sqrt(1 / 0.75) = 1.1547 to 0.1 %.
+TEST(StateBased, HeterogeneousModuliBracketWaveSpeedBetweenVoigtAndReuss) {
+  const double h = 1e-3;
+  const std::size_t nx = 80, ny = 6, nz = 6, N = nx * ny * nz; // N: the bar's nodes
+  randomfields::Xoshiro256pp rng(randomfields::stream_key(20161, 7));
+  std::vector<double> random(N);
+  for (double& v : random) v = rng.uniform_open() < 0.5 ? 0.5 : 1.5;
+  Material g = Material::westerly_granite();
+  SolverOptions o = lps_options(h);
+  o.contact.enabled = false;
+  System probe({{"bar", g, {0, 0, 0}, {nx * h, ny * h, nz * h}, {}}}, o);
+  auto by_position = [&](auto rule) {
+    std::vector<double> a(probe.size());
+    for (std::size_t i = 0; i < probe.size(); ++i)
+      a[i] = rule(std::size_t(probe.rx[i] / h), std::size_t(probe.ry[i] / h),
+                  std::size_t(probe.rz[i] / h));
+    return a;
+  };
+  const auto series =
+      by_position([](std::size_t i, std::size_t, std::size_t) { return (i / 8) % 2 ? 1.5 : 0.5; });
+  const auto parallel =
+      by_position([](std::size_t, std::size_t j, std::size_t) { return (j / 3) % 2 ? 1.5 : 0.5; });
+  // dt: 0.8 of the stiffest bar's stable step (a = 1.5 everywhere).
+  probe.bulk_modulus.assign(probe.size(), 1.5 * g.bulk_modulus);
+  probe.shear_modulus.assign(probe.size(), 1.5 * g.shear_modulus);
+  probe.finalize();
+  const double dt = 0.8 * probe.stable_time_step();
+  const double voigt = fundamental_bar_speed(std::vector<double>(N, 1.), dt);
+  const double reuss = fundamental_bar_speed(std::vector<double>(N, 0.75), dt);
+  const double c_series = fundamental_bar_speed(series, dt);
+  const double c_parallel = fundamental_bar_speed(parallel, dt);
+  const double c_random = fundamental_bar_speed(random, dt);
+  std::printf("bar speeds [m/s]: Reuss %.1f, series %.1f, random %.1f, parallel %.1f, Voigt %.1f\n",
+              reuss, c_series, c_random, c_parallel, voigt);
+  EXPECT_LE(reuss, c_series);
+  EXPECT_LT(c_series, c_random);
+  EXPECT_LT(c_random, c_parallel);
+  EXPECT_LE(c_parallel, voigt);
+  EXPECT_NEAR(c_series, reuss, 0.05 * reuss);
+  EXPECT_NEAR(c_parallel, voigt, 0.05 * voigt);
 }
 
 // The impact wave speed follows the P-wave modulus (paper geometry, Fig. 8, at 1 mm, 100 m/s):
