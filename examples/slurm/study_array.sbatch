@@ -17,10 +17,13 @@ set -euo pipefail
 PERISCALE=${PERISCALE:-$HOME/periscale}     # source tree with build/ (or an installed prefix)
 OUTPUT=${OUTPUT:-$SCRATCH/periscale/table2}  # must be visible to every node
 PER_TASK=${PER_TASK:-3}
+# ranks that share one realization (its domain decomposition); must divide the task's ranks
+STUDY_RANKS_PER_REALIZATION=${STUDY_RANKS_PER_REALIZATION:-1}
 a=$((SLURM_ARRAY_TASK_ID * PER_TASK))
 b=$((a + PER_TASK))
 export OMP_NUM_THREADS=$SLURM_CPUS_PER_TASK OMP_PLACES=cores OMP_PROC_BIND=close
 srun "$PERISCALE/build/bin/uncorrelated_heterogeneity" \
   "$PERISCALE/examples/table2_uncorrelated_100ms.prm" \
   --set study/realizations=$((PER_TASK * SLURM_ARRAY_TASK_COUNT)) \
-  --set study/stage=run --set study/realization_range=$a:$b --output "$OUTPUT"
+  --set study/stage=run --set study/realization_range=$a:$b \
+  --set study/ranks_per_realization=$STUDY_RANKS_PER_REALIZATION --output "$OUTPUT"

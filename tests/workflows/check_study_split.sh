@@ -8,7 +8,11 @@
 #     the timing, and ensemble.h5 holds the same wave speeds and realization indices;
 #  4. a "rebuild" (the git revision recorded in a realization file changed) does not recompute
 #     anything, and the report says the runs come from two revisions;
-#  5. a gather with a realization range is rejected naming the parameter.
+#  5. a gather with a realization range is rejected naming the parameter;
+#  6. ranks sharing each run (study/ranks_per_realization = 2: one run decomposed over 2 ranks,
+#     on 2 ranks as one group and on 4 as two groups) give the one-job table.csv and ensemble.h5
+#     wave speeds exactly (the decomposition is bit-identical); 3 ranks in groups of 2 are
+#     rejected naming the parameter.
 # Args: BIN_DIR WORK_DIR MPIEXEC
 set -euo pipefail
 BIN=$1 WORK=$2 MPIEXEC=${3:-mpirun}
@@ -100,4 +104,37 @@ if "$UH" "${ARGS[@]}" --set study/stage=gather --set study/realization_range=0:2
   fail "gather with a range was accepted"
 fi
 grep -q "study/realization_range" "$WORK/bad.log" || fail "error does not name study/realization_range"
+
+# 6. ranks per realization
+same_as_one_job() {
+  "$PY" - "$WORK/one" "$1" <<'EOF' || fail "ranks_per_realization: $1 differs from one job"
+import csv, sys, h5py
+a, b = sys.argv[1], sys.argv[2]
+ra, rb = (list(csv.DictReader(open(d + "/table.csv"))) for d in (a, b))
+assert len(ra) == len(rb) == 2, (len(ra), len(rb))
+for x, y in zip(ra, rb):
+    for k in x:
+        if k != "seconds_per_realization":
+            assert x[k] == y[k], f"{x['case']}: column {k}: one job {x[k]!r}, {b}: {y[k]!r}"
+with h5py.File(a + "/ensemble.h5") as fa, h5py.File(b + "/ensemble.h5") as fb:
+    g = "/weibull_K_m0.5/v100/wave_speed_m_s"
+    assert len(fa[g][()]) == 4 and list(fa[g][()]) == list(fb[g][()]), g
+print(b, "== one job")
+EOF
+}
+for np in 2 4; do
+  "$MPIEXEC" --oversubscribe -np $np "$UH" "${ARGS[@]}" --set study/ranks_per_realization=2 \
+    --output "$WORK/group$np" 2>"$WORK/group$np.log" || fail "np $np in groups of 2: $(tail -3 "$WORK/group$np.log")"
+  grep -q "$np rank(s) x 1 thread(s), 2 ranks per run" "$WORK/group$np.log" ||
+    fail "np $np: the log does not say 2 ranks per run"
+  grep -q '"ranks_per_realization": 2' "$WORK/group$np/summary.json" ||
+    fail "np $np: summary.json lacks ranks_per_realization"
+  same_as_one_job "$WORK/group$np"
+done
+if "$MPIEXEC" --oversubscribe -np 3 "$UH" "${ARGS[@]}" --set study/ranks_per_realization=2 \
+  --output "$WORK/bad3" 2>"$WORK/bad3.log"; then
+  fail "3 ranks in groups of 2 were accepted"
+fi
+grep -q "study/ranks_per_realization.*divisor" "$WORK/bad3.log" ||
+  fail "error does not name study/ranks_per_realization: $(head -2 "$WORK/bad3.log")"
 echo "study split over jobs + gather: all checks passed"

@@ -97,6 +97,8 @@ struct Options {
   bool naive = true, all_as_ensembles = false, plots = true;
   std::string reference_file;
   std::size_t kill_after = 0;
+  // ranks that share one run (its domain decomposition); groups of this size take the runs
+  int ranks_per_realization = 1;
   // realizations [range_begin, range_end) run in this job (the naive run and deterministic
   // cases belong to the range holding 0); stage: run and/or gather
   std::size_t range_begin = 0, range_end = std::numeric_limits<std::size_t>::max();
@@ -163,6 +165,11 @@ void declare_study(ParameterHandler& prm, const StudyDefinition& def) {
                     "e.g. one range per job of a batch job array. The naive run and the "
                     "deterministic cases belong to the range that holds 0. Jobs with "
                     "different ranges may share one output folder at the same time.");
+  prm.declare_entry("ranks_per_realization", "1", P::Integer(1),
+                    "MPI ranks that share each run (one impact run decomposed over them, "
+                    "bit-identical to one rank; for lattices too large or slow for one rank). "
+                    "The job's ranks form groups of this size, which take the runs round "
+                    "robin; it must divide the number of ranks. 1: one run per rank.");
   prm.declare_entry("stage", "all", P::Selection("all|run|gather"),
                     "run: compute this job's realizations (study/realization_range) and stop; "
                     "gather: compute nothing, build ensemble.h5, tables, figures and report "
@@ -199,6 +206,7 @@ Options parse_study(ParameterHandler& prm) {
   std::tie(o.range_begin, o.range_end) = parse_realization_range(prm.get("realization_range"));
   o.range_set = !dealii::Utilities::trim(prm.get("realization_range")).empty();
   o.stage = prm.get("stage");
+  o.ranks_per_realization = int(prm.get_integer("ranks_per_realization"));
   if (o.stage == "gather" && o.range_set)
     throw InvalidParameter("study/realization_range", prm.get("realization_range"),
                            "empty when study/stage = gather (a gather reads every realization)");
@@ -459,6 +467,10 @@ struct StudyRun {
   App& app;
   const StudyDefinition& def;
   int rank = 0, ranks = 1;
+  // groups of ranks that share a run (study/ranks_per_realization): this rank's group, its
+  // rank in it, the number of groups and the group's communicator (MPI_COMM_NULL: alone)
+  int group = 0, group_rank = 0, groups = 1;
+  MPI_Comm group_comm = MPI_COMM_NULL; // freed at the end of run (before MPI_Finalize)
   // plan
   ImpactSetup base;
   Options opt;
@@ -512,6 +524,15 @@ void StudyRun::plan() {
   }
   if (cases.empty()) throw InvalidParameter("study/cases", "(none)", "at least one case");
 
+  // groups of ranks, each sharing its runs (domain decomposition)
+  {
+    const int R = opt.ranks_per_realization;
+    if (ranks % R != 0)
+      throw InvalidParameter("study/ranks_per_realization", std::to_string(R),
+                             "a divisor of this job's " + std::to_string(ranks) + " MPI rank(s)");
+    group = rank / R, group_rank = rank % R, groups = ranks / R;
+    if (R > 1) MPI_Comm_split(MPI_COMM_WORLD, group, rank, &group_comm);
+  }
   // threads: an explicit solver/threads wins; otherwise share the node's cores among ranks
   MPI_Comm node;
   MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, rank, MPI_INFO_NULL, &node);
@@ -608,7 +629,7 @@ void StudyRun::plan() {
   for (std::size_t q = 0; q < mine.size(); ++q)
     if (!done(jobs[mine[q]].file, jobs[mine[q]].signature)) {
       ++todo;
-      todo_here += int(q % std::size_t(ranks)) == rank;
+      todo_here += int(q % std::size_t(groups)) == group;
     }
   if (rank == 0)
     std::cerr << "[" << def.name << "] " << cases.size() << " case(s) x " << opt.speeds.size()
@@ -619,39 +640,54 @@ void StudyRun::plan() {
                       : std::string())
               << ", " << (opt.runs() ? mine.size() - todo : 0) << " already done"
               << (opt.runs() ? "" : " (gather only)") << "; " << ranks << " rank(s) x "
-              << omp_get_max_threads() << " thread(s)" << std::endl;
+              << omp_get_max_threads() << " thread(s)"
+              << (groups < ranks ? ", " + std::to_string(ranks / groups) + " ranks per run"
+                                 : std::string())
+              << std::endl;
 
   params = app.resolved_parameters();
 }
 
-// Stage 2, run (every rank): this job's runs round robin over the ranks, each written to its
-// realization file (a finished file is skipped: resume).
+// Stage 2, run (every rank): this job's runs round robin over the groups of ranks (one rank
+// each unless study/ranks_per_realization > 1), each written to its realization file by the
+// group's first rank (a finished file is skipped: resume).
 void StudyRun::run() {
   std::size_t finished_here = 0;
   const auto run_start = std::chrono::steady_clock::now();
   for (std::size_t q = 0; q < mine.size(); ++q) {
-    if (int(q % std::size_t(ranks)) != rank) continue;
+    if (int(q % std::size_t(groups)) != group) continue;
     const Job& j = jobs[mine[q]];
-    if (done(j.file, j.signature)) continue;
+    // the group's first rank decides, so that a group never splits over a file appearing
+    int finished = group_rank == 0 ? int(done(j.file, j.signature)) : 0;
+    if (group_comm != MPI_COMM_NULL) MPI_Bcast(&finished, 1, MPI_INT, 0, group_comm);
+    if (finished) continue;
     const StudyCase& c = cases[j.c];
     const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
     AppliedHeterogeneity applied;
     MidplaneLayout mid;
     std::vector<std::pair<std::string, std::vector<double>>> mid_fields;
     const ImpactProblem p = problem_for(c, j.v);
-    const auto res = run_impact(p, [&](System& s) {
-      applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
-      mid = midplane_layout(s, p.target_body);
-      for (const auto& f : smp.heterogeneity().fields) {
-        const auto& arr = property_values(s, f.property);
-        std::vector<double> v;
-        for (auto i : mid.node) v.push_back(arr[i]);
-        mid_fields.emplace_back(to_string(f.property), v);
-      }
-    });
+    ImpactControl control;
+    control.domain = group_comm; // every rank of the group runs it; bit-identical to one rank
+    const auto res = run_impact(
+        p,
+        [&](System& s) {
+          applied = smp.apply(s, p.target_body, opt.seed, std::uint64_t(std::max(0L, j.r)));
+          mid = midplane_layout(s, p.target_body);
+          for (const auto& f : smp.heterogeneity().fields) {
+            const auto& arr = property_values(s, f.property);
+            std::vector<double> v;
+            for (auto i : mid.node) v.push_back(arr[i]);
+            mid_fields.emplace_back(to_string(f.property), v);
+          }
+        },
+        {}, control);
+    ++finished_here;
+    if (opt.kill_after && finished_here == opt.kill_after && group_rank != 0)
+      kill(getpid(), SIGKILL);
+    if (group_rank != 0) continue;
     fs::create_directories(fs::path(j.file).parent_path());
     write_result(j.file, j.signature, res, mid, applied, mid_fields, j.r, params, opt.seed);
-    ++finished_here;
     std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << " at " << opt.speeds[j.v]
               << " m/s, " << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r))
               << ": wave speed " << fmt(res.fit.speed) << " m/s, spall "
@@ -669,6 +705,7 @@ void StudyRun::run() {
     std::cerr << std::endl;
     if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
   }
+  if (group_comm != MPI_COMM_NULL) MPI_Comm_free(&group_comm);
 }
 
 // Stage 3, gather (rank 0): from whatever realization files of the plan exist, the statistics
@@ -982,6 +1019,7 @@ void StudyRun::gather() {
                    {"spacing_m", json_number(base.problem.options.spacing)},
                    {"seed", std::to_string(opt.seed)},
                    {"ranks", std::to_string(ranks)},
+                   {"ranks_per_realization", std::to_string(opt.ranks_per_realization)},
                    {"threads_per_rank", std::to_string(omp_get_max_threads())},
                    {"cases", json_array(json_items)},
                    {"missing_runs", json_array([&] {
@@ -1018,7 +1056,11 @@ void StudyRun::report() const {
      << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
      << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
      << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
-     << "), " << ranks << " MPI rank(s); git " << git_revision() << ".\n\n"
+     << "), " << ranks << " MPI rank(s)"
+     << (opt.ranks_per_realization > 1
+             ? " in groups of " + std::to_string(opt.ranks_per_realization) + " per run"
+             : std::string())
+     << "; git " << git_revision() << ".\n\n"
      << "Strategy 1 (ensemble): mean ± 95 % CI (Student t) over realizations. Strategy 2 "
         "(naive averaging): one run with every random property replaced by its mean "
         "(eq. (32)). Difference = ensemble mean − naive, with the 95 % half-width of the "
