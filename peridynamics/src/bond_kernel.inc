@@ -78,7 +78,8 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
 template <BondModel M, bool Uniform, bool Perturbed, bool Contact, bool Cut>
 void kernel(const KernelData& D, const KernelBody& b) {
   using Law = BondLaw<M>;
-  const std::size_t K = D.K, N = D.N;
+  const std::size_t K = D.K, N = D.N, NB = D.bond_stride;
+  const std::int64_t LO = std::int64_t(D.bond_lo);
   const std::size_t nx = b.nx, ny = b.ny, nz = b.nz;
   const double cb = b.micromodulus, s0b = b.critical_stretch, syb = b.yield_stretch;
   const double* X = D.px;
@@ -112,12 +113,13 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const std::size_t kr = K - 1 - k; // the same bond seen from node j
         std::uint8_t* __restrict st = D.bond_state + k * N + i0;
         std::uint8_t* __restrict st_r = D.bond_state + kr * N + std::int64_t(i0) + d;
-        double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + k * N + i0 : nullptr;
-        double* __restrict sp_r =
-            Law::has_plastic_stretch ? D.plastic_stretch + kr * N + std::int64_t(i0) + d : nullptr;
-        const double* bc = Uniform ? nullptr : D.bond_c + k * N + i0;
-        const double* bsy = Uniform ? nullptr : D.bond_sy + k * N + i0;
-        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        const std::int64_t w = std::int64_t(k * NB) + std::int64_t(i0) - LO; // bond window
+        const std::int64_t w_r = std::int64_t(kr * NB) + std::int64_t(i0) + d - LO;
+        double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + w : nullptr;
+        double* __restrict sp_r = Law::has_plastic_stretch ? D.plastic_stretch + w_r : nullptr;
+        const double* bc = Uniform ? nullptr : D.bond_c + w;
+        const double* bsy = Uniform ? nullptr : D.bond_sy + w;
+        const double* bl = Perturbed ? D.bond_length + w : nullptr;
         double* __restrict TX;
         double* __restrict TY;
         double* __restrict TZ;

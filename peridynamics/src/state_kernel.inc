@@ -41,6 +41,11 @@ namespace {
 // lane_range and add_reactions_and_divide_by_density come from bond_kernel.inc (same
 // translation unit, same anonymous namespace).
 
+// Index of entry (i0, k) of the per-bond double arrays (they hold the bond window only).
+inline std::int64_t bond_window_entry(const KernelData& D, std::size_t k, std::size_t i0) {
+  return std::int64_t(k * D.bond_stride) + std::int64_t(i0) - std::int64_t(D.bond_lo);
+}
+
 template <bool Uniform, bool Perturbed, bool Cut>
 void lps_dilatation(const KernelData& D, const KernelBody& b) {
   const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz;
@@ -66,7 +71,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         if (!lane_range(long(o[1]) * long(b.nz) + o[2], slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
         std::uint8_t* __restrict st = D.bond_state + k * N + i0;
-        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
         const double om_k = om_one + om_inv / len_k;
         const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
@@ -137,8 +142,8 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         if (!lane_range(shift, slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
         const std::uint8_t* st = D.bond_state + k * N + i0; // decided in pass 1
-        const double* bc = Uniform ? nullptr : D.bond_c + k * N + i0;
-        const double* bl = Perturbed ? D.bond_length + k * N + i0 : nullptr;
+        const double* bc = Uniform ? nullptr : D.bond_c + bond_window_entry(D, k, i0);
+        const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         double* __restrict TX;
         double* __restrict TY;
         double* __restrict TZ;

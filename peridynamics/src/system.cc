@@ -247,7 +247,12 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
 }
 
 double System::bond_reference_length(std::size_t i, std::size_t k) const {
-  return perturbed_ ? bond_length_[slot(i, k)] : stencil_.length[k];
+  if (!perturbed_) return stencil_.length[k];
+  if (in_bond_window(i) && !bond_length_.empty()) return bond_length_[bond_slot(i, k)];
+  // outside this rank's bond window: the same expression as the stored lengths (finalize)
+  const std::size_t j = std::size_t(std::int64_t(i) + bodies_[body_of(i)].linear_offset[k]);
+  const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
 void System::set_time_step(double dt) {
@@ -288,12 +293,23 @@ void System::finalize() {
     inv_density_[i] = 1. / density[i];
     micromodulus_[i] = micromodulus(bulk_modulus[i], delta_);
   }
+  // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
+  reaction_slabs_ = 0;
+  for (const auto& o : stencil_.offset)
+    if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
+  reaction_.assign(reaction_slabs_ * 3 * N, 0.);
+  // the rank's slabs first: the per-bond arrays below are allocated for its bond window only
+  decompose();
+  set_bond_window();
+  const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   if (perturbed_) {
-    bond_length_.assign(N * K, 0.);
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-      const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
-      bond_length_[slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
-    });
+    bond_length_.assign(bond_stride_ * K, 0.);
+    for_each_present_bond(
+        [&](std::size_t i, std::size_t k, std::size_t j) {
+          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+          bond_length_[bond_slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        },
+        window_lo, window_hi);
   }
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
@@ -318,18 +334,20 @@ void System::finalize() {
           yield_strength[i] != b.material.yield_strength)
         uniform_ = false;
   if (!uniform_) {
-    bond_c_.assign(N * K, 0.);
-    bond_sy_.assign(N * K, 0.);
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-      const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
-      const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
-      bond_c_[slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
-      const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
-      const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
-      bond_sy_[slot(i, k)] = yield_stretch(Kij, Y);
-    });
+    bond_c_.assign(bond_stride_ * K, 0.);
+    bond_sy_.assign(bond_stride_ * K, 0.);
+    for_each_present_bond(
+        [&](std::size_t i, std::size_t k, std::size_t j) {
+          const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
+          const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
+          bond_c_[bond_slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
+          const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
+          const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
+          bond_sy_[bond_slot(i, k)] = yield_stretch(Kij, Y);
+        },
+        window_lo, window_hi);
   }
-  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(N * K, 0.);
+  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(bond_stride_ * K, 0.);
   if (is_state_based(opt_.bond_model)) {
     for (auto* v : {&weighted_volume_, &dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
     // m over the family the node starts with, then fixed (state_kernel.inc says why)
@@ -352,12 +370,6 @@ void System::finalize() {
           break;
         }
   }
-  // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
-  reaction_slabs_ = 0;
-  for (const auto& o : stencil_.offset)
-    if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
-  reaction_.assign(reaction_slabs_ * 3 * N, 0.);
-  decompose();
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
@@ -525,6 +537,8 @@ void System::compute_bond_forces() {
   d.N = size();
   d.K = stencil_.size();
   d.reaction_slabs = reaction_slabs_;
+  d.bond_lo = bond_lo_;
+  d.bond_stride = bond_stride_;
   d.offset = stencil_.offset.data();
   d.length = stencil_.length.data();
   d.volume_factor = stencil_.volume_factor.data();
@@ -861,10 +875,10 @@ double System::bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t 
   using Law = BondLaw<M>;
   const double r0 = bond_reference_length(i, k);
   const double s = (r - r0) / r0;
-  const double sy = uniform_ ? syb : bond_sy_[slot(i, k)];
-  const double p = Law::has_plastic_stretch ? plastic_stretch[slot(i, k)] : 0.;
+  const double sy = uniform_ ? syb : bond_sy_[bond_slot(i, k)];
+  const double p = Law::has_plastic_stretch ? plastic_stretch[bond_slot(i, k)] : 0.;
   const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
-  const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[slot(i, k)];
+  const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[bond_slot(i, k)];
   return 0.5 * wv * r0 * Law::potential(se, sy, p);
 }
 
@@ -966,7 +980,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
           const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
           if (r >= d) continue;
           const double kc = uniform_ ? kcb[bi]
-                                     : bond_c_[slot(i, k)] * opt_.contact.contact_factor /
+                                     : bond_c_[bond_slot(i, k)] * opt_.contact.contact_factor /
                                            (stencil_.volume_factor[k] * delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
           contact[i] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
@@ -1057,11 +1071,11 @@ void System::write_checkpoint(const std::string& path, const std::string& sig,
   require_synchronized("System::write_checkpoint");
   if (distributed()) { // rank 0 writes the whole (gathered) state; all ranks learn the outcome
     std::string error;
-    if (rank_ == 0) try {
-        write_checkpoint_file(path, sig, extra);
-      } catch (const std::exception& e) {
-        error = e.what();
-      }
+    try {
+      write_checkpoint_file(path, sig, extra); // collective: plastic stretch rows gathered
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
     int len = int(error.size());
     MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
     error.resize(std::size_t(len));
@@ -1074,26 +1088,51 @@ void System::write_checkpoint(const std::string& path, const std::string& sig,
 
 void System::write_checkpoint_file(const std::string& path, const std::string& sig,
                                    const std::function<void(h5::File&)>& extra) const {
-  auto f = h5::File::create(path);
   const std::uint64_t N = size(), K = stencil_.size();
-  f.write("/px", {N}, px.data());
-  f.write("/py", {N}, py.data());
-  f.write("/pz", {N}, pz.data());
-  f.write("/vx", {N}, vx.data());
-  f.write("/vy", {N}, vy.data());
-  f.write("/vz", {N}, vz.data());
-  f.write("/bond_state", {K, N}, bond_state.data());
-  if (!plastic_stretch.empty()) f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
-  f.attribute("/", "signature", sig);
-  f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
-  if (extra) extra(f);
-  // Two generations: the last good checkpoint becomes path.previous before the new one is
-  // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
-  // error) falls back to the one before it instead of blocking every rerun.
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec))
-    std::filesystem::rename(path, previous_checkpoint_path(path), ec);
-  f.commit();
+  const bool plastic = !plastic_stretch.empty();
+  // Row k of the plastic stretch, gathered from its owners into `row` on rank 0 (collective:
+  // every rank calls it for every row, in order, whatever happens on rank 0).
+  std::uint64_t gathered = 0;
+  auto gather_row = [&](std::uint64_t k, double* row) {
+    const double* mine = plastic_stretch.data() + bond_slot(own_begin_, k);
+    MPI_Gatherv(mine, int(own_end_ - own_begin_), MPI_DOUBLE, row, node_count_.data(),
+                node_offset_.data(), MPI_DOUBLE, 0, comm_);
+    gathered = k + 1;
+  };
+  if (distributed() && rank_ != 0) {
+    for (std::uint64_t k = 0; k < K && plastic; ++k) gather_row(k, nullptr);
+    return;
+  }
+  try {
+    auto f = h5::File::create(path);
+    f.write("/px", {N}, px.data());
+    f.write("/py", {N}, py.data());
+    f.write("/pz", {N}, pz.data());
+    f.write("/vx", {N}, vx.data());
+    f.write("/vy", {N}, vy.data());
+    f.write("/vz", {N}, vz.data());
+    f.write("/bond_state", {K, N}, bond_state.data());
+    if (plastic && distributed()) // one row at a time: rank 0 never holds all of it
+      f.write_rows("/plastic_stretch", K, N, gather_row);
+    else if (plastic)
+      f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
+    f.attribute("/", "signature", sig);
+    f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+    if (extra) extra(f);
+    // Two generations: the last good checkpoint becomes path.previous before the new one is
+    // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
+    // error) falls back to the one before it instead of blocking every rerun.
+    std::error_code ec;
+    if (std::filesystem::exists(path, ec))
+      std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+    f.commit();
+  } catch (...) {
+    if (distributed() && plastic) { // the other ranks still wait in the row gathers
+      std::vector<double> row(N);
+      for (std::uint64_t k = gathered; k < K; ++k) gather_row(k, row.data());
+    }
+    throw;
+  }
 }
 
 bool System::read_checkpoint(const std::string& path, const std::string& sig,
@@ -1120,8 +1159,9 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       auto nvx = load("/vx", n), nvy = load("/vy", n), nvz = load("/vz", n);
       auto nbs = f.read_bytes("/bond_state");
       if (nbs.size() != K * n) throw std::runtime_error("wrong size of /bond_state");
-      std::vector<double> nps;
-      if (!plastic_stretch.empty()) nps = load("/plastic_stretch", K * n);
+      std::vector<double> nps; // this rank's bond window of every row
+      if (!plastic_stretch.empty())
+        nps = f.read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
       const double step = f.double_attribute("/", "step");
       if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
       if (extra) extra(f);
@@ -1224,6 +1264,41 @@ void System::decompose() {
     throw std::runtime_error("domain decomposition: more than 2^31 nodes");
   halo_slabs_ = (is_state_based(opt_.bond_model) ? 2 : 1) * reaction_slabs_;
   build_exchange();
+}
+
+void System::set_bond_window() {
+  // The nodes whose per-bond doubles the kernel reads or writes: per body, the slabs this rank
+  // computes, [force_begin = own - R, own_end), and the R slabs ahead (the far ends of their
+  // forward bonds, and the LPS dilatation pass). The rank's slabs are one run across the
+  // bodies, so the union is one node range.
+  const std::size_t N = size(), R = reaction_slabs_;
+  if (!distributed()) {
+    bond_lo_ = 0, bond_stride_ = N;
+    return;
+  }
+  std::size_t lo = N, hi = 0;
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
+    if (s0 >= s1) continue;
+    const auto& b = bodies_[bi];
+    const std::size_t sl = b.n[1] * b.n[2];
+    lo = std::min(lo, b.first + (s0 > R ? s0 - R : 0) * sl);
+    hi = std::max(hi, b.first + std::min(b.n[0], s1 + R) * sl);
+  }
+  if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
+  bond_lo_ = lo, bond_stride_ = hi - lo;
+}
+
+std::vector<double> System::gathered_plastic_stretch() const {
+  if (!distributed()) return plastic_stretch;
+  const std::size_t K = stencil_.size(), N = size();
+  std::vector<double> all(plastic_stretch.empty() ? 0 : K * N);
+  for (std::size_t k = 0; k < K && !all.empty(); ++k) {
+    std::copy_n(plastic_stretch.data() + bond_slot(own_begin_, k), own_end_ - own_begin_,
+                all.data() + k * N + own_begin_);
+    allgather_nodes(all.data() + k * N);
+  }
+  return all;
 }
 
 int System::owner_of(std::size_t node) const {
@@ -1358,10 +1433,8 @@ void System::synchronize() {
   synchronize_kinematics();
   for (auto* v : {&ax, &ay, &az}) allgather_nodes(v->data());
   const std::size_t N = size();
-  for (std::size_t k = 0; k < stencil_.size(); ++k) {
-    allgather_nodes(bond_state.data() + k * N);
-    if (!plastic_stretch.empty()) allgather_nodes(plastic_stretch.data() + k * N);
-  }
+  // (plastic stretch stays in each rank's bond window: gathered_plastic_stretch)
+  for (std::size_t k = 0; k < stencil_.size(); ++k) allgather_nodes(bond_state.data() + k * N);
   synced_ = true;
 }
 

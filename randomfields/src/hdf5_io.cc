@@ -207,6 +207,53 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
   write_any(id_, name, shape, H5T_NATIVE_FLOAT, data);
 }
 
+void File::write_rows(const std::string& name, std::uint64_t rows, std::uint64_t cols,
+                      const std::function<void(std::uint64_t, double*)>& row) {
+  const hsize_t dims[2] = {rows, cols};
+  Closer space{check_id(H5Screate_simple(2, dims, nullptr), "dataspace for " + name), H5Sclose};
+  Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
+  H5Pset_create_intermediate_group(lcpl.id, 1);
+  Closer ds{check_id(H5Dcreate2(id_, name.c_str(), H5T_NATIVE_DOUBLE, space.id, lcpl.id,
+                                H5P_DEFAULT, H5P_DEFAULT),
+                     "create dataset " + name),
+            H5Dclose};
+  const hsize_t one[2] = {1, cols};
+  Closer mem{check_id(H5Screate_simple(2, one, nullptr), "row dataspace for " + name), H5Sclose};
+  std::vector<double> buffer(cols);
+  for (hsize_t r = 0; r < rows; ++r) {
+    row(r, buffer.data());
+    const hsize_t start[2] = {r, 0};
+    check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start, nullptr, one, nullptr),
+          "select row of " + name);
+    check(H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, mem.id, space.id, H5P_DEFAULT, buffer.data()),
+          "write row of " + name);
+  }
+}
+
+std::vector<double> File::read_column_block(const std::string& name, std::uint64_t rows,
+                                            std::uint64_t cols, std::uint64_t col_begin,
+                                            std::uint64_t col_count) const {
+  Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
+  Closer space{H5Dget_space(ds.id), H5Sclose};
+  hsize_t dims[2] = {0, 0};
+  const bool two_d = H5Sget_simple_extent_ndims(space.id) == 2;
+  if (two_d) H5Sget_simple_extent_dims(space.id, dims, nullptr);
+  if (!two_d || dims[0] != rows || dims[1] != cols)
+    throw std::runtime_error("wrong shape of " + name + " (expected " + std::to_string(rows) +
+                             " x " + std::to_string(cols) + ")");
+  if (col_begin + col_count > cols) throw std::runtime_error("column block outside " + name);
+  std::vector<double> v(rows * col_count);
+  if (v.empty()) return v;
+  const hsize_t start[2] = {0, col_begin}, count[2] = {rows, col_count};
+  check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
+        "select block of " + name);
+  Closer mem{check_id(H5Screate_simple(2, count, nullptr), "block dataspace for " + name),
+             H5Sclose};
+  check(H5Dread(ds.id, H5T_NATIVE_DOUBLE, mem.id, space.id, H5P_DEFAULT, v.data()),
+        "read block of " + name);
+  return v;
+}
+
 namespace {
 template <class T> std::vector<T> read_all(hid_t file, const std::string& name, hid_t type) {
   Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};

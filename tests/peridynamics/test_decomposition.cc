@@ -133,7 +133,7 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   r.px = s.px;
   r.vx = s.vx;
   r.state = s.bond_state;
-  r.plastic = s.plastic_stretch;
+  r.plastic = s.gathered_plastic_stretch();
   return r;
 }
 
@@ -227,6 +227,17 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_UNSIGNED_LONG, MPI_MIN, MPI_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_UNSIGNED_LONG, MPI_MAX, MPI_COMM_WORLD);
   EXPECT_LE(double(hi - lo), double(2 * slab * K / 2)) << "lo " << lo << " hi " << hi;
+  // The per-bond doubles (here the plastic stretch) are held for the bond window only: the
+  // owned nodes and at most R = 3 slabs either side, so their memory falls with the rank count.
+  const auto w = s.bond_window();
+  EXPECT_LE(w[0], own[0]);
+  EXPECT_GE(w[1], own[1]);
+  EXPECT_LE(own[0] - w[0], 3 * slab);
+  EXPECT_LE(w[1] - own[1], 3 * slab);
+  EXPECT_EQ(s.plastic_stretch.size(), K * (w[1] - w[0]));
+  if (world_size() > 1) {
+    EXPECT_LT(w[1] - w[0], s.size());
+  }
 }
 
 // The damage-plane measurement sums slabs on their owners: the same plane on every rank count,

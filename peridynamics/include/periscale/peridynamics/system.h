@@ -35,6 +35,7 @@
 
 #include <mpi.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -206,8 +207,9 @@ public:
   // Gather what only the owners hold, so that every rank has the whole state; collective, and
   // free when already done or on one rank. synchronize_kinematics(): positions and velocities of
   // every node (for measurements that read them: momentum, rear ejection, snapshots);
-  // synchronize(): those, accelerations, bond states and plastic stretch (state_hash,
-  // write_checkpoint, connectivity: fragment_labels). share_nodes(list): positions and
+  // synchronize(): those, accelerations and bond states (state_hash, write_checkpoint,
+  // connectivity: fragment_labels; the plastic stretch stays in each rank's bond window, see
+  // gathered_plastic_stretch). share_nodes(list): positions and
   // velocities of the listed nodes only (tracers, every step).
   void synchronize_kinematics();
   void synchronize();
@@ -242,7 +244,7 @@ public:
   std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
-  // (per node: exact on its owner, or anywhere after synchronize())
+  // (per node: on the nodes this rank owns; every node on one rank)
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
   // State-based model (after finalize): weighted volume m [m^5 for omega = 1] of node i's
   // initial family, and its dilatation theta over the bonds that carry force in the current
@@ -270,7 +272,19 @@ public:
   // ---- state (SoA) ---------------------------------------------------------------------------
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
   std::vector<std::uint8_t> bond_state; // K * N, per-offset rows (slot(i, k))
-  std::vector<double> plastic_stretch;  // K * N (microplastic only)
+  // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)); on one rank the
+  // window is every node and bond_slot = slot. gathered_plastic_stretch(): K * N at slot(i, k).
+  std::vector<double> plastic_stretch;
+  // Per-bond arrays of doubles (plastic stretch, and the derived reference lengths, stiffness
+  // and yield stretch of perturbed or heterogeneous lattices) are held only for the nodes of
+  // [bond_window()[0], bond_window()[1]): under distribute() the slabs this rank computes and
+  // the R slabs behind and ahead of them, so that their memory falls as 1/P; every node on one
+  // rank. Entry (i, k) at bond_slot(i, k) for i in the window.
+  std::array<std::size_t, 2> bond_window() const { return {bond_lo_, bond_lo_ + bond_stride_}; }
+  std::size_t bond_slot(std::size_t i, std::size_t k) const {
+    return k * bond_stride_ + (i - bond_lo_);
+  }
+  std::vector<double> gathered_plastic_stretch() const; // collective under distribute()
 
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
@@ -302,7 +316,10 @@ private:
   double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
-  // derived per-bond data (only when needed)
+  // derived per-bond data (only when needed), over the bond window (bond_slot)
+  std::size_t bond_lo_ = 0, bond_stride_ = 0;
+  bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
+  void set_bond_window();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
   std::vector<double> surface_factor_;   // per node (energy method)
@@ -338,11 +355,13 @@ private:
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
 
-  // f(i, k, j) for every bond that exists (intact or broken), node by node, k ascending.
-  template <class F> void for_each_present_bond(F&& f) const {
+  // f(i, k, j) for every bond that exists (intact or broken) of the nodes i in [lo, hi), node
+  // by node, k ascending.
+  template <class F>
+  void for_each_present_bond(F&& f, std::size_t lo = 0, std::size_t hi = SIZE_MAX) const {
     const std::size_t K = stencil_.size();
     for (const auto& b : bodies_)
-      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+      for (std::size_t i = std::max(lo, b.first); i < std::min(hi, b.first + b.size()); ++i)
         for (std::size_t k = 0; k < K; ++k)
           if (bond_state[slot(i, k)] != 2)
             f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -35,6 +36,15 @@ public:
   void write(const std::string& dataset, const std::vector<double>& v) {
     write(dataset, {v.size()}, v.data());
   }
+  // A rows x cols double dataset written one row at a time: row(r, buffer) fills the cols
+  // values of row r (memory O(cols), e.g. a row gathered from MPI ranks just in time).
+  void write_rows(const std::string& dataset, std::uint64_t rows, std::uint64_t cols,
+                  const std::function<void(std::uint64_t row, double* values)>& row);
+  // Columns [col_begin, col_begin + col_count) of every row of a rows x cols double dataset,
+  // row after row (rows * col_count values); the shape must be exactly (rows, cols).
+  std::vector<double> read_column_block(const std::string& dataset, std::uint64_t rows,
+                                        std::uint64_t cols, std::uint64_t col_begin,
+                                        std::uint64_t col_count) const;
   // `dataset` of shape (n, item_shape...) made of the n double datasets `sources` of this file,
   // without copying them (an HDF5 virtual dataset).
   void write_virtual_stack(const std::string& dataset, const std::vector<std::string>& sources,
