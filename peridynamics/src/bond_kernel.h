@@ -10,7 +10,8 @@
 //   plastic_stretch [K * N]   microplastic only, else null
 //   bond_c, bond_sy [K * N]   heterogeneous media only (c beta V with corrections; s_y), else null
 //   bond_length [K * N]       perturbed lattices only (reference lengths), else null
-//   reaction [R * 3 * N]      zero on entry and on exit (half-bond reactions per slab distance)
+//   reaction [R * 3 * bond_stride] zero on entry and on exit (half-bond reactions per slab
+//                             distance, for the nodes of the bond window)
 // State-based (LPS, state_kernel.inc) only, per node [N]:
 //   bulk_modulus, shear_modulus  K, G [Pa]
 //   weighted_volume              m over the initial family (System::finalize)

@@ -52,8 +52,9 @@ inline std::size_t force_begin(const KernelBody& b, std::size_t R) {
 }
 
 inline void add_reactions_and_divide_by_density(const KernelData& D, const KernelBody& b) {
-  const std::size_t N = D.N, R = D.reaction_slabs, slab = b.ny * b.nz;
-  double* const G = D.reaction;
+  const std::size_t NB = D.bond_stride, R = D.reaction_slabs, slab = b.ny * b.nz;
+  const std::int64_t LO = std::int64_t(D.bond_lo);
+  double* const G = D.reaction; // [m][component][node of the bond window]
   // reactions reach up to R slabs past the last computed one: those buffers are only cleared
   const std::int64_t first = std::int64_t(b.first + force_begin(b, R) * slab),
                      computed = std::int64_t(b.first + b.own_end * slab),
@@ -63,7 +64,7 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
     double f[3] = {D.ax[i], D.ay[i], D.az[i]};
     for (std::size_t m = 0; m < R; ++m)
       for (std::size_t c = 0; c < 3; ++c) {
-        double& g = G[(m * 3 + c) * N + std::size_t(i)];
+        double& g = G[std::int64_t((m * 3 + c) * NB) + i - LO];
         f[c] += g;
         g = 0.;
       }
@@ -90,7 +91,7 @@ void kernel(const KernelData& D, const KernelBody& b) {
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
   const std::size_t slab = ny * nz;
-  double* const G = D.reaction; // [m - 1][component][node]
+  double* const G = D.reaction; // [m - 1][component][node of the bond window]
 #pragma omp parallel
   {
     std::vector<double> fx(slab), fy(slab), fz(slab), bx(slab), by(slab), bz(slab);
@@ -128,10 +129,11 @@ void kernel(const KernelData& D, const KernelBody& b) {
           TY = by.data() + shift;
           TZ = bz.data() + shift;
         } else {
-          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
-          TX = Gm + std::int64_t(i0) + d;
-          TY = Gm + N + std::int64_t(i0) + d;
-          TZ = Gm + 2 * N + std::int64_t(i0) + d;
+          const std::int64_t g =
+              std::int64_t(std::size_t(o[0] - 1) * 3 * NB) + std::int64_t(i0) + d - LO;
+          TX = G + g;
+          TY = G + g + std::int64_t(NB);
+          TZ = G + g + 2 * std::int64_t(NB);
         }
         const double wk = cb * D.volume_factor[k] * D.volume;
         const double len_k = D.length[k], inv_len = 1. / len_k;

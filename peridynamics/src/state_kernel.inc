@@ -114,7 +114,8 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
 
 template <bool Uniform, bool Perturbed, bool Contact, bool Cut>
 void lps_pair_forces(const KernelData& D, const KernelBody& b) {
-  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz;
+  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz, NB = D.bond_stride;
+  const std::int64_t LO = std::int64_t(D.bond_lo);
   const double cb = b.micromodulus;
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
@@ -152,10 +153,11 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
           TY = by.data() + shift;
           TZ = bz.data() + shift;
         } else {
-          double* Gm = G + std::size_t(o[0] - 1) * 3 * N;
-          TX = Gm + std::int64_t(i0) + d;
-          TY = Gm + N + std::int64_t(i0) + d;
-          TZ = Gm + 2 * N + std::int64_t(i0) + d;
+          const std::int64_t g =
+              std::int64_t(std::size_t(o[0] - 1) * 3 * NB) + std::int64_t(i0) + d - LO;
+          TX = G + g;
+          TY = G + g + std::int64_t(NB);
+          TZ = G + g + 2 * std::int64_t(NB);
         }
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
         const double om_k = om_one + om_inv / len_k;

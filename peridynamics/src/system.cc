@@ -297,11 +297,11 @@ void System::finalize() {
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
     if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
-  reaction_.assign(reaction_slabs_ * 3 * N, 0.);
   // the rank's slabs first: the per-bond arrays below are allocated for its bond window only
   decompose();
   set_bond_window();
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
+  reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
   if (perturbed_) {
     bond_length_.assign(bond_stride_ * K, 0.);
     for_each_present_bond(

@@ -326,7 +326,7 @@ private:
   std::vector<double> inv_density_, micromodulus_;
   // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
-  std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (zero between)
+  std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
   std::size_t reaction_slabs_ = 0;
   // contact Verlet list (contact_list.h) and each pair's spring stiffness
   ContactList contact_;
