@@ -20,6 +20,7 @@ void ImpactProblem::validate() const {
   require_in_range("solver/end_time", end_time, 0., 1., true);
   require_in_range("tracers/threshold_fraction", threshold_fraction, 0., 1., true);
   require_in_range("tracers/fit_to", fit_to, fit_from, 1., true);
+  require_in_range("joint/half_width_x", joint_half_width_x, 0., 1e3);
   require_in_range("output/history_samples", double(history_samples), 1., 1e6);
   require_in_range("spall/rear_fraction", spall_rear_fraction, 0., 0.5, true);
   require_in_range("spall/speed_excess", spall_speed_excess, 0., 1e5, true);
@@ -223,8 +224,9 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
   if (std::isfinite(p.joint_x)) {
-    r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x);
-    r.fit_across_joint = fit_wave_speed(r.tracers, thr, p.joint_x, p.fit_to * Lx);
+    const double w = p.joint_half_width_x;
+    r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x - w);
+    r.fit_across_joint = fit_wave_speed(r.tracers, thr, p.joint_x + w, p.fit_to * Lx);
   }
   r.final_speed.resize(sys.size());
   for (std::size_t i = 0; i < sys.size(); ++i)

@@ -452,6 +452,45 @@ TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
   }
 }
 
+// A joint of finite thickness (1.53 mm, paper Table 2, at 45 deg): the nodes inside it have no
+// bonds and first move late, by contact (at 1 mm in the paper's column: 22-28 us against 4 us
+// for their neighbours). The fits before and across the joint must leave them out (the tracers'
+// line, h/2 off the centre, crosses the broken slab within (t/2 + h/2) / cos 45 = 1.79 mm of
+// joint_x): before the joint the first-motion speed is then the homogeneous column's within 5 %
+// (paper's column at 1 mm, to 9 us: measured 4855 against 4722 m/s, +2.8 %: the nodes next to
+// the open faces have lost bonds; with the detached nodes in, the Table 2 study fitted 280 m/s,
+// and then "no wave"). Reference: the homogeneous run, same fit range.
+TEST(Joint, ThickJointNodesStayOutOfTheFitBeforeTheJoint) {
+  auto run = [](bool joint) {
+    ImpactProblem p;
+    p.bodies = {
+        {"impactor", Material::steel_4340(), {-10e-3, 0, 0}, {10e-3, 20e-3, 20e-3}, {100., 0, 0}},
+        {"column", Material::westerly_granite(), {0, 0, 0}, {40e-3, 20e-3, 20e-3}, {}}};
+    p.options.spacing = 1e-3;
+    p.end_time = 9e-6;
+    p.joint_x = 20e-3;
+    JointSpec js;
+    js.enabled = joint;
+    js.thickness = 1.53e-3;
+    js.closed = false;
+    const auto n = js.normal(); // the tracers' line lies h/2 off the centre in y and z
+    p.joint_half_width_x =
+        (0.5 * js.thickness + 0.5e-3 * (std::abs(n[1]) + std::abs(n[2]))) / std::abs(n[0]);
+    Heterogeneity het;
+    het.joint = js;
+    return run_impact(p, [&](System& s) {
+      HeterogeneitySampler smp(het, s.bodies()[1], 1e-3);
+      smp.apply(s, 1, 1, 0);
+    });
+  };
+  const auto hom = run(false), thick = run(true);
+  ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed));
+  ASSERT_TRUE(std::isfinite(thick.fit_before_joint.speed));
+  EXPECT_NEAR(thick.fit_before_joint.speed, hom.fit_before_joint.speed,
+              0.05 * hom.fit_before_joint.speed);
+  for (double x : thick.fit_before_joint.x) EXPECT_LT(x, 20e-3 - 1.79e-3);
+}
+
 // Issue 12 item 6: a fit through arrival times that do not travel must say "no wave" (NaN), not
 // report a speed. The tracers sit on the x axis of a 20-node bar; their histories are synthetic,
 // so each case below is exactly the situation it names. Reference: the line x = x0 + c t itself.

@@ -590,9 +590,17 @@ void StudyRun::plan() {
     p.field_times.clear();
     for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
     if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
-    if (c.heterogeneity.joint.enabled) // where the centre line crosses the joint plane
+    if (c.heterogeneity.joint.enabled) { // where the centre line crosses the joint plane
+      const auto& joint = c.heterogeneity.joint;
       p.joint_x = p.bodies.at(p.target_body).corner[0] +
-                  c.heterogeneity.joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
+                  joint.centre_fraction[0] * p.bodies.at(p.target_body).size[0];
+      // the broken slab's extent along the tracers' line, which lies up to h/2 off the
+      // column's centre in y and z (nodes sit at cell centres)
+      const auto n = joint.normal();
+      p.joint_half_width_x =
+          (0.5 * joint.thickness + 0.5 * p.options.spacing * (std::abs(n[1]) + std::abs(n[2]))) /
+          std::abs(n[0]);
+    }
     return p;
   };
   n_of.assign(cases.size(), 0);

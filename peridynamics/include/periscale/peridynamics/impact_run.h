@@ -24,8 +24,12 @@ struct ImpactProblem {
   double threshold_fraction = 1e-3;    // first motion: speed > fraction * impact speed
   double fit_from = 0.2, fit_to = 0.9; // fraction of the column length used in the fit
   // Reference x [m] where the centre line crosses a joint (NaN: none): the wave speed is then
-  // also fitted before it (fit_from .. joint_x) and across it (joint_x .. fit_to).
+  // also fitted before it (fit_from .. joint_x - w) and across it (joint_x + w .. fit_to), w =
+  // joint_half_width_x, the half extent along the tracers' line of a joint of finite thickness
+  // ((thickness / 2 + the line's offset from joint_x's point) / |n_x|): the nodes inside it have
+  // lost every bond and first move late, by contact, so they belong to neither side.
   double joint_x = NAN;
+  double joint_half_width_x = 0.;    // [m]
   std::vector<double> field_times;   // mid-plane speed snapshots [s] (<= end_time)
   std::size_t history_samples = 250; // tracer histories on this many equal intervals
   // Spall criteria (measurements.h): rear region and speed excess of the ejection criterion,
