@@ -106,7 +106,7 @@ gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 6
 # above uses the CPU's best): every build must give the scalar reference's forces on each.
 foreach(isa generic avx2)
   add_test(NAME peridynamics.kernel_isa_${isa}
-    COMMAND $<TARGET_FILE:test_peridynamics> --gtest_filter=*KernelVsScalar*:*Impact*:*Threads*:*Checkpoint*:TimeStep.*:Joint.*:StateBased.*:-StateBased.ImpactWaveSpeedFollowsPWaveModulus)
+    COMMAND $<TARGET_FILE:test_peridynamics> --gtest_filter=*KernelVsScalar*:*Impact*:*Threads*:*Checkpoint*:TimeStep.*:Joint.*:StateBased.*:-StateBased.ImpactWaveSpeedFollowsPWaveModulus:*Lammps*)
   set_tests_properties(peridynamics.kernel_isa_${isa} PROPERTIES TIMEOUT 900
     ENVIRONMENT "PERISCALE_KERNEL_ISA=${isa}")
 endforeach()
