@@ -25,6 +25,7 @@
 
 #include <gtest/gtest.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -517,7 +518,9 @@ LammpsComparison compare_with_lammps(BondModel model, InfluenceFunction influenc
     if (s.rx[i] < 4. * h) s.vx[i] = pulse;
   for (int n = 0; n < steps; ++n) s.step();
 
-  const auto dir = std::filesystem::temp_directory_path() / "periscale_lammps_lps";
+  // one folder per model and process: ctest runs the comparisons in parallel
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscale_lammps_" + to_string(model) + "_" + std::to_string(getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   {
