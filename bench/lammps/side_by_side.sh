@@ -29,10 +29,8 @@ for ((k = 0; k < repeats; ++k)); do
   OMP_NUM_THREADS=2 "$build/bin/bench_peridynamics" "$steps" "$model" "${extra[@]}" 2>/dev/null | tail -1 >>"$ours"
   (cd "$tmp" && OMP_NUM_THREADS=1 "${mpi[@]}" -np 2 lmp -log none -echo none \
      -in "$OLDPWD/$input") >"$tmp/lmp.out" 2>&1
-  # "Loop time of T on 2 procs for N steps with A atoms"; the bond count from "Peridynamic bonds".
-  awk -v steps="$steps" '/^Loop time of/ {t = $4} /total # of bonds/ {b = $NF}
-       /Peridynamic bonds/ {getline; gsub(/[^0-9]/, "", $0); if (b == "") b = $0}
-       END {printf "{\"ms_per_step\": %.4f, \"bonds\": \"%s\"}\n", 1e3 * t / steps, b}' \
+  # "Loop time of T on 2 procs for N steps with A atoms" (the bond count is read below)
+  awk -v steps="$steps" '/^Loop time of/ {t = $4} END {printf "{\"ms_per_step\": %.4f}\n", 1e3 * t / steps}' \
     "$tmp/lmp.out" >>"$theirs"
 done
 /usr/bin/python3 - "$ours" "$theirs" "$model" "$tmp/lmp.out" <<'PY'

@@ -66,6 +66,37 @@ std::vector<BodySpec> column_impact(double speed, double column_length, double s
           {"column", g, {0, 0, 0}, {column_length, 6e-3, 6e-3}, {0, 0, 0}}};
 }
 
+// The lattice's long-wave S-wave speed sqrt(C66 / rho), C66 = 15 G / m sum_k omega beta V
+// (xi_x xi_y / |xi|)^2 over the stencil (the P-wave one is System::predicted_wave_speed).
+double lattice_shear_wave_speed(const System& s, const Material& g) {
+  const double h = s.options().spacing, delta = s.horizon();
+  const bool one = s.options().influence_function == InfluenceFunction::one;
+  double m = 0., c66 = 0.;
+  for (std::size_t k = 0; k < s.stencil_size(); ++k) {
+    const auto& off = s.stencil().offset[k];
+    const double r = s.stencil().length[k];
+    const double bV = (one ? 1. : delta / r) * s.stencil().volume_factor[k] * s.node_volume();
+    const double xy = off[0] * off[1] * h * h / r;
+    m += bV * r * r;
+    c66 += bV * xy * xy;
+  }
+  return std::sqrt(15. * g.shear_modulus / m * c66 / g.density);
+}
+
+// Phase speed of a plane wave u = A cos(k (x - x_c)) along x (P) or y (S, transverse) from the
+// force it puts on node c (which must see complete families out to 2 delta).
+double plane_wave_phase_speed(System& s, std::size_t c, double wavelength, bool transverse) {
+  const double k = 2. * M_PI / wavelength, A = 1e-9 * s.options().spacing;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double u = A * std::cos(k * (s.rx[i] - s.rx[c]));
+    s.px[i] = s.rx[i] + (transverse ? 0. : u);
+    s.py[i] = s.ry[i] + (transverse ? u : 0.);
+    s.pz[i] = s.rz[i];
+  }
+  s.compute_forces();
+  return std::sqrt(-(transverse ? s.ay[c] : s.ax[c]) / A) / k;
+}
+
 } // namespace
 
 TEST(StateBased, PoissonQuarterWithInverseDistanceInfluenceIsBondBased) {
@@ -262,30 +293,13 @@ TEST(StateBased, PlanePAndSWaveSpeeds) {
   o.contact.enabled = false;
   System s({{"block", g, {0, 0, 0}, {nx * h, n * h, n * h}, {}}}, o);
   s.finalize();
-  double m = 0., c66 = 0.;
-  for (std::size_t k = 0; k < s.stencil_size(); ++k) {
-    const auto& off = s.stencil().offset[k];
-    const double r = s.stencil().length[k], bV = s.stencil().volume_factor[k] * s.node_volume();
-    const double xy = off[0] * off[1] * h * h / r;
-    m += bV * r * r;
-    c66 += bV * xy * xy;
-  }
-  c66 *= 15. * g.shear_modulus / m;
-  const double cp_lattice = s.predicted_wave_speed(0), cs_lattice = std::sqrt(c66 / g.density);
+  const double cp_lattice = s.predicted_wave_speed(0), cs_lattice = lattice_shear_wave_speed(s, g);
   const double cp = std::sqrt((g.bulk_modulus + 4. * g.shear_modulus / 3.) / g.density);
   const double cs = std::sqrt(g.shear_modulus / g.density);
   EXPECT_NEAR(cp_lattice, cp, 0.04 * cp);
   EXPECT_NEAR(cs_lattice, cs, 0.05 * cs); // measured: P -3.2 %, S +4.1 % (cubic lattice, 3h)
   auto phase_speed = [&](double wavelength, bool transverse) {
-    const double k = 2. * M_PI / wavelength, A = 1e-9 * h;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double u = A * std::cos(k * (s.rx[i] - s.rx[c]));
-      s.px[i] = s.rx[i] + (transverse ? 0. : u);
-      s.py[i] = s.ry[i] + (transverse ? u : 0.);
-      s.pz[i] = s.rz[i];
-    }
-    s.compute_forces();
-    return std::sqrt(-(transverse ? s.ay[c] : s.ax[c]) / A) / k;
+    return plane_wave_phase_speed(s, c, wavelength, transverse);
   };
   const double p40 = phase_speed(40. * h, false), s40 = phase_speed(40. * h, true);
   EXPECT_NEAR(p40, cp_lattice, 0.01 * cp_lattice);
@@ -324,35 +338,16 @@ TEST(StateBased, PAndSWaveSpeedsConvergeUnderRefinementAtFixedHorizon) {
       const std::size_t n = (phase ? 4 : 2) * ratio + 3;
       System s({{"block", g, {0, 0, 0}, {n * h, n * h, n * h}, {}}}, o);
       s.finalize();
-      double m = 0., c66 = 0.;
-      for (std::size_t k = 0; k < s.stencil_size(); ++k) {
-        const auto& off = s.stencil().offset[k];
-        const double r = s.stencil().length[k];
-        const double w = influence == InfluenceFunction::one ? 1. : delta / r;
-        const double bV = w * s.stencil().volume_factor[k] * s.node_volume();
-        const double xy = off[0] * off[1] * h * h / r;
-        m += bV * r * r;
-        c66 += bV * xy * xy;
-      }
-      c66 *= 15. * g.shear_modulus / m;
-      const double cp_lattice = s.predicted_wave_speed(0), cs_lattice = std::sqrt(c66 / g.density);
+      const double cp_lattice = s.predicted_wave_speed(0);
+      const double cs_lattice = lattice_shear_wave_speed(s, g);
       error[ratio] = {cp_lattice / cp - 1., cs_lattice / cs - 1.};
-      // Phase speed of a plane wave of wavelength 40 h from the force on the centre node.
+      // phase speeds of a plane wave of wavelength 40 h from the force on the centre node
       const std::size_t c = ((n / 2) * n + n / 2) * n + n / 2;
-      auto phase_speed = [&](bool transverse) {
-        const double k = 2. * M_PI / (40. * h), A = 1e-9 * h;
-        for (std::size_t i = 0; i < s.size(); ++i) {
-          const double u = A * std::cos(k * (s.rx[i] - s.rx[c]));
-          s.px[i] = s.rx[i] + (transverse ? 0. : u);
-          s.py[i] = s.ry[i] + (transverse ? u : 0.);
-          s.pz[i] = s.rz[i];
-        }
-        s.compute_forces();
-        return std::sqrt(-(transverse ? s.ay[c] : s.ax[c]) / A) / k;
-      };
       if (phase) {
-        EXPECT_NEAR(phase_speed(false), cp_lattice, 0.01 * cp_lattice) << ratio;
-        EXPECT_NEAR(phase_speed(true), cs_lattice, 0.01 * cs_lattice) << ratio;
+        EXPECT_NEAR(plane_wave_phase_speed(s, c, 40. * h, false), cp_lattice, 0.01 * cp_lattice)
+            << ratio;
+        EXPECT_NEAR(plane_wave_phase_speed(s, c, 40. * h, true), cs_lattice, 0.01 * cs_lattice)
+            << ratio;
       }
       std::printf("%s, delta/h = %d: P %+.3f %%, S %+.3f %%\n", to_string(influence).c_str(), ratio,
                   100. * error[ratio][0], 100. * error[ratio][1]);

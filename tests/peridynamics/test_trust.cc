@@ -413,6 +413,32 @@ TEST(Heterogeneity, PropertiesOfOneRealizationAreIndependentAndSharedAcrossCases
   EXPECT_LT(std::abs(spearman), 4. / std::sqrt(n)) << spearman;
 }
 
+namespace {
+
+// 100 m/s (steel impactor of length `impactor`) on a granite column of length L and square
+// section W, 1 mm spacing, to 9 us, with the joint js (js.enabled false: the homogeneous column)
+// through the column centre; the wave speed is also fitted before and across it, leaving out
+// `half_width` on either side of where the centre line crosses it.
+ImpactResult joint_column_impact(double impactor, double L, double W, const JointSpec& js,
+                                 double half_width = 0.) {
+  ImpactProblem p;
+  p.bodies = {
+      {"impactor", Material::steel_4340(), {-impactor, 0, 0}, {impactor, W, W}, {100., 0, 0}},
+      {"column", Material::westerly_granite(), {0, 0, 0}, {L, W, W}, {}}};
+  p.options.spacing = 1e-3;
+  p.end_time = 9e-6;
+  p.joint_x = 0.5 * L;
+  p.joint_half_width_x = half_width;
+  Heterogeneity het;
+  het.joint = js;
+  return run_impact(p, [&](System& s) {
+    HeterogeneitySampler smp(het, s.bodies()[1], 1e-3);
+    smp.apply(s, 1, 1, 0);
+  });
+}
+
+} // namespace
+
 // A 0 mm joint (45 deg, through the column centre), closed crack (the default): the wave before
 // the joint is the homogeneous one (within 2 %) and passes on across it (within 10 %). Open
 // faces (contact only, engaging after 10 % strain) delay it badly; before such a joint the fit
@@ -420,22 +446,10 @@ TEST(Heterogeneity, PropertiesOfOneRealizationAreIndependentAndSharedAcrossCases
 // compared.
 TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
   auto run = [](bool joint, bool closed) {
-    ImpactProblem p;
-    p.bodies = {
-        {"impactor", Material::steel_4340(), {-4e-3, 0, 0}, {4e-3, 8e-3, 8e-3}, {100., 0, 0}},
-        {"column", Material::westerly_granite(), {0, 0, 0}, {32e-3, 8e-3, 8e-3}, {}}};
-    p.options.spacing = 1e-3;
-    p.end_time = 9e-6;
-    p.joint_x = 16e-3;
     JointSpec js;
     js.enabled = joint;
     js.closed = closed;
-    Heterogeneity het;
-    het.joint = js;
-    return run_impact(p, [&](System& s) {
-      HeterogeneitySampler smp(het, s.bodies()[1], 1e-3);
-      smp.apply(s, 1, 1, 0);
-    });
+    return joint_column_impact(4e-3, 32e-3, 8e-3, js);
   };
   const auto hom = run(false, true), closed = run(true, true), open = run(true, false);
   ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed) &&
@@ -462,26 +476,14 @@ TEST(Joint, ClosedCrackCarriesCompressionOpenFacesDoNot) {
 // and then "no wave"). Reference: the homogeneous run, same fit range.
 TEST(Joint, ThickJointNodesStayOutOfTheFitBeforeTheJoint) {
   auto run = [](bool joint) {
-    ImpactProblem p;
-    p.bodies = {
-        {"impactor", Material::steel_4340(), {-10e-3, 0, 0}, {10e-3, 20e-3, 20e-3}, {100., 0, 0}},
-        {"column", Material::westerly_granite(), {0, 0, 0}, {40e-3, 20e-3, 20e-3}, {}}};
-    p.options.spacing = 1e-3;
-    p.end_time = 9e-6;
-    p.joint_x = 20e-3;
     JointSpec js;
     js.enabled = joint;
     js.thickness = 1.53e-3;
     js.closed = false;
     const auto n = js.normal(); // the tracers' line lies h/2 off the centre in y and z
-    p.joint_half_width_x =
-        (0.5 * js.thickness + 0.5e-3 * (std::abs(n[1]) + std::abs(n[2]))) / std::abs(n[0]);
-    Heterogeneity het;
-    het.joint = js;
-    return run_impact(p, [&](System& s) {
-      HeterogeneitySampler smp(het, s.bodies()[1], 1e-3);
-      smp.apply(s, 1, 1, 0);
-    });
+    return joint_column_impact(10e-3, 40e-3, 20e-3, js,
+                               (0.5 * js.thickness + 0.5e-3 * (std::abs(n[1]) + std::abs(n[2]))) /
+                                   std::abs(n[0]));
   };
   const auto hom = run(false), thick = run(true);
   ASSERT_TRUE(std::isfinite(hom.fit_before_joint.speed));
