@@ -20,6 +20,7 @@ void ImpactProblem::validate() const {
   require_in_range("solver/end_time", end_time, 0., 1., true);
   require_in_range("tracers/threshold_fraction", threshold_fraction, 0., 1., true);
   require_in_range("tracers/fit_to", fit_to, fit_from, 1., true);
+  require_in_range("tracers/section_threshold_fraction", section_threshold_fraction, 0., 1., true);
   require_in_range("joint/half_width_x", joint_half_width_x, 0., 1e3);
   require_in_range("output/history_samples", double(history_samples), 1., 1e6);
   require_in_range("spall/rear_fraction", spall_rear_fraction, 0., 0.5, true);
@@ -73,6 +74,8 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     line.push_back(cb.first + (ix * cb.n[1] + cb.n[1] / 2) * cb.n[2] + cb.n[2] / 2);
   ImpactResult r;
   r.tracers = Tracers(sys, line);
+  r.section_arrivals =
+      SectionArrivals(sys, int(p.target_body), p.section_threshold_fraction * p.speed);
   const std::size_t nq = line.size();
   const std::array<std::size_t, 4> probe{nq / 4, nq / 2, 3 * nq / 4, nq - 1};
   const auto mid = midplane_layout(sys, p.target_body);
@@ -140,6 +143,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     r.resumed = sys.read_checkpoint(ctl.checkpoint_path, ctl.signature, [&](const h5::File& f) {
       ImpactResult l = r; // read into a copy: a damaged file leaves r as it was
       l.tracers.restore(f.read_doubles("/run/tracer_times"), f.read_doubles("/run/tracer_data"));
+      l.section_arrivals.restore(f.read_doubles("/run/section_arrival_times"));
       l.history_time = f.read_doubles("/run/history_time");
       l.history_vx = f.read_doubles("/run/history_vx");
       l.field_times = f.read_doubles("/run/field_times");
@@ -161,6 +165,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   std::size_t next_hist = r.history_time.size();
   if (!r.resumed) {
     r.tracers.record(sys);
+    r.section_arrivals.record(sys);
     record_history();
     next_hist = 1;
     sample_energy();
@@ -178,6 +183,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
       f.write("/run/tracer_times", r.tracers.times());
       f.write("/run/tracer_data", r.tracers.raw());
+      f.write("/run/section_arrival_times", r.section_arrivals.times());
       f.write("/run/history_time", r.history_time);
       f.write("/run/history_vx", r.history_vx);
       f.write("/run/field_times", r.field_times);
@@ -202,6 +208,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     sys.step();
     sys.share_nodes(shared);
     r.tracers.record(sys);
+    r.section_arrivals.record(sys); // collective
     const std::size_t n = sys.steps_done();
     while (next_hist <= p.history_samples &&
            sys.time() >= double(next_hist) * p.end_time / double(p.history_samples) - 0.5 * dt) {
@@ -223,6 +230,8 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   sys.synchronize(); // the end state whole on every rank (connectivity, hash, observers)
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
+  r.section_fit = fit_arrivals(r.section_arrivals.reference_x(), r.section_arrivals.times(),
+                               p.fit_from * Lx, p.fit_to * Lx);
   if (std::isfinite(p.joint_x)) {
     const double w = p.joint_half_width_x;
     r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x - w);

@@ -31,12 +31,20 @@ double Tracers::arrival_time(std::size_t q, double threshold) const {
 }
 
 WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to) {
-  WaveSpeedFit f;
+  std::vector<double> x, t;
   for (std::size_t q = 0; q < tr.nodes().size(); ++q) {
-    const double x = tr.reference_x(q);
-    if (x < x_from || x > x_to) continue;
-    const double t = tr.arrival_time(q, threshold);
-    if (!std::isfinite(t)) continue;
+    x.push_back(tr.reference_x(q));
+    t.push_back(tr.arrival_time(q, threshold));
+  }
+  return fit_arrivals(x, t, x_from, x_to);
+}
+
+WaveSpeedFit fit_arrivals(const std::vector<double>& xs, const std::vector<double>& ts,
+                          double x_from, double x_to) {
+  WaveSpeedFit f;
+  for (std::size_t q = 0; q < xs.size() && q < ts.size(); ++q) {
+    const double x = xs[q], t = ts[q];
+    if (x < x_from || x > x_to || !std::isfinite(t)) continue;
     f.x.push_back(x);
     f.t.push_back(t);
   }
@@ -62,6 +70,61 @@ WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, 
   f.detected = slope > 0. && slope > 3. * se;
   if (f.detected) f.speed = slope, f.intercept = intercept, f.stderr = se;
   return f;
+}
+
+namespace {
+// Per slab of `body`: mass and x-momentum of the active nodes, summed by the slab's owner
+// (slab-granular ownership) and reduced, for the slabs with want[ix] (all when empty).
+void section_sums(const System& s, int body, const std::vector<double>* want, double* m,
+                  double* mv) {
+  const auto& b = s.bodies().at(std::size_t(body));
+  const std::size_t nx = b.n[0], slab = b.n[1] * b.n[2];
+  std::fill(m, m + nx, 0.);
+  std::fill(mv, mv + nx, 0.);
+  const auto own = s.owned_nodes();
+  for (std::size_t ix = 0; ix < nx; ++ix) {
+    if (want && !std::isnan((*want)[ix])) continue;
+    const std::size_t i0 = b.first + ix * slab;
+    if (i0 < own[0] || i0 >= own[1]) continue;
+    for (std::size_t q = 0; q < slab; ++q) {
+      const std::size_t i = i0 + q;
+      if (!s.active(i)) continue;
+      m[ix] += s.node_mass(i);
+      mv[ix] += s.node_mass(i) * s.vx[i];
+    }
+  }
+}
+} // namespace
+
+std::vector<double> section_velocity_x(const System& s, int body) {
+  const std::size_t nx = s.bodies().at(std::size_t(body)).n[0];
+  std::vector<double> acc(2 * nx), v(nx);
+  section_sums(s, body, nullptr, acc.data(), acc.data() + nx);
+  if (s.ranks() > 1) // the other ranks add exact zeros
+    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
+  for (std::size_t ix = 0; ix < nx; ++ix) v[ix] = acc[ix] > 0. ? acc[nx + ix] / acc[ix] : NAN;
+  return v;
+}
+
+SectionArrivals::SectionArrivals(const System& s, int body, double threshold)
+    : body_(body), threshold_(threshold) {
+  const auto& b = s.bodies().at(std::size_t(body));
+  for (std::size_t ix = 0; ix < b.n[0]; ++ix)
+    x0_.push_back(b.origin[0] + double(ix) * s.options().spacing);
+  t_.assign(b.n[0], NAN);
+}
+
+void SectionArrivals::record(const System& s) {
+  const std::size_t nx = t_.size();
+  // every rank holds the same t_, so all skip the same slabs and agree on the reduction
+  if (std::none_of(t_.begin(), t_.end(), [](double t) { return std::isnan(t); })) return;
+  std::vector<double> acc(2 * nx);
+  section_sums(s, body_, &t_, acc.data(), acc.data() + nx);
+  if (s.ranks() > 1)
+    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
+  for (std::size_t ix = 0; ix < nx; ++ix)
+    if (std::isnan(t_[ix]) && acc[ix] > 0. && acc[nx + ix] / acc[ix] > threshold_)
+      t_[ix] = s.time();
 }
 
 Hugoniot westerly_granite_hugoniot() {

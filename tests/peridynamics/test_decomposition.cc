@@ -261,6 +261,7 @@ TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   EXPECT_EQ(a.damage, b.damage);
   EXPECT_EQ(a.opening_speed, b.opening_speed);
   EXPECT_EQ(one->momentum(), many->momentum());
+  EXPECT_EQ(section_velocity_x(*one, 1), section_velocity_x(*many, 1)); // collective
 }
 
 TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
@@ -279,6 +280,15 @@ TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
   EXPECT_EQ(a.steps, b.steps);
   EXPECT_EQ(a.energy_samples, b.energy_samples);
   EXPECT_EQ(a.history_vx, b.history_vx);
+  { // bulk-front arrivals, NaN (not reached) included
+    const auto &ta = a.section_arrivals.times(), &tb = b.section_arrivals.times();
+    ASSERT_EQ(ta.size(), tb.size());
+    for (std::size_t k = 0; k < ta.size(); ++k)
+      EXPECT_TRUE(ta[k] == tb[k] || (std::isnan(ta[k]) && std::isnan(tb[k]))) << "slab " << k;
+    EXPECT_EQ(a.section_fit.speed == b.section_fit.speed ||
+                  (std::isnan(a.section_fit.speed) && std::isnan(b.section_fit.speed)),
+              true);
+  }
   EXPECT_EQ(a.midplane_speed, b.midplane_speed);
   EXPECT_EQ(a.final_speed, b.final_speed);
   EXPECT_EQ(a.column_damage, b.column_damage);

@@ -582,3 +582,54 @@ TEST(WaveSpeedFit, ReportsASpeedOnlyForATravellingFront) {
   EXPECT_FALSE(f.detected);
   EXPECT_EQ(f.points, 2u);
 }
+
+// The bulk-front estimator's section velocity is the slab's x-momentum over its mass: checked
+// against the sums written out here, on a bar with a density that varies node by node.
+TEST(SectionArrivals, SectionVelocityIsMomentumOverMass) {
+  const double h = 1e-3;
+  SolverOptions o;
+  o.spacing = h;
+  System s({{"bar", Material::westerly_granite(), {0, 0, 0}, {6 * h, 3 * h, 2 * h}, {0, 0, 0}}}, o);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.density[i] = 2000. + 37. * double(i % 7);
+    s.vx[i] = 10. * s.rx[i] / h + double(i % 3); // differs within each slab
+  }
+  const auto v = section_velocity_x(s, 0);
+  ASSERT_EQ(v.size(), 6u);
+  for (std::size_t ix = 0; ix < 6; ++ix) {
+    double m = 0., p = 0.;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (std::lround(s.rx[i] / h - 0.5) == long(ix)) {
+        m += s.density[i];
+        p += s.density[i] * s.vx[i];
+      }
+    EXPECT_NEAR(v[ix], p / m, 1e-12 * std::abs(p / m)) << "slab " << ix;
+  }
+}
+
+// An elastic pulse (elastic-brittle bonds that cannot fail: s0 = 1) in the paper's column at
+// 1 mm, 100 m/s: the cross-section's mean velocity passes 10 % of the impact speed on the
+// pulse's rise. Near the axis the pulse is a uniaxial-strain wave at the lattice's long-wave
+// speed c_L = sqrt(C11/rho) (the stencil sum, System::predicted_wave_speed: 4679 m/s here);
+// toward the free faces (10 mm away) it relaxes to a bar wave, c_bar = sqrt(E/rho) =
+// sqrt(5/6) c_L for nu = 1/4 (bond-based). The section average lies between the two (measured
+// 4389 m/s); checked within 3 % of that bracket. Reference: the two analytic speeds.
+TEST(SectionArrivals, ElasticBulkFrontTravelsBetweenBarAndLongWaveSpeeds) {
+  Material granite = Material::westerly_granite();
+  granite.critical_stretch = 1.;
+  ImpactProblem p;
+  p.bodies = {
+      {"impactor", Material::steel_4340(), {-5e-3, 0, 0}, {5e-3, 20e-3, 20e-3}, {100., 0, 0}},
+      {"column", granite, {0, 0, 0}, {40e-3, 20e-3, 20e-3}, {}}};
+  p.options.spacing = 1e-3;
+  p.options.bond_model = BondModel::elastic_brittle;
+  p.speed = 100.;
+  p.end_time = 9e-6; // the front reaches ~38 mm, before the rear-face reflection returns
+  p.section_threshold_fraction = 0.1;
+  const auto r = run_impact(p);
+  const double c_long = r.predicted_wave_speed, c_bar = std::sqrt(5. / 6.) * c_long;
+  ASSERT_TRUE(r.section_fit.detected) << r.section_fit.points << " sections";
+  EXPECT_GE(r.section_fit.points, 20u);
+  EXPECT_GT(r.section_fit.speed, 0.97 * c_bar);
+  EXPECT_LT(r.section_fit.speed, 1.03 * c_long);
+}

@@ -306,13 +306,17 @@ int main(int argc, char** argv) {
       std::ostringstream csv;
       csv << "# first-motion time of each centre-line tracer (speed > "
           << (su.problem.threshold_fraction * su.problem.speed)
-          << " m/s)\nreference_x_m,arrival_time_s,used_in_fit\n"
+          << " m/s) and bulk-front time of its cross-section (mean x-velocity > "
+          << res.section_arrivals.threshold()
+          << " m/s)\nreference_x_m,arrival_time_s,used_in_fit,section_arrival_time_s\n"
           << std::setprecision(10);
+      const auto& section_t = res.section_arrivals.times(); // one per slab, as the tracers
       for (std::size_t q = 0; q < tracer_nodes.size(); ++q) {
         const double x = tracers.reference_x(q);
         csv << x << ","
             << tracers.arrival_time(q, (su.problem.threshold_fraction * su.problem.speed)) << ","
-            << (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0) << "\n";
+            << (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0) << ","
+            << (q < section_t.size() ? section_t[q] : NAN) << "\n";
       }
       randomfields::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
       std::ostringstream tv;
@@ -375,6 +379,9 @@ int main(int argc, char** argv) {
         {"half_bonds", std::to_string(res.half_bonds)},
         {"wave_speed_m_s", json_number(wave_detected ? fit.speed : NAN)},
         {"wave_detected", wave_detected ? "true" : "false"},
+        {"bulk_front_speed_m_s", json_number(res.section_fit.speed)},
+        {"bulk_front_speed_stderr_m_s", json_number(res.section_fit.stderr)},
+        {"bulk_front_threshold_m_s", json_number(res.section_arrivals.threshold())},
         {"kernel_isa", json_string(active_kernel_isa())},
         {"stable_dt_s", json_number(res.stable_dt)},
         {"contact_travel_dt_s", json_number(res.contact_travel_dt)},
@@ -439,6 +446,13 @@ int main(int argc, char** argv) {
                                std::to_string(fit.points) + " tracers)"
                          : std::string("no wave detected"))
        << " | " << (std::isfinite(paper_speed) ? fmt(paper_speed) : std::string("-")) << " |\n"
+       << "| bulk-front speed: cross-section mean x-velocity above "
+       << fmt(res.section_arrivals.threshold(), 3) << " m/s [m/s] | "
+       << (res.section_fit.detected
+               ? fmt(res.section_fit.speed) + " ± " + fmt(res.section_fit.stderr, 3) + " (" +
+                     std::to_string(res.section_fit.points) + " sections)"
+               : std::string("no front detected"))
+       << " | - |\n"
        << "| long-wave speed the lattice predicts, sqrt(C11/rho) [m/s] | " << fmt(c_pred)
        << " | - |\n"
        << (state_based ? "| state-based continuum sqrt((K + 4G/3)/rho) [m/s] | "
@@ -499,6 +513,9 @@ int main(int argc, char** argv) {
     std::cerr << "[impact] wave speed "
               << (wave_detected ? fmt(fit.speed) + " +- " + fmt(fit.stderr, 3) + " m/s"
                                 : std::string("no wave detected"))
+              << ", bulk front "
+              << (res.section_fit.detected ? fmt(res.section_fit.speed) + " m/s"
+                                           : std::string("none"))
               << ", spall " << (spall ? "yes" : "no") << "; wrote "
               << app.output("report.md").string() << std::endl;
     return 0;

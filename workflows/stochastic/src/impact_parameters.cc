@@ -193,6 +193,15 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.declare_entry("threshold_fraction", "1e-3", P::Double(0., 1.),
                     "A tracer 'first moves' when its speed exceeds this fraction of the "
                     "impact speed.");
+  prm.declare_entry(
+      "section_threshold_fraction", "0.1", P::Double(0., 1.),
+      "Bulk front: a cross-section of the column is reached when its mass-weighted mean "
+      "x-velocity exceeds this fraction of the impact speed; the bulk-front speed is the line "
+      "through those times over fit_from..fit_to, reported beside the first-motion speed. At "
+      "4000 m/s the first motion of single centre-line nodes varies chaotically between "
+      "realizations, a section's momentum does not (docs/peridynamics.md, 'Wave speed at "
+      "4000 m/s'); the shock decays, and 0.1 is the fraction it still passes over the whole "
+      "fit range at 1 mm.");
   prm.declare_entry("fit_from", "0.2", P::Double(0., 1.),
                     "Wave-speed fit uses tracers from this fraction of the column length "
                     "(after the initial rise, Fig. 8) ...");
@@ -257,6 +266,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   prm.leave_subsection();
   prm.enter_subsection("tracers");
   pb.threshold_fraction = prm.get_double("threshold_fraction");
+  pb.section_threshold_fraction = prm.get_double("section_threshold_fraction");
   pb.fit_from = prm.get_double("fit_from");
   pb.fit_to = prm.get_double("fit_to");
   std::string pts = prm.get("extra_points");

@@ -116,7 +116,7 @@ struct Options {
 // recomputed. Physics changes that should invalidate finished realizations bump it too; a
 // rebuild alone (a new git revision) does not (issue 13: realization files are keyed by their
 // physics inputs, the revision is only recorded).
-constexpr const char* result_format = "f2";
+constexpr const char* result_format = "f3"; // f3: + bulk_front_speed_m_s
 
 // "a:b" -> [a, b); empty -> everything.
 std::pair<std::size_t, std::size_t> parse_realization_range(const std::string& text) {
@@ -309,6 +309,8 @@ void write_result(const std::string& path, const std::string& signature, const I
   f.attribute("/", "wave_speed_m_s", r.fit.speed);
   f.attribute("/", "wave_speed_fit_stderr_m_s", r.fit.stderr);
   f.attribute("/", "wave_speed_fit_points", std::int64_t(r.fit.points));
+  f.attribute("/", "bulk_front_speed_m_s", r.section_fit.speed);
+  f.attribute("/", "bulk_front_speed_stderr_m_s", r.section_fit.stderr);
   f.attribute("/", "spall", std::int64_t(r.spall.spalled));
   f.attribute("/", "spall_pieces", std::int64_t(r.spall.pieces));
   f.attribute("/", "spall_mass_kg", r.spall.mass);
@@ -353,8 +355,9 @@ void write_result(const std::string& path, const std::string& signature, const I
 }
 
 struct Loaded {
-  double wave_speed = NAN, fit_stderr = NAN, spall_mass = 0., spall_velocity = NAN, damage = 0.,
-         seconds = 0., before_joint = NAN, across_joint = NAN, ejection_mass = NAN, mid_z = 0.;
+  double wave_speed = NAN, fit_stderr = NAN, bulk_front = NAN, bulk_front_stderr = NAN,
+         spall_mass = 0., spall_velocity = NAN, damage = 0., seconds = 0., before_joint = NAN,
+         across_joint = NAN, ejection_mass = NAN, mid_z = 0.;
   bool spall = false, damage_plane = false, ejection = false;
   std::string hash, revision;
   std::vector<double> history_time, history_vx, field_times, mid_x, mid_y;
@@ -367,6 +370,8 @@ Loaded load(const std::string& path) {
   Loaded l;
   l.wave_speed = f.double_attribute("/", "wave_speed_m_s");
   l.fit_stderr = f.double_attribute("/", "wave_speed_fit_stderr_m_s");
+  l.bulk_front = f.double_attribute("/", "bulk_front_speed_m_s");
+  l.bulk_front_stderr = f.double_attribute("/", "bulk_front_speed_stderr_m_s");
   l.spall = f.double_attribute("/", "spall") != 0.;
   l.spall_mass = f.double_attribute("/", "spall_mass_kg");
   l.spall_velocity = f.double_attribute("/", "spall_velocity_x_m_s");
@@ -451,6 +456,9 @@ struct CaseStats {
   std::size_t n = 0, spalls = 0, plane_spalls = 0, ejections = 0;
   double before_joint = NAN, across_joint = NAN, ejection_mass = NAN;
   EnsembleSummary wave, damage, spall_mass;
+  // bulk front (SectionArrivals): ensemble summary, naive run, difference and its 95 % CI
+  EnsembleSummary front{NAN, NAN, NAN, NAN, 0};
+  double naive_front = NAN, front_diff = NAN, front_diff_ci = NAN;
   double naive_wave = NAN, naive_stderr = NAN, paper = NAN, seconds = 0.;
   bool naive_spall = false, has_naive = false;
   double diff = NAN, diff_ci = NAN, spall_velocity = NAN;
@@ -495,6 +503,7 @@ struct StudyRun {
   void gather();
   void report() const;
   void toughness_table(std::ostringstream& md, std::size_t v) const;
+  void bulk_front_table(std::ostringstream& md, std::size_t v) const;
 };
 
 StudyContext context(const StudyRun& S) {
@@ -741,7 +750,10 @@ void StudyRun::gather() {
            "spall_damage_plane_fraction,spall_damage_plane_ci95_low,"
            "spall_damage_plane_ci95_high,rear_ejection_fraction,rear_ejection_ci95_low,"
            "rear_ejection_ci95_high,rear_ejection_mass_fraction_mean,"
-           "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s\n"
+           "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s,bulk_front_speed_mean_m_s,"
+           "bulk_front_speed_sd_m_s,bulk_front_speed_ci95_m_s,bulk_front_speed_n,"
+           "naive_bulk_front_speed_m_s,bulk_front_difference_m_s,"
+           "bulk_front_difference_ci95_m_s\n"
         << std::setprecision(8);
   conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
   hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
@@ -782,6 +794,10 @@ void StudyRun::gather() {
         st.seconds += l.seconds / double(rs.size());
       }
       st.wave = summarize(w);
+      std::vector<double> fw; // bulk-front speeds, failed fits left out (n reported)
+      for (const auto& l : rs)
+        if (std::isfinite(l.bulk_front)) fw.push_back(l.bulk_front);
+      if (!fw.empty()) st.front = summarize(fw);
       {
         std::vector<double> em, bj, aj;
         for (const auto& l : rs) {
@@ -817,6 +833,13 @@ void StudyRun::gather() {
         st.diff = st.wave.mean - st.naive_wave;
         const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
         st.diff_ci = std::sqrt(std::pow(st.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
+        st.naive_front = naive.bulk_front;
+        if (!fw.empty() && std::isfinite(naive.bulk_front)) {
+          st.front_diff = st.front.mean - naive.bulk_front;
+          const double cf =
+              std::isfinite(naive.bulk_front_stderr) ? 1.96 * naive.bulk_front_stderr : 0.;
+          st.front_diff_ci = std::sqrt(std::pow(fw.size() > 1 ? st.front.ci95 : 0., 2) + cf * cf);
+        }
       }
       const auto [wl, wh] = wilson(st.spalls, st.n);
       table << sc.name << ",\"" << sc.label << "\"," << opt.speeds[v] << "," << st.n << ","
@@ -832,7 +855,9 @@ void StudyRun::gather() {
         const double nn = double(std::max<std::size_t>(1, st.n));
         table << "," << double(st.plane_spalls) / nn << "," << pl << "," << ph << ","
               << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
-              << "," << st.before_joint << "," << st.across_joint << "\n";
+              << "," << st.before_joint << "," << st.across_joint << "," << st.front.mean << ","
+              << st.front.sd << "," << (fw.size() > 1 ? st.front.ci95 : NAN) << "," << fw.size()
+              << "," << st.naive_front << "," << st.front_diff << "," << st.front_diff_ci << "\n";
       }
       // convergence of the ensemble mean wave speed with N
       for (std::size_t n = 1; n <= w.size(); ++n) {
@@ -961,6 +986,10 @@ void StudyRun::gather() {
           {"wave_speed_before_joint_m_s", json_number(st.before_joint)},
           {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
           {"wave_speed_mean_m_s", json_number(st.wave.mean)},
+          {"bulk_front_speed_mean_m_s", json_number(st.front.mean)},
+          {"bulk_front_speed_ci95_m_s", json_number(fw.size() > 1 ? st.front.ci95 : NAN)},
+          {"bulk_front_speed_n", std::to_string(fw.size())},
+          {"naive_bulk_front_speed_m_s", json_number(st.naive_front)},
           {"wave_speed_sd_m_s", json_number(st.wave.sd)},
           {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},
           {"naive_wave_speed_m_s", json_number(st.naive_wave)},
@@ -1046,6 +1075,40 @@ void StudyRun::gather() {
 
   field_differences_csv = dcsv.str();
   if (opt.plots) figures = run_plot_script("plot_study.py", {app.output_dir().string()});
+}
+
+// The bulk-front speed beside the first-motion one: the line through the times at which each
+// cross-section's mean x-velocity passes the threshold (SectionArrivals). At 4000 m/s the first
+// motion of single centre-line nodes is set by nodes bouncing ahead of the shock through
+// contacts and varies chaotically between realizations (docs/peridynamics.md, "Wave speed at
+// 4000 m/s"); a section's momentum averages over the cross-section.
+void StudyRun::bulk_front_table(std::ostringstream& md, std::size_t v) const {
+  const double thr = base.problem.section_threshold_fraction * opt.speeds[v];
+  md << "Bulk front (a cross-section's mean x-velocity above " << fmt(thr, 4)
+     << " m/s = tracers/section_threshold_fraction x impact speed; fitted over the same part of "
+        "the column; N counts the realizations whose front was detected)"
+     << (opt.speeds[v] > 3000.
+             ? ". At this speed the first-motion speed above is set by single nodes knocked ahead "
+               "through contacts and varies chaotically between realizations (docs/"
+               "peridynamics.md, 'Wave speed at 4000 m/s'): read ensemble − naive here"
+             : std::string())
+     << ":\n\n"
+     << "| case | N | bulk-front speed, ensemble [m/s] | naive [m/s] | difference [m/s] "
+        "|\n|---|---|---|---|---|\n";
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    if (!stats.count({c, v})) continue;
+    const auto& st = stats.at({c, v});
+    md << "| " << cases[c].label << " | " << st.front.n << "/" << st.n << " | "
+       << (st.front.n ? fmt(st.front.mean) : std::string("no front detected"));
+    if (st.front.n > 1)
+      md << " ± " << fmt(st.front.ci95, 3) << " (SD " << fmt(st.front.sd, 3) << ")";
+    md << " | " << (std::isfinite(st.naive_front) ? fmt(st.naive_front) : "-") << " | "
+       << (std::isfinite(st.front_diff) && st.front.n > 1
+               ? fmt(st.front_diff, 4) + " ± " + fmt(st.front_diff_ci, 3)
+               : "-")
+       << " |\n";
+  }
+  md << "\n";
 }
 
 // Disorder toughness (paper Sec. 6.2, Fig. 12: the homogeneous column spalls at 100 m/s, the
@@ -1155,6 +1218,7 @@ void StudyRun::report() const {
          << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
     }
     md << "\n";
+    bulk_front_table(md, v);
     if (!def.toughness_cases.empty()) toughness_table(md, v);
     if (figures)
       md << "![Mid-plane speed, ensemble mean and realization 0, at " << speed_key(opt.speeds[v])

@@ -3,9 +3,10 @@
 // workflow and of every Monte Carlo study. Build the bodies, let the caller prepare the
 // heterogeneity, step to the end time (an integer number of steps lands exactly on it), and
 // return what the studies average: the wave speed (paper's first-motion fit, also before and
-// across a joint), tracer histories, damage, spall by three criteria, mid-plane speed fields at
-// the output times and the final speed of every node. Callers add output (snapshots, extra
-// tracers, progress) through an ImpactObserver and get checkpoint/resume through ImpactControl.
+// across a joint), the bulk-front speed (cross-section momentum, SectionArrivals), tracer
+// histories, damage, spall by three criteria, mid-plane speed fields at the output times and the
+// final speed of every node. Callers add output (snapshots, extra tracers, progress) through an
+// ImpactObserver and get checkpoint/resume through ImpactControl.
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
 
@@ -21,7 +22,11 @@ struct ImpactProblem {
   SolverOptions options;
   double speed = 100.;      // impact speed [m/s] (for the first-motion threshold)
   double end_time = 250e-6; // [s]; the step is shortened so that an integer number lands on it
-  double threshold_fraction = 1e-3;    // first motion: speed > fraction * impact speed
+  double threshold_fraction = 1e-3; // first motion: speed > fraction * impact speed
+  // bulk front (SectionArrivals): a cross-section's mean x-velocity > fraction * impact speed
+  // (0.1: at 4000 m/s the decaying shock passes 400 m/s over the whole fit range, 1400 m/s
+  // only over its first half; docs/peridynamics.md, "Wave speed at 4000 m/s")
+  double section_threshold_fraction = 0.1;
   double fit_from = 0.2, fit_to = 0.9; // fraction of the column length used in the fit
   // Reference x [m] where the centre line crosses a joint (NaN: none): the wave speed is then
   // also fitted before it (fit_from .. joint_x - w) and across it (joint_x + w .. fit_to), w =
@@ -83,6 +88,8 @@ struct ImpactControl {
 struct ImpactResult {
   WaveSpeedFit fit, fit_before_joint, fit_across_joint;
   Tracers tracers;                           // the centre-line tracers, every step
+  SectionArrivals section_arrivals;          // bulk-front arrival at every cross-section
+  WaveSpeedFit section_fit;                  // its line over the same x range as `fit`
   std::vector<double> history_time;          // [s], history_samples + 1 points from 0
   std::vector<double> history_vx;            // (samples + 1) x 4: x-velocity [m/s] of the centre-
                                              // line tracers at 1/4, 1/2, 3/4 and the rear face

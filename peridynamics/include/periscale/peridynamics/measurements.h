@@ -49,6 +49,36 @@ struct WaveSpeedFit {
 // a wave (no first motion, motion that does not travel, arrivals from round-off) speed is NaN
 // ("no wave detected"): a negative or insignificant slope is never reported as a speed.
 WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to);
+// The same line through given (reference x, arrival time) points; NaN times are left out.
+WaveSpeedFit fit_arrivals(const std::vector<double>& x, const std::vector<double>& t, double x_from,
+                          double x_to);
+
+// Mass-weighted mean x-velocity of every x-slab (cross-section) of a body [m/s], the slab's
+// x-momentum over its mass (active nodes; NaN for a slab without any). Collective under a
+// domain decomposition: a slab is owned whole, so each slab's sum comes from one rank in the
+// one-rank order, and the result is the same on every rank and for every rank count.
+std::vector<double> section_velocity_x(const System& s, int body);
+
+// Arrival of the bulk of the compressive front: the first time each cross-section's mean
+// x-velocity (section_velocity_x) exceeds a threshold. Unlike the first motion of one
+// centre-line node, it is a momentum average over the cross-section: a strong-shock front
+// carried by contacts between broken-up nodes (4000 m/s: nodes bounce at up to 1.3x the impact
+// speed) moves single nodes early and chaotically, but not a section's momentum.
+class SectionArrivals {
+public:
+  SectionArrivals() = default;
+  SectionArrivals(const System& s, int body, double threshold); // threshold [m/s]
+  void record(const System& s); // collective; stops summing slabs that have arrived
+  const std::vector<double>& reference_x() const { return x0_; }
+  const std::vector<double>& times() const { return t_; } // [s], NaN: not yet
+  double threshold() const { return threshold_; }
+  void restore(std::vector<double> t) { t_ = std::move(t); }
+
+private:
+  int body_ = -1;
+  double threshold_ = 0.;
+  std::vector<double> x0_, t_;
+};
 
 // Linear Hugoniot U = c0 + s u (shock speed against particle speed).
 struct Hugoniot {
