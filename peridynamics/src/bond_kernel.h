@@ -34,7 +34,8 @@ struct KernelBody {
   bool has_cut = false;                // any bond_cut in this body (closed-crack code path)
   // Slabs [own_begin, own_end) are this rank's (domain decomposition; all of them on one rank).
   // The half-bond pass runs over [own_begin - R, own_end), R = reaction_slabs (the bonds from
-  // the slabs behind into the owned ones, recomputed here exactly as on their owner), the LPS
+  // the slabs behind into the owned ones, and only those, recomputed here exactly as on their
+  // owner), the LPS
   // dilatation pass over [own_begin - R, own_end + R); accelerations are exact on owned slabs.
   std::size_t own_begin = 0, own_end = 0;
 };

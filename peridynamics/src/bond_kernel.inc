@@ -104,7 +104,16 @@ void kernel(const KernelData& D, const KernelBody& b) {
       double* __restrict FX = fx.data();
       double* __restrict FY = fy.data();
       double* __restrict FZ = fz.data();
-      for (std::size_t k = K / 2; k < K; ++k) {
+      // A slab behind the owned ones is recomputed only for its bonds into owned slabs (their
+      // reactions, and the owned end's copies of state and plastic stretch); a bond between two
+      // halo nodes is its owner's alone. The forward offsets are in lexicographic order, so
+      // those bonds are the offsets from k_first on. Saves 113 of the 183 recomputed
+      // slab-offsets at horizon 3h (a rank cut costs 1.15 slabs of bonds instead of 3).
+      std::size_t k_first = K / 2;
+      if (std::size_t(sx) < b.own_begin)
+        while (k_first < K && std::size_t(sx) + std::size_t(D.offset[k_first][0]) < b.own_begin)
+          ++k_first;
+      for (std::size_t k = k_first; k < K; ++k) {
         const auto& o = D.offset[k];
         const long jx = long(sx) + o[0]; // o[0] >= 0 for forward offsets
         if (jx >= long(nx)) continue;

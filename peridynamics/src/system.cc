@@ -1209,9 +1209,11 @@ void System::distribute(MPI_Comm comm) {
 
 void System::decompose() {
   // Work of a slab: its forward half-bonds (the kernel computes each bond once, from there).
-  // Slabs of all bodies in body order are cut into ranks_ contiguous runs of equal work, so a
-  // rank's nodes are one index range. Every rank computes the same cut from the same state.
-  const std::size_t K = stencil_.size(), N = size();
+  // Slabs of all bodies in body order are cut into ranks_ contiguous runs, so a rank's nodes are
+  // one index range. A rank that starts inside a body also recomputes, from the R slabs behind
+  // its first one, the bonds that reach its slabs (bond_kernel.inc); the cut balances that too.
+  // Every rank computes the same cut from the same state.
+  const std::size_t K = stencil_.size(), N = size(), R = reaction_slabs_;
   if (!distributed()) {
     own_begin_ = 0, own_end_ = N;
     node_count_ = {int(N)}, node_offset_ = {0};
@@ -1221,29 +1223,77 @@ void System::decompose() {
   }
   std::vector<std::size_t> slab_node, slab_body; // first node and body of every slab
   std::vector<double> work;
+  // reach[g * (R + 1) + m]: slab g's forward bonds with offset_x >= m (m = 1..R), the part of it
+  // that a rank starting m slabs ahead recomputes (all of them for the state-based kernel,
+  // which recomputes whole slabs)
+  std::vector<double> reach;
+  const bool whole_slabs = is_state_based(opt_.bond_model);
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const auto& b = bodies_[bi];
     const std::size_t sl = b.n[1] * b.n[2];
     for (std::size_t ix = 0; ix < b.n[0]; ++ix) {
       const std::size_t i0 = b.first + ix * sl;
-      std::size_t w = 0;
+      std::vector<double> by_dx(R + 1, 0.); // present forward bonds by offset_x
       for (std::size_t k = K / 2; k < K; ++k)
-        for (std::size_t q = 0; q < sl; ++q) w += bond_state[slot(i0 + q, k)] != absent;
+        for (std::size_t q = 0; q < sl; ++q)
+          by_dx[std::size_t(stencil_.offset[k][0])] += bond_state[slot(i0 + q, k)] != absent;
+      double w = 0.;
+      for (double c : by_dx) w += c;
       slab_node.push_back(i0);
       slab_body.push_back(bi);
-      work.push_back(double(w) + 1.); // + 1: nodes of a bondless slab still cost a little
+      work.push_back(w + 1.); // + 1: nodes of a bondless slab still cost a little
+      reach.push_back(0.);
+      for (std::size_t m = 1; m <= R; ++m) {
+        double r = 0.;
+        for (std::size_t d = whole_slabs ? 0 : m; d <= R; ++d) r += by_dx[d];
+        reach.push_back(r);
+      }
     }
   }
-  const std::size_t S = work.size();
-  double total = 0.;
-  for (double w : work) total += w;
-  std::vector<std::size_t> cut(std::size_t(ranks_) + 1, S); // first slab of each rank
+  const std::size_t S = work.size(), P = std::size_t(ranks_);
+  std::vector<double> prefix(S + 1, 0.);
+  for (std::size_t g = 0; g < S; ++g) prefix[g + 1] = prefix[g] + work[g];
+  // recomputed work of a rank whose first slab is g
+  auto recomputed = [&](std::size_t g) {
+    double e = 0.;
+    for (std::size_t m = 1; m <= R && m <= g; ++m)
+      if (slab_body[g - m] == slab_body[g]) e += reach[(g - m) * (R + 1) + m];
+    return e;
+  };
+  std::vector<std::size_t> cut(P + 1, S); // first slab of each rank
   cut[0] = 0;
-  double acc = 0.;
-  std::size_t r = 1;
-  for (std::size_t g = 0; g < S && r < std::size_t(ranks_); ++g) {
-    while (r < std::size_t(ranks_) && acc >= total * double(r) / double(ranks_)) cut[r++] = g;
-    acc += work[g];
+  {
+    // equal shares of the work first ...
+    double acc = 0.;
+    std::size_t r = 1;
+    for (std::size_t g = 0; g < S && r < P; ++g) {
+      while (r < P && acc >= prefix[S] * double(r) / double(P)) cut[r++] = g;
+      acc += work[g];
+    }
+  }
+  auto cost = [&](std::size_t q) { // rank q's work, recomputation included
+    const std::size_t a = cut[q], e = cut[q + 1];
+    if (a >= e) return 0.;
+    return prefix[e] - prefix[a] + (q > 0 ? recomputed(a) : 0.);
+  };
+  // ... then each cut moved, between its neighbours, to where the larger of its two ranks'
+  // costs is least (a few sweeps; deterministic: the first minimum wins)
+  for (int sweep = 0; sweep < 8; ++sweep) {
+    bool moved = false;
+    for (std::size_t r = 1; r < P; ++r) {
+      if (cut[r - 1] + 1 >= cut[r + 1]) continue; // keep every rank at least one slab
+      const std::size_t was = cut[r];
+      std::size_t best = was;
+      double best_cost = std::max(cost(r - 1), cost(r));
+      for (std::size_t g = cut[r - 1] + 1; g < cut[r + 1]; ++g) {
+        cut[r] = g;
+        const double c = std::max(cost(r - 1), cost(r));
+        if (c < best_cost) best_cost = c, best = g;
+      }
+      cut[r] = best;
+      moved = moved || best != was;
+    }
+    if (!moved) break;
   }
   auto node_of = [&](std::size_t g) { return g < S ? slab_node[g] : N; };
   node_count_.assign(std::size_t(ranks_), 0);
