@@ -74,7 +74,8 @@ WaveSpeedFit fit_arrivals(const std::vector<double>& xs, const std::vector<doubl
 
 namespace {
 // Per slab of `body`: mass and x-momentum of the active nodes, summed by the slab's owner
-// (slab-granular ownership) and reduced, for the slabs with want[ix] (all when empty).
+// (slab-granular ownership; the caller reduces), for the slabs whose want[ix] is NaN (every
+// slab when want is null).
 void section_sums(const System& s, int body, const std::vector<double>* want, double* m,
                   double* mv) {
   const auto& b = s.bodies().at(std::size_t(body));
