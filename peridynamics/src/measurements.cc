@@ -306,10 +306,11 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
   const auto& b = s.bodies().at(std::size_t(body));
   const std::size_t nx = b.n[0], slab = b.n[1] * b.n[2];
   const double h = s.options().spacing;
-  // per slab: damage sum, active nodes, mass, x-momentum; slab-granular ownership, so each
-  // slab's sums come whole from one rank, in the one-rank order
+  // per slab: damage sum, active nodes, mass, x-momentum (section_sums); slab-granular
+  // ownership, so each slab's sums come whole from one rank, in the one-rank order
   std::vector<double> acc(4 * nx, 0.);
   double *dsum = acc.data(), *count = dsum + nx, *m = count + nx, *mv = m + nx;
+  section_sums(s, body, nullptr, m, mv);
   const auto own = s.owned_nodes();
   for (std::size_t ix = 0; ix < nx; ++ix) {
     const std::size_t i0 = b.first + ix * slab;
@@ -319,8 +320,6 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
       if (!s.active(i)) continue;
       dsum[ix] += damage[i];
       count[ix] += 1.;
-      m[ix] += s.node_mass(i);
-      mv[ix] += s.node_mass(i) * s.vx[i];
     }
   }
   // the other ranks add exact zeros

@@ -1277,7 +1277,8 @@ void System::decompose() {
     return prefix[e] - prefix[a] + (q > 0 ? recomputed(a) : 0.);
   };
   // ... then each cut moved, between its neighbours, to where the larger of its two ranks'
-  // costs is least (a few sweeps; deterministic: the first minimum wins)
+  // costs is least (a few sweeps; deterministic: a tie keeps the cut where it is, then the
+  // first strictly better position wins)
   for (int sweep = 0; sweep < 8; ++sweep) {
     bool moved = false;
     for (std::size_t r = 1; r < P; ++r) {
