@@ -8,7 +8,8 @@
 // decomposition, System::distribute). Last line (rank 0): JSON with ms_per_step (mean over the
 // steps, contact list rebuilds included) and its median, half_bond_updates_per_s, peak_rss_mb
 // (rank 0) and its maximum over ranks, nodes, half_bonds, ranks, and the state hash after the
-// steps (equal for every P: bit-identity).
+// steps (equal for every P: bit-identity); with PERISCALE_BENCH_CHECKPOINT=path also
+// checkpoint_write_s and synchronize_s (-1 without).
 #include "periscale/peridynamics/system.h"
 
 #include <mpi.h>
@@ -57,6 +58,27 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "step %d: %.2f ms, rebuilds so far %zu\n", n, ms.back(),
                    s.contact_rebuilds());
   }
+  // PERISCALE_BENCH_CHECKPOINT=path: also time writing the checkpoint (median of 3; under
+  // mpirun collective, each rank its own nodes) and, apart, the full gather (synchronize) that
+  // a rank-0 writer would need first.
+  double ckpt_s = -1., sync_s = -1.;
+  if (const char* path = std::getenv("PERISCALE_BENCH_CHECKPOINT")) {
+    std::vector<double> w;
+    for (int r = 0; r < 3; ++r) {
+      MPI_Barrier(MPI_COMM_WORLD);
+      auto a = std::chrono::steady_clock::now();
+      s.write_checkpoint(path, "bench");
+      MPI_Barrier(MPI_COMM_WORLD);
+      w.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+    }
+    std::sort(w.begin(), w.end());
+    ckpt_s = w[1];
+    MPI_Barrier(MPI_COMM_WORLD);
+    auto a = std::chrono::steady_clock::now();
+    s.synchronize();
+    MPI_Barrier(MPI_COMM_WORLD);
+    sync_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
+  }
   double mean = 0.;
   for (double m : ms) mean += m / ms.size(); // includes the steps that rebuilt the contact list
   std::sort(ms.begin(), ms.end());
@@ -82,8 +104,9 @@ int main(int argc, char** argv) {
               "\"ms_per_step_median\": %.4g, \"half_bond_updates_per_s\": %.4g, "
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "
               "\"contact_rebuilds\": %zu, \"ranks\": %d, \"peak_rss_mb_max_over_ranks\": %.1f, "
-              "\"state_hash\": \"%llu\", \"dt_s\": %.6g, \"influence_function\": \"%s\"}\n",
+              "\"state_hash\": \"%llu\", \"dt_s\": %.6g, \"influence_function\": \"%s\", "
+              "\"checkpoint_write_s\": %.4g, \"synchronize_s\": %.4g}\n",
               model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3), rss, s.size(),
               hb, steps, s.contact_rebuilds(), ranks, rss_max, hash, s.dt(),
-              to_string(opt.influence_function).c_str());
+              to_string(opt.influence_function).c_str(), ckpt_s, sync_s);
 }

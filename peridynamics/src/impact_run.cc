@@ -178,8 +178,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   std::vector<std::size_t> shared = line; // current on every rank after each step
   if (obs.step_nodes)
     for (auto i : obs.step_nodes(sys)) shared.push_back(i);
-  auto save = [&] {
-    sys.synchronize();
+  auto save = [&] { // collective; each rank writes its own nodes (no gather first)
     sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
       f.write("/run/tracer_times", r.tracers.times());
       f.write("/run/tracer_data", r.tracers.raw());

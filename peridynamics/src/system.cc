@@ -3,6 +3,7 @@
 #include "periscale/randomfields/hash.h"
 
 #include "bond_kernel.h"
+#include "collective_h5.h"
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
@@ -1070,71 +1071,88 @@ std::string previous_checkpoint_path(const std::string& path) {
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
-  require_synchronized("System::write_checkpoint");
-  if (distributed()) { // rank 0 writes the whole (gathered) state; all ranks learn the outcome
-    std::string error;
-    try {
-      write_checkpoint_file(path, sig, extra); // collective: plastic stretch rows gathered
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-    int len = int(error.size());
-    MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
-    error.resize(std::size_t(len));
-    MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm_);
-    if (len) throw std::runtime_error(error);
+  if (distributed()) {
+    write_checkpoint_collective(path, sig, extra);
     return;
   }
   write_checkpoint_file(path, sig, extra);
 }
 
+void System::write_checkpoint_collective(const std::string& path, const std::string& sig,
+                                         const std::function<void(h5::File&)>& extra) const {
+  // Phase 1, every rank (parallel HDF5): the node arrays and the per-bond rows, each rank the
+  // columns of the nodes it owns, exact there without any gather. Phase 2, rank 0 alone
+  // (serially): the signature, the step and the caller's datasets, then sync and rename. A file
+  // is usable only with its signature, which comes last, and appears under `path` only whole.
+  std::string tmp = rank_ == 0 ? h5::unique_temporary_name(path) : std::string();
+  int len = int(tmp.size());
+  MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+  tmp.resize(std::size_t(len));
+  MPI_Bcast(tmp.data(), len, MPI_CHAR, 0, comm_);
+  const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
+  try {
+    detail::CollectiveFile f(tmp, comm_);
+    f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
+    f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
+    f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
+    f.write_columns("/vx", 0, N, b, n, vx.data() + b, 0);
+    f.write_columns("/vy", 0, N, b, n, vy.data() + b, 0);
+    f.write_columns("/vz", 0, N, b, n, vz.data() + b, 0);
+    f.write_columns("/bond_state", K, N, b, n, bond_state.data() + b, N);
+    if (!plastic_stretch.empty()) // this rank's bond window holds its nodes' rows
+      f.write_columns("/plastic_stretch", K, N, b, n,
+                      plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
+    f.close();
+  } catch (...) { // the same exception on every rank (CollectiveFile agrees on failures)
+    if (rank_ == 0) std::filesystem::remove(tmp);
+    throw;
+  }
+  std::string error;
+  if (rank_ == 0) {
+    try {
+      auto f = h5::File::open_for_commit(tmp, path);
+      f.attribute("/", "signature", sig);
+      f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+      f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks_));
+      if (extra) extra(f);
+      std::error_code ec; // two generations, as write_checkpoint_file
+      if (std::filesystem::exists(path, ec))
+        std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+      f.commit();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  len = int(error.size());
+  MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+  error.resize(std::size_t(len));
+  MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm_);
+  if (len) throw std::runtime_error(error);
+}
+
 void System::write_checkpoint_file(const std::string& path, const std::string& sig,
                                    const std::function<void(h5::File&)>& extra) const {
   const std::uint64_t N = size(), K = stencil_.size();
-  const bool plastic = !plastic_stretch.empty();
-  // Row k of the plastic stretch, gathered from its owners into `row` on rank 0 (collective:
-  // every rank calls it for every row, in order, whatever happens on rank 0).
-  std::uint64_t gathered = 0;
-  auto gather_row = [&](std::uint64_t k, double* row) {
-    const double* mine = plastic_stretch.data() + bond_slot(own_begin_, k);
-    MPI_Gatherv(mine, int(own_end_ - own_begin_), MPI_DOUBLE, row, node_count_.data(),
-                node_offset_.data(), MPI_DOUBLE, 0, comm_);
-    gathered = k + 1;
-  };
-  if (distributed() && rank_ != 0) {
-    for (std::uint64_t k = 0; k < K && plastic; ++k) gather_row(k, nullptr);
-    return;
-  }
-  try {
-    auto f = h5::File::create(path);
-    f.write("/px", {N}, px.data());
-    f.write("/py", {N}, py.data());
-    f.write("/pz", {N}, pz.data());
-    f.write("/vx", {N}, vx.data());
-    f.write("/vy", {N}, vy.data());
-    f.write("/vz", {N}, vz.data());
-    f.write("/bond_state", {K, N}, bond_state.data());
-    if (plastic && distributed()) // one row at a time: rank 0 never holds all of it
-      f.write_rows("/plastic_stretch", K, N, gather_row);
-    else if (plastic)
-      f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
-    f.attribute("/", "signature", sig);
-    f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
-    if (extra) extra(f);
-    // Two generations: the last good checkpoint becomes path.previous before the new one is
-    // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
-    // error) falls back to the one before it instead of blocking every rerun.
-    std::error_code ec;
-    if (std::filesystem::exists(path, ec))
-      std::filesystem::rename(path, previous_checkpoint_path(path), ec);
-    f.commit();
-  } catch (...) {
-    if (distributed() && plastic) { // the other ranks still wait in the row gathers
-      std::vector<double> row(N);
-      for (std::uint64_t k = gathered; k < K; ++k) gather_row(k, row.data());
-    }
-    throw;
-  }
+  auto f = h5::File::create(path);
+  f.write("/px", {N}, px.data());
+  f.write("/py", {N}, py.data());
+  f.write("/pz", {N}, pz.data());
+  f.write("/vx", {N}, vx.data());
+  f.write("/vy", {N}, vy.data());
+  f.write("/vz", {N}, vz.data());
+  f.write("/bond_state", {K, N}, bond_state.data());
+  if (!plastic_stretch.empty()) f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
+  f.attribute("/", "signature", sig);
+  f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+  f.attribute("/", "written_by_ranks", std::int64_t(1));
+  if (extra) extra(f);
+  // Two generations: the last good checkpoint becomes path.previous before the new one is
+  // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
+  // error) falls back to the one before it instead of blocking every rerun.
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec))
+    std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+  f.commit();
 }
 
 bool System::read_checkpoint(const std::string& path, const std::string& sig,

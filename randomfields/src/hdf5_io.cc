@@ -40,8 +40,10 @@ struct Closer {
 File::File(std::int64_t id, std::string path, std::string tmp)
     : id_(id), path_(std::move(path)), tmp_(std::move(tmp)) {}
 
-File::File(File&& o) noexcept : id_(o.id_), path_(std::move(o.path_)), tmp_(std::move(o.tmp_)) {
+File::File(File&& o) noexcept
+    : id_(o.id_), path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), on_disk_(o.on_disk_) {
   o.id_ = -1;
+  o.tmp_.clear();
 }
 
 std::string unique_temporary_name(const std::string& path) {
@@ -83,14 +85,47 @@ File File::open_read(const std::string& path) {
   return File(id, path, "");
 }
 
+File File::open_for_commit(const std::string& file, const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  check_id(id, "cannot open " + file + " to complete " + path);
+  File f(id, path, file);
+  f.on_disk_ = true;
+  return f;
+}
+
 File::~File() {
   if (id_ >= 0) H5Fclose(id_); // in memory: nothing reaches the disk without commit()
+  if (on_disk_ && !tmp_.empty()) ::unlink(tmp_.c_str()); // never completed
 }
 
 void File::commit() {
   if (id_ < 0) throw std::logic_error("h5::File::commit on a closed file");
   const hid_t id = id_;
   id_ = -1;
+  if (on_disk_) { // close, sync, rename: the name appears only for a complete file
+    auto fail = [&](const std::string& what) {
+      const int err = errno;
+      ::unlink(tmp_.c_str());
+      tmp_.clear();
+      throw std::runtime_error(what + " " + path_ + ": " + std::strerror(err) +
+                               " (nothing written under that name)");
+    };
+    if (H5Fclose(id) < 0) {
+      errno = EIO;
+      fail("HDF5 error: cannot close");
+    }
+    const int fd = ::open(tmp_.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail("cannot reopen");
+    if (::fsync(fd) != 0 && errno != EINVAL && errno != EROFS) {
+      ::close(fd);
+      fail("cannot sync");
+    }
+    ::close(fd);
+    if (::rename(tmp_.c_str(), path_.c_str()) != 0) fail("cannot rename to");
+    tmp_.clear();
+    return;
+  }
   std::vector<char> image;
   try {
     check(H5Fflush(id, H5F_SCOPE_GLOBAL), "flush " + path_);
@@ -205,29 +240,6 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
 void File::write(const std::string& name, const std::vector<std::uint64_t>& shape,
                  const float* data) {
   write_any(id_, name, shape, H5T_NATIVE_FLOAT, data);
-}
-
-void File::write_rows(const std::string& name, std::uint64_t rows, std::uint64_t cols,
-                      const std::function<void(std::uint64_t, double*)>& row) {
-  const hsize_t dims[2] = {rows, cols};
-  Closer space{check_id(H5Screate_simple(2, dims, nullptr), "dataspace for " + name), H5Sclose};
-  Closer lcpl{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
-  H5Pset_create_intermediate_group(lcpl.id, 1);
-  Closer ds{check_id(H5Dcreate2(id_, name.c_str(), H5T_NATIVE_DOUBLE, space.id, lcpl.id,
-                                H5P_DEFAULT, H5P_DEFAULT),
-                     "create dataset " + name),
-            H5Dclose};
-  const hsize_t one[2] = {1, cols};
-  Closer mem{check_id(H5Screate_simple(2, one, nullptr), "row dataspace for " + name), H5Sclose};
-  std::vector<double> buffer(cols);
-  for (hsize_t r = 0; r < rows; ++r) {
-    row(r, buffer.data());
-    const hsize_t start[2] = {r, 0};
-    check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start, nullptr, one, nullptr),
-          "select row of " + name);
-    check(H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, mem.id, space.id, H5P_DEFAULT, buffer.data()),
-          "write row of " + name);
-  }
 }
 
 std::vector<double> File::read_column_block(const std::string& name, std::uint64_t rows,

@@ -112,10 +112,8 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   System& s = *sys;
   for (int n = 0; n < steps; ++n) {
     s.step();
-    if (n + 1 == checkpoint_at) {
-      s.synchronize();
+    if (n + 1 == checkpoint_at) // collective: every rank writes its own nodes, no gather first
       s.write_checkpoint(checkpoint, "sig");
-    }
   }
   Outcome r;
   r.energies = s.energies(); // collective: before synchronize, from the owners' rows
@@ -182,6 +180,9 @@ TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
   MPI_Barrier(MPI_COMM_WORLD);
   const Outcome ref = run(m, MPI_COMM_NULL, 50);
   run(m, MPI_COMM_WORLD, 30, path, 30); // writes at step 30 on every rank count
+  // written by all ranks with parallel HDF5 (one rank: the serial writer)
+  EXPECT_EQ(h5::File::open_read(path).double_attribute("/", "written_by_ranks"),
+            double(world_size()));
   // restart on one rank (each rank on its own) and on all ranks again
   for (MPI_Comm comm : {MPI_COMM_NULL, MPI_COMM_WORLD}) {
     const auto sys = prepared_system(m, comm);
@@ -204,6 +205,34 @@ INSTANTIATE_TEST_SUITE_P(AllBondModels, Decomposition,
                          ::testing::Values(BondModel::elastic_brittle, BondModel::microelastic,
                                            BondModel::microplastic, BondModel::lps),
                          [](const auto& i) { return to_string(i.param); });
+
+// A failing checkpoint write fails on every rank alike, in the collective phase (a directory
+// that does not exist) and in rank 0's serial phase (the caller's datasets throw), leaves no
+// file under the checkpoint's name nor a temporary one, and the ranks go on stepping together.
+TEST(Decomposition, FailedCheckpointFailsOnEveryRankAndLeavesNoFile) {
+  const auto sys = prepared_system(BondModel::microplastic, MPI_COMM_WORLD);
+  System& s = *sys;
+  s.step();
+  EXPECT_THROW(s.write_checkpoint("/nonexistent_periscale_dir/ckpt.h5", "sig"), std::runtime_error);
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("periscale_dd_fail_" + std::to_string(world_size()));
+  if (world_rank() == 0) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+  }
+  MPI_Barrier(MPI_COMM_WORLD);
+  const auto path = (dir / "ckpt.h5").string();
+  EXPECT_THROW(
+      s.write_checkpoint(path, "sig", [](h5::File&) { throw std::runtime_error("extra failed"); }),
+      std::runtime_error);
+  MPI_Barrier(MPI_COMM_WORLD);
+  EXPECT_TRUE(std::filesystem::is_empty(dir)); // neither ckpt.h5 nor ckpt.h5.tmp.*
+  s.step();                                    // still in lockstep
+  s.write_checkpoint(path, "sig");
+  EXPECT_TRUE(std::filesystem::exists(path));
+  MPI_Barrier(MPI_COMM_WORLD);
+  if (world_rank() == 0) std::filesystem::remove_all(dir);
+}
 
 TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   System s(bodies(300.), options(BondModel::microplastic));

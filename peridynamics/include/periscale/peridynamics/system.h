@@ -289,7 +289,10 @@ public:
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
   // one atomic rename commits all of it.
-  // Under distribute(): collective, after synchronize(); rank 0 writes (and alone calls extra).
+  // Under distribute(): collective, no synchronize() needed. Every rank writes the columns of
+  // the nodes it owns with parallel HDF5 (MPI-IO); then rank 0 alone adds the attributes and
+  // calls extra, and renames the file into place. The file is the same on any rank count
+  // (attribute written_by_ranks says how many wrote it) and restarts on any rank count.
   void write_checkpoint(const std::string& path, const std::string& setup_signature,
                         const std::function<void(h5::File&)>& extra = {}) const;
   // Two generations are kept (path and path.previous). Reads path, or path.previous when path is
@@ -354,6 +357,8 @@ private:
   void require_synchronized(const char* what) const;
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
+  void write_checkpoint_collective(const std::string& path, const std::string& sig,
+                                   const std::function<void(h5::File&)>& extra) const;
 
   // f(i, k, j) for every bond that exists (intact or broken) of the nodes i in [lo, hi), node
   // by node, k ascending.

@@ -20,6 +20,10 @@ public:
   // (pid + random), syncs and renames it. Without commit() nothing reaches the disk.
   static File create(const std::string& path);
   static File open_read(const std::string& path);
+  // An HDF5 file already on disk (e.g. written collectively with MPI-IO under a temporary name),
+  // opened read-write to add to it; commit() closes it, syncs it and renames it to `path`.
+  // Without commit() the destructor removes it.
+  static File open_for_commit(const std::string& file_on_disk, const std::string& path);
   File(File&&) noexcept;
   File& operator=(File&&) = delete;
   ~File(); // without commit(): closes and removes the temporary file
@@ -36,10 +40,6 @@ public:
   void write(const std::string& dataset, const std::vector<double>& v) {
     write(dataset, {v.size()}, v.data());
   }
-  // A rows x cols double dataset written one row at a time: row(r, buffer) fills the cols
-  // values of row r (memory O(cols), e.g. a row gathered from MPI ranks just in time).
-  void write_rows(const std::string& dataset, std::uint64_t rows, std::uint64_t cols,
-                  const std::function<void(std::uint64_t row, double* values)>& row);
   // Columns [col_begin, col_begin + col_count) of every row of a rows x cols double dataset,
   // row after row (rows * col_count values); the shape must be exactly (rows, cols).
   std::vector<double> read_column_block(const std::string& dataset, std::uint64_t rows,
@@ -72,6 +72,7 @@ private:
   File(std::int64_t id, std::string path, std::string tmp);
   std::int64_t id_ = -1;
   std::string path_, tmp_;
+  bool on_disk_ = false; // open_for_commit: tmp_ is a file on disk, not an in-memory image
 };
 
 // "path.tmp.<pid>.<random>": unique per process and call.
