@@ -1103,9 +1103,18 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
       f.write_columns("/plastic_stretch", K, N, b, n,
                       plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
     f.close();
-  } catch (...) { // the same exception on every rank (CollectiveFile agrees on failures)
+  } catch (const std::exception& e) { // the same on every rank (CollectiveFile agrees)
     if (rank_ == 0) std::filesystem::remove(tmp);
-    throw;
+    MPI_Barrier(comm_); // (every rank then sees the space without the partial file)
+    // MPI-IO reports no errno: say how the space compares with what the file needs
+    const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 9.));
+    std::error_code ec;
+    const auto dir = std::filesystem::path(path).parent_path();
+    const auto sp = std::filesystem::space(dir.empty() ? "." : dir, ec);
+    std::ostringstream os;
+    os << e.what() << "; checkpoint " << path << " needs about " << need / 1e6 << " MB";
+    if (!ec) os << ", its file system has " << double(sp.available) / 1e6 << " MB free";
+    throw std::runtime_error(os.str());
   }
   std::string error;
   if (rank_ == 0) {

@@ -52,7 +52,26 @@ disk_full)
   check_files_complete "$mnt/out"
   nreal=$(ls "$mnt/out/realizations" | wc -l)
   [[ $nreal -gt 0 ]] || fail "no finished realization kept"
-  echo "disk full: rc $rc, clean message, $nreal finished realizations intact"
+  # one impact run over 2 ranks whose collective (parallel HDF5) checkpoint meets the full disk:
+  # a clear message on every rank, no segfault at MPI_Finalize, no file under the final name
+  mnt2=$work/tiny2 && mkdir -p "$mnt2"
+  mount -t tmpfs -o size=2m tmpfs "$mnt2" || fail "cannot mount a second tmpfs"
+  trap 'umount "$mnt" "$mnt2" 2>/dev/null' EXIT
+  OMP_NUM_THREADS=1 "$mpiexec" --allow-run-as-root --oversubscribe --tag-output -np 2 "$bin/impact" \
+    --set discretization/spacing=1e-3 --set solver/end_time=30e-6 --set output/times=30e-6 \
+    --set output/plots=false --set output/checkpoint_interval=20 --output "$mnt2/out" \
+    >"$work/log2" 2>&1
+  rc2=$?
+  grep -v '<stdout>:\[' "$work/log2" | head -8 # (--tag-output: one rank per line)
+  [[ $rc2 -ne 0 ]] || fail "the impact run over 2 ranks on a full disk returned 0"
+  grep -q "Segmentation fault\|signal 11\|Signal: Segmentation" "$work/log2" && fail "segfault (2 ranks)"
+  for r in 0 1; do
+    grep -aq "^\[1,$r\]<stderr>:impact: error: .*checkpoint $mnt2/out/checkpoint.h5 needs about .* MB free" \
+      "$work/log2" || fail "no clear checkpoint message from rank $r"
+  done
+  [[ ! -e "$mnt2/out/checkpoint.h5" ]] || fail "checkpoint.h5 exists after a failed collective write"
+  check_files_complete "$mnt2/out"
+  echo "disk full: rc $rc, clean message, $nreal finished realizations intact; 2-rank checkpoint: rc $rc2, clean message on both ranks"
   ;;
 concurrent)
   # a held lock (python's lockf is the same fcntl lock) must stop a run before any output

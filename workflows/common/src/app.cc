@@ -446,7 +446,8 @@ int run_workflow(App& app, const std::function<int()>& body) {
   try {
     return body();
   } catch (const std::exception& e) {
-    std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
+    // one write: under mpirun the ranks' lines do not interleave
+    std::cerr << app.name() + ": error: " + app.explain(e) + "\n" << std::flush;
     return 1;
   }
 }

@@ -1352,7 +1352,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     S.report();
   } catch (const std::exception& e) {
     if (rank == 0 || computing)
-      std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
+      // one write: under mpirun the ranks' lines do not interleave
+      std::cerr << app.name() + ": error: " + app.explain(e) + "\n" << std::flush;
     if (computing && ranks > 1) MPI_Abort(MPI_COMM_WORLD, 1);
     rc = 1;
   }
