@@ -1071,27 +1071,36 @@ std::string previous_checkpoint_path(const std::string& path) {
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
-  if (distributed()) {
-    write_checkpoint_collective(path, sig, extra);
+  // With MPI running, one rank writes through MPI-IO too (MPI_COMM_SELF): straight to disk, where
+  // the in-memory image (no MPI: write_checkpoint_file) holds the file twice in memory.
+  int mpi = 0, finalized = 0;
+  MPI_Initialized(&mpi);
+  MPI_Finalized(&finalized);
+  if (distributed() || (mpi && !finalized)) {
+    write_checkpoint_collective(path, sig, extra, distributed() ? comm_ : MPI_COMM_SELF);
     return;
   }
   write_checkpoint_file(path, sig, extra);
 }
 
 void System::write_checkpoint_collective(const std::string& path, const std::string& sig,
-                                         const std::function<void(h5::File&)>& extra) const {
+                                         const std::function<void(h5::File&)>& extra,
+                                         MPI_Comm comm) const {
   // Phase 1, every rank (parallel HDF5): the node arrays and the per-bond rows, each rank the
   // columns of the nodes it owns, exact there without any gather. Phase 2, rank 0 alone
   // (serially): the signature, the step and the caller's datasets, then sync and rename. A file
   // is usable only with its signature, which comes last, and appears under `path` only whole.
-  std::string tmp = rank_ == 0 ? h5::unique_temporary_name(path) : std::string();
+  int rank = 0, ranks = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &ranks);
+  std::string tmp = rank == 0 ? h5::unique_temporary_name(path) : std::string();
   int len = int(tmp.size());
-  MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+  MPI_Bcast(&len, 1, MPI_INT, 0, comm);
   tmp.resize(std::size_t(len));
-  MPI_Bcast(tmp.data(), len, MPI_CHAR, 0, comm_);
+  MPI_Bcast(tmp.data(), len, MPI_CHAR, 0, comm);
   const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
   try {
-    detail::CollectiveFile f(tmp, comm_);
+    detail::CollectiveFile f(tmp, comm);
     f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
     f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
     f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
@@ -1104,8 +1113,8 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
                       plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
     f.close();
   } catch (const std::exception& e) { // the same on every rank (CollectiveFile agrees)
-    if (rank_ == 0) std::filesystem::remove(tmp);
-    MPI_Barrier(comm_); // (every rank then sees the space without the partial file)
+    if (rank == 0) std::filesystem::remove(tmp);
+    MPI_Barrier(comm); // (every rank then sees the space without the partial file)
     // MPI-IO reports no errno: say how the space compares with what the file needs
     const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 9.));
     std::error_code ec;
@@ -1117,12 +1126,12 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
     throw std::runtime_error(os.str());
   }
   std::string error;
-  if (rank_ == 0) {
+  if (rank == 0) {
     try {
       auto f = h5::File::open_for_commit(tmp, path);
       f.attribute("/", "signature", sig);
       f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
-      f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks_));
+      f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks));
       if (extra) extra(f);
       std::error_code ec; // two generations, as write_checkpoint_file
       if (std::filesystem::exists(path, ec))
@@ -1133,9 +1142,9 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
     }
   }
   len = int(error.size());
-  MPI_Bcast(&len, 1, MPI_INT, 0, comm_);
+  MPI_Bcast(&len, 1, MPI_INT, 0, comm);
   error.resize(std::size_t(len));
-  MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm_);
+  MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm);
   if (len) throw std::runtime_error(error);
 }
 

@@ -292,7 +292,9 @@ public:
   // Under distribute(): collective, no synchronize() needed. Every rank writes the columns of
   // the nodes it owns with parallel HDF5 (MPI-IO); then rank 0 alone adds the attributes and
   // calls extra, and renames the file into place. The file is the same on any rank count
-  // (attribute written_by_ranks says how many wrote it) and restarts on any rank count.
+  // (attribute written_by_ranks says how many wrote it) and restarts on any rank count. One
+  // rank with MPI initialized writes the same way (MPI_COMM_SELF); without MPI the file is
+  // built in memory and written with one write(2).
   void write_checkpoint(const std::string& path, const std::string& setup_signature,
                         const std::function<void(h5::File&)>& extra = {}) const;
   // Two generations are kept (path and path.previous). Reads path, or path.previous when path is
@@ -358,7 +360,8 @@ private:
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
   void write_checkpoint_collective(const std::string& path, const std::string& sig,
-                                   const std::function<void(h5::File&)>& extra) const;
+                                   const std::function<void(h5::File&)>& extra,
+                                   MPI_Comm comm) const;
 
   // f(i, k, j) for every bond that exists (intact or broken) of the nodes i in [lo, hi), node
   // by node, k ascending.
