@@ -1,5 +1,6 @@
 # periscale::randomfields — Gaussian random fields by circulant embedding (the only FFTW user),
-# marginal transforms, statistics, HDF5/XDMF field output. No deal.II here.
+# marginal transforms, statistics, HDF5/XDMF field output (and parallel-HDF5 collective files:
+# MPI). No deal.II here.
 add_library(periscale_randomfields
   src/errors.cc
   src/lattice.cc
@@ -16,4 +17,4 @@ target_include_directories(periscale_randomfields PUBLIC
 set_target_properties(periscale_randomfields PROPERTIES EXPORT_NAME randomfields)
 target_link_libraries(periscale_randomfields
   PUBLIC OpenMP::OpenMP_CXX
-  PRIVATE periscale::options PkgConfig::FFTW3 PkgConfig::GSL periscale::hdf5)
+  PRIVATE periscale::options PkgConfig::FFTW3 PkgConfig::GSL periscale::hdf5 MPI::MPI_CXX)

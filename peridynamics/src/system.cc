@@ -3,10 +3,10 @@
 #include "periscale/randomfields/hash.h"
 
 #include "bond_kernel.h"
-#include "collective_h5.h"
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/hdf5_io.h"
+#include "periscale/randomfields/hdf5_parallel.h"
 #include "periscale/randomfields/rng.h"
 
 #include <omp.h>
@@ -1069,6 +1069,23 @@ std::string previous_checkpoint_path(const std::string& path) {
   return path + ".previous";
 }
 
+namespace {
+// Two generations: the last good checkpoint becomes path.previous before the new one is renamed
+// into place, so a checkpoint damaged after it was written (truncated copy, disk error) falls
+// back to the one before it instead of blocking every rerun.
+void keep_previous_generation(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::exists(path, ec))
+    std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+}
+void broadcast_string(std::string& s, int root, MPI_Comm comm) {
+  int len = int(s.size());
+  MPI_Bcast(&len, 1, MPI_INT, root, comm);
+  s.resize(std::size_t(len));
+  MPI_Bcast(s.data(), len, MPI_CHAR, root, comm);
+}
+} // namespace
+
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
   // With MPI running, one rank writes through MPI-IO too (MPI_COMM_SELF): straight to disk, where
@@ -1094,13 +1111,10 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &ranks);
   std::string tmp = rank == 0 ? h5::unique_temporary_name(path) : std::string();
-  int len = int(tmp.size());
-  MPI_Bcast(&len, 1, MPI_INT, 0, comm);
-  tmp.resize(std::size_t(len));
-  MPI_Bcast(tmp.data(), len, MPI_CHAR, 0, comm);
+  broadcast_string(tmp, 0, comm);
   const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
   try {
-    detail::CollectiveFile f(tmp, comm);
+    h5::CollectiveFile f(tmp, comm);
     f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
     f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
     f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
@@ -1133,19 +1147,14 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
       f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
       f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks));
       if (extra) extra(f);
-      std::error_code ec; // two generations, as write_checkpoint_file
-      if (std::filesystem::exists(path, ec))
-        std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+      keep_previous_generation(path);
       f.commit();
     } catch (const std::exception& e) {
       error = e.what();
     }
   }
-  len = int(error.size());
-  MPI_Bcast(&len, 1, MPI_INT, 0, comm);
-  error.resize(std::size_t(len));
-  MPI_Bcast(error.data(), len, MPI_CHAR, 0, comm);
-  if (len) throw std::runtime_error(error);
+  broadcast_string(error, 0, comm);
+  if (!error.empty()) throw std::runtime_error(error);
 }
 
 void System::write_checkpoint_file(const std::string& path, const std::string& sig,
@@ -1164,12 +1173,7 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   f.attribute("/", "written_by_ranks", std::int64_t(1));
   if (extra) extra(f);
-  // Two generations: the last good checkpoint becomes path.previous before the new one is
-  // renamed into place, so a checkpoint damaged after it was written (truncated copy, disk
-  // error) falls back to the one before it instead of blocking every rerun.
-  std::error_code ec;
-  if (std::filesystem::exists(path, ec))
-    std::filesystem::rename(path, previous_checkpoint_path(path), ec);
+  keep_previous_generation(path);
   f.commit();
 }
 

@@ -1,6 +1,7 @@
 #pragma once
-// A checkpoint file written collectively by the ranks of a domain decomposition: parallel HDF5
-// (the MPI-IO driver of the OpenMPI build of HDF5 that every periscale executable links). Every
+// Parallel HDF5 (the MPI-IO driver of the OpenMPI build of HDF5 that every periscale executable
+// links): a file written collectively by the ranks of a communicator, e.g. a checkpoint of a
+// domain decomposition (periscale::peridynamics::System::write_checkpoint). Every
 // rank calls every member in the same order with the same names and shapes; each rank writes
 // only its own block of columns (the nodes it owns), so nothing is gathered. Attributes and
 // small datasets are added afterwards by one rank, serially (h5::File::open_for_commit).
@@ -11,7 +12,7 @@
 #include <cstdint>
 #include <string>
 
-namespace periscale::peridynamics::detail {
+namespace periscale::h5 {
 
 class CollectiveFile {
 public:
@@ -40,4 +41,4 @@ private:
   std::string path_, error_;
 };
 
-} // namespace periscale::peridynamics::detail
+} // namespace periscale::h5
