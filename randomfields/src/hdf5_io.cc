@@ -440,7 +440,7 @@ void CollectiveFile::write_any(const std::string& name, std::uint64_t rows, std:
   if (error_.empty()) {
     const int nd = rows ? 2 : 1;
     const hsize_t fdims[2] = {rows ? rows : cols, cols};
-    const hsize_t start[2] = {rows ? 0 : col_begin, col_begin};
+    const hsize_t start[2] = {rows ? 0 : col_begin, col_begin}; // (1-D: start[0] only)
     const hsize_t count[2] = {rows ? rows : col_count, col_count};
     const hsize_t mdims[2] = {rows ? rows : col_count, rows ? std::max(stride, col_count) : 0};
     Closer fspace{H5Screate_simple(nd, fdims, nullptr), H5Sclose};
@@ -455,8 +455,7 @@ void CollectiveFile::write_any(const std::string& name, std::uint64_t rows, std:
     } else if (status >= 0) {
       const hsize_t zero[2] = {0, 0};
       status =
-          std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, rows ? start : start + 1, nullptr,
-                                       count, nullptr),
+          std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
                    H5Sselect_hyperslab(mspace.id, H5S_SELECT_SET, zero, nullptr, count, nullptr));
     }
     if (status >= 0) status = H5Dwrite(ds.id, type, mspace.id, fspace.id, dxpl_, data);
