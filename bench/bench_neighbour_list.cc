@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   for (std::size_t i = 0; i < N; ++i) {
     const auto& b = s.bodies()[std::size_t(s.body_of(i))];
     for (std::size_t k = 0; k < K; ++k)
-      if (s.bond_state[s.slot(i, k)] != 2) {
+      if (s.bond_state[s.bond_slot(i, k)] != 2) {
         nbr.push_back(std::uint32_t(std::int64_t(i) + b.linear_offset[k]));
         entry.push_back(std::uint8_t(k));
         state.push_back(0);

@@ -3,13 +3,14 @@
 // the kernel can be compiled once per instruction set (kernel_generic.cc, kernel_avx2.cc,
 // kernel_avx512.cc) and chosen at run time (see select_kernel_isa()).
 //
-// Data layout (N nodes, K stencil entries, per-bond arrays in per-offset rows [k * N + i]):
+// Data layout (N nodes, K stencil entries; per-bond arrays in per-offset rows over the bond
+// window, entry (i, k) at [k * bond_stride + i - bond_lo], NB = bond_stride):
 //   px, py, pz [N]            current positions [m]
 //   ax, ay, az [N]            out: accelerations [m/s^2]
-//   bond_state [K * N]        bond_intact / bond_broken / bond_absent / bond_cut (both ends)
-//   plastic_stretch [K * N]   microplastic only, else null
-//   bond_c, bond_sy [K * N]   heterogeneous media only (c beta V with corrections; s_y), else null
-//   bond_length [K * N]       perturbed lattices only (reference lengths), else null
+//   bond_state [K * NB]       bond_intact / bond_broken / bond_absent / bond_cut (both ends)
+//   plastic_stretch [K * NB]  microplastic only, else null
+//   bond_c, bond_sy [K * NB]  heterogeneous media only (c beta V with corrections; s_y), else null
+//   bond_length [K * NB]      perturbed lattices only (reference lengths), else null
 //   reaction [R * 3 * bond_stride] zero on entry and on exit (half-bond reactions per slab
 //                             distance, for the nodes of the bond window)
 // State-based (LPS, state_kernel.inc) only, per node [N]:
@@ -44,7 +45,7 @@ struct KernelData {
   BondModel model = BondModel::microplastic;
   bool uniform = true, perturbed = false, contact = true;
   std::size_t N = 0, K = 0, reaction_slabs = 0;
-  // per-bond double arrays (plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
+  // per-bond arrays (bond_state, plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
   // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo
   std::size_t bond_lo = 0, bond_stride = 0;
   const std::array<int, 3>* offset = nullptr; // [K]

@@ -79,7 +79,7 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
 template <BondModel M, bool Uniform, bool Perturbed, bool Contact, bool Cut, bool Asymmetric>
 void kernel(const KernelData& D, const KernelBody& b) {
   using Law = BondLaw<M>;
-  const std::size_t K = D.K, N = D.N, NB = D.bond_stride;
+  const std::size_t K = D.K, NB = D.bond_stride;
   const std::int64_t LO = std::int64_t(D.bond_lo);
   const std::size_t nx = b.nx, ny = b.ny, nz = b.nz;
   const double cb = b.micromodulus, s0b = b.critical_stretch, syb = b.yield_stretch;
@@ -122,10 +122,10 @@ void kernel(const KernelData& D, const KernelBody& b) {
         if (!lane_range(shift, slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
         const std::size_t kr = K - 1 - k; // the same bond seen from node j
-        std::uint8_t* __restrict st = D.bond_state + k * N + i0;
-        std::uint8_t* __restrict st_r = D.bond_state + kr * N + std::int64_t(i0) + d;
         const std::int64_t w = std::int64_t(k * NB) + std::int64_t(i0) - LO; // bond window
         const std::int64_t w_r = std::int64_t(kr * NB) + std::int64_t(i0) + d - LO;
+        std::uint8_t* __restrict st = D.bond_state + w;
+        std::uint8_t* __restrict st_r = D.bond_state + w_r;
         double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + w : nullptr;
         double* __restrict sp_r = Law::has_plastic_stretch ? D.plastic_stretch + w_r : nullptr;
         const double* bc = Uniform ? nullptr : D.bond_c + w;

@@ -1,6 +1,9 @@
 #include "periscale/peridynamics/measurements.h"
 
+#include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/errors.h"
+
+#include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
@@ -165,24 +168,103 @@ struct UnionFind {
   }
 };
 
-UnionFind intact_components(const System& s) {
+// One rank: union-find over every node's intact bonds.
+std::vector<std::size_t> serial_labels(const System& s) {
   const std::size_t N = s.size(), K = s.stencil_size();
   UnionFind uf(N);
   for (const auto& b : s.bodies())
     for (std::size_t i = b.first; i < b.first + b.size(); ++i)
       for (std::size_t k = 0; k < K; ++k)
-        if (s.bond_state[s.slot(i, k)] == 0)
+        if (s.bond_state[s.bond_slot(i, k)] == bond_intact)
           uf.unite(i, std::size_t(std::int64_t(i) + b.linear_offset[k]));
-  return uf;
+  std::vector<std::size_t> label(N, SIZE_MAX);
+  for (std::size_t i = 0; i < N; ++i)
+    if (s.active(i)) label[i] = uf.find(i);
+  return label;
+}
+
+// Under distribute(): each rank holds the bond states of its bond window, exact in its owned
+// rows. (1) A union-find over the window joins the intact bonds of the owned nodes (their far
+// ends lie within R slabs, inside the window); unite keeps the smaller index as root, so a
+// local root is the smallest node of its local piece. (2) Every rank contributes pairs (node,
+// local root): for the halo nodes its owned nodes reach, and for its own nodes within R slabs
+// of either end of its slabs in each body (the only ones another rank's bonds reach). Those
+// pairs, gathered on every rank, are joined in a second union-find (again smallest first), so
+// that a piece spread over ranks gets the smallest node of the whole piece, as on one rank.
+// (3) The owned labels are gathered into the whole vector.
+std::vector<std::size_t> distributed_labels(const System& s) {
+  const MPI_Comm comm = s.communicator();
+  const std::size_t K = s.stencil_size(), N = s.size();
+  const auto own = s.owned_nodes();
+  const auto win = s.bond_window();
+  std::size_t R = 0;
+  for (const auto& o : s.stencil().offset) R = std::max(R, std::size_t(std::abs(o[0])));
+  UnionFind uf(win[1] - win[0]);
+  std::vector<std::uint8_t> reached(win[1] - win[0], 0);
+  for (const auto& b : s.bodies())
+    for (std::size_t i = std::max(own[0], b.first); i < std::min(own[1], b.first + b.size()); ++i)
+      for (std::size_t k = 0; k < K; ++k)
+        if (s.bond_state[s.bond_slot(i, k)] == bond_intact) {
+          const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+          uf.unite(i - win[0], j - win[0]);
+          reached[j - win[0]] = 1;
+        }
+  std::vector<std::uint64_t> pairs; // node, local root
+  auto add = [&](std::size_t x) {
+    pairs.push_back(x);
+    pairs.push_back(uf.find(x - win[0]) + win[0]);
+  };
+  for (std::size_t x = win[0]; x < win[1]; ++x)
+    if ((x < own[0] || x >= own[1]) && reached[x - win[0]]) add(x);
+  for (const auto& b : s.bodies()) {
+    const std::size_t lo = std::max(own[0], b.first), hi = std::min(own[1], b.first + b.size());
+    if (lo >= hi) continue;
+    const std::size_t edge = R * b.n[1] * b.n[2];
+    for (std::size_t x = lo; x < hi; ++x)
+      if (x < lo + edge || x + edge >= hi) add(x);
+  }
+  int P = 1;
+  MPI_Comm_size(comm, &P);
+  const std::size_t np = std::size_t(P);
+  std::vector<int> count(np, 0), offset(np, 0);
+  const int mine = int(pairs.size());
+  MPI_Allgather(&mine, 1, MPI_INT, count.data(), 1, MPI_INT, comm);
+  for (std::size_t q = 1; q < std::size_t(P); ++q) offset[q] = offset[q - 1] + count[q - 1];
+  std::vector<std::uint64_t> all(std::size_t(offset.back() + count.back()));
+  MPI_Allgatherv(pairs.data(), mine, MPI_UINT64_T, all.data(), count.data(), offset.data(),
+                 MPI_UINT64_T, comm);
+  std::vector<std::uint64_t> ids(all);
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  auto id_of = [&](std::uint64_t v) {
+    return std::size_t(std::lower_bound(ids.begin(), ids.end(), v) - ids.begin());
+  };
+  UnionFind global(ids.size()); // ids sorted: the smallest index is the smallest node
+  for (std::size_t p = 0; p < all.size(); p += 2) global.unite(id_of(all[p]), id_of(all[p + 1]));
+  std::vector<std::size_t> label(N, SIZE_MAX);
+  for (std::size_t i = own[0]; i < own[1]; ++i) {
+    if (!s.active(i)) continue;
+    const std::uint64_t r = uf.find(i - win[0]) + win[0];
+    const auto it = std::lower_bound(ids.begin(), ids.end(), r);
+    label[i] = it != ids.end() && *it == r ? ids[global.find(std::size_t(it - ids.begin()))] : r;
+  }
+  // owned ranges are consecutive in rank order
+  std::uint64_t range[2] = {own[0], own[1] - own[0]};
+  std::vector<std::uint64_t> ranges(2 * std::size_t(P));
+  MPI_Allgather(range, 2, MPI_UINT64_T, ranges.data(), 2, MPI_UINT64_T, comm);
+  for (std::size_t q = 0; q < std::size_t(P); ++q) {
+    offset[q] = int(ranges[2 * q]);
+    count[q] = int(ranges[2 * q + 1]);
+  }
+  static_assert(sizeof(std::size_t) == sizeof(std::uint64_t));
+  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, label.data(), count.data(), offset.data(),
+                 MPI_UINT64_T, comm);
+  return label;
 }
 } // namespace
 
 std::vector<std::size_t> fragment_labels(const System& s) {
-  UnionFind uf = intact_components(s);
-  std::vector<std::size_t> label(s.size(), SIZE_MAX);
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.active(i)) label[i] = uf.find(i);
-  return label;
+  return s.ranks() > 1 ? distributed_labels(s) : serial_labels(s);
 }
 
 SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial, int body,
@@ -222,12 +304,12 @@ SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initia
 
 std::vector<Fragment> find_fragments(const System& s, double rear_x) {
   const std::size_t N = s.size();
-  UnionFind uf = intact_components(s);
+  const auto label = fragment_labels(s);
   std::vector<std::size_t> id(N, SIZE_MAX);
   std::vector<Fragment> frags;
   for (std::size_t i = 0; i < N; ++i) {
     if (!s.active(i)) continue;
-    const std::size_t r = uf.find(i);
+    const std::size_t r = label[i];
     if (id[r] == SIZE_MAX) {
       id[r] = frags.size();
       frags.emplace_back();

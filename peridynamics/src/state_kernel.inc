@@ -48,7 +48,7 @@ inline std::int64_t bond_window_entry(const KernelData& D, std::size_t k, std::s
 
 template <bool Uniform, bool Perturbed, bool Cut>
 void lps_dilatation(const KernelData& D, const KernelBody& b) {
-  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz;
+  const std::size_t K = D.K, nx = b.nx, slab = b.ny * b.nz;
   const double s0b = b.critical_stretch, w_min = D.minimum_strength_rule ? 1. : 0.;
   const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
   const double om_one = D.influence_inverse_distance ? 0. : 1.;
@@ -70,7 +70,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         std::size_t lo, hi;
         if (!lane_range(long(o[1]) * long(b.nz) + o[2], slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
-        std::uint8_t* __restrict st = D.bond_state + k * N + i0;
+        std::uint8_t* __restrict st = D.bond_state + bond_window_entry(D, k, i0);
         const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
         const double om_k = om_one + om_inv / len_k;
@@ -114,7 +114,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
 
 template <bool Uniform, bool Perturbed, bool Contact, bool Cut>
 void lps_pair_forces(const KernelData& D, const KernelBody& b) {
-  const std::size_t K = D.K, N = D.N, nx = b.nx, slab = b.ny * b.nz, NB = D.bond_stride;
+  const std::size_t K = D.K, nx = b.nx, slab = b.ny * b.nz, NB = D.bond_stride;
   const std::int64_t LO = std::int64_t(D.bond_lo);
   const double cb = b.micromodulus;
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
@@ -142,7 +142,7 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         std::size_t lo, hi;
         if (!lane_range(shift, slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
-        const std::uint8_t* st = D.bond_state + k * N + i0; // decided in pass 1
+        const std::uint8_t* st = D.bond_state + bond_window_entry(D, k, i0); // pass 1
         const double* bc = Uniform ? nullptr : D.bond_c + bond_window_entry(D, k, i0);
         const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         double* __restrict TX;

@@ -115,6 +115,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   node_body_.assign(total, 0);
   lattice_ijk_.assign(3 * total, 0);
   bond_state.assign(total * K, intact);
+  bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const auto& b = bodies_[bi];
     const auto& s = specs[bi];
@@ -142,7 +143,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
             const long ii = long(i) + o[0], jj = long(j) + o[1], kk = long(k) + o[2];
             if (ii < 0 || jj < 0 || kk < 0 || ii >= long(b.n[0]) || jj >= long(b.n[1]) ||
                 kk >= long(b.n[2]))
-              bond_state[slot(q, m)] = absent;
+              bond_state[bond_slot(q, m)] = absent;
           }
         }
   }
@@ -179,12 +180,12 @@ void System::remove_node(std::size_t i) {
   const BodyLattice& b = bodies_[body_of(i)];
   active_[i] = 0;
   for (std::size_t k = 0; k < K; ++k) {
-    if (bond_state[slot(i, k)] == absent) continue;
-    bond_state[slot(i, k)] = absent;
+    if (bond_state[bond_slot(i, k)] == absent) continue;
+    bond_state[bond_slot(i, k)] = absent;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
     // the reverse bond j -> i has the opposite offset
     for (std::size_t m = 0; m < K; ++m)
-      if (b.linear_offset[m] == -b.linear_offset[k]) bond_state[slot(j, m)] = absent;
+      if (b.linear_offset[m] == -b.linear_offset[k]) bond_state[bond_slot(j, m)] = absent;
   }
   vx[i] = vy[i] = vz[i] = 0.;
 }
@@ -215,7 +216,7 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
     const auto& b = bodies_[bi];
     for (std::size_t i = b.first; i < b.first + b.size(); ++i)
       for (std::size_t k = 0; k < K; ++k) {
-        if (bond_state[slot(i, k)] != intact) continue;
+        if (bond_state[bond_slot(i, k)] != intact) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
         const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
         const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
@@ -223,7 +224,7 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
         const bool same_side = half > 0 ? (si >= half && sj >= half) || (si <= -half && sj <= -half)
                                         : (si < 0) == (sj < 0);
         if (!same_side) {
-          bond_state[slot(i, k)] = mark;
+          bond_state[bond_slot(i, k)] = mark;
           ++count;
         }
       }
@@ -298,20 +299,9 @@ void System::finalize() {
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
     if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
-  // the rank's slabs first: the per-bond arrays below are allocated for its bond window only
-  decompose();
-  set_bond_window();
-  const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
-  reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
-  if (perturbed_) {
-    bond_length_.assign(bond_stride_ * K, 0.);
-    for_each_present_bond(
-        [&](std::size_t i, std::size_t k, std::size_t j) {
-          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
-          bond_length_[bond_slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
-        },
-        window_lo, window_hi);
-  }
+  // First what reads every node's bonds (bond_state is still whole here): surface factors,
+  // weighted volumes, the closed-crack flags, the stable step and the rank's slabs. Reference
+  // lengths come from the reference positions until bond_length_ exists (the same expression).
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
   surface_factor_.assign(N, 1.);
@@ -321,7 +311,7 @@ void System::finalize() {
     for (std::size_t i = 0; i < N; ++i) {
       double w = 0.;
       for (std::size_t k = 0; k < K; ++k)
-        if (bond_state[slot(i, k)] != absent)
+        if (bond_state[bond_slot(i, k)] != absent)
           w += stencil_.volume_factor[k] * bond_reference_length(i, k);
       surface_factor_[i] = w > 0 ? bulk / w : 1.;
     }
@@ -334,6 +324,75 @@ void System::finalize() {
           critical_stretch[i] != b.material.critical_stretch ||
           yield_strength[i] != b.material.yield_strength)
         uniform_ = false;
+  if (is_state_based(opt_.bond_model)) {
+    weighted_volume_.assign(N, 0.);
+    // m over the family the node starts with, then fixed (state_kernel.inc says why)
+    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
+      const auto st = bond_state[bond_slot(i, k)];
+      if (st != intact && st != bond_cut) return;
+      const double r0 = bond_reference_length(i, k);
+      weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
+    });
+  }
+  // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
+  // arise before finalize: nothing turns a bond into one later)
+  has_cut_.assign(bodies_.size(), 0);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const auto& b = bodies_[bi];
+    for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        if (bond_state[bond_slot(i, k)] == bond_cut) {
+          has_cut_[bi] = 1;
+          break;
+        }
+  }
+  // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
+  // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
+  // The contact springs of the partners within reach are part of it (node_stable_time_steps).
+  {
+    const auto dts = node_stable_time_steps();
+    dt_stable_ = inf;
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
+  }
+  contact_partners_dt_ = contact_partner_count();
+  // Contact travel bound: a node must not cross a sizeable part of the contact distance in one
+  // step, or the penalty force is resolved too coarsely (energy grows; at 1 mm / 4000 m/s and
+  // S = 0.8 a node moved 0.64 h per step). Not scaled by S.
+  dt_kinematic_ = inf;
+  if (opt_.contact.enabled) {
+    double vmax = 0.;
+    for (std::size_t i = 0; i < N; ++i)
+      if (active_[i])
+        vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
+    const double dmin =
+        std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
+    if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
+  }
+  dt_ = std::min(opt_.safety_factor * dt_stable_, dt_kinematic_);
+  // The rank's slabs; from here on every per-bond array, the bond states included, holds only
+  // the rank's bond window, so that their memory falls as 1/P (the whole bond_state is freed
+  // before the per-bond doubles are allocated: it does not add to the peak).
+  decompose();
+  set_bond_window();
+  if (distributed()) {
+    std::vector<std::uint8_t> window(K * bond_stride_);
+    for (std::size_t k = 0; k < K; ++k)
+      std::copy_n(bond_state.data() + k * N + bond_lo_, bond_stride_,
+                  window.data() + k * bond_stride_);
+    bond_state = std::move(window);
+  }
+  const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
+  reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
+  if (perturbed_) {
+    bond_length_.assign(bond_stride_ * K, 0.);
+    for_each_present_bond(
+        [&](std::size_t i, std::size_t k, std::size_t j) {
+          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+          bond_length_[bond_slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        },
+        window_lo, window_hi);
+  }
   if (!uniform_) {
     bond_c_.assign(bond_stride_ * K, 0.);
     bond_sy_.assign(bond_stride_ * K, 0.);
@@ -349,50 +408,8 @@ void System::finalize() {
         window_lo, window_hi);
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(bond_stride_ * K, 0.);
-  if (is_state_based(opt_.bond_model)) {
-    for (auto* v : {&weighted_volume_, &dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
-    // m over the family the node starts with, then fixed (state_kernel.inc says why)
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
-      const auto st = bond_state[slot(i, k)];
-      if (st != intact && st != bond_cut) return;
-      const double r0 = bond_reference_length(i, k);
-      weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
-    });
-  }
-  // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
-  // arise before finalize: nothing turns a bond into one later)
-  has_cut_.assign(bodies_.size(), 0);
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
-    const auto& b = bodies_[bi];
-    for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
-      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-        if (bond_state[slot(i, k)] == bond_cut) {
-          has_cut_[bi] = 1;
-          break;
-        }
-  }
-  // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
-  // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
-  // The contact springs of the partners within reach are part of it (node_stable_time_steps).
-  const auto dts = node_stable_time_steps();
-  contact_partners_dt_ = contact_partner_count();
-  dt_stable_ = inf;
-  for (std::size_t i = 0; i < N; ++i)
-    if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
-  // Contact travel bound: a node must not cross a sizeable part of the contact distance in one
-  // step, or the penalty force is resolved too coarsely (energy grows; at 1 mm / 4000 m/s and
-  // S = 0.8 a node moved 0.64 h per step). Not scaled by S.
-  dt_kinematic_ = inf;
-  if (opt_.contact.enabled) {
-    double vmax = 0.;
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i])
-        vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
-    const double dmin =
-        std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
-    if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
-  }
-  dt_ = std::min(opt_.safety_factor * dt_stable_, dt_kinematic_);
+  if (is_state_based(opt_.bond_model))
+    for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
   finalized_ = true;
   if (opt_.contact.enabled) build_contact_list();
   compute_forces();
@@ -412,6 +429,9 @@ std::vector<double> System::node_stable_time_steps() const {
   // partner adds k = contact_factor c V / delta (ContactLaw). We count as partners the lattice
   // neighbours within the largest contact distance (the ones that engage first; 6 on a cubic
   // lattice), each with (c_i + c_max)/2, an upper bound of the pair's (harmonic) stiffness.
+  if (finalized_ && distributed())
+    throw std::logic_error("System::node_stable_time_steps reads every node's bonds: on one rank "
+                           "only after finalize() (a distributed system holds its bond window)");
   const std::size_t N = size();
   std::vector<double> sum(N, 0.), dt(N, inf);
   if (is_state_based(opt_.bond_model))
@@ -451,7 +471,7 @@ void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
   const std::vector<double>& m = weighted_volume_;
   std::vector<double> S(N, 0.);
   auto carries = [&](std::size_t i, std::size_t k) {
-    const auto st = bond_state[slot(i, k)];
+    const auto st = bond_state[bond_slot(i, k)];
     return st == intact || st == bond_cut;
   };
   for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
@@ -481,7 +501,8 @@ double System::influence(double r0) const {
 std::size_t System::half_bonds() const {
   std::uint64_t n = 0; // each rank its own nodes' rows (exact on the owner)
   for (std::size_t k = 0; k < stencil_.size(); ++k)
-    for (std::size_t i = own_begin_; i < own_end_; ++i) n += (bond_state[slot(i, k)] != absent);
+    for (std::size_t i = own_begin_; i < own_end_; ++i)
+      n += (bond_state[bond_slot(i, k)] != absent);
   if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UINT64_T, MPI_SUM, comm_);
   return std::size_t(n);
 }
@@ -801,7 +822,7 @@ std::vector<double> System::damage() const {
       all.assign(n, 0);
       b.assign(n, 0);
       for (std::size_t k = 0; k < K; ++k) {
-        const std::uint8_t* row = bond_state.data() + k * size() + std::size_t(c0);
+        const std::uint8_t* row = bond_state.data() + bond_slot(std::size_t(c0), k);
         for (std::size_t q = 0; q < n; ++q) {
           all[q] += row[q] != absent;
           b[q] += (row[q] == broken) | (row[q] == bond_cut);
@@ -820,7 +841,7 @@ template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
   // counts as min(e, 0) (state_kernel.inc)
   const BodyLattice& b = bodies_[node_body_[i]];
   for (std::size_t k = 0; k < stencil_.size(); ++k) {
-    const auto state = bond_state[slot(i, k)];
+    const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
     const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
@@ -893,7 +914,7 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
   const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
   double W = 0.;
   for (std::size_t k = 0; k < K; ++k) {
-    const auto state = bond_state[slot(i, k)];
+    const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
     const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
@@ -971,7 +992,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
     }
     for (std::size_t k = 0; k < K; ++k)
       for (std::size_t i = c0; i < c1; ++i) {
-        const auto state = bond_state[slot(i, k)];
+        const auto state = bond_state[bond_slot(i, k)];
         if (state == absent) continue;
         const std::size_t bi = node_body_[i];
         const std::size_t j = std::size_t(std::int64_t(i) + bodies_[bi].linear_offset[k]);
@@ -1121,8 +1142,10 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
     f.write_columns("/vx", 0, N, b, n, vx.data() + b, 0);
     f.write_columns("/vy", 0, N, b, n, vy.data() + b, 0);
     f.write_columns("/vz", 0, N, b, n, vz.data() + b, 0);
-    f.write_columns("/bond_state", K, N, b, n, bond_state.data() + b, N);
-    if (!plastic_stretch.empty()) // this rank's bond window holds its nodes' rows
+    // this rank's bond window holds its nodes' rows of the per-bond arrays
+    f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
+                    bond_stride_);
+    if (!plastic_stretch.empty())
       f.write_columns("/plastic_stretch", K, N, b, n,
                       plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
     f.close();
@@ -1199,9 +1222,9 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       };
       auto npx = load("/px", n), npy = load("/py", n), npz = load("/pz", n);
       auto nvx = load("/vx", n), nvy = load("/vy", n), nvz = load("/vz", n);
-      auto nbs = f.read_bytes("/bond_state");
-      if (nbs.size() != K * n) throw std::runtime_error("wrong size of /bond_state");
-      std::vector<double> nps; // this rank's bond window of every row
+      // this rank's bond window of every row
+      auto nbs = f.read_byte_column_block("/bond_state", K, n, bond_lo_, bond_stride_);
+      std::vector<double> nps;
       if (!plastic_stretch.empty())
         nps = f.read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
       const double step = f.double_attribute("/", "step");
@@ -1213,7 +1236,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
       step_ = std::size_t(step);
       time_ = double(step_) * dt_;
-      synced_ = kin_synced_ = true; // every rank read the whole state
+      synced_ = kin_synced_ = true; // every rank read the whole kinematic state
       if (opt_.contact.enabled) build_contact_list();
       compute_forces(); // accelerations of the saved state: a deterministic function of it
       if (c == 1)
@@ -1231,8 +1254,32 @@ std::uint64_t System::state_hash() const {
   require_synchronized("System::state_hash");
   Fnv1a h;
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) h.add(v->data(), v->size() * sizeof(double));
-  h.add(bond_state.data(), bond_state.size());
-  return h.value();
+  // The bond states row by row over all nodes, as on one rank. Under distribute() each rank
+  // holds only its bond window, so the hash goes round the ranks in rank order: rank q
+  // continues it over its owned columns of row k and hands it on, the last rank back to rank 0
+  // for row k + 1 (a byte hash is sequential).
+  const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
+  if (!distributed()) {
+    h.add(bond_state.data(), bond_state.size());
+    return h.value();
+  }
+  std::uint64_t v = h.value();
+  const int last = ranks_ - 1;
+  for (std::size_t k = 0; k < K; ++k) {
+    if (rank_ > 0)
+      MPI_Recv(&v, 1, MPI_UINT64_T, rank_ - 1, 11, comm_, MPI_STATUS_IGNORE);
+    else if (k > 0)
+      MPI_Recv(&v, 1, MPI_UINT64_T, last, 11, comm_, MPI_STATUS_IGNORE);
+    Fnv1a part(v);
+    if (n) part.add(bond_state.data() + bond_slot(own_begin_, k), n);
+    v = part.value();
+    if (rank_ < last)
+      MPI_Send(&v, 1, MPI_UINT64_T, rank_ + 1, 11, comm_);
+    else if (k + 1 < K)
+      MPI_Send(&v, 1, MPI_UINT64_T, 0, 11, comm_);
+  }
+  MPI_Bcast(&v, 1, MPI_UINT64_T, last, comm_);
+  return v;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1276,7 +1323,7 @@ void System::decompose() {
       std::vector<double> by_dx(R + 1, 0.); // present forward bonds by offset_x
       for (std::size_t k = K / 2; k < K; ++k)
         for (std::size_t q = 0; q < sl; ++q)
-          by_dx[std::size_t(stencil_.offset[k][0])] += bond_state[slot(i0 + q, k)] != absent;
+          by_dx[std::size_t(stencil_.offset[k][0])] += bond_state[bond_slot(i0 + q, k)] != absent;
       double w = 0.;
       for (double c : by_dx) w += c;
       slab_node.push_back(i0);
@@ -1382,16 +1429,24 @@ void System::set_bond_window() {
   bond_lo_ = lo, bond_stride_ = hi - lo;
 }
 
-std::vector<double> System::gathered_plastic_stretch() const {
-  if (!distributed()) return plastic_stretch;
+template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& window) const {
+  if (!distributed()) return window;
   const std::size_t K = stencil_.size(), N = size();
-  std::vector<double> all(plastic_stretch.empty() ? 0 : K * N);
+  std::vector<T> all(window.empty() ? 0 : K * N);
   for (std::size_t k = 0; k < K && !all.empty(); ++k) {
-    std::copy_n(plastic_stretch.data() + bond_slot(own_begin_, k), own_end_ - own_begin_,
+    std::copy_n(window.data() + bond_slot(own_begin_, k), own_end_ - own_begin_,
                 all.data() + k * N + own_begin_);
     allgather_nodes(all.data() + k * N);
   }
   return all;
+}
+
+std::vector<double> System::gathered_plastic_stretch() const {
+  return gathered_rows(plastic_stretch);
+}
+
+std::vector<std::uint8_t> System::gathered_bond_state() const {
+  return gathered_rows(bond_state);
 }
 
 int System::owner_of(std::size_t node) const {
@@ -1525,9 +1580,8 @@ void System::synchronize() {
   if (!distributed() || synced_) return;
   synchronize_kinematics();
   for (auto* v : {&ax, &ay, &az}) allgather_nodes(v->data());
-  const std::size_t N = size();
-  // (plastic stretch stays in each rank's bond window: gathered_plastic_stretch)
-  for (std::size_t k = 0; k < stencil_.size(); ++k) allgather_nodes(bond_state.data() + k * N);
+  // (bond states and plastic stretch stay in each rank's bond window: gathered_bond_state,
+  // gathered_plastic_stretch)
   synced_ = true;
 }
 

@@ -244,10 +244,11 @@ void File::write(const std::string& name, const std::vector<std::uint64_t>& shap
   write_any(id_, name, shape, H5T_NATIVE_FLOAT, data);
 }
 
-std::vector<double> File::read_column_block(const std::string& name, std::uint64_t rows,
-                                            std::uint64_t cols, std::uint64_t col_begin,
-                                            std::uint64_t col_count) const {
-  Closer ds{check_id(H5Dopen2(id_, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
+namespace {
+template <class T>
+std::vector<T> read_block(hid_t file, const std::string& name, hid_t type, std::uint64_t rows,
+                          std::uint64_t cols, std::uint64_t col_begin, std::uint64_t col_count) {
+  Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
   Closer space{H5Dget_space(ds.id), H5Sclose};
   hsize_t dims[2] = {0, 0};
   const bool two_d = H5Sget_simple_extent_ndims(space.id) == 2;
@@ -256,16 +257,28 @@ std::vector<double> File::read_column_block(const std::string& name, std::uint64
     throw std::runtime_error("wrong shape of " + name + " (expected " + std::to_string(rows) +
                              " x " + std::to_string(cols) + ")");
   if (col_begin + col_count > cols) throw std::runtime_error("column block outside " + name);
-  std::vector<double> v(rows * col_count);
+  std::vector<T> v(rows * col_count);
   if (v.empty()) return v;
   const hsize_t start[2] = {0, col_begin}, count[2] = {rows, col_count};
   check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
         "select block of " + name);
   Closer mem{check_id(H5Screate_simple(2, count, nullptr), "block dataspace for " + name),
              H5Sclose};
-  check(H5Dread(ds.id, H5T_NATIVE_DOUBLE, mem.id, space.id, H5P_DEFAULT, v.data()),
-        "read block of " + name);
+  check(H5Dread(ds.id, type, mem.id, space.id, H5P_DEFAULT, v.data()), "read block of " + name);
   return v;
+}
+} // namespace
+
+std::vector<double> File::read_column_block(const std::string& name, std::uint64_t rows,
+                                            std::uint64_t cols, std::uint64_t col_begin,
+                                            std::uint64_t col_count) const {
+  return read_block<double>(id_, name, H5T_NATIVE_DOUBLE, rows, cols, col_begin, col_count);
+}
+
+std::vector<std::uint8_t> File::read_byte_column_block(const std::string& name, std::uint64_t rows,
+                                                       std::uint64_t cols, std::uint64_t col_begin,
+                                                       std::uint64_t col_count) const {
+  return read_block<std::uint8_t>(id_, name, H5T_NATIVE_UINT8, rows, cols, col_begin, col_count);
 }
 
 namespace {

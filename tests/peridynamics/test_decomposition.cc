@@ -92,6 +92,8 @@ struct Outcome {
   Energies energies;
   std::vector<double> damage, px, vx, plastic;
   std::vector<std::uint8_t> state;
+  std::vector<std::size_t> labels; // connected pieces over intact bonds
+  std::vector<Fragment> fragments;
   std::size_t half_bonds = 0;
   double fragment_front = 0.;
   std::vector<double> cuts; // column x [m] where a rank's nodes begin
@@ -120,6 +122,8 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   r.damage = s.damage();
   r.half_bonds = s.half_bonds();
   r.fragment_front = fragment_front(s);
+  // collective, from each rank's bond window (no gathered bond states)
+  r.labels = fragment_labels(s);
   if (comm != MPI_COMM_NULL) {
     const std::size_t first = s.owned_nodes()[0];
     double x = first < s.size() && s.body_of(first) == 1 ? s.rx[first] : -1.;
@@ -128,9 +132,10 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   }
   s.synchronize();
   r.hash = s.state_hash();
+  r.fragments = find_fragments(s, 19.5e-3); // reads the gathered kinematics
   r.px = s.px;
   r.vx = s.vx;
-  r.state = s.bond_state;
+  r.state = s.gathered_bond_state();
   r.plastic = s.gathered_plastic_stretch();
   return r;
 }
@@ -143,6 +148,13 @@ void expect_identical(const Outcome& a, const Outcome& b) {
   EXPECT_EQ(a.plastic, b.plastic);
   EXPECT_EQ(a.damage, b.damage);
   EXPECT_EQ(a.half_bonds, b.half_bonds);
+  EXPECT_EQ(a.labels, b.labels);
+  ASSERT_EQ(a.fragments.size(), b.fragments.size());
+  for (std::size_t f = 0; f < a.fragments.size(); ++f) {
+    EXPECT_EQ(a.fragments[f].nodes, b.fragments[f].nodes);
+    EXPECT_EQ(a.fragments[f].mass, b.fragments[f].mass);
+    EXPECT_EQ(a.fragments[f].centroid, b.fragments[f].centroid);
+  }
   EXPECT_EQ(a.energies.kinetic, b.energies.kinetic);
   EXPECT_EQ(a.energies.elastic, b.energies.elastic);
   EXPECT_EQ(a.energies.contact, b.energies.contact);
@@ -161,6 +173,9 @@ TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
   for (double d : one.damage) damage += d;
   EXPECT_GT(damage, 1.);
   EXPECT_GT(one.energies.contact, 0.);
+  // pieces: the fragment (cut free at 17.5 mm, as long as a rank's share of the column) is its
+  // own piece, apart from the column and the impactor
+  EXPECT_GE(one.fragments.size(), 3u);
   // it flew from x = 18 mm past a rank cut
   EXPECT_LT(one.fragment_front, 13e-3);
   if (world_size() > 1) {
@@ -251,7 +266,8 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   const std::size_t K = s.stencil_size(), slab = col.n[1] * col.n[2];
   unsigned long mine = 0;
   for (std::size_t k = K / 2; k < K; ++k)
-    for (std::size_t i = own[0]; i < own[1]; ++i) mine += s.bond_state[s.slot(i, k)] != bond_absent;
+    for (std::size_t i = own[0]; i < own[1]; ++i)
+      mine += s.bond_state[s.bond_slot(i, k)] != bond_absent;
   unsigned long lo = mine, hi = mine;
   MPI_Allreduce(MPI_IN_PLACE, &lo, 1, MPI_UNSIGNED_LONG, MPI_MIN, MPI_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &hi, 1, MPI_UNSIGNED_LONG, MPI_MAX, MPI_COMM_WORLD);
@@ -264,6 +280,7 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   EXPECT_LE(own[0] - w[0], 3 * slab);
   EXPECT_LE(w[1] - own[1], 3 * slab);
   EXPECT_EQ(s.plastic_stretch.size(), K * (w[1] - w[0]));
+  EXPECT_EQ(s.bond_state.size(), K * (w[1] - w[0])); // the bond states too
   if (world_size() > 1) {
     EXPECT_LT(w[1] - w[0], s.size());
   }

@@ -139,7 +139,7 @@ TEST(Heterogeneity, JointsBreakExactlyTheBondsTheirGeometrySays) {
     std::size_t broken = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
       for (std::size_t k = 0; k < s.stencil_size(); ++k) {
-        const auto st = s.bond_state[s.slot(i, k)];
+        const auto st = s.bond_state[s.bond_slot(i, k)];
         if (st == 2) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
         const double si = dist(i), sj = dist(j);

@@ -138,7 +138,7 @@ TEST(Peridynamics, LaterallyConfinedPlaneWaveTravelsAtPredictedSpeed) {
   for (std::size_t q = 0; q < slab; ++q) {
     const std::size_t i = mid * slab + q;
     for (std::size_t k = 0; k < sys.stencil_size(); ++k) {
-      if (sys.bond_state[sys.slot(i, k)] == 2) continue; // absent
+      if (sys.bond_state[sys.bond_slot(i, k)] == 2) continue; // absent
       const double xx = sys.stencil().offset[k][0] * h, r = sys.stencil().length[k];
       C11 += 0.5 * c * sys.stencil().volume_factor[k] * h * h * h * xx * xx * xx * xx / (r * r * r);
     }

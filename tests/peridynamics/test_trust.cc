@@ -66,7 +66,7 @@ Reference scalar_reference(const System& s) {
   for (const auto& b : s.bodies())
     for (std::size_t i = b.first; i < b.first + b.size(); ++i)
       for (std::size_t k = 0; k < K; ++k) {
-        const auto st = s.bond_state[s.slot(i, k)];
+        const auto st = s.bond_state[s.bond_slot(i, k)];
         if (st == bond_absent) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
         const double r0 =
@@ -122,7 +122,7 @@ std::vector<double> initial_weighted_volume(const System& s) {
   for (const auto& b : s.bodies())
     for (std::size_t i = b.first; i < b.first + b.size(); ++i)
       for (std::size_t k = 0; k < K; ++k) {
-        const auto st = s.bond_state[s.slot(i, k)];
+        const auto st = s.bond_state[s.bond_slot(i, k)];
         if (st != bond_intact && st != bond_cut) continue;
         const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
         const double r0 =

@@ -6,9 +6,9 @@
 //   nodes    — px,py,pz (current position), vx.., ax.. (acceleration), rx.. (reference position),
 //              density, bulk_modulus, yield_strength, critical_stretch, all of length N;
 //   bonds    — a fixed lattice stencil per body: bond k of node i joins i and i + offset[k]
-//              (no index lists), its state in bond_state[k * N + i] (bond_intact, bond_broken,
-//              bond_absent: outside the body or a removed node, bond_cut: a pre-cut closed
-//              crack, see bond_models.h), and, only when needed, per-bond arrays of the same
+//              (no index lists), its state in bond_state[bond_slot(i, k)] (bond_intact,
+//              bond_broken, bond_absent: outside the body or a removed node, bond_cut: a pre-cut
+//              closed crack, see bond_models.h), and, only when needed, per-bond arrays of the same
 //              shape (plastic stretch; stiffness and yield stretch for heterogeneous media;
 //              reference length for perturbed nodes).
 // Force loop: half-bond kernel (bond_kernel.inc): each bond computed once, its reaction summed
@@ -17,8 +17,9 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds arrays for the whole system (replicated layout: memory is not divided) and owns
-// one contiguous range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
+// rank holds the per-node arrays for the whole system (replicated) and the per-bond arrays,
+// bond states included, for its bond window only (see bond_window), and owns one contiguous
+// range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
 // A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
 // slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
 // owner, so no reaction is sent back and the summation order stays that of one rank). Each step
@@ -26,8 +27,9 @@
 // dilatation pass reaches one family further) and of its nodes' contact partners wherever they
 // are (the list is rebuilt from all positions, gathered then, so ejecta and fragments need no
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
-// nodes until synchronize_kinematics() or share_nodes(), accelerations, bond states and plastic
-// stretch until synchronize(). P ranks give results bit-identical to one rank.
+// nodes until synchronize_kinematics() or share_nodes(), accelerations until synchronize(); bond
+// states and plastic stretch are exact in the owners' rows (gathered_bond_state,
+// gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/material.h"
 #include "periscale/randomfields/hdf5_io.h"
@@ -207,9 +209,8 @@ public:
   // Gather what only the owners hold, so that every rank has the whole state; collective, and
   // free when already done or on one rank. synchronize_kinematics(): positions and velocities of
   // every node (for measurements that read them: momentum, rear ejection, snapshots);
-  // synchronize(): those, accelerations and bond states (state_hash, write_checkpoint,
-  // connectivity: fragment_labels; the plastic stretch stays in each rank's bond window, see
-  // gathered_plastic_stretch). share_nodes(list): positions and
+  // synchronize(): those and accelerations (state_hash; the bond states and plastic stretch stay
+  // in each rank's bond window, see gathered_bond_state). share_nodes(list): positions and
   // velocities of the listed nodes only (tracers, every step).
   void synchronize_kinematics();
   void synchronize();
@@ -229,6 +230,7 @@ public:
   // Contact partners per node assumed in the stable step: the lattice neighbours within the
   // largest contact distance (6 for a cubic lattice and max_distance_factor 1.35).
   std::size_t contact_partners_in_time_step() const { return contact_partners_dt_; }
+  // (reads every node's bonds: before finalize, or after it on one rank only)
   std::vector<double> node_stable_time_steps() const;
   std::size_t steps_done() const { return step_; }
   double time() const { return time_; }
@@ -271,11 +273,13 @@ public:
 
   // ---- state (SoA) ---------------------------------------------------------------------------
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
-  std::vector<std::uint8_t> bond_state; // K * N, per-offset rows (slot(i, k))
-  // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)); on one rank the
-  // window is every node and bond_slot = slot. gathered_plastic_stretch(): K * N at slot(i, k).
+  // K rows over this rank's bond window (bond_slot(i, k)): before finalize and on one rank the
+  // window is every node and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k).
+  std::vector<std::uint8_t> bond_state;
+  // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)).
+  // gathered_plastic_stretch(): K * N at slot(i, k).
   std::vector<double> plastic_stretch;
-  // Per-bond arrays of doubles (plastic stretch, and the derived reference lengths, stiffness
+  // Per-bond arrays (bond states, plastic stretch, and the derived reference lengths, stiffness
   // and yield stretch of perturbed or heterogeneous lattices) are held only for the nodes of
   // [bond_window()[0], bond_window()[1]): under distribute() the slabs this rank computes and
   // the R slabs behind and ahead of them, so that their memory falls as 1/P; every node on one
@@ -284,7 +288,9 @@ public:
   std::size_t bond_slot(std::size_t i, std::size_t k) const {
     return k * bond_stride_ + (i - bond_lo_);
   }
-  std::vector<double> gathered_plastic_stretch() const; // collective under distribute()
+  // collective under distribute(); each row exact in its owners' columns
+  std::vector<double> gathered_plastic_stretch() const;
+  std::vector<std::uint8_t> gathered_bond_state() const;
 
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
@@ -305,7 +311,7 @@ public:
   bool read_checkpoint(const std::string& path, const std::string& setup_signature,
                        const std::function<void(const h5::File&)>& extra = {});
   // FNV-1a hash of positions, velocities and bond states (for bit-identity checks); needs
-  // synchronized().
+  // synchronized(); collective under distribute() (the same value on every rank count).
   std::uint64_t state_hash() const;
 
 private:
@@ -356,6 +362,7 @@ private:
   bool distributed() const { return ranks_ > 1; }
   void decompose();
   template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
+  template <class T> std::vector<T> gathered_rows(const std::vector<T>& window) const;
   void require_synchronized(const char* what) const;
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
@@ -371,7 +378,7 @@ private:
     for (const auto& b : bodies_)
       for (std::size_t i = std::max(lo, b.first); i < std::min(hi, b.first + b.size()); ++i)
         for (std::size_t k = 0; k < K; ++k)
-          if (bond_state[slot(i, k)] != 2)
+          if (bond_state[bond_slot(i, k)] != 2)
             f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
   }
   void build_contact_list();

@@ -9,6 +9,9 @@ namespace periscale {
 
 class Fnv1a {
 public:
+  Fnv1a() = default;
+  // continue a hash whose value() so far is `state` (a hash computed in parts, in order)
+  explicit Fnv1a(std::uint64_t state) : h_(state) {}
   void add(const void* data, std::size_t bytes) {
     const auto* c = static_cast<const unsigned char*>(data);
     for (std::size_t i = 0; i < bytes; ++i) h_ = (h_ ^ c[i]) * 1099511628211ull;

@@ -45,6 +45,10 @@ public:
   std::vector<double> read_column_block(const std::string& dataset, std::uint64_t rows,
                                         std::uint64_t cols, std::uint64_t col_begin,
                                         std::uint64_t col_count) const;
+  // the same for a dataset of bytes
+  std::vector<std::uint8_t> read_byte_column_block(const std::string& dataset, std::uint64_t rows,
+                                                   std::uint64_t cols, std::uint64_t col_begin,
+                                                   std::uint64_t col_count) const;
   // `dataset` of shape (n, item_shape...) made of the n double datasets `sources` of this file,
   // without copying them (an HDF5 virtual dataset).
   void write_virtual_stack(const std::string& dataset, const std::vector<std::string>& sources,
