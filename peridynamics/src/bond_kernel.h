@@ -58,7 +58,7 @@ struct KernelData {
   const double *bond_c = nullptr, *bond_sy = nullptr, *bond_length = nullptr;
   const double* critical_stretch = nullptr; // per node
   const std::uint8_t* active = nullptr;
-  const double* inv_density = nullptr;
+  const double* inv_density = nullptr; // over the bond window: [i - bond_lo]
   double* reaction = nullptr;
   double volume = 0., delta = 0.;
   bool minimum_strength_rule = true; // critical stretch of a pair: min (else arithmetic mean)

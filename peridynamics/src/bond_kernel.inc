@@ -69,7 +69,7 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
         g = 0.;
       }
     if (i >= computed) continue;
-    const double inv_rho = D.active[i] ? D.inv_density[i] : 0.;
+    const double inv_rho = D.active[i] ? D.inv_density[i - LO] : 0.;
     D.ax[i] = f[0] * inv_rho;
     D.ay[i] = f[1] * inv_rho;
     D.az[i] = f[2] * inv_rho;

@@ -106,11 +106,14 @@ ContactList::cell_range(std::uint64_t c) const {
 }
 
 bool ContactList::same_family(std::size_t i, std::size_t j) const {
-  if (in_.node_body[i] != in_.node_body[j]) return false;
-  const int* a = in_.lattice_ijk + 3 * i;
-  const int* b = in_.lattice_ijk + 3 * j;
-  const int dx = b[0] - a[0], dy = b[1] - a[1], dz = b[2] - a[2];
-  return dx * dx + dy * dy + dz * dz <= m2_;
+  const std::size_t b = in_.node_body[i];
+  if (b != in_.node_body[j]) return false;
+  const std::size_t f = in_.body_first[b], ny = in_.body_n[3 * b + 1], nz = in_.body_n[3 * b + 2];
+  const std::size_t qi = i - f, qj = j - f;
+  const long dz = long(qj % nz) - long(qi % nz);
+  const long dy = long((qj / nz) % ny) - long((qi / nz) % ny);
+  const long dx = long(qj / (ny * nz)) - long(qi / (ny * nz));
+  return dx * dx + dy * dy + dz * dz <= long(m2_);
 }
 
 void ContactList::mark_moved() {

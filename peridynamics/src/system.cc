@@ -113,7 +113,6 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   if (bodies_.size() > 255)
     throw InvalidParameter("geometry/bodies", std::to_string(bodies_.size()), "<= 255 bodies");
   node_body_.assign(total, 0);
-  lattice_ijk_.assign(3 * total, 0);
   bond_state.assign(total * K, intact);
   bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
@@ -124,9 +123,6 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
         for (std::size_t k = 0; k < b.n[2]; ++k) {
           const std::size_t q = b.first + (i * b.n[1] + j) * b.n[2] + k;
           node_body_[q] = std::uint8_t(bi);
-          lattice_ijk_[3 * q] = int(i);
-          lattice_ijk_[3 * q + 1] = int(j);
-          lattice_ijk_[3 * q + 2] = int(k);
           rx[q] = px[q] = b.origin[0] + i * h;
           ry[q] = py[q] = b.origin[1] + j * h;
           rz[q] = pz[q] = b.origin[2] + k * h;
@@ -289,12 +285,8 @@ void System::finalize() {
     throw InvalidParameter("discretization/surface_correction", to_string(opt_.surface_correction),
                            "none with solver/bond_model = " + to_string(opt_.bond_model) +
                                " (its weighted volume m already follows free surfaces)");
-  inv_density_.resize(N);
   micromodulus_.resize(N);
-  for (std::size_t i = 0; i < N; ++i) {
-    inv_density_[i] = 1. / density[i];
-    micromodulus_[i] = micromodulus(bulk_modulus[i], delta_);
-  }
+  for (std::size_t i = 0; i < N; ++i) micromodulus_[i] = micromodulus(bulk_modulus[i], delta_);
   // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
@@ -304,8 +296,9 @@ void System::finalize() {
   // lengths come from the reference positions until bond_length_ exists (the same expression).
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
-  surface_factor_.assign(N, 1.);
+  surface_factor_.clear();
   if (opt_.surface_correction == SurfaceCorrection::energy) {
+    surface_factor_.assign(N, 1.);
     double bulk = 0.;
     for (std::size_t k = 0; k < K; ++k) bulk += stencil_.volume_factor[k] * stencil_.length[k];
     for (std::size_t i = 0; i < N; ++i) {
@@ -383,6 +376,8 @@ void System::finalize() {
     bond_state = std::move(window);
   }
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
+  inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
+  for (std::size_t i = window_lo; i < window_hi; ++i) inv_density_[i - window_lo] = 1. / density[i];
   reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
   if (perturbed_) {
     bond_length_.assign(bond_stride_ * K, 0.);
@@ -399,7 +394,7 @@ void System::finalize() {
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
-          const double g = 0.5 * (surface_factor_[i] + surface_factor_[j]);
+          const double g = 0.5 * (surface_factor(i) + surface_factor(j));
           bond_c_[bond_slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
           const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
@@ -439,7 +434,7 @@ std::vector<double> System::node_stable_time_steps() const {
   else
     for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
       const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
-                       (surface_factor_[i] + surface_factor_[j]);
+                       (surface_factor(i) + surface_factor(j));
       sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
     });
   const std::size_t partners = contact_partner_count();
@@ -633,7 +628,7 @@ bool System::contact_list_stale() const {
   // since the build. |du_i - du_j| <= |du_i - u_c| + |du_j - u_c| for any u_c; we take u_c the
   // centre of the displacements' bounding box, so a rigid drift of everything (or half of a
   // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
-  if (bx_.size() != size()) return true;
+  if (contact_.start.size() != size() + 1) return true; // never built
   // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
   const std::int64_t i0 = std::int64_t(own_begin_), N = std::int64_t(own_end_);
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
@@ -643,7 +638,8 @@ bool System::contact_list_stale() const {
                                                                                : hi0, hi1, hi2)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
-    const double dx = px[i] - bx_[i], dy = py[i] - by_[i], dz = pz[i] - bz_[i];
+    const std::size_t o = std::size_t(i - i0);
+    const double dx = px[i] - bx_[o], dy = py[i] - by_[o], dz = pz[i] - bz_[o];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
     lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
     lo2 = std::min(lo2, dz), hi2 = std::max(hi2, dz);
@@ -660,7 +656,8 @@ bool System::contact_list_stale() const {
 #pragma omp parallel for schedule(static) reduction(|| : stale)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
-    const double dx = px[i] - bx_[i] - c0, dy = py[i] - by_[i] - c1, dz = pz[i] - bz_[i] - c2;
+    const std::size_t o = std::size_t(i - i0);
+    const double dx = px[i] - bx_[o] - c0, dy = py[i] - by_[o] - c1, dz = pz[i] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
   if (distributed()) {
@@ -683,7 +680,13 @@ void System::build_contact_list() {
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
   in.active = active_.data();
   in.node_body = node_body_.data();
-  in.lattice_ijk = lattice_ijk_.data();
+  body_first_.clear(), body_n_.clear();
+  for (const auto& b : bodies_) {
+    body_first_.push_back(b.first);
+    body_n_.insert(body_n_.end(), b.n.begin(), b.n.end());
+  }
+  in.body_first = body_first_.data();
+  in.body_n = body_n_.data();
   in.spacing = opt_.spacing;
   in.skin = opt_.contact.skin_factor * opt_.spacing;
   in.max_distance = opt_.contact.max_distance_factor * opt_.spacing;
@@ -703,9 +706,10 @@ void System::build_contact_list() {
           opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
     }
   }
-  bx_ = px;
-  by_ = py;
-  bz_ = pz;
+  const std::int64_t a = std::int64_t(own_begin_), e = std::int64_t(own_end_);
+  bx_.assign(px.begin() + a, px.begin() + e);
+  by_.assign(py.begin() + a, py.begin() + e);
+  bz_.assign(pz.begin() + a, pz.begin() + e);
   ++contact_rebuilds_;
   build_exchange(); // the new partners' positions come every step
 }
@@ -735,9 +739,10 @@ void System::compute_contact_forces() {
       fz += coef * dz;
     }
     if (fx != 0. || fy != 0. || fz != 0.) {
-      ax[i] += fx * inv_density_[i];
-      ay[i] += fy * inv_density_[i];
-      az[i] += fz * inv_density_[i];
+      const double inv_rho = inv_density_[std::size_t(i) - bond_lo_];
+      ax[i] += fx * inv_rho;
+      ay[i] += fy * inv_rho;
+      az[i] += fz * inv_rho;
     }
   }
 }

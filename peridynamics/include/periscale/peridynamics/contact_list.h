@@ -29,13 +29,16 @@ struct ContactSearch {
   const double *rx = nullptr, *ry = nullptr, *rz = nullptr; // reference positions [m]
   const std::uint8_t* active = nullptr;
   const std::uint8_t* node_body = nullptr;
-  const int* lattice_ijk = nullptr; // 3 per node
-  double spacing = 0.;              // h [m]
-  double skin = 0.;                 // Verlet skin [m]
-  double max_distance = 0.;         // largest contact distance [m]
-  double distance_factor = 0.9;     // d_ij = min(factor |X_i - X_j|, max_distance)
-  double horizon_factor = 3.;       // family: lattice distance <= horizon_factor h
-  double max_perturbation = 0.;     // bound on |reference - lattice position| [m]
+  // per body: first node and lattice size n[0..2] (3 per body; lattice coordinates of a node
+  // follow from its index, none are stored)
+  const std::size_t* body_first = nullptr;
+  const std::size_t* body_n = nullptr;
+  double spacing = 0.;          // h [m]
+  double skin = 0.;             // Verlet skin [m]
+  double max_distance = 0.;     // largest contact distance [m]
+  double distance_factor = 0.9; // d_ij = min(factor |X_i - X_j|, max_distance)
+  double horizon_factor = 3.;   // family: lattice distance <= horizon_factor h
+  double max_perturbation = 0.; // bound on |reference - lattice position| [m]
 };
 
 class ContactList {

@@ -319,9 +319,9 @@ private:
   Stencil stencil_;
   std::vector<BodyLattice> bodies_;
   std::vector<std::uint8_t> active_;
-  std::vector<std::uint8_t> node_body_; // body index per node
-  std::vector<std::uint8_t> has_cut_;   // per body: any bond_cut (kernel variant)
-  std::vector<int> lattice_ijk_;        // lattice coordinates per node (3 per node)
+  std::vector<std::uint8_t> node_body_;          // body index per node
+  std::vector<std::uint8_t> has_cut_;            // per body: any bond_cut (kernel variant)
+  std::vector<std::size_t> body_first_, body_n_; // per body: first node, n[0..2] (contact search)
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., dt_kinematic_ = 0., time_ = 0.;
   std::size_t contact_partners_dt_ = 0;
   double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
@@ -333,8 +333,12 @@ private:
   void set_bond_window();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
-  std::vector<double> surface_factor_;   // per node (energy method)
-  std::vector<double> inv_density_, micromodulus_;
+  std::vector<double> surface_factor_;   // per node (energy method only; else empty: 1)
+  double surface_factor(std::size_t i) const {
+    return surface_factor_.empty() ? 1. : surface_factor_[i];
+  }
+  std::vector<double> micromodulus_;
+  std::vector<double> inv_density_; // 1 / rho over the bond window (index i - bond_lo_)
   // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
@@ -342,7 +346,7 @@ private:
   // contact Verlet list (contact_list.h) and each pair's spring stiffness
   ContactList contact_;
   std::vector<double> contact_k_;
-  std::vector<double> bx_, by_, bz_; // positions at the last list build
+  std::vector<double> bx_, by_, bz_; // owned nodes' positions at the last list build
   std::size_t contact_rebuilds_ = 0;
   // domain decomposition: rank, owned node range, every rank's node counts/offsets, and per
   // body the owned slab range [slab_own_[2b], slab_own_[2b+1]) (empty: none)
