@@ -25,11 +25,14 @@ std::int64_t ContactList::cell_of(double x, int a) const {
 }
 
 void ContactList::bin_nodes() {
-  const std::size_t N = in_.nodes;
+  // (indices s run over the candidates, node(s) is the node)
+  M_ = in_.candidates ? in_.candidate_count : in_.nodes;
+  const std::size_t M = M_;
   cell_ = in_.max_distance + in_.skin;
   double hi[3] = {-inf, -inf, -inf};
   lo_[0] = lo_[1] = lo_[2] = inf;
-  for (std::size_t i = 0; i < N; ++i) {
+  for (std::size_t s = 0; s < M; ++s) {
+    const std::size_t i = node(s);
     if (!in_.active[i]) continue;
     lo_[0] = std::min(lo_[0], in_.px[i]), hi[0] = std::max(hi[0], in_.px[i]);
     lo_[1] = std::min(lo_[1], in_.py[i]), hi[1] = std::max(hi[1], in_.py[i]);
@@ -38,26 +41,28 @@ void ContactList::bin_nodes() {
   for (int a = 0; a < 3; ++a)
     nc_[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo_[a]) / cell_) + 1);
   cells_ = double(nc_[0]) * nc_[1] * nc_[2];
-  node_key_.resize(N);
-  for (std::size_t i = 0; i < N; ++i)
-    node_key_[i] = in_.active[i]
+  node_key_.resize(M);
+  for (std::size_t s = 0; s < M; ++s) {
+    const std::size_t i = node(s);
+    node_key_[s] = in_.active[i]
                        ? key(cell_of(in_.px[i], 0), cell_of(in_.py[i], 1), cell_of(in_.pz[i], 2))
                        : std::numeric_limits<std::uint64_t>::max();
-  dense_ = cells_ <= 8. * double(N) + 1024.;
+  }
+  dense_ = cells_ <= 8. * double(M) + 1024.;
   order_.clear();
   sorted_keys_.clear();
   if (dense_) {
     cell_start_.assign(std::size_t(cells_) + 1, 0);
-    for (std::size_t i = 0; i < N; ++i)
-      if (in_.active[i]) ++cell_start_[node_key_[i] + 1];
+    for (std::size_t s = 0; s < M; ++s)
+      if (in_.active[node(s)]) ++cell_start_[node_key_[s] + 1];
     for (std::size_t c = 0; c < std::size_t(cells_); ++c) cell_start_[c + 1] += cell_start_[c];
     order_.resize(cell_start_.back());
     fill_.assign(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t i = 0; i < N; ++i)
-      if (in_.active[i]) order_[fill_[node_key_[i]]++] = std::uint32_t(i);
+    for (std::size_t s = 0; s < M; ++s)
+      if (in_.active[node(s)]) order_[fill_[node_key_[s]]++] = std::uint32_t(s);
   } else {
-    for (std::size_t i = 0; i < N; ++i)
-      if (in_.active[i]) order_.push_back(std::uint32_t(i));
+    for (std::size_t s = 0; s < M; ++s)
+      if (in_.active[node(s)]) order_.push_back(std::uint32_t(s));
     std::stable_sort(order_.begin(), order_.end(),
                      [&](std::uint32_t x, std::uint32_t y) { return node_key_[x] < node_key_[y]; });
     for (auto i : order_) sorted_keys_.push_back(node_key_[i]);
@@ -81,15 +86,16 @@ void ContactList::bin_nodes() {
   }
   // positions in cell order: a run of candidates is contiguous in memory, and its distances
   // are computed in one vectorized loop
-  const std::size_t M = order_.size();
-  sx_.resize(M);
-  sy_.resize(M);
-  sz_.resize(M);
+  const std::size_t Q = order_.size();
+  sx_.resize(Q);
+  sy_.resize(Q);
+  sz_.resize(Q);
 #pragma omp parallel for schedule(static)
-  for (std::int64_t q = 0; q < std::int64_t(M); ++q) {
-    sx_[q] = in_.px[order_[q]];
-    sy_[q] = in_.py[order_[q]];
-    sz_[q] = in_.pz[order_[q]];
+  for (std::int64_t q = 0; q < std::int64_t(Q); ++q) {
+    const std::size_t i = node(order_[q]);
+    sx_[q] = in_.px[i];
+    sy_[q] = in_.py[i];
+    sz_[q] = in_.pz[i];
   }
 }
 
@@ -124,14 +130,17 @@ void ContactList::mark_moved() {
   // in a cell next to one, and nodes near another body need a search, and a pair of two unmoved
   // nodes of one body is never listed. This is exact (the list is the one the full search
   // finds) and skips the search for all but the contact layer while the bodies are intact and
-  // not heavily deformed.
-  const std::size_t N = in_.nodes, nb = in_.bodies;
+  // not heavily deformed. Both skips hold for any centre c (|du_i - du_j| <= |du_i - c| +
+  // |du_j - c|), so for the candidates' own displacement box too, and the boxes of the other
+  // bodies need only the candidates (which hold every node within reach of a searched one).
+  const std::size_t M = M_, nb = in_.bodies;
   const double h = in_.spacing;
   reach2_ = (in_.max_distance + in_.skin) * (in_.max_distance + in_.skin);
   m2_ = int(std::floor(in_.horizon_factor * in_.horizon_factor * (1 + 1e-12)));
   box_.assign(nb, {inf, inf, inf, -inf, -inf, -inf});
   std::vector<std::array<double, 6>> ubox = box_;
-  for (std::size_t i = 0; i < N; ++i) {
+  for (std::size_t s = 0; s < M; ++s) {
+    const std::size_t i = node(s);
     if (!in_.active[i]) continue;
     auto& bb = box_[in_.node_body[i]];
     auto& ub = ubox[in_.node_body[i]];
@@ -144,27 +153,27 @@ void ContactList::mark_moved() {
   }
   const double margin =
       std::sqrt(double(m2_ + 1)) * h - 2. * in_.max_perturbation - std::sqrt(reach2_);
-  moved_.assign(N, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
+  moved_.assign(M, margin <= 0. ? 1 : 0); // no margin (large perturbations): search everything
   if (margin > 0.) {
 #pragma omp parallel for schedule(static)
-    for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
-      const std::size_t i = std::size_t(ii);
+    for (std::int64_t ss = 0; ss < std::int64_t(M); ++ss) {
+      const std::size_t i = node(std::size_t(ss));
       if (!in_.active[i]) continue;
       const auto& ub = ubox[in_.node_body[i]];
       const double ux = in_.px[i] - in_.rx[i] - 0.5 * (ub[0] + ub[3]);
       const double uy = in_.py[i] - in_.ry[i] - 0.5 * (ub[1] + ub[4]);
       const double uz = in_.pz[i] - in_.rz[i] - 0.5 * (ub[2] + ub[5]);
-      moved_[i] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
+      moved_[std::size_t(ss)] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
     }
   }
   // cells holding a moved node (dense layout; the sparse one searches every node of a body
   // that has a moved node)
   body_moved_.assign(nb, 0);
   if (dense_) hot_.assign(std::size_t(cells_), 0);
-  for (std::size_t i = 0; i < N; ++i)
-    if (in_.active[i] && moved_[i]) {
-      body_moved_[in_.node_body[i]] = 1;
-      if (dense_) hot_[node_key_[i]] = 1;
+  for (std::size_t s = 0; s < M; ++s)
+    if (in_.active[node(s)] && moved_[s]) {
+      body_moved_[in_.node_body[node(s)]] = 1;
+      if (dense_) hot_[node_key_[s]] = 1;
     }
 }
 
@@ -180,9 +189,9 @@ bool ContactList::near_other_body(std::size_t i) const {
   return false;
 }
 
-bool ContactList::needs_search(std::size_t i, std::int64_t c0, std::int64_t c1,
+bool ContactList::needs_search(std::size_t i, std::size_t s, std::int64_t c0, std::int64_t c1,
                                std::int64_t c2) const {
-  if (moved_[i] || near_other_body(i)) return true;
+  if (moved_[s] || near_other_body(i)) return true;
   if (!body_moved_[in_.node_body[i]]) return false;
   if (!dense_) return true;
   for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1); ++a)
@@ -196,16 +205,17 @@ bool ContactList::needs_search(std::size_t i, std::int64_t c0, std::int64_t c1,
 void ContactList::search() {
   // One pass: each thread collects its (static, contiguous) range of nodes into its own buffer;
   // the buffers are then joined in thread order, which is node order.
-  const std::size_t N = in_.nodes;
   const double skin = in_.skin, dmax = in_.max_distance, df = in_.distance_factor;
   const int nt = omp_get_max_threads();
   partners_.resize(std::size_t(nt));
   partner_distance_.resize(std::size_t(nt));
   for (auto& v : partners_) v.clear(); // (a thread the runtime did not start adds nothing)
   for (auto& v : partner_distance_) v.clear();
-  count_.assign(N, 0);
   const std::uint32_t* ord = order_.data();
   const std::int64_t i0 = std::int64_t(in_.search_begin), i1 = std::int64_t(in_.search_end);
+  count_.assign(std::size_t(i1 - i0), 0);
+  // candidate index of a searched node (the candidates start with the searched nodes)
+  const std::int64_t s_of = in_.candidates ? i0 : 0;
 #pragma omp parallel num_threads(nt)
   {
     auto& mine = partners_[std::size_t(omp_get_thread_num())];
@@ -215,13 +225,13 @@ void ContactList::search() {
     std::vector<double> r2buf;
 #pragma omp for schedule(static)
     for (std::int64_t ii = i0; ii < i1; ++ii) {
-      const std::size_t i = std::size_t(ii);
+      const std::size_t i = std::size_t(ii), si = std::size_t(ii - s_of);
       if (!in_.active[i]) continue;
       const std::size_t begin = mine.size();
       const double xi = in_.px[i], yi = in_.py[i], zi = in_.pz[i];
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
-      if (!needs_search(i, c0, c1, c2)) continue;
-      const bool i_moved = moved_[i] != 0;
+      if (!needs_search(i, si, c0, c1, c2)) continue;
+      const bool i_moved = moved_[si] != 0;
       for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1);
            ++a)
         for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc_[1] - 1, c1 + 1);
@@ -253,8 +263,9 @@ void ContactList::search() {
             }
             for (std::size_t q = 0; q < n; ++q) {
               if (r2v[q] >= reach2_) continue;
-              const std::uint32_t j = ord[q0 + q];
-              if (j == i || (!i_moved && !moved_[j] && in_.node_body[j] == in_.node_body[i]) ||
+              const std::uint32_t sj = ord[q0 + q];
+              const std::uint32_t j = std::uint32_t(node(sj));
+              if (j == i || (!i_moved && !moved_[sj] && in_.node_body[j] == in_.node_body[i]) ||
                   same_family(i, j))
                 continue; // family pairs: in the bond kernel; two unmoved: out of reach
               const double ex = in_.rx[j] - in_.rx[i], ey = in_.ry[j] - in_.ry[i],
@@ -273,20 +284,21 @@ void ContactList::search() {
           std::swap(mine[q - 1], mine[q]);
           std::swap(mine_d[q - 1], mine_d[q]);
         }
-      count_[i] = std::uint32_t(mine.size() - begin);
+      count_[std::size_t(ii - i0)] = std::uint32_t(mine.size() - begin);
     }
   }
 }
 
 void ContactList::assemble() {
-  const std::size_t N = in_.nodes;
-  start.assign(N + 1, 0);
-  for (std::size_t i = 0; i < N; ++i) start[i + 1] = start[i] + count_[i];
+  const std::size_t n = in_.search_end - in_.search_begin;
+  first = in_.search_begin;
+  start.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) start[i + 1] = start[i] + count_[i];
   j.clear();
   d.clear();
-  if (j.capacity() < start[N]) { // grow with headroom: fresh pages are slow
-    j.reserve(start[N] * 5 / 4);
-    d.reserve(start[N] * 5 / 4);
+  if (j.capacity() < start[n]) { // grow with headroom: fresh pages are slow
+    j.reserve(start[n] * 5 / 4);
+    d.reserve(start[n] * 5 / 4);
   }
   for (std::size_t t = 0; t < partners_.size(); ++t) {
     j.insert(j.end(), partners_[t].begin(), partners_[t].end());

@@ -628,7 +628,7 @@ bool System::contact_list_stale() const {
   // since the build. |du_i - du_j| <= |du_i - u_c| + |du_j - u_c| for any u_c; we take u_c the
   // centre of the displacements' bounding box, so a rigid drift of everything (or half of a
   // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
-  if (contact_.start.size() != size() + 1) return true; // never built
+  if (!contact_.built()) return true;
   // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
   const std::int64_t i0 = std::int64_t(own_begin_), N = std::int64_t(own_end_);
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
@@ -668,6 +668,59 @@ bool System::contact_list_stale() const {
   return stale;
 }
 
+std::vector<std::uint32_t> System::contact_candidates() {
+  // This rank's nodes, then every node of another rank that lies within reach (largest contact
+  // distance + skin) of the bounding box of this rank's current positions: a superset of the
+  // nodes within reach of any of its nodes, which is all the search needs (contact_list.h).
+  // Their owners send their current positions, so nothing is gathered from every rank.
+  const std::size_t P = std::size_t(ranks_);
+  const double reach = (opt_.contact.max_distance_factor + opt_.contact.skin_factor) * opt_.spacing;
+  std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
+  for (std::size_t i = own_begin_; i < own_end_; ++i) {
+    if (!active_[i]) continue;
+    const double x[3] = {px[i], py[i], pz[i]};
+    for (int a = 0; a < 3; ++a)
+      box[a] = std::min(box[a], x[a]), box[3 + a] = std::max(box[3 + a], x[a]);
+  }
+  std::vector<double> boxes(6 * P);
+  MPI_Allgather(box.data(), 6, MPI_DOUBLE, boxes.data(), 6, MPI_DOUBLE, comm_);
+  std::vector<int> sc(P, 0), rc(P, 0), sd(P, 0), rd(P, 0);
+  std::vector<std::uint32_t> out;
+  for (std::size_t q = 0; q < P; ++q) {
+    sd[q] = int(out.size());
+    const double* b = boxes.data() + 6 * q;
+    bool overlap = q != std::size_t(rank_);
+    for (int a = 0; a < 3 && overlap; ++a) // this rank's box against q's grown by reach
+      overlap = b[a] <= b[3 + a] && box[a] <= b[3 + a] + reach && box[3 + a] >= b[a] - reach;
+    if (overlap)
+      for (std::size_t i = own_begin_; i < own_end_; ++i)
+        if (active_[i] && px[i] >= b[0] - reach && px[i] <= b[3] + reach && py[i] >= b[1] - reach &&
+            py[i] <= b[4] + reach && pz[i] >= b[2] - reach && pz[i] <= b[5] + reach)
+          out.push_back(std::uint32_t(i));
+    sc[q] = int(out.size()) - sd[q];
+  }
+  MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, comm_);
+  int total = 0;
+  for (std::size_t q = 0; q < P; ++q) rd[q] = total, total += rc[q];
+  std::vector<std::uint32_t> in(static_cast<std::size_t>(total));
+  MPI_Alltoallv(out.data(), sc.data(), sd.data(), MPI_UINT32_T, in.data(), rc.data(), rd.data(),
+                MPI_UINT32_T, comm_);
+  std::vector<double> xo(3 * out.size()), xi(3 * in.size());
+  for (std::size_t n = 0; n < out.size(); ++n)
+    xo[3 * n] = px[out[n]], xo[3 * n + 1] = py[out[n]], xo[3 * n + 2] = pz[out[n]];
+  for (std::size_t q = 0; q < P; ++q) sc[q] *= 3, sd[q] *= 3, rc[q] *= 3, rd[q] *= 3;
+  MPI_Alltoallv(xo.data(), sc.data(), sd.data(), MPI_DOUBLE, xi.data(), rc.data(), rd.data(),
+                MPI_DOUBLE, comm_);
+  std::vector<std::uint32_t> cand(own_end_ - own_begin_);
+  std::iota(cand.begin(), cand.end(), std::uint32_t(own_begin_));
+  for (std::size_t n = 0; n < in.size(); ++n) {
+    const std::uint32_t j = in[n];
+    px[j] = xi[3 * n], py[j] = xi[3 * n + 1], pz[j] = xi[3 * n + 2];
+    cand.push_back(j);
+  }
+  return cand;
+}
+
 void System::build_contact_list() {
   const std::size_t N = size();
   ContactSearch in;
@@ -676,6 +729,12 @@ void System::build_contact_list() {
   // a rank lists its own nodes' partners (the only ones its force and energy loops read)
   in.search_begin = own_begin_;
   in.search_end = own_end_;
+  std::vector<std::uint32_t> candidates;
+  if (distributed()) {
+    candidates = contact_candidates();
+    in.candidates = candidates.data();
+    in.candidate_count = candidates.size();
+  }
   in.px = px.data(), in.py = py.data(), in.pz = pz.data();
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
   in.active = active_.data();
@@ -694,13 +753,12 @@ void System::build_contact_list() {
   in.horizon_factor = opt_.horizon_factor;
   in.max_perturbation = max_perturbation_;
   contact_.build(in);
-  const auto& start = contact_.start;
-  contact_k_.resize(start[N]);
+  contact_k_.resize(contact_.j.size());
 #pragma omp parallel for schedule(static)
-  for (std::int64_t ii = 0; ii < std::int64_t(N); ++ii) {
+  for (std::int64_t ii = std::int64_t(own_begin_); ii < std::int64_t(own_end_); ++ii) {
     const std::size_t i = std::size_t(ii);
     const double ci = micromodulus_[i];
-    for (std::size_t p = start[i]; p < start[i + 1]; ++p) {
+    for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
       const double cj = micromodulus_[contact_.j[p]];
       contact_k_[p] = ContactLaw::stiffness(
           opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
@@ -715,17 +773,14 @@ void System::build_contact_list() {
 }
 
 void System::compute_contact_forces() {
-  if (contact_list_stale()) {
-    // the new list may pair any two nodes: it is built from everyone's positions
-    if (distributed())
-      for (auto* v : {&px, &py, &pz}) allgather_nodes(v->data());
-    build_contact_list();
-  }
+  // (the new list may pair a node with any node: under distribute() the candidates within
+  // reach of this rank's nodes come from their owners, contact_candidates)
+  if (contact_list_stale()) build_contact_list();
   const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
-    for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p) {
+    for (std::size_t p = contact_.begin(std::size_t(i)); p < contact_.end(std::size_t(i)); ++p) {
       const std::size_t j = contact_.j[p];
       const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
       const double r2 = dx * dx + dy * dy + dz * dz, d = contact_.d[p];
@@ -1021,7 +1076,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
       else
         elastic[i] *= volume_;
       if (opt_.contact.enabled)
-        for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p) {
+        for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
           const std::size_t j = contact_.j[p];
           const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
@@ -1472,10 +1527,9 @@ void System::build_exchange() {
     std::fill(need.begin() + std::int64_t(b.first + a * sl),
               need.begin() + std::int64_t(b.first + e * sl), 1);
   }
-  if (contact_.start.size() == N + 1) // contact partners of this rank's nodes
+  if (contact_.built()) // contact partners of this rank's nodes
     for (std::size_t i = own_begin_; i < own_end_; ++i)
-      for (std::size_t p = contact_.start[i]; p < contact_.start[i + 1]; ++p)
-        need[contact_.j[p]] = 1;
+      for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) need[contact_.j[p]] = 1;
   std::fill(need.begin() + std::int64_t(own_begin_), need.begin() + std::int64_t(own_end_), 0);
   recv_nodes_.assign(std::size_t(ranks_), {});
   for (std::size_t i = 0; i < N; ++i)

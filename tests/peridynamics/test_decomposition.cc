@@ -288,6 +288,54 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
 
 // The damage-plane measurement sums slabs on their owners: the same plane on every rank count,
 // for a column cut at x = 15.5 mm whose rear part moves away.
+// Independent reference: a brute-force double loop over all node pairs (as in
+// ContactListMatchesBruteForceDenseAndSparse on one rank). Each rank lists its own nodes'
+// partners from its nodes and the other ranks' nodes within reach of its bounding box, whose
+// owners send them (no gather of every position); the lists of all ranks together must be the
+// full list: dense and hashed (a far body) grids, quiet and strongly displaced lattices.
+TEST(Decomposition, ContactListsOverRanksMatchBruteForce) {
+  const double h = 1e-3;
+  struct Case {
+    double far, perturbation, displacement; // [m], [spacings], [spacings]
+  };
+  for (const Case c :
+       {Case{0., 0., 0.}, Case{1., 0., 0.}, Case{0., 0.2, 0.05}, Case{0., 0.2, 0.9}}) {
+    std::vector<BodySpec> b{
+        {"a", Material::westerly_granite(), {0, 0, 0}, {6e-3, 4e-3, 4e-3}, {0, 0, 0}},
+        {"b", Material::steel_4340(), {6e-3, 0, 0}, {3e-3, 4e-3, 4e-3}, {0, 0, 0}}};
+    if (c.far > 0)
+      b.push_back({"c", Material::westerly_granite(), {c.far, c.far, c.far}, {3e-3, 3e-3, 3e-3}});
+    System sys(b, options(BondModel::elastic_brittle));
+    const std::vector<double> lx = sys.rx, ly = sys.ry, lz = sys.rz; // lattice positions
+    if (c.perturbation > 0) sys.perturb_reference_positions(c.perturbation, 7);
+    for (std::size_t i = 0; i < sys.size(); ++i) { // the same displacement on every rank
+      const double u = c.displacement * h;
+      sys.px[i] += u * std::sin(1.3 * double(i));
+      sys.py[i] += u * std::cos(2.1 * double(i));
+      sys.pz[i] += u * std::sin(0.7 * double(i) + 1.);
+    }
+    const std::vector<double> x = sys.px, y = sys.py, z = sys.pz;
+    sys.distribute(MPI_COMM_WORLD);
+    sys.finalize(); // builds the lists from the displaced positions
+    unsigned long pairs = sys.contact_pairs();
+    MPI_Allreduce(MPI_IN_PLACE, &pairs, 1, MPI_UNSIGNED_LONG, MPI_SUM, MPI_COMM_WORLD);
+    const double skin = sys.options().contact.skin_factor * h;
+    unsigned long brute = 0;
+    for (std::size_t i = 0; i < sys.size(); ++i)
+      for (std::size_t j = 0; j < sys.size(); ++j) {
+        if (i == j) continue;
+        const double L = std::hypot(lx[i] - lx[j], ly[i] - ly[j], lz[i] - lz[j]);
+        const double R =
+            std::hypot(sys.rx[i] - sys.rx[j], sys.ry[i] - sys.ry[j], sys.rz[i] - sys.rz[j]);
+        const double r = std::hypot(x[i] - x[j], y[i] - y[j], z[i] - z[j]);
+        const bool family = sys.body_of(i) == sys.body_of(j) && L <= 3. * h * (1 + 1e-9);
+        brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
+      }
+    EXPECT_EQ(pairs, brute) << c.far << " " << c.perturbation << " " << c.displacement;
+    EXPECT_GT(brute, 0u);
+  }
+}
+
 TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   auto make = [](MPI_Comm comm) {
     auto s = std::make_unique<System>(bodies(0.), options(BondModel::microplastic));

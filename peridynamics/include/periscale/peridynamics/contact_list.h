@@ -14,7 +14,12 @@
 //   4. assemble:   the CSR arrays.
 // The list is exactly the one a full search finds (test
 // ContactListMatchesBruteForceDenseAndSparse). Only the nodes [search_begin, search_end) get
-// partners: a rank of a domain decomposition lists its own nodes (their partners may be anywhere).
+// partners, and only the candidate nodes are binned: a rank of a domain decomposition lists its
+// own nodes and bins them with the nodes of other ranks that lie within reach of its nodes'
+// bounding box (System::build_contact_list), so that its scratch scales with its share of the
+// nodes. The list is exact for any candidate set that holds every node within reach of a searched
+// node: the skips of steps 2 and 3 hold for any centre of the displacement box and for boxes of
+// the candidates only (contact_list.cc says why).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -24,7 +29,11 @@ namespace periscale::peridynamics {
 
 struct ContactSearch {
   std::size_t nodes = 0, bodies = 1;
-  std::size_t search_begin = 0, search_end = 0;             // nodes whose partners are listed
+  std::size_t search_begin = 0, search_end = 0; // nodes whose partners are listed
+  // the nodes binned: candidates[0 .. candidate_count), which must start with search_begin,
+  // search_begin + 1, ..., search_end - 1 (then any others); null: every node, and search_begin 0
+  const std::uint32_t* candidates = nullptr;
+  std::size_t candidate_count = 0;
   const double *px = nullptr, *py = nullptr, *pz = nullptr; // current positions [m]
   const double *rx = nullptr, *ry = nullptr, *rz = nullptr; // reference positions [m]
   const std::uint8_t* active = nullptr;
@@ -43,8 +52,13 @@ struct ContactSearch {
 
 class ContactList {
 public:
-  // node i's partners are j[start[i] .. start[i + 1]), their contact distances d [m]
+  // searched node i's partners are j[start[i - first] .. start[i - first + 1]), their contact
+  // distances d [m]; first = ContactSearch::search_begin
   std::vector<std::size_t> start;
+  std::size_t first = 0;
+  std::size_t begin(std::size_t i) const { return start[i - first]; }
+  std::size_t end(std::size_t i) const { return start[i - first + 1]; }
+  bool built() const { return !start.empty(); }
   std::vector<std::uint32_t> j;
   std::vector<double> d;
 
@@ -63,9 +77,12 @@ private:
   }
   bool same_family(std::size_t i, std::size_t j) const;
   bool near_other_body(std::size_t i) const;
-  bool needs_search(std::size_t i, std::int64_t c0, std::int64_t c1, std::int64_t c2) const;
+  bool needs_search(std::size_t i, std::size_t s, std::int64_t c0, std::int64_t c1,
+                    std::int64_t c2) const;
 
   ContactSearch in_;
+  std::size_t M_ = 0; // candidates binned
+  std::size_t node(std::size_t s) const { return in_.candidates ? in_.candidates[s] : s; }
   // grid
   double lo_[3] = {0., 0., 0.}, cell_ = 1.;
   std::int64_t nc_[3] = {1, 1, 1};
@@ -85,7 +102,8 @@ private:
   std::vector<std::uint64_t> ukey_;   // sparse layout: occupied cells
   std::vector<std::uint32_t> ustart_; // and their runs in order_
   std::vector<std::int32_t> table_;
-  std::vector<std::uint8_t> moved_, hot_; // per node, per dense cell
+  std::vector<std::uint8_t> moved_, hot_; // per candidate, per dense cell
+  // node_key_, moved_, sx_.. are per candidate (index s, node(s)); order_ holds candidates
 };
 
 } // namespace periscale::peridynamics

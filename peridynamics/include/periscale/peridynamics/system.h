@@ -25,7 +25,8 @@
 // owner, so no reaction is sent back and the summation order stays that of one rank). Each step
 // it receives the positions of its halo (R slabs each side; 2R for the state-based model, whose
 // dilatation pass reaches one family further) and of its nodes' contact partners wherever they
-// are (the list is rebuilt from all positions, gathered then, so ejecta and fragments need no
+// are (at each rebuild a rank bins its nodes with the nodes of other ranks within reach of its
+// nodes' bounding box, whose owners send their positions; so ejecta and fragments need no
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
 // nodes until synchronize_kinematics() or share_nodes(), accelerations until synchronize(); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
@@ -386,6 +387,7 @@ private:
             f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
   }
   void build_contact_list();
+  std::vector<std::uint32_t> contact_candidates(); // under distribute()
   bool contact_list_stale() const;
   void compute_bond_forces();
   void compute_contact_forces();
