@@ -10,9 +10,12 @@
 #include "periscale/randomfields/rng.h"
 
 #include <omp.h>
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -27,6 +30,17 @@ namespace periscale::peridynamics {
 namespace {
 constexpr std::uint8_t intact = bond_intact, broken = bond_broken, absent = bond_absent;
 constexpr double inf = std::numeric_limits<double>::infinity();
+
+// Resize v to n and return the whole pages of its storage past n to the system (madvise
+// MADV_DONTNEED: they no longer count in the resident set; v keeps its capacity, and a page
+// touched again comes back zeroed). Shrinking without a second buffer.
+template <class T> void release_pages_past(std::vector<T>& v, std::size_t n) {
+  v.resize(n);
+  const auto page = std::uintptr_t(sysconf(_SC_PAGESIZE));
+  const auto lo = (reinterpret_cast<std::uintptr_t>(v.data() + n) + page - 1) / page * page;
+  const auto hi = reinterpret_cast<std::uintptr_t>(v.data() + v.capacity()) / page * page;
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
+}
 } // namespace
 
 void SolverOptions::validate() const {
@@ -369,11 +383,13 @@ void System::finalize() {
   decompose();
   set_bond_window();
   if (distributed()) {
-    std::vector<std::uint8_t> window(K * bond_stride_);
+    // in place, rows moved down in ascending k (a row's target never overlaps a later row's
+    // source), then the pages past the window given back: a second buffer would make this
+    // moment the run's peak (whole + window)
+    std::uint8_t* const d = bond_state.data();
     for (std::size_t k = 0; k < K; ++k)
-      std::copy_n(bond_state.data() + k * N + bond_lo_, bond_stride_,
-                  window.data() + k * bond_stride_);
-    bond_state = std::move(window);
+      std::memmove(d + k * bond_stride_, d + k * N + bond_lo_, bond_stride_);
+    release_pages_past(bond_state, K * bond_stride_);
   }
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
