@@ -124,8 +124,9 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const std::size_t kr = K - 1 - k; // the same bond seen from node j
         const std::int64_t w = std::int64_t(k * NB) + std::int64_t(i0) - LO; // bond window
         const std::int64_t w_r = std::int64_t(kr * NB) + std::int64_t(i0) + d - LO;
-        std::uint8_t* __restrict st = D.bond_state + w;
-        std::uint8_t* __restrict st_r = D.bond_state + w_r;
+        std::uint8_t* __restrict st = D.bond_state + (std::int64_t(k * NB) - LO) + i0;
+        std::uint8_t* __restrict st_r =
+            D.bond_state + (std::int64_t(kr * NB) - LO) + std::int64_t(i0) + d;
         double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + w : nullptr;
         double* __restrict sp_r = Law::has_plastic_stretch ? D.plastic_stretch + w_r : nullptr;
         const double* bc = Uniform ? nullptr : D.bond_c + w;
