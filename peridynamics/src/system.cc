@@ -15,8 +15,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <limits>
@@ -127,7 +127,11 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   if (bodies_.size() > 255)
     throw InvalidParameter("geometry/bodies", std::to_string(bodies_.size()), "<= 255 bodies");
   node_body_.assign(total, 0);
-  bond_state.assign(total * K, intact);
+  // Bond states are allocated when first needed: by a set-up step that changes one (the whole
+  // array), else by finalize() (the rank's window only: a distributed run never holds them all).
+  // Until then a bond is absent exactly where the lattice stencil leaves the body.
+  bond_state.clear();
+  bond_state_deferred_ = true;
   bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const auto& b = bodies_[bi];
@@ -148,13 +152,6 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
           shear_modulus[q] = s.material.shear_modulus;
           yield_strength[q] = s.material.yield_strength;
           critical_stretch[q] = s.material.critical_stretch;
-          for (std::size_t m = 0; m < K; ++m) {
-            const auto& o = stencil_.offset[m];
-            const long ii = long(i) + o[0], jj = long(j) + o[1], kk = long(k) + o[2];
-            if (ii < 0 || jj < 0 || kk < 0 || ii >= long(b.n[0]) || jj >= long(b.n[1]) ||
-                kk >= long(b.n[2]))
-              bond_state[bond_slot(q, m)] = absent;
-          }
         }
   }
   decompose(); // one rank until distribute(); finalize() decomposes again
@@ -186,6 +183,7 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
 
 void System::remove_node(std::size_t i) {
   if (finalized_) throw std::logic_error("remove_node after finalize()");
+  materialize_bond_state();
   const std::size_t K = stencil_.size();
   const BodyLattice& b = bodies_[body_of(i)];
   active_[i] = 0;
@@ -211,6 +209,7 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   if (mark != broken && mark != bond_cut)
     throw std::logic_error("break_bonds_through_slab: mark must be bond_broken or bond_cut");
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
+  materialize_bond_state();
   require_in_range("joint/thickness", thickness, 0., INFINITY);
   const double nn =
       std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
@@ -258,6 +257,42 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
   return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
 }
 
+std::uint8_t System::lattice_bond_state(std::size_t i, std::size_t k) const {
+  const BodyLattice& b = bodies_[node_body_[i]];
+  const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
+  const long c[3] = {long(q / (ny * nz)), long((q / nz) % ny), long(q % nz)};
+  const auto& o = stencil_.offset[k];
+  for (int a = 0; a < 3; ++a)
+    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return absent;
+  return intact;
+}
+
+void System::materialize_bond_state() {
+  if (!bond_state_deferred_) return;
+  // the rows of [bond_lo_, bond_lo_ + bond_stride_): every node before finalize, the window after
+  // (walked in lattice order, so no node's coordinates need a division)
+  const std::size_t K = stencil_.size(), lo = bond_lo_, hi = bond_lo_ + bond_stride_;
+  bond_state.assign(K * bond_stride_, intact);
+  for (const auto& b : bodies_) {
+    if (b.first >= hi || b.first + b.size() <= lo) continue;
+    const long n[3] = {long(b.n[0]), long(b.n[1]), long(b.n[2])};
+#pragma omp parallel for schedule(static)
+    for (long ix = 0; ix < n[0]; ++ix)
+      for (long iy = 0; iy < n[1]; ++iy)
+        for (long iz = 0; iz < n[2]; ++iz) {
+          const std::size_t q = b.first + std::size_t((ix * n[1] + iy) * n[2] + iz);
+          if (q < lo || q >= hi) continue;
+          for (std::size_t k = 0; k < K; ++k) {
+            const auto& o = stencil_.offset[k];
+            const long jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
+            if (jx < 0 || jy < 0 || jz < 0 || jx >= n[0] || jy >= n[1] || jz >= n[2])
+              bond_state[bond_slot(q, k)] = absent;
+          }
+        }
+  }
+  bond_state_deferred_ = false;
+}
+
 double System::bond_reference_length(std::size_t i, std::size_t k) const {
   if (!perturbed_) return stencil_.length[k];
   if (in_bond_window(i) && !bond_length_.empty()) return bond_length_[bond_slot(i, k)];
@@ -279,6 +314,9 @@ void System::set_time_step(double dt) {
 
 void System::finalize() {
   const std::size_t N = size(), K = stencil_.size();
+  // one rank holds every node's bond states anyway; a distributed system allocates only its
+  // window once decompose() has chosen it (below), and reads the lattice's states until then
+  if (!distributed()) materialize_bond_state();
   // Every property must be valid at every node: the first bad one is named.
   for (std::size_t i = 0; i < N; ++i) {
     if (!active_[i]) continue;
@@ -318,7 +356,7 @@ void System::finalize() {
     for (std::size_t i = 0; i < N; ++i) {
       double w = 0.;
       for (std::size_t k = 0; k < K; ++k)
-        if (bond_state[bond_slot(i, k)] != absent)
+        if (setup_state(i, k) != absent)
           w += stencil_.volume_factor[k] * bond_reference_length(i, k);
       surface_factor_[i] = w > 0 ? bulk / w : 1.;
     }
@@ -335,7 +373,7 @@ void System::finalize() {
     weighted_volume_.assign(N, 0.);
     // m over the family the node starts with, then fixed (state_kernel.inc says why)
     for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
-      const auto st = bond_state[bond_slot(i, k)];
+      const auto st = setup_state(i, k);
       if (st != intact && st != bond_cut) return;
       const double r0 = bond_reference_length(i, k);
       weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
@@ -344,7 +382,7 @@ void System::finalize() {
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later)
   has_cut_.assign(bodies_.size(), 0);
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+  for (std::size_t bi = 0; bi < bodies_.size() && !bond_state_deferred_; ++bi) {
     const auto& b = bodies_[bi];
     for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
       for (std::size_t i = b.first; i < b.first + b.size(); ++i)
@@ -382,7 +420,9 @@ void System::finalize() {
   // before the per-bond doubles are allocated: it does not add to the peak).
   decompose();
   set_bond_window();
-  if (distributed()) {
+  if (bond_state_deferred_) {
+    materialize_bond_state(); // this rank's window only
+  } else if (distributed()) {
     // in place, rows moved down in ascending k (a row's target never overlaps a later row's
     // source), then the pages past the window given back: a second buffer would make this
     // moment the run's peak (whole + window)
@@ -482,7 +522,7 @@ void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
   const std::vector<double>& m = weighted_volume_;
   std::vector<double> S(N, 0.);
   auto carries = [&](std::size_t i, std::size_t k) {
-    const auto st = bond_state[bond_slot(i, k)];
+    const auto st = setup_state(i, k);
     return st == intact || st == bond_cut;
   };
   for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
@@ -1000,10 +1040,12 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
 }
 
 Energies System::energies() const {
-  // Per-node energies of this rank's nodes, gathered, then summed in blocks of nodes in a fixed
-  // order: the same numbers on any number of ranks and threads.
-  const std::size_t N = size(), B = 2048, nb = (N + B - 1) / B;
-  std::vector<double> ek(N, 0.), ee(N, 0.), ec(N, 0.);
+  // Per-node energies of this rank's nodes, summed in blocks of B nodes (block q: nodes
+  // [q B, (q + 1) B)), then the block sums in block order: the same numbers on any number of
+  // ranks and threads. A block cut by a rank boundary is summed in node order across it: the
+  // rank before passes its running sum on (exact, and no rank holds another's per-node values).
+  const std::size_t N = size(), B = 2048, n0 = own_begin_, n1 = own_end_;
+  std::vector<double> ek(n1 - n0), ee(n1 - n0), ec(n1 - n0); // [i - n0]
   switch (opt_.bond_model) {
   case BondModel::lps:
     // kinetic and contact as for any model; the elastic part is the state-based energy
@@ -1019,21 +1061,47 @@ Energies System::energies() const {
     node_energies<BondModel::microplastic>(ek.data(), ee.data(), ec.data());
     break;
   }
-  if (distributed())
-    for (auto* v : {&ek, &ee, &ec}) allgather_nodes(v->data());
-  std::vector<double> kin(nb, 0.), el(nb, 0.), con(nb, 0.);
+  // this rank's pieces of the blocks q0 .. q1 - 1: [max(n0, q B), min(n1, (q + 1) B))
+  const std::size_t q0 = n0 / B, q1 = n1 > n0 ? (n1 - 1) / B + 1 : q0;
+  std::array<double, 3> carry{0., 0., 0.};
+  const bool cut_before = distributed() && n0 % B != 0 && n0 < N;
+  const bool cut_after = distributed() && n1 % B != 0 && n1 < N;
+  if (cut_before) MPI_Recv(carry.data(), 3, MPI_DOUBLE, rank_ - 1, 12, comm_, MPI_STATUS_IGNORE);
+  std::vector<std::array<double, 3>> piece(q1 - q0, {0., 0., 0.});
 #pragma omp parallel for schedule(static)
-  for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
-    const std::size_t c0 = std::size_t(blk) * B, c1 = std::min(N, c0 + B);
-    double a = 0., b = 0., c = 0.;
-    for (std::size_t i = c0; i < c1; ++i) a += ek[i], b += ee[i], c += ec[i];
-    kin[std::size_t(blk)] = a, el[std::size_t(blk)] = b, con[std::size_t(blk)] = c;
+  for (std::int64_t qq = std::int64_t(q0); qq < std::int64_t(q1); ++qq) {
+    const std::size_t q = std::size_t(qq), c0 = std::max(n0, q * B), c1 = std::min(n1, q * B + B);
+    std::array<double, 3> a = q * B < n0 ? carry : std::array<double, 3>{0., 0., 0.};
+    for (std::size_t i = c0; i < c1; ++i)
+      a[0] += ek[i - n0], a[1] += ee[i - n0], a[2] += ec[i - n0];
+    piece[q - q0] = a;
+  }
+  if (cut_after) {
+    // the running sum of the last block (the carry itself when this rank has no nodes)
+    const std::array<double, 3> pass = q1 > q0 ? piece.back() : carry;
+    MPI_Send(pass.data(), 3, MPI_DOUBLE, rank_ + 1, 12, comm_);
+  }
+  // the blocks that end on this rank, gathered in rank order = block order
+  std::vector<double> all;
+  for (std::size_t q = q0; q < q1; ++q)
+    if (std::min(N, q * B + B) <= n1)
+      all.insert(all.end(), piece[q - q0].begin(), piece[q - q0].end());
+  if (distributed()) {
+    const std::size_t P = std::size_t(ranks_);
+    std::vector<int> count(P), offset(P, 0);
+    const int mine = int(all.size());
+    MPI_Allgather(&mine, 1, MPI_INT, count.data(), 1, MPI_INT, comm_);
+    for (std::size_t r = 1; r < P; ++r) offset[r] = offset[r - 1] + count[r - 1];
+    std::vector<double> gathered(std::size_t(offset.back() + count.back()));
+    MPI_Allgatherv(all.data(), mine, MPI_DOUBLE, gathered.data(), count.data(), offset.data(),
+                   MPI_DOUBLE, comm_);
+    all = std::move(gathered);
   }
   Energies E;
-  for (std::size_t q = 0; q < nb; ++q) {
-    E.kinetic += kin[q];
-    E.elastic += el[q];
-    E.contact += con[q];
+  for (std::size_t q = 0; q + 2 < all.size(); q += 3) {
+    E.kinetic += all[q];
+    E.elastic += all[q + 1];
+    E.contact += all[q + 2];
   }
   return E;
 }
@@ -1061,10 +1129,10 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
     const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
     for (std::size_t i = c0; i < c1; ++i) {
-      kinetic[i] =
+      kinetic[i - n0] =
           active_[i] ? 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) : 0.;
-      elastic[i] = 0.;
-      contact[i] = 0.;
+      elastic[i - n0] = 0.;
+      contact[i - n0] = 0.;
     }
     for (std::size_t k = 0; k < K; ++k)
       for (std::size_t i = c0; i < c1; ++i) {
@@ -1075,7 +1143,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
         if (!state_based && (state == intact || state == bond_cut))
-          elastic[i] += bond_energy<BondM::value>(i, k, r, state, cb[bi], syb[bi]);
+          elastic[i - n0] += bond_energy<BondM::value>(i, k, r, state, cb[bi], syb[bi]);
         if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
           const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
           if (r >= d) continue;
@@ -1083,43 +1151,43 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
                                      : bond_c_[bond_slot(i, k)] * opt_.contact.contact_factor /
                                            (stencil_.volume_factor[k] * delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
-          contact[i] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
+          contact[i - n0] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
         }
       }
     for (std::size_t i = c0; i < c1; ++i) {
       if (state_based)
-        elastic[i] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
+        elastic[i - n0] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
       else
-        elastic[i] *= volume_;
+        elastic[i - n0] *= volume_;
       if (opt_.contact.enabled)
         for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
           const std::size_t j = contact_.j[p];
           const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
           // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
-          contact[i] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
+          contact[i - n0] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
         }
     }
   }
 }
 
 std::array<double, 3> System::momentum() const {
-  // summed over every node in index order; on several ranks the owners' velocities are
-  // gathered first (into a copy: the state is not touched)
-  const double *ux = vx.data(), *uy = vy.data(), *uz = vz.data();
-  std::vector<double> gx, gy, gz;
-  if (distributed() && !kin_synced_) {
-    gx = vx, gy = vy, gz = vz;
-    for (auto* v : {&gx, &gy, &gz}) allgather_nodes(v->data());
-    ux = gx.data(), uy = gy.data(), uz = gz.data();
-  }
+  // summed over every node in index order; on several ranks the running sum is passed along
+  // the ranks in rank order (each adds its own nodes), so no velocities are gathered and the
+  // sum is the one-rank sum bit for bit
   std::array<double, 3> p{0., 0., 0.};
-  for (std::size_t i = 0; i < size(); ++i) {
+  if (distributed() && rank_ > 0)
+    MPI_Recv(p.data(), 3, MPI_DOUBLE, rank_ - 1, 13, comm_, MPI_STATUS_IGNORE);
+  for (std::size_t i = own_begin_; i < own_end_; ++i) {
     if (!active_[i]) continue;
     const double m = node_mass(i);
-    p[0] += m * ux[i];
-    p[1] += m * uy[i];
-    p[2] += m * uz[i];
+    p[0] += m * vx[i];
+    p[1] += m * vy[i];
+    p[2] += m * vz[i];
+  }
+  if (distributed()) {
+    if (rank_ + 1 < ranks_) MPI_Send(p.data(), 3, MPI_DOUBLE, rank_ + 1, 13, comm_);
+    MPI_Bcast(p.data(), 3, MPI_DOUBLE, ranks_ - 1, comm_);
   }
   return p;
 }
@@ -1399,7 +1467,7 @@ void System::decompose() {
       std::vector<double> by_dx(R + 1, 0.); // present forward bonds by offset_x
       for (std::size_t k = K / 2; k < K; ++k)
         for (std::size_t q = 0; q < sl; ++q)
-          by_dx[std::size_t(stencil_.offset[k][0])] += bond_state[bond_slot(i0 + q, k)] != absent;
+          by_dx[std::size_t(stencil_.offset[k][0])] += setup_state(i0 + q, k) != absent;
       double w = 0.;
       for (double c : by_dx) w += c;
       slab_node.push_back(i0);

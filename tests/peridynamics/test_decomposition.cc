@@ -58,7 +58,8 @@ SolverOptions options(BondModel m) {
 bool in_slot(const System& s, std::size_t i) {
   return s.body_of(i) == 1 && s.ry[i] < 2.5e-3 && s.rz[i] < 2.5e-3;
 }
-void prepare(System& s) {
+// the part that changes no bond: random properties and perturbed reference positions
+void prepare_fields(System& s) {
   randomfields::Xoshiro256pp rng(randomfields::stream_key(7, 0));
   const auto& col = s.bodies()[1];
   for (std::size_t i = col.first; i < col.first + col.size(); ++i) {
@@ -68,6 +69,10 @@ void prepare(System& s) {
     s.shear_modulus[i] *= 0.7 + 0.6 * rng.uniform_open();
   }
   s.perturb_reference_positions(0.05, 11);
+}
+void prepare(System& s) {
+  prepare_fields(s);
+  const auto& col = s.bodies()[1];
   s.break_bonds_through_slab({8e-3, 0, 0}, {1, 0, 0}, 0., 1, bond_cut);
   s.break_bonds_through_slab({17.5e-3, 0, 0}, {1, 0, 0}, 0., 1, bond_broken);
   for (std::size_t i = col.first; i < col.first + col.size(); ++i) {
@@ -100,17 +105,20 @@ struct Outcome {
 };
 
 // The prepared problem on one rank (MPI_COMM_NULL) or spread over comm.
-std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm) {
+std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm, bool bond_changes = true) {
   auto s = std::make_unique<System>(bodies(300.), options(m));
-  prepare(*s);
+  if (bond_changes)
+    prepare(*s);
+  else
+    prepare_fields(*s);
   if (comm != MPI_COMM_NULL) s->distribute(comm);
   s->finalize();
   return s;
 }
 
 Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint = "",
-            int checkpoint_at = -1) {
-  const auto sys = prepared_system(m, comm);
+            int checkpoint_at = -1, bool bond_changes = true) {
+  const auto sys = prepared_system(m, comm, bond_changes);
   System& s = *sys;
   for (int n = 0; n < steps; ++n) {
     s.step();
@@ -183,6 +191,28 @@ TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
                             [&](double x) { return x > one.fragment_front && x < 18e-3; }))
         << "front " << one.fragment_front;
   }
+}
+
+// Without a set-up step that changes a bond, the bond states are never allocated whole: each rank
+// allocates its window at finalize and reads the lattice's states before (the set-up peak of a
+// distributed run is then the per-node arrays alone); the result is still the one-rank result.
+TEST_P(Decomposition, WithoutSetUpBondChangesEachRankAllocatesOnlyItsWindow) {
+  const BondModel m = GetParam();
+  {
+    System s(bodies(300.), options(m));
+    prepare_fields(s);
+    s.distribute(MPI_COMM_WORLD);
+    EXPECT_TRUE(s.bond_state.empty()); // nothing changed a bond: not allocated yet
+    s.finalize();
+    const auto w = s.bond_window();
+    EXPECT_EQ(s.bond_state.size(), s.stencil_size() * (w[1] - w[0]));
+  }
+  const Outcome one = run(m, MPI_COMM_NULL, 100, "", -1, false);
+  const Outcome many = run(m, MPI_COMM_WORLD, 100, "", -1, false);
+  expect_identical(one, many);
+  double damage = 0.;
+  for (double d : one.damage) damage += d;
+  EXPECT_GT(damage, 1.); // bonds broke during the run
 }
 
 TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {

@@ -253,7 +253,7 @@ public:
   // initial family, and its dilatation theta over the bonds that carry force in the current
   // state and positions (computed, not cached).
   std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
-  std::array<double, 3> momentum() const; // collective (velocities of every node gathered)
+  std::array<double, 3> momentum() const; // collective (a running sum passed along the ranks)
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
   bool active(std::size_t i) const { return active_[i] != 0; }
@@ -274,8 +274,9 @@ public:
 
   // ---- state (SoA) ---------------------------------------------------------------------------
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
-  // K rows over this rank's bond window (bond_slot(i, k)): before finalize and on one rank the
-  // window is every node and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k).
+  // K rows over this rank's bond window (bond_slot(i, k)): on one rank the window is every node
+  // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Before finalize empty
+  // until a set-up step changes a bond (remove_node, break_bonds_*), then every node's rows.
   std::vector<std::uint8_t> bond_state;
   // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)).
   // gathered_plastic_stretch(): K * N at slot(i, k).
@@ -383,8 +384,14 @@ private:
     for (const auto& b : bodies_)
       for (std::size_t i = std::max(lo, b.first); i < std::min(hi, b.first + b.size()); ++i)
         for (std::size_t k = 0; k < K; ++k)
-          if (bond_state[bond_slot(i, k)] != 2)
-            f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
+          if (setup_state(i, k) != 2) f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
+  }
+  // Bond states before they are allocated (the constructor defers them): the lattice's.
+  bool bond_state_deferred_ = false;
+  std::uint8_t lattice_bond_state(std::size_t i, std::size_t k) const;
+  void materialize_bond_state();
+  std::uint8_t setup_state(std::size_t i, std::size_t k) const {
+    return bond_state_deferred_ ? lattice_bond_state(i, k) : bond_state[bond_slot(i, k)];
   }
   void build_contact_list();
   std::vector<std::uint32_t> contact_candidates(); // under distribute()
@@ -397,7 +404,8 @@ private:
   double bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t state, double cb,
                      double syb) const;
   template <BondModel M>
-  void node_energies(double* kinetic, double* elastic, double* contact) const; // owned nodes
+  void node_energies(double* kinetic, double* elastic,
+                     double* contact) const; // owned: [i - own_begin_]
   double lps_energy_density(std::size_t i) const;
   template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
