@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <stdexcept>
 
 namespace periscale::peridynamics {
 
@@ -264,6 +265,8 @@ std::vector<std::size_t> distributed_labels(const System& s) {
 } // namespace
 
 std::vector<std::size_t> fragment_labels(const System& s) {
+  if (!s.bond_states_allocated())
+    throw std::logic_error("fragment_labels reads the bond states: after System::finalize()");
   return s.ranks() > 1 ? distributed_labels(s) : serial_labels(s);
 }
 

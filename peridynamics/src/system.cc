@@ -99,6 +99,8 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
       b.linear_offset.push_back(
           (std::int64_t(o[0]) * std::int64_t(b.n[1]) + o[1]) * std::int64_t(b.n[2]) + o[2]);
     total += b.size();
+    body_first_.push_back(b.first);
+    body_n_.insert(body_n_.end(), b.n.begin(), b.n.end());
     bodies_.push_back(b);
   }
   // Bodies must not overlap: the boxes their lattices fill (n cells of h from the corner; n is
@@ -257,14 +259,21 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
   return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
 }
 
+namespace {
+// the lattice's state of bond k of node (ix, iy, iz) of body b: absent where the stencil
+// leaves the body
+std::uint8_t lattice_state(const BodyLattice& b, const long c[3], const std::array<int, 3>& o) {
+  for (int a = 0; a < 3; ++a)
+    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return absent;
+  return intact;
+}
+} // namespace
+
 std::uint8_t System::lattice_bond_state(std::size_t i, std::size_t k) const {
   const BodyLattice& b = bodies_[node_body_[i]];
   const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
   const long c[3] = {long(q / (ny * nz)), long((q / nz) % ny), long(q % nz)};
-  const auto& o = stencil_.offset[k];
-  for (int a = 0; a < 3; ++a)
-    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return absent;
-  return intact;
+  return lattice_state(b, c, stencil_.offset[k]);
 }
 
 void System::materialize_bond_state() {
@@ -272,7 +281,7 @@ void System::materialize_bond_state() {
   // the rows of [bond_lo_, bond_lo_ + bond_stride_): every node before finalize, the window after
   // (walked in lattice order, so no node's coordinates need a division)
   const std::size_t K = stencil_.size(), lo = bond_lo_, hi = bond_lo_ + bond_stride_;
-  bond_state.assign(K * bond_stride_, intact);
+  bond_state.resize(K * bond_stride_);
   for (const auto& b : bodies_) {
     if (b.first >= hi || b.first + b.size() <= lo) continue;
     const long n[3] = {long(b.n[0]), long(b.n[1]), long(b.n[2])};
@@ -282,12 +291,9 @@ void System::materialize_bond_state() {
         for (long iz = 0; iz < n[2]; ++iz) {
           const std::size_t q = b.first + std::size_t((ix * n[1] + iy) * n[2] + iz);
           if (q < lo || q >= hi) continue;
-          for (std::size_t k = 0; k < K; ++k) {
-            const auto& o = stencil_.offset[k];
-            const long jx = ix + o[0], jy = iy + o[1], jz = iz + o[2];
-            if (jx < 0 || jy < 0 || jz < 0 || jx >= n[0] || jy >= n[1] || jz >= n[2])
-              bond_state[bond_slot(q, k)] = absent;
-          }
+          const long c[3] = {ix, iy, iz};
+          for (std::size_t k = 0; k < K; ++k)
+            bond_state[bond_slot(q, k)] = lattice_state(b, c, stencil_.offset[k]);
         }
   }
   bond_state_deferred_ = false;
@@ -550,6 +556,7 @@ double System::influence(double r0) const {
 }
 
 std::size_t System::half_bonds() const {
+  require_bond_states("System::half_bonds");
   std::uint64_t n = 0; // each rank its own nodes' rows (exact on the owner)
   for (std::size_t k = 0; k < stencil_.size(); ++k)
     for (std::size_t i = own_begin_; i < own_end_; ++i)
@@ -795,11 +802,6 @@ void System::build_contact_list() {
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
   in.active = active_.data();
   in.node_body = node_body_.data();
-  body_first_.clear(), body_n_.clear();
-  for (const auto& b : bodies_) {
-    body_first_.push_back(b.first);
-    body_n_.insert(body_n_.end(), b.n.begin(), b.n.end());
-  }
   in.body_first = body_first_.data();
   in.body_n = body_n_.data();
   in.spacing = opt_.spacing;
@@ -923,6 +925,7 @@ void System::step() {
 }
 
 std::vector<double> System::damage() const {
+  require_bond_states("System::damage");
   // per-offset rows: walk each row contiguously (a node-by-node walk strides by N per bond)
   // (each rank its own nodes, then gathered: a node's damage reads only its own bond rows)
   const std::int64_t N = std::int64_t(own_end_), n0 = std::int64_t(own_begin_);
@@ -1040,6 +1043,7 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
 }
 
 Energies System::energies() const {
+  require_bond_states("System::energies");
   // Per-node energies of this rank's nodes, summed in blocks of B nodes (block q: nodes
   // [q B, (q + 1) B)), then the block sums in block order: the same numbers on any number of
   // ranks and threads. A block cut by a rank boundary is summed in node order across it: the
@@ -1253,6 +1257,7 @@ void broadcast_string(std::string& s, int root, MPI_Comm comm) {
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
+  require_bond_states("System::write_checkpoint");
   // With MPI running, one rank writes through MPI-IO too (MPI_COMM_SELF): straight to disk, where
   // the in-memory image (no MPI: write_checkpoint_file) holds the file twice in memory.
   int mpi = 0, finalized = 0;
@@ -1396,6 +1401,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
 
 std::uint64_t System::state_hash() const {
   require_synchronized("System::state_hash");
+  require_bond_states("System::state_hash");
   Fnv1a h;
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) h.add(v->data(), v->size() * sizeof(double));
   // The bond states row by row over all nodes, as on one rank. Under distribute() each rank
@@ -1590,6 +1596,7 @@ std::vector<double> System::gathered_plastic_stretch() const {
 }
 
 std::vector<std::uint8_t> System::gathered_bond_state() const {
+  require_bond_states("System::gathered_bond_state");
   return gathered_rows(bond_state);
 }
 
@@ -1726,6 +1733,13 @@ void System::synchronize() {
   // (bond states and plastic stretch stay in each rank's bond window: gathered_bond_state,
   // gathered_plastic_stretch)
   synced_ = true;
+}
+
+void System::require_bond_states(const char* what) const {
+  if (bond_state_deferred_)
+    throw std::logic_error(std::string(what) +
+                           " reads the bond states: after finalize() (before it, the constructor "
+                           "has not allocated them unless a set-up step changed a bond)");
 }
 
 void System::require_synchronized(const char* what) const {

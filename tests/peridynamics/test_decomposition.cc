@@ -11,6 +11,8 @@
 #include "periscale/peridynamics/system.h"
 #include "periscale/randomfields/rng.h"
 
+#include "contact_brute_force.h"
+
 #include <gtest/gtest.h>
 #include <mpi.h>
 #include <unistd.h>
@@ -203,6 +205,9 @@ TEST_P(Decomposition, WithoutSetUpBondChangesEachRankAllocatesOnlyItsWindow) {
     prepare_fields(s);
     s.distribute(MPI_COMM_WORLD);
     EXPECT_TRUE(s.bond_state.empty()); // nothing changed a bond: not allocated yet
+    // what reads them says so instead of reading an empty array
+    EXPECT_THROW(s.damage(), std::logic_error);
+    EXPECT_THROW(fragment_labels(s), std::logic_error);
     s.finalize();
     const auto w = s.bond_window();
     EXPECT_EQ(s.bond_state.size(), s.stencil_size() * (w[1] - w[0]));
@@ -349,18 +354,7 @@ TEST(Decomposition, ContactListsOverRanksMatchBruteForce) {
     sys.finalize(); // builds the lists from the displaced positions
     unsigned long pairs = sys.contact_pairs();
     MPI_Allreduce(MPI_IN_PLACE, &pairs, 1, MPI_UNSIGNED_LONG, MPI_SUM, MPI_COMM_WORLD);
-    const double skin = sys.options().contact.skin_factor * h;
-    unsigned long brute = 0;
-    for (std::size_t i = 0; i < sys.size(); ++i)
-      for (std::size_t j = 0; j < sys.size(); ++j) {
-        if (i == j) continue;
-        const double L = std::hypot(lx[i] - lx[j], ly[i] - ly[j], lz[i] - lz[j]);
-        const double R =
-            std::hypot(sys.rx[i] - sys.rx[j], sys.ry[i] - sys.ry[j], sys.rz[i] - sys.rz[j]);
-        const double r = std::hypot(x[i] - x[j], y[i] - y[j], z[i] - z[j]);
-        const bool family = sys.body_of(i) == sys.body_of(j) && L <= 3. * h * (1 + 1e-9);
-        brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
-      }
+    const unsigned long brute = brute_force_contact_pairs(sys, lx, ly, lz, x, y, z).all;
     EXPECT_EQ(pairs, brute) << c.far << " " << c.perturbation << " " << c.displacement;
     EXPECT_GT(brute, 0u);
   }

@@ -9,6 +9,8 @@
 
 #include "../expect_parameter.h"
 
+#include "contact_brute_force.h"
+
 #include <gtest/gtest.h>
 #include <omp.h>
 #include <unistd.h>
@@ -492,26 +494,8 @@ TEST(Peridynamics, ContactListMatchesBruteForceDenseAndSparse) {
       sys.pz[i] += u * std::sin(0.7 * double(i) + 1.);
     }
     sys.compute_forces(); // builds the list from the displaced positions
-    const double skin = o.contact.skin_factor * h;
-    std::size_t brute = 0, same_body_pairs = 0;
-    for (std::size_t i = 0; i < sys.size(); ++i)
-      for (std::size_t j = 0; j < sys.size(); ++j) {
-        if (i == j) continue;
-        const double L = std::sqrt(std::pow(lx[i] - lx[j], 2) + std::pow(ly[i] - ly[j], 2) +
-                                   std::pow(lz[i] - lz[j], 2));
-        const double R =
-            std::sqrt(std::pow(sys.rx[i] - sys.rx[j], 2) + std::pow(sys.ry[i] - sys.ry[j], 2) +
-                      std::pow(sys.rz[i] - sys.rz[j], 2));
-        const double r =
-            std::sqrt(std::pow(sys.px[i] - sys.px[j], 2) + std::pow(sys.py[i] - sys.py[j], 2) +
-                      std::pow(sys.pz[i] - sys.pz[j], 2));
-        // family pairs (same body, lattice offset within the horizon) are not listed: their
-        // contact is applied in the bond kernel
-        const bool family = sys.body_of(i) == sys.body_of(j) && L <= 3. * h * (1 + 1e-9);
-        brute += !family && r < std::min(0.9 * R, 1.35 * h) + skin;
-        same_body_pairs +=
-            !family && sys.body_of(i) == sys.body_of(j) && r < std::min(0.9 * R, 1.35 * h) + skin;
-      }
+    const auto [brute, same_body_pairs] =
+        brute_force_contact_pairs(sys, lx, ly, lz, sys.px, sys.py, sys.pz);
     EXPECT_EQ(sys.contact_pairs(), brute)
         << c.far << " " << c.perturbation << " " << c.displacement;
     EXPECT_GT(brute, 0u);

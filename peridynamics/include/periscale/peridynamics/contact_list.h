@@ -103,7 +103,8 @@ private:
   std::vector<std::uint32_t> ustart_; // and their runs in order_
   std::vector<std::int32_t> table_;
   std::vector<std::uint8_t> moved_, hot_; // per candidate, per dense cell
-  // node_key_, moved_, sx_.. are per candidate (index s, node(s)); order_ holds candidates
+  // node_key_ and moved_ are per candidate (index s: node(s)); order_ holds the candidates in
+  // cell order, sx_.. their positions in that order
 };
 
 } // namespace periscale::peridynamics

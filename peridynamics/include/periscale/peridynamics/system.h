@@ -217,6 +217,8 @@ public:
   void synchronize();
   void share_nodes(const std::vector<std::size_t>& nodes);
   bool synchronized() const { return synced_; }
+  // bond_state holds this rank's rows (false only before finalize, while nothing changed a bond)
+  bool bond_states_allocated() const { return !bond_state_deferred_; }
   bool kinematics_synchronized() const { return kin_synced_; }
 
   // ---- dynamics ------------------------------------------------------------------------------
@@ -370,6 +372,7 @@ private:
   template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
   template <class T> std::vector<T> gathered_rows(const std::vector<T>& window) const;
   void require_synchronized(const char* what) const;
+  void require_bond_states(const char* what) const; // allocated (not deferred)
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
   void write_checkpoint_collective(const std::string& path, const std::string& sig,
