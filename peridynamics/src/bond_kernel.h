@@ -44,7 +44,7 @@ struct KernelBody {
 struct KernelData {
   BondModel model = BondModel::microplastic;
   bool uniform = true, perturbed = false, contact = true;
-  std::size_t N = 0, K = 0, reaction_slabs = 0;
+  std::size_t K = 0, reaction_slabs = 0;
   // per-bond arrays (bond_state, plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
   // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo
   std::size_t bond_lo = 0, bond_stride = 0;

@@ -614,7 +614,6 @@ void System::compute_bond_forces() {
   d.uniform = uniform_;
   d.perturbed = perturbed_;
   d.contact = opt_.contact.enabled;
-  d.N = size();
   d.K = stencil_.size();
   d.reaction_slabs = reaction_slabs_;
   d.bond_lo = bond_lo_;

@@ -321,8 +321,6 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   }
 }
 
-// The damage-plane measurement sums slabs on their owners: the same plane on every rank count,
-// for a column cut at x = 15.5 mm whose rear part moves away.
 // Independent reference: a brute-force double loop over all node pairs (as in
 // ContactListMatchesBruteForceDenseAndSparse on one rank). Each rank lists its own nodes'
 // partners from its nodes and the other ranks' nodes within reach of its bounding box, whose
@@ -360,6 +358,8 @@ TEST(Decomposition, ContactListsOverRanksMatchBruteForce) {
   }
 }
 
+// The damage-plane measurement sums slabs on their owners: the same plane on every rank count,
+// for a column cut at x = 15.5 mm whose rear part moves away.
 TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   auto make = [](MPI_Comm comm) {
     auto s = std::make_unique<System>(bodies(0.), options(BondModel::microplastic));
