@@ -13,11 +13,12 @@
 //   bond_length [K * NB]      perturbed lattices only (reference lengths), else null
 //   reaction [R * 3 * bond_stride] zero on entry and on exit (half-bond reactions per slab
 //                             distance, for the nodes of the bond window)
-// State-based (LPS, state_kernel.inc) only, per node [N]:
-//   bulk_modulus, shear_modulus  K, G [Pa]
-//   weighted_volume              m over the initial family (System::finalize)
-//   dilatation                   out: theta over the bonds that carry force now
-//   lps_a, lps_b                 out: (3K - 5G) theta / m and 15 G / m (pair force, pass 2)
+//   critical_stretch [NP]     per node over the property window, node i at [i - property_lo]
+// State-based (LPS, state_kernel.inc) only:
+//   bulk_modulus, shear_modulus [NP]  K, G [Pa] (property window, [i - property_lo])
+//   weighted_volume [NB]         m over the initial family (System::finalize), [i - bond_lo]
+//   dilatation [NB]              out: theta over the bonds that carry force now
+//   lps_a, lps_b [NB]            out: (3K - 5G) theta / m and 15 G / m (pair force, pass 2)
 #include "periscale/peridynamics/material.h"
 
 #include <array>
@@ -48,6 +49,9 @@ struct KernelData {
   // per-bond arrays (bond_state, plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
   // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo
   std::size_t bond_lo = 0, bond_stride = 0;
+  // critical_stretch, bulk_modulus and shear_modulus hold the property window: node i at
+  // [i - property_lo] (System::property_window); the lps scratch the bond window: [i - bond_lo]
+  std::size_t property_lo = 0;
   const std::array<int, 3>* offset = nullptr; // [K]
   const double* length = nullptr;             // [K]
   const double* volume_factor = nullptr;      // [K]
@@ -56,7 +60,7 @@ struct KernelData {
   std::uint8_t* bond_state = nullptr;
   double* plastic_stretch = nullptr;
   const double *bond_c = nullptr, *bond_sy = nullptr, *bond_length = nullptr;
-  const double* critical_stretch = nullptr; // per node
+  const double* critical_stretch = nullptr; // per node: property window
   const std::uint8_t* active = nullptr;
   const double* inv_density = nullptr; // over the bond window: [i - bond_lo]
   double* reaction = nullptr;

@@ -80,7 +80,7 @@ template <BondModel M, bool Uniform, bool Perturbed, bool Contact, bool Cut, boo
 void kernel(const KernelData& D, const KernelBody& b) {
   using Law = BondLaw<M>;
   const std::size_t K = D.K, NB = D.bond_stride;
-  const std::int64_t LO = std::int64_t(D.bond_lo);
+  const std::int64_t LO = std::int64_t(D.bond_lo), PLO = std::int64_t(D.property_lo);
   const std::size_t nx = b.nx, ny = b.ny, nz = b.nz;
   const double cb = b.micromodulus, s0b = b.critical_stretch, syb = b.yield_stretch;
   const double yc = b.compressive_yield_ratio, sycb = yc * syb; // compression plateau s_yc
@@ -157,8 +157,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const double* Xj = X + std::int64_t(i0) + d;
         const double* Yj = Y + std::int64_t(i0) + d;
         const double* Zj = Z + std::int64_t(i0) + d;
-        const double* s0i = s0n + i0;
-        const double* s0j = s0n + std::int64_t(i0) + d;
+        const double* s0i = s0n + (std::int64_t(i0) - PLO);
+        const double* s0j = s0i + d;
 #pragma omp simd
         for (std::size_t z = lo; z < hi; ++z) {
           const std::uint8_t state = st[z];

@@ -76,7 +76,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         const double om_k = om_one + om_inv / len_k;
         const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
-        const double* s0i = D.critical_stretch + i0;
+        const double* s0i = D.critical_stretch + (std::int64_t(i0) - std::int64_t(D.property_lo));
         const double* s0j = s0i + d;
 #pragma omp simd
         for (std::size_t z = lo; z < hi; ++z) {
@@ -101,12 +101,12 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         }
       }
       for (std::size_t q = 0; q < slab; ++q) {
-        const std::size_t i = i0 + q;
-        const double m = D.weighted_volume[i];
+        const std::size_t w = i0 + q - D.bond_lo, p = i0 + q - D.property_lo;
+        const double m = D.weighted_volume[w];
         const double theta = m > 0. ? 3. * TQ[q] / m : 0.;
-        D.dilatation[i] = theta;
-        D.lps_a[i] = m > 0. ? (3. * D.bulk_modulus[i] - 5. * D.shear_modulus[i]) * theta / m : 0.;
-        D.lps_b[i] = m > 0. ? 15. * D.shear_modulus[i] / m : 0.;
+        D.dilatation[w] = theta;
+        D.lps_a[w] = m > 0. ? (3. * D.bulk_modulus[p] - 5. * D.shear_modulus[p]) * theta / m : 0.;
+        D.lps_b[w] = m > 0. ? 15. * D.shear_modulus[p] / m : 0.;
       }
     }
   }
@@ -165,8 +165,8 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
         const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
-        const double *Ai = A + i0, *Bi = B + i0, *Aj = A + std::int64_t(i0) + d,
-                     *Bj = B + std::int64_t(i0) + d;
+        const double *Ai = A + (std::int64_t(i0) - LO), *Bi = B + (std::int64_t(i0) - LO);
+        const double *Aj = Ai + d, *Bj = Bi + d;
 #pragma omp simd
         for (std::size_t z = lo; z < hi; ++z) {
           const std::uint8_t state = st[z];

@@ -135,6 +135,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   bond_state.clear();
   bond_state_deferred_ = true;
   bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
+  property_lo_ = 0, property_stride_ = total;
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const auto& b = bodies_[bi];
     const auto& s = specs[bi];
@@ -320,6 +321,8 @@ void System::set_time_step(double dt) {
 
 void System::finalize() {
   const std::size_t N = size(), K = stencil_.size();
+  if (finalized_ && distributed()) // the property fields hold the property window now
+    throw std::logic_error("System::finalize() called twice under distribute()");
   // one rank holds every node's bond states anyway; a distributed system allocates only its
   // window once decompose() has chosen it (below), and reads the lattice's states until then
   if (!distributed()) materialize_bond_state();
@@ -426,6 +429,7 @@ void System::finalize() {
   // before the per-bond doubles are allocated: it does not add to the peak).
   decompose();
   set_bond_window();
+  keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
   if (bond_state_deferred_) {
     materialize_bond_state(); // this rank's window only
   } else if (distributed()) {
@@ -455,18 +459,19 @@ void System::finalize() {
     bond_sy_.assign(bond_stride_ * K, 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
-          const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]);
+          const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j));
           const double g = 0.5 * (surface_factor(i) + surface_factor(j));
           bond_c_[bond_slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
-          const double Y = pair_strength(yield_strength[i], yield_strength[j], opt_.yield_rule);
+          const double Y = pair_strength(yield_strength[i - property_lo_],
+                                         yield_strength[j - property_lo_], opt_.yield_rule);
           bond_sy_[bond_slot(i, k)] = yield_stretch(Kij, Y);
         },
         window_lo, window_hi);
   }
   if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(bond_stride_ * K, 0.);
   if (is_state_based(opt_.bond_model))
-    for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(N, 0.);
+    for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(bond_stride_, 0.);
   finalized_ = true;
   if (opt_.contact.enabled) build_contact_list();
   compute_forces();
@@ -495,7 +500,7 @@ std::vector<double> System::node_stable_time_steps() const {
     add_lps_stiffness_bound(sum);
   else
     for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-      const double c = pair_stiffness(micromodulus_[i], micromodulus_[j]) * 0.5 *
+      const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j)) * 0.5 *
                        (surface_factor(i) + surface_factor(j));
       sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
     });
@@ -503,9 +508,9 @@ std::vector<double> System::node_stable_time_steps() const {
   if (partners > 0) {
     double cmax = 0.;
     for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) cmax = std::max(cmax, micromodulus_[i]);
+      if (active_[i]) cmax = std::max(cmax, node_micromodulus(i));
     for (std::size_t i = 0; i < N; ++i) {
-      const double c = std::max(micromodulus_[i], 0.5 * (micromodulus_[i] + cmax));
+      const double ci = node_micromodulus(i), c = std::max(ci, 0.5 * (ci + cmax));
       sum[i] +=
           double(partners) * ContactLaw::stiffness(opt_.contact.contact_factor, c, volume_, delta_);
     }
@@ -618,6 +623,7 @@ void System::compute_bond_forces() {
   d.reaction_slabs = reaction_slabs_;
   d.bond_lo = bond_lo_;
   d.bond_stride = bond_stride_;
+  d.property_lo = property_lo_;
   d.offset = stencil_.offset.data();
   d.length = stencil_.length.data();
   d.volume_factor = stencil_.volume_factor.data();
@@ -730,11 +736,13 @@ bool System::contact_list_stale() const {
   return stale;
 }
 
-std::vector<std::uint32_t> System::contact_candidates() {
+std::vector<std::uint32_t>
+System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus) {
   // This rank's nodes, then every node of another rank that lies within reach (largest contact
   // distance + skin) of the bounding box of this rank's current positions: a superset of the
   // nodes within reach of any of its nodes, which is all the search needs (contact_list.h).
-  // Their owners send their current positions, so nothing is gathered from every rank.
+  // Their owners send their current positions and micromoduli (the contact spring's stiffness;
+  // a rank keeps only its property window), so nothing is gathered from every rank.
   const std::size_t P = std::size_t(ranks_);
   const double reach = (opt_.contact.max_distance_factor + opt_.contact.skin_factor) * opt_.spacing;
   std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
@@ -767,19 +775,25 @@ std::vector<std::uint32_t> System::contact_candidates() {
   std::vector<std::uint32_t> in(static_cast<std::size_t>(total));
   MPI_Alltoallv(out.data(), sc.data(), sd.data(), MPI_UINT32_T, in.data(), rc.data(), rd.data(),
                 MPI_UINT32_T, comm_);
-  std::vector<double> xo(3 * out.size()), xi(3 * in.size());
-  for (std::size_t n = 0; n < out.size(); ++n)
-    xo[3 * n] = px[out[n]], xo[3 * n + 1] = py[out[n]], xo[3 * n + 2] = pz[out[n]];
-  for (std::size_t q = 0; q < P; ++q) sc[q] *= 3, sd[q] *= 3, rc[q] *= 3, rd[q] *= 3;
+  std::vector<double> xo(4 * out.size()), xi(4 * in.size());
+  for (std::size_t n = 0; n < out.size(); ++n) {
+    const std::size_t i = out[n];
+    xo[4 * n] = px[i], xo[4 * n + 1] = py[i], xo[4 * n + 2] = pz[i];
+    xo[4 * n + 3] = node_micromodulus(i);
+  }
+  for (std::size_t q = 0; q < P; ++q) sc[q] *= 4, sd[q] *= 4, rc[q] *= 4, rd[q] *= 4;
   MPI_Alltoallv(xo.data(), sc.data(), sd.data(), MPI_DOUBLE, xi.data(), rc.data(), rd.data(),
                 MPI_DOUBLE, comm_);
   std::vector<std::uint32_t> cand(own_end_ - own_begin_);
   std::iota(cand.begin(), cand.end(), std::uint32_t(own_begin_));
+  remote_micromodulus.clear();
   for (std::size_t n = 0; n < in.size(); ++n) {
     const std::uint32_t j = in[n];
-    px[j] = xi[3 * n], py[j] = xi[3 * n + 1], pz[j] = xi[3 * n + 2];
+    px[j] = xi[4 * n], py[j] = xi[4 * n + 1], pz[j] = xi[4 * n + 2];
+    remote_micromodulus.emplace_back(j, xi[4 * n + 3]);
     cand.push_back(j);
   }
+  std::sort(remote_micromodulus.begin(), remote_micromodulus.end()); // one owner per node
   return cand;
 }
 
@@ -792,8 +806,9 @@ void System::build_contact_list() {
   in.search_begin = own_begin_;
   in.search_end = own_end_;
   std::vector<std::uint32_t> candidates;
+  std::vector<std::pair<std::uint32_t, double>> remote_c;
   if (distributed()) {
-    candidates = contact_candidates();
+    candidates = contact_candidates(remote_c);
     in.candidates = candidates.data();
     in.candidate_count = candidates.size();
   }
@@ -811,16 +826,29 @@ void System::build_contact_list() {
   in.max_perturbation = max_perturbation_;
   contact_.build(in);
   contact_k_.resize(contact_.j.size());
-#pragma omp parallel for schedule(static)
+  // a partner's micromodulus: this rank's (property window) or the one its owner sent
+  // (NaN: neither, which the candidate set rules out; checked below)
+  auto partner_micromodulus = [&](std::size_t j) {
+    if (in_property_window(j)) return node_micromodulus(j);
+    const auto it = std::lower_bound(remote_c.begin(), remote_c.end(),
+                                     std::pair<std::uint32_t, double>(std::uint32_t(j), -inf));
+    return it != remote_c.end() && it->first == j ? it->second : NAN;
+  };
+  std::int64_t unknown = std::numeric_limits<std::int64_t>::max();
+#pragma omp parallel for schedule(static) reduction(min : unknown)
   for (std::int64_t ii = std::int64_t(own_begin_); ii < std::int64_t(own_end_); ++ii) {
     const std::size_t i = std::size_t(ii);
-    const double ci = micromodulus_[i];
+    const double ci = node_micromodulus(i);
     for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
-      const double cj = micromodulus_[contact_.j[p]];
+      const double cj = partner_micromodulus(contact_.j[p]);
+      if (std::isnan(cj)) unknown = std::min(unknown, std::int64_t(contact_.j[p]));
       contact_k_[p] = ContactLaw::stiffness(
           opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
     }
   }
+  if (unknown != std::numeric_limits<std::int64_t>::max())
+    throw std::logic_error("System contact list: partner " + std::to_string(unknown) +
+                           " is neither in this rank's property window nor a contact candidate");
   const std::int64_t a = std::int64_t(own_begin_), e = std::int64_t(own_end_);
   bx_.assign(px.begin() + a, px.begin() + e);
   by_.assign(py.begin() + a, py.begin() + e);
@@ -974,7 +1002,10 @@ std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) cons
   // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
   if (!finalized_ || !is_state_based(opt_.bond_model))
     throw std::logic_error("weighted_volume_and_dilatation: state-based model, after finalize()");
-  const double m = weighted_volume_.at(i);
+  if (!in_bond_window(i))
+    throw std::logic_error("weighted_volume_and_dilatation: node " + std::to_string(i) +
+                           " outside this rank's bond window");
+  const double m = weighted_volume_[i - bond_lo_];
   double t = 0.;
   for_each_lps_bond(i, [&](double r0, double e, double w) { t += w * r0 * e; });
   return {m, m > 0. ? 3. * t / m : 0.};
@@ -990,7 +1021,8 @@ double System::lps_energy_density(std::size_t i) const {
     const double ed = e - th * r0 / 3.;
     dev += w * ed * ed;
   });
-  return 0.5 * bulk_modulus[i] * theta * theta + 7.5 * shear_modulus[i] / m * dev;
+  const std::size_t p = i - property_lo_;
+  return 0.5 * bulk_modulus[p] * theta * theta + 7.5 * shear_modulus[p] / m * dev;
 }
 
 double System::elastic_energy_density(std::size_t i) const {
@@ -1576,6 +1608,35 @@ void System::set_bond_window() {
   }
   if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
   bond_lo_ = lo, bond_stride_ = hi - lo;
+}
+
+void System::keep_property_window() {
+  // The bond window and the R slabs beyond it each side: the dilatation pass of the
+  // state-based kernel reads the critical stretch at the far ends of the bonds of the bond
+  // window. Cut in place (rows moved down, the pages past the window given back), as the bond
+  // states are.
+  if (!distributed()) return;
+  const std::size_t N = size(), R = reaction_slabs_;
+  std::size_t lo = N, hi = 0;
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
+    if (s0 >= s1) continue;
+    const auto& b = bodies_[bi];
+    const std::size_t sl = b.n[1] * b.n[2];
+    lo = std::min(lo, b.first + (s0 > 2 * R ? s0 - 2 * R : 0) * sl);
+    hi = std::max(hi, b.first + std::min(b.n[0], s1 + 2 * R) * sl);
+  }
+  if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
+  auto keep = [](std::vector<double>& v, std::size_t from, std::size_t count) {
+    if (v.empty()) return;
+    if (from > 0) std::memmove(v.data(), v.data() + from, count * sizeof(double));
+    release_pages_past(v, count);
+  };
+  for (auto* v : {&bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &micromodulus_,
+                  &surface_factor_})
+    keep(*v, lo, hi - lo);
+  keep(weighted_volume_, bond_lo_, bond_stride_);
+  property_lo_ = lo, property_stride_ = hi - lo;
 }
 
 template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& window) const {

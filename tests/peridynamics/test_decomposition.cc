@@ -220,6 +220,44 @@ TEST_P(Decomposition, WithoutSetUpBondChangesEachRankAllocatesOnlyItsWindow) {
   EXPECT_GT(damage, 1.); // bonds broke during the run
 }
 
+// After finalize a rank keeps the property fields (and the micromodulus, the lps scratch) of its
+// property window only, which holds its bond window and R slabs more each side; the values are
+// the one-rank values of those nodes (the run's bit-identity above covers the kernel and the
+// contact springs that read them).
+TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
+  const BondModel m = GetParam();
+  const auto one = prepared_system(m, MPI_COMM_NULL);
+  const auto many = prepared_system(m, MPI_COMM_WORLD);
+  const std::size_t N = one->size();
+  const auto p = many->property_window(), w = many->bond_window();
+  const auto own = many->owned_nodes();
+  EXPECT_LE(p[0], w[0]);
+  EXPECT_GE(p[1], w[1]);
+  EXPECT_LE(p[0], own[0]);
+  EXPECT_GE(p[1], own[1]);
+  EXPECT_EQ(one->property_window()[0], 0u);
+  EXPECT_EQ(one->property_window()[1], N);
+  const std::vector<double> System::*fields[] = {&System::bulk_modulus, &System::yield_strength,
+                                                 &System::critical_stretch, &System::shear_modulus};
+  for (auto f : fields) {
+    const auto& mine = (*many).*f;
+    const auto& all = (*one).*f;
+    ASSERT_EQ(all.size(), N);
+    ASSERT_EQ(mine.size(), p[1] - p[0]);
+    for (std::size_t i = p[0]; i < p[1]; ++i) ASSERT_EQ(mine[i - p[0]], all[i]) << i;
+  }
+  EXPECT_EQ(many->density.size(), N); // whole: node masses for any node's measurement
+  if (world_size() > 1) {
+    EXPECT_LT(p[1] - p[0], N); // the 20-slab column over 2-3 ranks: less than every node
+    EXPECT_THROW(many->finalize(), std::logic_error); // would read the cut fields
+  }
+  if (is_state_based(m))
+    for (std::size_t i = own[0]; i < own[1]; i += 37) {
+      EXPECT_EQ(many->weighted_volume_and_dilatation(i), one->weighted_volume_and_dilatation(i));
+      EXPECT_EQ(many->elastic_energy_density(i), one->elastic_energy_density(i));
+    }
+}
+
 TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
   const BondModel m = GetParam();
   const auto path =

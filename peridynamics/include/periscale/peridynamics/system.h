@@ -17,8 +17,10 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds the per-node arrays for the whole system (replicated) and the per-bond arrays,
-// bond states included, for its bond window only (see bond_window), and owns one contiguous
+// rank holds the kinematic per-node arrays (positions, velocities, accelerations, reference
+// positions) and the densities for the whole system (replicated), the other property fields for
+// its property window only, and the per-bond arrays, bond states included, for its bond window
+// only (see bond_window, property_window), and owns one contiguous
 // range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
 // A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
 // slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
@@ -43,6 +45,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace periscale::peridynamics {
@@ -176,7 +179,9 @@ public:
 
   // ---- set-up (before finalize) ------------------------------------------------------------
   // Per-node property fields, initialised from each body's material; edit freely (random
-  // fields), then call finalize().
+  // fields), then call finalize(). density stays whole (node masses, for the measurements of any
+  // node); after finalize() under distribute() the other four hold only this rank's
+  // property_window(), node i at [i - property_window()[0]] (one rank: every node, at [i]).
   std::vector<double> density, bulk_modulus, yield_strength, critical_stretch;
   // G [Pa], used by the state-based model only (bond-based: nu = 1/4, K alone).
   std::vector<double> shear_modulus;
@@ -289,6 +294,13 @@ public:
   // the R slabs behind and ahead of them, so that their memory falls as 1/P; every node on one
   // rank. Entry (i, k) at bond_slot(i, k) for i in the window.
   std::array<std::size_t, 2> bond_window() const { return {bond_lo_, bond_lo_ + bond_stride_}; }
+  // The nodes whose properties (bulk_modulus, yield_strength, critical_stretch, shear_modulus,
+  // and the micromodulus) this rank keeps after finalize(): the bond window and the R slabs
+  // beyond it each side (the far ends of the bonds the state-based dilatation pass reads);
+  // every node on one rank and before finalize().
+  std::array<std::size_t, 2> property_window() const {
+    return {property_lo_, property_lo_ + property_stride_};
+  }
   std::size_t bond_slot(std::size_t i, std::size_t k) const {
     return k * bond_stride_ + (i - bond_lo_);
   }
@@ -335,15 +347,25 @@ private:
   std::size_t bond_lo_ = 0, bond_stride_ = 0;
   bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
   void set_bond_window();
+  std::size_t property_lo_ = 0, property_stride_ = 0;
+  bool in_property_window(std::size_t i) const {
+    return i >= property_lo_ && i - property_lo_ < property_stride_;
+  }
+  // finalize, distributed: chooses the property window and cuts the property fields, the
+  // micromodulus, the surface factors (to it) and the weighted volumes (to the bond window)
+  void keep_property_window();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
-  std::vector<double> surface_factor_;   // per node (energy method only; else empty: 1)
+  // per node over the property window (energy method only; else empty: 1)
+  std::vector<double> surface_factor_;
   double surface_factor(std::size_t i) const {
-    return surface_factor_.empty() ? 1. : surface_factor_[i];
+    return surface_factor_.empty() ? 1. : surface_factor_[i - property_lo_];
   }
-  std::vector<double> micromodulus_;
+  std::vector<double> micromodulus_; // over the property window (index i - property_lo_)
+  double node_micromodulus(std::size_t i) const { return micromodulus_[i - property_lo_]; }
   std::vector<double> inv_density_; // 1 / rho over the bond window (index i - bond_lo_)
-  // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m
+  // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m;
+  // over the bond window (index i - bond_lo_; m over every node until finalize cuts it)
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
   std::size_t reaction_slabs_ = 0;
@@ -397,7 +419,10 @@ private:
     return bond_state_deferred_ ? lattice_bond_state(i, k) : bond_state[bond_slot(i, k)];
   }
   void build_contact_list();
-  std::vector<std::uint32_t> contact_candidates(); // under distribute()
+  // under distribute(): the candidate nodes; remote_micromodulus gets (node, c) of those that
+  // came from other ranks, ascending by node (their contact springs' stiffness)
+  std::vector<std::uint32_t>
+  contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus);
   bool contact_list_stale() const;
   void compute_bond_forces();
   void compute_contact_forces();
