@@ -9,7 +9,10 @@
 // steps, contact list rebuilds included) and its median, half_bond_updates_per_s, peak_rss_mb
 // (rank 0) and its maximum over ranks, nodes, half_bonds, ranks, and the state hash after the
 // steps (equal for every P: bit-identity); with PERISCALE_BENCH_CHECKPOINT=path also
-// checkpoint_write_s and synchronize_s (-1 without).
+// checkpoint_write_s and synchronize_s (-1 without). PERISCALE_BENCH_JOINT=1: a closed joint
+// (bond_cut) through the column's middle, normal (1, 0.5, 0), as a jointed study case sets up
+// (the set-up then changes bonds; joint_half_bonds in the JSON).
+#include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/system.h"
 
 #include <mpi.h>
@@ -45,6 +48,10 @@ int main(int argc, char** argv) {
       "column", Material::westerly_granite(), {0., 0., 0.}, {0.04, 0.02, 0.02}, {0., 0., 0.}};
   auto t0 = std::chrono::steady_clock::now();
   System s({steel, granite}, opt);
+  std::size_t joint_half_bonds = 0;
+  if (const char* j = std::getenv("PERISCALE_BENCH_JOINT"); j && std::string(j) == "1")
+    joint_half_bonds =
+        s.break_bonds_through_slab({0.02, 0.01, 0.01}, {1., 0.5, 0.}, 0., 1, bond_cut);
   if (ranks > 1) s.distribute(MPI_COMM_WORLD);
   s.finalize();
   const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -105,8 +112,8 @@ int main(int argc, char** argv) {
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "
               "\"contact_rebuilds\": %zu, \"ranks\": %d, \"peak_rss_mb_max_over_ranks\": %.1f, "
               "\"state_hash\": \"%llu\", \"dt_s\": %.6g, \"influence_function\": \"%s\", "
-              "\"checkpoint_write_s\": %.4g, \"synchronize_s\": %.4g}\n",
+              "\"checkpoint_write_s\": %.4g, \"synchronize_s\": %.4g, \"joint_half_bonds\": %zu}\n",
               model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3), rss, s.size(),
               hb, steps, s.contact_rebuilds(), ranks, rss_max, hash, s.dt(),
-              to_string(opt.influence_function).c_str(), ckpt_s, sync_s);
+              to_string(opt.influence_function).c_str(), ckpt_s, sync_s, joint_half_bonds);
 }

@@ -6,7 +6,7 @@
 // Data layout (N nodes, K stencil entries; per-bond arrays in per-offset rows over the bond
 // window, entry (i, k) at [k * bond_stride + i - bond_lo], NB = bond_stride):
 //   px, py, pz [N]            current positions [m]
-//   ax, ay, az [N]            out: accelerations [m/s^2]
+//   ax, ay, az [NB]           out: accelerations [m/s^2] over the bond window, [i - bond_lo]
 //   bond_state [K * NB]       bond_intact / bond_broken / bond_absent / bond_cut (both ends)
 //   plastic_stretch [K * NB]  microplastic only, else null
 //   bond_c, bond_sy [K * NB]  heterogeneous media only (c beta V with corrections; s_y), else null

@@ -61,7 +61,8 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
                      last = std::int64_t(b.first + std::min(b.nx, b.own_end + R) * slab);
 #pragma omp for schedule(static)
   for (std::int64_t i = first; i < last; ++i) {
-    double f[3] = {D.ax[i], D.ay[i], D.az[i]};
+    const std::int64_t w = i - LO;
+    double f[3] = {D.ax[w], D.ay[w], D.az[w]};
     for (std::size_t m = 0; m < R; ++m)
       for (std::size_t c = 0; c < 3; ++c) {
         double& g = G[std::int64_t((m * 3 + c) * NB) + i - LO];
@@ -69,10 +70,10 @@ inline void add_reactions_and_divide_by_density(const KernelData& D, const Kerne
         g = 0.;
       }
     if (i >= computed) continue;
-    const double inv_rho = D.active[i] ? D.inv_density[i - LO] : 0.;
-    D.ax[i] = f[0] * inv_rho;
-    D.ay[i] = f[1] * inv_rho;
-    D.az[i] = f[2] * inv_rho;
+    const double inv_rho = D.active[i] ? D.inv_density[w] : 0.;
+    D.ax[w] = f[0] * inv_rho;
+    D.ay[w] = f[1] * inv_rho;
+    D.az[w] = f[2] * inv_rho;
   }
 }
 
@@ -212,10 +213,10 @@ void kernel(const KernelData& D, const KernelBody& b) {
         }
       }
       for (std::size_t q = 0; q < slab; ++q) { // force density, divided by rho below
-        const std::size_t i = i0 + q;
-        D.ax[i] = FX[q] + bx[q];
-        D.ay[i] = FY[q] + by[q];
-        D.az[i] = FZ[q] + bz[q];
+        const std::size_t w = i0 + q - D.bond_lo;
+        D.ax[w] = FX[q] + bx[q];
+        D.ay[w] = FY[q] + by[q];
+        D.az[w] = FZ[q] + bz[q];
       }
     }
     add_reactions_and_divide_by_density(D, b);

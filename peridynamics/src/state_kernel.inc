@@ -200,10 +200,10 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         }
       }
       for (std::size_t q = 0; q < slab; ++q) {
-        const std::size_t i = i0 + q;
-        D.ax[i] = FX[q] + bx[q];
-        D.ay[i] = FY[q] + by[q];
-        D.az[i] = FZ[q] + bz[q];
+        const std::size_t w = i0 + q - D.bond_lo;
+        D.ax[w] = FX[q] + bx[q];
+        D.ay[w] = FY[q] + by[q];
+        D.az[w] = FZ[q] + bz[q];
       }
     }
     add_reactions_and_divide_by_density(D, b);

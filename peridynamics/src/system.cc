@@ -41,6 +41,14 @@ template <class T> void release_pages_past(std::vector<T>& v, std::size_t n) {
   const auto hi = reinterpret_cast<std::uintptr_t>(v.data() + v.capacity()) / page * page;
   if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
 }
+
+// the lattice's state of bond k of node (ix, iy, iz) of body b: absent where the stencil
+// leaves the body
+std::uint8_t lattice_state(const BodyLattice& b, const long c[3], const std::array<int, 3>& o) {
+  for (int a = 0; a < 3; ++a)
+    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return absent;
+  return intact;
+}
 } // namespace
 
 void SolverOptions::validate() const {
@@ -129,9 +137,9 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   if (bodies_.size() > 255)
     throw InvalidParameter("geometry/bodies", std::to_string(bodies_.size()), "<= 255 bodies");
   node_body_.assign(total, 0);
-  // Bond states are allocated when first needed: by a set-up step that changes one (the whole
-  // array), else by finalize() (the rank's window only: a distributed run never holds them all).
-  // Until then a bond is absent exactly where the lattice stencil leaves the body.
+  // Bond states are allocated by finalize() (the rank's window only: a distributed run never
+  // holds them all). Until then a bond is absent where the lattice stencil leaves the body or a
+  // removed node ends it, and the recorded joints mark it (lattice_bond_state).
   bond_state.clear();
   bond_state_deferred_ = true;
   bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
@@ -169,6 +177,10 @@ int System::body_of(std::size_t i) const {
 void System::perturb_reference_positions(double a, std::uint64_t seed, int body) {
   require_in_range("heterogeneity/node_perturbation", a, 0., 0.5);
   if (finalized_) throw std::logic_error("perturb_reference_positions after finalize()");
+  // a recorded joint is applied by finalize with the reference positions it finds then
+  if (!setup_cuts_.empty())
+    throw std::logic_error("perturb_reference_positions after break_bonds_*: perturb first "
+                           "(joints are applied at finalize, to the reference positions then)");
   const double amp = a * opt_.spacing;
   for (std::size_t i = 0; i < size(); ++i) {
     if (body >= 0 && body_of(i) != body) continue;
@@ -186,18 +198,11 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
 
 void System::remove_node(std::size_t i) {
   if (finalized_) throw std::logic_error("remove_node after finalize()");
-  materialize_bond_state();
-  const std::size_t K = stencil_.size();
-  const BodyLattice& b = bodies_[body_of(i)];
+  if (i >= size())
+    throw InvalidParameter("remove_node: node", std::to_string(i),
+                           "[0, " + std::to_string(size()) + ")");
+  // its bonds, both ways, become absent when finalize allocates the bond states
   active_[i] = 0;
-  for (std::size_t k = 0; k < K; ++k) {
-    if (bond_state[bond_slot(i, k)] == absent) continue;
-    bond_state[bond_slot(i, k)] = absent;
-    const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    // the reverse bond j -> i has the opposite offset
-    for (std::size_t m = 0; m < K; ++m)
-      if (b.linear_offset[m] == -b.linear_offset[k]) bond_state[bond_slot(j, m)] = absent;
-  }
   vx[i] = vy[i] = vz[i] = 0.;
 }
 
@@ -212,7 +217,6 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   if (mark != broken && mark != bond_cut)
     throw std::logic_error("break_bonds_through_slab: mark must be bond_broken or bond_cut");
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
-  materialize_bond_state();
   require_in_range("joint/thickness", thickness, 0., INFINITY);
   const double nn =
       std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
@@ -220,28 +224,48 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   // distances matter only for a slab; the plane test needs just the sign (unscaled normal)
   const double scale = thickness > 0. ? 1. / nn : 1.;
   const std::array<double, 3> n{normal[0] * scale, normal[1] * scale, normal[2] * scale};
-  const double half = 0.5 * thickness;
+  const SetupCut cut{p, n, 0.5 * thickness, body, mark};
+  // Recorded, applied when finalize allocates the bond states. The count: the bonds it
+  // separates that are intact now (in the lattice, both ends present, no earlier joint's).
   const std::size_t K = stencil_.size();
   std::size_t count = 0;
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     if (body >= 0 && int(bi) != body) continue;
     const auto& b = bodies_[bi];
-    for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-      for (std::size_t k = 0; k < K; ++k) {
-        if (bond_state[bond_slot(i, k)] != intact) continue;
-        const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-        const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
-        const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
-        // thickness 0: the plane test of break_bonds_crossing_plane (s < 0 is one side)
-        const bool same_side = half > 0 ? (si >= half && sj >= half) || (si <= -half && sj <= -half)
-                                        : (si < 0) == (sj < 0);
-        if (!same_side) {
-          bond_state[bond_slot(i, k)] = mark;
-          ++count;
+    const long nb[3] = {long(b.n[0]), long(b.n[1]), long(b.n[2])};
+    for (long ix = 0; ix < nb[0]; ++ix)
+      for (long iy = 0; iy < nb[1]; ++iy)
+        for (long iz = 0; iz < nb[2]; ++iz) {
+          const std::size_t i = b.first + std::size_t((ix * nb[1] + iy) * nb[2] + iz);
+          const long c[3] = {ix, iy, iz};
+          for (std::size_t k = 0; k < K; ++k) {
+            if (lattice_state(b, c, stencil_.offset[k]) != intact) continue;
+            const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
+            if (separates(cut, i, j) && changed_state(bi, i, j) == intact) ++count;
+          }
         }
-      }
   }
+  setup_cuts_.push_back(cut);
   return count;
+}
+
+bool System::separates(const SetupCut& c, std::size_t i, std::size_t j) const {
+  const auto& p = c.point;
+  const auto& n = c.normal;
+  const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
+  const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
+  // thickness 0: the plane test of break_bonds_crossing_plane (s < 0 is one side)
+  const bool same_side = c.half > 0
+                             ? (si >= c.half && sj >= c.half) || (si <= -c.half && sj <= -c.half)
+                             : (si < 0) == (sj < 0);
+  return !same_side;
+}
+
+std::uint8_t System::changed_state(std::size_t bi, std::size_t i, std::size_t j) const {
+  if (!active_[i] || !active_[j]) return absent; // a removed end (remove_node)
+  for (const auto& c : setup_cuts_)              // the first joint that separates it marks it
+    if ((c.body < 0 || std::size_t(c.body) == bi) && separates(c, i, j)) return c.mark;
+  return intact;
 }
 
 double System::pair_stiffness(double ci, double cj) const {
@@ -260,27 +284,20 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
   return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
 }
 
-namespace {
-// the lattice's state of bond k of node (ix, iy, iz) of body b: absent where the stencil
-// leaves the body
-std::uint8_t lattice_state(const BodyLattice& b, const long c[3], const std::array<int, 3>& o) {
-  for (int a = 0; a < 3; ++a)
-    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return absent;
-  return intact;
-}
-} // namespace
-
 std::uint8_t System::lattice_bond_state(std::size_t i, std::size_t k) const {
-  const BodyLattice& b = bodies_[node_body_[i]];
+  const std::size_t bi = node_body_[i];
+  const BodyLattice& b = bodies_[bi];
   const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
   const long c[3] = {long(q / (ny * nz)), long((q / nz) % ny), long(q % nz)};
-  return lattice_state(b, c, stencil_.offset[k]);
+  if (lattice_state(b, c, stencil_.offset[k]) == absent) return absent;
+  return changed_state(bi, i, std::size_t(std::int64_t(i) + b.linear_offset[k]));
 }
 
 void System::materialize_bond_state() {
   if (!bond_state_deferred_) return;
-  // the rows of [bond_lo_, bond_lo_ + bond_stride_): every node before finalize, the window after
-  // (walked in lattice order, so no node's coordinates need a division)
+  // the rows of [bond_lo_, bond_lo_ + bond_stride_) with the set-up changes applied: every node
+  // on one rank, the window under distribute() (walked in lattice order, so no node's
+  // coordinates need a division)
   const std::size_t K = stencil_.size(), lo = bond_lo_, hi = bond_lo_ + bond_stride_;
   bond_state.resize(K * bond_stride_);
   for (const auto& b : bodies_) {
@@ -293,8 +310,13 @@ void System::materialize_bond_state() {
           const std::size_t q = b.first + std::size_t((ix * n[1] + iy) * n[2] + iz);
           if (q < lo || q >= hi) continue;
           const long c[3] = {ix, iy, iz};
-          for (std::size_t k = 0; k < K; ++k)
-            bond_state[bond_slot(q, k)] = lattice_state(b, c, stencil_.offset[k]);
+          const std::size_t bi = std::size_t(&b - bodies_.data());
+          for (std::size_t k = 0; k < K; ++k) {
+            std::uint8_t st = lattice_state(b, c, stencil_.offset[k]);
+            if (st == intact)
+              st = changed_state(bi, q, std::size_t(std::int64_t(q) + b.linear_offset[k]));
+            bond_state[bond_slot(q, k)] = st;
+          }
         }
   }
   bond_state_deferred_ = false;
@@ -324,7 +346,8 @@ void System::finalize() {
   if (finalized_ && distributed()) // the property fields hold the property window now
     throw std::logic_error("System::finalize() called twice under distribute()");
   // one rank holds every node's bond states anyway; a distributed system allocates only its
-  // window once decompose() has chosen it (below), and reads the lattice's states until then
+  // window once decompose() has chosen it (below), and reads the lattice's states with the
+  // recorded set-up changes until then
   if (!distributed()) materialize_bond_state();
   // Every property must be valid at every node: the first bad one is named.
   for (std::size_t i = 0; i < N; ++i) {
@@ -388,18 +411,6 @@ void System::finalize() {
       weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
     });
   }
-  // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
-  // arise before finalize: nothing turns a bond into one later)
-  has_cut_.assign(bodies_.size(), 0);
-  for (std::size_t bi = 0; bi < bodies_.size() && !bond_state_deferred_; ++bi) {
-    const auto& b = bodies_[bi];
-    for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
-      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
-        if (bond_state[bond_slot(i, k)] == bond_cut) {
-          has_cut_[bi] = 1;
-          break;
-        }
-  }
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
@@ -430,17 +441,26 @@ void System::finalize() {
   decompose();
   set_bond_window();
   keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
-  if (bond_state_deferred_) {
-    materialize_bond_state(); // this rank's window only
-  } else if (distributed()) {
-    // in place, rows moved down in ascending k (a row's target never overlaps a later row's
-    // source), then the pages past the window given back: a second buffer would make this
-    // moment the run's peak (whole + window)
-    std::uint8_t* const d = bond_state.data();
-    for (std::size_t k = 0; k < K; ++k)
-      std::memmove(d + k * bond_stride_, d + k * N + bond_lo_, bond_stride_);
-    release_pages_past(bond_state, K * bond_stride_);
+  if (distributed())      // accelerations over the bond window (the kernel's slabs and R ahead)
+    for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
+  materialize_bond_state(); // this rank's window only (one rank: done above)
+  // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
+  // arise before finalize: nothing turns a bond into one later); from the owners' rows, so
+  // that every rank picks the one-rank variant
+  has_cut_.assign(bodies_.size(), 0);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    const auto& b = bodies_[bi];
+    const std::size_t lo = std::max(b.first, own_begin_),
+                      hi = std::min(b.first + b.size(), own_end_);
+    for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
+      for (std::size_t i = lo; i < hi; ++i)
+        if (bond_state[bond_slot(i, k)] == bond_cut) {
+          has_cut_[bi] = 1;
+          break;
+        }
   }
+  if (distributed())
+    MPI_Allreduce(MPI_IN_PLACE, has_cut_.data(), int(has_cut_.size()), MPI_UINT8_T, MPI_MAX, comm_);
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
   for (std::size_t i = window_lo; i < window_hi; ++i) inv_density_[i - window_lo] = 1. / density[i];
@@ -879,10 +899,11 @@ void System::compute_contact_forces() {
       fz += coef * dz;
     }
     if (fx != 0. || fy != 0. || fz != 0.) {
-      const double inv_rho = inv_density_[std::size_t(i) - bond_lo_];
-      ax[i] += fx * inv_rho;
-      ay[i] += fy * inv_rho;
-      az[i] += fz * inv_rho;
+      const std::size_t w = std::size_t(i) - bond_lo_;
+      const double inv_rho = inv_density_[w];
+      ax[w] += fx * inv_rho;
+      ay[w] += fy * inv_rho;
+      az[w] += fz * inv_rho;
     }
   }
 }
@@ -901,15 +922,18 @@ void System::check_state() const {
 #pragma omp parallel for schedule(static) reduction(min : bad)
   for (std::int64_t i = i0; i < i1; ++i) {
     const double v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
+    const std::size_t w = std::size_t(i) - bond_lo_;
     if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[i] + py[i] + pz[i]) ||
-        !std::isfinite(ax[i] + ay[i] + az[i]))
+        !std::isfinite(ax[w] + ay[w] + az[w]))
       bad = std::min(bad, i);
   }
   if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT64_T, MPI_MIN, comm_);
   if (bad == N) return;
   const std::size_t i = std::size_t(bad);
   // the owner's values (every rank stops with the same message)
-  double a[9] = {px[i], py[i], pz[i], vx[i], vy[i], vz[i], ax[i], ay[i], az[i]};
+  double a[9] = {px[i], py[i], pz[i], vx[i], vy[i], vz[i], NAN, NAN, NAN};
+  if (in_bond_window(i)) // accelerations: the owner's (its bond window holds its nodes)
+    a[6] = ax[i - bond_lo_], a[7] = ay[i - bond_lo_], a[8] = az[i - bond_lo_];
   if (distributed()) MPI_Bcast(a, 9, MPI_DOUBLE, owner_of(i), comm_);
   std::ostringstream os;
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
@@ -929,9 +953,10 @@ void System::step() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
-    vx[i] += h * ax[i];
-    vy[i] += h * ay[i];
-    vz[i] += h * az[i];
+    const std::size_t w = std::size_t(i) - bond_lo_;
+    vx[i] += h * ax[w];
+    vy[i] += h * ay[w];
+    vz[i] += h * az[w];
     px[i] += dt * vx[i];
     py[i] += dt * vy[i];
     pz[i] += dt * vz[i];
@@ -941,9 +966,10 @@ void System::step() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
-    vx[i] += h * ax[i];
-    vy[i] += h * ay[i];
-    vz[i] += h * az[i];
+    const std::size_t w = std::size_t(i) - bond_lo_;
+    vx[i] += h * ax[w];
+    vy[i] += h * ay[w];
+    vz[i] += h * az[w];
   }
   if (distributed()) synced_ = kin_synced_ = false;
   ++step_;
@@ -1789,17 +1815,16 @@ template <class T> void System::allgather_nodes(T* data) const {
 void System::synchronize() {
   if (!distributed() || synced_) return;
   synchronize_kinematics();
-  for (auto* v : {&ax, &ay, &az}) allgather_nodes(v->data());
-  // (bond states and plastic stretch stay in each rank's bond window: gathered_bond_state,
-  // gathered_plastic_stretch)
+  // (accelerations, bond states and plastic stretch stay in each rank's bond window, exact on
+  // its own nodes: gathered_bond_state, gathered_plastic_stretch)
   synced_ = true;
 }
 
 void System::require_bond_states(const char* what) const {
   if (bond_state_deferred_)
     throw std::logic_error(std::string(what) +
-                           " reads the bond states: after finalize() (before it, the constructor "
-                           "has not allocated them unless a set-up step changed a bond)");
+                           " reads the bond states: after finalize() (before it they are not "
+                           "allocated; set-up changes are recorded and applied by finalize)");
 }
 
 void System::require_synchronized(const char* what) const {

@@ -221,9 +221,9 @@ TEST_P(Decomposition, WithoutSetUpBondChangesEachRankAllocatesOnlyItsWindow) {
 }
 
 // After finalize a rank keeps the property fields (and the micromodulus, the lps scratch) of its
-// property window only, which holds its bond window and R slabs more each side; the values are
-// the one-rank values of those nodes (the run's bit-identity above covers the kernel and the
-// contact springs that read them).
+// property window only, which holds its bond window and R slabs more each side, and the
+// accelerations of its bond window; the values are the one-rank values of those nodes (the
+// run's bit-identity above covers the kernel and the contact springs that read them).
 TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
   const BondModel m = GetParam();
   const auto one = prepared_system(m, MPI_COMM_NULL);
@@ -247,6 +247,14 @@ TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
     for (std::size_t i = p[0]; i < p[1]; ++i) ASSERT_EQ(mine[i - p[0]], all[i]) << i;
   }
   EXPECT_EQ(many->density.size(), N); // whole: node masses for any node's measurement
+  // accelerations over the bond window, the one-rank values (finalize computed them) on the
+  // rank's own nodes
+  for (const auto* a : {&many->ax, &many->ay, &many->az}) ASSERT_EQ(a->size(), w[1] - w[0]);
+  for (std::size_t i = own[0]; i < own[1]; ++i) {
+    ASSERT_EQ(many->ax[i - w[0]], one->ax[i]) << i;
+    ASSERT_EQ(many->ay[i - w[0]], one->ay[i]) << i;
+    ASSERT_EQ(many->az[i - w[0]], one->az[i]) << i;
+  }
   if (world_size() > 1) {
     EXPECT_LT(p[1] - p[0], N); // the 20-slab column over 2-3 ranks: less than every node
     EXPECT_THROW(many->finalize(), std::logic_error); // would read the cut fields
@@ -297,6 +305,84 @@ INSTANTIATE_TEST_SUITE_P(AllBondModels, Decomposition,
 // A failing checkpoint write fails on every rank alike, in the collective phase (a directory
 // that does not exist) and in rank 0's serial phase (the caller's datasets throw), leaves no
 // file under the checkpoint's name nor a temporary one, and the ranks go on stepping together.
+// Set-up bond changes are recorded and applied when finalize allocates the bond states (a rank
+// never holds every node's). Checked against a plain eager reference written here: the lattice's
+// states, then each change applied in call order to the whole array (a removed node's bonds
+// absent both ways; a joint marks the intact bonds it separates and counts them). Joints
+// overlap, nodes are removed before and after them, the lattice is perturbed.
+TEST(Decomposition, RecordedSetUpChangesEqualAnEagerReference) {
+  SolverOptions o = options(BondModel::microplastic);
+  std::vector<BodySpec> specs = bodies(0.);
+  System s(specs, o);
+  s.perturb_reference_positions(0.2, 3);
+  const std::size_t N = s.size(), K = s.stencil_size();
+  std::vector<std::uint8_t> ref(K * N, bond_absent); // [k * N + i]
+  for (const auto& b : s.bodies())
+    for (std::size_t q = 0; q < b.size(); ++q) {
+      const long c[3] = {long(q / (b.n[1] * b.n[2])), long((q / b.n[2]) % b.n[1]),
+                         long(q % b.n[2])};
+      for (std::size_t k = 0; k < K; ++k) {
+        bool inside = true;
+        for (int a = 0; a < 3; ++a) {
+          const long x = c[a] + s.stencil().offset[k][a];
+          inside = inside && x >= 0 && x < long(b.n[a]);
+        }
+        ref[k * N + b.first + q] = inside ? bond_intact : bond_absent;
+      }
+    }
+  auto partner = [&](std::size_t i, std::size_t k) {
+    return std::size_t(std::int64_t(i) + s.bodies()[std::size_t(s.body_of(i))].linear_offset[k]);
+  };
+  auto remove = [&](std::size_t i) {
+    s.remove_node(i);
+    for (std::size_t k = 0; k < K; ++k) {
+      if (ref[k * N + i] == bond_absent) continue;
+      const std::size_t j = partner(i, k);
+      ref[k * N + i] = bond_absent;
+      for (std::size_t m = 0; m < K; ++m)
+        if (partner(j, m) == i) ref[m * N + j] = bond_absent;
+    }
+  };
+  auto joint = [&](std::array<double, 3> p, std::array<double, 3> n, double t, int body,
+                   std::uint8_t mark) {
+    const std::size_t got = s.break_bonds_through_slab(p, n, t, body, mark);
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (t > 0)
+      for (auto& x : n) x /= nn;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < N; ++i)
+      for (std::size_t k = 0; k < K; ++k) {
+        if (ref[k * N + i] != bond_intact || (body >= 0 && s.body_of(i) != body)) continue;
+        const std::size_t j = partner(i, k);
+        auto side = [&](std::size_t a) {
+          return (s.rx[a] - p[0]) * n[0] + (s.ry[a] - p[1]) * n[1] + (s.rz[a] - p[2]) * n[2];
+        };
+        const double si = side(i), sj = side(j);
+        const bool apart = t > 0 ? !((si >= t / 2 && sj >= t / 2) || (si <= -t / 2 && sj <= -t / 2))
+                                 : (si < 0) != (sj < 0);
+        if (apart) ref[k * N + i] = mark, ++count;
+      }
+    EXPECT_EQ(got, count);
+    EXPECT_GT(got, 0u);
+  };
+  const std::size_t col = s.bodies()[1].first;
+  for (std::size_t i = col + 5 * 36; i < col + 5 * 36 + 7; ++i) remove(i); // before any joint
+  joint({8e-3, 0, 0}, {1, 0.3, 0}, 0., 1, bond_cut);
+  joint({8.4e-3, 2e-3, 0}, {1, -0.2, 0.5}, 1.6e-3, -1, bond_broken); // overlaps the first
+  remove(col + 8 * 36 + 14); // on the first joint: its cut bonds become absent
+  for (std::size_t i = col + 12 * 36; i < col + 13 * 36; i += 5) remove(i);
+  joint({-1e-3, 0, 0}, {1, 0, 0}, 0., 0, bond_broken); // the impactor only
+  joint({15e-3, 0, 0}, {0.2, 1, 0}, 0., -1, bond_cut);
+  EXPECT_TRUE(s.bond_state.empty()); // recorded only
+  // applied to the reference positions finalize finds: perturbing now would move the joints
+  EXPECT_THROW(s.perturb_reference_positions(0.1, 4), std::logic_error);
+  s.distribute(MPI_COMM_WORLD);
+  s.finalize();
+  EXPECT_EQ(s.gathered_bond_state(), ref);
+  const auto w = s.bond_window();
+  EXPECT_EQ(s.bond_state.size(), K * (w[1] - w[0])); // never every node's (under several ranks)
+}
+
 TEST(Decomposition, FailedCheckpointFailsOnEveryRankAndLeavesNoFile) {
   const auto sys = prepared_system(BondModel::microplastic, MPI_COMM_WORLD);
   System& s = *sys;

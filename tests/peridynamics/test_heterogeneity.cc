@@ -136,6 +136,9 @@ TEST(Heterogeneity, JointsBreakExactlyTheBondsTheirGeometrySays) {
                                   b.origin[2] - 0.5 * h + 2 * h};
     const double c = std::cos(40. * M_PI / 180.), sn = std::sin(40. * M_PI / 180.);
     auto dist = [&](std::size_t i) { return (s.rx[i] - p[0]) * c + (s.ry[i] - p[1]) * sn; };
+    // the joint is recorded and applied when finalize allocates the bond states
+    EXPECT_TRUE(s.bond_state.empty());
+    s.finalize();
     std::size_t broken = 0;
     for (std::size_t i = 0; i < s.size(); ++i)
       for (std::size_t k = 0; k < s.stencil_size(); ++k) {
@@ -153,7 +156,6 @@ TEST(Heterogeneity, JointsBreakExactlyTheBondsTheirGeometrySays) {
         broken += st == mark;
       }
     EXPECT_EQ(broken, applied.joint_half_bonds_broken);
-    s.finalize();
     const auto d = s.damage();
     for (std::size_t i = 0; i < s.size(); ++i) {
       if (t > 0 && std::abs(dist(i)) < t / 2) {

@@ -30,7 +30,8 @@
 // are (at each rebuild a rank bins its nodes with the nodes of other ranks within reach of its
 // nodes' bounding box, whose owners send their positions; so ejecta and fragments need no
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
-// nodes until synchronize_kinematics() or share_nodes(), accelerations until synchronize(); bond
+// nodes until synchronize_kinematics() or share_nodes(); accelerations are held for the bond
+// window only (ax); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/contact_list.h"
@@ -188,7 +189,10 @@ public:
   // Perturb reference (and current) positions: uniform in [-a, a]^3 per node, a = amplitude
   // * spacing (the bond family stays that of the lattice). Reproducible from the seed: node i's
   // displacement depends only on (seed, i). body >= 0: only that body's nodes move.
+  // Before any break_bonds_* (which are applied at finalize, to the reference positions then).
   void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed, int body = -1);
+  // The next three change bonds: recorded here, applied (in call order) when finalize allocates
+  // the bond states, so that a distributed run never holds every node's.
   void remove_node(std::size_t i); // the node and all its bonds are gone
   // Break every bond whose reference segment crosses the plane (point, normal); returns count.
   std::size_t break_bonds_crossing_plane(const std::array<double, 3>& point,
@@ -215,14 +219,15 @@ public:
   // Gather what only the owners hold, so that every rank has the whole state; collective, and
   // free when already done or on one rank. synchronize_kinematics(): positions and velocities of
   // every node (for measurements that read them: momentum, rear ejection, snapshots);
-  // synchronize(): those and accelerations (state_hash; the bond states and plastic stretch stay
-  // in each rank's bond window, see gathered_bond_state). share_nodes(list): positions and
+  // synchronize(): the same, and marks the state whole for state_hash (accelerations, bond
+  // states and plastic stretch stay in each rank's bond window, see ax and gathered_bond_state;
+  // state_hash reads the bond states round the ranks). share_nodes(list): positions and
   // velocities of the listed nodes only (tracers, every step).
   void synchronize_kinematics();
   void synchronize();
   void share_nodes(const std::vector<std::size_t>& nodes);
   bool synchronized() const { return synced_; }
-  // bond_state holds this rank's rows (false only before finalize, while nothing changed a bond)
+  // bond_state holds this rank's rows (false only before finalize)
   bool bond_states_allocated() const { return !bond_state_deferred_; }
   bool kinematics_synchronized() const { return kin_synced_; }
 
@@ -280,10 +285,14 @@ public:
   std::size_t nearest_node(const std::array<double, 3>& p) const;
 
   // ---- state (SoA) ---------------------------------------------------------------------------
+  // Positions, velocities and reference positions of every node (replicated, see distribute);
+  // accelerations of every node on one rank, and after finalize() under distribute() over this
+  // rank's bond window only, node i at [i - bond_window()[0]] (exact on its own nodes).
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
   // K rows over this rank's bond window (bond_slot(i, k)): on one rank the window is every node
-  // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Before finalize empty
-  // until a set-up step changes a bond (remove_node, break_bonds_*), then every node's rows.
+  // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Empty before finalize: the
+  // set-up steps that change bonds (remove_node, break_bonds_*) are recorded and applied when
+  // finalize allocates the rows (a distributed run never holds every node's bond states).
   std::vector<std::uint8_t> bond_state;
   // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)).
   // gathered_plastic_stretch(): K * N at slot(i, k).
@@ -411,9 +420,22 @@ private:
         for (std::size_t k = 0; k < K; ++k)
           if (setup_state(i, k) != 2) f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
   }
-  // Bond states before they are allocated (the constructor defers them): the lattice's.
+  // Bond states before they are allocated (finalize allocates them: every node's on one rank,
+  // the window's under distribute()): the lattice's with the set-up changes applied in call
+  // order. A removed node (active_ 0) makes its bonds absent both ways; a joint (setup_cuts_)
+  // marks the bonds it separates that are intact until then.
   bool bond_state_deferred_ = false;
-  std::uint8_t lattice_bond_state(std::size_t i, std::size_t k) const;
+  struct SetupCut {
+    std::array<double, 3> point, normal; // normal unit for a slab, as given for a plane
+    double half = 0.;                    // half thickness [m]; 0: the plane test
+    int body = -1;                       // -1: every body
+    std::uint8_t mark = 1;               // bond_broken or bond_cut
+  };
+  std::vector<SetupCut> setup_cuts_;
+  bool separates(const SetupCut& c, std::size_t i, std::size_t j) const;
+  // state of lattice-intact bond (i, j) of body bi after the set-up changes
+  std::uint8_t changed_state(std::size_t bi, std::size_t i, std::size_t j) const;
+  std::uint8_t lattice_bond_state(std::size_t i, std::size_t k) const; // with the changes
   void materialize_bond_state();
   std::uint8_t setup_state(std::size_t i, std::size_t k) const {
     return bond_state_deferred_ ? lattice_bond_state(i, k) : bond_state[bond_slot(i, k)];
