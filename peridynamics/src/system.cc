@@ -139,7 +139,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
   node_body_.assign(total, 0);
   // Bond states are allocated by finalize() (the rank's window only: a distributed run never
   // holds them all). Until then a bond is absent where the lattice stencil leaves the body or a
-  // removed node ends it, and the recorded joints mark it (lattice_bond_state).
+  // removed node ends it, and the recorded joints mark it (recorded_bond_state).
   bond_state.clear();
   bond_state_deferred_ = true;
   bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
@@ -284,7 +284,7 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
   return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
 }
 
-std::uint8_t System::lattice_bond_state(std::size_t i, std::size_t k) const {
+std::uint8_t System::recorded_bond_state(std::size_t i, std::size_t k) const {
   const std::size_t bi = node_body_[i];
   const BodyLattice& b = bodies_[bi];
   const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
@@ -1618,22 +1618,26 @@ void System::set_bond_window() {
   // computes, [force_begin = own - R, own_end), and the R slabs ahead (the far ends of their
   // forward bonds, and the LPS dilatation pass). The rank's slabs are one run across the
   // bodies, so the union is one node range.
-  const std::size_t N = size(), R = reaction_slabs_;
   if (!distributed()) {
-    bond_lo_ = 0, bond_stride_ = N;
+    bond_lo_ = 0, bond_stride_ = size();
     return;
   }
-  std::size_t lo = N, hi = 0;
+  const auto [lo, hi] = owned_slabs_and(reaction_slabs_);
+  bond_lo_ = lo, bond_stride_ = hi - lo;
+}
+
+std::array<std::size_t, 2> System::owned_slabs_and(std::size_t margin) const {
+  std::size_t lo = size(), hi = 0;
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
     const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
     if (s0 >= s1) continue;
     const auto& b = bodies_[bi];
     const std::size_t sl = b.n[1] * b.n[2];
-    lo = std::min(lo, b.first + (s0 > R ? s0 - R : 0) * sl);
-    hi = std::max(hi, b.first + std::min(b.n[0], s1 + R) * sl);
+    lo = std::min(lo, b.first + (s0 > margin ? s0 - margin : 0) * sl);
+    hi = std::max(hi, b.first + std::min(b.n[0], s1 + margin) * sl);
   }
   if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
-  bond_lo_ = lo, bond_stride_ = hi - lo;
+  return {lo, hi};
 }
 
 void System::keep_property_window() {
@@ -1642,17 +1646,7 @@ void System::keep_property_window() {
   // window. Cut in place (rows moved down, the pages past the window given back), as the bond
   // states are.
   if (!distributed()) return;
-  const std::size_t N = size(), R = reaction_slabs_;
-  std::size_t lo = N, hi = 0;
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
-    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
-    if (s0 >= s1) continue;
-    const auto& b = bodies_[bi];
-    const std::size_t sl = b.n[1] * b.n[2];
-    lo = std::min(lo, b.first + (s0 > 2 * R ? s0 - 2 * R : 0) * sl);
-    hi = std::max(hi, b.first + std::min(b.n[0], s1 + 2 * R) * sl);
-  }
-  if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
+  const auto [lo, hi] = owned_slabs_and(2 * reaction_slabs_);
   auto keep = [](std::vector<double>& v, std::size_t from, std::size_t count) {
     if (v.empty()) return;
     if (from > 0) std::memmove(v.data(), v.data() + from, count * sizeof(double));

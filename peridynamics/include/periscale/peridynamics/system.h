@@ -356,6 +356,9 @@ private:
   std::size_t bond_lo_ = 0, bond_stride_ = 0;
   bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
   void set_bond_window();
+  // node range of this rank's slabs and `margin` slabs more each side, per body (the rank's
+  // slabs are one run across the bodies, so the union is one range)
+  std::array<std::size_t, 2> owned_slabs_and(std::size_t margin) const;
   std::size_t property_lo_ = 0, property_stride_ = 0;
   bool in_property_window(std::size_t i) const {
     return i >= property_lo_ && i - property_lo_ < property_stride_;
@@ -435,10 +438,10 @@ private:
   bool separates(const SetupCut& c, std::size_t i, std::size_t j) const;
   // state of lattice-intact bond (i, j) of body bi after the set-up changes
   std::uint8_t changed_state(std::size_t bi, std::size_t i, std::size_t j) const;
-  std::uint8_t lattice_bond_state(std::size_t i, std::size_t k) const; // with the changes
+  std::uint8_t recorded_bond_state(std::size_t i, std::size_t k) const; // with the changes
   void materialize_bond_state();
   std::uint8_t setup_state(std::size_t i, std::size_t k) const {
-    return bond_state_deferred_ ? lattice_bond_state(i, k) : bond_state[bond_slot(i, k)];
+    return bond_state_deferred_ ? recorded_bond_state(i, k) : bond_state[bond_slot(i, k)];
   }
   void build_contact_list();
   // under distribute(): the candidate nodes; remote_micromodulus gets (node, c) of those that
