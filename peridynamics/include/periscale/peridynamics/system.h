@@ -17,10 +17,10 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds the kinematic per-node arrays (positions, velocities, accelerations, reference
-// positions) and the densities for the whole system (replicated), the other property fields for
-// its property window only, and the per-bond arrays, bond states included, for its bond window
-// only (see bond_window, property_window), and owns one contiguous
+// rank holds positions, velocities, reference positions and densities for the whole system
+// (replicated), the other property fields for its property window only, and the accelerations
+// and the per-bond arrays, bond states included, for its bond window only (see bond_window,
+// property_window), and owns one contiguous
 // range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
 // A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
 // slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
