@@ -145,7 +145,8 @@ void ContactList::mark_moved() {
     auto& bb = box_[in_.node_body[i]];
     auto& ub = ubox[in_.node_body[i]];
     const double x[3] = {in_.px[i], in_.py[i], in_.pz[i]};
-    const double u[3] = {in_.px[i] - in_.rx[i], in_.py[i] - in_.ry[i], in_.pz[i] - in_.rz[i]};
+    const auto r = reference(s, i);
+    const double u[3] = {in_.px[i] - r[0], in_.py[i] - r[1], in_.pz[i] - r[2]};
     for (int a = 0; a < 3; ++a) {
       bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
       ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
@@ -160,9 +161,10 @@ void ContactList::mark_moved() {
       const std::size_t i = node(std::size_t(ss));
       if (!in_.active[i]) continue;
       const auto& ub = ubox[in_.node_body[i]];
-      const double ux = in_.px[i] - in_.rx[i] - 0.5 * (ub[0] + ub[3]);
-      const double uy = in_.py[i] - in_.ry[i] - 0.5 * (ub[1] + ub[4]);
-      const double uz = in_.pz[i] - in_.rz[i] - 0.5 * (ub[2] + ub[5]);
+      const auto r = reference(std::size_t(ss), i);
+      const double ux = in_.px[i] - r[0] - 0.5 * (ub[0] + ub[3]);
+      const double uy = in_.py[i] - r[1] - 0.5 * (ub[1] + ub[4]);
+      const double uz = in_.pz[i] - r[2] - 0.5 * (ub[2] + ub[5]);
       moved_[std::size_t(ss)] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
     }
   }
@@ -232,6 +234,7 @@ void ContactList::search() {
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
       if (!needs_search(i, si, c0, c1, c2)) continue;
       const bool i_moved = moved_[si] != 0;
+      const auto ri = reference(si, i);
       for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1);
            ++a)
         for (std::int64_t b = std::max<std::int64_t>(0, c1 - 1); b <= std::min(nc_[1] - 1, c1 + 1);
@@ -268,8 +271,8 @@ void ContactList::search() {
               if (j == i || (!i_moved && !moved_[sj] && in_.node_body[j] == in_.node_body[i]) ||
                   same_family(i, j))
                 continue; // family pairs: in the bond kernel; two unmoved: out of reach
-              const double ex = in_.rx[j] - in_.rx[i], ey = in_.ry[j] - in_.ry[i],
-                           ez = in_.rz[j] - in_.rz[i];
+              const auto rj = reference(sj, j);
+              const double ex = rj[0] - ri[0], ey = rj[1] - ri[1], ez = rj[2] - ri[2];
               const double dij = std::min(df * std::sqrt(ex * ex + ey * ey + ez * ez), dmax);
               if (r2v[q] < (dij + skin) * (dij + skin)) {
                 mine.push_back(j);

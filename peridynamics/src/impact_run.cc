@@ -36,13 +36,16 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target) {
   const double zc = cb.origin[2] + double(cb.n[2] / 2) * h;
   MidplaneLayout m;
   m.z = zc;
-  for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.active(i) && std::abs(s.rz[i] - zc) < 0.5 * h) {
-      m.x.push_back(s.rx[i]);
-      m.y.push_back(s.ry[i]);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (!s.active(i)) continue;
+    const auto r = s.reference_position(i); // (any node, on any rank)
+    if (std::abs(r[2] - zc) < 0.5 * h) {
+      m.x.push_back(r[0]);
+      m.y.push_back(r[1]);
       m.body.push_back(s.body_of(i));
       m.node.push_back(i);
     }
+  }
   return m;
 }
 
@@ -81,18 +84,19 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const auto mid = midplane_layout(sys, p.target_body);
   const auto initial_labels = fragment_labels(sys);
   // damage present at t = 0 (joints) is not spall: the damage-plane criterion sees only the
-  // damage the run adds (a 0 mm joint in the rear half was reported as a spall plane)
-  const auto initial_damage = sys.damage();
+  // damage the run adds (a 0 mm joint in the rear half was reported as a spall plane); of the
+  // rank's own nodes only (damage_plane sums each slab on its owner): nothing gathered
+  const auto initial_damage = sys.owned_damage();
   auto added_damage = [&] {
-    auto d = sys.damage();
+    auto d = sys.owned_damage();
     for (std::size_t i = 0; i < d.size(); ++i) d[i] -= initial_damage[i];
     return d;
   };
   const auto P0 = sys.momentum();
   r.initial_energy = sys.energies().total();
 
-  // (domain decomposition: the probes are shared every step; damage() and damage_plane() are
-  // collective and need only each rank's own nodes)
+  // (domain decomposition: the probes are shared every step; damage_plane() is collective and
+  // needs only each rank's own nodes)
   auto record_history = [&] {
     r.history_time.push_back(sys.time());
     for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);

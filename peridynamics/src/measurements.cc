@@ -14,7 +14,10 @@
 namespace periscale::peridynamics {
 
 Tracers::Tracers(const System& s, std::vector<std::size_t> nodes) : nodes_(std::move(nodes)) {
-  for (auto i : nodes_) x0_.push_back(s.rx.at(i));
+  for (auto i : nodes_) {
+    if (i >= s.size()) throw std::out_of_range("Tracers: node " + std::to_string(i));
+    x0_.push_back(s.reference_position(i)[0]);
+  }
 }
 
 void Tracers::record(const System& s) {
@@ -286,7 +289,7 @@ SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initia
     const double m = s.node_mass(i);
     p.mass += m;
     p.px += m * s.vx[i];
-    p.rear = p.rear || s.rx[i] >= rear_x;
+    p.rear = p.rear || s.reference_position(i)[0] >= rear_x;
     p.origin = initial.at(i); // bonds only break: a current piece lies inside one initial piece
     body_mass += m;
   }
@@ -328,7 +331,7 @@ std::vector<Fragment> find_fragments(const System& s, double rear_x) {
     f.velocity[0] += m * s.vx[i];
     f.velocity[1] += m * s.vy[i];
     f.velocity[2] += m * s.vz[i];
-    if (s.rx[i] >= rear_x && f.body == s.body_of(i)) f.touches_rear_face = true;
+    if (f.body == s.body_of(i) && s.reference_position(i)[0] >= rear_x) f.touches_rear_face = true;
   }
   for (auto& f : frags)
     for (int a = 0; a < 3; ++a) {
@@ -377,7 +380,7 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
   for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
     if (!s.active(i)) continue;
     const double v = speed[q++];
-    if (s.rx[i] < x_rear || v <= r.bulk_speed + excess) continue;
+    if (v <= r.bulk_speed + excess || s.reference_position(i)[0] < x_rear) continue;
     fast_mass += s.node_mass(i);
     fast_ms += s.node_mass(i) * v;
   }
@@ -395,15 +398,22 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
   // ownership, so each slab's sums come whole from one rank, in the one-rank order
   std::vector<double> acc(4 * nx, 0.);
   double *dsum = acc.data(), *count = dsum + nx, *m = count + nx, *mv = m + nx;
-  section_sums(s, body, nullptr, m, mv);
   const auto own = s.owned_nodes();
+  // every node's damage, or the own nodes' only (the first own node at 0); checked before the
+  // collective sums
+  if (damage.size() != s.size() && damage.size() != own[1] - own[0])
+    throw std::invalid_argument("damage_plane: " + std::to_string(damage.size()) +
+                                " damage values, not one per node (" + std::to_string(s.size()) +
+                                ") nor per owned node (" + std::to_string(own[1] - own[0]) + ")");
+  const std::size_t d0 = damage.size() == s.size() ? 0 : own[0];
+  section_sums(s, body, nullptr, m, mv);
   for (std::size_t ix = 0; ix < nx; ++ix) {
     const std::size_t i0 = b.first + ix * slab;
     if (i0 < own[0] || i0 >= own[1]) continue;
     for (std::size_t q = 0; q < slab; ++q) {
       const std::size_t i = i0 + q;
       if (!s.active(i)) continue;
-      dsum[ix] += damage[i];
+      dsum[ix] += damage[i - d0];
       count[ix] += 1.;
     }
   }

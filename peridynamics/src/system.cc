@@ -130,8 +130,9 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
     throw InvalidParameter("discretization/spacing", format_double(h), "a coarser lattice",
                            "too many bonds");
   auto resize = [&](std::vector<double>& v) { v.assign(total, 0.); };
-  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz, &ax, &ay, &az, &rx, &ry, &rz, &density,
-                  &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus})
+  // (the accelerations are allocated by finalize: a distributed run holds its bond window's)
+  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz, &rx, &ry, &rz, &density, &bulk_modulus,
+                  &yield_strength, &critical_stretch, &shear_modulus})
     resize(*v);
   active_.assign(total, 1);
   if (bodies_.size() > 255)
@@ -182,6 +183,7 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
     throw std::logic_error("perturb_reference_positions after break_bonds_*: perturb first "
                            "(joints are applied at finalize, to the reference positions then)");
   const double amp = a * opt_.spacing;
+  perturbations_.push_back({amp, seed, body});
   for (std::size_t i = 0; i < size(); ++i) {
     if (body >= 0 && body_of(i) != body) continue;
     randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
@@ -194,6 +196,24 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
     pz[i] = rz[i];
   }
   perturbed_ = a > 0.;
+}
+
+std::array<double, 3> System::recomputed_reference_position(std::size_t i) const {
+  // the constructor's lattice position, then each perturbation in call order: the same
+  // expressions as the stored values (bit-identical)
+  const std::size_t bi = node_body_[i];
+  const BodyLattice& b = bodies_[bi];
+  const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
+  const double h = opt_.spacing;
+  std::array<double, 3> r{b.origin[0] + double(q / (ny * nz)) * h,
+                          b.origin[1] + double((q / nz) % ny) * h,
+                          b.origin[2] + double(q % nz) * h};
+  for (const auto& p : perturbations_) {
+    if (p.body >= 0 && std::size_t(p.body) != bi) continue;
+    randomfields::Xoshiro256pp g(randomfields::stream_key(p.seed, 0x50455254ull, i));
+    for (int a = 0; a < 3; ++a) r[std::size_t(a)] += p.amplitude * (2. * g.uniform_open() - 1.);
+  }
+  return r;
 }
 
 void System::remove_node(std::size_t i) {
@@ -252,8 +272,9 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
 bool System::separates(const SetupCut& c, std::size_t i, std::size_t j) const {
   const auto& p = c.point;
   const auto& n = c.normal;
-  const double si = (rx[i] - p[0]) * n[0] + (ry[i] - p[1]) * n[1] + (rz[i] - p[2]) * n[2];
-  const double sj = (rx[j] - p[0]) * n[0] + (ry[j] - p[1]) * n[1] + (rz[j] - p[2]) * n[2];
+  const auto ri = reference_position(i), rj = reference_position(j);
+  const double si = (ri[0] - p[0]) * n[0] + (ri[1] - p[1]) * n[1] + (ri[2] - p[2]) * n[2];
+  const double sj = (rj[0] - p[0]) * n[0] + (rj[1] - p[1]) * n[1] + (rj[2] - p[2]) * n[2];
   // thickness 0: the plane test of break_bonds_crossing_plane (s < 0 is one side)
   const bool same_side = c.half > 0
                              ? (si >= c.half && sj >= c.half) || (si <= -c.half && sj <= -c.half)
@@ -327,7 +348,8 @@ double System::bond_reference_length(std::size_t i, std::size_t k) const {
   if (in_bond_window(i) && !bond_length_.empty()) return bond_length_[bond_slot(i, k)];
   // outside this rank's bond window: the same expression as the stored lengths (finalize)
   const std::size_t j = std::size_t(std::int64_t(i) + bodies_[body_of(i)].linear_offset[k]);
-  const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+  const auto ri = reference_position(i), rj = reference_position(j);
+  const double dx = rj[0] - ri[0], dy = rj[1] - ri[1], dz = rj[2] - ri[2];
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
@@ -441,8 +463,8 @@ void System::finalize() {
   decompose();
   set_bond_window();
   keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
-  if (distributed())      // accelerations over the bond window (the kernel's slabs and R ahead)
-    for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
+  // accelerations over the bond window (the kernel's slabs and R ahead; one rank: every node)
+  for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
   materialize_bond_state(); // this rank's window only (one rank: done above)
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later); from the owners' rows, so
@@ -469,7 +491,8 @@ void System::finalize() {
     bond_length_.assign(bond_stride_ * K, 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
-          const double dx = rx[j] - rx[i], dy = ry[j] - ry[i], dz = rz[j] - rz[i];
+          const auto ri = reference_position(i), rj = reference_position(j);
+          const double dx = rj[0] - ri[0], dy = rj[1] - ri[1], dz = rj[2] - ri[2];
           bond_length_[bond_slot(i, k)] = std::sqrt(dx * dx + dy * dy + dz * dz);
         },
         window_lo, window_hi);
@@ -833,7 +856,16 @@ void System::build_contact_list() {
     in.candidate_count = candidates.size();
   }
   in.px = px.data(), in.py = py.data(), in.pz = pz.data();
+  // reference positions: the rank's own (property window) and those of the candidates from
+  // other ranks, held or recomputed (reference_position), in candidate order
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
+  in.reference_first = property_lo_;
+  std::vector<double> orx, ory, orz;
+  for (std::size_t s = own_end_ - own_begin_; s < candidates.size(); ++s) {
+    const auto r = reference_position(candidates[s]);
+    orx.push_back(r[0]), ory.push_back(r[1]), orz.push_back(r[2]);
+  }
+  in.other_rx = orx.data(), in.other_ry = ory.data(), in.other_rz = orz.data();
   in.active = active_.data();
   in.node_body = node_body_.data();
   in.body_first = body_first_.data();
@@ -978,12 +1010,21 @@ void System::step() {
 }
 
 std::vector<double> System::damage() const {
+  // each rank its own nodes, then gathered: a node's damage reads only its own bond rows
+  auto mine = owned_damage();
+  if (!distributed()) return mine;
+  std::vector<double> d(size(), 0.);
+  std::copy(mine.begin(), mine.end(), d.begin() + std::ptrdiff_t(own_begin_));
+  allgather_nodes(d.data());
+  return d;
+}
+
+std::vector<double> System::owned_damage() const {
   require_bond_states("System::damage");
   // per-offset rows: walk each row contiguously (a node-by-node walk strides by N per bond)
-  // (each rank its own nodes, then gathered: a node's damage reads only its own bond rows)
   const std::int64_t N = std::int64_t(own_end_), n0 = std::int64_t(own_begin_);
   const std::size_t K = stencil_.size();
-  std::vector<double> d(size(), 0.);
+  std::vector<double> d(own_end_ - own_begin_, 0.);
 #pragma omp parallel
   {
     std::vector<std::uint16_t> all, b;
@@ -1001,10 +1042,9 @@ std::vector<double> System::damage() const {
         }
       }
       for (std::size_t q = 0; q < n; ++q)
-        d[std::size_t(c0) + q] = all[q] ? double(b[q]) / double(all[q]) : 0.;
+        d[std::size_t(c0 - n0) + q] = all[q] ? double(b[q]) / double(all[q]) : 0.;
     }
   }
-  if (distributed()) allgather_nodes(d.data());
   return d;
 }
 
@@ -1284,8 +1324,8 @@ std::size_t System::nearest_node(const std::array<double, 3>& p) const {
   double bd = inf;
   for (std::size_t i = 0; i < size(); ++i) {
     if (!active_[i]) continue;
-    const double d =
-        std::pow(rx[i] - p[0], 2) + std::pow(ry[i] - p[1], 2) + std::pow(rz[i] - p[2], 2);
+    const auto r = reference_position(i);
+    const double d = std::pow(r[0] - p[0], 2) + std::pow(r[1] - p[1], 2) + std::pow(r[2] - p[2], 2);
     if (d < bd) bd = d, best = i;
   }
   return best;
@@ -1653,7 +1693,7 @@ void System::keep_property_window() {
     release_pages_past(v, count);
   };
   for (auto* v : {&bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &micromodulus_,
-                  &surface_factor_})
+                  &surface_factor_, &rx, &ry, &rz})
     keep(*v, lo, hi - lo);
   keep(weighted_volume_, bond_lo_, bond_stride_);
   property_lo_ = lo, property_stride_ = hi - lo;

@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 
@@ -58,7 +59,8 @@ SolverOptions options(BondModel m) {
 // steps, past a rank cut, sliding in contact along the slot's walls, so its contact partners
 // change owner while it flies).
 bool in_slot(const System& s, std::size_t i) {
-  return s.body_of(i) == 1 && s.ry[i] < 2.5e-3 && s.rz[i] < 2.5e-3;
+  const auto r = s.reference_position(i); // (rx holds the property window after finalize)
+  return s.body_of(i) == 1 && r[1] < 2.5e-3 && r[2] < 2.5e-3;
 }
 // the part that changes no bond: random properties and perturbed reference positions
 void prepare_fields(System& s) {
@@ -71,6 +73,7 @@ void prepare_fields(System& s) {
     s.shear_modulus[i] *= 0.7 + 0.6 * rng.uniform_open();
   }
   s.perturb_reference_positions(0.05, 11);
+  s.perturb_reference_positions(0.02, 12, 1); // a second one, of the column only
 }
 void prepare(System& s) {
   prepare_fields(s);
@@ -90,7 +93,7 @@ void prepare(System& s) {
 double fragment_front(const System& s) {
   double x = 1.;
   for (std::size_t i = s.bodies()[1].first; i < s.size(); ++i)
-    if (in_slot(s, i) && s.rx[i] > 17.5e-3) x = std::min(x, s.px[i]);
+    if (in_slot(s, i) && s.reference_position(i)[0] > 17.5e-3) x = std::min(x, s.px[i]);
   return x;
 }
 
@@ -136,7 +139,7 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   r.labels = fragment_labels(s);
   if (comm != MPI_COMM_NULL) {
     const std::size_t first = s.owned_nodes()[0];
-    double x = first < s.size() && s.body_of(first) == 1 ? s.rx[first] : -1.;
+    double x = first < s.size() && s.body_of(first) == 1 ? s.reference_position(first)[0] : -1.;
     r.cuts.resize(std::size_t(world_size()));
     MPI_Allgather(&x, 1, MPI_DOUBLE, r.cuts.data(), 1, MPI_DOUBLE, comm);
   }
@@ -247,6 +250,29 @@ TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
     for (std::size_t i = p[0]; i < p[1]; ++i) ASSERT_EQ(mine[i - p[0]], all[i]) << i;
   }
   EXPECT_EQ(many->density.size(), N); // whole: node masses for any node's measurement
+  // reference positions (a lattice perturbed twice, once all bodies, once the column): held
+  // over the property window; any other node's recomputed from the lattice and the recorded
+  // perturbations, bit for bit the one-rank value
+  const std::vector<double> System::*reference[] = {&System::rx, &System::ry, &System::rz};
+  const double h = one->options().spacing;
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto& mine = (*many).*reference[a];
+    const auto& all = (*one).*reference[a];
+    ASSERT_EQ(all.size(), N);
+    ASSERT_EQ(mine.size(), p[1] - p[0]);
+    for (std::size_t i = p[0]; i < p[1]; ++i) ASSERT_EQ(mine[i - p[0]], all[i]) << i;
+    std::size_t perturbed = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+      const double r = many->reference_position(i)[a], r1 = one->reference_position(i)[a];
+      ASSERT_EQ(std::memcmp(&r, &all[i], sizeof r), 0) << "node " << i << " axis " << a;
+      ASSERT_EQ(std::memcmp(&r1, &all[i], sizeof r), 0) << "node " << i << " axis " << a;
+      const auto& b = one->bodies()[std::size_t(one->body_of(i))];
+      const std::size_t q = i - b.first,
+                        c[3] = {q / (b.n[1] * b.n[2]), (q / b.n[2]) % b.n[1], q % b.n[2]};
+      perturbed += std::abs(all[i] - (b.origin[a] + double(c[a]) * h)) > 1e-9 * h;
+    }
+    EXPECT_GT(perturbed, N / 2); // the recomputation has perturbations to replay
+  }
   // accelerations over the bond window, the one-rank values (finalize computed them) on the
   // rank's own nodes
   for (const auto* a : {&many->ax, &many->ay, &many->az}) ASSERT_EQ(a->size(), w[1] - w[0]);
@@ -355,7 +381,8 @@ TEST(Decomposition, RecordedSetUpChangesEqualAnEagerReference) {
         if (ref[k * N + i] != bond_intact || (body >= 0 && s.body_of(i) != body)) continue;
         const std::size_t j = partner(i, k);
         auto side = [&](std::size_t a) {
-          return (s.rx[a] - p[0]) * n[0] + (s.ry[a] - p[1]) * n[1] + (s.rz[a] - p[2]) * n[2];
+          const auto r = s.reference_position(a);
+          return (r[0] - p[0]) * n[0] + (r[1] - p[1]) * n[1] + (r[2] - p[2]) * n[2];
         };
         const double si = side(i), sj = side(j);
         const bool apart = t > 0 ? !((si >= t / 2 && sj >= t / 2) || (si <= -t / 2 && sj <= -t / 2))
@@ -483,7 +510,8 @@ TEST(Decomposition, ContactListsOverRanksMatchBruteForce) {
 }
 
 // The damage-plane measurement sums slabs on their owners: the same plane on every rank count,
-// for a column cut at x = 15.5 mm whose rear part moves away.
+// for a column cut at x = 15.5 mm whose rear part moves away, from every node's damage or from
+// the own nodes' (owned_damage: what run_impact passes, nothing gathered).
 TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   auto make = [](MPI_Comm comm) {
     auto s = std::make_unique<System>(bodies(0.), options(BondModel::microplastic));
@@ -497,11 +525,20 @@ TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   const auto one = make(MPI_COMM_NULL), many = make(MPI_COMM_WORLD);
   const auto a = damage_plane(*one, one->damage(), 1, 0.2);
   const auto b = damage_plane(*many, many->damage(), 1, 0.2);
+  const auto c = damage_plane(*many, many->owned_damage(), 1, 0.2);
   ASSERT_TRUE(a.found);
-  EXPECT_EQ(a.found, b.found);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.damage, b.damage);
-  EXPECT_EQ(a.opening_speed, b.opening_speed);
+  for (const auto& r : {b, c}) {
+    EXPECT_EQ(a.found, r.found);
+    EXPECT_EQ(a.x, r.x);
+    EXPECT_EQ(a.damage, r.damage);
+    EXPECT_EQ(a.opening_speed, r.opening_speed);
+  }
+  // the owned damage is the gathered one's own part
+  const auto own = many->owned_nodes();
+  const auto all = many->damage(), mine = many->owned_damage();
+  ASSERT_EQ(mine.size(), own[1] - own[0]);
+  for (std::size_t i = own[0]; i < own[1]; ++i) ASSERT_EQ(mine[i - own[0]], all[i]) << i;
+  EXPECT_THROW(damage_plane(*many, std::vector<double>(3), 1, 0.2), std::invalid_argument);
   EXPECT_EQ(one->momentum(), many->momentum());
   EXPECT_EQ(section_velocity_x(*one, 1), section_velocity_x(*many, 1)); // collective
 }

@@ -35,7 +35,13 @@ struct ContactSearch {
   const std::uint32_t* candidates = nullptr;
   std::size_t candidate_count = 0;
   const double *px = nullptr, *py = nullptr, *pz = nullptr; // current positions [m]
-  const double *rx = nullptr, *ry = nullptr, *rz = nullptr; // reference positions [m]
+  // reference positions [m]: node i's at rx[i - reference_first] for the searched nodes (and
+  // for every node when candidates is null); the other candidates' (candidates[s], s >= own =
+  // search_end - search_begin) at other_rx[s - own], so that a rank needs to hold them only
+  // for its own nodes (plus a window) and the candidates from other ranks
+  const double *rx = nullptr, *ry = nullptr, *rz = nullptr;
+  std::size_t reference_first = 0;
+  const double *other_rx = nullptr, *other_ry = nullptr, *other_rz = nullptr;
   const std::uint8_t* active = nullptr;
   const std::uint8_t* node_body = nullptr;
   // per body: first node and lattice size n[0..2] (3 per body; lattice coordinates of a node
@@ -76,6 +82,15 @@ private:
     return std::uint64_t((a * nc_[1] + b) * nc_[2] + c);
   }
   bool same_family(std::size_t i, std::size_t j) const;
+  // reference position of candidate s, node i (ContactSearch::rx says where it is held)
+  std::array<double, 3> reference(std::size_t s, std::size_t i) const {
+    if (!in_.candidates || s < in_.search_end - in_.search_begin) {
+      const std::size_t w = i - in_.reference_first;
+      return {in_.rx[w], in_.ry[w], in_.rz[w]};
+    }
+    const std::size_t o = s - (in_.search_end - in_.search_begin);
+    return {in_.other_rx[o], in_.other_ry[o], in_.other_rz[o]};
+  }
   bool near_other_body(std::size_t i) const;
   bool needs_search(std::size_t i, std::size_t s, std::int64_t c0, std::int64_t c1,
                     std::int64_t c2) const;

@@ -150,7 +150,9 @@ struct DamagePlane {
   double opening_speed = NAN; // mean vx behind - mean vx ahead [m/s]
 };
 // Collective under a domain decomposition: each rank sums its own slabs (a slab is owned whole),
-// so it needs current velocities and damage of its own nodes only.
+// so it needs current velocities and damage of its own nodes only. `damage`: every node's
+// (System::damage) or this rank's own nodes' (System::owned_damage, node i at
+// [i - owned_nodes()[0]]: nothing gathered); any other length is refused.
 DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int target_body,
                          double damage_threshold);
 

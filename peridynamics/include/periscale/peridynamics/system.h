@@ -17,10 +17,11 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds positions, velocities, reference positions and densities for the whole system
-// (replicated), the other property fields for its property window only, and the accelerations
-// and the per-bond arrays, bond states included, for its bond window only (see bond_window,
-// property_window), and owns one contiguous
+// rank holds positions, velocities and densities for the whole system (replicated), the
+// reference positions and the other property fields for its property window only (any node's
+// reference position: reference_position), and the accelerations and the per-bond arrays, bond
+// states included, for its bond window only (see bond_window, property_window), and owns one
+// contiguous
 // range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
 // A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
 // slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
@@ -190,6 +191,8 @@ public:
   // * spacing (the bond family stays that of the lattice). Reproducible from the seed: node i's
   // displacement depends only on (seed, i). body >= 0: only that body's nodes move.
   // Before any break_bonds_* (which are applied at finalize, to the reference positions then).
+  // Recorded as well, so that any node's reference position can be recomputed
+  // (reference_position) where a rank does not hold it.
   void perturb_reference_positions(double amplitude_fraction, std::uint64_t seed, int body = -1);
   // The next three change bonds: recorded here, applied (in call order) when finalize allocates
   // the bond states, so that a distributed run never holds every node's.
@@ -259,6 +262,9 @@ public:
   std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
+  // damage() of the nodes this rank owns only, node i at [i - owned_nodes()[0]] (not
+  // collective, nothing gathered; every node on one rank)
+  std::vector<double> owned_damage() const;
   // (per node: on the nodes this rank owns; every node on one rank)
   double elastic_energy_density(std::size_t i) const; // [J/m^3] at node i
   // State-based model (after finalize): weighted volume m [m^5 for omega = 1] of node i's
@@ -283,11 +289,22 @@ public:
   double predicted_wave_speed(std::size_t body = 0) const;
   // Index of the active node nearest to a point (reference configuration).
   std::size_t nearest_node(const std::array<double, 3>& p) const;
+  // Reference position of any node on any rank [m]: from rx, ry, rz where this rank holds it
+  // (its property window), else recomputed from the lattice and the recorded perturbations by
+  // the same expressions, so bit for bit the value its owner holds.
+  std::array<double, 3> reference_position(std::size_t i) const {
+    if (!in_property_window(i)) return recomputed_reference_position(i);
+    const std::size_t w = i - property_lo_;
+    return {rx[w], ry[w], rz[w]};
+  }
 
   // ---- state (SoA) ---------------------------------------------------------------------------
-  // Positions, velocities and reference positions of every node (replicated, see distribute);
-  // accelerations of every node on one rank, and after finalize() under distribute() over this
-  // rank's bond window only, node i at [i - bond_window()[0]] (exact on its own nodes).
+  // Positions and velocities of every node (replicated, see distribute). Reference positions
+  // of every node on one rank and before finalize(), after finalize() under distribute() of
+  // this rank's property window only, node i at [i - property_window()[0]] (any node:
+  // reference_position). Accelerations (allocated by finalize()) of every node on one rank,
+  // under distribute() of this rank's bond window only, node i at [i - bond_window()[0]] (exact
+  // on its own nodes).
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
   // K rows over this rank's bond window (bond_slot(i, k)): on one rank the window is every node
   // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Empty before finalize: the
@@ -304,9 +321,10 @@ public:
   // rank. Entry (i, k) at bond_slot(i, k) for i in the window.
   std::array<std::size_t, 2> bond_window() const { return {bond_lo_, bond_lo_ + bond_stride_}; }
   // The nodes whose properties (bulk_modulus, yield_strength, critical_stretch, shear_modulus,
-  // and the micromodulus) this rank keeps after finalize(): the bond window and the R slabs
-  // beyond it each side (the far ends of the bonds the state-based dilatation pass reads);
-  // every node on one rank and before finalize().
+  // and the micromodulus) and reference positions this rank keeps after finalize(): the bond
+  // window and the R slabs beyond it each side (the far ends of the bonds the state-based
+  // dilatation pass reads and the bond window's bonds end in); every node on one rank and
+  // before finalize().
   std::array<std::size_t, 2> property_window() const {
     return {property_lo_, property_lo_ + property_stride_};
   }
@@ -350,6 +368,14 @@ private:
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., dt_kinematic_ = 0., time_ = 0.;
   std::size_t contact_partners_dt_ = 0;
   double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
+  // perturb_reference_positions calls, in order (recomputed_reference_position replays them)
+  struct NodePerturbation {
+    double amplitude = 0.; // [m]
+    std::uint64_t seed = 0;
+    int body = -1;
+  };
+  std::vector<NodePerturbation> perturbations_;
+  std::array<double, 3> recomputed_reference_position(std::size_t i) const;
   std::size_t step_ = 0;
   bool finalized_ = false, perturbed_ = false, uniform_ = true;
   // derived per-bond data (only when needed), over the bond window (bond_slot)
