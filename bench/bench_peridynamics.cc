@@ -11,7 +11,9 @@
 // steps (equal for every P: bit-identity); with PERISCALE_BENCH_CHECKPOINT=path also
 // checkpoint_write_s and synchronize_s (-1 without). PERISCALE_BENCH_JOINT=1: a closed joint
 // (bond_cut) through the column's middle, normal (1, 0.5, 0), as a jointed study case sets up
-// (the set-up then changes bonds; joint_half_bonds in the JSON).
+// (the set-up then changes bonds; joint_half_bonds in the JSON). setup_s: constructor to the
+// end of finalize; setup_peak_rss_mb_max_over_ranks: the peak RSS then (where it equals
+// peak_rss_mb_max_over_ranks, the set-up is the peak).
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/system.h"
 
@@ -55,6 +57,13 @@ int main(int argc, char** argv) {
   if (ranks > 1) s.distribute(MPI_COMM_WORLD);
   s.finalize();
   const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double setup_rss = 0.;
+  {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    const double mine = u.ru_maxrss / 1024.;
+    MPI_Allreduce(&mine, &setup_rss, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  }
   std::vector<double> ms;
   for (int n = 0; n < steps; ++n) {
     MPI_Barrier(MPI_COMM_WORLD);
@@ -112,8 +121,10 @@ int main(int argc, char** argv) {
               "\"peak_rss_mb\": %.1f, \"nodes\": %zu, \"half_bonds\": %.0f, \"steps\": %d, "
               "\"contact_rebuilds\": %zu, \"ranks\": %d, \"peak_rss_mb_max_over_ranks\": %.1f, "
               "\"state_hash\": \"%llu\", \"dt_s\": %.6g, \"influence_function\": \"%s\", "
-              "\"checkpoint_write_s\": %.4g, \"synchronize_s\": %.4g, \"joint_half_bonds\": %zu}\n",
+              "\"checkpoint_write_s\": %.4g, \"synchronize_s\": %.4g, \"joint_half_bonds\": %zu, "
+              "\"setup_s\": %.4g, \"setup_peak_rss_mb_max_over_ranks\": %.1f}\n",
               model.c_str(), omp_get_max_threads(), mean, med, hb / (mean * 1e-3), rss, s.size(),
               hb, steps, s.contact_rebuilds(), ranks, rss_max, hash, s.dt(),
-              to_string(opt.influence_function).c_str(), ckpt_s, sync_s, joint_half_bonds);
+              to_string(opt.influence_function).c_str(), ckpt_s, sync_s, joint_half_bonds, setup,
+              setup_rss);
 }
