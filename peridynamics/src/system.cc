@@ -397,9 +397,13 @@ void System::finalize() {
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
     if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
-  // First what reads every node's bonds (bond_state is still whole here): surface factors,
-  // weighted volumes, the closed-crack flags, the stable step and the rank's slabs. Reference
-  // lengths come from the reference positions until bond_length_ exists (the same expression).
+  // The rank's slabs first (from the bond counts), so that the weighted volumes and the stable
+  // step need scratch for the rank's nodes only; every rank computes the same cut.
+  decompose();
+  set_bond_window();
+  // Then what reads the bonds of other nodes (before the cut below): surface factors, weighted
+  // volumes, the stable step. Reference lengths come from the reference positions until
+  // bond_length_ exists (the same expression).
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
   surface_factor_.clear();
@@ -424,23 +428,29 @@ void System::finalize() {
           yield_strength[i] != b.material.yield_strength)
         uniform_ = false;
   if (is_state_based(opt_.bond_model)) {
-    weighted_volume_.assign(N, 0.);
-    // m over the family the node starts with, then fixed (state_kernel.inc says why)
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
-      const auto st = setup_state(i, k);
-      if (st != intact && st != bond_cut) return;
-      const double r0 = bond_reference_length(i, k);
-      weighted_volume_[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
-    });
+    // m over the family the node starts with, then fixed (state_kernel.inc says why); over the
+    // bond window (every node on one rank), what the kernel and the stable step read
+    weighted_volume_.assign(bond_stride_, 0.);
+    for_each_present_bond(
+        [&](std::size_t i, std::size_t k, std::size_t) {
+          const auto st = setup_state(i, k);
+          if (st != intact && st != bond_cut) return;
+          const double r0 = bond_reference_length(i, k);
+          weighted_volume_[i - bond_lo_] +=
+              influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
+        },
+        bond_lo_, bond_lo_ + bond_stride_);
   }
   // Stable time step, Silling & Askari (2005) eq. (31) (1D linearized analysis):
   // dt_i = sqrt(2 rho_i / sum_j V_j C_ij), C_ij = c_ij / |xi_ij| over node i's actual bonds.
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
+  // Each rank its own nodes, then the minimum over the ranks (exact: the one-rank value).
   {
-    const auto dts = node_stable_time_steps();
+    const auto dts = stable_time_steps(own_begin_, own_end_);
     dt_stable_ = inf;
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i]);
+    for (std::size_t i = own_begin_; i < own_end_; ++i)
+      if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i - own_begin_]);
+    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &dt_stable_, 1, MPI_DOUBLE, MPI_MIN, comm_);
   }
   contact_partners_dt_ = contact_partner_count();
   // Contact travel bound: a node must not cross a sizeable part of the contact distance in one
@@ -457,11 +467,9 @@ void System::finalize() {
     if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
   }
   dt_ = std::min(opt_.safety_factor * dt_stable_, dt_kinematic_);
-  // The rank's slabs; from here on every per-bond array, the bond states included, holds only
-  // the rank's bond window, so that their memory falls as 1/P (the whole bond_state is freed
-  // before the per-bond doubles are allocated: it does not add to the peak).
-  decompose();
-  set_bond_window();
+  // From here on every per-bond array, the bond states included, holds only the rank's bond
+  // window, so that their memory falls as 1/P (the property fields are cut first: the cut does
+  // not add to the peak).
   keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
   // accelerations over the bond window (the kernel's slabs and R ahead; one rank: every node)
   for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
@@ -529,41 +537,51 @@ std::size_t System::contact_partner_count() const {
 }
 
 std::vector<double> System::node_stable_time_steps() const {
+  if (finalized_ && distributed())
+    throw std::logic_error("System::node_stable_time_steps reads every node's bonds: on one rank "
+                           "only after finalize() (a distributed system holds its bond window)");
+  if (!finalized_) // the micromodulus and the weighted volumes come from finalize
+    throw std::logic_error("System::node_stable_time_steps: after finalize()");
+  return stable_time_steps(0, size());
+}
+
+std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) const {
   // Silling & Askari (2005) 1D linearized bound over node i's bonds, sum_j V_j c_ij / |xi_ij|
   // (every bond law's tangent stiffness is at most c), plus the contact springs: a contact
   // partner adds k = contact_factor c V / delta (ContactLaw). We count as partners the lattice
   // neighbours within the largest contact distance (the ones that engage first; 6 on a cubic
   // lattice), each with (c_i + c_max)/2, an upper bound of the pair's (harmonic) stiffness.
-  if (finalized_ && distributed())
-    throw std::logic_error("System::node_stable_time_steps reads every node's bonds: on one rank "
-                           "only after finalize() (a distributed system holds its bond window)");
+  // Nodes [lo, hi) at [i - lo]; each node's sum in the same order whatever the range.
   const std::size_t N = size();
-  std::vector<double> sum(N, 0.), dt(N, inf);
+  std::vector<double> sum(hi - lo, 0.), dt(hi - lo, inf);
   if (is_state_based(opt_.bond_model))
-    add_lps_stiffness_bound(sum);
+    add_lps_stiffness_bound(lo, hi, sum);
   else
-    for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-      const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j)) * 0.5 *
-                       (surface_factor(i) + surface_factor(j));
-      sum[i] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
-    });
+    for_each_present_bond(
+        [&](std::size_t i, std::size_t k, std::size_t j) {
+          const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j)) * 0.5 *
+                           (surface_factor(i) + surface_factor(j));
+          sum[i - lo] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+        },
+        lo, hi);
   const std::size_t partners = contact_partner_count();
   if (partners > 0) {
-    double cmax = 0.;
+    double cmax = 0.; // over every node (the micromodulus is still whole in finalize)
     for (std::size_t i = 0; i < N; ++i)
       if (active_[i]) cmax = std::max(cmax, node_micromodulus(i));
-    for (std::size_t i = 0; i < N; ++i) {
+    for (std::size_t i = lo; i < hi; ++i) {
       const double ci = node_micromodulus(i), c = std::max(ci, 0.5 * (ci + cmax));
-      sum[i] +=
+      sum[i - lo] +=
           double(partners) * ContactLaw::stiffness(opt_.contact.contact_factor, c, volume_, delta_);
     }
   }
-  for (std::size_t i = 0; i < N; ++i)
-    if (active_[i] && sum[i] > 0) dt[i] = std::sqrt(2. * density[i] / sum[i]);
+  for (std::size_t i = lo; i < hi; ++i)
+    if (active_[i] && sum[i - lo] > 0) dt[i - lo] = std::sqrt(2. * density[i] / sum[i - lo]);
   return dt;
 }
 
-void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
+void System::add_lps_stiffness_bound(std::size_t lo, std::size_t hi,
+                                     std::vector<double>& sum) const {
   // Per-node Gershgorin-type bound of the linearized LPS operator (ours, docs/peridynamics.md),
   // in the form of the Silling-Askari sum: with t_ij = omega (b_i e + a_i |xi|) (state_kernel.inc),
   //   sum_i = sum_j omega (b_i + b_j) beta V                     (direct bond stiffness)
@@ -572,31 +590,41 @@ void System::add_lps_stiffness_bound(std::vector<double>& sum) const {
   //         + sum_j omega |xi| beta V 3 |3K_j - 5G_j| S_j / m_j^2 (theta_j of each neighbour),
   // S_i = sum_j omega |xi| beta V. For nu = 1/4 (3K = 5G) and omega = delta/|xi| it is the
   // bond-based sum with c = 30 G delta / m, the model's exact bond-based equivalent.
-  const std::size_t N = size();
+  // Nodes [lo, hi) into sum[i - lo]; m and S over the bond window (index i - bond_lo_), which
+  // holds [lo, hi) and the far ends of their bonds (the rank's nodes, or every node).
+  const std::size_t w0 = bond_lo_, w1 = bond_lo_ + bond_stride_;
   const std::vector<double>& m = weighted_volume_;
-  std::vector<double> S(N, 0.);
+  std::vector<double> S(bond_stride_, 0.);
   auto carries = [&](std::size_t i, std::size_t k) {
     const auto st = setup_state(i, k);
     return st == intact || st == bond_cut;
   };
-  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t) {
-    if (!carries(i, k)) return;
-    const double r0 = bond_reference_length(i, k);
-    S[i] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
-  });
-  auto bfac = [&](std::size_t i) { return m[i] > 0. ? 15. * shear_modulus[i] / m[i] : 0.; };
+  for_each_present_bond(
+      [&](std::size_t i, std::size_t k, std::size_t) {
+        if (!carries(i, k)) return;
+        const double r0 = bond_reference_length(i, k);
+        S[i - w0] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
+      },
+      w0, w1);
+  auto bfac = [&](std::size_t i) {
+    const double mi = m[i - w0];
+    return mi > 0. ? 15. * shear_modulus[i] / mi : 0.;
+  };
   auto afac = [&](std::size_t i) {
-    return m[i] > 0.
-               ? 3. * std::abs(3. * bulk_modulus[i] - 5. * shear_modulus[i]) * S[i] / (m[i] * m[i])
+    const double mi = m[i - w0];
+    return mi > 0.
+               ? 3. * std::abs(3. * bulk_modulus[i] - 5. * shear_modulus[i]) * S[i - w0] / (mi * mi)
                : 0.;
   };
-  for_each_present_bond([&](std::size_t i, std::size_t k, std::size_t j) {
-    if (!carries(i, k)) return;
-    const double r0 = bond_reference_length(i, k);
-    const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
-    sum[i] += w * (bfac(i) + bfac(j)) + w * r0 * afac(j);
-  });
-  for (std::size_t i = 0; i < N; ++i) sum[i] += afac(i) * S[i];
+  for_each_present_bond(
+      [&](std::size_t i, std::size_t k, std::size_t j) {
+        if (!carries(i, k)) return;
+        const double r0 = bond_reference_length(i, k);
+        const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
+        sum[i - lo] += w * (bfac(i) + bfac(j)) + w * r0 * afac(j);
+      },
+      lo, hi);
+  for (std::size_t i = lo; i < hi; ++i) sum[i - lo] += afac(i) * S[i - w0];
 }
 
 double System::influence(double r0) const {
@@ -1695,7 +1723,6 @@ void System::keep_property_window() {
   for (auto* v : {&bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &micromodulus_,
                   &surface_factor_, &rx, &ry, &rz})
     keep(*v, lo, hi - lo);
-  keep(weighted_volume_, bond_lo_, bond_stride_);
   property_lo_ = lo, property_stride_ = hi - lo;
 }
 

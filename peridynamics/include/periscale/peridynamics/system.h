@@ -246,7 +246,9 @@ public:
   // Contact partners per node assumed in the stable step: the lattice neighbours within the
   // largest contact distance (6 for a cubic lattice and max_distance_factor 1.35).
   std::size_t contact_partners_in_time_step() const { return contact_partners_dt_; }
-  // (reads every node's bonds: before finalize, or after it on one rank only)
+  // Every node's stable step before the safety factor (after finalize(), on one rank only: it
+  // reads every node's bonds; finalize itself computes the rank's own nodes' and the minimum
+  // over the ranks)
   std::vector<double> node_stable_time_steps() const;
   std::size_t steps_done() const { return step_; }
   double time() const { return time_; }
@@ -390,7 +392,7 @@ private:
     return i >= property_lo_ && i - property_lo_ < property_stride_;
   }
   // finalize, distributed: chooses the property window and cuts the property fields, the
-  // micromodulus, the surface factors (to it) and the weighted volumes (to the bond window)
+  // micromodulus, the surface factors and the reference positions to it
   void keep_property_window();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
@@ -403,7 +405,7 @@ private:
   double node_micromodulus(std::size_t i) const { return micromodulus_[i - property_lo_]; }
   std::vector<double> inv_density_; // 1 / rho over the bond window (index i - bond_lo_)
   // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m;
-  // over the bond window (index i - bond_lo_; m over every node until finalize cuts it)
+  // over the bond window (index i - bond_lo_; finalize computes m over it only)
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
   std::size_t reaction_slabs_ = 0;
@@ -488,7 +490,9 @@ private:
   double lps_energy_density(std::size_t i) const;
   template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
-  void add_lps_stiffness_bound(std::vector<double>& sum) const;
+  void add_lps_stiffness_bound(std::size_t lo, std::size_t hi, std::vector<double>& sum) const;
+  // per-node stable steps of nodes [lo, hi) (at [i - lo]; node_stable_time_steps: every node)
+  std::vector<double> stable_time_steps(std::size_t lo, std::size_t hi) const;
   std::size_t contact_partner_count() const;
   double bond_reference_length(std::size_t i, std::size_t k) const;
   double pair_stiffness(double ci, double cj) const;
