@@ -90,14 +90,15 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
   const auto damage = s.damage();
   if (s.rank() != 0) return;
   const std::uint64_t N = s.size();
-  std::vector<double> xyz(3 * N), speed(N), rx(N), ry(N), rz(N);
+  std::vector<double> xyz(3 * N), speed(N);
+  // reference positions: rx.. where this rank holds every node's (one rank), else recomputed
+  // (System::reference_position), one axis at a time through one buffer
+  std::vector<double> column(s.rx.size() == N ? 0 : N);
   std::vector<std::int32_t> body(N);
   for (std::size_t i = 0; i < N; ++i) {
     xyz[3 * i] = s.px[i];
     xyz[3 * i + 1] = s.py[i];
     xyz[3 * i + 2] = s.pz[i];
-    const auto r = s.reference_position(i); // a rank holds its window's only
-    rx[i] = r[0], ry[i] = r[1], rz[i] = r[2];
     speed[i] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
     body[i] = s.active(i) ? s.body_of(i) : -1;
   }
@@ -105,9 +106,17 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
   name << "snapshot_" << std::setw(3) << std::setfill('0') << index << ".h5";
   auto f = h5::File::create(app.output(name.str()).string());
   f.write("/position", {N, 3}, xyz.data());
-  f.write("/reference_position_x", {N}, rx.data());
-  f.write("/reference_position_y", {N}, ry.data());
-  f.write("/reference_position_z", {N}, rz.data());
+  const char* names[3] = {"/reference_position_x", "/reference_position_y",
+                          "/reference_position_z"};
+  const std::vector<double>* held[3] = {&s.rx, &s.ry, &s.rz};
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (column.empty()) {
+      f.write(names[a], {N}, held[a]->data());
+      continue;
+    }
+    for (std::size_t i = 0; i < N; ++i) column[i] = s.reference_position(i)[a];
+    f.write(names[a], {N}, column.data());
+  }
   f.write("/velocity_x", {N}, s.vx.data());
   f.write("/speed", {N}, speed.data());
   f.write("/damage", {N}, damage.data());
