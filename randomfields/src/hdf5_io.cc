@@ -487,6 +487,38 @@ void CollectiveFile::write_columns(const std::string& name, std::uint64_t rows, 
                                    const std::uint8_t* data, std::uint64_t stride) {
   write_any(name, rows, cols, col_begin, col_count, H5T_NATIVE_UINT8, data, stride);
 }
+void CollectiveFile::write_columns(const std::string& name, std::uint64_t cols,
+                                   std::uint64_t col_begin, std::uint64_t col_count,
+                                   const std::int32_t* data) {
+  write_any(name, 0, cols, col_begin, col_count, H5T_NATIVE_INT32, data, 0);
+}
+
+void CollectiveFile::write_rows(const std::string& name, std::uint64_t rows, std::uint64_t cols,
+                                std::uint64_t row_begin, std::uint64_t row_count,
+                                const double* data) {
+  if (error_.empty()) {
+    const hsize_t fdims[2] = {rows, cols}, start[2] = {row_begin, 0}, count[2] = {row_count, cols};
+    const hsize_t mdims[2] = {std::max<hsize_t>(row_count, 1), cols};
+    Closer fspace{H5Screate_simple(2, fdims, nullptr), H5Sclose};
+    Closer mspace{H5Screate_simple(2, mdims, nullptr), H5Sclose};
+    Closer ds{fspace.id < 0 ? -1
+                            : H5Dcreate2(id_, name.c_str(), H5T_NATIVE_DOUBLE, fspace.id,
+                                         H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+              H5Dclose};
+    herr_t status = ds.id < 0 || mspace.id < 0 ? -1 : 0;
+    if (status >= 0 && row_count == 0) { // a rank without rows still joins the collective write
+      status = std::min(H5Sselect_none(fspace.id), H5Sselect_none(mspace.id));
+    } else if (status >= 0) {
+      const hsize_t zero[2] = {0, 0};
+      status =
+          std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
+                   H5Sselect_hyperslab(mspace.id, H5S_SELECT_SET, zero, nullptr, count, nullptr));
+    }
+    if (status >= 0) status = H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, mspace.id, fspace.id, dxpl_, data);
+    if (status < 0) error_ = "HDF5 error: cannot write " + name;
+  }
+  agree("write " + name);
+}
 
 } // namespace periscale::h5
 

@@ -31,6 +31,12 @@ foreach(f extra_tracers.csv arrival_times.csv tracer_velocity.csv energy.csv fra
     message(FATAL_ERROR "${f} on 2 ranks differs from 1 rank")
   endif()
 endforeach()
+# the snapshots (written collectively on 2 ranks, each its own nodes): the one-rank datasets
+execute_process(COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/compare_snapshots.py
+                ${OUT}/one ${OUT}/two RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "snapshots on 2 ranks differ from 1 rank: ${out} ${err}")
+endif()
 execute_process(COMMAND ${mpi} -np 2 ${EXE} ${common} --set debug/sigkill_after_step=50
                 --output ${OUT}/killed RESULT_VARIABLE rc1 OUTPUT_QUIET ERROR_QUIET)
 if(rc1 EQUAL 0 OR NOT EXISTS ${OUT}/killed/checkpoint.h5 OR EXISTS ${OUT}/killed/summary.json)
@@ -49,5 +55,11 @@ if(NOT resumed STREQUAL "ON" AND NOT resumed STREQUAL "true")
 endif()
 if(NOT hash_resumed STREQUAL hash_one)
   message(FATAL_ERROR "killed on 2 ranks, resumed on 3: ${hash_resumed} vs ${hash_one}")
+endif()
+# the snapshot after the resume, written by 3 ranks (the one before it by 2)
+execute_process(COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/compare_snapshots.py
+                ${OUT}/one ${OUT}/killed RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "snapshots of the 2-then-3-rank run differ from 1 rank: ${out} ${err}")
 endif()
 message(STATUS "1 rank = 2 ranks = 2 killed + 3 resumed: ${hash_one}")

@@ -29,6 +29,12 @@ public:
   void write_columns(const std::string& name, std::uint64_t rows, std::uint64_t cols,
                      std::uint64_t col_begin, std::uint64_t col_count, const std::uint8_t* data,
                      std::uint64_t stride);
+  void write_columns(const std::string& name, std::uint64_t cols, std::uint64_t col_begin,
+                     std::uint64_t col_count, const std::int32_t* data); // one-dimensional
+  // A (rows, cols) dataset of which this rank writes rows [row_begin, row_begin + row_count),
+  // contiguous at data (row_count * cols values), e.g. the (N, 3) positions of its own nodes.
+  void write_rows(const std::string& name, std::uint64_t rows, std::uint64_t cols,
+                  std::uint64_t row_begin, std::uint64_t row_count, const double* data);
   void close();
 
 private:
