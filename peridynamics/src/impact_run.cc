@@ -125,8 +125,10 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   for (double t : p.field_times)
     if (t <= p.end_time * (1 + 1e-12)) ftimes.push_back(t);
   std::sort(ftimes.begin(), ftimes.end());
+  // (domain decomposition: the mid-plane nodes are shared, rear_ejection and the field observer
+  // work on each rank's own nodes; no rank gathers every node's state)
   auto record_field = [&](std::size_t index) {
-    sys.synchronize_kinematics();
+    sys.share_nodes(mid.node);
     r.field_times.push_back(sys.time());
     for (auto i : mid.node) {
       r.midplane_speed.push_back(

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <numeric>
 #include <stdexcept>
@@ -356,36 +357,80 @@ bool spalled(const std::vector<Fragment>& frags, int body, double body_mass, dou
   return false;
 }
 
+namespace {
+// The k-th smallest (0-based) of the values that all ranks of comm hold together (non-negative
+// and finite): a bisection over the bit patterns, whose order is that of the values, with the
+// count of values at or below the midpoint all-reduced. Exactly the value a sort of all of them
+// on one rank gives; 63 small all-reduces.
+double kth_smallest(const std::vector<double>& mine, std::uint64_t k, MPI_Comm comm) {
+  std::vector<std::uint64_t> bits(mine.size());
+  for (std::size_t q = 0; q < mine.size(); ++q) std::memcpy(&bits[q], &mine[q], sizeof(double));
+  std::uint64_t lo = 0, hi = 0x7FF0000000000000ull; // +0 .. +inf
+  while (lo < hi) {
+    const std::uint64_t mid = lo + (hi - lo) / 2;
+    std::uint64_t c = 0;
+    for (auto b : bits) c += b <= mid;
+    MPI_Allreduce(MPI_IN_PLACE, &c, 1, MPI_UINT64_T, MPI_SUM, comm);
+    if (c >= k + 1)
+      hi = mid;
+    else
+      lo = mid + 1;
+  }
+  double v = 0.;
+  std::memcpy(&v, &lo, sizeof v);
+  return v;
+}
+} // namespace
+
 RearEjection rear_ejection(const System& s, int body, double rear_fraction, double excess) {
+  // Each rank its own nodes of the body (their velocities are exact there): the median by
+  // kth_smallest, the masses by running sums passed along the ranks in rank order (each adds
+  // its nodes in index order), so that every value is the one-rank value bit for bit and no
+  // velocities are gathered.
   const auto& b = s.bodies().at(std::size_t(body));
   const double h = s.options().spacing;
   const double x_rear = b.origin[0] - 0.5 * h + (1. - rear_fraction) * double(b.n[0]) * h;
+  const auto own = s.owned_nodes();
+  const std::size_t lo = std::max(own[0], b.first), hi = std::min(own[1], b.first + b.size());
+  const bool many = s.ranks() > 1;
+  const MPI_Comm comm = s.communicator();
   std::vector<double> speed;
-  speed.reserve(b.size());
-  double mass = 0.;
-  for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
-    if (!s.active(i)) continue;
-    speed.push_back(std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]));
-    mass += s.node_mass(i);
-  }
+  speed.reserve(hi > lo ? hi - lo : 0);
+  for (std::size_t i = lo; i < hi; ++i)
+    if (s.active(i))
+      speed.push_back(std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]));
   RearEjection r;
   r.time = s.time();
-  if (speed.empty()) return r;
-  std::vector<double> sorted = speed;
-  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
-                   sorted.end());
-  r.bulk_speed = sorted[sorted.size() / 2];
-  double fast_mass = 0., fast_ms = 0.;
-  std::size_t q = 0;
-  for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
-    if (!s.active(i)) continue;
-    const double v = speed[q++];
-    if (v <= r.bulk_speed + excess || s.reference_position(i)[0] < x_rear) continue;
-    fast_mass += s.node_mass(i);
-    fast_ms += s.node_mass(i) * v;
+  std::uint64_t n = speed.size();
+  if (many) MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UINT64_T, MPI_SUM, comm);
+  if (n == 0) return r;
+  if (many) {
+    r.bulk_speed = kth_smallest(speed, n / 2, comm);
+  } else {
+    std::vector<double> sorted = speed;
+    std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                     sorted.end());
+    r.bulk_speed = sorted[sorted.size() / 2];
   }
-  r.mass_fraction = mass > 0 ? fast_mass / mass : 0.;
-  if (fast_mass > 0) r.mean_speed = fast_ms / fast_mass;
+  double acc[3] = {0., 0., 0.}; // body mass, fast rear mass, its momentum (speed)
+  const int tag = 19;
+  if (many && s.rank() > 0)
+    MPI_Recv(acc, 3, MPI_DOUBLE, s.rank() - 1, tag, comm, MPI_STATUS_IGNORE);
+  std::size_t q = 0;
+  for (std::size_t i = lo; i < hi; ++i) {
+    if (!s.active(i)) continue;
+    const double v = speed[q++], m = s.node_mass(i);
+    acc[0] += m;
+    if (v <= r.bulk_speed + excess || s.reference_position(i)[0] < x_rear) continue;
+    acc[1] += m;
+    acc[2] += m * v;
+  }
+  if (many) {
+    if (s.rank() + 1 < s.ranks()) MPI_Send(acc, 3, MPI_DOUBLE, s.rank() + 1, tag, comm);
+    MPI_Bcast(acc, 3, MPI_DOUBLE, s.ranks() - 1, comm);
+  }
+  r.mass_fraction = acc[0] > 0 ? acc[1] / acc[0] : 0.;
+  if (acc[1] > 0) r.mean_speed = acc[2] / acc[1];
   return r;
 }
 

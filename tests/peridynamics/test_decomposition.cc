@@ -543,6 +543,44 @@ TEST(Decomposition, DamagePlaneIsTheOneRankPlane) {
   EXPECT_EQ(section_velocity_x(*one, 1), section_velocity_x(*many, 1)); // collective
 }
 
+// Rear ejection from each rank's own nodes (median by a bisection over all-reduced counts, masses
+// by running sums along the ranks): the one-rank values (median by nth_element) bit for bit,
+// for speeds spread over the column with a fast rear part.
+TEST(Decomposition, RearEjectionIsTheOneRankValue) {
+  auto make = [](MPI_Comm comm) {
+    auto s = std::make_unique<System>(bodies(0.), options(BondModel::elastic_brittle));
+    for (std::size_t i = s->bodies()[1].first; i < s->size(); ++i) {
+      s->vx[i] = 10. + 0.37 * double(i % 97) + (s->rx[i] > 15.5e-3 ? 150. : 0.);
+      s->vy[i] = 0.01 * double(i % 13);
+    }
+    if (comm != MPI_COMM_NULL) s->distribute(comm);
+    s->finalize();
+    return s;
+  };
+  const auto one = make(MPI_COMM_NULL), many = make(MPI_COMM_WORLD);
+  for (double excess : {20., 99.}) {
+    const auto a = rear_ejection(*one, 1, 0.25, excess);
+    const auto b = rear_ejection(*many, 1, 0.25, excess);
+    EXPECT_GT(a.mass_fraction, 0.); // the fast rear part is there
+    EXPECT_LT(a.mass_fraction, 0.5);
+    EXPECT_EQ(std::memcmp(&a.bulk_speed, &b.bulk_speed, sizeof(double)), 0)
+        << a.bulk_speed << " " << b.bulk_speed;
+    EXPECT_EQ(a.mass_fraction, b.mass_fraction);
+    EXPECT_EQ(a.mean_speed, b.mean_speed);
+    EXPECT_EQ(a.time, b.time);
+  }
+  // the median is one of the speeds and splits them in half (independent of both code paths)
+  const auto& col = one->bodies()[1];
+  std::vector<double> v;
+  for (std::size_t i = col.first; i < col.first + col.size(); ++i)
+    v.push_back(std::hypot(one->vx[i], one->vy[i], one->vz[i]));
+  const double med = rear_ejection(*many, 1, 0.25, 20.).bulk_speed;
+  const auto below = std::count_if(v.begin(), v.end(), [&](double x) { return x < med; });
+  const auto at_or_below = std::count_if(v.begin(), v.end(), [&](double x) { return x <= med; });
+  EXPECT_LE(std::size_t(below), v.size() / 2);
+  EXPECT_GT(std::size_t(at_or_below), v.size() / 2);
+}
+
 TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
   ImpactProblem p;
   p.bodies = bodies(200.);

@@ -64,8 +64,9 @@ struct ImpactObserver {
   std::function<void(const System&, std::size_t field)> field; // at output time `field`
   std::function<void(const System&)> step;                     // after every step
   // Under a domain decomposition the step observer sees current positions and velocities only
-  // of the centre-line tracers and of these nodes (asked once, after start); the other
-  // observers see every node.
+  // of the centre-line tracers and of these nodes (asked once, after start); the field
+  // observer those of the rank's own nodes and of the mid-plane nodes (write collectively, as
+  // the impact workflow's snapshots do); the others see every node.
   std::function<std::vector<std::size_t>(const System&)> step_nodes;
   std::function<void(const System&)> finish; // the final state
 };

@@ -135,6 +135,8 @@ struct RearEjection {
     return mass_fraction >= min_mass_fraction;
   }
 };
+// Collective under a domain decomposition, from each rank's own nodes (nothing gathered; the
+// one-rank values bit for bit).
 RearEjection rear_ejection(const System& s, int target_body, double rear_fraction,
                            double speed_excess);
 
