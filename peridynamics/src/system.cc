@@ -42,6 +42,16 @@ template <class T> void release_pages_past(std::vector<T>& v, std::size_t n) {
   if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_DONTNEED);
 }
 
+// node i's displacement by one perturb_reference_positions call: uniform in [-a, a]^3 from the
+// node's own stream of the seed (x, y, z drawn in that order)
+void add_perturbation(double a, std::uint64_t seed, std::size_t i, double& x, double& y,
+                      double& z) {
+  randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
+  x += a * (2. * g.uniform_open() - 1.);
+  y += a * (2. * g.uniform_open() - 1.);
+  z += a * (2. * g.uniform_open() - 1.);
+}
+
 // the lattice's state of bond k of node (ix, iy, iz) of body b: absent where the stencil
 // leaves the body
 std::uint8_t lattice_state(const BodyLattice& b, const long c[3], const std::array<int, 3>& o) {
@@ -186,10 +196,7 @@ void System::perturb_reference_positions(double a, std::uint64_t seed, int body)
   perturbations_.push_back({amp, seed, body});
   for (std::size_t i = 0; i < size(); ++i) {
     if (body >= 0 && body_of(i) != body) continue;
-    randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
-    rx[i] += amp * (2. * g.uniform_open() - 1.);
-    ry[i] += amp * (2. * g.uniform_open() - 1.);
-    rz[i] += amp * (2. * g.uniform_open() - 1.);
+    add_perturbation(amp, seed, i, rx[i], ry[i], rz[i]);
     max_perturbation_ = std::max(max_perturbation_, std::sqrt(3.) * amp); // |offset| bound
     px[i] = rx[i];
     py[i] = ry[i];
@@ -209,9 +216,8 @@ std::array<double, 3> System::recomputed_reference_position(std::size_t i) const
                           b.origin[1] + double((q / nz) % ny) * h,
                           b.origin[2] + double(q % nz) * h};
   for (const auto& p : perturbations_) {
-    if (p.body >= 0 && std::size_t(p.body) != bi) continue;
-    randomfields::Xoshiro256pp g(randomfields::stream_key(p.seed, 0x50455254ull, i));
-    for (int a = 0; a < 3; ++a) r[std::size_t(a)] += p.amplitude * (2. * g.uniform_open() - 1.);
+    if (p.body < 0 || std::size_t(p.body) == bi)
+      add_perturbation(p.amplitude, p.seed, i, r[0], r[1], r[2]);
   }
   return r;
 }
@@ -537,11 +543,11 @@ std::size_t System::contact_partner_count() const {
 }
 
 std::vector<double> System::node_stable_time_steps() const {
-  if (finalized_ && distributed())
-    throw std::logic_error("System::node_stable_time_steps reads every node's bonds: on one rank "
-                           "only after finalize() (a distributed system holds its bond window)");
   if (!finalized_) // the micromodulus and the weighted volumes come from finalize
     throw std::logic_error("System::node_stable_time_steps: after finalize()");
+  if (distributed())
+    throw std::logic_error("System::node_stable_time_steps reads every node's bonds: on one rank "
+                           "only (a distributed system holds its bond window)");
   return stable_time_steps(0, size());
 }
 
@@ -1372,12 +1378,6 @@ void keep_previous_generation(const std::string& path) {
   if (std::filesystem::exists(path, ec))
     std::filesystem::rename(path, previous_checkpoint_path(path), ec);
 }
-void broadcast_string(std::string& s, int root, MPI_Comm comm) {
-  int len = int(s.size());
-  MPI_Bcast(&len, 1, MPI_INT, root, comm);
-  s.resize(std::size_t(len));
-  MPI_Bcast(s.data(), len, MPI_CHAR, root, comm);
-}
 } // namespace
 
 void System::write_checkpoint(const std::string& path, const std::string& sig,
@@ -1402,56 +1402,43 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   // columns of the nodes it owns, exact there without any gather. Phase 2, rank 0 alone
   // (serially): the signature, the step and the caller's datasets, then sync and rename. A file
   // is usable only with its signature, which comes last, and appears under `path` only whole.
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(comm, &rank);
+  int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  std::string tmp = rank == 0 ? h5::unique_temporary_name(path) : std::string();
-  broadcast_string(tmp, 0, comm);
   const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
-  try {
-    h5::CollectiveFile f(tmp, comm);
-    f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
-    f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
-    f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
-    f.write_columns("/vx", 0, N, b, n, vx.data() + b, 0);
-    f.write_columns("/vy", 0, N, b, n, vy.data() + b, 0);
-    f.write_columns("/vz", 0, N, b, n, vz.data() + b, 0);
-    // this rank's bond window holds its nodes' rows of the per-bond arrays
-    f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
-                    bond_stride_);
-    if (!plastic_stretch.empty())
-      f.write_columns("/plastic_stretch", K, N, b, n,
-                      plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
-    f.close();
-  } catch (const std::exception& e) { // the same on every rank (CollectiveFile agrees)
-    if (rank == 0) std::filesystem::remove(tmp);
-    MPI_Barrier(comm); // (every rank then sees the space without the partial file)
-    // MPI-IO reports no errno: say how the space compares with what the file needs
-    const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 9.));
-    std::error_code ec;
-    const auto dir = std::filesystem::path(path).parent_path();
-    const auto sp = std::filesystem::space(dir.empty() ? "." : dir, ec);
-    std::ostringstream os;
-    os << e.what() << "; checkpoint " << path << " needs about " << need / 1e6 << " MB";
-    if (!ec) os << ", its file system has " << double(sp.available) / 1e6 << " MB free";
-    throw std::runtime_error(os.str());
-  }
-  std::string error;
-  if (rank == 0) {
-    try {
-      auto f = h5::File::open_for_commit(tmp, path);
-      f.attribute("/", "signature", sig);
-      f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
-      f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks));
-      if (extra) extra(f);
-      keep_previous_generation(path);
-      f.commit();
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-  }
-  broadcast_string(error, 0, comm);
-  if (!error.empty()) throw std::runtime_error(error);
+  h5::write_collectively(
+      path, comm,
+      [&](h5::CollectiveFile& f) {
+        f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
+        f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
+        f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
+        f.write_columns("/vx", 0, N, b, n, vx.data() + b, 0);
+        f.write_columns("/vy", 0, N, b, n, vy.data() + b, 0);
+        f.write_columns("/vz", 0, N, b, n, vz.data() + b, 0);
+        // this rank's bond window holds its nodes' rows of the per-bond arrays
+        f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
+                        bond_stride_);
+        if (!plastic_stretch.empty())
+          f.write_columns("/plastic_stretch", K, N, b, n,
+                          plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
+      },
+      [&](h5::File& f) {
+        f.attribute("/", "signature", sig);
+        f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
+        f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks));
+        if (extra) extra(f);
+        keep_previous_generation(path);
+      },
+      [&](const std::string& what) {
+        // MPI-IO reports no errno: say how the space compares with what the file needs
+        const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 9.));
+        std::error_code ec;
+        const auto dir = std::filesystem::path(path).parent_path();
+        const auto sp = std::filesystem::space(dir.empty() ? "." : dir, ec);
+        std::ostringstream os;
+        os << what << "; checkpoint " << path << " needs about " << need / 1e6 << " MB";
+        if (!ec) os << ", its file system has " << double(sp.available) / 1e6 << " MB free";
+        return os.str();
+      });
 }
 
 void System::write_checkpoint_file(const std::string& path, const std::string& sig,

@@ -447,34 +447,45 @@ void CollectiveFile::close() {
   agree("close");
 }
 
-void CollectiveFile::write_any(const std::string& name, std::uint64_t rows, std::uint64_t cols,
-                               std::uint64_t col_begin, std::uint64_t col_count, std::int64_t type,
-                               const void* data, std::uint64_t stride) {
+void CollectiveFile::write_block(const std::string& name, int nd, const std::uint64_t* fdims,
+                                 const std::uint64_t* start, const std::uint64_t* count,
+                                 const std::uint64_t* mdims, bool empty, std::int64_t type,
+                                 const void* data) {
+  static_assert(sizeof(hsize_t) == sizeof(std::uint64_t));
   if (error_.empty()) {
-    const int nd = rows ? 2 : 1;
-    const hsize_t fdims[2] = {rows ? rows : cols, cols};
-    const hsize_t start[2] = {rows ? 0 : col_begin, col_begin}; // (1-D: start[0] only)
-    const hsize_t count[2] = {rows ? rows : col_count, col_count};
-    const hsize_t mdims[2] = {rows ? rows : col_count, rows ? std::max(stride, col_count) : 0};
-    Closer fspace{H5Screate_simple(nd, fdims, nullptr), H5Sclose};
-    Closer mspace{H5Screate_simple(nd, mdims, nullptr), H5Sclose};
+    const auto* fd = reinterpret_cast<const hsize_t*>(fdims);
+    const auto* st = reinterpret_cast<const hsize_t*>(start);
+    const auto* ct = reinterpret_cast<const hsize_t*>(count);
+    Closer fspace{H5Screate_simple(nd, fd, nullptr), H5Sclose};
+    Closer mspace{H5Screate_simple(nd, reinterpret_cast<const hsize_t*>(mdims), nullptr), H5Sclose};
     Closer ds{fspace.id < 0 ? -1
                             : H5Dcreate2(id_, name.c_str(), type, fspace.id, H5P_DEFAULT,
                                          H5P_DEFAULT, H5P_DEFAULT),
               H5Dclose};
     herr_t status = ds.id < 0 || mspace.id < 0 ? -1 : 0;
-    if (status >= 0 && col_count == 0) { // a rank without nodes still joins the collective write
+    if (status >= 0 && empty) { // a rank without nodes still joins the collective write
       status = std::min(H5Sselect_none(fspace.id), H5Sselect_none(mspace.id));
     } else if (status >= 0) {
       const hsize_t zero[2] = {0, 0};
-      status =
-          std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
-                   H5Sselect_hyperslab(mspace.id, H5S_SELECT_SET, zero, nullptr, count, nullptr));
+      status = std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, st, nullptr, ct, nullptr),
+                        H5Sselect_hyperslab(mspace.id, H5S_SELECT_SET, zero, nullptr, ct, nullptr));
     }
     if (status >= 0) status = H5Dwrite(ds.id, type, mspace.id, fspace.id, dxpl_, data);
     if (status < 0) error_ = "HDF5 error: cannot write " + name;
   }
   agree("write " + name);
+}
+
+void CollectiveFile::write_any(const std::string& name, std::uint64_t rows, std::uint64_t cols,
+                               std::uint64_t col_begin, std::uint64_t col_count, std::int64_t type,
+                               const void* data, std::uint64_t stride) {
+  // rows 0: a one-dimensional dataset of cols values
+  const int nd = rows ? 2 : 1;
+  const std::uint64_t fdims[2] = {rows ? rows : cols, cols};
+  const std::uint64_t start[2] = {rows ? 0 : col_begin, col_begin}; // (1-D: start[0] only)
+  const std::uint64_t count[2] = {rows ? rows : col_count, col_count};
+  const std::uint64_t mdims[2] = {rows ? rows : col_count, rows ? std::max(stride, col_count) : 0};
+  write_block(name, nd, fdims, start, count, mdims, col_count == 0, type, data);
 }
 
 void CollectiveFile::write_columns(const std::string& name, std::uint64_t rows, std::uint64_t cols,
@@ -496,28 +507,48 @@ void CollectiveFile::write_columns(const std::string& name, std::uint64_t cols,
 void CollectiveFile::write_rows(const std::string& name, std::uint64_t rows, std::uint64_t cols,
                                 std::uint64_t row_begin, std::uint64_t row_count,
                                 const double* data) {
-  if (error_.empty()) {
-    const hsize_t fdims[2] = {rows, cols}, start[2] = {row_begin, 0}, count[2] = {row_count, cols};
-    const hsize_t mdims[2] = {std::max<hsize_t>(row_count, 1), cols};
-    Closer fspace{H5Screate_simple(2, fdims, nullptr), H5Sclose};
-    Closer mspace{H5Screate_simple(2, mdims, nullptr), H5Sclose};
-    Closer ds{fspace.id < 0 ? -1
-                            : H5Dcreate2(id_, name.c_str(), H5T_NATIVE_DOUBLE, fspace.id,
-                                         H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-              H5Dclose};
-    herr_t status = ds.id < 0 || mspace.id < 0 ? -1 : 0;
-    if (status >= 0 && row_count == 0) { // a rank without rows still joins the collective write
-      status = std::min(H5Sselect_none(fspace.id), H5Sselect_none(mspace.id));
-    } else if (status >= 0) {
-      const hsize_t zero[2] = {0, 0};
-      status =
-          std::min(H5Sselect_hyperslab(fspace.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
-                   H5Sselect_hyperslab(mspace.id, H5S_SELECT_SET, zero, nullptr, count, nullptr));
-    }
-    if (status >= 0) status = H5Dwrite(ds.id, H5T_NATIVE_DOUBLE, mspace.id, fspace.id, dxpl_, data);
-    if (status < 0) error_ = "HDF5 error: cannot write " + name;
+  const std::uint64_t fdims[2] = {rows, cols}, start[2] = {row_begin, 0},
+                      count[2] = {row_count, cols},
+                      mdims[2] = {std::max<std::uint64_t>(row_count, 1), cols};
+  write_block(name, 2, fdims, start, count, mdims, row_count == 0, H5T_NATIVE_DOUBLE, data);
+}
+
+void broadcast_string(std::string& s, int root, MPI_Comm comm) {
+  int len = int(s.size());
+  MPI_Bcast(&len, 1, MPI_INT, root, comm);
+  s.resize(std::size_t(len));
+  MPI_Bcast(s.data(), len, MPI_CHAR, root, comm);
+}
+
+void write_collectively(const std::string& path, MPI_Comm comm,
+                        const std::function<void(CollectiveFile&)>& columns,
+                        const std::function<void(File&)>& finish,
+                        const std::function<std::string(const std::string&)>& describe_failure) {
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  std::string tmp = rank == 0 ? unique_temporary_name(path) : std::string();
+  broadcast_string(tmp, 0, comm);
+  try {
+    CollectiveFile f(tmp, comm);
+    columns(f);
+    f.close();
+  } catch (const std::exception& e) { // the same on every rank (CollectiveFile agrees)
+    if (rank == 0) std::filesystem::remove(tmp);
+    MPI_Barrier(comm); // (every rank then sees the space without the partial file)
+    throw std::runtime_error(describe_failure ? describe_failure(e.what()) : e.what());
   }
-  agree("write " + name);
+  std::string error;
+  if (rank == 0) {
+    try {
+      auto f = File::open_for_commit(tmp, path);
+      if (finish) finish(f);
+      f.commit();
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  broadcast_string(error, 0, comm);
+  if (!error.empty()) throw std::runtime_error(error);
 }
 
 } // namespace periscale::h5

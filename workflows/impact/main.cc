@@ -86,13 +86,6 @@ Setup parse(ParameterHandler& prm) {
   return s;
 }
 
-void broadcast_string(std::string& s, MPI_Comm comm) { // from rank 0
-  unsigned long n = s.size();
-  MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG, 0, comm);
-  s.resize(n);
-  MPI_Bcast(s.data(), int(n), MPI_CHAR, 0, comm);
-}
-
 std::string snapshot_name(std::size_t index) {
   std::ostringstream name;
   name << "snapshot_" << std::setw(3) << std::setfill('0') << index << ".h5";
@@ -112,55 +105,39 @@ void snapshot_attributes(const App& app, const System& s, h5::File& f) {
 // snapshot); then rank 0 adds the attributes and renames the file into place. The datasets are
 // those of the one-rank file (check_impact_ranks.cmake compares them).
 void write_snapshot_collective(const App& app, const System& s, std::size_t index) {
-  const MPI_Comm comm = s.communicator();
-  const std::string path = app.output(snapshot_name(index)).string();
-  std::string tmp = s.rank() == 0 ? h5::unique_temporary_name(path) : std::string();
-  broadcast_string(tmp, comm);
   const std::uint64_t N = s.size();
   const auto own = s.owned_nodes();
   const std::uint64_t b = own[0], n = own[1] - own[0];
   const auto damage = s.owned_damage();
   std::vector<double> xyz(3 * n), column(n);
   std::vector<std::int32_t> body(n);
-  try {
-    h5::CollectiveFile f(tmp, comm);
-    for (std::size_t q = 0; q < n; ++q) {
-      const std::size_t i = b + q;
-      xyz[3 * q] = s.px[i], xyz[3 * q + 1] = s.py[i], xyz[3 * q + 2] = s.pz[i];
-    }
-    f.write_rows("/position", N, 3, b, n, xyz.data());
-    const char* names[3] = {"/reference_position_x", "/reference_position_y",
-                            "/reference_position_z"};
-    for (std::size_t a = 0; a < 3; ++a) {
-      for (std::size_t q = 0; q < n; ++q) column[q] = s.reference_position(b + q)[a];
-      f.write_columns(names[a], 0, N, b, n, column.data(), 0);
-    }
-    f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + b, 0);
-    for (std::size_t q = 0; q < n; ++q) {
-      const std::size_t i = b + q;
-      column[q] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
-      body[q] = s.active(i) ? s.body_of(i) : -1;
-    }
-    f.write_columns("/speed", 0, N, b, n, column.data(), 0);
-    f.write_columns("/damage", 0, N, b, n, damage.data(), 0);
-    f.write_columns("/material", N, b, n, body.data());
-    f.close();
-  } catch (const std::exception& e) { // the same on every rank (CollectiveFile agrees)
-    if (s.rank() == 0) std::filesystem::remove(tmp);
-    throw std::runtime_error(std::string(e.what()) + " (snapshot " + path + ")");
-  }
-  std::string error;
-  if (s.rank() == 0) {
-    try {
-      auto f = h5::File::open_for_commit(tmp, path);
-      snapshot_attributes(app, s, f);
-      f.commit();
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-  }
-  broadcast_string(error, comm);
-  if (!error.empty()) throw std::runtime_error(error);
+  const std::string path = app.output(snapshot_name(index)).string();
+  h5::write_collectively(
+      path, s.communicator(),
+      [&](h5::CollectiveFile& f) {
+        for (std::size_t q = 0; q < n; ++q) {
+          const std::size_t i = b + q;
+          xyz[3 * q] = s.px[i], xyz[3 * q + 1] = s.py[i], xyz[3 * q + 2] = s.pz[i];
+        }
+        f.write_rows("/position", N, 3, b, n, xyz.data());
+        const char* names[3] = {"/reference_position_x", "/reference_position_y",
+                                "/reference_position_z"};
+        for (std::size_t a = 0; a < 3; ++a) {
+          for (std::size_t q = 0; q < n; ++q) column[q] = s.reference_position(b + q)[a];
+          f.write_columns(names[a], 0, N, b, n, column.data(), 0);
+        }
+        f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + b, 0);
+        for (std::size_t q = 0; q < n; ++q) {
+          const std::size_t i = b + q;
+          column[q] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+          body[q] = s.active(i) ? s.body_of(i) : -1;
+        }
+        f.write_columns("/speed", 0, N, b, n, column.data(), 0);
+        f.write_columns("/damage", 0, N, b, n, damage.data(), 0);
+        f.write_columns("/material", N, b, n, body.data());
+      },
+      [&](h5::File& f) { snapshot_attributes(app, s, f); },
+      [&](const std::string& what) { return what + " (snapshot " + path + ")"; });
 }
 
 // Snapshot at one output time: positions, speed, damage, body id, for ParaView (Polyvertex).

@@ -10,9 +10,26 @@
 #include <mpi.h>
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace periscale::h5 {
+
+class File;
+class CollectiveFile;
+
+// A whole file written by the ranks of comm, appearing under `path` only complete: (1) every
+// rank calls `columns` on a CollectiveFile at a temporary name (its own columns); a failure,
+// agreed on every rank, removes the file and is thrown on every rank, its message passed
+// through `describe_failure` when given (e.g. to add the space the file needed); (2) rank 0
+// alone calls `finish` on the file opened for commit (attributes, small datasets) and commits
+// it (sync, rename); its failure is thrown on every rank too.
+void write_collectively(
+    const std::string& path, MPI_Comm comm, const std::function<void(CollectiveFile&)>& columns,
+    const std::function<void(File&)>& finish,
+    const std::function<std::string(const std::string&)>& describe_failure = {});
+// s from rank `root` to every rank of comm
+void broadcast_string(std::string& s, int root, MPI_Comm comm);
 
 class CollectiveFile {
 public:
@@ -41,6 +58,11 @@ private:
   void write_any(const std::string& name, std::uint64_t rows, std::uint64_t cols,
                  std::uint64_t col_begin, std::uint64_t col_count, std::int64_t type,
                  const void* data, std::uint64_t stride);
+  // dataset of nd (1 or 2) dimensions fdims; this rank writes the block start/count of it from
+  // a memory array of dimensions mdims (its block at the origin); count all zero: nothing
+  void write_block(const std::string& name, int nd, const std::uint64_t* fdims,
+                   const std::uint64_t* start, const std::uint64_t* count,
+                   const std::uint64_t* mdims, bool empty, std::int64_t type, const void* data);
   void agree(const std::string& what); // collective: throws on every rank if any rank failed
   MPI_Comm comm_;
   std::int64_t id_ = -1, dxpl_ = -1;
