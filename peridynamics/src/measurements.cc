@@ -413,22 +413,17 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
     r.bulk_speed = sorted[sorted.size() / 2];
   }
   double acc[3] = {0., 0., 0.}; // body mass, fast rear mass, its momentum (speed)
-  const int tag = 19;
-  if (many && s.rank() > 0)
-    MPI_Recv(acc, 3, MPI_DOUBLE, s.rank() - 1, tag, comm, MPI_STATUS_IGNORE);
-  std::size_t q = 0;
-  for (std::size_t i = lo; i < hi; ++i) {
-    if (!s.active(i)) continue;
-    const double v = speed[q++], m = s.node_mass(i);
-    acc[0] += m;
-    if (v <= r.bulk_speed + excess || s.reference_position(i)[0] < x_rear) continue;
-    acc[1] += m;
-    acc[2] += m * v;
-  }
-  if (many) {
-    if (s.rank() + 1 < s.ranks()) MPI_Send(acc, 3, MPI_DOUBLE, s.rank() + 1, tag, comm);
-    MPI_Bcast(acc, 3, MPI_DOUBLE, s.ranks() - 1, comm);
-  }
+  s.sum_along_ranks(acc, 3, [&](double* a) {
+    std::size_t q = 0;
+    for (std::size_t i = lo; i < hi; ++i) {
+      if (!s.active(i)) continue;
+      const double v = speed[q++], m = s.node_mass(i);
+      a[0] += m;
+      if (v <= r.bulk_speed + excess || s.reference_position(i)[0] < x_rear) continue;
+      a[1] += m;
+      a[2] += m * v;
+    }
+  });
   r.mass_fraction = acc[0] > 0 ? acc[1] / acc[0] : 0.;
   if (acc[1] > 0) r.mean_speed = acc[2] / acc[1];
   return r;

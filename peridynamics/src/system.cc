@@ -1311,19 +1311,15 @@ std::array<double, 3> System::momentum() const {
   // the ranks in rank order (each adds its own nodes), so no velocities are gathered and the
   // sum is the one-rank sum bit for bit
   std::array<double, 3> p{0., 0., 0.};
-  if (distributed() && rank_ > 0)
-    MPI_Recv(p.data(), 3, MPI_DOUBLE, rank_ - 1, 13, comm_, MPI_STATUS_IGNORE);
-  for (std::size_t i = own_begin_; i < own_end_; ++i) {
-    if (!active_[i]) continue;
-    const double m = node_mass(i);
-    p[0] += m * vx[i];
-    p[1] += m * vy[i];
-    p[2] += m * vz[i];
-  }
-  if (distributed()) {
-    if (rank_ + 1 < ranks_) MPI_Send(p.data(), 3, MPI_DOUBLE, rank_ + 1, 13, comm_);
-    MPI_Bcast(p.data(), 3, MPI_DOUBLE, ranks_ - 1, comm_);
-  }
+  sum_along_ranks(p.data(), 3, [&](double* acc) {
+    for (std::size_t i = own_begin_; i < own_end_; ++i) {
+      if (!active_[i]) continue;
+      const double m = node_mass(i);
+      acc[0] += m * vx[i];
+      acc[1] += m * vy[i];
+      acc[2] += m * vz[i];
+    }
+  });
   return p;
 }
 

@@ -100,11 +100,13 @@ void snapshot_attributes(const App& app, const System& s, h5::File& f) {
   f.attribute("/", "spacing_m", s.options().spacing);
 }
 
-// Under a domain decomposition: every rank writes the columns (rows of /position) of the nodes
-// it owns with parallel HDF5, exact there without any gather (no rank holds every node's
-// snapshot); then rank 0 adds the attributes and renames the file into place. The datasets are
-// those of the one-rank file (check_impact_ranks.cmake compares them).
-void write_snapshot_collective(const App& app, const System& s, std::size_t index) {
+// Snapshot at one output time (positions, speed, damage, body id; ParaView Polyvertex): every
+// rank writes the columns (rows of /position) of the nodes it owns with parallel HDF5, exact
+// there without any gather (no rank holds every node's snapshot); then rank 0 adds the
+// attributes and renames the file into place. One rank writes the same way over
+// MPI_COMM_SELF, so the files are the same for any rank count (check_impact_ranks.cmake
+// compares them).
+void write_snapshot(const App& app, const System& s, std::size_t index) {
   const std::uint64_t N = s.size();
   const auto own = s.owned_nodes();
   const std::uint64_t b = own[0], n = own[1] - own[0];
@@ -113,7 +115,7 @@ void write_snapshot_collective(const App& app, const System& s, std::size_t inde
   std::vector<std::int32_t> body(n);
   const std::string path = app.output(snapshot_name(index)).string();
   h5::write_collectively(
-      path, s.communicator(),
+      path, s.ranks() > 1 ? s.communicator() : MPI_COMM_SELF,
       [&](h5::CollectiveFile& f) {
         for (std::size_t q = 0; q < n; ++q) {
           const std::size_t i = b + q;
@@ -138,45 +140,6 @@ void write_snapshot_collective(const App& app, const System& s, std::size_t inde
       },
       [&](h5::File& f) { snapshot_attributes(app, s, f); },
       [&](const std::string& what) { return what + " (snapshot " + path + ")"; });
-}
-
-// Snapshot at one output time: positions, speed, damage, body id, for ParaView (Polyvertex).
-// One rank: built in memory and written at once; several: write_snapshot_collective.
-void write_snapshot(const App& app, const System& s, std::size_t index) {
-  if (s.ranks() > 1) return write_snapshot_collective(app, s, index);
-  const auto damage = s.damage();
-  const std::uint64_t N = s.size();
-  std::vector<double> xyz(3 * N), speed(N);
-  // reference positions: rx.. where this rank holds every node's (one rank), else recomputed
-  // (System::reference_position), one axis at a time through one buffer
-  std::vector<double> column(s.rx.size() == N ? 0 : N);
-  std::vector<std::int32_t> body(N);
-  for (std::size_t i = 0; i < N; ++i) {
-    xyz[3 * i] = s.px[i];
-    xyz[3 * i + 1] = s.py[i];
-    xyz[3 * i + 2] = s.pz[i];
-    speed[i] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
-    body[i] = s.active(i) ? s.body_of(i) : -1;
-  }
-  auto f = h5::File::create(app.output(snapshot_name(index)).string());
-  f.write("/position", {N, 3}, xyz.data());
-  const char* names[3] = {"/reference_position_x", "/reference_position_y",
-                          "/reference_position_z"};
-  const std::vector<double>* held[3] = {&s.rx, &s.ry, &s.rz};
-  for (std::size_t a = 0; a < 3; ++a) {
-    if (column.empty()) {
-      f.write(names[a], {N}, held[a]->data());
-      continue;
-    }
-    for (std::size_t i = 0; i < N; ++i) column[i] = s.reference_position(i)[a];
-    f.write(names[a], {N}, column.data());
-  }
-  f.write("/velocity_x", {N}, s.vx.data());
-  f.write("/speed", {N}, speed.data());
-  f.write("/damage", {N}, damage.data());
-  f.write("/material", {N}, body.data());
-  snapshot_attributes(app, s, f);
-  f.commit();
 }
 
 void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,

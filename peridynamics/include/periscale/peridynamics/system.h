@@ -274,6 +274,18 @@ public:
   // state and positions (computed, not cached).
   std::array<double, 2> weighted_volume_and_dilatation(std::size_t i) const;
   std::array<double, 3> momentum() const; // collective (a running sum passed along the ranks)
+  // Sums acc[0 .. n) over every node in index order: add(acc) adds this rank's own nodes in
+  // index order, and under distribute() the running sums are passed along the ranks in rank
+  // order, so the result (on every rank) is the one-rank sum bit for bit. Collective.
+  template <class F> void sum_along_ranks(double* acc, int n, F&& add) const {
+    if (distributed() && rank_ > 0)
+      MPI_Recv(acc, n, MPI_DOUBLE, rank_ - 1, 13, comm_, MPI_STATUS_IGNORE);
+    add(acc);
+    if (distributed()) {
+      if (rank_ + 1 < ranks_) MPI_Send(acc, n, MPI_DOUBLE, rank_ + 1, 13, comm_);
+      MPI_Bcast(acc, n, MPI_DOUBLE, ranks_ - 1, comm_);
+    }
+  }
   double node_mass(std::size_t i) const { return density[i] * volume_; }
   int body_of(std::size_t i) const;
   bool active(std::size_t i) const { return active_[i] != 0; }
