@@ -105,8 +105,7 @@ int main(int argc, char** argv) {
   const double rss = u.ru_maxrss / 1024.;
   double rss_max = rss;
   MPI_Allreduce(&rss, &rss_max, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-  s.synchronize();
-  const unsigned long long hash = s.state_hash();
+  const unsigned long long hash = s.state_hash(); // round the ranks, nothing gathered
   const auto own = s.owned_nodes();
   std::fprintf(stderr, "rank %d: nodes [%zu, %zu), peak RSS %.1f MB\n", rank, own[0], own[1], rss);
   MPI_Finalize();

@@ -82,7 +82,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const std::size_t nq = line.size();
   const std::array<std::size_t, 4> probe{nq / 4, nq / 2, 3 * nq / 4, nq - 1};
   const auto mid = midplane_layout(sys, p.target_body);
-  const auto initial_labels = fragment_labels(sys);
+  const auto initial_labels = owned_fragment_labels(sys); // of the rank's own nodes
   // damage present at t = 0 (joints) is not spall: the damage-plane criterion sees only the
   // damage the run adds (a 0 mm joint in the rear half was reported as a spall plane); of the
   // rank's own nodes only (damage_plane sums each slab on its owner): nothing gathered
@@ -232,7 +232,9 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   }
   r.seconds_stepping =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t_run).count();
-  sys.synchronize(); // the end state whole on every rank (connectivity, hash, observers)
+  // The end of the run gathers no per-node state: every measurement below works on each rank's
+  // own nodes (collective, the one-rank values bit for bit); only final_speed is gathered, on
+  // the domain's rank 0, which writes the results.
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
   r.section_fit = fit_arrivals(r.section_arrivals.reference_x(), r.section_arrivals.times(),
@@ -242,14 +244,36 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x - w);
     r.fit_across_joint = fit_wave_speed(r.tracers, thr, p.joint_x + w, p.fit_to * Lx);
   }
-  r.final_speed.resize(sys.size());
-  for (std::size_t i = 0; i < sys.size(); ++i)
-    r.final_speed[i] =
-        float(std::sqrt(sys.vx[i] * sys.vx[i] + sys.vy[i] * sys.vy[i] + sys.vz[i] * sys.vz[i]));
-  const auto damage = sys.damage();
-  for (auto i : mid.node) r.final_damage_midplane.push_back(float(damage[i]));
-  double dsum = 0.;
-  for (std::size_t i = cb.first; i < cb.first + cb.size(); ++i) dsum += damage[i];
+  const auto own = sys.owned_nodes();
+  {
+    std::vector<float> mine(own[1] - own[0]);
+    for (std::size_t i = own[0]; i < own[1]; ++i)
+      mine[i - own[0]] =
+          float(std::sqrt(sys.vx[i] * sys.vx[i] + sys.vy[i] * sys.vy[i] + sys.vz[i] * sys.vz[i]));
+    if (sys.ranks() == 1) {
+      r.final_speed = std::move(mine);
+    } else { // owned ranges are consecutive in rank order
+      const int n = int(mine.size());
+      std::vector<int> count(std::size_t(sys.ranks())), offset(count.size(), 0);
+      MPI_Gather(&n, 1, MPI_INT, count.data(), 1, MPI_INT, 0, sys.communicator());
+      for (std::size_t q = 1; q < count.size(); ++q) offset[q] = offset[q - 1] + count[q - 1];
+      if (sys.rank() == 0) r.final_speed.resize(sys.size());
+      MPI_Gatherv(mine.data(), n, MPI_FLOAT, r.final_speed.data(), count.data(), offset.data(),
+                  MPI_FLOAT, 0, sys.communicator());
+    }
+  }
+  const auto damage = sys.owned_damage();
+  for (auto i : mid.node) // from its owner; the other ranks add exact zeros (damage >= 0)
+    r.final_damage_midplane.push_back(i >= own[0] && i < own[1] ? float(damage[i - own[0]]) : 0.f);
+  if (sys.ranks() > 1)
+    MPI_Allreduce(MPI_IN_PLACE, r.final_damage_midplane.data(), int(r.final_damage_midplane.size()),
+                  MPI_FLOAT, MPI_SUM, sys.communicator());
+  double dsum = 0.; // the column's nodes in index order, passed along the ranks
+  sys.sum_along_ranks(&dsum, 1, [&](double* a) {
+    for (std::size_t i = std::max(own[0], cb.first); i < std::min(own[1], cb.first + cb.size());
+         ++i)
+      *a += damage[i - own[0]];
+  });
   r.column_damage = dsum / double(cb.size());
   r.spall = detect_spall(sys, initial_labels, int(p.target_body),
                          cb.origin[0] + (double(cb.n[0]) - 1.5) * h);

@@ -196,10 +196,10 @@ std::vector<std::size_t> serial_labels(const System& s) {
 // of either end of its slabs in each body (the only ones another rank's bonds reach). Those
 // pairs, gathered on every rank, are joined in a second union-find (again smallest first), so
 // that a piece spread over ranks gets the smallest node of the whole piece, as on one rank.
-// (3) The owned labels are gathered into the whole vector.
-std::vector<std::size_t> distributed_labels(const System& s) {
+// Returns the own nodes' labels (node i at [i - owned_nodes()[0]]).
+std::vector<std::size_t> distributed_owned_labels(const System& s) {
   const MPI_Comm comm = s.communicator();
-  const std::size_t K = s.stencil_size(), N = s.size();
+  const std::size_t K = s.stencil_size();
   const auto own = s.owned_nodes();
   const auto win = s.bond_window();
   std::size_t R = 0;
@@ -246,99 +246,181 @@ std::vector<std::size_t> distributed_labels(const System& s) {
   };
   UnionFind global(ids.size()); // ids sorted: the smallest index is the smallest node
   for (std::size_t p = 0; p < all.size(); p += 2) global.unite(id_of(all[p]), id_of(all[p + 1]));
-  std::vector<std::size_t> label(N, SIZE_MAX);
+  std::vector<std::size_t> label(own[1] - own[0], SIZE_MAX);
   for (std::size_t i = own[0]; i < own[1]; ++i) {
     if (!s.active(i)) continue;
     const std::uint64_t r = uf.find(i - win[0]) + win[0];
     const auto it = std::lower_bound(ids.begin(), ids.end(), r);
-    label[i] = it != ids.end() && *it == r ? ids[global.find(std::size_t(it - ids.begin()))] : r;
+    label[i - own[0]] =
+        it != ids.end() && *it == r ? ids[global.find(std::size_t(it - ids.begin()))] : r;
   }
+  return label;
+}
+
+// Sums per piece, keyed by label: `width` doubles per piece over this rank's own nodes in index
+// order (add(i, row, fresh) adds node i to its piece's row; fresh: the piece's first node).
+// Under distribute() the table runs along the ranks in rank order, each rank continuing the sums
+// the ranks before it left, so every sum is the one-rank sum bit for bit, and the whole table
+// (ascending by label) ends on every rank. Only the pieces travel, never a per-node array.
+using PieceTable = std::map<std::uint64_t, std::vector<double>>;
+template <class Add>
+PieceTable piece_sums(const System& s, const std::vector<std::size_t>& owned_label,
+                      std::size_t width, Add&& add) {
+  PieceTable t;
+  const MPI_Comm comm = s.communicator();
+  const bool many = s.ranks() > 1;
+  const int rank = s.rank(), last = s.ranks() - 1;
+  std::vector<std::uint64_t> key;
+  std::vector<double> value;
+  auto unpack = [&] {
+    for (std::size_t p = 0; p < key.size(); ++p)
+      t.emplace_hint(t.end(), key[p],
+                     std::vector<double>(value.begin() + std::ptrdiff_t(p * width),
+                                         value.begin() + std::ptrdiff_t((p + 1) * width)));
+  };
+  auto pack = [&] {
+    key.clear();
+    value.clear();
+    for (const auto& [k, row] : t) {
+      key.push_back(k);
+      value.insert(value.end(), row.begin(), row.end());
+    }
+  };
+  auto transfer = [&](auto&& move) { // count, keys, values
+    std::uint64_t n = key.size();
+    move(&n, 1, MPI_UINT64_T);
+    key.resize(n);
+    value.resize(n * width);
+    move(key.data(), int(n), MPI_UINT64_T);
+    move(value.data(), int(n * width), MPI_DOUBLE);
+  };
+  if (many && rank > 0) {
+    transfer([&](void* d, int n, MPI_Datatype ty) {
+      MPI_Recv(d, n, ty, rank - 1, 14, comm, MPI_STATUS_IGNORE);
+    });
+    unpack();
+  }
+  const auto own = s.owned_nodes();
+  for (std::size_t i = own[0]; i < own[1]; ++i) {
+    const std::size_t l = owned_label[i - own[0]];
+    if (l == SIZE_MAX) continue;
+    auto [it, fresh] = t.try_emplace(l, width, 0.);
+    add(i, it->second.data(), fresh);
+  }
+  if (many) {
+    pack();
+    if (rank < last)
+      transfer([&](void* d, int n, MPI_Datatype ty) { MPI_Send(d, n, ty, rank + 1, 14, comm); });
+    transfer([&](void* d, int n, MPI_Datatype ty) { MPI_Bcast(d, n, ty, last, comm); });
+    if (rank < last) {
+      t.clear();
+      unpack();
+    }
+  }
+  return t;
+}
+} // namespace
+
+std::vector<std::size_t> owned_fragment_labels(const System& s) {
+  if (!s.bond_states_allocated())
+    throw std::logic_error("fragment_labels reads the bond states: after System::finalize()");
+  return s.ranks() > 1 ? distributed_owned_labels(s) : serial_labels(s);
+}
+
+std::vector<std::size_t> fragment_labels(const System& s) {
+  auto mine = owned_fragment_labels(s);
+  if (s.ranks() == 1) return mine;
   // owned ranges are consecutive in rank order
+  const auto own = s.owned_nodes();
+  const std::size_t P = std::size_t(s.ranks());
   std::uint64_t range[2] = {own[0], own[1] - own[0]};
-  std::vector<std::uint64_t> ranges(2 * std::size_t(P));
-  MPI_Allgather(range, 2, MPI_UINT64_T, ranges.data(), 2, MPI_UINT64_T, comm);
-  for (std::size_t q = 0; q < std::size_t(P); ++q) {
+  std::vector<std::uint64_t> ranges(2 * P);
+  MPI_Allgather(range, 2, MPI_UINT64_T, ranges.data(), 2, MPI_UINT64_T, s.communicator());
+  std::vector<int> count(P), offset(P);
+  for (std::size_t q = 0; q < P; ++q) {
     offset[q] = int(ranges[2 * q]);
     count[q] = int(ranges[2 * q + 1]);
   }
   static_assert(sizeof(std::size_t) == sizeof(std::uint64_t));
+  std::vector<std::size_t> label(s.size(), SIZE_MAX);
+  std::copy(mine.begin(), mine.end(), label.begin() + std::ptrdiff_t(own[0]));
   MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, label.data(), count.data(), offset.data(),
-                 MPI_UINT64_T, comm);
+                 MPI_UINT64_T, s.communicator());
   return label;
-}
-} // namespace
-
-std::vector<std::size_t> fragment_labels(const System& s) {
-  if (!s.bond_states_allocated())
-    throw std::logic_error("fragment_labels reads the bond states: after System::finalize()");
-  return s.ranks() > 1 ? distributed_labels(s) : serial_labels(s);
 }
 
 SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial, int body,
                          double rear_x, double frac) {
-  const auto now = fragment_labels(s);
-  struct Piece {
-    double mass = 0., px = 0.;
-    bool rear = false;
-    std::size_t origin = SIZE_MAX;
-  };
-  std::map<std::size_t, Piece> pieces; // by current label (ordered: deterministic)
-  double body_mass = 0.;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (now[i] == SIZE_MAX || s.body_of(i) != body) continue;
-    Piece& p = pieces[now[i]];
-    const double m = s.node_mass(i);
-    p.mass += m;
-    p.px += m * s.vx[i];
-    p.rear = p.rear || s.reference_position(i)[0] >= rear_x;
-    p.origin = initial.at(i); // bonds only break: a current piece lies inside one initial piece
-    body_mass += m;
-  }
-  std::map<std::size_t, double> largest; // per initial piece: its largest current piece
-  for (const auto& [l, p] : pieces) largest[p.origin] = std::max(largest[p.origin], p.mass);
+  const auto own = s.owned_nodes();
+  // every node's initial labels, or the own nodes' only (the first own node at 0)
+  if (initial.size() != s.size() && initial.size() != own[1] - own[0])
+    throw std::invalid_argument("detect_spall: " + std::to_string(initial.size()) +
+                                " initial labels, not one per node (" + std::to_string(s.size()) +
+                                ") nor per owned node (" + std::to_string(own[1] - own[0]) + ")");
+  const std::size_t l0 = initial.size() == s.size() ? 0 : own[0];
+  // per current piece (ordered by label: deterministic): mass, x-momentum, touches the rear
+  // face, the initial piece it lies in (bonds only break: a current piece lies inside one)
+  const auto pieces =
+      piece_sums(s, owned_fragment_labels(s), 4, [&](std::size_t i, double* p, bool) {
+        if (s.body_of(i) != body) return;
+        const double m = s.node_mass(i);
+        p[0] += m;
+        p[1] += m * s.vx[i];
+        if (s.reference_position(i)[0] >= rear_x) p[2] = 1.;
+        p[3] = double(initial[i - l0]); // exact: labels < 2^53
+      });
+  double body_mass = 0.; // the one-rank order: every node of the body in index order
+  s.sum_along_ranks(&body_mass, 1, [&](double* a) {
+    for (std::size_t i = own[0]; i < own[1]; ++i)
+      if (s.active(i) && s.body_of(i) == body) *a += s.node_mass(i);
+  });
+  std::map<double, double> largest; // per initial piece: its largest current piece
+  for (const auto& [l, p] : pieces)
+    if (p[0] > 0.) largest[p[3]] = std::max(largest[p[3]], p[0]);
   SpallResult r;
   double px = 0.;
   for (const auto& [l, p] : pieces) {
-    if (!p.rear || p.mass < frac * body_mass || p.mass >= largest[p.origin]) continue;
+    if (p[0] == 0. || p[2] == 0. || p[0] < frac * body_mass || p[0] >= largest[p[3]]) continue;
     r.spalled = true;
     ++r.pieces;
-    r.mass += p.mass;
-    px += p.px;
+    r.mass += p[0];
+    px += p[1];
   }
   if (r.mass > 0) r.velocity_x = px / r.mass;
   return r;
 }
 
 std::vector<Fragment> find_fragments(const System& s, double rear_x) {
-  const std::size_t N = s.size();
-  const auto label = fragment_labels(s);
-  std::vector<std::size_t> id(N, SIZE_MAX);
+  // per piece, in the order of its first node (= its label): nodes, mass, mass-weighted
+  // position and velocity, body, touches the rear face; each rank its own nodes (piece_sums)
+  enum { nodes, mass, cx, cy, cz, ux, uy, uz, body, rear, width };
+  const auto table =
+      piece_sums(s, owned_fragment_labels(s), width, [&](std::size_t i, double* f, bool fresh) {
+        if (fresh) f[body] = double(s.body_of(i));
+        const double m = s.node_mass(i);
+        f[nodes] += 1.;
+        f[mass] += m;
+        f[cx] += m * s.px[i];
+        f[cy] += m * s.py[i];
+        f[cz] += m * s.pz[i];
+        f[ux] += m * s.vx[i];
+        f[uy] += m * s.vy[i];
+        f[uz] += m * s.vz[i];
+        if (f[body] == double(s.body_of(i)) && s.reference_position(i)[0] >= rear_x) f[rear] = 1.;
+      });
   std::vector<Fragment> frags;
-  for (std::size_t i = 0; i < N; ++i) {
-    if (!s.active(i)) continue;
-    const std::size_t r = label[i];
-    if (id[r] == SIZE_MAX) {
-      id[r] = frags.size();
-      frags.emplace_back();
-      frags.back().body = s.body_of(i);
-    }
-    Fragment& f = frags[id[r]];
-    const double m = s.node_mass(i);
-    ++f.nodes;
-    f.mass += m;
-    f.centroid[0] += m * s.px[i];
-    f.centroid[1] += m * s.py[i];
-    f.centroid[2] += m * s.pz[i];
-    f.velocity[0] += m * s.vx[i];
-    f.velocity[1] += m * s.vy[i];
-    f.velocity[2] += m * s.vz[i];
-    if (f.body == s.body_of(i) && s.reference_position(i)[0] >= rear_x) f.touches_rear_face = true;
-  }
-  for (auto& f : frags)
+  frags.reserve(table.size());
+  for (const auto& [l, f] : table) {
+    Fragment& g = frags.emplace_back();
+    g.nodes = std::size_t(f[nodes]);
+    g.mass = f[mass];
+    g.body = int(f[body]);
+    g.touches_rear_face = f[rear] != 0.;
     for (int a = 0; a < 3; ++a) {
-      f.centroid[a] /= f.mass;
-      f.velocity[a] /= f.mass;
+      g.centroid[std::size_t(a)] = f[cx + a] / g.mass;
+      g.velocity[std::size_t(a)] = f[ux + a] / g.mass;
     }
+  }
   std::stable_sort(frags.begin(), frags.end(),
                    [](const Fragment& a, const Fragment& b) { return a.mass > b.mass; });
   return frags;

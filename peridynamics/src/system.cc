@@ -21,6 +21,7 @@
 #include <iostream>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
@@ -1037,7 +1038,7 @@ void System::step() {
     vy[i] += h * ay[w];
     vz[i] += h * az[w];
   }
-  if (distributed()) synced_ = kin_synced_ = false;
+  if (distributed()) synced_ = false;
   ++step_;
   time_ = double(step_) * dt_;
   check_state();
@@ -1460,80 +1461,115 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
 bool System::read_checkpoint(const std::string& path, const std::string& sig,
                              const std::function<void(const h5::File&)>& extra) {
   const std::string candidates[2] = {path, previous_checkpoint_path(path)};
+  // Under distribute() every rank reads its own part, so the ranks agree after each stage (one
+  // rank's failure rejects the candidate on all, and every rank takes the same path through the
+  // collective calls below). Everything is read and checked before the system changes: an
+  // unusable file leaves the initial state intact, for the other candidate or a fresh start.
+  auto agree = [&](std::string& why) { // true when every rank got here without an error
+    int ok = why.empty() ? 1 : 0;
+    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm_);
+    if (!ok && why.empty()) why = "another rank could not read its part";
+    return ok == 1;
+  };
   for (int c = 0; c < 2; ++c) {
     const std::string& file = candidates[c];
-    if (!std::filesystem::exists(file)) continue;
+    int present = std::filesystem::exists(file) ? 1 : 0;
+    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &present, 1, MPI_INT, MPI_MIN, comm_);
+    if (!present) continue;
+    std::string why;
+    int ours = 1;
+    std::optional<h5::File> f;
+    std::vector<double> kin[6], nps;
+    std::vector<std::uint8_t> nbs;
+    double step = -1.;
+    const std::size_t b = own_begin_;
     try {
-      auto f = h5::File::open_read(file);
-      if (f.string_attribute("/", "signature") != sig) continue; // another problem's state
-      const std::size_t n = size(), K = stencil_.size();
-      // Everything is read and checked before the system changes: an unusable file leaves the
-      // initial state intact, for the other candidate or for a fresh start.
-      auto load = [&](const char* name, std::size_t expected) {
-        auto d = f.read_doubles(name);
-        if (d.size() != expected)
-          throw std::runtime_error(std::string("wrong size of ") + name + " (" +
-                                   std::to_string(d.size()) + ", expected " +
-                                   std::to_string(expected) + ")");
-        return d;
-      };
-      auto npx = load("/px", n), npy = load("/py", n), npz = load("/pz", n);
-      auto nvx = load("/vx", n), nvy = load("/vy", n), nvz = load("/vz", n);
-      // this rank's bond window of every row
-      auto nbs = f.read_byte_column_block("/bond_state", K, n, bond_lo_, bond_stride_);
-      std::vector<double> nps;
-      if (!plastic_stretch.empty())
-        nps = f.read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
-      const double step = f.double_attribute("/", "step");
-      if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
-      if (extra) extra(f);
-      px = std::move(npx), py = std::move(npy), pz = std::move(npz);
-      vx = std::move(nvx), vy = std::move(nvy), vz = std::move(nvz);
-      bond_state = std::move(nbs);
-      if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
-      step_ = std::size_t(step);
-      time_ = double(step_) * dt_;
-      synced_ = kin_synced_ = true; // every rank read the whole kinematic state
-      if (opt_.contact.enabled) build_contact_list();
-      compute_forces(); // accelerations of the saved state: a deterministic function of it
-      if (c == 1)
-        std::cerr << "warning: resumed from the previous checkpoint " << file << std::endl;
-      return true;
+      f.emplace(h5::File::open_read(file));
+      ours = f->string_attribute("/", "signature") == sig ? 1 : 0;
     } catch (const std::exception& e) {
-      std::cerr << "warning: checkpoint " << file << " is unusable (" << e.what() << "); "
-                << (c == 0 ? "trying " + candidates[1] : std::string("starting over")) << std::endl;
+      why = e.what();
     }
+    if (agree(why)) {
+      if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &ours, 1, MPI_INT, MPI_MIN, comm_);
+      if (!ours) continue; // another problem's state
+      try {
+        // this rank's own nodes' positions and velocities (its halo and contact partners come
+        // from their owners below, as after any step): no rank reads every node's
+        const std::size_t n = size(), K = stencil_.size(), m = own_end_ - own_begin_;
+        const char* names[6] = {"/px", "/py", "/pz", "/vx", "/vy", "/vz"};
+        for (int a = 0; a < 6; ++a) kin[a] = f->read_column_block(names[a], 0, n, b, m);
+        // this rank's bond window of every row
+        nbs = f->read_byte_column_block("/bond_state", K, n, bond_lo_, bond_stride_);
+        if (!plastic_stretch.empty())
+          nps = f->read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
+        step = f->double_attribute("/", "step");
+        if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
+      } catch (const std::exception& e) {
+        why = e.what();
+      }
+    }
+    // the caller's datasets (read whole, alike on every rank)
+    if (agree(why) && extra) {
+      try {
+        extra(*f);
+      } catch (const std::exception& e) {
+        why = e.what();
+      }
+    }
+    if (!agree(why)) {
+      std::cerr << "warning: checkpoint " << file << " is unusable (" << why << "); "
+                << (c == 0 ? "trying " + candidates[1] : std::string("starting over")) << std::endl;
+      continue;
+    }
+    std::vector<double>* to[6] = {&px, &py, &pz, &vx, &vy, &vz};
+    for (int a = 0; a < 6; ++a)
+      std::copy(kin[a].begin(), kin[a].end(), to[a]->begin() + std::ptrdiff_t(b));
+    bond_state = std::move(nbs);
+    if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
+    step_ = std::size_t(step);
+    time_ = double(step_) * dt_;
+    synced_ = !distributed(); // the other nodes' positions are the owners' (exchanged)
+    if (opt_.contact.enabled) build_contact_list(); // from the own nodes and their candidates
+    if (distributed()) exchange_positions();        // halo and contact partners
+    compute_forces(); // accelerations of the saved state: a deterministic function of it
+    if (c == 1) std::cerr << "warning: resumed from the previous checkpoint " << file << std::endl;
+    return true;
   }
   return false;
 }
 
 std::uint64_t System::state_hash() const {
-  require_synchronized("System::state_hash");
   require_bond_states("System::state_hash");
-  Fnv1a h;
-  for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz}) h.add(v->data(), v->size() * sizeof(double));
-  // The bond states row by row over all nodes, as on one rank. Under distribute() each rank
-  // holds only its bond window, so the hash goes round the ranks in rank order: rank q
-  // continues it over its owned columns of row k and hands it on, the last rank back to rank 0
-  // for row k + 1 (a byte hash is sequential).
+  // Positions, velocities, then the bond states row by row, over all nodes, as on one rank.
+  // Under distribute() each rank holds exact values for its own nodes only, so the hash goes
+  // round the ranks in rank order: rank q continues it over its owned columns of a row and hands
+  // it on, the last rank back to rank 0 for the next row (a byte hash is sequential). Nothing is
+  // gathered.
   const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
+  std::vector<std::pair<const std::uint8_t*, std::size_t>> rows; // this rank's part of each row
+  for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz})
+    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(v->data() + own_begin_),
+                      n * sizeof(double));
+  for (std::size_t k = 0; k < K; ++k)
+    rows.emplace_back(n ? bond_state.data() + bond_slot(own_begin_, k) : nullptr, n);
   if (!distributed()) {
-    h.add(bond_state.data(), bond_state.size());
+    Fnv1a h;
+    for (const auto& [p, bytes] : rows) h.add(p, bytes);
     return h.value();
   }
-  std::uint64_t v = h.value();
+  std::uint64_t v = Fnv1a().value();
   const int last = ranks_ - 1;
-  for (std::size_t k = 0; k < K; ++k) {
+  for (std::size_t k = 0; k < rows.size(); ++k) {
     if (rank_ > 0)
       MPI_Recv(&v, 1, MPI_UINT64_T, rank_ - 1, 11, comm_, MPI_STATUS_IGNORE);
     else if (k > 0)
       MPI_Recv(&v, 1, MPI_UINT64_T, last, 11, comm_, MPI_STATUS_IGNORE);
     Fnv1a part(v);
-    if (n) part.add(bond_state.data() + bond_slot(own_begin_, k), n);
+    if (rows[k].second) part.add(rows[k].first, rows[k].second);
     v = part.value();
     if (rank_ < last)
       MPI_Send(&v, 1, MPI_UINT64_T, rank_ + 1, 11, comm_);
-    else if (k + 1 < K)
+    else if (k + 1 < rows.size())
       MPI_Send(&v, 1, MPI_UINT64_T, 0, 11, comm_);
   }
   MPI_Bcast(&v, 1, MPI_UINT64_T, last, comm_);
@@ -1818,14 +1854,14 @@ void System::exchange_positions() {
   }
 }
 
-void System::synchronize_kinematics() {
-  if (!distributed() || kin_synced_) return;
+void System::synchronize() {
+  if (!distributed() || synced_) return;
   for (auto* v : {&px, &py, &pz, &vx, &vy, &vz}) allgather_nodes(v->data());
-  kin_synced_ = true;
+  synced_ = true;
 }
 
 void System::share_nodes(const std::vector<std::size_t>& nodes) {
-  if (!distributed() || kin_synced_ || nodes.empty()) return;
+  if (!distributed() || synced_ || nodes.empty()) return;
   // each owner's listed nodes in list order, 6 values each, gathered in rank order
   const std::size_t P = std::size_t(ranks_);
   std::vector<int> count(P, 0), offset(P, 0);
@@ -1856,25 +1892,11 @@ template <class T> void System::allgather_nodes(T* data) const {
                  type, comm_);
 }
 
-void System::synchronize() {
-  if (!distributed() || synced_) return;
-  synchronize_kinematics();
-  // (accelerations, bond states and plastic stretch stay in each rank's bond window, exact on
-  // its own nodes: gathered_bond_state, gathered_plastic_stretch)
-  synced_ = true;
-}
-
 void System::require_bond_states(const char* what) const {
   if (bond_state_deferred_)
     throw std::logic_error(std::string(what) +
                            " reads the bond states: after finalize() (before it they are not "
                            "allocated; set-up changes are recorded and applied by finalize)");
-}
-
-void System::require_synchronized(const char* what) const {
-  if (!synced_)
-    throw std::logic_error(std::string(what) +
-                           " needs the whole state on every rank: call System::synchronize()");
 }
 
 } // namespace periscale::peridynamics

@@ -250,19 +250,25 @@ std::vector<T> read_block(hid_t file, const std::string& name, hid_t type, std::
                           std::uint64_t cols, std::uint64_t col_begin, std::uint64_t col_count) {
   Closer ds{check_id(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open dataset " + name), H5Dclose};
   Closer space{H5Dget_space(ds.id), H5Sclose};
+  // rows 0: a one-dimensional dataset of `cols` (as CollectiveFile::write_columns writes it)
+  const int rank = rows == 0 ? 1 : 2;
   hsize_t dims[2] = {0, 0};
-  const bool two_d = H5Sget_simple_extent_ndims(space.id) == 2;
-  if (two_d) H5Sget_simple_extent_dims(space.id, dims, nullptr);
-  if (!two_d || dims[0] != rows || dims[1] != cols)
-    throw std::runtime_error("wrong shape of " + name + " (expected " + std::to_string(rows) +
-                             " x " + std::to_string(cols) + ")");
+  const bool shaped = H5Sget_simple_extent_ndims(space.id) == rank;
+  if (shaped) H5Sget_simple_extent_dims(space.id, dims, nullptr);
+  const bool match = shaped && (rank == 1 ? dims[0] == cols : dims[0] == rows && dims[1] == cols);
+  if (!match)
+    throw std::runtime_error("wrong shape of " + name + " (expected " +
+                             (rank == 1 ? std::string() : std::to_string(rows) + " x ") +
+                             std::to_string(cols) + ")");
   if (col_begin + col_count > cols) throw std::runtime_error("column block outside " + name);
-  std::vector<T> v(rows * col_count);
+  const hsize_t nrows = rows == 0 ? 1 : rows;
+  std::vector<T> v(nrows * col_count);
   if (v.empty()) return v;
-  const hsize_t start[2] = {0, col_begin}, count[2] = {rows, col_count};
+  const hsize_t start[2] = {rank == 1 ? col_begin : 0, col_begin},
+                count[2] = {rank == 1 ? col_count : rows, col_count};
   check(H5Sselect_hyperslab(space.id, H5S_SELECT_SET, start, nullptr, count, nullptr),
         "select block of " + name);
-  Closer mem{check_id(H5Screate_simple(2, count, nullptr), "block dataspace for " + name),
+  Closer mem{check_id(H5Screate_simple(rank, count, nullptr), "block dataspace for " + name),
              H5Sclose};
   check(H5Dread(ds.id, type, mem.id, space.id, H5P_DEFAULT, v.data()), "read block of " + name);
   return v;

@@ -104,6 +104,7 @@ struct Outcome {
   std::vector<std::uint8_t> state;
   std::vector<std::size_t> labels; // connected pieces over intact bonds
   std::vector<Fragment> fragments;
+  SpallResult spall; // of the column against its pieces at t = 0
   std::size_t half_bonds = 0;
   double fragment_front = 0.;
   std::vector<double> cuts; // column x [m] where a rank's nodes begin
@@ -125,6 +126,7 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
             int checkpoint_at = -1, bool bond_changes = true) {
   const auto sys = prepared_system(m, comm, bond_changes);
   System& s = *sys;
+  const auto initial_labels = owned_fragment_labels(s); // as run_impact keeps them
   for (int n = 0; n < steps; ++n) {
     s.step();
     if (n + 1 == checkpoint_at) // collective: every rank writes its own nodes, no gather first
@@ -143,9 +145,14 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
     r.cuts.resize(std::size_t(world_size()));
     MPI_Allgather(&x, 1, MPI_DOUBLE, r.cuts.data(), 1, MPI_DOUBLE, comm);
   }
-  s.synchronize();
+  // collective, from each rank's own nodes: nothing gathered (before synchronize, which the
+  // comparison of whole arrays below needs)
   r.hash = s.state_hash();
-  r.fragments = find_fragments(s, 19.5e-3); // reads the gathered kinematics
+  r.fragments = find_fragments(s, 19.5e-3);
+  r.spall = detect_spall(s, initial_labels, 1, 19.5e-3, 1e-4);
+  EXPECT_FALSE(s.synchronized() && comm != MPI_COMM_NULL && world_size() > 1);
+  s.synchronize();
+  EXPECT_EQ(s.state_hash(), r.hash);
   r.px = s.px;
   r.vx = s.vx;
   r.state = s.gathered_bond_state();
@@ -167,7 +174,14 @@ void expect_identical(const Outcome& a, const Outcome& b) {
     EXPECT_EQ(a.fragments[f].nodes, b.fragments[f].nodes);
     EXPECT_EQ(a.fragments[f].mass, b.fragments[f].mass);
     EXPECT_EQ(a.fragments[f].centroid, b.fragments[f].centroid);
+    EXPECT_EQ(a.fragments[f].velocity, b.fragments[f].velocity);
+    EXPECT_EQ(a.fragments[f].body, b.fragments[f].body);
+    EXPECT_EQ(a.fragments[f].touches_rear_face, b.fragments[f].touches_rear_face);
   }
+  EXPECT_EQ(a.spall.spalled, b.spall.spalled);
+  EXPECT_EQ(a.spall.pieces, b.spall.pieces);
+  EXPECT_EQ(a.spall.mass, b.spall.mass);
+  EXPECT_EQ(std::memcmp(&a.spall.velocity_x, &b.spall.velocity_x, sizeof(double)), 0);
   EXPECT_EQ(a.energies.kinetic, b.energies.kinetic);
   EXPECT_EQ(a.energies.elastic, b.energies.elastic);
   EXPECT_EQ(a.energies.contact, b.energies.contact);
@@ -189,6 +203,13 @@ TEST_P(Decomposition, RanksGiveTheOneRankStateBitForBit) {
   // pieces: the fragment (cut free at 17.5 mm, as long as a rank's share of the column) is its
   // own piece, apart from the column and the impactor
   EXPECT_GE(one.fragments.size(), 3u);
+  // in the paper's (micro-plastic) model the slot fragment tears out of the rear piece it
+  // belonged to at t = 0 within these steps: a spall, so the per-piece sums along the ranks have
+  // a piece to find (the other models have not torn it free yet: no spall, compared alike)
+  if (m == BondModel::microplastic) {
+    EXPECT_TRUE(one.spall.spalled);
+    EXPECT_GT(one.spall.mass, 0.);
+  }
   // it flew from x = 18 mm past a rank cut
   EXPECT_LT(one.fragment_front, 13e-3);
   if (world_size() > 1) {
@@ -607,8 +628,17 @@ TEST(Decomposition, RunImpactOverRanksEqualsOneRank) {
               true);
   }
   EXPECT_EQ(a.midplane_speed, b.midplane_speed);
-  EXPECT_EQ(a.final_speed, b.final_speed);
+  // every node's final speed is gathered on the domain's rank 0 alone (it writes the results)
+  EXPECT_EQ(a.final_speed.size(), a.nodes);
+  if (world_rank() == 0)
+    EXPECT_EQ(a.final_speed, b.final_speed);
+  else
+    EXPECT_TRUE(b.final_speed.empty());
+  EXPECT_EQ(a.final_damage_midplane, b.final_damage_midplane);
   EXPECT_EQ(a.column_damage, b.column_damage);
+  EXPECT_GT(a.column_damage, 0.); // the comparison is not of zeros
+  EXPECT_EQ(a.spall.pieces, b.spall.pieces);
+  EXPECT_EQ(a.spall.mass, b.spall.mass);
   EXPECT_EQ(a.half_bonds, b.half_bonds);
   EXPECT_EQ(a.spall.spalled, b.spall.spalled);
   EXPECT_EQ(a.damage_plane.found, b.damage_plane.found);

@@ -66,7 +66,8 @@ struct ImpactObserver {
   // Under a domain decomposition the step observer sees current positions and velocities only
   // of the centre-line tracers and of these nodes (asked once, after start); the field
   // observer those of the rank's own nodes and of the mid-plane nodes (write collectively, as
-  // the impact workflow's snapshots do); the others see every node.
+  // the impact workflow's snapshots do), the finish observer those of the rank's own nodes
+  // (find_fragments and the other collective measurements need no more); start sees every node.
   std::function<std::vector<std::size_t>(const System&)> step_nodes;
   std::function<void(const System&)> finish; // the final state
 };
@@ -81,8 +82,9 @@ struct ImpactControl {
   std::function<void(const h5::File&)> load_extra; // and their restore
   // Spread this one run over the ranks of `domain` (System::distribute; MPI_COMM_NULL: this
   // process alone). Every rank calls run_impact with the same problem and gets the same
-  // result, bit-identical to one rank; damage() and energies() are collective (every rank's
-  // observer must call them alike), and rank 0 alone writes the checkpoint.
+  // result, bit-identical to one rank (final_speed excepted: rank 0's alone); damage(),
+  // energies() and the measurements are collective (every rank's observer must call them
+  // alike), and checkpoints are written collectively (each rank its own nodes).
   MPI_Comm domain = MPI_COMM_NULL;
 };
 
@@ -98,7 +100,9 @@ struct ImpactResult {
   std::vector<float> midplane_speed;         // fields x midplane nodes [m/s]
   std::vector<float> midplane_x, midplane_y; // current positions, same shape [m]
   std::vector<RearEjection> rear_ejection;   // at each field time
-  std::vector<float> final_speed;            // every node at the end [m/s]
+  // every node at the end [m/s]; under a domain decomposition on the domain's rank 0 only (the
+  // rank that writes results; gathered there alone), empty on the others
+  std::vector<float> final_speed;
   std::vector<float> final_damage_midplane;
   double column_damage = 0.;          // mean damage of the target body's nodes at the end
   SpallResult spall;                  // connectivity criterion at the end

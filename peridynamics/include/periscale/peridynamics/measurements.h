@@ -98,7 +98,9 @@ struct Fragment {
   bool touches_rear_face = false;
 };
 // Connected components over intact bonds (union-find), largest first. `rear_x`: nodes whose
-// reference x >= rear_x belong to the rear face.
+// reference x >= rear_x belong to the rear face. Collective under a domain decomposition, from
+// each rank's own nodes (per-piece sums passed along the ranks; the one-rank values bit for bit,
+// nothing per node gathered).
 std::vector<Fragment> find_fragments(const System& s, double rear_x);
 // Spall: a fragment of the target body other than the largest one, touching the rear face,
 // with at least `min_mass_fraction` of the body's mass.
@@ -106,8 +108,10 @@ bool spalled(const std::vector<Fragment>& fragments, int target_body, double bod
              double min_mass_fraction = 1e-3);
 
 // Component label (smallest node index of its component over intact bonds) of every node;
-// SIZE_MAX for inactive nodes.
+// SIZE_MAX for inactive nodes. Collective under a domain decomposition: owned_fragment_labels
+// gives the rank's own nodes' (node i at [i - owned_nodes()[0]]), fragment_labels gathers them.
 std::vector<std::size_t> fragment_labels(const System& s);
+std::vector<std::size_t> owned_fragment_labels(const System& s);
 
 // Spall relative to the initial state, for bodies that start in pieces (a joint cuts the column
 // in two): a piece of the target body that touches the rear face (reference x >= rear_x), has
@@ -119,6 +123,9 @@ struct SpallResult {
   double mass = 0.;        // their total mass [kg]
   double velocity_x = NAN; // their mass-weighted mean x-velocity [m/s]
 };
+// `initial_labels`: every node's (fragment_labels) or this rank's own nodes'
+// (owned_fragment_labels: what run_impact keeps); any other length is refused. Collective under a
+// domain decomposition, from each rank's own nodes, like find_fragments.
 SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initial_labels,
                          int target_body, double rear_x, double min_mass_fraction = 1e-3);
 

@@ -31,7 +31,7 @@
 // are (at each rebuild a rank bins its nodes with the nodes of other ranks within reach of its
 // nodes' bounding box, whose owners send their positions; so ejecta and fragments need no
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
-// nodes until synchronize_kinematics() or share_nodes(); accelerations are held for the bond
+// nodes until synchronize() or share_nodes(); accelerations are held for the bond
 // window only (ax); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
@@ -219,20 +219,17 @@ public:
   int ranks() const { return ranks_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
   std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
-  // Gather what only the owners hold, so that every rank has the whole state; collective, and
-  // free when already done or on one rank. synchronize_kinematics(): positions and velocities of
-  // every node (for measurements that read them: momentum, rear ejection, snapshots);
-  // synchronize(): the same, and marks the state whole for state_hash (accelerations, bond
-  // states and plastic stretch stay in each rank's bond window, see ax and gathered_bond_state;
-  // state_hash reads the bond states round the ranks). share_nodes(list): positions and
-  // velocities of the listed nodes only (tracers, every step).
-  void synchronize_kinematics();
+  // synchronize(): positions and velocities of every node on every rank (gathered from their
+  // owners; collective, free when already done or on one rank). Nothing in the library needs it
+  // any more (every measurement, checkpoint and snapshot works on each rank's own nodes); tests
+  // use it to compare whole states. Accelerations, bond states and plastic stretch stay in each
+  // rank's bond window (ax, gathered_bond_state). share_nodes(list): positions and velocities
+  // of the listed nodes only (tracers, every step).
   void synchronize();
   void share_nodes(const std::vector<std::size_t>& nodes);
   bool synchronized() const { return synced_; }
   // bond_state holds this rank's rows (false only before finalize)
   bool bond_states_allocated() const { return !bond_state_deferred_; }
-  bool kinematics_synchronized() const { return kin_synced_; }
 
   // ---- dynamics ------------------------------------------------------------------------------
   void step(); // one velocity-Verlet step of dt()
@@ -367,8 +364,8 @@ public:
   // caller's state unchanged when it throws.
   bool read_checkpoint(const std::string& path, const std::string& setup_signature,
                        const std::function<void(const h5::File&)>& extra = {});
-  // FNV-1a hash of positions, velocities and bond states (for bit-identity checks); needs
-  // synchronized(); collective under distribute() (the same value on every rank count).
+  // FNV-1a hash of positions, velocities and bond states (for bit-identity checks); collective
+  // under distribute(), from each rank's own nodes (the same value on every rank count).
   std::uint64_t state_hash() const;
 
 private:
@@ -434,7 +431,7 @@ private:
   std::vector<int> node_count_, node_offset_;
   std::vector<std::size_t> slab_own_;
   std::size_t halo_slabs_ = 0;
-  bool synced_ = true, kin_synced_ = true;
+  bool synced_ = true; // positions and velocities of every node current here
   // per step: node indices whose positions this rank receives from / sends to each rank
   std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
   std::vector<double> recv_buf_, send_buf_;
@@ -445,7 +442,6 @@ private:
   void decompose();
   template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
   template <class T> std::vector<T> gathered_rows(const std::vector<T>& window) const;
-  void require_synchronized(const char* what) const;
   void require_bond_states(const char* what) const; // allocated (not deferred)
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;

@@ -41,7 +41,8 @@ public:
     write(dataset, {v.size()}, v.data());
   }
   // Columns [col_begin, col_begin + col_count) of every row of a rows x cols double dataset,
-  // row after row (rows * col_count values); the shape must be exactly (rows, cols).
+  // row after row (rows * col_count values); the shape must be exactly (rows, cols). rows 0:
+  // elements [col_begin, col_begin + col_count) of a one-dimensional dataset of cols.
   std::vector<double> read_column_block(const std::string& dataset, std::uint64_t rows,
                                         std::uint64_t cols, std::uint64_t col_begin,
                                         std::uint64_t col_count) const;
