@@ -75,8 +75,8 @@ int main(int argc, char** argv) {
                    s.contact_rebuilds());
   }
   // PERISCALE_BENCH_CHECKPOINT=path: also time writing the checkpoint (median of 3; under
-  // mpirun collective, each rank its own nodes) and, apart, the full gather (synchronize) that
-  // a rank-0 writer would need first.
+  // mpirun collective, each rank its own nodes) and, apart, the full gather of positions and
+  // velocities (gathered_kinematics) that a rank-0 writer would need first.
   double ckpt_s = -1., sync_s = -1.;
   if (const char* path = std::getenv("PERISCALE_BENCH_CHECKPOINT")) {
     std::vector<double> w;
@@ -91,8 +91,9 @@ int main(int argc, char** argv) {
     ckpt_s = w[1];
     MPI_Barrier(MPI_COMM_WORLD);
     auto a = std::chrono::steady_clock::now();
-    s.synchronize();
+    const auto all = s.gathered_kinematics();
     MPI_Barrier(MPI_COMM_WORLD);
+    (void)all;
     sync_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count();
   }
   double mean = 0.;

@@ -5,7 +5,7 @@
 //
 // Data layout (N nodes, K stencil entries; per-bond arrays in per-offset rows over the bond
 // window, entry (i, k) at [k * bond_stride + i - bond_lo], NB = bond_stride):
-//   px, py, pz [N]            current positions [m]
+//   px, py, pz [NP]           current positions [m] over the property window, [i - property_lo]
 //   ax, ay, az [NB]           out: accelerations [m/s^2] over the bond window, [i - bond_lo]
 //   bond_state [K * NB]       bond_intact / bond_broken / bond_absent / bond_cut (both ends)
 //   plastic_stretch [K * NB]  microplastic only, else null
@@ -49,8 +49,9 @@ struct KernelData {
   // per-bond arrays (bond_state, plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
   // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo
   std::size_t bond_lo = 0, bond_stride = 0;
-  // critical_stretch, bulk_modulus and shear_modulus hold the property window: node i at
-  // [i - property_lo] (System::property_window); the lps scratch the bond window: [i - bond_lo]
+  // positions, critical_stretch, bulk_modulus and shear_modulus hold the property window: node
+  // i at [i - property_lo] (System::property_window); the lps scratch the bond window:
+  // [i - bond_lo]
   std::size_t property_lo = 0;
   const std::array<int, 3>* offset = nullptr; // [K]
   const double* length = nullptr;             // [K]

@@ -152,12 +152,12 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
         // heterogeneous contact stiffness from the bond row c_ij g_ij beta V: divide beta out
         const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
-        const double* Xi = X + i0;
-        const double* Yi = Y + i0;
-        const double* Zi = Z + i0;
-        const double* Xj = X + std::int64_t(i0) + d;
-        const double* Yj = Y + std::int64_t(i0) + d;
-        const double* Zj = Z + std::int64_t(i0) + d;
+        const double* Xi = X + (std::int64_t(i0) - PLO); // (property window)
+        const double* Yi = Y + (std::int64_t(i0) - PLO);
+        const double* Zi = Z + (std::int64_t(i0) - PLO);
+        const double* Xj = Xi + d;
+        const double* Yj = Yi + d;
+        const double* Zj = Zi + d;
         const double* s0i = s0n + (std::int64_t(i0) - PLO);
         const double* s0j = s0i + d;
 #pragma omp simd

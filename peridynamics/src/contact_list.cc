@@ -34,9 +34,8 @@ void ContactList::bin_nodes() {
   for (std::size_t s = 0; s < M; ++s) {
     const std::size_t i = node(s);
     if (!in_.active[i]) continue;
-    lo_[0] = std::min(lo_[0], in_.px[i]), hi[0] = std::max(hi[0], in_.px[i]);
-    lo_[1] = std::min(lo_[1], in_.py[i]), hi[1] = std::max(hi[1], in_.py[i]);
-    lo_[2] = std::min(lo_[2], in_.pz[i]), hi[2] = std::max(hi[2], in_.pz[i]);
+    const auto x = position(s, i);
+    for (int a = 0; a < 3; ++a) lo_[a] = std::min(lo_[a], x[a]), hi[a] = std::max(hi[a], x[a]);
   }
   for (int a = 0; a < 3; ++a)
     nc_[a] = std::max<std::int64_t>(1, std::int64_t((hi[a] - lo_[a]) / cell_) + 1);
@@ -44,9 +43,9 @@ void ContactList::bin_nodes() {
   node_key_.resize(M);
   for (std::size_t s = 0; s < M; ++s) {
     const std::size_t i = node(s);
-    node_key_[s] = in_.active[i]
-                       ? key(cell_of(in_.px[i], 0), cell_of(in_.py[i], 1), cell_of(in_.pz[i], 2))
-                       : std::numeric_limits<std::uint64_t>::max();
+    const auto x = position(s, i);
+    node_key_[s] = in_.active[i] ? key(cell_of(x[0], 0), cell_of(x[1], 1), cell_of(x[2], 2))
+                                 : std::numeric_limits<std::uint64_t>::max();
   }
   dense_ = cells_ <= 8. * double(M) + 1024.;
   order_.clear();
@@ -92,10 +91,10 @@ void ContactList::bin_nodes() {
   sz_.resize(Q);
 #pragma omp parallel for schedule(static)
   for (std::int64_t q = 0; q < std::int64_t(Q); ++q) {
-    const std::size_t i = node(order_[q]);
-    sx_[q] = in_.px[i];
-    sy_[q] = in_.py[i];
-    sz_[q] = in_.pz[i];
+    const auto x = position(order_[q], node(order_[q]));
+    sx_[q] = x[0];
+    sy_[q] = x[1];
+    sz_[q] = x[2];
   }
 }
 
@@ -144,9 +143,9 @@ void ContactList::mark_moved() {
     if (!in_.active[i]) continue;
     auto& bb = box_[in_.node_body[i]];
     auto& ub = ubox[in_.node_body[i]];
-    const double x[3] = {in_.px[i], in_.py[i], in_.pz[i]};
+    const auto x = position(s, i);
     const auto r = reference(s, i);
-    const double u[3] = {in_.px[i] - r[0], in_.py[i] - r[1], in_.pz[i] - r[2]};
+    const double u[3] = {x[0] - r[0], x[1] - r[1], x[2] - r[2]};
     for (int a = 0; a < 3; ++a) {
       bb[a] = std::min(bb[a], x[a]), bb[3 + a] = std::max(bb[3 + a], x[a]);
       ub[a] = std::min(ub[a], u[a]), ub[3 + a] = std::max(ub[3 + a], u[a]);
@@ -162,9 +161,10 @@ void ContactList::mark_moved() {
       if (!in_.active[i]) continue;
       const auto& ub = ubox[in_.node_body[i]];
       const auto r = reference(std::size_t(ss), i);
-      const double ux = in_.px[i] - r[0] - 0.5 * (ub[0] + ub[3]);
-      const double uy = in_.py[i] - r[1] - 0.5 * (ub[1] + ub[4]);
-      const double uz = in_.pz[i] - r[2] - 0.5 * (ub[2] + ub[5]);
+      const auto x = position(std::size_t(ss), i);
+      const double ux = x[0] - r[0] - 0.5 * (ub[0] + ub[3]);
+      const double uy = x[1] - r[1] - 0.5 * (ub[1] + ub[4]);
+      const double uz = x[2] - r[2] - 0.5 * (ub[2] + ub[5]);
       moved_[std::size_t(ss)] = 4. * (ux * ux + uy * uy + uz * uz) >= margin * margin;
     }
   }
@@ -179,13 +179,14 @@ void ContactList::mark_moved() {
     }
 }
 
-bool ContactList::near_other_body(std::size_t i) const {
+bool ContactList::near_other_body(std::size_t s, std::size_t i) const {
   const double reach = std::sqrt(reach2_);
+  const auto x = position(s, i);
   for (std::size_t bi = 0; bi < in_.bodies; ++bi) {
     if (bi == in_.node_body[i]) continue;
     const auto& bb = box_[bi];
-    if (in_.px[i] > bb[0] - reach && in_.px[i] < bb[3] + reach && in_.py[i] > bb[1] - reach &&
-        in_.py[i] < bb[4] + reach && in_.pz[i] > bb[2] - reach && in_.pz[i] < bb[5] + reach)
+    if (x[0] > bb[0] - reach && x[0] < bb[3] + reach && x[1] > bb[1] - reach &&
+        x[1] < bb[4] + reach && x[2] > bb[2] - reach && x[2] < bb[5] + reach)
       return true;
   }
   return false;
@@ -193,7 +194,7 @@ bool ContactList::near_other_body(std::size_t i) const {
 
 bool ContactList::needs_search(std::size_t i, std::size_t s, std::int64_t c0, std::int64_t c1,
                                std::int64_t c2) const {
-  if (moved_[s] || near_other_body(i)) return true;
+  if (moved_[s] || near_other_body(s, i)) return true;
   if (!body_moved_[in_.node_body[i]]) return false;
   if (!dense_) return true;
   for (std::int64_t a = std::max<std::int64_t>(0, c0 - 1); a <= std::min(nc_[0] - 1, c0 + 1); ++a)
@@ -230,7 +231,8 @@ void ContactList::search() {
       const std::size_t i = std::size_t(ii), si = std::size_t(ii - s_of);
       if (!in_.active[i]) continue;
       const std::size_t begin = mine.size();
-      const double xi = in_.px[i], yi = in_.py[i], zi = in_.pz[i];
+      const auto x = position(si, i);
+      const double xi = x[0], yi = x[1], zi = x[2];
       const std::int64_t c0 = cell_of(xi, 0), c1 = cell_of(yi, 1), c2 = cell_of(zi, 2);
       if (!needs_search(i, si, c0, c1, c2)) continue;
       const bool i_moved = moved_[si] != 0;

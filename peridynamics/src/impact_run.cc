@@ -99,7 +99,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   // needs only each rank's own nodes)
   auto record_history = [&] {
     r.history_time.push_back(sys.time());
-    for (auto q : probe) r.history_vx.push_back(sys.vx[line[q]]);
+    for (auto q : probe) r.history_vx.push_back(sys.velocity(line[q])[0]); // (shared)
     if (!std::isfinite(r.damage_plane_time) &&
         damage_plane(sys, added_damage(), int(p.target_body), p.spall_damage_threshold).found)
       r.damage_plane_time = sys.time();
@@ -131,10 +131,10 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     sys.share_nodes(mid.node);
     r.field_times.push_back(sys.time());
     for (auto i : mid.node) {
-      r.midplane_speed.push_back(
-          float(std::sqrt(sys.vx[i] * sys.vx[i] + sys.vy[i] * sys.vy[i] + sys.vz[i] * sys.vz[i])));
-      r.midplane_x.push_back(float(sys.px[i]));
-      r.midplane_y.push_back(float(sys.py[i]));
+      const auto x = sys.position(i), v = sys.velocity(i);
+      r.midplane_speed.push_back(float(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])));
+      r.midplane_x.push_back(float(x[0]));
+      r.midplane_y.push_back(float(x[1]));
     }
     r.rear_ejection.push_back(
         rear_ejection(sys, int(p.target_body), p.spall_rear_fraction, p.spall_speed_excess));
@@ -169,6 +169,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     });
   std::size_t next_field = r.field_times.size();
   std::size_t next_hist = r.history_time.size();
+  sys.share_nodes(line); // the tracers' positions and velocities on every rank (and every step)
   if (!r.resumed) {
     r.tracers.record(sys);
     r.section_arrivals.record(sys);
@@ -247,9 +248,10 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const auto own = sys.owned_nodes();
   {
     std::vector<float> mine(own[1] - own[0]);
-    for (std::size_t i = own[0]; i < own[1]; ++i)
-      mine[i - own[0]] =
-          float(std::sqrt(sys.vx[i] * sys.vx[i] + sys.vy[i] * sys.vy[i] + sys.vz[i] * sys.vz[i]));
+    for (std::size_t i = own[0]; i < own[1]; ++i) {
+      const auto v = sys.velocity(i);
+      mine[i - own[0]] = float(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+    }
     if (sys.ranks() == 1) {
       r.final_speed = std::move(mine);
     } else { // owned ranges are consecutive in rank order

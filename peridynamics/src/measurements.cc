@@ -23,12 +23,13 @@ Tracers::Tracers(const System& s, std::vector<std::size_t> nodes) : nodes_(std::
 
 void Tracers::record(const System& s) {
   t_.push_back(s.time());
-  for (auto i : nodes_) {
-    const double vp = std::sqrt(s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
-    data_.push_back(s.px[i]);
-    data_.push_back(s.vx[i]);
+  for (auto i : nodes_) { // (shared nodes: held by every rank, System::share_nodes)
+    const auto x = s.position(i), v = s.velocity(i);
+    const double vp = std::sqrt(v[1] * v[1] + v[2] * v[2]);
+    data_.push_back(x[0]);
+    data_.push_back(v[0]);
     data_.push_back(vp);
-    data_.push_back(std::sqrt(s.vx[i] * s.vx[i] + vp * vp));
+    data_.push_back(std::sqrt(v[0] * v[0] + vp * vp));
   }
 }
 
@@ -99,7 +100,7 @@ void section_sums(const System& s, int body, const std::vector<double>* want, do
       const std::size_t i = i0 + q;
       if (!s.active(i)) continue;
       m[ix] += s.node_mass(i);
-      mv[ix] += s.node_mass(i) * s.vx[i];
+      mv[ix] += s.node_mass(i) * s.vx[s.kinematic_slot(i)];
     }
   }
 }
@@ -365,7 +366,7 @@ SpallResult detect_spall(const System& s, const std::vector<std::size_t>& initia
         if (s.body_of(i) != body) return;
         const double m = s.node_mass(i);
         p[0] += m;
-        p[1] += m * s.vx[i];
+        p[1] += m * s.vx[s.kinematic_slot(i)];
         if (s.reference_position(i)[0] >= rear_x) p[2] = 1.;
         p[3] = double(initial[i - l0]); // exact: labels < 2^53
       });
@@ -398,14 +399,15 @@ std::vector<Fragment> find_fragments(const System& s, double rear_x) {
       piece_sums(s, owned_fragment_labels(s), width, [&](std::size_t i, double* f, bool fresh) {
         if (fresh) f[body] = double(s.body_of(i));
         const double m = s.node_mass(i);
+        const std::size_t w = s.kinematic_slot(i);
         f[nodes] += 1.;
         f[mass] += m;
-        f[cx] += m * s.px[i];
-        f[cy] += m * s.py[i];
-        f[cz] += m * s.pz[i];
-        f[ux] += m * s.vx[i];
-        f[uy] += m * s.vy[i];
-        f[uz] += m * s.vz[i];
+        f[cx] += m * s.px[w];
+        f[cy] += m * s.py[w];
+        f[cz] += m * s.pz[w];
+        f[ux] += m * s.vx[w];
+        f[uy] += m * s.vy[w];
+        f[uz] += m * s.vz[w];
         if (f[body] == double(s.body_of(i)) && s.reference_position(i)[0] >= rear_x) f[rear] = 1.;
       });
   std::vector<Fragment> frags;
@@ -479,8 +481,10 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
   std::vector<double> speed;
   speed.reserve(hi > lo ? hi - lo : 0);
   for (std::size_t i = lo; i < hi; ++i)
-    if (s.active(i))
-      speed.push_back(std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]));
+    if (s.active(i)) {
+      const auto v = s.velocity(i);
+      speed.push_back(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+    }
   RearEjection r;
   r.time = s.time();
   std::uint64_t n = speed.size();

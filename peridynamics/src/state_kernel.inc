@@ -74,7 +74,8 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
         const double om_k = om_one + om_inv / len_k;
-        const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
+        const std::int64_t pw = std::int64_t(i0) - std::int64_t(D.property_lo);
+        const double *Xi = D.px + pw, *Yi = D.py + pw, *Zi = D.pz + pw; // (property window)
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
         const double* s0i = D.critical_stretch + (std::int64_t(i0) - std::int64_t(D.property_lo));
         const double* s0j = s0i + d;
@@ -163,7 +164,8 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         const double om_k = om_one + om_inv / len_k;
         const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
         const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
-        const double *Xi = D.px + i0, *Yi = D.py + i0, *Zi = D.pz + i0;
+        const std::int64_t pw = std::int64_t(i0) - std::int64_t(D.property_lo);
+        const double *Xi = D.px + pw, *Yi = D.py + pw, *Zi = D.pz + pw; // (property window)
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
         const double *Ai = A + (std::int64_t(i0) - LO), *Bi = B + (std::int64_t(i0) - LO);
         const double *Aj = Ai + d, *Bj = Bi + d;

@@ -478,6 +478,7 @@ void System::finalize() {
   // window, so that their memory falls as 1/P (the property fields are cut first: the cut does
   // not add to the peak).
   keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
+  build_exchange();       // the halo (slots in the window just cut)
   // accelerations over the bond window (the kernel's slabs and R ahead; one rank: every node)
   for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
   materialize_bond_state(); // this rank's window only (one rank: done above)
@@ -784,8 +785,8 @@ bool System::contact_list_stale() const {
                                                                                : hi0, hi1, hi2)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
-    const std::size_t o = std::size_t(i - i0);
-    const double dx = px[i] - bx_[o], dy = py[i] - by_[o], dz = pz[i] - bz_[o];
+    const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
+    const double dx = px[w] - bx_[o], dy = py[w] - by_[o], dz = pz[w] - bz_[o];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
     lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
     lo2 = std::min(lo2, dz), hi2 = std::max(hi2, dz);
@@ -802,8 +803,8 @@ bool System::contact_list_stale() const {
 #pragma omp parallel for schedule(static) reduction(|| : stale)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!active_[i]) continue;
-    const std::size_t o = std::size_t(i - i0);
-    const double dx = px[i] - bx_[o] - c0, dy = py[i] - by_[o] - c1, dz = pz[i] - bz_[o] - c2;
+    const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
+    const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
   if (distributed()) {
@@ -815,7 +816,8 @@ bool System::contact_list_stale() const {
 }
 
 std::vector<std::uint32_t>
-System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus) {
+System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus,
+                           std::vector<double>& remote_position) {
   // This rank's nodes, then every node of another rank that lies within reach (largest contact
   // distance + skin) of the bounding box of this rank's current positions: a superset of the
   // nodes within reach of any of its nodes, which is all the search needs (contact_list.h).
@@ -826,7 +828,7 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
   for (std::size_t i = own_begin_; i < own_end_; ++i) {
     if (!active_[i]) continue;
-    const double x[3] = {px[i], py[i], pz[i]};
+    const double x[3] = {px[kin(i)], py[kin(i)], pz[kin(i)]};
     for (int a = 0; a < 3; ++a)
       box[a] = std::min(box[a], x[a]), box[3 + a] = std::max(box[3 + a], x[a]);
   }
@@ -841,10 +843,12 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
     for (int a = 0; a < 3 && overlap; ++a) // this rank's box against q's grown by reach
       overlap = b[a] <= b[3 + a] && box[a] <= b[3 + a] + reach && box[3 + a] >= b[a] - reach;
     if (overlap)
-      for (std::size_t i = own_begin_; i < own_end_; ++i)
-        if (active_[i] && px[i] >= b[0] - reach && px[i] <= b[3] + reach && py[i] >= b[1] - reach &&
-            py[i] <= b[4] + reach && pz[i] >= b[2] - reach && pz[i] <= b[5] + reach)
+      for (std::size_t i = own_begin_; i < own_end_; ++i) {
+        const std::size_t w = kin(i);
+        if (active_[i] && px[w] >= b[0] - reach && px[w] <= b[3] + reach && py[w] >= b[1] - reach &&
+            py[w] <= b[4] + reach && pz[w] >= b[2] - reach && pz[w] <= b[5] + reach)
           out.push_back(std::uint32_t(i));
+      }
     sc[q] = int(out.size()) - sd[q];
   }
   MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, comm_);
@@ -855,8 +859,8 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
                 MPI_UINT32_T, comm_);
   std::vector<double> xo(4 * out.size()), xi(4 * in.size());
   for (std::size_t n = 0; n < out.size(); ++n) {
-    const std::size_t i = out[n];
-    xo[4 * n] = px[i], xo[4 * n + 1] = py[i], xo[4 * n + 2] = pz[i];
+    const std::size_t i = out[n], w = kin(i);
+    xo[4 * n] = px[w], xo[4 * n + 1] = py[w], xo[4 * n + 2] = pz[w];
     xo[4 * n + 3] = node_micromodulus(i);
   }
   for (std::size_t q = 0; q < P; ++q) sc[q] *= 4, sd[q] *= 4, rc[q] *= 4, rd[q] *= 4;
@@ -865,9 +869,10 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   std::vector<std::uint32_t> cand(own_end_ - own_begin_);
   std::iota(cand.begin(), cand.end(), std::uint32_t(own_begin_));
   remote_micromodulus.clear();
+  remote_position.clear();
   for (std::size_t n = 0; n < in.size(); ++n) {
     const std::uint32_t j = in[n];
-    px[j] = xi[4 * n], py[j] = xi[4 * n + 1], pz[j] = xi[4 * n + 2];
+    remote_position.insert(remote_position.end(), {xi[4 * n], xi[4 * n + 1], xi[4 * n + 2]});
     remote_micromodulus.emplace_back(j, xi[4 * n + 3]);
     cand.push_back(j);
   }
@@ -885,12 +890,16 @@ void System::build_contact_list() {
   in.search_end = own_end_;
   std::vector<std::uint32_t> candidates;
   std::vector<std::pair<std::uint32_t, double>> remote_c;
+  std::vector<double> remote_x; // current positions of the candidates from other ranks
   if (distributed()) {
-    candidates = contact_candidates(remote_c);
+    candidates = contact_candidates(remote_c, remote_x);
     in.candidates = candidates.data();
     in.candidate_count = candidates.size();
   }
+  // current positions: the searched nodes' from the window, the other candidates' as sent
   in.px = px.data(), in.py = py.data(), in.pz = pz.data();
+  in.position_first = property_lo_;
+  in.other_p = remote_x.data();
   // reference positions: the rank's own (property window) and those of the candidates from
   // other ranks, held or recomputed (reference_position), in candidate order
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
@@ -936,7 +945,30 @@ void System::build_contact_list() {
   if (unknown != std::numeric_limits<std::int64_t>::max())
     throw std::logic_error("System contact list: partner " + std::to_string(unknown) +
                            " is neither in this rank's property window nor a contact candidate");
-  const std::int64_t a = std::int64_t(own_begin_), e = std::int64_t(own_end_);
+  if (distributed()) {
+    // partners beyond the property window become ghosts (with those share_nodes keeps), their
+    // positions the ones their owners just sent; then every pair's kinematic slot
+    std::vector<std::uint32_t> g = shared_ghost_;
+    for (auto j : contact_.j)
+      if (!in_property_window(j)) g.push_back(j);
+    std::sort(g.begin(), g.end());
+    g.erase(std::unique(g.begin(), g.end()), g.end());
+    set_ghosts(std::move(g));
+    const std::size_t own = own_end_ - own_begin_;
+    for (std::size_t s = own; s < candidates.size(); ++s) {
+      const std::size_t j = candidates[s];
+      if (in_property_window(j)) continue; // (halo: exchanged this step already)
+      const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(j));
+      if (it == ghost_.end() || *it != j) continue;
+      const std::size_t w = property_stride_ + std::size_t(it - ghost_.begin());
+      const double* x = remote_x.data() + 3 * (s - own);
+      px[w] = x[0], py[w] = x[1], pz[w] = x[2];
+    }
+  }
+  contact_slot_.resize(contact_.j.size());
+  for (std::size_t p = 0; p < contact_.j.size(); ++p)
+    contact_slot_[p] = std::uint32_t(kinematic_slot(contact_.j[p]));
+  const std::int64_t a = std::int64_t(kin(own_begin_)), e = a + std::int64_t(own_end_ - own_begin_);
   bx_.assign(px.begin() + a, px.begin() + e);
   by_.assign(py.begin() + a, py.begin() + e);
   bz_.assign(pz.begin() + a, pz.begin() + e);
@@ -952,9 +984,10 @@ void System::compute_contact_forces() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
+    const std::size_t wi = kin(std::size_t(i));
     for (std::size_t p = contact_.begin(std::size_t(i)); p < contact_.end(std::size_t(i)); ++p) {
-      const std::size_t j = contact_.j[p];
-      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const std::size_t wj = contact_slot_[p];
+      const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
       const double r2 = dx * dx + dy * dy + dz * dz, d = contact_.d[p];
       if (r2 >= d * d) continue;
       const double r = std::sqrt(r2);
@@ -988,9 +1021,9 @@ void System::check_state() const {
   std::int64_t bad = N;
 #pragma omp parallel for schedule(static) reduction(min : bad)
   for (std::int64_t i = i0; i < i1; ++i) {
-    const double v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
-    const std::size_t w = std::size_t(i) - bond_lo_;
-    if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[i] + py[i] + pz[i]) ||
+    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    const double v2 = vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s];
+    if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[s] + py[s] + pz[s]) ||
         !std::isfinite(ax[w] + ay[w] + az[w]))
       bad = std::min(bad, i);
   }
@@ -998,9 +1031,12 @@ void System::check_state() const {
   if (bad == N) return;
   const std::size_t i = std::size_t(bad);
   // the owner's values (every rank stops with the same message)
-  double a[9] = {px[i], py[i], pz[i], vx[i], vy[i], vz[i], NAN, NAN, NAN};
-  if (in_bond_window(i)) // accelerations: the owner's (its bond window holds its nodes)
-    a[6] = ax[i - bond_lo_], a[7] = ay[i - bond_lo_], a[8] = az[i - bond_lo_];
+  double a[9] = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN};
+  if (i >= own_begin_ && i < own_end_) { // the owner's values (its windows hold its nodes)
+    const std::size_t s = kin(i), w = i - bond_lo_;
+    const double v[9] = {px[s], py[s], pz[s], vx[s], vy[s], vz[s], ax[w], ay[w], az[w]};
+    std::copy(v, v + 9, a);
+  }
   if (distributed()) MPI_Bcast(a, 9, MPI_DOUBLE, owner_of(i), comm_);
   std::ostringstream os;
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
@@ -1020,25 +1056,24 @@ void System::step() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
-    const std::size_t w = std::size_t(i) - bond_lo_;
-    vx[i] += h * ax[w];
-    vy[i] += h * ay[w];
-    vz[i] += h * az[w];
-    px[i] += dt * vx[i];
-    py[i] += dt * vy[i];
-    pz[i] += dt * vz[i];
+    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    vx[s] += h * ax[w];
+    vy[s] += h * ay[w];
+    vz[s] += h * az[w];
+    px[s] += dt * vx[s];
+    py[s] += dt * vy[s];
+    pz[s] += dt * vz[s];
   }
   if (distributed()) exchange_positions();
   compute_forces();
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!active_[i]) continue;
-    const std::size_t w = std::size_t(i) - bond_lo_;
-    vx[i] += h * ax[w];
-    vy[i] += h * ay[w];
-    vz[i] += h * az[w];
+    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    vx[s] += h * ax[w];
+    vy[s] += h * ay[w];
+    vz[s] += h * az[w];
   }
-  if (distributed()) synced_ = false;
   ++step_;
   time_ = double(step_) * dt_;
   check_state();
@@ -1091,7 +1126,8 @@ template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
     const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    const std::size_t wi = kin(i), wj = kin(j);
+    const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
     const double r0 = bond_reference_length(i, k);
     const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
     f(r0, state == bond_cut ? std::min(e, 0.) : e,
@@ -1168,7 +1204,8 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
     const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+    const std::size_t wi = kin(i), wj = kin(j);
+    const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
     W += bond_energy<M>(i, k, std::sqrt(dx * dx + dy * dy + dz * dz), state, cb, syb);
   }
   return W;
@@ -1265,8 +1302,9 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
     const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
     for (std::size_t i = c0; i < c1; ++i) {
+      const std::size_t s = kin(i);
       kinetic[i - n0] =
-          active_[i] ? 0.5 * node_mass(i) * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) : 0.;
+          active_[i] ? 0.5 * node_mass(i) * (vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]) : 0.;
       elastic[i - n0] = 0.;
       contact[i - n0] = 0.;
     }
@@ -1276,7 +1314,8 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         if (state == absent) continue;
         const std::size_t bi = node_body_[i];
         const std::size_t j = std::size_t(std::int64_t(i) + bodies_[bi].linear_offset[k]);
-        const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+        const std::size_t wi = kin(i), wj = kin(j);
+        const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
         if (!state_based && (state == intact || state == bond_cut))
           elastic[i - n0] += bond_energy<BondM::value>(i, k, r, state, cb[bi], syb[bi]);
@@ -1297,8 +1336,8 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         elastic[i - n0] *= volume_;
       if (opt_.contact.enabled)
         for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
-          const std::size_t j = contact_.j[p];
-          const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+          const std::size_t wi = kin(i), wj = contact_slot_[p];
+          const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
           // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
           contact[i - n0] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
@@ -1316,9 +1355,10 @@ std::array<double, 3> System::momentum() const {
     for (std::size_t i = own_begin_; i < own_end_; ++i) {
       if (!active_[i]) continue;
       const double m = node_mass(i);
-      acc[0] += m * vx[i];
-      acc[1] += m * vy[i];
-      acc[2] += m * vz[i];
+      const std::size_t s = kin(i);
+      acc[0] += m * vx[s];
+      acc[1] += m * vy[s];
+      acc[2] += m * vz[s];
     }
   });
   return p;
@@ -1405,12 +1445,13 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   h5::write_collectively(
       path, comm,
       [&](h5::CollectiveFile& f) {
-        f.write_columns("/px", 0, N, b, n, px.data() + b, 0);
-        f.write_columns("/py", 0, N, b, n, py.data() + b, 0);
-        f.write_columns("/pz", 0, N, b, n, pz.data() + b, 0);
-        f.write_columns("/vx", 0, N, b, n, vx.data() + b, 0);
-        f.write_columns("/vy", 0, N, b, n, vy.data() + b, 0);
-        f.write_columns("/vz", 0, N, b, n, vz.data() + b, 0);
+        const std::size_t s = kin(b); // the own nodes' slots: consecutive in the window
+        f.write_columns("/px", 0, N, b, n, px.data() + s, 0);
+        f.write_columns("/py", 0, N, b, n, py.data() + s, 0);
+        f.write_columns("/pz", 0, N, b, n, pz.data() + s, 0);
+        f.write_columns("/vx", 0, N, b, n, vx.data() + s, 0);
+        f.write_columns("/vy", 0, N, b, n, vy.data() + s, 0);
+        f.write_columns("/vz", 0, N, b, n, vz.data() + s, 0);
         // this rank's bond window holds its nodes' rows of the per-bond arrays
         f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
                         bond_stride_);
@@ -1479,7 +1520,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     std::string why;
     int ours = 1;
     std::optional<h5::File> f;
-    std::vector<double> kin[6], nps;
+    std::vector<double> own_kin[6], nps;
     std::vector<std::uint8_t> nbs;
     double step = -1.;
     const std::size_t b = own_begin_;
@@ -1497,7 +1538,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
         // from their owners below, as after any step): no rank reads every node's
         const std::size_t n = size(), K = stencil_.size(), m = own_end_ - own_begin_;
         const char* names[6] = {"/px", "/py", "/pz", "/vx", "/vy", "/vz"};
-        for (int a = 0; a < 6; ++a) kin[a] = f->read_column_block(names[a], 0, n, b, m);
+        for (int a = 0; a < 6; ++a) own_kin[a] = f->read_column_block(names[a], 0, n, b, m);
         // this rank's bond window of every row
         nbs = f->read_byte_column_block("/bond_state", K, n, bond_lo_, bond_stride_);
         if (!plastic_stretch.empty())
@@ -1523,12 +1564,11 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     }
     std::vector<double>* to[6] = {&px, &py, &pz, &vx, &vy, &vz};
     for (int a = 0; a < 6; ++a)
-      std::copy(kin[a].begin(), kin[a].end(), to[a]->begin() + std::ptrdiff_t(b));
+      std::copy(own_kin[a].begin(), own_kin[a].end(), to[a]->begin() + std::ptrdiff_t(kin(b)));
     bond_state = std::move(nbs);
     if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
     step_ = std::size_t(step);
     time_ = double(step_) * dt_;
-    synced_ = !distributed(); // the other nodes' positions are the owners' (exchanged)
     if (opt_.contact.enabled) build_contact_list(); // from the own nodes and their candidates
     if (distributed()) exchange_positions();        // halo and contact partners
     compute_forces(); // accelerations of the saved state: a deterministic function of it
@@ -1548,7 +1588,7 @@ std::uint64_t System::state_hash() const {
   const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
   std::vector<std::pair<const std::uint8_t*, std::size_t>> rows; // this rank's part of each row
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz})
-    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(v->data() + own_begin_),
+    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(v->data() + kin(own_begin_)),
                       n * sizeof(double));
   for (std::size_t k = 0; k < K; ++k)
     rows.emplace_back(n ? bond_state.data() + bond_slot(own_begin_, k) : nullptr, n);
@@ -1697,7 +1737,6 @@ void System::decompose() {
   if (N > std::size_t(std::numeric_limits<int>::max()))
     throw std::runtime_error("domain decomposition: more than 2^31 nodes");
   halo_slabs_ = (is_state_based(opt_.bond_model) ? 2 : 1) * reaction_slabs_;
-  build_exchange();
 }
 
 void System::set_bond_window() {
@@ -1740,7 +1779,7 @@ void System::keep_property_window() {
     release_pages_past(v, count);
   };
   for (auto* v : {&bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &micromodulus_,
-                  &surface_factor_, &rx, &ry, &rz})
+                  &surface_factor_, &rx, &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
     keep(*v, lo, hi - lo);
   property_lo_ = lo, property_stride_ = hi - lo;
 }
@@ -1809,6 +1848,9 @@ void System::build_exchange() {
   send_nodes_.assign(P, {});
   for (std::size_t q = 0; q < P; ++q)
     send_nodes_[q].assign(sflat.begin() + sd[q], sflat.begin() + sd[q] + sc[q]);
+  recv_slot_.resize(rflat.size()); // (every received node is held: window or ghost)
+  for (std::size_t n = 0; n < rflat.size(); ++n)
+    recv_slot_[n] = std::uint32_t(kinematic_slot(rflat[n]));
   recv_buf_.resize(3 * rflat.size());
   send_buf_.resize(3 * sflat.size());
 }
@@ -1830,9 +1872,10 @@ void System::exchange_positions() {
     const auto& snd = send_nodes_[std::size_t(q)];
     double* buf = send_buf_.data() + so;
     for (std::size_t n = 0; n < snd.size(); ++n) {
-      buf[3 * n] = px[snd[n]];
-      buf[3 * n + 1] = py[snd[n]];
-      buf[3 * n + 2] = pz[snd[n]];
+      const std::size_t w = kin(snd[n]);
+      buf[3 * n] = px[w];
+      buf[3 * n + 1] = py[w];
+      buf[3 * n + 2] = pz[w];
     }
     if (!snd.empty()) {
       req.emplace_back();
@@ -1841,27 +1884,81 @@ void System::exchange_positions() {
     so += 3 * snd.size();
   }
   MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
-  ro = 0;
-  for (int q = 0; q < ranks_; ++q) {
-    const auto& r = recv_nodes_[std::size_t(q)];
-    const double* buf = recv_buf_.data() + ro;
-    for (std::size_t n = 0; n < r.size(); ++n) {
-      px[r[n]] = buf[3 * n];
-      py[r[n]] = buf[3 * n + 1];
-      pz[r[n]] = buf[3 * n + 2];
-    }
-    ro += 3 * r.size();
+  for (std::size_t n = 0; n < recv_slot_.size(); ++n) { // (rank after rank, as received)
+    const std::size_t w = recv_slot_[n];
+    px[w] = recv_buf_[3 * n];
+    py[w] = recv_buf_[3 * n + 1];
+    pz[w] = recv_buf_[3 * n + 2];
   }
 }
 
-void System::synchronize() {
-  if (!distributed() || synced_) return;
-  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz}) allgather_nodes(v->data());
-  synced_ = true;
+std::array<std::vector<double>, 6> System::gathered_kinematics() const {
+  std::array<std::vector<double>, 6> all;
+  const std::vector<double>* mine[6] = {&px, &py, &pz, &vx, &vy, &vz};
+  for (std::size_t a = 0; a < 6; ++a) {
+    if (!distributed()) {
+      all[a] = *mine[a];
+      continue;
+    }
+    all[a].assign(size(), 0.);
+    const std::size_t s = kin(own_begin_);
+    std::copy_n(mine[a]->data() + s, own_end_ - own_begin_, all[a].data() + own_begin_);
+    allgather_nodes(all[a].data());
+  }
+  return all;
+}
+
+std::size_t System::ghost_slot(std::size_t i) const {
+  const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(i));
+  if (it == ghost_.end() || *it != i)
+    throw std::logic_error("System: rank " + std::to_string(rank_) + " holds no position of node " +
+                           std::to_string(i) + " (neither in its property window [" +
+                           std::to_string(property_lo_) + ", " +
+                           std::to_string(property_lo_ + property_stride_) +
+                           ") nor a ghost: share_nodes makes one)");
+  return property_stride_ + std::size_t(it - ghost_.begin());
+}
+
+void System::set_ghosts(std::vector<std::uint32_t> g) {
+  if (g == ghost_) return;
+  const std::size_t W = property_stride_;
+  for (auto* v : {&px, &py, &pz, &vx, &vy, &vz}) {
+    const std::vector<double> old(v->begin() + std::ptrdiff_t(W), v->end());
+    v->resize(W + g.size());
+    for (std::size_t q = 0; q < g.size(); ++q) {
+      const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), g[q]);
+      (*v)[W + q] = it != ghost_.end() && *it == g[q] ? old[std::size_t(it - ghost_.begin())] : NAN;
+    }
+  }
+  ghost_ = std::move(g);
 }
 
 void System::share_nodes(const std::vector<std::size_t>& nodes) {
-  if (!distributed() || synced_ || nodes.empty()) return;
+  if (!distributed() || nodes.empty()) return;
+  // a listed node beyond the window becomes a ghost, for good (the slots of the exchange and
+  // the contact pairs move with the new ghost set)
+  std::vector<std::uint32_t> add;
+  for (auto i : nodes)
+    if (!in_property_window(i) &&
+        !std::binary_search(shared_ghost_.begin(), shared_ghost_.end(), std::uint32_t(i)))
+      add.push_back(std::uint32_t(i));
+  if (!add.empty()) {
+    shared_ghost_.insert(shared_ghost_.end(), add.begin(), add.end());
+    std::sort(shared_ghost_.begin(), shared_ghost_.end());
+    shared_ghost_.erase(std::unique(shared_ghost_.begin(), shared_ghost_.end()),
+                        shared_ghost_.end());
+    std::vector<std::uint32_t> g;
+    std::set_union(ghost_.begin(), ghost_.end(), shared_ghost_.begin(), shared_ghost_.end(),
+                   std::back_inserter(g));
+    set_ghosts(std::move(g));
+    // the ghosts behind the window moved: the pairs' and the received nodes' slots with them
+    // (local: the exchange itself is unchanged)
+    for (std::size_t p = 0; p < contact_.j.size(); ++p)
+      contact_slot_[p] = std::uint32_t(kinematic_slot(contact_.j[p]));
+    recv_slot_.clear();
+    for (const auto& r : recv_nodes_)
+      for (auto j : r) recv_slot_.push_back(std::uint32_t(kinematic_slot(j)));
+  }
   // each owner's listed nodes in list order, 6 values each, gathered in rank order
   const std::size_t P = std::size_t(ranks_);
   std::vector<int> count(P, 0), offset(P, 0);
@@ -1869,8 +1966,10 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
   for (std::size_t q = 1; q < P; ++q) offset[q] = offset[q - 1] + count[q - 1];
   std::vector<double> mine, all(6 * nodes.size());
   for (auto i : nodes)
-    if (i >= own_begin_ && i < own_end_)
-      mine.insert(mine.end(), {px[i], py[i], pz[i], vx[i], vy[i], vz[i]});
+    if (i >= own_begin_ && i < own_end_) {
+      const std::size_t s = kin(i);
+      mine.insert(mine.end(), {px[s], py[s], pz[s], vx[s], vy[s], vz[s]});
+    }
   MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), count.data(), offset.data(),
                  MPI_DOUBLE, comm_);
   std::vector<int> at = offset;
@@ -1878,7 +1977,8 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
     int& o = at[std::size_t(owner_of(i))];
     const double* v = all.data() + o;
     o += 6;
-    px[i] = v[0], py[i] = v[1], pz[i] = v[2], vx[i] = v[3], vy[i] = v[4], vz[i] = v[5];
+    const std::size_t s = kinematic_slot(i);
+    px[s] = v[0], py[s] = v[1], pz[s] = v[2], vx[s] = v[3], vy[s] = v[4], vz[s] = v[5];
   }
 }
 

@@ -89,11 +89,11 @@ void prepare(System& s) {
   }
 }
 
-// the leading x of the fragment [m]
-double fragment_front(const System& s) {
+// the leading x of the fragment [m], from every node's current x
+double fragment_front(const System& s, const std::vector<double>& px) {
   double x = 1.;
   for (std::size_t i = s.bodies()[1].first; i < s.size(); ++i)
-    if (in_slot(s, i) && s.reference_position(i)[0] > 17.5e-3) x = std::min(x, s.px[i]);
+    if (in_slot(s, i) && s.reference_position(i)[0] > 17.5e-3) x = std::min(x, px[i]);
   return x;
 }
 
@@ -104,8 +104,8 @@ struct Outcome {
   std::vector<std::uint8_t> state;
   std::vector<std::size_t> labels; // connected pieces over intact bonds
   std::vector<Fragment> fragments;
-  SpallResult spall; // of the column against its pieces at t = 0
-  std::size_t half_bonds = 0;
+  SpallResult spall;                      // of the column against its pieces at t = 0
+  std::size_t half_bonds = 0, ghosts = 0; // ghosts: the most any rank held in any step
   double fragment_front = 0.;
   std::vector<double> cuts; // column x [m] where a rank's nodes begin
 };
@@ -127,8 +127,10 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   const auto sys = prepared_system(m, comm, bond_changes);
   System& s = *sys;
   const auto initial_labels = owned_fragment_labels(s); // as run_impact keeps them
+  std::size_t ghosts = 0;
   for (int n = 0; n < steps; ++n) {
     s.step();
+    ghosts = std::max(ghosts, s.ghost_nodes());
     if (n + 1 == checkpoint_at) // collective: every rank writes its own nodes, no gather first
       s.write_checkpoint(checkpoint, "sig");
   }
@@ -136,7 +138,6 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   r.energies = s.energies(); // collective: before synchronize, from the owners' rows
   r.damage = s.damage();
   r.half_bonds = s.half_bonds();
-  r.fragment_front = fragment_front(s);
   // collective, from each rank's bond window (no gathered bond states)
   r.labels = fragment_labels(s);
   if (comm != MPI_COMM_NULL) {
@@ -150,11 +151,17 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
   r.hash = s.state_hash();
   r.fragments = find_fragments(s, 19.5e-3);
   r.spall = detect_spall(s, initial_labels, 1, 19.5e-3, 1e-4);
-  EXPECT_FALSE(s.synchronized() && comm != MPI_COMM_NULL && world_size() > 1);
-  s.synchronize();
-  EXPECT_EQ(s.state_hash(), r.hash);
-  r.px = s.px;
-  r.vx = s.vx;
+  // a rank holds positions and velocities of its property window and its ghosts only
+  const auto pw = s.property_window();
+  EXPECT_EQ(s.px.size(), pw[1] - pw[0] + s.ghost_nodes());
+  EXPECT_EQ(s.vz.size(), s.px.size());
+  r.ghosts = ghosts;
+  if (comm != MPI_COMM_NULL)
+    MPI_Allreduce(MPI_IN_PLACE, &r.ghosts, 1, MPI_UNSIGNED_LONG, MPI_MAX, comm);
+  const auto k = s.gathered_kinematics();
+  r.px = k[0];
+  r.vx = k[3];
+  r.fragment_front = fragment_front(s, r.px);
   r.state = s.gathered_bond_state();
   r.plastic = s.gathered_plastic_stretch();
   return r;
@@ -333,9 +340,8 @@ TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {
     ASSERT_TRUE(s.read_checkpoint(path, "sig"));
     EXPECT_EQ(s.steps_done(), 30u);
     while (s.steps_done() < 50) s.step();
-    s.synchronize();
     EXPECT_EQ(s.state_hash(), ref.hash);
-    EXPECT_EQ(s.px, ref.px);
+    EXPECT_EQ(s.gathered_kinematics()[0], ref.px);
   }
   MPI_Barrier(MPI_COMM_WORLD);
   if (world_rank() == 0) {
@@ -498,6 +504,99 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
 // partners from its nodes and the other ranks' nodes within reach of its bounding box, whose
 // owners send them (no gather of every position); the lists of all ranks together must be the
 // full list: dense and hashed (a far body) grids, quiet and strongly displaced lattices.
+// A rank holds positions and velocities for its property window and for ghosts only. Here a
+// third body (a pellet, the last nodes: owned by the last rank) is pressed against the side of
+// the column's front (owned by the first rank), so each of those ranks has contact partners far
+// beyond its window from the first step on: ghosts whose positions come from their owners every
+// step. Against one rank, bit for bit: the state, the energies (contact included) and, after
+// share_nodes has made far nodes ghosts mid-run (which moves the ghost slots), the rest of the
+// run; the shared nodes read their owners' values.
+TEST(Decomposition, FarContactPartnersAreGhostsWithTheOneRankState) {
+  auto make = [](MPI_Comm comm) {
+    auto b = bodies(300.);
+    b.push_back({"pellet",
+                 Material::westerly_granite(),
+                 {2e-3, 6e-3, 1e-3},
+                 {3e-3, 2e-3, 3e-3},
+                 {0, -150., 0}});
+    auto s = std::make_unique<System>(b, options(BondModel::microplastic));
+    if (comm != MPI_COMM_NULL) s->distribute(comm);
+    s->finalize();
+    return s;
+  };
+  const auto one = make(MPI_COMM_NULL), many = make(MPI_COMM_WORLD);
+  const auto& pellet = one->bodies()[2];
+  std::vector<std::size_t> far; // a pellet node, the column's rear corner, the impactor's first
+  far.push_back(pellet.first + pellet.size() / 2);
+  far.push_back(one->bodies()[1].first + one->bodies()[1].size() - 1);
+  far.push_back(0);
+  std::size_t ghosts = 0, checked = 0;
+  const auto pw = many->property_window();
+  for (int n = 0; n < 60; ++n) {
+    const std::size_t rebuilds = many->contact_rebuilds();
+    one->step();
+    many->step();
+    ghosts = std::max(ghosts, many->ghost_nodes());
+    // every ghost other than the shared ones is a contact partner: its owner's position of this
+    // step (received into its slot, which share_nodes below moves)
+    for (std::size_t i = 0; i < many->size(); ++i) {
+      if ((i >= pw[0] && i < pw[1]) || std::find(far.begin(), far.end(), i) != far.end()) continue;
+      try {
+        ASSERT_EQ(many->position(i), one->position(i)) << "ghost " << i << " step " << n;
+        checked += many->contact_rebuilds() == rebuilds; // received, not from a rebuild
+      } catch (const std::logic_error&) {                // not held here
+      }
+    }
+    if (n == 29 || n == 40) {
+      // (at 40 nodes of small index: new ghosts ahead of those held, which moves their slots;
+      // the step after 40 rebuilds no contact list)
+      const auto& col = one->bodies()[1];
+      if (n == 40) far.insert(far.end(), {5, col.first + 19 * col.n[1] * col.n[2] + 1});
+      many->share_nodes(far);
+      const auto all = one->gathered_kinematics();
+      for (auto i : far) {
+        EXPECT_EQ(many->position(i), one->position(i)) << i;
+        EXPECT_EQ(many->velocity(i), one->velocity(i)) << i;
+        EXPECT_EQ(many->position(i)[0], all[0][i]);
+      }
+    }
+  }
+  EXPECT_EQ(many->state_hash(), one->state_hash());
+  const auto a = one->gathered_kinematics(), b = many->gathered_kinematics();
+  for (std::size_t c = 0; c < 6; ++c) EXPECT_EQ(a[c], b[c]) << "component " << c;
+  const Energies ea = one->energies(), eb = many->energies();
+  EXPECT_GT(ea.contact, 0.); // the pellet presses on the column
+  EXPECT_EQ(ea.kinetic, eb.kinetic);
+  EXPECT_EQ(ea.elastic, eb.elastic);
+  EXPECT_EQ(ea.contact, eb.contact);
+  // the pellet was slowed by the contact (its mean vy rose from -150 m/s)
+  double vy = 0.;
+  for (std::size_t i = pellet.first; i < pellet.first + pellet.size(); ++i) vy += a[4][i];
+  EXPECT_GT(vy / double(pellet.size()), -149.);
+  if (world_size() > 1) {
+    unsigned long most = ghosts, seen = checked;
+    MPI_Allreduce(MPI_IN_PLACE, &most, 1, MPI_UNSIGNED_LONG, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &seen, 1, MPI_UNSIGNED_LONG, MPI_SUM, MPI_COMM_WORLD);
+    EXPECT_GT(seen, 100u); // ghost positions checked in steps without a list rebuild
+    // at least the pellet's bottom layer (3 x 3 nodes), far beyond the first rank's window
+    EXPECT_GE(most, 9u);
+    // a rank holds no other node's position: asking for one is an error, not a stale value
+    std::size_t outside = SIZE_MAX;
+    for (std::size_t i = 0; i < many->size() && outside == SIZE_MAX; ++i)
+      if ((i < pw[0] || i >= pw[1]) && std::find(far.begin(), far.end(), i) == far.end()) {
+        bool ghost = true;
+        try {
+          many->kinematic_slot(i);
+        } catch (const std::logic_error&) {
+          ghost = false;
+        }
+        if (!ghost) outside = i;
+      }
+    EXPECT_NE(outside, SIZE_MAX);
+    EXPECT_LT(many->px.size(), many->size());
+  }
+}
+
 TEST(Decomposition, ContactListsOverRanksMatchBruteForce) {
   const double h = 1e-3;
   struct Case {

@@ -118,8 +118,8 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
       path, s.ranks() > 1 ? s.communicator() : MPI_COMM_SELF,
       [&](h5::CollectiveFile& f) {
         for (std::size_t q = 0; q < n; ++q) {
-          const std::size_t i = b + q;
-          xyz[3 * q] = s.px[i], xyz[3 * q + 1] = s.py[i], xyz[3 * q + 2] = s.pz[i];
+          const auto x = s.position(b + q);
+          xyz[3 * q] = x[0], xyz[3 * q + 1] = x[1], xyz[3 * q + 2] = x[2];
         }
         f.write_rows("/position", N, 3, b, n, xyz.data());
         const char* names[3] = {"/reference_position_x", "/reference_position_y",
@@ -128,10 +128,12 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
           for (std::size_t q = 0; q < n; ++q) column[q] = s.reference_position(b + q)[a];
           f.write_columns(names[a], 0, N, b, n, column.data(), 0);
         }
-        f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + b, 0);
+        // (the own nodes' slots are consecutive)
+        f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + (n ? s.kinematic_slot(b) : 0), 0);
         for (std::size_t q = 0; q < n; ++q) {
           const std::size_t i = b + q;
-          column[q] = std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+          const auto v = s.velocity(i);
+          column[q] = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
           body[q] = s.active(i) ? s.body_of(i) : -1;
         }
         f.write_columns("/speed", 0, N, b, n, column.data(), 0);
@@ -219,7 +221,7 @@ int main(int argc, char** argv) {
     bool resumed = false;
     std::size_t first_step = 0;
     ImpactObserver obs;
-    obs.start = [&](const System& sys, bool was_resumed) {
+    obs.start = [&](System& sys, bool was_resumed) {
       resumed = was_resumed;
       first_step = sys.steps_done();
       const std::size_t total = static_cast<std::size_t>(std::llround(problem.end_time / sys.dt()));
@@ -236,6 +238,7 @@ int main(int argc, char** argv) {
       if (!resumed) {
         for (const auto& p : su.extra_points) extra_nodes.push_back(sys.nearest_node(p));
         extra = Tracers(sys, extra_nodes);
+        sys.share_nodes(extra_nodes); // (collective) held on every rank from now on
         if (!extra_nodes.empty()) extra.record(sys);
       } else {
         extra = Tracers(sys, extra_nodes);

@@ -34,7 +34,12 @@ struct ContactSearch {
   // search_begin + 1, ..., search_end - 1 (then any others); null: every node, and search_begin 0
   const std::uint32_t* candidates = nullptr;
   std::size_t candidate_count = 0;
-  const double *px = nullptr, *py = nullptr, *pz = nullptr; // current positions [m]
+  // current positions [m]: node i's at px[i - position_first] for the searched nodes (and for
+  // every node when candidates is null); the other candidates' (s >= own) at other_p[3 (s -
+  // own) + 0, 1, 2]
+  const double *px = nullptr, *py = nullptr, *pz = nullptr;
+  std::size_t position_first = 0;
+  const double* other_p = nullptr;
   // reference positions [m]: node i's at rx[i - reference_first] for the searched nodes (and
   // for every node when candidates is null); the other candidates' (candidates[s], s >= own =
   // search_end - search_begin) at other_rx[s - own], so that a rank needs to hold them only
@@ -91,7 +96,16 @@ private:
     const std::size_t o = s - (in_.search_end - in_.search_begin);
     return {in_.other_rx[o], in_.other_ry[o], in_.other_rz[o]};
   }
-  bool near_other_body(std::size_t i) const;
+  // current position of candidate s, node i (ContactSearch::px says where it is held)
+  std::array<double, 3> position(std::size_t s, std::size_t i) const {
+    if (!in_.candidates || s < in_.search_end - in_.search_begin) {
+      const std::size_t w = i - in_.position_first;
+      return {in_.px[w], in_.py[w], in_.pz[w]};
+    }
+    const double* p = in_.other_p + 3 * (s - (in_.search_end - in_.search_begin));
+    return {p[0], p[1], p[2]};
+  }
+  bool near_other_body(std::size_t s, std::size_t i) const;
   bool needs_search(std::size_t i, std::size_t s, std::int64_t c0, std::int64_t c1,
                     std::int64_t c2) const;
 

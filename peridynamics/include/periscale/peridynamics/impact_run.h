@@ -60,14 +60,17 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target_body);
 
 // Hooks for the caller's own output; every one optional.
 struct ImpactObserver {
-  std::function<void(const System&, bool resumed)> start;      // after set-up (and any resume)
+  // after set-up (and any resume); may call System::share_nodes (collective) for nodes it reads
+  std::function<void(System&, bool resumed)> start;
   std::function<void(const System&, std::size_t field)> field; // at output time `field`
   std::function<void(const System&)> step;                     // after every step
-  // Under a domain decomposition the step observer sees current positions and velocities only
-  // of the centre-line tracers and of these nodes (asked once, after start); the field
-  // observer those of the rank's own nodes and of the mid-plane nodes (write collectively, as
-  // the impact workflow's snapshots do), the finish observer those of the rank's own nodes
-  // (find_fragments and the other collective measurements need no more); start sees every node.
+  // Under a domain decomposition a rank holds positions and velocities only for its property
+  // window and the nodes it shares (System::kinematic_slot), current for its own nodes: start
+  // sees the centre-line tracers and what it shares itself; the step observer the centre-line
+  // tracers and these nodes (asked once, after start); the field observer the rank's own nodes
+  // and the mid-plane nodes (write collectively, as the impact workflow's snapshots do); the
+  // finish observer the rank's own nodes (find_fragments and the other collective measurements
+  // need no more).
   std::function<std::vector<std::size_t>(const System&)> step_nodes;
   std::function<void(const System&)> finish; // the final state
 };

@@ -17,11 +17,12 @@
 // positions, which both ends see identically.
 //
 // Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds positions, velocities and densities for the whole system (replicated), the
-// reference positions and the other property fields for its property window only (any node's
-// reference position: reference_position), and the accelerations and the per-bond arrays, bond
-// states included, for its bond window only (see bond_window, property_window), and owns one
-// contiguous
+// rank holds densities and node flags for the whole system (replicated, 10 B per node), the
+// positions, velocities, reference positions and the other property fields for its property
+// window only (positions and velocities also for a few ghost nodes: its contact partners beyond
+// the window and the nodes share_nodes asks for; see kinematic_slot; any node's reference
+// position: reference_position), and the accelerations and the per-bond arrays, bond states
+// included, for its bond window only (see bond_window, property_window), and owns one contiguous
 // range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
 // A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
 // slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
@@ -31,8 +32,7 @@
 // are (at each rebuild a rank bins its nodes with the nodes of other ranks within reach of its
 // nodes' bounding box, whose owners send their positions; so ejecta and fragments need no
 // migration). Everything else is exact on a rank for its own nodes only: velocities of other
-// nodes until synchronize() or share_nodes(); accelerations are held for the bond
-// window only (ax); bond
+// nodes until share_nodes(); accelerations are held for the bond window only (ax); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/contact_list.h"
@@ -219,15 +219,14 @@ public:
   int ranks() const { return ranks_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
   std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
-  // synchronize(): positions and velocities of every node on every rank (gathered from their
-  // owners; collective, free when already done or on one rank). Nothing in the library needs it
-  // any more (every measurement, checkpoint and snapshot works on each rank's own nodes); tests
-  // use it to compare whole states. Accelerations, bond states and plastic stretch stay in each
-  // rank's bond window (ax, gathered_bond_state). share_nodes(list): positions and velocities
-  // of the listed nodes only (tracers, every step).
-  void synchronize();
+  // share_nodes(list): the owners' current positions and velocities of the listed nodes on every
+  // rank (tracers, every step; collective). A listed node outside this rank's property window
+  // becomes a ghost (kinematic_slot) and stays one. gathered_kinematics(): px, py, pz, vx, vy,
+  // vz of every node, indexed by node, on every rank (collective; nothing in the library needs
+  // it: every measurement, checkpoint and snapshot works on each rank's own nodes; tests compare
+  // whole states with it).
   void share_nodes(const std::vector<std::size_t>& nodes);
-  bool synchronized() const { return synced_; }
+  std::array<std::vector<double>, 6> gathered_kinematics() const;
   // bond_state holds this rank's rows (false only before finalize)
   bool bond_states_allocated() const { return !bond_state_deferred_; }
 
@@ -310,13 +309,30 @@ public:
   }
 
   // ---- state (SoA) ---------------------------------------------------------------------------
-  // Positions and velocities of every node (replicated, see distribute). Reference positions
-  // of every node on one rank and before finalize(), after finalize() under distribute() of
-  // this rank's property window only, node i at [i - property_window()[0]] (any node:
-  // reference_position). Accelerations (allocated by finalize()) of every node on one rank,
-  // under distribute() of this rank's bond window only, node i at [i - bond_window()[0]] (exact
-  // on its own nodes).
+  // Positions and velocities (px .. vz) and reference positions (rx .. rz) of every node, node i
+  // at [i], on one rank and before finalize(); after finalize() under distribute() of this
+  // rank's property window, node i at [i - property_window()[0]], and px .. vz then of the
+  // ghosts behind it (kinematic_slot(i) says where any node held here is; any node's reference
+  // position: reference_position). Exact for the rank's own nodes; the halo and contact
+  // partners' positions are its owners' of this step, shared nodes' as of the last share_nodes.
+  // Accelerations (allocated by finalize()) of every node on one rank, under distribute() of
+  // this rank's bond window only, node i at [i - bond_window()[0]] (exact on its own nodes).
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
+  // Index of node i in px .. vz: i - property_window()[0] in the window (every node on one
+  // rank), else its ghost slot; a node this rank does not hold is a logic_error.
+  std::size_t kinematic_slot(std::size_t i) const {
+    if (in_property_window(i)) return i - property_lo_;
+    return ghost_slot(i);
+  }
+  std::array<double, 3> position(std::size_t i) const {
+    const std::size_t s = kinematic_slot(i);
+    return {px[s], py[s], pz[s]};
+  }
+  std::array<double, 3> velocity(std::size_t i) const {
+    const std::size_t s = kinematic_slot(i);
+    return {vx[s], vy[s], vz[s]};
+  }
+  std::size_t ghost_nodes() const { return ghost_.size(); }
   // K rows over this rank's bond window (bond_slot(i, k)): on one rank the window is every node
   // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Empty before finalize: the
   // set-up steps that change bonds (remove_node, break_bonds_*) are recorded and applied when
@@ -400,6 +416,8 @@ private:
   bool in_property_window(std::size_t i) const {
     return i >= property_lo_ && i - property_lo_ < property_stride_;
   }
+  // slot of node i of the property window in px .. vz (unchecked; kinematic_slot: any node)
+  std::size_t kin(std::size_t i) const { return i - property_lo_; }
   // finalize, distributed: chooses the property window and cuts the property fields, the
   // micromodulus, the surface factors and the reference positions to it
   void keep_property_window();
@@ -431,10 +449,18 @@ private:
   std::vector<int> node_count_, node_offset_;
   std::vector<std::size_t> slab_own_;
   std::size_t halo_slabs_ = 0;
-  bool synced_ = true; // positions and velocities of every node current here
   // per step: node indices whose positions this rank receives from / sends to each rank
   std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
+  std::vector<std::uint32_t> recv_slot_; // kinematic slots of recv_nodes_, rank after rank
   std::vector<double> recv_buf_, send_buf_;
+  // Ghosts: nodes beyond the property window whose positions and velocities this rank holds,
+  // ascending, at px[property_stride_ + g]: the contact partners of its nodes there (their
+  // positions come every step) and shared_ghost_ (share_nodes; kept for good).
+  std::vector<std::uint32_t> ghost_, shared_ghost_;
+  std::size_t ghost_slot(std::size_t i) const;
+  // the new ghost set (ascending): the values of the nodes held before are kept, new ones NaN
+  void set_ghosts(std::vector<std::uint32_t> ghosts);
+  std::vector<std::uint32_t> contact_slot_; // kinematic slot of each contact partner
   int owner_of(std::size_t node) const;
   void build_exchange();     // halo + contact partners (after each contact-list build)
   void exchange_positions(); // per step
@@ -482,8 +508,11 @@ private:
   void build_contact_list();
   // under distribute(): the candidate nodes; remote_micromodulus gets (node, c) of those that
   // came from other ranks, ascending by node (their contact springs' stiffness)
+  // and remote_position their current positions (3 per candidate from another rank, in
+  // candidate order)
   std::vector<std::uint32_t>
-  contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus);
+  contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote_micromodulus,
+                     std::vector<double>& remote_position);
   bool contact_list_stale() const;
   void compute_bond_forces();
   void compute_contact_forces();
