@@ -501,7 +501,8 @@ void System::finalize() {
     MPI_Allreduce(MPI_IN_PLACE, has_cut_.data(), int(has_cut_.size()), MPI_UINT8_T, MPI_MAX, comm_);
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
-  for (std::size_t i = window_lo; i < window_hi; ++i) inv_density_[i - window_lo] = 1. / density[i];
+  for (std::size_t i = window_lo; i < window_hi; ++i)
+    inv_density_[i - window_lo] = 1. / density[i - property_lo_];
   reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
   if (perturbed_) {
     bond_length_.assign(bond_stride_ * K, 0.);
@@ -584,7 +585,8 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
     }
   }
   for (std::size_t i = lo; i < hi; ++i)
-    if (active_[i] && sum[i - lo] > 0) dt[i - lo] = std::sqrt(2. * density[i] / sum[i - lo]);
+    if (active_[i] && sum[i - lo] > 0)
+      dt[i - lo] = std::sqrt(2. * density[i - property_lo_] / sum[i - lo]);
   return dt;
 }
 
@@ -946,8 +948,10 @@ void System::build_contact_list() {
     throw std::logic_error("System contact list: partner " + std::to_string(unknown) +
                            " is neither in this rank's property window nor a contact candidate");
   if (distributed()) {
-    // partners beyond the property window become ghosts (with those share_nodes keeps), their
-    // positions the ones their owners just sent; then every pair's kinematic slot
+    // partners beyond the property window become ghosts (with those share_nodes keeps); every
+    // candidate held here takes the position its owner just sent: a ghost's is new, and a node
+    // of the property window beyond the halo is not exchanged each step (only once it is a
+    // partner, from the next step on), so its slot may be old; then every pair's kinematic slot
     std::vector<std::uint32_t> g = shared_ghost_;
     for (auto j : contact_.j)
       if (!in_property_window(j)) g.push_back(j);
@@ -957,10 +961,14 @@ void System::build_contact_list() {
     const std::size_t own = own_end_ - own_begin_;
     for (std::size_t s = own; s < candidates.size(); ++s) {
       const std::size_t j = candidates[s];
-      if (in_property_window(j)) continue; // (halo: exchanged this step already)
-      const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(j));
-      if (it == ghost_.end() || *it != j) continue;
-      const std::size_t w = property_stride_ + std::size_t(it - ghost_.begin());
+      std::size_t w = 0;
+      if (in_property_window(j))
+        w = kin(j); // (a halo node's: the value exchanged this step, bit for bit)
+      else {
+        const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(j));
+        if (it == ghost_.end() || *it != j) continue;
+        w = property_stride_ + std::size_t(it - ghost_.begin());
+      }
       const double* x = remote_x.data() + 3 * (s - own);
       px[w] = x[0], py[w] = x[1], pz[w] = x[2];
     }
@@ -1778,8 +1786,8 @@ void System::keep_property_window() {
     if (from > 0) std::memmove(v.data(), v.data() + from, count * sizeof(double));
     release_pages_past(v, count);
   };
-  for (auto* v : {&bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &micromodulus_,
-                  &surface_factor_, &rx, &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
+  for (auto* v : {&density, &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus,
+                  &micromodulus_, &surface_factor_, &rx, &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
     keep(*v, lo, hi - lo);
   property_lo_ = lo, property_stride_ = hi - lo;
 }

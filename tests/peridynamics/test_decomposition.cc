@@ -71,6 +71,7 @@ void prepare_fields(System& s) {
     s.critical_stretch[i] *= 0.5 + rng.uniform_open();
     s.yield_strength[i] *= 0.6 + 0.8 * rng.uniform_open();
     s.shear_modulus[i] *= 0.7 + 0.6 * rng.uniform_open();
+    s.density[i] *= 0.8 + 0.4 * rng.uniform_open();
   }
   s.perturb_reference_positions(0.05, 11);
   s.perturb_reference_positions(0.02, 12, 1); // a second one, of the column only
@@ -268,8 +269,9 @@ TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
   EXPECT_GE(p[1], own[1]);
   EXPECT_EQ(one->property_window()[0], 0u);
   EXPECT_EQ(one->property_window()[1], N);
-  const std::vector<double> System::*fields[] = {&System::bulk_modulus, &System::yield_strength,
-                                                 &System::critical_stretch, &System::shear_modulus};
+  const std::vector<double> System::*fields[] = {&System::density, &System::bulk_modulus,
+                                                 &System::yield_strength, &System::critical_stretch,
+                                                 &System::shear_modulus};
   for (auto f : fields) {
     const auto& mine = (*many).*f;
     const auto& all = (*one).*f;
@@ -277,7 +279,7 @@ TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
     ASSERT_EQ(mine.size(), p[1] - p[0]);
     for (std::size_t i = p[0]; i < p[1]; ++i) ASSERT_EQ(mine[i - p[0]], all[i]) << i;
   }
-  EXPECT_EQ(many->density.size(), N); // whole: node masses for any node's measurement
+  for (std::size_t i = own[0]; i < own[1]; ++i) ASSERT_EQ(many->node_mass(i), one->node_mass(i));
   // reference positions (a lattice perturbed twice, once all bodies, once the column): held
   // over the property window; any other node's recomputed from the lattice and the recorded
   // perturbations, bit for bit the one-rank value

@@ -181,9 +181,9 @@ public:
 
   // ---- set-up (before finalize) ------------------------------------------------------------
   // Per-node property fields, initialised from each body's material; edit freely (random
-  // fields), then call finalize(). density stays whole (node masses, for the measurements of any
-  // node); after finalize() under distribute() the other four hold only this rank's
-  // property_window(), node i at [i - property_window()[0]] (one rank: every node, at [i]).
+  // fields), then call finalize(). After finalize() under distribute() they hold only this
+  // rank's property_window(), node i at [i - property_window()[0]] (one rank: every node, at
+  // [i]); node_mass(i) reads density there (the measurements sum each rank's own nodes).
   std::vector<double> density, bulk_modulus, yield_strength, critical_stretch;
   // G [Pa], used by the state-based model only (bond-based: nu = 1/4, K alone).
   std::vector<double> shear_modulus;
@@ -251,9 +251,9 @@ public:
   void compute_forces(); // accelerations from the current positions
 
   // ---- measurements --------------------------------------------------------------------------
-  std::size_t size() const { return density.size(); }
+  std::size_t size() const { return active_.size(); } // nodes (active_ is every node's)
   // Index of bond k of node i in the per-bond arrays (per-offset rows: k * N + i).
-  std::size_t slot(std::size_t i, std::size_t k) const { return k * density.size() + i; }
+  std::size_t slot(std::size_t i, std::size_t k) const { return k * size() + i; }
   std::size_t stencil_size() const { return stencil_.size(); }
   // The next three are collective under distribute() (each rank computes its own nodes, the
   // results are gathered and summed in the order of one rank).
@@ -282,7 +282,7 @@ public:
       MPI_Bcast(acc, n, MPI_DOUBLE, ranks_ - 1, comm_);
     }
   }
-  double node_mass(std::size_t i) const { return density[i] * volume_; }
+  double node_mass(std::size_t i) const { return density[i - property_lo_] * volume_; }
   int body_of(std::size_t i) const;
   bool active(std::size_t i) const { return active_[i] != 0; }
   const std::vector<BodyLattice>& bodies() const { return bodies_; }
