@@ -398,8 +398,6 @@ void System::finalize() {
     throw InvalidParameter("discretization/surface_correction", to_string(opt_.surface_correction),
                            "none with solver/bond_model = " + to_string(opt_.bond_model) +
                                " (its weighted volume m already follows free surfaces)");
-  micromodulus_.resize(N);
-  for (std::size_t i = 0; i < N; ++i) micromodulus_[i] = micromodulus(bulk_modulus[i], delta_);
   // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
   reaction_slabs_ = 0;
   for (const auto& o : stencil_.offset)
@@ -408,32 +406,53 @@ void System::finalize() {
   // step need scratch for the rank's nodes only; every rank computes the same cut.
   decompose();
   set_bond_window();
-  // Then what reads the bonds of other nodes (before the cut below): surface factors, weighted
-  // volumes, the stable step. Reference lengths come from the reference positions until
-  // bond_length_ exists (the same expression).
+  // The caller's per-node fields are cut to the rank's property window now, before anything
+  // derived from them exists, so that the micromodulus and the surface factors are never held
+  // for every node (the set-up's peak); everything below reads the window only (the rank's
+  // nodes, the far ends of their bonds and the bonds' far ends beyond those).
+  keep_property_window();
+  const std::size_t p0 = property_lo_, p1 = property_lo_ + property_stride_;
+  micromodulus_.resize(property_stride_);
+  for (std::size_t i = p0; i < p1; ++i)
+    micromodulus_[i - p0] = micromodulus(bulk_modulus[i - p0], delta_);
+  // Then what reads the bonds of other nodes: surface factors, weighted volumes, the stable
+  // step. Reference lengths come from the reference positions until bond_length_ exists (the
+  // same expression).
   // Surface correction (energy method, one isotropic dilatation): node factor
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
   surface_factor_.clear();
   if (opt_.surface_correction == SurfaceCorrection::energy) {
-    surface_factor_.assign(N, 1.);
+    surface_factor_.assign(property_stride_, 1.);
     double bulk = 0.;
     for (std::size_t k = 0; k < K; ++k) bulk += stencil_.volume_factor[k] * stencil_.length[k];
-    for (std::size_t i = 0; i < N; ++i) {
+    for (std::size_t i = p0; i < p1; ++i) {
       double w = 0.;
       for (std::size_t k = 0; k < K; ++k)
         if (setup_state(i, k) != absent)
           w += stencil_.volume_factor[k] * bond_reference_length(i, k);
-      surface_factor_[i] = w > 0 ? bulk / w : 1.;
+      surface_factor_[i - p0] = w > 0 ? bulk / w : 1.;
     }
   }
-  // Uniform bodies (one material, no surface correction) use constants in the force loop.
+  // Uniform bodies (one material, no surface correction) use constants in the force loop: every
+  // rank tests its window and all must agree (the kernel variant is part of the bit pattern).
   uniform_ = opt_.surface_correction == SurfaceCorrection::none;
-  for (const auto& b : bodies_)
-    for (std::size_t i = b.first; i < b.first + b.size() && uniform_; ++i)
-      if (bulk_modulus[i] != b.material.bulk_modulus ||
-          critical_stretch[i] != b.material.critical_stretch ||
-          yield_strength[i] != b.material.yield_strength)
-        uniform_ = false;
+  for (std::size_t i = p0; i < p1 && uniform_; ++i) {
+    const Material& m = bodies_[node_body_[i]].material;
+    if (bulk_modulus[i - p0] != m.bulk_modulus || critical_stretch[i - p0] != m.critical_stretch ||
+        yield_strength[i - p0] != m.yield_strength)
+      uniform_ = false;
+  }
+  if (distributed()) {
+    int u = uniform_ ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &u, 1, MPI_INT, MPI_LAND, comm_);
+    uniform_ = u != 0;
+  }
+  // the stiffest micromodulus of any node (the contact springs' bound in the stable step)
+  largest_micromodulus_ = 0.;
+  for (std::size_t i = own_begin_; i < own_end_; ++i)
+    if (active_[i]) largest_micromodulus_ = std::max(largest_micromodulus_, node_micromodulus(i));
+  if (distributed())
+    MPI_Allreduce(MPI_IN_PLACE, &largest_micromodulus_, 1, MPI_DOUBLE, MPI_MAX, comm_);
   if (is_state_based(opt_.bond_model)) {
     // m over the family the node starts with, then fixed (state_kernel.inc says why); over the
     // bond window (every node on one rank), what the kernel and the stable step read
@@ -465,20 +484,22 @@ void System::finalize() {
   // S = 0.8 a node moved 0.64 h per step). Not scaled by S.
   dt_kinematic_ = inf;
   if (opt_.contact.enabled) {
-    double vmax = 0.;
-    for (std::size_t i = 0; i < N; ++i)
+    double vmax = 0.; // over every node: each rank its own, then the maximum (exact)
+    for (std::size_t i = own_begin_; i < own_end_; ++i) {
+      const std::size_t s = kin(i);
       if (active_[i])
-        vmax = std::max(vmax, std::sqrt(vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]));
+        vmax = std::max(vmax, std::sqrt(vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]));
+    }
+    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &vmax, 1, MPI_DOUBLE, MPI_MAX, comm_);
     const double dmin =
         std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
     if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
   }
   dt_ = std::min(opt_.safety_factor * dt_stable_, dt_kinematic_);
   // From here on every per-bond array, the bond states included, holds only the rank's bond
-  // window, so that their memory falls as 1/P (the property fields are cut first: the cut does
+  // window, so that their memory falls as 1/P (the property fields were cut first: the cut does
   // not add to the peak).
-  keep_property_window(); // before the window's per-bond arrays exist: not part of the peak
-  build_exchange();       // the halo (slots in the window just cut)
+  build_exchange(); // the halo (slots in the window cut above)
   // accelerations over the bond window (the kernel's slabs and R ahead; one rank: every node)
   for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
   materialize_bond_state(); // this rank's window only (one rank: done above)
@@ -561,7 +582,6 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
   // neighbours within the largest contact distance (the ones that engage first; 6 on a cubic
   // lattice), each with (c_i + c_max)/2, an upper bound of the pair's (harmonic) stiffness.
   // Nodes [lo, hi) at [i - lo]; each node's sum in the same order whatever the range.
-  const std::size_t N = size();
   std::vector<double> sum(hi - lo, 0.), dt(hi - lo, inf);
   if (is_state_based(opt_.bond_model))
     add_lps_stiffness_bound(lo, hi, sum);
@@ -575,9 +595,7 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
         lo, hi);
   const std::size_t partners = contact_partner_count();
   if (partners > 0) {
-    double cmax = 0.; // over every node (the micromodulus is still whole in finalize)
-    for (std::size_t i = 0; i < N; ++i)
-      if (active_[i]) cmax = std::max(cmax, node_micromodulus(i));
+    const double cmax = largest_micromodulus_; // over every node (finalize)
     for (std::size_t i = lo; i < hi; ++i) {
       const double ci = node_micromodulus(i), c = std::max(ci, 0.5 * (ci + cmax));
       sum[i - lo] +=
@@ -618,12 +636,13 @@ void System::add_lps_stiffness_bound(std::size_t lo, std::size_t hi,
       w0, w1);
   auto bfac = [&](std::size_t i) {
     const double mi = m[i - w0];
-    return mi > 0. ? 15. * shear_modulus[i] / mi : 0.;
+    return mi > 0. ? 15. * shear_modulus[i - property_lo_] / mi : 0.;
   };
   auto afac = [&](std::size_t i) {
     const double mi = m[i - w0];
+    const std::size_t w = i - property_lo_;
     return mi > 0.
-               ? 3. * std::abs(3. * bulk_modulus[i] - 5. * shear_modulus[i]) * S[i - w0] / (mi * mi)
+               ? 3. * std::abs(3. * bulk_modulus[w] - 5. * shear_modulus[w]) * S[i - w0] / (mi * mi)
                : 0.;
   };
   for_each_present_bond(
@@ -1786,8 +1805,8 @@ void System::keep_property_window() {
     if (from > 0) std::memmove(v.data(), v.data() + from, count * sizeof(double));
     release_pages_past(v, count);
   };
-  for (auto* v : {&density, &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus,
-                  &micromodulus_, &surface_factor_, &rx, &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
+  for (auto* v : {&density, &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &rx,
+                  &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
     keep(*v, lo, hi - lo);
   property_lo_ = lo, property_stride_ = hi - lo;
 }
@@ -1821,23 +1840,26 @@ int System::owner_of(std::size_t node) const {
 
 void System::build_exchange() {
   if (!distributed()) return;
-  const std::size_t N = size(), W = halo_slabs_;
-  std::vector<std::uint8_t> need(N, 0);
+  // the nodes to receive, ascending (no per-node scratch: a list of the halo and the partners)
+  const std::size_t W = halo_slabs_;
+  std::vector<std::uint32_t> need;
+  auto add = [&](std::size_t i) {
+    if (i < own_begin_ || i >= own_end_) need.push_back(std::uint32_t(i));
+  };
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi) { // halo slabs of every body held here
     const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
     if (s0 >= s1) continue;
     const auto& b = bodies_[bi];
     const std::size_t sl = b.n[1] * b.n[2], a = s0 > W ? s0 - W : 0, e = std::min(b.n[0], s1 + W);
-    std::fill(need.begin() + std::int64_t(b.first + a * sl),
-              need.begin() + std::int64_t(b.first + e * sl), 1);
+    for (std::size_t i = b.first + a * sl; i < b.first + e * sl; ++i) add(i);
   }
   if (contact_.built()) // contact partners of this rank's nodes
     for (std::size_t i = own_begin_; i < own_end_; ++i)
-      for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) need[contact_.j[p]] = 1;
-  std::fill(need.begin() + std::int64_t(own_begin_), need.begin() + std::int64_t(own_end_), 0);
+      for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) add(contact_.j[p]);
+  std::sort(need.begin(), need.end());
+  need.erase(std::unique(need.begin(), need.end()), need.end());
   recv_nodes_.assign(std::size_t(ranks_), {});
-  for (std::size_t i = 0; i < N; ++i)
-    if (need[i]) recv_nodes_[std::size_t(owner_of(i))].push_back(std::uint32_t(i));
+  for (const std::uint32_t i : need) recv_nodes_[std::size_t(owner_of(i))].push_back(i);
   // each owner learns what to send: counts, then the indices
   const std::size_t P = std::size_t(ranks_);
   std::vector<int> rc(P), sc(P), rd(P), sd(P);

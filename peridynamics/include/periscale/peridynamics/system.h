@@ -16,22 +16,22 @@
 // bond laws themselves live in bond_models.h. Bond failure is decided from the current
 // positions, which both ends see identically.
 //
-// Domain decomposition (distribute): one system over the ranks of an MPI communicator. Every
-// rank holds densities and node flags for the whole system (replicated, 10 B per node), the
-// positions, velocities, reference positions and the other property fields for its property
-// window only (positions and velocities also for a few ghost nodes: its contact partners beyond
-// the window and the nodes share_nodes asks for; see kinematic_slot; any node's reference
-// position: reference_position), and the accelerations and the per-bond arrays, bond states
-// included, for its bond window only (see bond_window, property_window), and owns one contiguous
-// range of x-slabs (of nodes), balanced by forward-bond count over all bodies.
-// A rank integrates only its nodes and runs the kernel on its slabs plus the R = max |offset_x|
-// slabs behind them (their bonds into its slabs are recomputed there, bit for bit as on their
-// owner, so no reaction is sent back and the summation order stays that of one rank). Each step
-// it receives the positions of its halo (R slabs each side; 2R for the state-based model, whose
-// dilatation pass reaches one family further) and of its nodes' contact partners wherever they
-// are (at each rebuild a rank bins its nodes with the nodes of other ranks within reach of its
-// nodes' bounding box, whose owners send their positions; so ejecta and fragments need no
-// migration). Everything else is exact on a rank for its own nodes only: velocities of other
+// Domain decomposition (distribute): one system over the ranks of an MPI communicator. After
+// finalize every rank holds only the node flags (active, body) for the whole system (replicated,
+// 2 B per node), the positions, velocities, reference positions and the property fields
+// (density included) for its property window only (positions and velocities also for a few ghost
+// nodes: its contact partners beyond the window and the nodes share_nodes asks for; see
+// kinematic_slot; any node's reference position: reference_position), and the accelerations and the
+// per-bond arrays, bond states included, for its bond window only (see bond_window,
+// property_window), and owns one contiguous range of x-slabs (of nodes), balanced by forward-bond
+// count over all bodies. A rank integrates only its nodes and runs the kernel on its slabs plus the
+// R = max |offset_x| slabs behind them (their bonds into its slabs are recomputed there, bit for
+// bit as on their owner, so no reaction is sent back and the summation order stays that of one
+// rank). Each step it receives the positions of its halo (R slabs each side; 2R for the state-based
+// model, whose dilatation pass reaches one family further) and of its nodes' contact partners
+// wherever they are (at each rebuild a rank bins its nodes with the nodes of other ranks within
+// reach of its nodes' bounding box, whose owners send their positions; so ejecta and fragments need
+// no migration). Everything else is exact on a rank for its own nodes only: velocities of other
 // nodes until share_nodes(); accelerations are held for the bond window only (ax); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
@@ -418,8 +418,9 @@ private:
   }
   // slot of node i of the property window in px .. vz (unchecked; kinematic_slot: any node)
   std::size_t kin(std::size_t i) const { return i - property_lo_; }
-  // finalize, distributed: chooses the property window and cuts the property fields, the
-  // micromodulus, the surface factors and the reference positions to it
+  // finalize, distributed: chooses the property window and cuts the caller's per-node fields
+  // (properties, reference and current positions, velocities) to it, before the micromodulus
+  // and the surface factors are computed (over the window only)
   void keep_property_window();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
@@ -429,6 +430,7 @@ private:
     return surface_factor_.empty() ? 1. : surface_factor_[i - property_lo_];
   }
   std::vector<double> micromodulus_; // over the property window (index i - property_lo_)
+  double largest_micromodulus_ = 0.; // of every active node (finalize)
   double node_micromodulus(std::size_t i) const { return micromodulus_[i - property_lo_]; }
   std::vector<double> inv_density_; // 1 / rho over the bond window (index i - bond_lo_)
   // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m;
