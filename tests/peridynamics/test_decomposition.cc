@@ -9,6 +9,7 @@
 #include "periscale/peridynamics/impact_run.h"
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
+#include "periscale/randomfields/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include "contact_brute_force.h"
@@ -46,10 +47,11 @@ std::vector<BodySpec> bodies(double speed) {
           {"column", g, {0, 0, 0}, {20e-3, 6e-3, 6e-3}, {0, 0, 0}}};
 }
 
-SolverOptions options(BondModel m) {
+SolverOptions options(BondModel m, SurfaceCorrection sc = SurfaceCorrection::none) {
   SolverOptions o;
   o.spacing = 1e-3;
   o.bond_model = m;
+  o.surface_correction = sc;
   return o;
 }
 
@@ -112,8 +114,9 @@ struct Outcome {
 };
 
 // The prepared problem on one rank (MPI_COMM_NULL) or spread over comm.
-std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm, bool bond_changes = true) {
-  auto s = std::make_unique<System>(bodies(300.), options(m));
+std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm, bool bond_changes = true,
+                                        SurfaceCorrection sc = SurfaceCorrection::none) {
+  auto s = std::make_unique<System>(bodies(300.), options(m, sc));
   if (bond_changes)
     prepare(*s);
   else
@@ -124,8 +127,9 @@ std::unique_ptr<System> prepared_system(BondModel m, MPI_Comm comm, bool bond_ch
 }
 
 Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint = "",
-            int checkpoint_at = -1, bool bond_changes = true) {
-  const auto sys = prepared_system(m, comm, bond_changes);
+            int checkpoint_at = -1, bool bond_changes = true,
+            SurfaceCorrection sc = SurfaceCorrection::none) {
+  const auto sys = prepared_system(m, comm, bond_changes, sc);
   System& s = *sys;
   const auto initial_labels = owned_fragment_labels(s); // as run_impact keeps them
   std::size_t ghosts = 0;
@@ -320,6 +324,25 @@ TEST_P(Decomposition, PropertyFieldsHoldTheRankWindowWithTheOneRankValues) {
       EXPECT_EQ(many->weighted_volume_and_dilatation(i), one->weighted_volume_and_dilatation(i));
       EXPECT_EQ(many->elastic_energy_density(i), one->elastic_energy_density(i));
     }
+}
+
+// The energy surface correction (bond-based models only) scales each bond by the mean of its
+// ends' factors, computed in finalize from the bonds of each rank's property window: P ranks give
+// the one-rank state, and the correction changes that state (it acts on this problem).
+TEST_P(Decomposition, EnergySurfaceCorrectionGivesTheOneRankState) {
+  const BondModel m = GetParam();
+  if (is_state_based(m)) { // rejected there: its weighted volume m already follows free surfaces
+    EXPECT_THROW(prepared_system(m, MPI_COMM_WORLD, true, SurfaceCorrection::energy),
+                 InvalidParameter);
+    return;
+  }
+  const int steps = 60;
+  const Outcome one = run(m, MPI_COMM_NULL, steps, "", -1, true, SurfaceCorrection::energy);
+  const Outcome many = run(m, MPI_COMM_WORLD, steps, "", -1, true, SurfaceCorrection::energy);
+  expect_identical(one, many);
+  const Outcome uncorrected = run(m, MPI_COMM_NULL, steps);
+  EXPECT_NE(one.hash, uncorrected.hash);
+  EXPECT_NE(one.px, uncorrected.px);
 }
 
 TEST_P(Decomposition, CheckpointOnAllRanksRestartsOnOne) {

@@ -1,7 +1,8 @@
 // Bond-based peridynamics verified against independent references: the continuum energy of a
 // uniform dilatation (9/2 K s^2) and its exact lattice sum, equilibrium of affine fields, the
 // long-wave speed of a plane P wave, the failure and plasticity laws of Fig. 6, momentum and
-// energy conservation, the Silling-Askari stable time step, thread-count and restart
+// energy conservation, the Silling-Askari stable time step, the energy surface correction
+// against the bulk lattice sum, thread-count and restart
 // reproducibility, and invalid inputs.
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
@@ -16,7 +17,9 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <memory>
 
 using namespace periscale;
 using namespace periscale::peridynamics;
@@ -83,6 +86,48 @@ TEST(Peridynamics, UniformDilatationReproducesBulkModulus) {
     const double continuum = 4.5 * sys.bulk_modulus[i] * s * s;
     EXPECT_NEAR(W, continuum, 0.13 * continuum) << to_string(pv);
   }
+}
+
+// The energy surface correction against the same model's bulk lattice sum (exact for a node
+// whose bonds all have complete families at both ends, where every factor is 1): under a
+// uniform dilatation the uncorrected energy density of a node near a free face falls short of
+// the bulk value (bonds missing); the correction brings every such node closer to it.
+TEST(Peridynamics, EnergySurfaceCorrectionBringsSurfaceNodesToTheBulkEnergy) {
+  const double h = 1e-3, s = 1e-4;
+  const double F[3][3] = {{1 + s, 0, 0}, {0, 1 + s, 0}, {0, 0, 1 + s}};
+  auto make = [&](SurfaceCorrection sc) {
+    auto o = quiet(h);
+    o.surface_correction = sc;
+    auto sys = std::make_unique<System>(std::vector<BodySpec>{block({13, 13, 13}, h)}, o);
+    sys->finalize();
+    affine(*sys, F);
+    return sys;
+  };
+  const auto none = make(SurfaceCorrection::none), energy = make(SurfaceCorrection::energy);
+  const std::size_t centre = centre_node(*none);
+  const double bulk = none->elastic_energy_density(centre);
+  // the centre's bonds end at nodes 3 spacings or less away, whose families are complete
+  EXPECT_NEAR(energy->elastic_energy_density(centre), bulk, 1e-12 * bulk);
+  std::size_t near_face = 0;
+  double worst_none = 0., worst_energy = 0.;
+  const auto first = none->reference_position(0), last = none->reference_position(none->size() - 1);
+  for (std::size_t i = 0; i < none->size(); ++i) {
+    const auto r = none->reference_position(i);
+    double d = 1.; // distance to the nearest face node layer [spacings]
+    for (std::size_t a = 0; a < 3; ++a)
+      d = std::min({d, (r[a] - first[a]) / h, (last[a] - r[a]) / h});
+    if (d > 0.5) continue; // the nodes on a face (edges and corners included)
+    ++near_face;
+    const double en = std::abs(none->elastic_energy_density(i) / bulk - 1.),
+                 ee = std::abs(energy->elastic_energy_density(i) / bulk - 1.);
+    EXPECT_LT(ee, en) << "node " << i;
+    worst_none = std::max(worst_none, en);
+    worst_energy = std::max(worst_energy, ee);
+  }
+  EXPECT_EQ(near_face, 13u * 13 * 13 - 11u * 11 * 11);
+  EXPECT_GT(worst_none, 0.4); // a corner node has about 1/8 of the bulk family
+  std::printf("surface nodes: worst |W/W_bulk - 1| %.3f uncorrected, %.3f corrected\n", worst_none,
+              worst_energy);
 }
 
 TEST(Peridynamics, AffineDeformationHasZeroNetForceInTheBulk) {
