@@ -9,11 +9,12 @@
 // steps, contact list rebuilds included) and its median, half_bond_updates_per_s, peak_rss_mb
 // (rank 0) and its maximum over ranks, nodes, half_bonds, ranks, and the state hash after the
 // steps (equal for every P: bit-identity); with PERISCALE_BENCH_CHECKPOINT=path also
-// checkpoint_write_s and synchronize_s (-1 without). PERISCALE_BENCH_JOINT=1: a closed joint
-// (bond_cut) through the column's middle, normal (1, 0.5, 0), as a jointed study case sets up
-// (the set-up then changes bonds; joint_half_bonds in the JSON). setup_s: constructor to the
-// end of finalize; setup_peak_rss_mb_max_over_ranks: the peak RSS then (where it equals
-// peak_rss_mb_max_over_ranks, the set-up is the peak).
+// checkpoint_write_s and synchronize_s (-1 without; the time of gathered_kinematics(), every
+// node's positions and velocities on every rank, under the key's old name).
+// PERISCALE_BENCH_JOINT=1: a closed joint (bond_cut) through the column's middle, normal (1, 0.5,
+// 0), as a jointed study case sets up (the set-up then changes bonds; joint_half_bonds in the
+// JSON). setup_s: constructor to the end of finalize; setup_peak_rss_mb_max_over_ranks: the peak
+// RSS then (where it equals peak_rss_mb_max_over_ranks, the set-up is the peak).
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/system.h"
 

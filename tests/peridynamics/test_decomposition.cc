@@ -140,7 +140,7 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
       s.write_checkpoint(checkpoint, "sig");
   }
   Outcome r;
-  r.energies = s.energies(); // collective: before synchronize, from the owners' rows
+  r.energies = s.energies(); // collective, from the owners' rows
   r.damage = s.damage();
   r.half_bonds = s.half_bonds();
   // collective, from each rank's bond window (no gathered bond states)
@@ -151,8 +151,8 @@ Outcome run(BondModel m, MPI_Comm comm, int steps, const std::string& checkpoint
     r.cuts.resize(std::size_t(world_size()));
     MPI_Allgather(&x, 1, MPI_DOUBLE, r.cuts.data(), 1, MPI_DOUBLE, comm);
   }
-  // collective, from each rank's own nodes: nothing gathered (before synchronize, which the
-  // comparison of whole arrays below needs)
+  // collective, from each rank's own nodes: nothing gathered (before gathered_kinematics, which
+  // the comparison of whole arrays below needs)
   r.hash = s.state_hash();
   r.fragments = find_fragments(s, 19.5e-3);
   r.spall = detect_spall(s, initial_labels, 1, 19.5e-3, 1e-4);

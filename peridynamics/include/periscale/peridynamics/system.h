@@ -365,7 +365,7 @@ public:
   // Checkpoint: everything the dynamics depends on; restart continues bit-identically.
   // `extra` may add the caller's own datasets (e.g. tracer histories) to the same file, so that
   // one atomic rename commits all of it.
-  // Under distribute(): collective, no synchronize() needed. Every rank writes the columns of
+  // Under distribute(): collective, nothing gathered first. Every rank writes the columns of
   // the nodes it owns with parallel HDF5 (MPI-IO); then rank 0 alone adds the attributes and
   // calls extra, and renames the file into place. The file is the same on any rank count
   // (attribute written_by_ranks says how many wrote it) and restarts on any rank count. One
