@@ -1,6 +1,10 @@
 // Benchmarks of the circulant-embedding generator (issue 2). Prints a human-readable line per
 // figure and, as the last line, one JSON object with the figures (seconds, MB).
-//   bench_randomfields [case] [repeats]   case: 2d1000 | 2d200x100 | 3d128 | all (default all)
+//   bench_randomfields [case] [repeats] [spacing_m]
+//   case: 2d1000 | 2d200x100 | 3d128 | all (default all), or column: the impact column (4 x 2 x 2
+//   cm, Fig. 8) at spacing_m (default 0.5 mm) with the study's default correlated field (stable,
+//   alpha = 1, l_c = 3 mm; options as HeterogeneitySampler sets them): what every rank of a
+//   decomposed run holds while it draws one such field (not part of all: ~1.7 GB at 0.125 mm).
 // Single-threaded unless OMP_NUM_THREADS says otherwise (the issue's targets are for one core).
 #include "periscale/randomfields/circulant_embedding.h"
 
@@ -9,6 +13,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -126,6 +131,21 @@ int main(int argc, char** argv) {
     opt.allow_approximation = true;
     results.push_back(run_case("3d128", Lattice::make(3, {128, 128, 128}, {1, 1, 1}),
                                stable(1., 20.), opt, std::max(1, repeats / 2)));
+  }
+  if (which == "column") {
+    const double h = argc > 3 ? std::atof(argv[3]) : 0.5e-3;
+    if (!(h >= 1e-4 && h <= 4e-3)) {
+      std::fprintf(stderr, "bench_randomfields column: spacing_m %g outside [1e-4, 4e-3]\n", h);
+      return 2;
+    }
+    const std::size_t nx = std::size_t(std::lround(0.04 / h)),
+                      ny = std::size_t(std::lround(0.02 / h));
+    EmbeddingOptions opt;
+    opt.allow_approximation = true;
+    results.push_back(run_case("column", Lattice::make(3, {nx, ny, ny}, {h, h, h}),
+                               stable(1., 3e-3), opt, std::max(1, repeats / 2)));
+    std::printf("column: %zu x %zu x %zu nodes, %.1f B per node of embedding tables and work\n", nx,
+                ny, ny, results.back().mb * 1e6 / double(nx * ny * ny));
   }
   std::printf("{");
   for (std::size_t i = 0; i < results.size(); ++i) {
