@@ -4,7 +4,8 @@
 //   case: 2d1000 | 2d200x100 | 3d128 | all (default all), or column: the impact column (4 x 2 x 2
 //   cm, Fig. 8) at spacing_m (default 0.5 mm) with the study's default correlated field (stable,
 //   alpha = 1, l_c = 3 mm; options as HeterogeneitySampler sets them): what every rank of a
-//   decomposed run holds while it draws one such field (not part of all: ~1.7 GB at 0.125 mm).
+//   decomposed run holds while it draws one such field (not part of all: at 0.125 mm the
+//   generator's peak RSS is ~1 GB, the process's ~3 GB with the comparison FFT pass's full grid).
 // Single-threaded unless OMP_NUM_THREADS says otherwise (the targets are for one core).
 #include "periscale/randomfields/circulant_embedding.h"
 
