@@ -100,7 +100,7 @@ set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES
 add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc
                peridynamics/test_trust.cc peridynamics/test_state_based.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
-                      GTest::gtest_main)
+                      periscale::hdf5 GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # The same suite with the bond kernel forced to the other instruction sets (the default run
 # above uses the CPU's best): every build must give the scalar reference's forces on each.
@@ -214,11 +214,20 @@ set_tests_properties(workflow.study.timestep_small PROPERTIES
 
 # Fault injection (hardening): full disk under MPI, racing writers, damaged checkpoints, SIGKILL
 # while results are written.
-foreach(mode disk_full concurrent truncated_ckpt kill_writes)
+foreach(mode disk_full concurrent truncated_ckpt isa_resume kill_writes)
   add_test(NAME workflow.fault_injection.${mode}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/fault_injection.sh ${mode}
             $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fault_${mode} ${MPIEXEC_EXECUTABLE})
   set_tests_properties(workflow.fault_injection.${mode} PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+endforeach()
+
+# Hardening, second pass: shell metacharacters in output paths, CLI and parameter-file edge
+# cases, a study without a detected wave, an earlier run's files in a reused folder.
+foreach(mode plot_paths cli no_wave stale_files)
+  add_test(NAME workflow.hardening.${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_hardening.sh ${mode}
+            $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_hardening_${mode})
+  set_tests_properties(workflow.hardening.${mode} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 
 add_test(NAME workflow.bounds_convergence.hdf5_windows_and_sizes

@@ -35,6 +35,21 @@ const std::vector<double>& property_values(const System& s, NodeProperty p) {
   return property_values(const_cast<System&>(s), p);
 }
 
+PropertyRange property_range(NodeProperty p) {
+  switch (p) {
+  case NodeProperty::density:
+    return {1e-3, 1e5, 1., 1e5, "kg/m^3"};
+  case NodeProperty::bulk_modulus:
+  case NodeProperty::shear_modulus:
+    return {1e-6, 1e15, 1e3, 1e15, "Pa"};
+  case NodeProperty::yield_strength:
+    return {1e-6, 1e13, 1e3, 1e13, "Pa"};
+  case NodeProperty::critical_stretch:
+    break;
+  }
+  return {1e-12, 10., 1e-9, 10., "-"};
+}
+
 namespace {
 
 std::vector<double> read_field(const PropertyFieldSpec& f, std::uint64_t r = 0) {
@@ -63,14 +78,32 @@ std::vector<double> read_checked_field(const PropertyFieldSpec& f, std::uint64_t
         pre + "/hdf5_dataset", file + ":" + f.hdf5_dataset + " of shape " + show(shape),
         "shape " + show(want) + " = (nx, ny, nz) of the body lattice " + lat.describe() +
             ", C order (z fastest), or " + show({1, want[0], want[1], want[2]}));
-  for (std::size_t i = 0; i < v.size(); ++i)
-    if (!std::isfinite(v[i]) || !(v[i] > 0.)) {
-      std::ostringstream val;
-      val << v[i];
+  // every node in the property's range, named by its lattice index (test
+  // Heterogeneity.FieldValuesOutsideThePropertyRangeAreRefused)
+  const PropertyRange range = property_range(f.property);
+  auto bounds = [&](double lo, double hi) {
+    return "[" + format_double(lo) + ", " + format_double(hi) + "] " + range.unit;
+  };
+  double sum = 0.;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i]) || !(v[i] >= range.node_lo) || !(v[i] <= range.node_hi)) {
+      const std::size_t iz = i % lat.n[2], iy = i / lat.n[2] % lat.n[1],
+                        ix = i / (lat.n[1] * lat.n[2]);
       throw InvalidParameter(pre + "/hdf5_dataset", file + ":" + f.hdf5_dataset,
-                             "finite values > 0 of " + to_string(f.property),
-                             "value " + val.str() + " at flat index " + std::to_string(i));
+                             "every node's " + to_string(f.property) + " finite and in " +
+                                 bounds(range.node_lo, range.node_hi),
+                             "node (" + std::to_string(ix) + ", " + std::to_string(iy) + ", " +
+                                 std::to_string(iz) + ") = flat index " + std::to_string(i) +
+                                 " holds " + format_double(v[i]));
     }
+    sum += v[i];
+  }
+  const double mean = v.empty() ? 0. : sum / double(v.size());
+  if (!(mean >= range.mean_lo) || !(mean <= range.mean_hi))
+    throw InvalidParameter(pre + "/hdf5_dataset", file + ":" + f.hdf5_dataset,
+                           "a field whose mean " + to_string(f.property) + " lies in " +
+                               bounds(range.mean_lo, range.mean_hi) + " (a solid's)",
+                           "its mean is " + format_double(mean));
   return v;
 }
 } // namespace

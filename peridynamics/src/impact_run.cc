@@ -67,7 +67,17 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   if (ctl.domain != MPI_COMM_NULL) sys.distribute(ctl.domain);
   sys.finalize();
   // an integer number of steps ends exactly at end_time (same end time for any safety factor)
-  const std::size_t total = std::size_t(std::ceil(p.end_time / sys.dt() - 1e-9));
+  const double steps = std::ceil(p.end_time / sys.dt() - 1e-9);
+  if (!(steps <= max_impact_steps)) // a tiny safety factor or density: a run that never ends
+    throw InvalidParameter("solver/time_step", format_double(sys.dt()) + " s",
+                           "a step that reaches solver/end_time = " + format_double(p.end_time) +
+                               " s in at most " + format_double(max_impact_steps) + " steps",
+                           "it would take " + format_double(steps) +
+                               " steps; the step is solver/safety_factor x the stable step, "
+                               "which the densities, moduli and spacing set")
+        .derived_from({"solver/safety_factor", "solver/end_time", "discretization/spacing",
+                       "*/density", "*/bulk_sound_speed", "*/shear_modulus"});
+  const std::size_t total = std::size_t(steps);
   sys.set_time_step(p.end_time / double(total));
 
   const auto& cb = sys.bodies()[p.target_body];
@@ -239,7 +249,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   const double thr = p.threshold_fraction * p.speed;
   r.fit = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.fit_to * Lx);
   r.section_fit = fit_arrivals(r.section_arrivals.reference_x(), r.section_arrivals.times(),
-                               p.fit_from * Lx, p.fit_to * Lx);
+                               p.fit_from * Lx, p.fit_to * Lx, dt); // recorded every step
   if (std::isfinite(p.joint_x)) {
     const double w = p.joint_half_width_x;
     r.fit_before_joint = fit_wave_speed(r.tracers, thr, p.fit_from * Lx, p.joint_x - w);

@@ -45,11 +45,15 @@ WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, 
     x.push_back(tr.reference_x(q));
     t.push_back(tr.arrival_time(q, threshold));
   }
-  return fit_arrivals(x, t, x_from, x_to);
+  // an arrival is the first sample above the threshold: it is known to one sampling interval
+  double resolution = 0.;
+  const auto& ts = tr.times();
+  for (std::size_t n = 1; n < ts.size(); ++n) resolution = std::max(resolution, ts[n] - ts[n - 1]);
+  return fit_arrivals(x, t, x_from, x_to, resolution);
 }
 
 WaveSpeedFit fit_arrivals(const std::vector<double>& xs, const std::vector<double>& ts,
-                          double x_from, double x_to) {
+                          double x_from, double x_to, double time_resolution) {
   WaveSpeedFit f;
   for (std::size_t q = 0; q < xs.size() && q < ts.size(); ++q) {
     const double x = xs[q], t = ts[q];
@@ -77,7 +81,14 @@ WaveSpeedFit fit_arrivals(const std::vector<double>& xs, const std::vector<doubl
   const double se = std::sqrt(ss / (n - 2.) / stt);
   f.slope = slope;
   f.detected = slope > 0. && slope > 3. * se;
-  if (f.detected) f.speed = slope, f.intercept = intercept, f.stderr = se;
+  // Each arrival lies anywhere within one sampling interval D before its sample (uniform: SD
+  // D / sqrt(12)); through the fit that gives the slope an SD of slope * D / sqrt(12 stt),
+  // added in quadrature to the residuals' error. On a lattice the arrivals can fall exactly on
+  // a line (residuals ~ 1e-13 m/s), which says nothing about the resolution
+  // (test WaveSpeedFit.StandardErrorIncludesTheSamplingInterval).
+  const double se_sampling = std::abs(slope) * time_resolution / std::sqrt(12. * stt);
+  if (f.detected)
+    f.speed = slope, f.intercept = intercept, f.stderr = std::hypot(se, se_sampling);
   return f;
 }
 

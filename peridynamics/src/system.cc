@@ -1444,6 +1444,22 @@ void keep_previous_generation(const std::string& path) {
 }
 } // namespace
 
+namespace {
+std::string hex64(std::uint64_t v) {
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+} // namespace
+
+std::string System::state_checksum_text() const {
+  const double* kin_rows[6];
+  const std::vector<double>* src[6] = {&px, &py, &pz, &vx, &vy, &vz};
+  for (int a = 0; a < 6; ++a) kin_rows[a] = src[a]->data() + kin(own_begin_);
+  return hex64(checkpoint_checksum(kin_rows, bond_state.data(),
+                                   plastic_stretch.empty() ? nullptr : plastic_stretch.data()));
+}
+
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
   require_bond_states("System::write_checkpoint");
@@ -1469,6 +1485,7 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
   const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
+  const std::string checksum = state_checksum_text(); // collective
   h5::write_collectively(
       path, comm,
       [&](h5::CollectiveFile& f) {
@@ -1490,6 +1507,8 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
         f.attribute("/", "signature", sig);
         f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
         f.attribute("/", "written_by_ranks", static_cast<std::int64_t>(ranks));
+        f.attribute("/", "state_checksum", checksum);
+        f.attribute("/", "kernel_isa", active_kernel_isa());
         if (extra) extra(f);
         keep_previous_generation(path);
       },
@@ -1521,6 +1540,8 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   f.attribute("/", "written_by_ranks", std::int64_t(1));
+  f.attribute("/", "state_checksum", state_checksum_text());
+  f.attribute("/", "kernel_isa", active_kernel_isa());
   if (extra) extra(f);
   keep_previous_generation(path);
   f.commit();
@@ -1561,6 +1582,23 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &ours, 1, MPI_INT, MPI_MIN, comm_);
       if (!ours) continue; // another problem's state
       try {
+        // another kernel's bits: a resume would match neither kernel's clean run
+        // (test Checkpoint.WrittenByAnotherKernelIsNotResumed)
+        const std::string isa =
+            f->has_attribute("/", "kernel_isa") ? f->string_attribute("/", "kernel_isa") : "";
+        if (isa != active_kernel_isa())
+          throw std::runtime_error(
+              "written by the " + (isa.empty() ? std::string("(unrecorded)") : isa) +
+              " kernel, this run uses " + active_kernel_isa() +
+              ": a resume would match neither kernel's clean run bit for bit" +
+              (isa.empty() ? std::string()
+                           : "; to resume it, run with PERISCALE_KERNEL_ISA=" + isa));
+      } catch (const std::exception& e) {
+        why = e.what();
+      }
+    }
+    if (agree(why)) {
+      try {
         // this rank's own nodes' positions and velocities (its halo and contact partners come
         // from their owners below, as after any step): no rank reads every node's
         const std::size_t n = size(), K = stencil_.size(), m = own_end_ - own_begin_;
@@ -1572,9 +1610,23 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
           nps = f->read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
         step = f->double_attribute("/", "step");
         if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
+        if (!f->has_attribute("/", "state_checksum"))
+          throw std::runtime_error("no state checksum (written before checkpoints had one)");
       } catch (const std::exception& e) {
         why = e.what();
       }
+    }
+    if (agree(why)) {
+      // the state as read against the checksum written with it (a NaN or a rescaled value in
+      // /vx, a flipped bit: test Checkpoint.DamagedStateFallsBackToThePreviousOne)
+      const double* kin_rows[6];
+      for (int a = 0; a < 6; ++a) kin_rows[a] = own_kin[a].data();
+      const std::string stored = f->string_attribute("/", "state_checksum");
+      const std::string got = hex64(
+          checkpoint_checksum(kin_rows, nbs.data(), plastic_stretch.empty() ? nullptr : nps.data()));
+      if (got != stored)
+        why = "its state does not match its checksum (stored " + stored + ", read " + got +
+              "): the file was changed or damaged after it was written";
     }
     // the caller's datasets (read whole, alike on every rank)
     if (agree(why) && extra) {
@@ -1609,9 +1661,7 @@ std::uint64_t System::state_hash() const {
   require_bond_states("System::state_hash");
   // Positions, velocities, then the bond states row by row, over all nodes, as on one rank.
   // Under distribute() each rank holds exact values for its own nodes only, so the hash goes
-  // round the ranks in rank order: rank q continues it over its owned columns of a row and hands
-  // it on, the last rank back to rank 0 for the next row (a byte hash is sequential). Nothing is
-  // gathered.
+  // round the ranks (hash_rows). Nothing is gathered.
   const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
   std::vector<std::pair<const std::uint8_t*, std::size_t>> rows; // this rank's part of each row
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz})
@@ -1619,6 +1669,29 @@ std::uint64_t System::state_hash() const {
                       n * sizeof(double));
   for (std::size_t k = 0; k < K; ++k)
     rows.emplace_back(n ? bond_state.data() + bond_slot(own_begin_, k) : nullptr, n);
+  return hash_rows(rows);
+}
+
+std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std::uint8_t* bonds,
+                                          const double* plastic) const {
+  const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
+  std::vector<std::pair<const std::uint8_t*, std::size_t>> rows;
+  for (int a = 0; a < 6; ++a)
+    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(kin[a]), n * sizeof(double));
+  for (std::size_t k = 0; k < K; ++k)
+    rows.emplace_back(n ? bonds + bond_slot(own_begin_, k) : nullptr, n);
+  if (plastic)
+    for (std::size_t k = 0; k < K; ++k)
+      rows.emplace_back(
+          n ? reinterpret_cast<const std::uint8_t*>(plastic + bond_slot(own_begin_, k)) : nullptr,
+          n * sizeof(double));
+  return hash_rows(rows);
+}
+
+std::uint64_t System::hash_rows(
+    const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const {
+  // A byte hash is sequential: rank q continues it over its part of a row and hands it on, the
+  // last rank back to rank 0 for the next row.
   if (!distributed()) {
     Fnv1a h;
     for (const auto& [p, bytes] : rows) h.add(p, bytes);

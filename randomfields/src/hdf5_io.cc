@@ -5,16 +5,21 @@
 #include <hdf5.h>
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
+#include <cstdlib>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -48,15 +53,63 @@ File::File(File&& o) noexcept
   o.tmp_.clear();
 }
 
+namespace {
+// This host's name as it appears in temporary names: [A-Za-z0-9-] only (a '.' would split it).
+std::string host_tag() {
+  char host[256] = {0};
+  if (::gethostname(host, sizeof host - 1) != 0) return "host";
+  std::string t;
+  for (const char* c = host; *c; ++c)
+    t.push_back(std::isalnum(static_cast<unsigned char>(*c)) || *c == '-' ? *c : '-');
+  return t.empty() ? "host" : t;
+}
+} // namespace
+
 std::string unique_temporary_name(const std::string& path) {
-  // pid + random: two processes (or two files of one process) never share a temporary file,
-  // so a failing or truncating create can never touch another writer's data.
+  // host + pid + random: two processes (or two files of one process) never share a temporary
+  // file, so a failing or truncating create can never touch another writer's data; host and
+  // pid say whether its writer still lives (remove_stale_temporaries).
   static std::atomic<unsigned> counter{0};
   std::random_device rd;
   char buf[64];
-  std::snprintf(buf, sizeof buf, ".tmp.%ld.%08x%02x", static_cast<long>(::getpid()), rd(),
+  std::snprintf(buf, sizeof buf, ".%ld.%08x%02x", static_cast<long>(::getpid()), rd(),
                 counter.fetch_add(1) & 0xffu);
-  return path + buf;
+  return path + ".tmp." + host_tag() + buf;
+}
+
+std::vector<std::string> remove_stale_temporaries(const std::string& folder) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> removed;
+  const std::string here = host_tag();
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec)) continue;
+    const std::string name = it->path().filename().string();
+    const auto at = name.rfind(".tmp.");
+    if (at == std::string::npos || at == 0) continue;
+    // <file>.tmp.<host>.<pid>.<hex> (or <file>.tmp.<pid>.<hex>, written before hosts were named)
+    std::vector<std::string> parts;
+    std::string rest = name.substr(at + 5);
+    for (std::size_t a = 0, b; a <= rest.size(); a = b + 1) {
+      b = rest.find('.', a);
+      if (b == std::string::npos) b = rest.size();
+      parts.push_back(rest.substr(a, b - a));
+    }
+    std::string host, pid;
+    if (parts.size() == 3) host = parts[0], pid = parts[1];
+    else if (parts.size() == 2) host = here, pid = parts[0];
+    else continue;
+    if (parts.back().size() != 10 ||
+        parts.back().find_first_not_of("0123456789abcdef") != std::string::npos)
+      continue; // not a name unique_temporary_name made
+    if (host != here || pid.empty() ||
+        pid.find_first_not_of("0123456789") != std::string::npos)
+      continue; // another machine's writer: whether it lives cannot be told from here
+    const long p = std::strtol(pid.c_str(), nullptr, 10);
+    if (p <= 0 || (::kill(static_cast<pid_t>(p), 0) == 0 || errno != ESRCH)) continue; // alive
+    if (fs::remove(it->path(), ec)) removed.push_back(it->path().string());
+  }
+  return removed;
 }
 
 File File::create(const std::string& path) {
@@ -74,7 +127,26 @@ File File::create(const std::string& path) {
   return File(id, path, tmp);
 }
 
+namespace {
+std::mutex read_mutex;
+std::set<std::string>& read_paths() {
+  static std::set<std::string> paths;
+  return paths;
+}
+} // namespace
+
+std::set<std::string> files_read() {
+  std::lock_guard<std::mutex> lock(read_mutex);
+  return read_paths();
+}
+
 File File::open_read(const std::string& path) {
+  {
+    std::error_code ec;
+    const auto canonical = std::filesystem::weakly_canonical(path, ec);
+    std::lock_guard<std::mutex> lock(read_mutex);
+    read_paths().insert(ec ? path : canonical.string());
+  }
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (id < 0) {

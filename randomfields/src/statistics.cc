@@ -147,6 +147,10 @@ EnsembleSummary summarize(std::span<const double> s) {
   EnsembleSummary e;
   const SampleMoments m = sample_moments(s);
   e.n = m.n;
+  if (m.n == 0) { // nothing to average: never a 0 that reads as a measured value
+    e.mean = e.sd = e.stderr = e.ci95 = NAN;
+    return e;
+  }
   e.mean = m.mean;
   e.sd = std::sqrt(m.variance);
   if (m.n > 1) {

@@ -266,7 +266,53 @@ TEST(Heterogeneity, PropertyFileMustHaveTheLatticeShapeAndPositiveValues) {
   EXPECT_NE(sampler_error(write("flat.h5", {288}, 2627.)).find("shape (288)"), std::string::npos);
   EXPECT_NE(sampler_error(write("nan.h5", {8, 6, 6}, NAN)).find("flat index 17"),
             std::string::npos);
-  EXPECT_NE(sampler_error(write("negative.h5", {8, 6, 6}, -1.)).find("> 0"), std::string::npos);
+  EXPECT_NE(sampler_error(write("negative.h5", {8, 6, 6}, -1.)).find("finite and in"),
+            std::string::npos);
+}
+
+// Hardening issue item 4: a file's values meet the property's range at every node (named by its
+// lattice index) and a solid's range in the mean, as the scalar material parameters do; the
+// values of the reproduction (density 3.7e10 kg/m^3, K = 37 Pa everywhere, a denormal
+// 5e-324 Pa, 1e300 Pa) were accepted with exit 0 before. A heavy-tail node (1 Pa, as the
+// paper's Weibull m = 0.5 field draws at 0.5 mm) in a granite field stays accepted.
+TEST(Heterogeneity, FieldValuesOutsideThePropertyRangeAreRefused) {
+  System s = column({8, 6, 6}, 1e-3);
+  const std::string dir =
+      ::testing::TempDir() + "periscale_range_" + std::to_string(::getpid()) + "_";
+  auto error = [&](NodeProperty p, double typical, double at_node_17) -> std::string {
+    std::vector<double> v(288, typical);
+    v[17] = at_node_17;
+    const std::string file = dir + std::to_string(int(p)) + ".h5";
+    auto f = h5::File::create(file);
+    f.write("/field", {8, 6, 6}, v.data());
+    f.commit();
+    Heterogeneity h;
+    PropertyFieldSpec spec;
+    spec.property = p;
+    spec.hdf5_file = file;
+    spec.hdf5_dataset = "/field";
+    h.fields.push_back(spec);
+    try {
+      HeterogeneitySampler smp(h, s.bodies()[0], 1e-3);
+      return "";
+    } catch (const InvalidParameter& e) {
+      return e.what();
+    }
+  };
+  const double K = 4.9e10;
+  EXPECT_EQ(error(NodeProperty::bulk_modulus, K, 1.), "");
+  EXPECT_EQ(error(NodeProperty::density, 2650., 2650.), "");
+  const std::string dense = error(NodeProperty::density, 2650., 3.7e10);
+  EXPECT_NE(dense.find("node (0, 2, 5) = flat index 17 holds 3.7e+10"), std::string::npos)
+      << dense;
+  EXPECT_NE(dense.find("[0.001, 100000] kg/m^3"), std::string::npos) << dense;
+  EXPECT_NE(dense.find("field_0/hdf5_dataset"), std::string::npos) << dense;
+  EXPECT_NE(error(NodeProperty::bulk_modulus, K, 5e-324).find("flat index 17"), std::string::npos);
+  EXPECT_NE(error(NodeProperty::bulk_modulus, K, 1e300).find("flat index 17"), std::string::npos);
+  const std::string soft = error(NodeProperty::bulk_modulus, 37., 37.);
+  EXPECT_NE(soft.find("its mean is 37"), std::string::npos) << soft;
+  EXPECT_NE(error(NodeProperty::critical_stretch, 1e-3, 20.).find("flat index 17"),
+            std::string::npos);
 }
 
 // Naive averaging of a per-realization HDF5 field ({r} in the file name): the constant put

@@ -13,6 +13,7 @@
 #include "contact_brute_force.h"
 
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <omp.h>
 #include <unistd.h>
 
@@ -442,6 +443,115 @@ TEST_P(CheckpointRestart, IsBitIdentical) {
 }
 INSTANTIATE_TEST_SUITE_P(BondAndStateBased, CheckpointRestart,
                          ::testing::Values(BondModel::microplastic, BondModel::lps));
+
+namespace {
+// Changes a checkpoint on disk as an outside writer would (h5py, a bad disk): scales one value
+// of /vx, or sets it to NaN, through the HDF5 C API.
+void tamper_vx(const std::string& path, double factor, bool nan) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  const hid_t d = H5Dopen2(f, "/vx", H5P_DEFAULT);
+  const hid_t sp = H5Dget_space(d);
+  std::vector<double> v(std::size_t(H5Sget_simple_extent_npoints(sp)));
+  H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  double& x = v[v.size() / 2];
+  x = nan ? NAN : x * factor + (x == 0. ? 1e-9 : 0.);
+  H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  H5Fclose(f);
+}
+void set_string_attribute(const std::string& path, const char* name, const std::string& value) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  H5Adelete(f, name);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, value.size());
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(f, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, t, value.c_str());
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+  H5Fclose(f);
+}
+std::string temp_checkpoint(const char* tag) {
+  const auto p = (std::filesystem::temp_directory_path() /
+                  (std::string("periscale_") + tag + "_" + std::to_string(::getpid()) + ".h5"))
+                     .string();
+  std::filesystem::remove(p);
+  std::filesystem::remove(previous_checkpoint_path(p));
+  return p;
+}
+} // namespace
+
+// Hardening issue item 8: one NaN (or a factor 1.0001) written into /vx of a checkpoint was
+// trusted (a resume that failed at the first step blaming the physics, or a silently different
+// state). The stored state checksum rejects the file: the previous generation is resumed, and
+// with both damaged the run starts over. Reference: the undamaged run's own state.
+TEST(Checkpoint, DamagedStateFallsBackToThePreviousOne) {
+  const std::string path = temp_checkpoint("ckpt_damaged");
+  System ref(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+  ref.finalize();
+  std::uint64_t hash_at_20 = 0;
+  for (int n = 0; n < 40; ++n) {
+    ref.step();
+    if (n == 19) ref.write_checkpoint(path, "sig"), hash_at_20 = ref.state_hash();
+    if (n == 39) ref.write_checkpoint(path, "sig"); // step 20 becomes path.previous
+  }
+  auto fresh = [] {
+    System s(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+    s.finalize();
+    return s;
+  };
+  {
+    System s = fresh();
+    ASSERT_TRUE(s.read_checkpoint(path, "sig"));
+    EXPECT_EQ(s.steps_done(), 40u);
+    EXPECT_EQ(s.state_hash(), ref.state_hash());
+  }
+  tamper_vx(path, 1., true); // NaN
+  {
+    System s = fresh();
+    ASSERT_TRUE(s.read_checkpoint(path, "sig"));
+    EXPECT_EQ(s.steps_done(), 20u) << "the damaged file was resumed";
+    EXPECT_EQ(s.state_hash(), hash_at_20);
+  }
+  tamper_vx(previous_checkpoint_path(path), 1.0001, false);
+  {
+    System s = fresh();
+    const auto initial = s.state_hash();
+    EXPECT_FALSE(s.read_checkpoint(path, "sig")); // both damaged: start over
+    EXPECT_EQ(s.steps_done(), 0u);
+    EXPECT_EQ(s.state_hash(), initial);
+  }
+  std::filesystem::remove(path);
+  std::filesystem::remove(previous_checkpoint_path(path));
+}
+
+// Hardening issue item 9: a checkpoint written by another kernel (instruction set) resumed
+// into a state matching neither kernel's clean run. The file records its kernel; another
+// kernel's file is not resumed (the run starts over, bit-identical to a clean run).
+TEST(Checkpoint, WrittenByAnotherKernelIsNotResumed) {
+  const std::string path = temp_checkpoint("ckpt_isa");
+  System ref(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+  ref.finalize();
+  for (int n = 0; n < 10; ++n) ref.step();
+  ref.write_checkpoint(path, "sig");
+  {
+    System s(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+    s.finalize();
+    ASSERT_TRUE(s.read_checkpoint(path, "sig")); // its own kernel: resumed
+  }
+  set_string_attribute(path, "kernel_isa", active_kernel_isa() == "generic" ? "avx2" : "generic");
+  {
+    System s(small_impact(2.56e-4, 300.), impact_options(BondModel::microplastic));
+    s.finalize();
+    EXPECT_FALSE(s.read_checkpoint(path, "sig"));
+    EXPECT_EQ(s.steps_done(), 0u);
+  }
+  std::filesystem::remove(path);
+}
 
 TEST(Peridynamics, FragmentsAndSpallDetection) {
   const double h = 1e-3;

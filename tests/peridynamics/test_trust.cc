@@ -583,6 +583,60 @@ TEST(WaveSpeedFit, ReportsASpeedOnlyForATravellingFront) {
   EXPECT_EQ(f.points, 2u);
 }
 
+// Hardening issue item 5: arrivals on a lattice can lie exactly on a line (a standard error of
+// 1e-13 m/s from the residuals), yet each is only known to one sampling interval D. Reference:
+// the analytic propagation of a uniform error of width D (SD D / sqrt(12)) through the
+// least-squares slope, SD = c D / sqrt(12 S_tt).
+TEST(WaveSpeedFit, StandardErrorIncludesTheSamplingInterval) {
+  const double c = 4371.7, D = 2e-8;
+  std::vector<double> x, t;
+  for (int q = 0; q < 30; ++q) {
+    t.push_back(double(10 + 7 * q) * D);
+    x.push_back(c * t.back());
+  }
+  double mt = 0., stt = 0.;
+  for (double v : t) mt += v / double(t.size());
+  for (double v : t) stt += (v - mt) * (v - mt);
+  const auto exact = fit_arrivals(x, t, 0., 1., 0.);
+  ASSERT_TRUE(exact.detected);
+  EXPECT_LT(exact.stderr, 1e-6 * c); // the residuals alone: round-off only
+  const auto f = fit_arrivals(x, t, 0., 1., D);
+  ASSERT_TRUE(f.detected);
+  EXPECT_NEAR(f.speed, c, 1e-9 * c);
+  EXPECT_NEAR(f.stderr, c * D / std::sqrt(12. * stt), 1e-6 * f.stderr);
+  // the speed has not changed with the error: the same line
+  EXPECT_EQ(f.speed, exact.speed);
+}
+
+// Tracers sampled every D report their arrivals with D as the resolution: for arrivals rounded
+// to whole samples, the true speed lies within 3 standard errors of the fit (it did not with the
+// residuals alone, whose error fell far below the rounding).
+TEST(WaveSpeedFit, TracerFitUncertaintyCoversTheRoundingOfArrivals) {
+  const double h = 1e-3;
+  SolverOptions o;
+  o.spacing = h;
+  System s({{"bar", Material::westerly_granite(), {0, 0, 0}, {40 * h, 3 * h, 3 * h}, {0, 0, 0}}},
+           o);
+  std::vector<std::size_t> nodes;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (s.ry[i] < 0.6 * h && s.rz[i] < 0.6 * h) nodes.push_back(i);
+  Tracers tr(s, nodes);
+  const std::size_t Q = nodes.size(), samples = 2000;
+  const double dt = 1e-7, c = 4400.; // about 2.3 samples per tracer spacing
+  std::vector<double> tt(samples), data(samples * Q * 4, 0.);
+  for (std::size_t n = 0; n < samples; ++n) {
+    tt[n] = double(n) * dt;
+    for (std::size_t q = 0; q < Q; ++q)
+      if (double(n) * dt >= tr.reference_x(q) / c) data[(n * Q + q) * 4 + 1] = data[(n * Q + q) * 4 + 3] = 1.;
+  }
+  tr.restore(tt, data);
+  const auto f = fit_wave_speed(tr, 1e-3, 0., 1.);
+  ASSERT_TRUE(f.detected);
+  EXPECT_GT(f.stderr, 0.);
+  EXPECT_LT(std::abs(f.speed - c), 3. * f.stderr);
+  EXPECT_LT(f.stderr, 0.01 * c); // and it is still a useful bound
+}
+
 // The bulk-front estimator's section velocity is the slab's x-momentum over its mass: checked
 // against the sums written out here, on a bar with a density that varies node by node.
 TEST(SectionArrivals, SectionVelocityIsMomentumOverMass) {

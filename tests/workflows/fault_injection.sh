@@ -2,7 +2,9 @@
 # Fault-injection tests of the workflows' file handling (issue: hardening). One mode per ctest:
 #   disk_full        an MPI study writing into a 2 MB tmpfs (root only; exit 77 = skipped)
 #   concurrent       two runs into one output folder: one wins, the other names it and stops
-#   truncated_ckpt   a damaged checkpoint falls back to the previous one, or starts over
+#   truncated_ckpt   a damaged checkpoint (truncated, or changed with h5py) falls back to the
+#                    previous one, or starts over
+#   isa_resume       a checkpoint of another kernel ISA is not resumed (exit 77: generic CPU)
 #   kill_writes      SIGKILL at random moments while results are written: nothing under a final
 #                    name is incomplete
 # Usage: fault_injection.sh MODE BIN_DIR WORK_DIR [MPIEXEC]
@@ -142,6 +144,49 @@ truncated_ckpt)
     [[ ! -e $d/checkpoint.h5 && ! -e $d/checkpoint.h5.previous ]] || fail "$damage: checkpoints left behind"
   done
   echo "truncated checkpoint: fallback to the previous one and fresh start both end bit-identical ($want)"
+  # Hardening issue item 8: one NaN in /vx, or /vx scaled by 1.0001, written with h5py into a
+  # complete checkpoint (its HDF5 structure intact): the state checksum rejects it
+  for tamper in nan scaled; do
+    d=$work/tamper_$tamper
+    "$bin/impact" "${common[@]}" --set debug/sigkill_after_step=50 --output "$d" >/dev/null 2>&1
+    [[ -e $d/checkpoint.h5 ]] || fail "$tamper: no checkpoint"
+    "$py" - "$d/checkpoint.h5" "$tamper" <<'PY' || fail "$tamper: h5py could not change the file"
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    v = f["/vx"][...]
+    k = int(np.argmax(np.abs(v)))
+    v[k] = np.nan if sys.argv[2] == "nan" else v[k] * 1.0001
+    f["/vx"][...] = v
+PY
+    "$bin/impact" "${common[@]}" --output "$d" >"$d.log" 2>&1 || fail "$tamper: rerun failed: $(tail -3 "$d.log")"
+    grep -q "checkpoint.h5 is unusable (its state does not match its checksum" "$d.log" ||
+      fail "$tamper: the changed checkpoint was not refused: $(grep -i checkpoint "$d.log" | head -3)"
+    grep -q "resumed from the previous checkpoint" "$d.log" || fail "$tamper: no fallback to the previous one"
+    [[ $(hash "$d") == "$want" ]] || fail "$tamper: final state differs from the uninterrupted run"
+  done
+  echo "tampered checkpoints (NaN, x1.0001 in /vx): refused by their checksum, the previous one resumed, bit-identical"
+  ;;
+isa_resume)
+  # Hardening issue item 9: killed with the CPU's best kernel, rerun with the generic one: the
+  # other kernel's checkpoint is not resumed, and the run ends as a clean generic run does
+  common=(--set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
+          --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
+          --set output/times=12e-6 --set output/plots=false --set output/checkpoint_interval=20
+          --set impact/speed=300)
+  hash() { "$py" -c "import json,sys; print(json.load(open(sys.argv[1]))['state_hash'])" "$1/summary.json"; }
+  "$bin/impact" "${common[@]}" --set debug/sigkill_after_step=50 --output "$work/killed" >/dev/null 2>&1
+  [[ -e $work/killed/checkpoint.h5 ]] || fail "no checkpoint after the kill"
+  isa=$("$py" -c "import h5py,sys; a=h5py.File(sys.argv[1])['/'].attrs['kernel_isa']; print(a.decode() if isinstance(a,bytes) else a)" "$work/killed/checkpoint.h5")
+  [[ -n $isa ]] || fail "the checkpoint records no kernel"
+  if [[ $isa == generic ]]; then echo "skipped: this CPU's best kernel is the generic one"; exit 77; fi
+  PERISCALE_KERNEL_ISA=generic "$bin/impact" "${common[@]}" --output "$work/clean_generic" >/dev/null 2>&1 || fail "clean generic run"
+  PERISCALE_KERNEL_ISA=generic "$bin/impact" "${common[@]}" --output "$work/killed" >"$work/resume.log" 2>&1 ||
+    fail "generic rerun failed: $(tail -3 "$work/resume.log")"
+  grep -q "written by the $isa kernel, this run uses generic" "$work/resume.log" ||
+    fail "no word that the checkpoint is another kernel's: $(grep -i checkpoint "$work/resume.log" | head -3)"
+  [[ $(hash "$work/killed") == $(hash "$work/clean_generic") ]] ||
+    fail "the generic rerun does not end as a clean generic run"
+  echo "kernel change at resume ($isa -> generic): not resumed, ends bit-identical to a clean generic run"
   ;;
 kill_writes)
   # random_fields writes many result files; kill it at 20 random moments of its run
@@ -149,6 +194,14 @@ kill_writes)
   "$bin/random_fields" --set ensemble/n_realizations=8 --set lattice/nx=256 --set lattice/ny=256 --set output/plots=false --output "$work/ref" >/dev/null 2>&1 || fail "reference run"
   t1=$(date +%s.%N)
   dur=$("$py" -c "print(max(0.05, $t1 - $t0))")
+  stale=0
+  check_files_complete_but_temporaries() { # a killed writer's temporary is expected, never a final file
+    local tmpdir
+    tmpdir=$(mktemp -d)
+    cp -r "$1"/. "$tmpdir"/ && find "$tmpdir" -name '*.tmp.*' -delete
+    check_files_complete "$tmpdir" >/dev/null
+    rm -rf "$tmpdir"
+  }
   for k in $(seq 20); do
     d=$work/k$k
     "$bin/random_fields" --set ensemble/n_realizations=8 --set lattice/nx=256 --set lattice/ny=256 --set output/plots=false --output "$d" >/dev/null 2>&1 &
@@ -157,10 +210,23 @@ kill_writes)
     kill -9 $p 2>/dev/null
     wait $p 2>/dev/null
     [[ -d $d ]] || continue # killed before it made its folder
-    find "$d" -name '*.tmp.*' -delete # a killed writer's temporary file is expected, never a final one
-    check_files_complete "$d" >/dev/null
+    check_files_complete_but_temporaries "$d"
+    # Hardening issue item 10: the next run into the folder removes the dead writer's temporaries
+    if [[ -n $(find "$d" -name '*.tmp.*' | head -1) ]]; then
+      stale=$((stale + 1))
+      "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=16 --set lattice/ny=16 \
+        --set output/plots=false --output "$d" >"$d.log" 2>&1 || fail "rerun into $d failed"
+      grep -q "note: removed .*\.tmp\..*no longer runs" "$d.log" || fail "no note of the removed temporary"
+      [[ -z $(find "$d" -name '*.tmp.*' | head -1) ]] || fail "a dead writer's temporary file stays in $d"
+    fi
   done
-  echo "kill during writes: 20 kills, every file under a final name complete"
+  # a live writer's temporary (this shell's pid) stays
+  live=$work/ref/fields.h5.tmp.$(hostname | tr -c 'A-Za-z0-9\n-' '-').$$.0123456789
+  touch "$live"
+  "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=16 --set lattice/ny=16 \
+    --set output/plots=false --output "$work/ref" >/dev/null 2>&1 || fail "rerun into ref"
+  [[ -e $live ]] || fail "a live writer's temporary file was removed"
+  echo "kill during writes: 20 kills, every file under a final name complete; $stale folders with a dead writer's temporary cleaned by the next run, a live one's kept"
   ;;
 *) fail "unknown mode $mode" ;;
 esac

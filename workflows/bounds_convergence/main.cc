@@ -886,6 +886,7 @@ int main(int argc, char** argv) {
           "fractions), `parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[bounds_convergence] wrote " << app.output("report.md").string() << std::endl;
+    app.record_run_files();
   } catch (const std::exception& e) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;

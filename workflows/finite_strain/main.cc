@@ -335,6 +335,7 @@ int main(int argc, char** argv) {
           "response), `parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
+    app.record_run_files();
   } catch (const std::exception& e) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;

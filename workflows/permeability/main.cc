@@ -49,8 +49,10 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("grain_pixels", "8", P::Integer(2),
                     "Grain size d in pixels (disk diameter, or correlation length); a window of "
                     "delta has delta * grain_pixels pixels per edge.");
-  prm.declare_entry("pixel_size", "1e-5", P::Double(0.),
-                    "Pixel edge [m] (> 0); permeabilities scale with its square.");
+  prm.declare_entry("pixel_size", "1e-5", P::Double(1e-12, 1.),
+                    "Pixel edge [m], in [1e-12, 1] (a picometre to a metre; beyond, the "
+                    "permeabilities, which scale with its square, leave double range); "
+                    "permeabilities scale with its square.");
   prm.declare_entry("hdf5_file", "", P::Anything(), "type = hdf5: file with the phase-id array.");
   prm.declare_entry("hdf5_dataset", "/phase", P::Anything(), "type = hdf5: its dataset.");
   prm.leave_subsection();
@@ -116,7 +118,7 @@ int main(int argc, char** argv) {
     const double pixel = prm.get_double("pixel_size");
     const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
     prm.leave_subsection();
-    require_in_range("microstructure/pixel_size", pixel, 0., INFINITY, true);
+    require_in_range("microstructure/pixel_size", pixel, 1e-12, 1.);
     prm.enter_subsection("permeability");
     const double kappa_s = prm.get_double("solid_permeability");
     prm.leave_subsection();
@@ -392,6 +394,7 @@ int main(int argc, char** argv) {
           "`parameters.prm`.\n";
     randomfields::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
+    app.record_run_files();
   } catch (const std::exception& e) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;

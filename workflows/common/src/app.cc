@@ -2,6 +2,7 @@
 #include "periscale/workflows/spread.h"
 
 #include "periscale/randomfields/errors.h"
+#include "periscale/randomfields/hdf5_io.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>
@@ -11,10 +12,13 @@
 
 #include <fcntl.h>
 #include <mpi.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <ctime>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -46,6 +50,30 @@ std::string dealii_message(const std::exception& e) {
     return trim(os.str());
   }
   return e.what();
+}
+
+// deal.II quotes input in <...>: at most 60 printable characters of each quote reach the
+// message (a binary or foreign file never floods the terminal or shows more than a glimpse).
+std::string short_excerpts(const std::string& m) {
+  std::string o;
+  std::size_t i = 0;
+  while (i < m.size()) {
+    const auto a = m.find('<', i);
+    const auto b = a == std::string::npos ? a : m.find('>', a);
+    if (b == std::string::npos) break;
+    o += m.substr(i, a - i + 1);
+    std::string inner;
+    for (char c : m.substr(a + 1, b - a - 1))
+      inner.push_back(std::isprint(static_cast<unsigned char>(c)) ? c : '?');
+    o += inner.size() > 60 ? inner.substr(0, 57) + "..." : inner;
+    o += '>';
+    i = b + 1;
+  }
+  o += m.substr(i);
+  std::string clean;
+  for (char c : o)
+    clean.push_back(c == '\n' || std::isprint(static_cast<unsigned char>(c)) ? c : '?');
+  return clean;
 }
 
 void print_usage(const std::string& name, const std::string& description) {
@@ -183,9 +211,66 @@ std::string App::normalize_json(const std::string& text, const std::string& file
   std::vector<bool> keyed_object; // whether each open '{' was opened by a key
   std::string last_key;
   int line = 1;
+  {
+    const auto first = text.find_first_not_of(" \t\r\n");
+    if (first == std::string::npos || text[first] != '{')
+      throw std::runtime_error("a JSON parameter file is one object {\"section\": "
+                               "{\"key\": value, ...}, ...} at the top level" +
+                               (first == std::string::npos
+                                    ? std::string(" (the file is empty)")
+                                    : std::string(" (it starts with '") + text[first] + "')"));
+  }
   for (std::size_t i = 0; i < text.size(); ++i) {
     const char c = text[i];
     if (c == '\n') ++line;
+    if (c == '[') {
+      // A JSON array is a list value: [1e-6, 2e-6] -> "1e-6, 2e-6", which the entry's pattern
+      // then checks (a scalar entry names itself and its pattern). Nested arrays and objects
+      // fit no entry. (test workflow.cli.json_arrays)
+      std::string path;
+      for (auto& s : stack) path += s + "/";
+      const bool value_field = last_key == "value";
+      if (last_key.empty() || (value_field && stack.empty()))
+        throw std::runtime_error("line " + std::to_string(line) +
+                                 ": a JSON array outside any parameter (arrays are the values "
+                                 "of list parameters: \"key\": [1, 2])");
+      const std::string param = value_field ? path.substr(0, path.size() - 1) : path + last_key;
+      std::vector<std::string> items;
+      std::string item;
+      bool quoted = false;
+      std::size_t j = i + 1;
+      for (; j < text.size() && text[j] != ']'; ++j) {
+        const char d = text[j];
+        if (d == '\n') ++line;
+        if (d == '"') {
+          quoted = true;
+          for (++j; j < text.size() && text[j] != '"'; ++j) {
+            if (text[j] == '\\' && j + 1 < text.size()) ++j;
+            item.push_back(text[j]);
+          }
+        } else if (d == '[' || d == '{') {
+          throw std::runtime_error("line " + std::to_string(line) + ": parameter '" + param +
+                                   "': expected a value or a list of numbers or strings, got a "
+                                   "nested JSON " + (d == '[' ? "array" : "object"));
+        } else if (d == ',') {
+          items.push_back(quoted ? item : trim(item));
+          item.clear();
+          quoted = false;
+        } else if (!quoted) {
+          item.push_back(d);
+        }
+      }
+      if (j >= text.size())
+        throw std::runtime_error("line " + std::to_string(line) + ": parameter '" + param +
+                                 "': the JSON array is not closed");
+      if (quoted || !trim(item).empty()) items.push_back(quoted ? item : trim(item));
+      std::string joined;
+      for (std::size_t k = 0; k < items.size(); ++k) joined += (k ? ", " : "") + items[k];
+      out += json_string(joined);
+      last_key.clear();
+      i = j;
+      continue;
+    }
     if (c == '"') {
       std::size_t j = i + 1;
       std::string str;
@@ -235,6 +320,38 @@ std::string App::normalize_json(const std::string& text, const std::string& file
   return out;
 }
 
+namespace {
+// An included file is read by deal.II, whose errors quote the offending line: a file that is
+// not a parameter file (`include /etc/passwd`) would have its first line printed. So every
+// included file is checked first, and an error names the file and line number only, never its
+// content (test workflow.cli.include_of_a_non_parameter_file).
+void check_included_file(const std::string& from, int line, const std::string& file, int depth) {
+  const std::string where = from + ":" + std::to_string(line) + ": include " + file + ": ";
+  if (depth > 8) throw std::runtime_error(where + "includes nested deeper than 8 (a loop?)");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw std::runtime_error(where + "not a regular file");
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error(where + "cannot be read");
+  std::string l;
+  int no = 0;
+  while (std::getline(in, l)) {
+    ++no;
+    const std::string t = trim(l.substr(0, l.find('#')));
+    if (t.empty() || t == "end" || t.rfind("subsection ", 0) == 0 ||
+        (t.rfind("set ", 0) == 0 && t.find('=') != std::string::npos))
+      continue;
+    if (t.rfind("include ", 0) == 0) {
+      check_included_file(file, no, trim(t.substr(8)), depth + 1);
+      continue;
+    }
+    throw std::runtime_error(where + "not a parameter file (its line " + std::to_string(no) +
+                             " is none of 'set KEY = VALUE', 'subsection NAME', 'end', "
+                             "'include FILE' or a comment; its content is not shown)");
+  }
+}
+} // namespace
+
 void App::index_input_file(const std::string& file) {
   std::ifstream in(file);
   std::vector<std::string> stack;
@@ -243,7 +360,9 @@ void App::index_input_file(const std::string& file) {
   while (std::getline(in, line)) {
     ++no;
     const std::string t = trim(line.substr(0, line.find('#')));
-    if (t.rfind("subsection ", 0) == 0) {
+    if (t.rfind("include ", 0) == 0) {
+      check_included_file(file, no, trim(t.substr(8)), 1);
+    } else if (t.rfind("subsection ", 0) == 0) {
       stack.push_back(trim(t.substr(11)));
     } else if (t == "end") {
       if (!stack.empty()) stack.pop_back();
@@ -312,14 +431,20 @@ bool App::parse(int argc, char** argv,
         prm.parse_input(input_file_, "", false, false);
       }
     } catch (const std::exception& e) {
-      throw std::runtime_error("in parameter file " + input_file_ + ": " +
-                               (json ? demangle_message(dealii_message(e)) : dealii_message(e)));
+      throw std::runtime_error(
+          "in parameter file " + input_file_ + ": " +
+          short_excerpts(json ? demangle_message(dealii_message(e)) : dealii_message(e)));
     }
   }
   for (const auto& [path, value] : sets) {
     std::vector<std::string> parts;
     std::stringstream ss(path);
     for (std::string p; std::getline(ss, p, '/');) parts.push_back(trim(p));
+    if (parts.empty() || std::any_of(parts.begin(), parts.end(),
+                                     [](const std::string& p) { return p.empty(); }))
+      throw std::runtime_error("--set " + path + "=" + value +
+                               " (command line): the key is empty or has an empty section name; "
+                               "expected section/key=value (see --help for the parameter names)");
     try {
       for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.enter_subsection(parts[k]);
       prm.set(parts.back(), value);
@@ -345,6 +470,16 @@ bool App::parse(int argc, char** argv,
   output_dir_ = output;
   std::filesystem::create_directories(output_dir_);
   lock_output_folder();
+  // Temporaries of writers killed before their rename would stay forever: this run holds the
+  // folder, so those of dead processes on this host go (test workflow.impact.stale_temporaries).
+  int initialized = 0, rank = 0;
+  MPI_Initialized(&initialized);
+  if (initialized) MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (rank == 0)
+    for (const auto& f : h5::remove_stale_temporaries(output_dir_.string()))
+      std::cerr << "[" << name_ << "] note: removed " << f
+                << ", the temporary file of a writer that no longer runs" << std::endl;
+  started_ = std::filesystem::file_time_type::clock::now();
   return true;
 }
 
@@ -430,10 +565,49 @@ std::string App::origin(const std::string& path) const {
 
 std::string App::explain(const std::exception& e) const {
   if (auto* p = dynamic_cast<const InvalidParameter*>(&e)) {
-    const std::string o = origin(p->parameter());
-    return std::string(p->what()) + " [set at " + o + "]";
+    std::string o = std::string(p->what()) + " [set at " + origin(p->parameter()) + "]";
+    if (p->sources().empty()) return o;
+    // a derived value: the parameters it follows from that the user set, with their values
+    // (test workflow.impact.derived_step_names_the_parameter_set)
+    std::vector<std::string> set;
+    for (const auto& src : p->sources()) {
+      const bool any_section = src.rfind("*/", 0) == 0;
+      for (const auto& [path, from] : origins_) {
+        const bool match = any_section ? path.size() > src.size() - 1 &&
+                                             path.compare(path.size() - (src.size() - 1),
+                                                          src.size() - 1, src.substr(1)) == 0
+                                       : path == src;
+        if (match) set.push_back(path + " = " + value_of(path) + " [" + from + "]");
+      }
+    }
+    o += "; " + p->parameter() + " follows from ";
+    std::string list;
+    for (const auto& src : p->sources()) list += (list.empty() ? "" : ", ") + src;
+    o += list;
+    if (set.empty()) return o + " (all at their defaults)";
+    o += "; of these you set: ";
+    for (std::size_t k = 0; k < set.size(); ++k) o += (k ? ", " : "") + set[k];
+    return o;
   }
   return dealii_message(e);
+}
+
+std::string App::value_of(const std::string& path) const {
+  std::vector<std::string> parts;
+  std::stringstream ss(path);
+  for (std::string q; std::getline(ss, q, '/');) parts.push_back(q);
+  if (parts.empty()) return "";
+  auto& h = const_cast<dealii::ParameterHandler&>(prm); // enter/leave only: no value changes
+  std::size_t entered = 0;
+  std::string v;
+  try {
+    for (; entered + 1 < parts.size(); ++entered) h.enter_subsection(parts[entered]);
+    v = h.get(parts.back());
+  } catch (...) {
+    v = "?";
+  }
+  for (; entered > 0; --entered) h.leave_subsection();
+  return v;
 }
 
 std::string App::resolved_parameters() const {
@@ -442,9 +616,74 @@ std::string App::resolved_parameters() const {
   return os.str();
 }
 
+std::vector<std::string> App::record_run_files() const {
+  namespace fs = std::filesystem;
+  std::vector<std::string> ours, foreign;
+  if (output_dir_.empty()) return foreign;
+  int initialized = 0, finalized = 0, rank = 0;
+  MPI_Initialized(&initialized);
+  MPI_Finalized(&finalized);
+  if (initialized && !finalized) MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+  if (finalized) { // after MPI: the launcher's rank variable says which process is rank 0
+    const char* r = std::getenv("OMPI_COMM_WORLD_RANK");
+    if (r && std::string(r) != "0") return foreign;
+  }
+  if (rank != 0) return foreign;
+  const auto read = h5::files_read();
+  // a file whose modification time is within 2 s before the start counts as this run's
+  // (coarse file-system clocks); an earlier run's files are older than that
+  const auto since = started_ - std::chrono::seconds(2);
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(output_dir_, ec), end; !ec && it != end;
+       it.increment(ec)) {
+    const fs::path rel = it->path().lexically_relative(output_dir_);
+    const std::string top = rel.begin() != rel.end() ? rel.begin()->string() : "";
+    if (it->is_directory(ec)) {
+      if (std::find(shared_subfolders.begin(), shared_subfolders.end(), top) !=
+          shared_subfolders.end())
+        it.disable_recursion_pending();
+      continue;
+    }
+    const std::string name = rel.string();
+    if (!it->is_regular_file(ec) || name == "run_files.txt" ||
+        (rel.filename().string().rfind(".periscale", 0) == 0 && rel.has_parent_path() == false))
+      continue; // the locks
+    const auto canonical = fs::weakly_canonical(it->path(), ec).string();
+    const auto mtime = fs::last_write_time(it->path(), ec);
+    if ((!ec && mtime >= since) || read.count(canonical))
+      ours.push_back(name);
+    else
+      foreign.push_back(name);
+  }
+  std::sort(ours.begin(), ours.end());
+  std::sort(foreign.begin(), foreign.end());
+  std::string text = "# files of the " + name_ + " run that finished last in this folder\n";
+  for (const auto& f : ours) text += f + "\n";
+  if (!foreign.empty()) {
+    text += "# not this run's (left by an earlier run; remove them if they are not wanted)\n";
+    for (const auto& f : foreign) text += "# " + f + "\n";
+  }
+  try {
+    randomfields::write_text_atomic((output_dir_ / "run_files.txt").string(), text);
+  } catch (const std::exception& e) {
+    std::cerr << "warning: " << e.what() << std::endl;
+  }
+  if (!foreign.empty()) {
+    std::string list;
+    for (std::size_t k = 0; k < foreign.size() && k < 8; ++k) list += (k ? ", " : "") + foreign[k];
+    if (foreign.size() > 8) list += ", ...";
+    std::cerr << "warning: " << output_dir_.string() << " holds " << foreign.size()
+              << " file(s) this run did not write, left by an earlier run: " << list
+              << " (listed in run_files.txt; remove them or use a fresh --output)" << std::endl;
+  }
+  return foreign;
+}
+
 int run_workflow(App& app, const std::function<int()>& body) {
   try {
-    return body();
+    const int rc = body();
+    if (rc == 0) app.record_run_files();
+    return rc;
   } catch (const std::exception& e) {
     // one write: under mpirun the ranks' lines do not interleave
     std::cerr << app.name() + ": error: " + app.explain(e) + "\n" << std::flush;
@@ -561,10 +800,36 @@ std::string python_interpreter() {
   return env && *env ? env : "/usr/bin/python3";
 }
 
+namespace {
+// Runs argv[0] with the arguments as they are, without a shell: a path holding quotes, $(...),
+// backticks or newlines reaches the program as one argument and is never interpreted
+// (test workflow.plot_paths_not_interpreted). Returns the exit status, or -1 when the program
+// could not be started or ended by a signal. quiet: stdout and stderr go to /dev/null.
+int run_program(const std::vector<std::string>& args, bool quiet) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (quiet) {
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  }
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return -1;
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+} // namespace
+
 bool run_plot_script(const std::string& script, const std::vector<std::string>& args) {
   const std::string python = python_interpreter();
   if (!std::filesystem::exists(python) ||
-      std::system((python + " -c 'import matplotlib, h5py, numpy' >/dev/null 2>&1").c_str()) != 0) {
+      run_program({python, "-c", "import matplotlib, h5py, numpy"}, true) != 0) {
     std::cerr << "warning: " << python
               << " with matplotlib/h5py/numpy not found; figures skipped "
                  "(apt-get install python3-matplotlib python3-h5py)"
@@ -578,9 +843,9 @@ bool run_plot_script(const std::string& script, const std::vector<std::string>& 
     std::cerr << "warning: " << e.what() << "; figures skipped" << std::endl;
     return false;
   }
-  std::string cmd = python + " '" + (scripts / script).string() + "'";
-  for (const auto& a : args) cmd += " '" + a + "'";
-  if (std::system(cmd.c_str()) != 0) {
+  std::vector<std::string> argv{python, (scripts / script).string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  if (run_program(argv, false) != 0) {
     std::cerr << "warning: plotting script " << script << " failed; figures may be missing"
               << std::endl;
     return false;

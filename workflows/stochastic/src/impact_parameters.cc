@@ -11,6 +11,7 @@
 #include <cmath>
 #include <iomanip>
 #include <sstream>
+#include <thread>
 
 namespace periscale::workflows {
 
@@ -154,7 +155,13 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.declare_entry("max_speed", "1e5", P::Double(0.),
                     "A node faster than this [m/s] stops "
                     "the run as unstable.");
-  prm.declare_entry("threads", "0", P::Integer(0), "OpenMP threads (0: OMP_NUM_THREADS).");
+  // More threads than the machine's logical CPUs only oversubscribe the cores (and 10^5 of
+  // them exhaust the stacks): the bound is this machine's count, said in --help.
+  const int cpus = int(std::max(1u, std::thread::hardware_concurrency()));
+  prm.declare_entry("threads", "0", P::Integer(0, cpus),
+                    "OpenMP threads per process (0: OMP_NUM_THREADS, else the cores shared among "
+                    "the ranks of a node); at most the logical CPUs of this machine (" +
+                        std::to_string(cpus) + " here).");
   prm.declare_entry("max_energy_growth", "0.02", P::Double(0.),
                     "Stop the run as unstable when the total energy exceeds the initial energy by "
                     "this fraction (it can only fall: bonds break and yield).");

@@ -832,7 +832,7 @@ void StudyRun::gather() {
         st.naive_spall = naive.spall;
         st.diff = st.wave.mean - st.naive_wave;
         const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
-        st.diff_ci = std::sqrt(std::pow(st.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
+        st.diff_ci = std::sqrt(std::pow(st.wave.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
         st.naive_front = naive.bulk_front;
         if (!fw.empty() && std::isfinite(naive.bulk_front)) {
           st.front_diff = st.front.mean - naive.bulk_front;
@@ -991,7 +991,7 @@ void StudyRun::gather() {
           {"bulk_front_speed_n", std::to_string(fw.size())},
           {"naive_bulk_front_speed_m_s", json_number(st.naive_front)},
           {"wave_speed_sd_m_s", json_number(st.wave.sd)},
-          {"wave_speed_ci95_m_s", json_number(st.n > 1 ? st.wave.ci95 : NAN)},
+          {"wave_speed_ci95_m_s", json_number(st.wave.n > 1 ? st.wave.ci95 : NAN)},
           {"naive_wave_speed_m_s", json_number(st.naive_wave)},
           {"difference_m_s", json_number(st.diff)},
           {"difference_ci95_m_s", json_number(st.diff_ci)},
@@ -1208,10 +1208,21 @@ void StudyRun::report() const {
       if (!stats.count({c, v})) continue;
       const auto& st = stats.at({c, v});
       const auto [wl, wh] = wilson(st.spalls, st.n);
-      md << "| " << cases[c].label << " | " << st.n << " | " << fmt(st.wave.mean);
-      if (st.n > 1) md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
-      md << " | " << (st.has_naive ? fmt(st.naive_wave) : "-") << " | "
-         << (st.has_naive && st.n > 1 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3) : "-") << " | "
+      // N: realizations, and of them those whose wave was detected (the wave speed's sample)
+      md << "| " << cases[c].label << " | " << st.n;
+      if (st.wave.n != st.n) md << " (wave in " << st.wave.n << ")";
+      md << " | " << (st.wave.n ? fmt(st.wave.mean) : std::string("no wave detected"));
+      if (st.wave.n > 1)
+        md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
+      md << " | "
+         << (st.has_naive ? std::isfinite(st.naive_wave) ? fmt(st.naive_wave)
+                                                         : std::string("no wave detected")
+                          : "-")
+         << " | "
+         << (st.has_naive && st.wave.n > 1 && std::isfinite(st.diff)
+                 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3)
+                 : "-")
+         << " | "
          << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/" << st.n;
       if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
       md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
@@ -1304,6 +1315,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   App app(def.name, def.description);
+  app.shared_subfolders = {"realizations", "naive"}; // keyed by their inputs, reused by design
   // a job running one realization range shares the folder with the other ranges' jobs: it
   // takes a lock of its own (two jobs of one range still exclude each other)
   app.lock_name = [](ParameterHandler& prm) {
@@ -1350,6 +1362,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     }
     S.gather();
     S.report();
+    app.record_run_files();
   } catch (const std::exception& e) {
     if (rank == 0 || computing)
       // one write: under mpirun the ranks' lines do not interleave

@@ -30,6 +30,16 @@ inline std::string to_string(NodeProperty p) {
 inline NodeProperty node_property_from_string(const std::string& s) {
   return node_property_names.parse(s, "field/property");
 }
+// What a node property read from a file may hold [SI]: every node finite and in [node_lo,
+// node_hi], the field's mean in [mean_lo, mean_hi] (a solid's value). The node bounds are wide
+// on purpose: the paper's Weibull m = 0.5 bulk modulus draws nodes near 1 Pa at 0.5 mm (heavy
+// lower tail), and a file may hold such a field; the upper bounds are the largest the scalar
+// parameters can give (density 1e5 kg/m^3, K = rho c^2 with c <= 1e5 m/s).
+struct PropertyRange {
+  double node_lo, node_hi, mean_lo, mean_hi;
+  const char* unit;
+};
+PropertyRange property_range(NodeProperty p);
 // The system's per-node array of a property.
 std::vector<double>& property_values(System& s, NodeProperty p);
 const std::vector<double>& property_values(const System& s, NodeProperty p);

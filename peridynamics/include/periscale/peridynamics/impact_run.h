@@ -123,6 +123,10 @@ struct ImpactResult {
   std::uint64_t state_hash = 0;
 };
 
+// The most steps one run takes: a time step that needs more (a safety factor of 1e-300, a
+// density of 1e-300 kg/m^3) is refused before any work, naming the parameters it follows from.
+inline constexpr double max_impact_steps = 1e9;
+
 // prepare(sys) runs before finalize(): fill the property fields, perturb, cut joints.
 ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare = {},
                         const ImpactObserver& observer = {}, const ImpactControl& control = {});

@@ -45,13 +45,16 @@ struct WaveSpeedFit {
   std::vector<double> x, t; // the points used
 };
 // Least-squares line x(t) through the arrival times of the tracers whose reference x lies in
-// [x_from, x_to] (the part after the initial rise); standard error from the residuals. Without
+// [x_from, x_to] (the part after the initial rise); standard error from the residuals and from
+// the sampling interval of the arrival times (the tracers' largest, an arrival is known to
+// within one), in quadrature; detection uses the residuals' error alone. Without
 // a wave (no first motion, motion that does not travel, arrivals from round-off) speed is NaN
 // ("no wave detected"): a negative or insignificant slope is never reported as a speed.
 WaveSpeedFit fit_wave_speed(const Tracers& tr, double threshold, double x_from, double x_to);
 // The same line through given (reference x, arrival time) points; NaN times are left out.
+// time_resolution [s]: the interval within which each arrival time is known (0: exact).
 WaveSpeedFit fit_arrivals(const std::vector<double>& x, const std::vector<double>& t, double x_from,
-                          double x_to);
+                          double x_to, double time_resolution = 0.);
 
 // Mass-weighted mean x-velocity of every x-slab (cross-section) of a body [m/s], the slab's
 // x-momentum over its mass (active nodes; NaN for a slab without any). Collective under a

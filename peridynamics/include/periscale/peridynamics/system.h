@@ -373,6 +373,10 @@ public:
   // built in memory and written with one write(2).
   void write_checkpoint(const std::string& path, const std::string& setup_signature,
                         const std::function<void(h5::File&)>& extra = {}) const;
+  // The file stores a checksum of its state (attribute state_checksum) and the kernel that
+  // computed it (kernel_isa); a file whose state does not match its checksum (a NaN or a scaled
+  // value written into it) or that another kernel wrote (resuming would match neither kernel's
+  // clean run bit for bit) is unusable, with a warning that says why.
   // Two generations are kept (path and path.previous). Reads path, or path.previous when path is
   // missing, truncated or inconsistent (with a warning on stderr); returns false (and changes
   // nothing) when neither is usable or both belong to another set-up. `extra` is called after
@@ -473,6 +477,15 @@ private:
   void require_bond_states(const char* what) const; // allocated (not deferred)
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
+  // FNV-1a over byte rows, each rank continuing the hash over its part of a row in rank order
+  // (collective under distribute(); the one-rank value on any rank count).
+  std::uint64_t hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const;
+  // The checksum a checkpoint stores of its state: positions and velocities of the own nodes
+  // (kin[a] points at the first own node), bond states and plastic stretch (null: none) laid
+  // out as the bond window. Collective under distribute().
+  std::uint64_t checkpoint_checksum(const double* const kin[6], const std::uint8_t* bonds,
+                                    const double* plastic) const;
+  std::string state_checksum_text() const; // of the current state, as hex (collective)
   void write_checkpoint_collective(const std::string& path, const std::string& sig,
                                    const std::function<void(h5::File&)>& extra,
                                    MPI_Comm comm) const;

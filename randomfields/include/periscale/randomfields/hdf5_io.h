@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -80,8 +81,15 @@ private:
   bool on_disk_ = false; // open_for_commit: tmp_ is a file on disk, not an in-memory image
 };
 
-// "path.tmp.<pid>.<random>": unique per process and call.
+// "path.tmp.<host>.<pid>.<random>": unique per process and call.
 std::string unique_temporary_name(const std::string& path);
+// Removes, under `folder` (recursively), the temporary files of writers that died before their
+// rename (a SIGKILL during a write): those named for this host whose process no longer exists.
+// Another host's temporaries are left alone. Returns the removed paths.
+std::vector<std::string> remove_stale_temporaries(const std::string& folder);
+// Every file this process opened with File::open_read (canonical paths): what a run used of
+// an output folder's earlier contents (a resumed checkpoint, a finished realization).
+std::set<std::string> files_read();
 // Writes bytes under a unique temporary name, fsyncs and renames to path; on any failure
 // (disk full, I/O error) the temporary file is removed and nothing appears under `path`.
 void write_bytes_atomic(const std::string& path, const char* data, std::size_t size);

@@ -38,6 +38,7 @@ struct EnsembleSummary {
   double mean = 0., sd = 0., stderr = 0., ci95 = 0.; // ci95: half-width (Student t, n-1 dof)
   std::size_t n = 0;
 };
+// No samples: n = 0 and every statistic NaN (callers say "not detected", JSON null).
 EnsembleSummary summarize(std::span<const double> samples);
 // Element-wise summary of equally long sample vectors (e.g. covariance per lag over realizations).
 std::vector<EnsembleSummary> summarize_elementwise(const std::vector<std::vector<double>>& samples);

@@ -32,6 +32,10 @@ public:
   // ".periscale.lock"). Jobs that may share a folder by design (a study's realization ranges)
   // take a lock of their own.
   std::function<std::string(dealii::ParameterHandler&)> lock_name;
+  // Subfolders that hold results shared between runs by design (a study's realizations/ and
+  // naive/, keyed by their physics inputs): left out of the end-of-run check for an earlier
+  // run's files.
+  std::vector<std::string> shared_subfolders;
 
   // Declares (callback), reads the input file and --set overrides, creates the output folder
   // and locks it (OUTPUT/.periscale.lock, held until exit; a second run into the same folder
@@ -41,6 +45,8 @@ public:
 
   // Where a parameter's value came from: "FILE:LINE", "--set (command line)" or "default".
   std::string origin(const std::string& path) const;
+  // The resolved value of a parameter path ("?" when it is not declared).
+  std::string value_of(const std::string& path) const;
   // Formats an InvalidParameter (or other error) with the origin of its parameter.
   std::string explain(const std::exception& e) const;
 
@@ -50,12 +56,18 @@ public:
   // Resolved parameters as PRM text (stored in every result file and as parameters.prm).
   std::string resolved_parameters() const;
   std::string input_file() const { return input_file_; }
+  // After a successful run (run_workflow calls it; rank 0): writes run_files.txt, the files of
+  // this run (written since it started, or read by it), and warns about the others in the
+  // folder, which an earlier run left (snapshots of other times, another workflow's tables).
+  // Returns those others, relative to the folder.
+  std::vector<std::string> record_run_files() const;
 
 private:
   std::string name_, description_, input_file_;
   std::filesystem::path output_dir_;
   std::map<std::string, std::string> origins_;
   int lock_fd_ = -1;
+  std::filesystem::file_time_type started_{};
   void index_input_file(const std::string& file);
   std::string normalize_json(const std::string& text, const std::string& file);
   static std::string demangle_message(const std::string& m);
