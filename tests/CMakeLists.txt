@@ -238,7 +238,7 @@ set_tests_properties(workflow.bounds_convergence.hdf5_windows_and_sizes PROPERTI
 # script without --kinds for the full table, about 11 min on 2 cores).
 add_test(NAME workflow.fuzz_parameters
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/fuzz_parameters.py
-          $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fuzz --kinds huge,duplicate
+          $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fuzz --kinds huge,duplicate,special
           --run-seconds 1)
 set_tests_properties(workflow.fuzz_parameters PROPERTIES TIMEOUT 1200)
 

@@ -11,8 +11,10 @@ message that names nothing. Writes a table of counts per workflow and value kind
 WORK/fuzz_table.md and lists every failure in full.
 
 Usage: fuzz_parameters.py BIN_DIR WORK_DIR [--kinds k1,k2] [--run-seconds S] [workflow ...]
-  --kinds: only these value kinds (ctest runs the semantic ones, negative,huge,duplicate, to fit
-  the CI budget; without it every kind is tried: about 1,400 attempts, 11 min on 2 cores)
+  --kinds: only these value kinds (ctest runs huge,duplicate,special to fit the CI budget;
+  without it every kind is tried; "special" is the set of non-numeric inputs: empty keys,
+  included non-parameter files, JSON shapes, huge thread counts, shell metacharacters in file
+  parameters)
   --run-seconds: how long an accepted run may go before it is stopped (default 2; ctest uses 1,
   enough for parsing, validation and set-up to fail if they are going to)
 """
@@ -66,10 +68,12 @@ def entries(workflow):
     return found
 
 
-def attempt(workflow, path, kind, value, k):
+def attempt(workflow, path, kind, value, k, args=None, expect=None, forbid=None):
+    """args: the command's arguments instead of --set path=value; expect: a text the error must
+    hold instead of the parameter's name; forbid: a text the error must not hold."""
     out = os.path.join(WORK, f"{workflow}_{k}")
     shutil.rmtree(out, ignore_errors=True)
-    cmd = [os.path.join(BIN, workflow), "--set", f"{path}={value}", "--output", out]
+    cmd = [os.path.join(BIN, workflow)] + (args or ["--set", f"{path}={value}"]) + ["--output", out]
     env = dict(os.environ, OMP_NUM_THREADS="1")
     try:
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_SECONDS, env=env)
@@ -90,14 +94,73 @@ def attempt(workflow, path, kind, value, k):
         problems.append("crash output")
     if not last.startswith(f"{workflow}: error:"):
         problems.append("no one-line error")
-    elif key not in last:
-        problems.append("error does not name the parameter")
+    elif (expect or key) not in last:
+        problems.append(f"error does not say {expect or key!r}")
+    if forbid and forbid in err:
+        problems.append(f"error shows {forbid!r}")
     extra = files - ALLOWED_FILES
     if extra:
         problems.append(f"files under final names: {sorted(extra)}")
     if problems:
         return ("FAIL", workflow, path, kind, value, "; ".join(problems) + " | " + err[-400:])
     return ("rejected", workflow, path, kind, value, "")
+
+
+def file_entries(workflow):
+    """Paths of the entries whose key names a file (hdf5_file, reference_file, ...)."""
+    out = subprocess.run([os.path.join(BIN, workflow), "--help"], capture_output=True,
+                         text=True, timeout=60).stdout
+    stack, found = [], []
+    for line in out.splitlines():
+        t = line.strip()
+        if t.startswith("subsection "):
+            stack.append(t[len("subsection "):])
+        elif t == "end":
+            stack.pop()
+        elif t.startswith("set ") and "=" in t:
+            key = t[4:].split("=", 1)[0].strip()
+            if "file" in key:
+                found.append("/".join(stack + [key]))
+    return found
+
+
+METACHARS = "x'$(touch PWNED)'`touch PWNED`\"$(touch PWNED)\" y.h5"
+
+
+def special_jobs(wf, k):
+    """Input kinds beyond numeric values (hardening, second pass): empty keys, included files
+    that are not parameter files, JSON shapes that fit no entry, huge thread counts, shell
+    metacharacters in file parameters. Each: (workflow, path, kind, value, k, args, expect,
+    forbid)."""
+    def write(name, text):
+        f = os.path.join(WORK, name)
+        with open(f, "w") as o:
+            o.write(text)
+        return f
+    inc_passwd = write("inc_passwd.prm", "include /etc/passwd\n")
+    inc_binary = write("inc_binary.prm", "include /bin/sh\n")
+    top_array = write("top_array.json", "[1, 2]\n")
+    nested = write("nested.json", '{"a": {"b": [[1]]}}\n')
+    jobs = [
+        ("-", "empty_key", "=5", ["--set", "=5"], "the key is empty", None),
+        ("-", "empty_key", "//=5", ["--set", "//=5"], "the key is empty", None),
+        ("-", "empty_key", "a//b=1", ["--set", "discretization//spacing=1"], "the key is empty", None),
+        ("-", "include", "/etc/passwd", [inc_passwd], "not a parameter file", "root:"),
+        ("-", "include", "/bin/sh", [inc_binary], "not a parameter file", None),
+        ("-", "json_shape", "[1, 2]", [top_array], "at the top level", None),
+        ("-", "json_shape", "[[1]]", [nested], "nested JSON array", None),
+    ]
+    if any(p == "solver/threads" for p, _, _ in entries(wf)):
+        for n in ("100000", "20000"):
+            jobs.append(("solver/threads", "huge_threads", n, ["--set", f"solver/threads={n}"],
+                         "threads", None))
+    for p in file_entries(wf):
+        jobs.append((p, "metachar_path", METACHARS, ["--set", f"{p}={METACHARS}"], None, None))
+    out = []
+    for path, kind, value, args, expect, forbid in jobs:
+        out.append((wf, path, kind, value, k, args, expect, forbid))
+        k += 1
+    return out, k
 
 
 def main():
@@ -115,8 +178,17 @@ def main():
                     continue
                 jobs.append((wf, path, kind, v, k))
                 k += 1
+        if KINDS is None or "special" in KINDS:
+            extra, k = special_jobs(wf, k)
+            jobs += extra
+    cwd_before = set(os.listdir("."))
     with cf.ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as ex:
         results = list(ex.map(lambda j: attempt(*j), jobs))
+    # a shell that ran part of a value would have left a PWNED file
+    pwned = [os.path.join(d, f) for d in (".", WORK) for f in os.listdir(d) if "PWNED" in f]
+    pwned += [f for f in set(os.listdir(".")) - cwd_before if "PWNED" in f]
+    for f in pwned:
+        results.append(("FAIL", "-", "-", "metachar_path", f, "a shell ran part of a value"))
     table = {}
     for r in results:
         t = table.setdefault((r[1], r[3]), {"rejected": 0, "accepted": 0, "FAIL": 0})

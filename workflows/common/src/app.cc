@@ -267,6 +267,7 @@ std::string App::normalize_json(const std::string& text, const std::string& file
       std::string joined;
       for (std::size_t k = 0; k < items.size(); ++k) joined += (k ? ", " : "") + items[k];
       out += json_string(joined);
+      json_values_.push_back({joined, param, file + ":" + std::to_string(line)});
       last_key.clear();
       i = j;
       continue;
@@ -297,6 +298,14 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         out += '"' + (entry_field ? str : mangle(plain)) + '"';
       } else {
         out += text.substr(i, j - i + 1);
+        if (!last_key.empty()) {
+          std::string path;
+          for (auto& s : stack) path += s + "/";
+          const std::string param =
+              last_key == "value" ? path.substr(0, path.empty() ? 0 : path.size() - 1)
+                                  : path + last_key;
+          json_values_.push_back({str, param, file + ":" + std::to_string(line)});
+        }
         last_key.clear();
       }
       i = j;
@@ -431,9 +440,19 @@ bool App::parse(int argc, char** argv,
         prm.parse_input(input_file_, "", false, false);
       }
     } catch (const std::exception& e) {
-      throw std::runtime_error(
-          "in parameter file " + input_file_ + ": " +
-          short_excerpts(json ? demangle_message(dealii_message(e)) : dealii_message(e)));
+      std::string m = json ? demangle_message(dealii_message(e)) : dealii_message(e);
+      // deal.II's JSON reader names the value, not the entry, of a value that does not match
+      // its pattern: name the entries that hold it, with their lines
+      const auto a = m.find("The string <");
+      const auto b = a == std::string::npos ? a : m.find('>', a + 12);
+      if (json && b != std::string::npos) {
+        const std::string v = m.substr(a + 12, b - a - 12);
+        std::string who;
+        for (const auto& jv : json_values_)
+          if (jv.value == v) who += (who.empty() ? "" : ", ") + jv.parameter + " (" + jv.where + ")";
+        if (!who.empty()) m = "parameter " + who + ": " + m;
+      }
+      throw std::runtime_error("in parameter file " + input_file_ + ": " + short_excerpts(m));
     }
   }
   for (const auto& [path, value] : sets) {
@@ -565,8 +584,9 @@ std::string App::origin(const std::string& path) const {
 
 std::string App::explain(const std::exception& e) const {
   if (auto* p = dynamic_cast<const InvalidParameter*>(&e)) {
-    std::string o = std::string(p->what()) + " [set at " + origin(p->parameter()) + "]";
-    if (p->sources().empty()) return o;
+    if (p->sources().empty())
+      return std::string(p->what()) + " [set at " + origin(p->parameter()) + "]";
+    std::string o = p->what();
     // a derived value: the parameters it follows from that the user set, with their values
     // (test workflow.impact.derived_step_names_the_parameter_set)
     std::vector<std::string> set;

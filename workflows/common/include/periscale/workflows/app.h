@@ -66,6 +66,10 @@ private:
   std::string name_, description_, input_file_;
   std::filesystem::path output_dir_;
   std::map<std::string, std::string> origins_;
+  struct JsonValue {
+    std::string value, parameter, where; // a JSON file's string or array value, for errors
+  };
+  std::vector<JsonValue> json_values_;
   int lock_fd_ = -1;
   std::filesystem::file_time_type started_{};
   void index_input_file(const std::string& file);
