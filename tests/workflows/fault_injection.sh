@@ -214,7 +214,7 @@ kill_writes)
     # Hardening issue item 10: the next run into the folder removes the dead writer's temporaries
     if [[ -n $(find "$d" -name '*.tmp.*' | head -1) ]]; then
       stale=$((stale + 1))
-      "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=16 --set lattice/ny=16 \
+      "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=256 --set lattice/ny=256 \
         --set output/plots=false --output "$d" >"$d.log" 2>&1 || fail "rerun into $d failed"
       grep -q "note: removed .*\.tmp\..*no longer runs" "$d.log" || fail "no note of the removed temporary"
       [[ -z $(find "$d" -name '*.tmp.*' | head -1) ]] || fail "a dead writer's temporary file stays in $d"
@@ -223,9 +223,18 @@ kill_writes)
   # a live writer's temporary (this shell's pid) stays
   live=$work/ref/fields.h5.tmp.$(hostname | tr -c 'A-Za-z0-9\n-' '-').$$.0123456789
   touch "$live"
-  "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=16 --set lattice/ny=16 \
+  "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=256 --set lattice/ny=256 \
     --set output/plots=false --output "$work/ref" >/dev/null 2>&1 || fail "rerun into ref"
   [[ -e $live ]] || fail "a live writer's temporary file was removed"
+  # and a dead one's goes, whatever the random kills above left (a process that has exited)
+  sh -c 'exit 0' & dead=$!
+  wait $dead
+  stale_tmp=$work/ref/checkpoint.h5.tmp.$(hostname | tr -c 'A-Za-z0-9\n-' '-').$dead.0123456789
+  touch "$stale_tmp"
+  "$bin/random_fields" --set ensemble/n_realizations=1 --set lattice/nx=256 --set lattice/ny=256 \
+    --set output/plots=false --output "$work/ref" >"$work/ref.log" 2>&1 || fail "rerun into ref"
+  [[ ! -e $stale_tmp ]] || fail "a dead writer's temporary file stays"
+  grep -q "note: removed .*checkpoint.h5.tmp.*no longer runs" "$work/ref.log" || fail "no note of the removed temporary"
   echo "kill during writes: 20 kills, every file under a final name complete; $stale folders with a dead writer's temporary cleaned by the next run, a live one's kept"
   ;;
 *) fail "unknown mode $mode" ;;
