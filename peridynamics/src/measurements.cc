@@ -87,8 +87,7 @@ WaveSpeedFit fit_arrivals(const std::vector<double>& xs, const std::vector<doubl
   // a line (residuals ~ 1e-13 m/s), which says nothing about the resolution
   // (test WaveSpeedFit.StandardErrorIncludesTheSamplingInterval).
   const double se_sampling = std::abs(slope) * time_resolution / std::sqrt(12. * stt);
-  if (f.detected)
-    f.speed = slope, f.intercept = intercept, f.stderr = std::hypot(se, se_sampling);
+  if (f.detected) f.speed = slope, f.intercept = intercept, f.stderr = std::hypot(se, se_sampling);
   return f;
 }
 

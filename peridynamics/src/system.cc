@@ -1622,8 +1622,8 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       const double* kin_rows[6];
       for (int a = 0; a < 6; ++a) kin_rows[a] = own_kin[a].data();
       const std::string stored = f->string_attribute("/", "state_checksum");
-      const std::string got = hex64(
-          checkpoint_checksum(kin_rows, nbs.data(), plastic_stretch.empty() ? nullptr : nps.data()));
+      const std::string got = hex64(checkpoint_checksum(
+          kin_rows, nbs.data(), plastic_stretch.empty() ? nullptr : nps.data()));
       if (got != stored)
         why = "its state does not match its checksum (stored " + stored + ", read " + got +
               "): the file was changed or damaged after it was written";
@@ -1688,8 +1688,8 @@ std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std:
   return hash_rows(rows);
 }
 
-std::uint64_t System::hash_rows(
-    const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const {
+std::uint64_t
+System::hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const {
   // A byte hash is sequential: rank q continues it over its part of a row and hands it on, the
   // last rank back to rank 0 for the next row.
   if (!distributed()) {

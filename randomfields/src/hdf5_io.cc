@@ -11,9 +11,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
-#include <cstdlib>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -96,14 +96,16 @@ std::vector<std::string> remove_stale_temporaries(const std::string& folder) {
       parts.push_back(rest.substr(a, b - a));
     }
     std::string host, pid;
-    if (parts.size() == 3) host = parts[0], pid = parts[1];
-    else if (parts.size() == 2) host = here, pid = parts[0];
-    else continue;
+    if (parts.size() == 3)
+      host = parts[0], pid = parts[1];
+    else if (parts.size() == 2)
+      host = here, pid = parts[0];
+    else
+      continue;
     if (parts.back().size() != 10 ||
         parts.back().find_first_not_of("0123456789abcdef") != std::string::npos)
       continue; // not a name unique_temporary_name made
-    if (host != here || pid.empty() ||
-        pid.find_first_not_of("0123456789") != std::string::npos)
+    if (host != here || pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos)
       continue; // another machine's writer: whether it lives cannot be told from here
     const long p = std::strtol(pid.c_str(), nullptr, 10);
     if (p <= 0 || (::kill(static_cast<pid_t>(p), 0) == 0 || errno != ESRCH)) continue; // alive

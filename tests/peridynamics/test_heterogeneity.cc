@@ -303,8 +303,7 @@ TEST(Heterogeneity, FieldValuesOutsideThePropertyRangeAreRefused) {
   EXPECT_EQ(error(NodeProperty::bulk_modulus, K, 1.), "");
   EXPECT_EQ(error(NodeProperty::density, 2650., 2650.), "");
   const std::string dense = error(NodeProperty::density, 2650., 3.7e10);
-  EXPECT_NE(dense.find("node (0, 2, 5) = flat index 17 holds 3.7e+10"), std::string::npos)
-      << dense;
+  EXPECT_NE(dense.find("node (0, 2, 5) = flat index 17 holds 3.7e+10"), std::string::npos) << dense;
   EXPECT_NE(dense.find("[0.001, 100000] kg/m^3"), std::string::npos) << dense;
   EXPECT_NE(dense.find("field_0/hdf5_dataset"), std::string::npos) << dense;
   EXPECT_NE(error(NodeProperty::bulk_modulus, K, 5e-324).find("flat index 17"), std::string::npos);

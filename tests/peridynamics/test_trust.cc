@@ -627,7 +627,8 @@ TEST(WaveSpeedFit, TracerFitUncertaintyCoversTheRoundingOfArrivals) {
   for (std::size_t n = 0; n < samples; ++n) {
     tt[n] = double(n) * dt;
     for (std::size_t q = 0; q < Q; ++q)
-      if (double(n) * dt >= tr.reference_x(q) / c) data[(n * Q + q) * 4 + 1] = data[(n * Q + q) * 4 + 3] = 1.;
+      if (double(n) * dt >= tr.reference_x(q) / c)
+        data[(n * Q + q) * 4 + 1] = data[(n * Q + q) * 4 + 3] = 1.;
   }
   tr.restore(tt, data);
   const auto f = fit_wave_speed(tr, 1e-3, 0., 1.);

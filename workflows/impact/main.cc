@@ -47,10 +47,11 @@ namespace {
 void declare(ParameterHandler& prm) {
   declare_impact_problem(prm);
   prm.enter_subsection("output");
-  prm.declare_entry("times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
-                    "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
-                    "about 15 us at 4000 m/s). Times past solver/end_time: the default ones are dropped "
-                    "with a note; one you set is an error (that snapshot would never be written).");
+  prm.declare_entry(
+      "times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
+      "Snapshot times [s] (paper: 1, 25, 50, 100, 250, 1876 us at 100 m/s; "
+      "about 15 us at 4000 m/s). Times past solver/end_time: the default ones are dropped "
+      "with a note; one you set is an error (that snapshot would never be written).");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
   prm.declare_entry("energy_interval", "50", P::Integer(1),
                     "Steps between samples of the global checks (energies, momentum) in "

@@ -251,7 +251,8 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         } else if (d == '[' || d == '{') {
           throw std::runtime_error("line " + std::to_string(line) + ": parameter '" + param +
                                    "': expected a value or a list of numbers or strings, got a "
-                                   "nested JSON " + (d == '[' ? "array" : "object"));
+                                   "nested JSON " +
+                                   (d == '[' ? "array" : "object"));
         } else if (d == ',') {
           items.push_back(quoted ? item : trim(item));
           item.clear();
@@ -301,9 +302,9 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         if (!last_key.empty()) {
           std::string path;
           for (auto& s : stack) path += s + "/";
-          const std::string param =
-              last_key == "value" ? path.substr(0, path.empty() ? 0 : path.size() - 1)
-                                  : path + last_key;
+          const std::string param = last_key == "value"
+                                        ? path.substr(0, path.empty() ? 0 : path.size() - 1)
+                                        : path + last_key;
           json_values_.push_back({str, param, file + ":" + std::to_string(line)});
         }
         last_key.clear();
@@ -449,7 +450,8 @@ bool App::parse(int argc, char** argv,
         const std::string v = m.substr(a + 12, b - a - 12);
         std::string who;
         for (const auto& jv : json_values_)
-          if (jv.value == v) who += (who.empty() ? "" : ", ") + jv.parameter + " (" + jv.where + ")";
+          if (jv.value == v)
+            who += (who.empty() ? "" : ", ") + jv.parameter + " (" + jv.where + ")";
         if (!who.empty()) m = "parameter " + who + ": " + m;
       }
       throw std::runtime_error("in parameter file " + input_file_ + ": " + short_excerpts(m));
@@ -459,8 +461,8 @@ bool App::parse(int argc, char** argv,
     std::vector<std::string> parts;
     std::stringstream ss(path);
     for (std::string p; std::getline(ss, p, '/');) parts.push_back(trim(p));
-    if (parts.empty() || std::any_of(parts.begin(), parts.end(),
-                                     [](const std::string& p) { return p.empty(); }))
+    if (parts.empty() ||
+        std::any_of(parts.begin(), parts.end(), [](const std::string& p) { return p.empty(); }))
       throw std::runtime_error("--set " + path + "=" + value +
                                " (command line): the key is empty or has an empty section name; "
                                "expected section/key=value (see --help for the parameter names)");

@@ -1222,8 +1222,8 @@ void StudyRun::report() const {
          << (st.has_naive && st.wave.n > 1 && std::isfinite(st.diff)
                  ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3)
                  : "-")
-         << " | "
-         << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/" << st.n;
+         << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/"
+         << st.n;
       if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
       md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
          << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";

@@ -479,7 +479,8 @@ private:
                              const std::function<void(h5::File&)>& extra) const;
   // FNV-1a over byte rows, each rank continuing the hash over its part of a row in rank order
   // (collective under distribute(); the one-rank value on any rank count).
-  std::uint64_t hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const;
+  std::uint64_t
+  hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const;
   // The checksum a checkpoint stores of its state: positions and velocities of the own nodes
   // (kin[a] points at the first own node), bond states and plastic stretch (null: none) laid
   // out as the bond window. Collective under distribute().
