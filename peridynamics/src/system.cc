@@ -1672,20 +1672,51 @@ std::uint64_t System::state_hash() const {
   return hash_rows(rows);
 }
 
+namespace {
+// One stored value's share of the checksum: its bits mixed with its place (splitmix64), so a
+// change of any value, or of where it is, changes the sum.
+inline std::uint64_t mix(std::uint64_t bits, std::uint64_t place) {
+  std::uint64_t z = bits + 0x9e3779b97f4a7c15ull * (place + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+} // namespace
+
 std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std::uint8_t* bonds,
                                           const double* plastic) const {
-  const std::size_t K = stencil_.size(), n = own_end_ - own_begin_;
-  std::vector<std::pair<const std::uint8_t*, std::size_t>> rows;
-  for (int a = 0; a < 6; ++a)
-    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(kin[a]), n * sizeof(double));
-  for (std::size_t k = 0; k < K; ++k)
-    rows.emplace_back(n ? bonds + bond_slot(own_begin_, k) : nullptr, n);
-  if (plastic)
-    for (std::size_t k = 0; k < K; ++k)
-      rows.emplace_back(
-          n ? reinterpret_cast<const std::uint8_t*>(plastic + bond_slot(own_begin_, k)) : nullptr,
-          n * sizeof(double));
-  return hash_rows(rows);
+  // A sum (mod 2^64) of every value's mix with its place (row r, node i -> r N + i): integer
+  // addition is exact in any order, so the threads and the ranks each add their own nodes and
+  // the value is the one-rank value on any rank and thread count; it costs one pass over the
+  // state in parallel (a byte-serial hash of the 165 MB paper-problem state took 0.24 s).
+  const std::size_t K = stencil_.size(), N = size(), b = own_begin_, n = own_end_ - own_begin_;
+  const std::size_t rows = 6 + K * (plastic ? 2 : 1);
+  std::uint64_t sum = 0;
+#pragma omp parallel for reduction(+ : sum) schedule(static)
+  for (std::size_t r = 0; r < rows; ++r) {
+    std::uint64_t part = 0;
+    const std::uint64_t base = std::uint64_t(r) * N + b;
+    if (r < 6) {
+      for (std::size_t q = 0; q < n; ++q) {
+        std::uint64_t bits;
+        std::memcpy(&bits, kin[r] + q, 8);
+        part += mix(bits, base + q);
+      }
+    } else if (r < 6 + K) {
+      const std::uint8_t* row = n ? bonds + bond_slot(b, r - 6) : nullptr;
+      for (std::size_t q = 0; q < n; ++q) part += mix(row[q], base + q);
+    } else {
+      const double* row = n ? plastic + bond_slot(b, r - 6 - K) : nullptr;
+      for (std::size_t q = 0; q < n; ++q) {
+        std::uint64_t bits;
+        std::memcpy(&bits, row + q, 8);
+        part += mix(bits, base + q);
+      }
+    }
+    sum += part;
+  }
+  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_UINT64_T, MPI_SUM, comm_);
+  return sum;
 }
 
 std::uint64_t

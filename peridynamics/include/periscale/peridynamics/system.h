@@ -483,7 +483,7 @@ private:
   hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const;
   // The checksum a checkpoint stores of its state: positions and velocities of the own nodes
   // (kin[a] points at the first own node), bond states and plastic stretch (null: none) laid
-  // out as the bond window. Collective under distribute().
+  // out as the bond window. Collective under distribute(); the same on any rank count.
   std::uint64_t checkpoint_checksum(const double* const kin[6], const std::uint8_t* bonds,
                                     const double* plastic) const;
   std::string state_checksum_text() const; // of the current state, as hex (collective)
