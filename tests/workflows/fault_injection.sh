@@ -32,6 +32,11 @@ print(f"{n} HDF5 files complete")
 EOF
 }
 
+# the small impact problem of the checkpoint modes (1 mm, 12 us, a checkpoint every 20 steps)
+small_impact=(--set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
+              --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
+              --set output/times=12e-6 --set output/plots=false --set output/checkpoint_interval=20
+              --set impact/speed=300)
 small_study=(--set discretization/spacing=2e-3 --set study/speeds=100 --set study/end_times=20e-6
              --set output/plots=false)
 
@@ -120,10 +125,7 @@ EOF
   echo "concurrent: locked folder refused with the holder's pid; 5 racing pairs each left one complete run ($refused refused by the lock)"
   ;;
 truncated_ckpt)
-  common=(--set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
-          --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
-          --set output/times=12e-6 --set output/plots=false --set output/checkpoint_interval=20
-          --set impact/speed=300)
+  common=("${small_impact[@]}")
   "$bin/impact" "${common[@]}" --output "$work/whole" >/dev/null 2>&1 || fail "uninterrupted run"
   hash() { "$py" -c "import json,sys; print(json.load(open(sys.argv[1]))['state_hash'])" "$1/summary.json"; }
   want=$(hash "$work/whole")
@@ -169,10 +171,7 @@ PY
 isa_resume)
   # Hardening issue item 9: killed with the CPU's best kernel, rerun with the generic one: the
   # other kernel's checkpoint is not resumed, and the run ends as a clean generic run does
-  common=(--set discretization/spacing=1e-3 --set geometry/impactor_size=0.004,0.006,0.006
-          --set geometry/column_size=0.016,0.006,0.006 --set solver/end_time=12e-6
-          --set output/times=12e-6 --set output/plots=false --set output/checkpoint_interval=20
-          --set impact/speed=300)
+  common=("${small_impact[@]}")
   hash() { "$py" -c "import json,sys; print(json.load(open(sys.argv[1]))['state_hash'])" "$1/summary.json"; }
   "$bin/impact" "${common[@]}" --set debug/sigkill_after_step=50 --output "$work/killed" >/dev/null 2>&1
   [[ -e $work/killed/checkpoint.h5 ]] || fail "no checkpoint after the kill"

@@ -46,8 +46,8 @@ CRASH = re.compile(r"terminate called|Segmentation|Aborted|bad_alloc|AddressSani
                    r"runtime error:|Stacktrace|core dumped|free\(\)|double free")
 
 
-def entries(workflow):
-    """(path, default) of every entry in --help whose default is a number or a number list."""
+def help_entries(workflow):
+    """(path, default) of every entry that --help lists."""
     out = subprocess.run([os.path.join(BIN, workflow), "--help"], capture_output=True,
                          text=True, timeout=60).stdout
     stack, found = [], []
@@ -59,12 +59,19 @@ def entries(workflow):
             stack.pop()
         elif t.startswith("set ") and "=" in t:
             key, default = (x.strip() for x in t[4:].split("=", 1))
-            path = "/".join(stack + [key])
-            if path.startswith("debug/"):
-                continue  # testing hooks (SIGKILL after N steps)
-            items = [x.strip() for x in default.split(",")] if default else []
-            if items and all(re.fullmatch(r"[-+]?[0-9.]+(e[-+]?[0-9]+)?", x) for x in items):
-                found.append((path, default, len(items) > 1 or "," in default))
+            found.append(("/".join(stack + [key]), default))
+    return found
+
+
+def entries(workflow):
+    """(path, default, is_list) of every entry whose default is a number or a number list."""
+    found = []
+    for path, default in help_entries(workflow):
+        if path.startswith("debug/"):
+            continue  # testing hooks (SIGKILL after N steps)
+        items = [x.strip() for x in default.split(",")] if default else []
+        if items and all(re.fullmatch(r"[-+]?[0-9.]+(e[-+]?[0-9]+)?", x) for x in items):
+            found.append((path, default, len(items) > 1 or "," in default))
     return found
 
 
@@ -108,20 +115,7 @@ def attempt(workflow, path, kind, value, k, args=None, expect=None, forbid=None)
 
 def file_entries(workflow):
     """Paths of the entries whose key names a file (hdf5_file, reference_file, ...)."""
-    out = subprocess.run([os.path.join(BIN, workflow), "--help"], capture_output=True,
-                         text=True, timeout=60).stdout
-    stack, found = [], []
-    for line in out.splitlines():
-        t = line.strip()
-        if t.startswith("subsection "):
-            stack.append(t[len("subsection "):])
-        elif t == "end":
-            stack.pop()
-        elif t.startswith("set ") and "=" in t:
-            key = t[4:].split("=", 1)[0].strip()
-            if "file" in key:
-                found.append("/".join(stack + [key]))
-    return found
+    return [p for p, _ in help_entries(workflow) if "file" in p.split("/")[-1]]
 
 
 METACHARS = "x'$(touch PWNED)'`touch PWNED`\"$(touch PWNED)\" y.h5"
