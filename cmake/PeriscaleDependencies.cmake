@@ -13,6 +13,8 @@ pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
 # then find a parallel build: the one deal.II was built with.
 set(PERISCALE_HDF5_PKG "hdf5-openmpi" CACHE STRING
     "pkg-config name of the MPI-parallel HDF5; empty: CMake's FindHDF5 (HDF5_ROOT)")
+# Every periscale source is C++: the targets link MPI::MPI_CXX only (its libraries include the C
+# ones), so a consumer's find_package(periscale) needs no C language (project(x CXX)).
 find_package(MPI REQUIRED COMPONENTS C CXX)
 add_library(periscale_hdf5 INTERFACE)
 add_library(periscale::hdf5 ALIAS periscale_hdf5)
@@ -21,7 +23,7 @@ if(PERISCALE_HDF5_PKG)
 endif()
 if(HDF5_MPI_FOUND)
   set(PERISCALE_HDF5_SOURCE pkgconfig)
-  target_link_libraries(periscale_hdf5 INTERFACE PkgConfig::HDF5_MPI MPI::MPI_C)
+  target_link_libraries(periscale_hdf5 INTERFACE PkgConfig::HDF5_MPI MPI::MPI_CXX)
 else()
   set(HDF5_PREFER_PARALLEL ON)
   find_package(HDF5 REQUIRED COMPONENTS C)
@@ -32,7 +34,7 @@ else()
                         "PERISCALE_HDF5_PKG to its pkg-config name).")
   endif()
   set(PERISCALE_HDF5_SOURCE cmake)
-  target_link_libraries(periscale_hdf5 INTERFACE HDF5::HDF5 MPI::MPI_C)
+  target_link_libraries(periscale_hdf5 INTERFACE HDF5::HDF5 MPI::MPI_CXX)
 endif()
 message(STATUS "periscale: parallel HDF5 from ${PERISCALE_HDF5_SOURCE} "
                "(PERISCALE_HDF5_PKG = '${PERISCALE_HDF5_PKG}')")

@@ -69,6 +69,10 @@ add_test(NAME workflow.cli.version_help_print_parameters
           ${CMAKE_CURRENT_BINARY_DIR}/wf_cli)
 set_tests_properties(workflow.cli.version_help_print_parameters PROPERTIES
   PASS_REGULAR_EXPRESSION "round trips: ok" FAIL_REGULAR_EXPRESSION "FAIL")
+# The README's and the examples' mpirun lines say how to run as root (OpenMPI refuses it).
+add_test(NAME docs.mpirun_as_root
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_docs_mpirun.py
+          ${PROJECT_SOURCE_DIR})
 add_test(NAME package.find_package_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_install.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/pkg_install)
