@@ -6,7 +6,8 @@
 #                run by a shell (no PWNED file), and the figures are made in that folder
 #   cli          --set with an empty key, include of a non-parameter file, a huge thread count,
 #                JSON arrays, a derived time step, output times past end_time, a huge pixel size
-#   no_wave      a study in which no realization detects a wave says so (never "0 ± 0")
+#   no_wave      a study in which no realization detects a wave says so (never "0 ± 0"); its
+#                report shows every spall criterion of table.csv with the same counts
 #   stale_files  a reused output folder: an earlier run's files are named, not passed off as
 #                this run's (run_files.txt)
 # Usage: check_hardening.sh MODE BIN_DIR WORK_DIR
@@ -127,7 +128,30 @@ def walk(o):
         for v in o: walk(v)
 walk(s)
 PY
-  echo "no wave: report says 'no wave detected', table.csv NaN with wave_speed_n 0, summary.json null"
+  # A user's first hour, item 3: the report shows every spall criterion table.csv holds, with
+  # the same counts (it showed connectivity spall only)
+  "$py" - nw <<'PY' || fail "report.md and table.csv disagree on the spall criteria"
+import csv, sys
+d = sys.argv[1]
+md = open(f"{d}/report.md", encoding="utf-8").read().splitlines()
+header = next(l for l in md if l.startswith("| case | N | wave speed"))
+for col in ("spall: connectivity", "spall: damage plane", "spall: rear ejection"):
+    assert col in header, (col, header)
+for row in csv.DictReader(open(f"{d}/table.csv")):
+    n = int(row["realizations"])
+    line = next(l for l in md if l.startswith(f"| {row['label']} | {n}"))
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    for cell, key in zip(cells[6:9], ("spall_fraction", "spall_damage_plane_fraction",
+                                      "rear_ejection_fraction")):
+        k = round(float(row[key]) * n)
+        assert cell.startswith(f"{k}/{n}"), (row["label"], key, cell)
+    naive = cells[9]
+    if row["naive_spall"] != "":
+        want = " / ".join("yes" if row[c] == "1" else "no"
+                          for c in ("naive_spall", "naive_spall_damage_plane", "naive_rear_ejection"))
+        assert naive == want, (naive, want)
+PY
+  echo "no wave: report says 'no wave detected', table.csv NaN with wave_speed_n 0, summary.json null; every spall criterion of table.csv in report.md with the same counts"
   ;;
 stale_files)
   small=(--set discretization/spacing=2e-3 --set solver/end_time=4e-6

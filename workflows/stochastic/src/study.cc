@@ -460,7 +460,7 @@ struct CaseStats {
   EnsembleSummary front{NAN, NAN, NAN, NAN, 0};
   double naive_front = NAN, front_diff = NAN, front_diff_ci = NAN;
   double naive_wave = NAN, naive_stderr = NAN, paper = NAN, seconds = 0.;
-  bool naive_spall = false, has_naive = false;
+  bool naive_spall = false, naive_plane = false, naive_ejection = false, has_naive = false;
   double diff = NAN, diff_ci = NAN, spall_velocity = NAN;
 };
 
@@ -753,7 +753,7 @@ void StudyRun::gather() {
            "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s,bulk_front_speed_mean_m_s,"
            "bulk_front_speed_sd_m_s,bulk_front_speed_ci95_m_s,bulk_front_speed_n,"
            "naive_bulk_front_speed_m_s,bulk_front_difference_m_s,"
-           "bulk_front_difference_ci95_m_s\n"
+           "bulk_front_difference_ci95_m_s,naive_spall_damage_plane,naive_rear_ejection\n"
         << std::setprecision(8);
   conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
   hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
@@ -830,6 +830,8 @@ void StudyRun::gather() {
         st.naive_wave = naive.wave_speed;
         st.naive_stderr = naive.fit_stderr;
         st.naive_spall = naive.spall;
+        st.naive_plane = naive.damage_plane;
+        st.naive_ejection = naive.ejection;
         st.diff = st.wave.mean - st.naive_wave;
         const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
         st.diff_ci = std::sqrt(std::pow(st.wave.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
@@ -857,7 +859,9 @@ void StudyRun::gather() {
               << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
               << "," << st.before_joint << "," << st.across_joint << "," << st.front.mean << ","
               << st.front.sd << "," << (fw.size() > 1 ? st.front.ci95 : NAN) << "," << fw.size()
-              << "," << st.naive_front << "," << st.front_diff << "," << st.front_diff_ci << "\n";
+              << "," << st.naive_front << "," << st.front_diff << "," << st.front_diff_ci << ","
+              << (st.has_naive ? (st.naive_plane ? "1" : "0") : "") << ","
+              << (st.has_naive ? (st.naive_ejection ? "1" : "0") : "") << "\n";
       }
       // convergence of the ensemble mean wave speed with N
       for (std::size_t n = 1; n <= w.size(); ++n) {
@@ -1201,13 +1205,17 @@ void StudyRun::report() const {
         "realization).\n\n";
   for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
     md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
+       << "Spall, by each criterion that `table.csv` holds (realizations that spall / N, "
+          "95 % Wilson interval; naive: the naive run): connectivity (a rear fragment "
+          "separated), damage plane (a fully damaged plane with the rear moving away), rear "
+          "ejection (rear-face material ejected faster than the bulk).\n\n"
        << "| case | N | wave speed, ensemble [m/s] | naive [m/s] | difference [m/s] | paper "
-          "[m/s] | rear spall (fraction of realizations) | naive spall | mean damage | s / "
-          "realization |\n|---|---|---|---|---|---|---|---|---|---|\n";
+          "[m/s] | spall: connectivity | spall: damage plane | spall: rear ejection | naive "
+          "spall (conn. / plane / ejection) | mean damage | s / realization |\n"
+          "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t c = 0; c < cases.size(); ++c) {
       if (!stats.count({c, v})) continue;
       const auto& st = stats.at({c, v});
-      const auto [wl, wh] = wilson(st.spalls, st.n);
       // N: realizations, and of them those whose wave was detected (the wave speed's sample)
       md << "| " << cases[c].label << " | " << st.n;
       if (st.wave.n != st.n) md << " (wave in " << st.wave.n << ")";
@@ -1222,10 +1230,20 @@ void StudyRun::report() const {
          << (st.has_naive && st.wave.n > 1 && std::isfinite(st.diff)
                  ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3)
                  : "-")
-         << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-") << " | " << st.spalls << "/"
-         << st.n;
-      if (st.n > 1) md << " (95 % CI " << fmt(wl, 2) << "–" << fmt(wh, 2) << ")";
-      md << " | " << (st.has_naive ? (st.naive_spall ? "yes" : "no") : "-") << " | "
+         << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-");
+      for (const std::size_t k : {st.spalls, st.plane_spalls, st.ejections}) {
+        md << " | " << k << "/" << st.n;
+        if (st.n > 1) {
+          const auto [lo, hi] = wilson(k, st.n);
+          md << " (" << fmt(lo, 2) << "–" << fmt(hi, 2) << ")";
+        }
+      }
+      auto yn = [](bool b) { return b ? "yes" : "no"; };
+      md << " | "
+         << (st.has_naive ? std::string(yn(st.naive_spall)) + " / " + yn(st.naive_plane) + " / " +
+                                yn(st.naive_ejection)
+                          : std::string("-"))
+         << " | "
          << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
     }
     md << "\n";
