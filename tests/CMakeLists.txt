@@ -28,7 +28,7 @@ set_tests_properties(workflow.random_fields.rejects_out_of_range_in_file PROPERT
 add_test(NAME workflow.random_fields.rejects_unknown_key
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad2)
 set_tests_properties(workflow.random_fields.rejects_unknown_key PROPERTIES
-  PASS_REGULAR_EXPRESSION "Line <3> of file <[^>]*unknown_key.prm>.*correlation_lenght")
+  PASS_REGULAR_EXPRESSION "unknown_key.prm:3: unknown parameter 'correlation/correlation_lenght'; did you mean 'correlation/correlation_length'\\?")
 add_test(NAME workflow.random_fields.rejects_semantic_error_with_origin
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/zero_alpha.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad3)
 set_tests_properties(workflow.random_fields.rejects_semantic_error_with_origin PROPERTIES
@@ -63,7 +63,7 @@ set_tests_properties(workflow.json.bad_value_names_file_and_line PROPERTIES
 add_test(NAME workflow.json.unknown_key_by_name
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.json --output ${CMAKE_CURRENT_BINARY_DIR}/wf_json4)
 set_tests_properties(workflow.json.unknown_key_by_name PROPERTIES
-  PASS_REGULAR_EXPRESSION "unknown_key.json.*<n_realisations>")
+  PASS_REGULAR_EXPRESSION "unknown_key.json:[0-9]+: unknown parameter 'ensemble/n_realisations'; did you mean 'ensemble/n_realizations'\\?")
 add_test(NAME workflow.cli.version_help_print_parameters
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_cli.sh ${PROJECT_BINARY_DIR}/bin
           ${CMAKE_CURRENT_BINARY_DIR}/wf_cli)
@@ -140,7 +140,7 @@ set_tests_properties(workflow.impact.ranks_bit_identical PROPERTIES TIMEOUT 600
 add_test(NAME workflow.impact.rejects_negative_density
   COMMAND ${IMPACT} --set column/density=-1 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib1)
 set_tests_properties(workflow.impact.rejects_negative_density PROPERTIES
-  PASS_REGULAR_EXPRESSION "column/density.*\\(0, 100000\\].*--set")
+  PASS_REGULAR_EXPRESSION "--set column/density=-1 .*Double 0...100000")
 add_test(NAME workflow.impact.rejects_horizon_below_spacing
   COMMAND ${IMPACT} --set discretization/horizon_factor=0.5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib2)
 set_tests_properties(workflow.impact.rejects_horizon_below_spacing PROPERTIES

@@ -26,6 +26,7 @@
 #include <fstream>
 #include <iostream>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #ifndef PERISCALE_SOURCE_DATA_DIR
@@ -122,7 +123,81 @@ void print_help_listing(const dealii::ParameterHandler& prm) {
   boost::property_tree::read_json(in, t);
   print_entries(t, 0);
 }
+// Edit distance (insertions, deletions, substitutions) for "did you mean".
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+void collect_paths(const boost::property_tree::ptree& t, const std::string& prefix,
+                   std::set<std::string>& entries, std::set<std::string>& sections) {
+  for (const auto& [key, child] : t) {
+    const std::string path = prefix.empty() ? key : prefix + "/" + key;
+    if (child.count("value")) {
+      entries.insert(path);
+    } else if (!child.empty()) {
+      sections.insert(path);
+      collect_paths(child, path, entries, sections);
+    }
+  }
+}
 } // namespace
+
+void App::require_declared(const std::string& path, const std::string& where,
+                           bool section_allowed) const {
+  if (declared_entries_.empty()) {
+    std::ostringstream js;
+    prm.print_parameters(js, dealii::ParameterHandler::JSON);
+    std::istringstream in(plain_json_keys(js.str()));
+    boost::property_tree::ptree t;
+    boost::property_tree::read_json(in, t);
+    collect_paths(t, "", declared_entries_, declared_sections_);
+  }
+  if (declared_entries_.count(path) || (section_allowed && declared_sections_.count(path)))
+    return;
+  // the closest declared name, of the whole path or of the key alone (a key in the wrong
+  // section); only when it is close enough to be the one meant
+  const std::string key = path.substr(path.rfind('/') + 1);
+  std::string best;
+  std::size_t best_d = std::string::npos;
+  for (const auto& e : declared_entries_) {
+    const std::string ekey = e.substr(e.rfind('/') + 1);
+    const std::size_t d = std::min(edit_distance(path, e), edit_distance(key, ekey) + 1);
+    if (d < best_d) best_d = d, best = e;
+  }
+  if (section_allowed) // a misspelt section of a JSON file
+    for (const auto& e : declared_sections_)
+      if (const std::size_t d = edit_distance(path, e); d < best_d) best_d = d, best = e;
+  std::string msg = where + ": unknown parameter '" + path + "'";
+  if (best_d <= std::max<std::size_t>(2, key.size() / 3)) msg += "; did you mean '" + best + "'?";
+  const auto slash = path.rfind('/');
+  const std::string section = slash == std::string::npos ? "" : path.substr(0, slash);
+  std::string list;
+  std::size_t listed = 0;
+  for (const auto& e : declared_entries_)
+    if (e.rfind('/') != std::string::npos && e.substr(0, e.rfind('/')) == section) {
+      if (listed++ < 12) list += (list.empty() ? "" : ", ") + e.substr(e.rfind('/') + 1);
+    }
+  if (listed > 12) list += ", ...";
+  if (!section.empty() && declared_sections_.count(section))
+    msg += " (section " + section + " has: " + list + ")";
+  else {
+    std::string tops;
+    for (const auto& sec : declared_sections_)
+      if (sec.find('/') == std::string::npos) tops += (tops.empty() ? "" : ", ") + sec;
+    msg += " (the sections are: " + tops + ")";
+  }
+  throw std::runtime_error(msg + "; --help lists every parameter");
+}
 
 App::App(std::string name, std::string description)
     : name_(std::move(name)), description_(std::move(description)) {}
@@ -435,9 +510,11 @@ bool App::parse(int argc, char** argv,
         std::stringstream text;
         text << in.rdbuf();
         std::istringstream normalized(normalize_json(text.str(), input_file_));
+        for (const auto& [path, where] : origins_) require_declared(path, where, true);
         prm.parse_input_from_json(normalized, false);
       } else {
         index_input_file(input_file_);
+        for (const auto& [path, where] : origins_) require_declared(path, where, false);
         prm.parse_input(input_file_, "", false, false);
       }
     } catch (const std::exception& e) {
@@ -466,6 +543,9 @@ bool App::parse(int argc, char** argv,
       throw std::runtime_error("--set " + path + "=" + value +
                                " (command line): the key is empty or has an empty section name; "
                                "expected section/key=value (see --help for the parameter names)");
+    std::string joined;
+    for (const auto& p : parts) joined += (joined.empty() ? "" : "/") + p;
+    require_declared(joined, "--set " + path + "=" + value + " (command line)", false);
     try {
       for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.enter_subsection(parts[k]);
       prm.set(parts.back(), value);

@@ -56,16 +56,16 @@ std::array<double, 3> parse3(const std::string& s, const std::string& name) {
 static void declare_material(ParameterHandler& prm, const std::string& name, const Material& m,
                              double sound_speed) {
   prm.enter_subsection(name);
-  prm.declare_entry("density", std::to_string(m.density), P::Double(),
-                    "Mass density [kg/m^3] (Table 1).");
-  prm.declare_entry("bulk_sound_speed", std::to_string(sound_speed), P::Double(),
-                    "Bulk sound speed sqrt(K/rho) [m/s] (Table 1); K = rho c^2.");
-  prm.declare_entry("yield_strength", std::to_string(m.yield_strength), P::Double(),
-                    "Yield strength Y [Pa] (Table 1); bond yield stretch 2Y/(3K).");
-  prm.declare_entry("critical_stretch", std::to_string(m.critical_stretch), P::Double(),
-                    "Critical bond stretch s0 [-] (Table 1).");
+  prm.declare_entry("density", std::to_string(m.density), P::Double(0., 1e5),
+                    "Mass density [kg/m^3] (Table 1), in (0, 1e5].");
+  prm.declare_entry("bulk_sound_speed", std::to_string(sound_speed), P::Double(0., 1e5),
+                    "Bulk sound speed sqrt(K/rho) [m/s] (Table 1), in (0, 1e5]; K = rho c^2.");
+  prm.declare_entry("yield_strength", std::to_string(m.yield_strength), P::Double(0.),
+                    "Yield strength Y [Pa] (Table 1), > 0; bond yield stretch 2Y/(3K).");
+  prm.declare_entry("critical_stretch", std::to_string(m.critical_stretch), P::Double(0.),
+                    "Critical bond stretch s0 [-] (Table 1), > 0.");
   prm.declare_entry(
-      "compressive_yield_ratio", num(m.compressive_yield_ratio), P::Double(),
+      "compressive_yield_ratio", num(m.compressive_yield_ratio), P::Double(0., 1e6),
       "Compressive over tensile yield strength Y_c / Y [-], in (0, 1e6]: bonds "
       "yield at stretch 2Y/(3K) in tension and at -Y_c/Y times that in "
       "compression (microelastic, microplastic). 1 is the paper's symmetric law "
@@ -73,8 +73,8 @@ static void declare_material(ParameterHandler& prm, const std::string& name, con
       "strength 100-250 MPa, 10-20 times the tensile; Table 1: Y = 9.8 MPa): at 1 the "
       "100 m/s pulse (~1.2 GPa) flows plastically from the impact face "
       "(docs/peridynamics.md, \"Compressive yield\"). A random yield field scales both.");
-  prm.declare_entry("shear_modulus", num(m.shear_modulus), P::Double(),
-                    "Shear modulus G [Pa], used only by solver/bond_model = lps (bond-based "
+  prm.declare_entry("shear_modulus", num(m.shear_modulus), P::Double(0.),
+                    "Shear modulus G [Pa], > 0, used only by solver/bond_model = lps (bond-based "
                     "peridynamics has nu = 1/4 and takes K alone). Granite: from the measured "
                     "longitudinal speed 5.33 km/s, G = 3/4 (rho c_L^2 - K); steel: handbook AISI "
                     "4340 (E 205 GPa, nu 0.29). A random bulk modulus field scales G with it.");

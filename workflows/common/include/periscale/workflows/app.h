@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -73,6 +74,11 @@ private:
   int lock_fd_ = -1;
   std::filesystem::file_time_type started_{};
   void index_input_file(const std::string& file);
+  // Throws, naming `where`, the closest declared name and the section's entries, unless path is
+  // a declared entry (or, section_allowed, a section).
+  void require_declared(const std::string& path, const std::string& where,
+                        bool section_allowed) const;
+  mutable std::set<std::string> declared_entries_, declared_sections_;
   std::string normalize_json(const std::string& text, const std::string& file);
   static std::string demangle_message(const std::string& m);
   void lock_output_folder();
