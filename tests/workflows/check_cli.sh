@@ -22,6 +22,7 @@ for w in random_fields bounds_convergence permeability_bounds finite_strain_boun
   $B --print-parameters prm > $w.prm || fail "$w --print-parameters prm"
   $B --print-parameters json > $w.json || fail "$w --print-parameters json"
   grep -q "_5f" $w.json && fail "$w JSON has mangled keys"
+  grep -q "\"documentation\"" $w.json && fail "$w --print-parameters json is not the plain form"
   $B $w.prm --print-parameters prm > $w.from_prm.prm || fail "$w reading its own PRM"
   $B $w.json --print-parameters prm > $w.from_json.prm || fail "$w reading its own JSON"
   cmp -s $w.prm $w.from_prm.prm || fail "$w PRM round trip differs"

@@ -88,7 +88,8 @@ void print_usage(const std::string& name, const std::string& description) {
             << "  --output DIR    output folder (default results/" << name << ")\n"
             << "  --print-parameters [prm|json]\n"
             << "                  write the complete parameter file (defaults, then the file and\n"
-            << "                  --set values) with documentation to stdout, and exit\n"
+            << "                  --set values) to stdout, and exit: PRM with documentation,\n"
+            << "                  JSON as plain {\"section\": {\"key\": \"value\"}} to edit\n"
             << "  --version       revision, build, ISA and dependency versions, and exit\n\n"
             << "Parameters (value = default; allowed values; documentation):\n\n";
 }
@@ -560,9 +561,26 @@ bool App::parse(int argc, char** argv,
     // the file to edit: every parameter with its documentation, as resolved so far (nothing
     // is validated beyond the patterns, no folder is created)
     if (print_format == "json") {
+      // plain {"section": {"key": "value"}}: what a user edits and feeds back (deal.II's form
+      // repeats default, pattern and documentation per entry; --help has those)
       std::ostringstream js;
       prm.print_parameters(js, dealii::ParameterHandler::JSON);
-      std::cout << plain_json_keys(js.str()) << std::endl;
+      std::istringstream in(plain_json_keys(js.str()));
+      boost::property_tree::ptree verbose;
+      boost::property_tree::read_json(in, verbose);
+      std::function<boost::property_tree::ptree(const boost::property_tree::ptree&)> plain =
+          [&](const boost::property_tree::ptree& t) {
+            boost::property_tree::ptree o;
+            for (const auto& [key, child] : t) {
+              if (child.count("value"))
+                o.put_child(boost::property_tree::ptree::path_type(key, '\0'),
+                            boost::property_tree::ptree(child.get<std::string>("value")));
+              else if (!child.empty())
+                o.put_child(boost::property_tree::ptree::path_type(key, '\0'), plain(child));
+            }
+            return o;
+          };
+      boost::property_tree::write_json(std::cout, plain(verbose), true);
     } else {
       prm.print_parameters(std::cout, dealii::ParameterHandler::PRM);
     }
