@@ -21,6 +21,7 @@ for option in "$@"; do
   case "$option" in
     --test)
       PACKAGES+=(paraview python3-paraview) # ParaView 5.11: XDMF3 and legacy XDMF readers
+      PACKAGES+=(xvfb xauth)                # a display for ParaView's renders in the tests
       PACKAGES+=(clang-14 libomp-14-dev)    # TSan with LLVM OpenMP + Archer
       PACKAGES+=(lammps) ;;                 # peri/lps, peri/pmb: StateBased.*Lammps* tests
     --bench) PACKAGES+=(lammps) ;;          # LAMMPS 2022 (peri/pmb, peri/lps)

@@ -91,7 +91,14 @@ std::string to_xml(const std::string& name, const std::vector<Grid>& grids, Coll
       x << "  <Time Value=\"" << g.time << "\"/>\n";
     }
     if (g.lattice_dims.empty()) {
-      x << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\"/>\n";
+      // one vertex cell per node, listed explicitly: without the connectivity ParaView's XDMF3
+      // reader makes no cells and draws nothing (test workflow.paraview.every_xdmf counts them)
+      if (g.connectivity.dims.size() != 1 || g.connectivity.dims[0] != n ||
+          g.connectivity.type != NumberType::int32)
+        throw std::invalid_argument("xdmf: point set " + g.name +
+                                    " needs its connectivity (N int32 node indices 0..N-1)");
+      x << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+        << "\" NodesPerElement=\"1\">" << data_item(g.connectivity) << "</Topology>\n";
     } else {
       if (product(g.lattice_dims) != n || g.lattice_dims.size() < 2 || g.lattice_dims.size() > 3)
         throw std::invalid_argument("xdmf: grid " + g.name +
@@ -101,18 +108,27 @@ std::string to_xml(const std::string& name, const std::vector<Grid>& grids, Coll
     }
     x << "  <Geometry GeometryType=\"XYZ\">" << data_item(g.coordinates) << "</Geometry>\n";
     for (const auto& a : g.attributes) {
-      if (product(a.data.dims) != n)
+      // N values: a scalar; N x 3: a vector (velocity, displacement)
+      const bool vector = a.data.dims.size() == 2 && a.data.dims[1] == 3;
+      if (product(a.data.dims) != (vector ? 3 * n : n))
         throw std::invalid_argument("xdmf: attribute " + a.name + " of grid " + g.name + " has " +
                                     std::to_string(product(a.data.dims)) + " values for " +
                                     std::to_string(n) + " nodes");
-      x << "  <Attribute Name=\"" << escape(a.name) << "\" AttributeType=\"Scalar\" "
-        << "Center=\"Node\">" << data_item(a.data) << "</Attribute>\n";
+      x << "  <Attribute Name=\"" << escape(a.name) << "\" AttributeType=\""
+        << (vector ? "Vector" : "Scalar") << "\" Center=\"Node\">" << data_item(a.data)
+        << "</Attribute>\n";
     }
     x << " </Grid>\n";
   }
   if (kind != Collection::none) x << "</Grid>\n";
   x << "</Domain>\n</Xdmf>\n";
   return x.str();
+}
+
+std::vector<std::int32_t> vertex_connectivity(std::uint64_t n) {
+  std::vector<std::int32_t> c(n);
+  for (std::uint64_t i = 0; i < n; ++i) c[i] = std::int32_t(i);
+  return c;
 }
 
 void write(const std::string& xdmf_path, const std::string& name, const std::vector<Grid>& grids,

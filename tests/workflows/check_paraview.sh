@@ -32,6 +32,12 @@ bf=$(find pipeline -name 'bound_fields_*.xdmf' | sort | head -1)
 [ -n "$bf" ] || { echo "FAIL: no bound-field XDMF in the pipeline output"; exit 1; }
 overlap=(--overlap "$bf" impact/snapshots.xdmf 2e-3)
 echo "$files"
-pvpython --force-offscreen-rendering "$here/paraview_check.py" $files "${overlap[@]}" 2>&1 |
+# renders need a display: Debian's ParaView aborts without one, so under xvfb-run where it exists
+xvfb=()
+command -v xvfb-run > /dev/null && xvfb=(xvfb-run -a -s "-screen 0 1024x768x24")
+[ ${#xvfb[@]} -gt 0 ] || echo "xvfb-run not found (apt-get install xvfb xauth): no renders"
+render=()
+[ ${#xvfb[@]} -gt 0 ] && render=(--render "$work/renders")
+"${xvfb[@]}" pvpython "$here/paraview_check.py" $files "${overlap[@]}" "${render[@]}" 2>&1 |
   grep -v "^$\|Deprecat\|vtkXdmfReader\|HDF5-DIAG" 
 exit "${PIPESTATUS[0]}"

@@ -45,6 +45,47 @@ def expected(path):
     return grids
 
 
+def grid_is_point_set(path):
+    return any(t.get("TopologyType") == "Polyvertex" for t in ET.parse(path).getroot().iter("Topology"))
+
+
+def render(path, out_png):
+    """One image of the file's first time step, as a user's first look (Points view coloured by
+    its first array); the image must show something besides the background."""
+    from paraview.simple import (ColorBy, GetActiveViewOrCreate, Render, ResetCamera,
+                                 SaveScreenshot, Show)
+    r = Xdmf3ReaderS(FileName=[os.path.abspath(path)])
+    view = GetActiveViewOrCreate("RenderView")
+    view.ViewSize = [480, 360]
+    view.Background = [1, 1, 1]
+    try:
+        view.UseColorPaletteForBackground = 0
+    except AttributeError:
+        pass
+    d = Show(r, view)
+    d.SetRepresentationType("Points")
+    d.PointSize = 3
+    names = [a.GetName() for a in r.PointData]
+    if names:
+        ColorBy(d, ("POINTS", names[0]))
+    ResetCamera(view)
+    Render(view)
+    SaveScreenshot(out_png, view, ImageResolution=[480, 360])
+    Delete(r)
+    import vtk
+    png = vtk.vtkPNGReader()
+    png.SetFileName(out_png)
+    png.Update()
+    img = png.GetOutput()
+    from vtk.util.numpy_support import vtk_to_numpy
+    px = vtk_to_numpy(img.GetPointData().GetScalars())
+    drawn = int((px[:, :3].astype(int).sum(axis=1) < 3 * 250).sum())
+    if drawn < 50:
+        fail(f"{path}: the rendered view {out_png} is empty ({drawn} drawn pixels)")
+    else:
+        print(f"rendered {os.path.basename(path)} -> {out_png}: {drawn} drawn pixels")
+
+
 def leaves(d):
     if d is None:
         return []
@@ -61,7 +102,7 @@ def load(reader_name, path, t):
     times = list(r.TimestepValues) if hasattr(r, "TimestepValues") else []
     r.UpdatePipeline(t) if t is not None else r.UpdatePipeline()
     # copy out before the reader goes (Fetch may share the reader's arrays)
-    d = [(points_and_arrays(b), b.GetBounds()) for b in leaves(sm.Fetch(r))]
+    d = [(points_and_arrays(b), b.GetBounds(), b.GetNumberOfCells()) for b in leaves(sm.Fetch(r))]
     Delete(r)
     return d, times
 
@@ -73,7 +114,10 @@ def points_and_arrays(ds):
     pd = ds.GetPointData()
     for k in range(pd.GetNumberOfArrays()):
         a = pd.GetArray(k)
-        arrs[a.GetName()] = np.array([a.GetTuple1(i) for i in range(a.GetNumberOfTuples())])
+        c = a.GetNumberOfComponents()
+        arrs[a.GetName()] = np.array([a.GetTuple(i) for i in range(a.GetNumberOfTuples())]
+                                     ).reshape(-1) if c > 1 else \
+            np.array([a.GetTuple1(i) for i in range(a.GetNumberOfTuples())])
     return pts, arrs
 
 
@@ -89,7 +133,11 @@ def check(path):
             if len(blocks) != 1:
                 fail(f"{path} [{reader}] grid {gi}: {len(blocks)} blocks at t={t}, expected 1")
                 continue
-            (pts, arrs), _ = blocks[0]
+            (pts, arrs), _, cells = blocks[0]
+            # cells: what a Points or Surface view draws (a point set without them loads its
+            # arrays yet shows nothing); every node is one cell or lies in one
+            if cells < 1 or (grid_is_point_set(path) and cells != len(xyz)):
+                fail(f"{path} [{reader}] grid {gi}: {cells} cells for {len(xyz)} nodes")
             if pts.shape != xyz.shape or not np.allclose(pts, xyz, rtol=0, atol=1e-9 + 1e-6 * abs(xyz).max()):
                 fail(f"{path} [{reader}] grid {gi}: node coordinates differ from the HDF5 geometry")
             for name, vals in attrs.items():
@@ -125,7 +173,19 @@ if "--overlap" in args:
         fail(f"{inner} spans {bi[1]-bi[0]:.4g} m along x, the column {col:.4g} m")
     print(f"overlap: {os.path.basename(inner)} lies inside {os.path.basename(outer)} "
           f"and spans {bi[1]-bi[0]:.4g} of {col:.4g} m along x")
+render_dir = None
+if "--render" in args:
+    i = args.index("--render")
+    render_dir = args[i + 1]
+    args = args[:i] + args[i + 2:]
+    os.makedirs(render_dir, exist_ok=True)
+rendered = set()
 for p in args:
     check(p)
+    # one image per kind of file (random fields, bound fields, snapshots, ensemble mid-plane)
+    kind = os.path.basename(p).split("_")[0].split(".")[0]
+    if render_dir and kind not in rendered:
+        rendered.add(kind)
+        render(p, os.path.join(render_dir, kind + ".png"))
 print("paraview check:", "FAILED" if failures else "ok", f"({len(failures)} failures)")
 sys.exit(1 if failures else 0)

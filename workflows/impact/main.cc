@@ -102,7 +102,8 @@ void snapshot_attributes(const App& app, const System& s, h5::File& f) {
   f.attribute("/", "spacing_m", s.options().spacing);
 }
 
-// Snapshot at one output time (positions, speed, damage, body id; ParaView Polyvertex): every
+// Snapshot at one output time (positions, velocity and displacement vectors, reference
+// position, speed, damage, volume, body id; ParaView Polyvertex with one cell per node): every
 // rank writes the columns (rows of /position) of the nodes it owns with parallel HDF5, exact
 // there without any gather (no rank holds every node's snapshot); then rank 0 adds the
 // attributes and renames the file into place. One rank writes the same way over
@@ -124,12 +125,31 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
           xyz[3 * q] = x[0], xyz[3 * q + 1] = x[1], xyz[3 * q + 2] = x[2];
         }
         f.write_rows("/position", N, 3, b, n, xyz.data());
+        // what PD users look at in ParaView (LAMMPS and Peridigm write the same): velocity and
+        // displacement as vectors, the reference position, the node volume
+        std::vector<double> ref(3 * n), vel(3 * n), disp(3 * n);
+        for (std::size_t q = 0; q < n; ++q) {
+          const auto r = s.reference_position(b + q), v = s.velocity(b + q);
+          for (int a = 0; a < 3; ++a) {
+            ref[3 * q + a] = r[a];
+            vel[3 * q + a] = v[a];
+            disp[3 * q + a] = xyz[3 * q + a] - r[a];
+          }
+        }
+        f.write_rows("/reference_position", N, 3, b, n, ref.data());
+        f.write_rows("/velocity", N, 3, b, n, vel.data());
+        f.write_rows("/displacement", N, 3, b, n, disp.data());
         const char* names[3] = {"/reference_position_x", "/reference_position_y",
                                 "/reference_position_z"};
         for (std::size_t a = 0; a < 3; ++a) {
-          for (std::size_t q = 0; q < n; ++q) column[q] = s.reference_position(b + q)[a];
+          for (std::size_t q = 0; q < n; ++q) column[q] = ref[3 * q + a];
           f.write_columns(names[a], 0, N, b, n, column.data(), 0);
         }
+        std::fill(column.begin(), column.end(), s.node_volume());
+        f.write_columns("/volume", 0, N, b, n, column.data(), 0);
+        std::vector<std::int32_t> cells(n);
+        for (std::size_t q = 0; q < n; ++q) cells[q] = std::int32_t(b + q);
+        f.write_columns("/connectivity", N, b, n, cells.data());
         // (the own nodes' slots are consecutive)
         f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + (n ? s.kinematic_slot(b) : 0), 0);
         for (std::size_t q = 0; q < n; ++q) {
@@ -153,9 +173,12 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
     const std::string f = snapshot_name(idx);
     std::string grid = "t"; // (not "t" + to_string: GCC 12 -Wrestrict false positive)
     grid += std::to_string(idx);
-    xdmf::Grid g{grid, {}, {f, "/position", {N, 3}}, {}, t};
-    for (const char* a : {"speed", "damage", "velocity_x"})
+    xdmf::Grid g{grid, {}, {f, "/position", {N, 3}}, {}, t,
+                 {f, "/connectivity", {N}, xdmf::NumberType::int32}};
+    for (const char* a : {"speed", "damage", "velocity_x", "volume"})
       g.attributes.push_back({a, {f, std::string("/") + a, {N}}});
+    for (const char* a : {"velocity", "displacement", "reference_position"})
+      g.attributes.push_back({a, {f, std::string("/") + a, {N, 3}}});
     g.attributes.push_back({"material", {f, "/material", {N}, xdmf::NumberType::int32}});
     grids.push_back(std::move(g));
   }

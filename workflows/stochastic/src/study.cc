@@ -927,6 +927,7 @@ void StudyRun::gather() {
       for (std::size_t m = 0; m < M; ++m)
         xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], rs[0].mid_z});
       ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
+      ens.write(g + "/midplane_connectivity", {M}, xdmf::vertex_connectivity(M).data());
       if (same) {
         ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
         ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
@@ -970,7 +971,8 @@ void StudyRun::gather() {
                {"ensemble.h5", g + "/midplane_reference_xyz_m", {M, 3}},
                {{"mean_speed", {"ensemble.h5", g + "/midplane_speed_mean_m_s" + t, {M}}},
                 {"sd_speed", {"ensemble.h5", g + "/midplane_speed_sd_m_s" + t, {M}}}},
-               rs[0].field_times[f]});
+               rs[0].field_times[f],
+               {"ensemble.h5", g + "/midplane_connectivity", {M}, xdmf::NumberType::int32}});
         }
         midplane_xdmf.push_back(
             {"ensemble_midplane_" + sc.name + "_" + speed_key(opt.speeds[v]) + ".xdmf",

@@ -5,7 +5,7 @@
 //    Dimensions are the storage shape, slowest first. Our arrays are (x, y, z) with z fastest,
 //    the reverse of ParaView's x-fastest image layout; with explicit coordinates each node still
 //    lands where it is, so fields of one body from different workflows overlap in ParaView.
-//  - peridynamic nodes are point sets (Polyvertex).
+//  - peridynamic nodes are point sets (Polyvertex, one vertex cell per node).
 // No hyperslabs (ParaView's XDMF3 reader drops them): every attribute is a whole dataset.
 #include <cmath>
 #include <cstdint>
@@ -25,7 +25,7 @@ struct Data {
 
 struct Attribute {
   std::string name;
-  Data data; // one value per node
+  Data data; // one value per node (dims {N}: a scalar), or three ({N, 3}: a vector)
 };
 
 struct Grid {
@@ -34,7 +34,13 @@ struct Grid {
   Data coordinates;                        // N x 3 [m]
   std::vector<Attribute> attributes;
   double time = NAN; // its time in a temporal collection [s] (or realization index)
+  // A point set's cells: int32 node indices 0..N-1 ({N}), one vertex cell each (required for
+  // point sets: ParaView's XDMF3 reader draws no point set without them).
+  Data connectivity = {};
 };
+
+// 0, 1, ..., n-1: the connectivity dataset of a point set of n nodes.
+std::vector<std::int32_t> vertex_connectivity(std::uint64_t n);
 
 // One grid, or a collection of grids: temporal (a time series, or realizations as steps) or
 // spatial (several grids at once).
