@@ -173,8 +173,8 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
     const std::string f = snapshot_name(idx);
     std::string grid = "t"; // (not "t" + to_string: GCC 12 -Wrestrict false positive)
     grid += std::to_string(idx);
-    xdmf::Grid g{grid, {}, {f, "/position", {N, 3}}, {}, t,
-                 {f, "/connectivity", {N}, xdmf::NumberType::int32}};
+    xdmf::Grid g{grid, {}, {f, "/position", {N, 3}},
+                 {},   t,  {f, "/connectivity", {N}, xdmf::NumberType::int32}};
     for (const char* a : {"speed", "damage", "velocity_x", "volume"})
       g.attributes.push_back({a, {f, std::string("/") + a, {N}}});
     for (const char* a : {"velocity", "displacement", "reference_position"})

@@ -1245,8 +1245,7 @@ void StudyRun::report() const {
          << (st.has_naive ? std::string(yn(st.naive_spall)) + " / " + yn(st.naive_plane) + " / " +
                                 yn(st.naive_ejection)
                           : std::string("-"))
-         << " | "
-         << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
+         << " | " << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
     }
     md << "\n";
     bulk_front_table(md, v);
