@@ -173,7 +173,16 @@ stale_files)
   grep -qx "# snapshot_002.h5" out/run_files.txt || fail "run_files.txt does not mark snapshot_002.h5 as another run's"
   grep -qx "snapshot_000.h5" out/run_files.txt || fail "run_files.txt does not list this run's snapshot"
   grep -qx "summary.json" out/run_files.txt || fail "run_files.txt does not list summary.json"
-  echo "stale files: the earlier run's 2 snapshots named in a warning and in run_files.txt"
+  # a resumed run's snapshots from before the kill are its own: no warning
+  "$bin/impact" "${small[@]}" --set output/times=1e-6,4e-6 --set output/checkpoint_interval=2 \
+    --set debug/sigkill_after_step=10 --output resumed >/dev/null 2>&1
+  [[ -e resumed/snapshot_000.h5 && ! -e resumed/summary.json ]] || fail "the killed run left no early snapshot"
+  sleep 3
+  "$bin/impact" "${small[@]}" --set output/times=1e-6,4e-6 --set output/checkpoint_interval=2 \
+    --set debug/sigkill_after_step=10 --output resumed >resumed.log 2>&1 || fail "resumed run"
+  grep -q "this run did not write" resumed.log && fail "a resumed run's own early snapshot was called an earlier run's: $(grep warning resumed.log)"
+  grep -qx "snapshot_000.h5" resumed/run_files.txt || fail "run_files.txt of the resumed run lacks snapshot_000.h5"
+  echo "stale files: the earlier run's 2 snapshots named in a warning and in run_files.txt; a resumed run's early snapshot counted as its own"
   ;;
 *) fail "unknown mode $mode" ;;
 esac

@@ -315,8 +315,10 @@ int main(int argc, char** argv) {
     if (!root) return 0; // every rank holds the same result: rank 0 writes it
     // snapshots: every output time reached, at its actual time (also those written before a
     // resume: their times come back with the run's field records)
-    for (std::size_t k = 0; k < res.field_times.size(); ++k)
+    for (std::size_t k = 0; k < res.field_times.size(); ++k) {
       snaps.emplace_back(k, res.field_times[k]);
+      app.adopt(snapshot_name(k)); // written before a resume: still this run's
+    }
     const std::size_t n_nodes = res.nodes;
     write_xdmf(app, snaps, n_nodes);
     const std::size_t steps_here = res.steps - first_step;

@@ -135,7 +135,7 @@ std::vector<std::string> App::record_run_files() const {
       continue; // the locks
     const auto canonical = fs::weakly_canonical(it->path(), ec).string();
     const auto mtime = fs::last_write_time(it->path(), ec);
-    if ((!ec && mtime >= since) || read.count(canonical))
+    if ((!ec && mtime >= since) || read.count(canonical) || adopted_.count(name))
       ours.push_back(name);
     else
       foreign.push_back(name);

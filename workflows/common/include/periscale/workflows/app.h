@@ -62,6 +62,9 @@ public:
   // folder, which an earlier run left (snapshots of other times, another workflow's tables).
   // Returns those others, relative to the folder.
   std::vector<std::string> record_run_files() const;
+  // A file of this run that it did not write or read itself (a snapshot written before the
+  // resume it continues), relative to the output folder.
+  void adopt(const std::string& file) { adopted_.insert(file); }
 
 private:
   std::string name_, description_, input_file_;
@@ -79,6 +82,7 @@ private:
   void require_declared(const std::string& path, const std::string& where,
                         bool section_allowed) const;
   mutable std::set<std::string> declared_entries_, declared_sections_;
+  std::set<std::string> adopted_;
   std::string normalize_json(const std::string& text, const std::string& file);
   static std::string demangle_message(const std::string& m);
   void lock_output_folder();
