@@ -73,6 +73,13 @@ cli)
   printf 'include /etc/passwd\n' >inc.prm
   expect_error inc "include /etc/passwd: not a parameter file" "$bin/impact" inc.prm --output o_inc
   grep -q "root:" inc && fail "the error shows the included file's content: $(cat inc)"
+  # the same for a main parameter file that is not one (given by mistake)
+  cp /etc/passwd passwd.prm
+  expect_error main "passwd.prm: not a parameter file: its line 1" "$bin/impact" passwd.prm --output o_main
+  grep -q "root:" main && fail "the error shows the parameter file's content: $(cat main)"
+  printf 'subsection solver\n  set end_time = \\\n 5e-6\nend\n' >continued.prm # a continued line
+  "$bin/impact" continued.prm --print-parameters prm | tr -s ' ' | grep -q "set end_time = 5e-6" ||
+    fail "a continued line was not read"
   printf 'subsection solver\n  set end_time = 5e-6\nend\n' >part.prm
   printf 'include part.prm\n' >inc_ok.prm
   "$bin/impact" inc_ok.prm --print-parameters prm | tr -s ' ' | grep -q "set end_time = 5e-6" ||

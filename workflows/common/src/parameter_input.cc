@@ -46,6 +46,9 @@ std::string dealii_message(const std::exception& e) {
 
 // deal.II quotes input in <...>: at most 60 printable characters of each quote reach the
 // message (a binary or foreign file never floods the terminal or shows more than a glimpse).
+bool printable(char c) { // ASCII printable, or a byte of a UTF-8 sequence
+  return std::isprint(static_cast<unsigned char>(c)) || static_cast<unsigned char>(c) >= 0x80;
+}
 std::string short_excerpts(const std::string& m) {
   std::string o;
   std::size_t i = 0;
@@ -55,16 +58,21 @@ std::string short_excerpts(const std::string& m) {
     if (b == std::string::npos) break;
     o += m.substr(i, a - i + 1);
     std::string inner;
-    for (char c : m.substr(a + 1, b - a - 1))
-      inner.push_back(std::isprint(static_cast<unsigned char>(c)) ? c : '?');
-    o += inner.size() > 60 ? inner.substr(0, 57) + "..." : inner;
+    for (char c : m.substr(a + 1, b - a - 1)) inner.push_back(printable(c) ? c : '?');
+    std::error_code ec;
+    const bool path = std::filesystem::exists(inner, ec); // a file name stays whole
+    o += inner.size() > 60 && !path ? inner.substr(0, 57) + "..." : inner;
     o += '>';
     i = b + 1;
   }
   o += m.substr(i);
+  // one line (a message under mpirun must not interleave), runs of blanks as one space
   std::string clean;
-  for (char c : o)
-    clean.push_back(c == '\n' || std::isprint(static_cast<unsigned char>(c)) ? c : '?');
+  for (char c : o) {
+    const char d = c == '\n' || c == '\t' || c == '\r' ? ' ' : printable(c) ? c : '?';
+    if (d == ' ' && !clean.empty() && clean.back() == ' ') continue;
+    clean.push_back(d);
+  }
   return clean;
 }
 
@@ -398,18 +406,20 @@ namespace {
 // not a parameter file (`include /etc/passwd`) would have its first line printed. So every
 // included file is checked first, and an error names the file and line number only, never its
 // content (test workflow.cli.include_of_a_non_parameter_file).
-void check_included_file(const std::string& from, int line, const std::string& file, int depth) {
-  const std::string where = from + ":" + std::to_string(line) + ": include " + file + ": ";
-  if (depth > 8) throw std::runtime_error(where + "includes nested deeper than 8 (a loop?)");
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(file, ec))
-    throw std::runtime_error(where + "not a regular file");
+void check_included_file(const std::string& from, int line, const std::string& file, int depth);
+
+// Every line of a .prm file is a parameter-file line; an error names the line, never its content
+// (a file that is not a parameter file, e.g. /etc/passwd given by mistake, is not shown).
+void check_parameter_lines(const std::string& file, const std::string& where, int depth) {
   std::ifstream in(file);
   if (!in) throw std::runtime_error(where + "cannot be read");
   std::string l;
   int no = 0;
   while (std::getline(in, l)) {
     ++no;
+    // a line ending in a backslash continues on the next (deal.II joins them)
+    for (std::string more; !l.empty() && l.back() == '\\' && std::getline(in, more); ++no)
+      l = l.substr(0, l.size() - 1) + more;
     const std::string t = trim(l.substr(0, l.find('#')));
     if (t.empty() || t == "end" || t.rfind("subsection ", 0) == 0 ||
         (t.rfind("set ", 0) == 0 && t.find('=') != std::string::npos))
@@ -418,14 +428,24 @@ void check_included_file(const std::string& from, int line, const std::string& f
       check_included_file(file, no, trim(t.substr(8)), depth + 1);
       continue;
     }
-    throw std::runtime_error(where + "not a parameter file (its line " + std::to_string(no) +
+    throw std::runtime_error(where + "not a parameter file: its line " + std::to_string(no) +
                              " is none of 'set KEY = VALUE', 'subsection NAME', 'end', "
-                             "'include FILE' or a comment; its content is not shown)");
+                             "'include FILE' or a comment (its content is not shown)");
   }
+}
+
+void check_included_file(const std::string& from, int line, const std::string& file, int depth) {
+  const std::string where = from + ":" + std::to_string(line) + ": include " + file + ": ";
+  if (depth > 8) throw std::runtime_error(where + "includes nested deeper than 8 (a loop?)");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw std::runtime_error(where + "not a regular file");
+  check_parameter_lines(file, where, depth);
 }
 } // namespace
 
 void App::index_input_file(const std::string& file) {
+  check_parameter_lines(file, file + ": ", 0);
   std::ifstream in(file);
   std::vector<std::string> stack;
   std::string line;
@@ -433,9 +453,7 @@ void App::index_input_file(const std::string& file) {
   while (std::getline(in, line)) {
     ++no;
     const std::string t = trim(line.substr(0, line.find('#')));
-    if (t.rfind("include ", 0) == 0) {
-      check_included_file(file, no, trim(t.substr(8)), 1);
-    } else if (t.rfind("subsection ", 0) == 0) {
+    if (t.rfind("subsection ", 0) == 0) {
       stack.push_back(trim(t.substr(11)));
     } else if (t == "end") {
       if (!stack.empty()) stack.pop_back();
