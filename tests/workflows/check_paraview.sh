@@ -34,7 +34,8 @@ overlap=(--overlap "$bf" impact/snapshots.xdmf 2e-3)
 echo "$files"
 # renders need a display: Debian's ParaView aborts without one, so under xvfb-run where it exists
 xvfb=()
-command -v xvfb-run > /dev/null && xvfb=(xvfb-run -a -s "-screen 0 1024x768x24")
+# (-n: a server number of this process, so that two runs at once do not race for :99)
+command -v xvfb-run > /dev/null && xvfb=(xvfb-run -a -n $((100 + $$ % 800)) -s "-screen 0 1024x768x24")
 [ ${#xvfb[@]} -gt 0 ] || echo "xvfb-run not found (apt-get install xvfb xauth): no renders"
 render=()
 [ ${#xvfb[@]} -gt 0 ] && render=(--render "$work/renders")
