@@ -7,14 +7,17 @@
 include(CMakePackageConfigHelpers)
 
 # Data found at run time relative to the executable (<bin>/../share/periscale), so the build
-# tree gets the same layout as an installed tree: reference-values.csv and the figure scripts.
+# tree gets the same layout as an installed tree: reference-values.csv, the figure scripts and
+# the Python package they use (scripts/periscale: `import periscale` with that folder on
+# PYTHONPATH).
 set(PERISCALE_DATA_BUILD_DIR ${PROJECT_BINARY_DIR}/share/periscale)
 configure_file(${PROJECT_SOURCE_DIR}/workflows/stochastic/data/reference-values.csv
                ${PERISCALE_DATA_BUILD_DIR}/reference-values.csv COPYONLY)
-file(GLOB _periscale_scripts CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/scripts/*.py)
+file(GLOB _periscale_scripts CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/scripts
+     ${PROJECT_SOURCE_DIR}/scripts/*.py ${PROJECT_SOURCE_DIR}/scripts/periscale/*.py)
 foreach(script ${_periscale_scripts})
-  get_filename_component(name ${script} NAME)
-  configure_file(${script} ${PERISCALE_DATA_BUILD_DIR}/scripts/${name} COPYONLY)
+  configure_file(${PROJECT_SOURCE_DIR}/scripts/${script} ${PERISCALE_DATA_BUILD_DIR}/scripts/${script}
+                 COPYONLY)
 endforeach()
 
 set(PERISCALE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/periscale)

@@ -10,6 +10,7 @@ add_library(periscale_randomfields
   src/marginal.cc
   src/statistics.cc
   src/hdf5_io.cc
+  src/hdf5_parallel.cc
   src/xdmf.cc)
 add_library(periscale::randomfields ALIAS periscale_randomfields)
 target_include_directories(periscale_randomfields PUBLIC

@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from periscale_plot import plt, save_figure
+from periscale.figures import integer_ticks, plt, save_figure
 
 
 def window_values(out, ph, bc):
@@ -61,10 +61,11 @@ def main(out):
             if s.get("scalar_exact") is not None:
                 ax.axhline(s["scalar_exact"], color="k", lw=1, label="exact sqrt(k1 k2)")
         ax.set_xscale("log", base=2)
-        ax.set_xlabel("delta = L / d")
-        ax.set_ylabel("C11 (apparent; dots: single windows)")
+        ax.set_xlabel("window size delta = L / d [-]")
+        unit = "Pa" if ph == "elasticity" else "units of phase0_conductivity"
+        ax.set_ylabel("apparent C11 [%s] (dots: windows)" % unit)
         ax.set_title(f"{ph}, {s['microstructure']} {s['dim']}D, contrast {s['contrast']}")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     if bulk:  # elasticity: K^d falling, K^t rising, inside the Hashin-Shtrikman bulk bounds
         ax = axes[0][n - 1]
         for bc, style in (("d", "v-"), ("dt", "s-"), ("t", "^-")):
@@ -76,10 +77,10 @@ def main(out):
             lo, hi = s["elastic_hashin_shtrikman_bulk"]
             ax.axhspan(lo, hi, color="y", alpha=0.15, label="Hashin-Shtrikman")
         ax.set_xscale("log", base=2)
-        ax.set_xlabel("delta = L / d")
-        ax.set_ylabel("bulk modulus (2D: plane-strain kappa)")
+        ax.set_xlabel("window size delta = L / d [-]")
+        ax.set_ylabel("bulk modulus [Pa] (2D: plane-strain kappa)")
         ax.set_title("elasticity, isotropic reduction")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=8)
     save_figure(fig, os.path.join(out, "hierarchy.png"))
 
 

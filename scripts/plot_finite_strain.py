@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from periscale_plot import plt, save_figure
+from periscale.figures import integer_ticks, plt, save_figure
 
 
 def main(out):
@@ -32,10 +32,10 @@ def main(out):
     a1.plot([1.0] + [float(r["stretch"]) for r in rr],
             [0.0] + [float(r["naive_nominal_stress_Pa"]) for r in rr], "k-.", lw=1,
             label="naive (averaged moduli)")
-    a1.set_xlabel("mean stretch lambda")
+    a1.set_xlabel("mean stretch lambda [-]")
     a1.set_ylabel("mean nominal stress P11 [Pa]")
     a1.set_title(f"{s['microstructure']}, inclusion fraction {s['inclusion_fraction']}")
-    a1.legend(fontsize=6, ncol=2)
+    a1.legend(fontsize=8, ncol=2)
     lmax = max(float(r["stretch"]) for r in rows)
     for bc, mk in (("d", "v-"), ("dt", "s:"), ("t", "^--")):
         rr = [r for r in rows if r["bc"] == bc and float(r["stretch"]) == lmax]
@@ -50,10 +50,10 @@ def main(out):
     a2.axhline(s["affine_bound_energy_at_max_stretch"], color="0.3", ls=":", lw=1,
                label="affine (Voigt-type) bound")
     a2.set_xscale("log", base=2)
-    a2.set_xlabel("delta = L / d")
+    a2.set_xlabel("window size delta = L / d [-]")
     a2.set_ylabel(f"mean energy density at lambda = {lmax:g} [J/m^3]")
     a2.set_title("hierarchy against delta")
-    a2.legend(fontsize=7)
+    a2.legend(fontsize=8)
     save_figure(fig, os.path.join(out, "hierarchy.png"))
 
 

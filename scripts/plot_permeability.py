@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 
-from periscale_plot import plt, save_figure
+from periscale.figures import integer_ticks, plt, save_figure
 
 
 def window_values(out, bc, dim):
@@ -57,7 +57,7 @@ def main(out):
             ax.plot(w[0] * jitter, w[1], ".", color=line.get_color(), ms=2, alpha=0.35)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
-    ax.set_xlabel("delta = L / d")
+    ax.set_xlabel("window size delta = L / d [-]")
     ax.set_ylabel("apparent permeability [m^2] (dots: single windows)")
     ax.set_title(f"{s['microstructure']} {dim}D, solid fraction {s['solid_fraction']}, "
                  f"kappa_s {s['solid_permeability_m2']:.2g} m^2", fontsize=9)

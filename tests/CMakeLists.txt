@@ -83,13 +83,29 @@ add_test(NAME workflow.paraview.every_xdmf
           ${CMAKE_CURRENT_BINARY_DIR}/wf_paraview)
 set_tests_properties(workflow.paraview.every_xdmf PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
   PASS_REGULAR_EXPRESSION "paraview check: ok" FAIL_REGULAR_EXPRESSION "FAIL")
-# Every figure of a small run of each workflow is made and passes the label check of
-# scripts/periscale_plot.py (axes and colour bars labelled with units); progress lines with ETA.
-add_test(NAME workflow.figures.labelled
+# Every figure of a small run of each workflow is made and passes the figure rules of
+# scripts/periscale/figures.py (units on every axis, font sizes, perceptual colour maps, shared
+# colour ranges, log scales, legends for categories, integer ticks, no overlapping text);
+# progress lines with ETA. Its outputs are the fixture of python.outputs.
+add_test(NAME workflow.figures.style_rules
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_figures.sh ${PROJECT_BINARY_DIR}/bin
           ${CMAKE_CURRENT_BINARY_DIR}/wf_figures)
-set_tests_properties(workflow.figures.labelled PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+set_tests_properties(workflow.figures.style_rules PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
+  FIXTURES_SETUP wf_outputs
   PASS_REGULAR_EXPRESSION "every axis and colour bar labelled" FAIL_REGULAR_EXPRESSION "FAIL")
+# The Python package (scripts/periscale): its figure rules each catch the fault they name, and
+# its reader over every workflow's outputs (every dataset with units and description, every
+# dataset and column in docs/outputs.md, arrays consistent with the tables written by C++).
+set(PERISCALE_PYTHONPATH "PYTHONPATH=${PROJECT_BINARY_DIR}/share/periscale/scripts")
+add_test(NAME python.figure_rules
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_figure_rules.py)
+set_tests_properties(python.figure_rules PROPERTIES ENVIRONMENT "${PERISCALE_PYTHONPATH}"
+  PASS_REGULAR_EXPRESSION "OK")
+add_test(NAME python.outputs
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/python/test_outputs.py
+          ${CMAKE_CURRENT_BINARY_DIR}/wf_figures ${PROJECT_SOURCE_DIR}/docs/outputs.md)
+set_tests_properties(python.outputs PROPERTIES ENVIRONMENT "${PERISCALE_PYTHONPATH}"
+  FIXTURES_REQUIRED wf_outputs PASS_REGULAR_EXPRESSION "OK")
 add_test(NAME workflow.examples.parse
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_examples.sh ${PROJECT_BINARY_DIR}/bin
           ${PROJECT_SOURCE_DIR}/examples

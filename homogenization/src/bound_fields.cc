@@ -101,14 +101,22 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
                                                ? std::vector<std::uint64_t>{f.n[0], f.n[1], f.n[2]}
                                                : std::vector<std::uint64_t>{f.n[0], f.n[1]};
   auto h = h5::File::create(path);
-  h.write("/K_d", shape, f.K_d.data());
-  h.write("/K_t", shape, f.K_t.data());
-  h.write("/G_d", shape, f.G_d.data());
-  h.write("/G_t", shape, f.G_t.data());
-  h.write("/density", shape, f.density.data());
+  const std::string axes = f.dim == 3 ? " per window (i, j, k)" : " per window (i, j)";
+  h.write("/K_d", shape, f.K_d.data(),
+          {"Pa", "apparent bulk modulus K^d under displacement (essential) conditions" + axes});
+  h.write("/K_t", shape, f.K_t.data(),
+          {"Pa", "apparent bulk modulus K^t under traction (natural) conditions" + axes});
+  h.write("/G_d", shape, f.G_d.data(), {"Pa", "apparent shear modulus G^d" + axes});
+  h.write("/G_t", shape, f.G_t.data(), {"Pa", "apparent shear modulus G^t" + axes});
+  h.write("/density", shape, f.density.data(),
+          {"kg/m^3", "mean density of the window's voxels" + axes});
   for (std::size_t b = 0; b < f.bcs.size(); ++b)
     h.write("/C_" + to_string(f.bcs[b]),
-            {f.size(), f.C[b].size() / std::max<std::size_t>(1, f.size())}, f.C[b].data());
+            {f.size(), f.C[b].size() / std::max<std::size_t>(1, f.size())}, f.C[b].data(),
+            {"Pa", "apparent stiffness tensor of each window (windows in storage order, the " +
+                       std::string(f.dim == 3 ? "6 x 6" : "3 x 3") +
+                       " Voigt matrix row after row) under " + to_string(f.bcs[b]) +
+                       " boundary conditions"});
   h.attribute("/", "signature", signature);
   h.attribute("/", "window_pixels", std::int64_t(f.window_pixels));
   h.attribute("/", "stride_pixels", std::int64_t(f.stride));
@@ -120,7 +128,8 @@ void write_bound_fields(const std::string& path, const BoundFields& f,
     const auto lat =
         randomfields::Lattice::make(f.dim, {f.n[0], f.n[1], f.dim == 3 ? f.n[2] : 1}, {d, d, d});
     const auto xyz = randomfields::lattice_coordinates(lat, {o0, o0, f.dim == 3 ? o0 : 0.});
-    h.write("/window_centre_xyz_m", {f.size(), 3}, xyz.data());
+    h.write("/window_centre_xyz_m", {f.size(), 3}, xyz.data(),
+            {"m", "centre (x, y, z) of each window in storage order (N, 3)"});
   }
   h.commit();
   // XDMF: the window centres as a lattice (origin = centre of the first window), with

@@ -197,20 +197,34 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
     for (auto i : obs.step_nodes(sys)) shared.push_back(i);
   auto save = [&] { // collective; each rank writes its own nodes (no gather first)
     sys.write_checkpoint(ctl.checkpoint_path, ctl.signature, [&](h5::File& f) {
-      f.write("/run/tracer_times", r.tracers.times());
-      f.write("/run/tracer_data", r.tracers.raw());
-      f.write("/run/section_arrival_times", r.section_arrivals.times());
-      f.write("/run/history_time", r.history_time);
-      f.write("/run/history_vx", r.history_vx);
-      f.write("/run/field_times", r.field_times);
-      f.write("/run/midplane_speed", as_doubles(r.midplane_speed));
-      f.write("/run/midplane_x", as_doubles(r.midplane_x));
-      f.write("/run/midplane_y", as_doubles(r.midplane_y));
+      // (the run's measurements so far, for the resumed run; what they are: impact_run.h)
+      f.write("/run/tracer_times", r.tracers.times(), {"s", "time of each tracer sample"});
+      f.write("/run/tracer_data", r.tracers.raw(),
+              {"m, m/s, m/s, m/s", "per tracer sample, per centre-line tracer: x, v_x, "
+                                   "|v_perp|, |v| (flattened)"});
+      f.write("/run/section_arrival_times", r.section_arrivals.times(),
+              {"s", "bulk-front arrival time at each cross-section (NaN: not yet)"});
+      f.write("/run/history_time", r.history_time, {"s", "time of each history sample"});
+      f.write("/run/history_vx", r.history_vx,
+              {"m/s", "per history sample: x-velocity of the centre-line tracers at 1/4, 1/2, "
+                      "3/4 of the column and at its rear face (flattened)"});
+      f.write("/run/field_times", r.field_times, {"s", "time of each mid-plane field"});
+      f.write("/run/midplane_speed", as_doubles(r.midplane_speed),
+              {"m/s", "per field time, per mid-plane node: speed (flattened)"});
+      f.write("/run/midplane_x", as_doubles(r.midplane_x),
+              {"m", "per field time, per mid-plane node: current x (flattened)"});
+      f.write("/run/midplane_y", as_doubles(r.midplane_y),
+              {"m", "per field time, per mid-plane node: current y (flattened)"});
       std::vector<double> ej;
       for (const auto& e : r.rear_ejection)
         ej.insert(ej.end(), {e.time, e.bulk_speed, e.mass_fraction, e.mean_speed});
-      f.write("/run/rear_ejection", ej);
-      f.write("/run/energy_samples", r.energy_samples);
+      f.write("/run/rear_ejection", ej,
+              {"s, m/s, 1, m/s", "per field time: time, bulk speed, mass fraction ejected "
+                                 "from the rear face, mean speed of the ejecta (flattened)"});
+      f.write("/run/energy_samples", r.energy_samples,
+              {"s, J, J, J, J, kg m/s, kg m/s, kg m/s",
+               "per sample: time, kinetic, elastic, contact, total energy, momentum x, y, z "
+               "(flattened)"});
       f.attribute("/", "initial_energy_J", r.initial_energy);
       f.attribute("/", "damage_plane_time_s", r.damage_plane_time);
       f.attribute("/", "ejection_time_s", r.ejection_time);

@@ -1460,6 +1460,20 @@ std::string System::state_checksum_text() const {
                                    plastic_stretch.empty() ? nullptr : plastic_stretch.data()));
 }
 
+namespace {
+// What each dataset of a checkpoint holds (both writers: collective and serial)
+h5::About checkpoint_about(const std::string& name) {
+  if (name == "/bond_state")
+    return {"1", "state of each half-bond (stencil offset k, node i): 0 intact, 1 broken, "
+                 "2 absent, 3 pre-cut (bond_models.h); (K, N)"};
+  if (name == "/plastic_stretch")
+    return {"1", "plastic stretch of each half-bond (stencil offset k, node i); (K, N)"};
+  const bool position = name[1] == 'p';
+  return {position ? "m" : "m/s", std::string(position ? "current position " : "velocity ") +
+                                      name[2] + " of each node, in node order"};
+}
+} // namespace
+
 void System::write_checkpoint(const std::string& path, const std::string& sig,
                               const std::function<void(h5::File&)>& extra) const {
   require_bond_states("System::write_checkpoint");
@@ -1490,18 +1504,19 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
       path, comm,
       [&](h5::CollectiveFile& f) {
         const std::size_t s = kin(b); // the own nodes' slots: consecutive in the window
-        f.write_columns("/px", 0, N, b, n, px.data() + s, 0);
-        f.write_columns("/py", 0, N, b, n, py.data() + s, 0);
-        f.write_columns("/pz", 0, N, b, n, pz.data() + s, 0);
-        f.write_columns("/vx", 0, N, b, n, vx.data() + s, 0);
-        f.write_columns("/vy", 0, N, b, n, vy.data() + s, 0);
-        f.write_columns("/vz", 0, N, b, n, vz.data() + s, 0);
+        f.write_columns("/px", 0, N, b, n, px.data() + s, 0, checkpoint_about("/px"));
+        f.write_columns("/py", 0, N, b, n, py.data() + s, 0, checkpoint_about("/py"));
+        f.write_columns("/pz", 0, N, b, n, pz.data() + s, 0, checkpoint_about("/pz"));
+        f.write_columns("/vx", 0, N, b, n, vx.data() + s, 0, checkpoint_about("/vx"));
+        f.write_columns("/vy", 0, N, b, n, vy.data() + s, 0, checkpoint_about("/vy"));
+        f.write_columns("/vz", 0, N, b, n, vz.data() + s, 0, checkpoint_about("/vz"));
         // this rank's bond window holds its nodes' rows of the per-bond arrays
         f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
-                        bond_stride_);
+                        bond_stride_, checkpoint_about("/bond_state"));
         if (!plastic_stretch.empty())
           f.write_columns("/plastic_stretch", K, N, b, n,
-                          plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_);
+                          plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_,
+                          checkpoint_about("/plastic_stretch"));
       },
       [&](h5::File& f) {
         f.attribute("/", "signature", sig);
@@ -1529,14 +1544,16 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
                                    const std::function<void(h5::File&)>& extra) const {
   const std::uint64_t N = size(), K = stencil_.size();
   auto f = h5::File::create(path);
-  f.write("/px", {N}, px.data());
-  f.write("/py", {N}, py.data());
-  f.write("/pz", {N}, pz.data());
-  f.write("/vx", {N}, vx.data());
-  f.write("/vy", {N}, vy.data());
-  f.write("/vz", {N}, vz.data());
-  f.write("/bond_state", {K, N}, bond_state.data());
-  if (!plastic_stretch.empty()) f.write("/plastic_stretch", {K, N}, plastic_stretch.data());
+  f.write("/px", {N}, px.data(), checkpoint_about("/px"));
+  f.write("/py", {N}, py.data(), checkpoint_about("/py"));
+  f.write("/pz", {N}, pz.data(), checkpoint_about("/pz"));
+  f.write("/vx", {N}, vx.data(), checkpoint_about("/vx"));
+  f.write("/vy", {N}, vy.data(), checkpoint_about("/vy"));
+  f.write("/vz", {N}, vz.data(), checkpoint_about("/vz"));
+  f.write("/bond_state", {K, N}, bond_state.data(), checkpoint_about("/bond_state"));
+  if (!plastic_stretch.empty())
+    f.write("/plastic_stretch", {K, N}, plastic_stretch.data(),
+            checkpoint_about("/plastic_stretch"));
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   f.attribute("/", "written_by_ranks", std::int64_t(1));

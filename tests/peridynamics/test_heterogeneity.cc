@@ -239,7 +239,7 @@ TEST(Heterogeneity, PropertyFileMustHaveTheLatticeShapeAndPositiveValues) {
     std::vector<double> v(288, 2627.);
     v[17] = bad;
     auto f = h5::File::create(dir + name);
-    f.write("/field", shape, v.data());
+    f.write("/field", shape, v.data(), {"Pa", "test property field"});
     f.commit();
     return dir + name;
   };
@@ -284,7 +284,7 @@ TEST(Heterogeneity, FieldValuesOutsideThePropertyRangeAreRefused) {
     v[17] = at_node_17;
     const std::string file = dir + std::to_string(int(p)) + ".h5";
     auto f = h5::File::create(file);
-    f.write("/field", {8, 6, 6}, v.data());
+    f.write("/field", {8, 6, 6}, v.data(), {"Pa", "test property field"});
     f.commit();
     Heterogeneity h;
     PropertyFieldSpec spec;
@@ -327,7 +327,7 @@ TEST(Heterogeneity, NaiveAverageOfPerRealizationFilesIsTheEnsembleMean) {
     char name[64];
     std::snprintf(name, sizeof name, "_r%05d.h5", r);
     auto f = h5::File::create(dir + name);
-    f.write("/field", {8, 6, 6}, v.data());
+    f.write("/field", {8, 6, 6}, v.data(), {"Pa", "test property field"});
     f.commit();
     expected += level[r] * 1e9 * 289. / 288. / 3.;
   }

@@ -72,9 +72,49 @@ TEST(FieldIo, UncommittedFileLeavesNothing) {
   std::filesystem::remove(path);
   {
     auto f = h5::File::create(path);
-    f.write("/x", std::vector<double>{1., 2.});
+    f.write("/x", std::vector<double>{1., 2.}, {"m", "test values"});
     // destroyed without commit(), as when a run throws half way
   }
   EXPECT_FALSE(std::filesystem::exists(path));
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+}
+
+// Every dataset says what it holds (issue 38): units and description are stored as attributes
+// and an empty one is refused at write. (File::commit checks every dataset again before the
+// file reaches the disk; check_outputs.py checks every file of every workflow.)
+TEST(FieldIo, EveryDatasetCarriesUnitsAndDescription) {
+  const auto dir = std::filesystem::temp_directory_path() / "periscale_test_io";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "described.h5").string();
+  std::filesystem::remove(path);
+  {
+    auto f = h5::File::create(path);
+    f.write("/group/speed", std::vector<double>{1., 2.}, {"m/s", "speed of two nodes"});
+    const std::vector<std::uint8_t> flags{1, 0};
+    f.write("/flags", {2}, flags.data(), {"1", "1 spall, 0 none"});
+    EXPECT_THROW(f.write("/no_units", std::vector<double>{1.}, {"", "x"}), std::logic_error);
+    EXPECT_THROW(f.write("/no_text", std::vector<double>{1.}, {"m", ""}), std::logic_error);
+    EXPECT_EQ(f.datasets(), (std::vector<std::string>{"/flags", "/group/speed"}));
+    f.commit();
+  }
+  auto f = h5::File::open_read(path);
+  EXPECT_EQ(f.string_attribute("/group/speed", "units"), "m/s");
+  EXPECT_EQ(f.string_attribute("/group/speed", "description"), "speed of two nodes");
+  EXPECT_EQ(f.string_attribute("/flags", "units"), "1");
+  EXPECT_EQ(f.read_bytes("/flags"), (std::vector<std::uint8_t>{1, 0}));
+
+  // the field writer describes its realizations in the units it is given
+  const Lattice L = Lattice::make(2, {3, 2, 1}, {0.5, 0.5, 1});
+  FieldFileMetadata meta;
+  meta.field_units = "Pa";
+  const std::string fp = (dir / "fields_described.h5").string();
+  write_fields_h5(fp, L, {std::vector<double>(6, 1.)}, meta);
+  auto g = h5::File::open_read(fp);
+  for (const auto& d : g.datasets()) {
+    EXPECT_TRUE(g.has_attribute(d, "units")) << d;
+    EXPECT_TRUE(g.has_attribute(d, "description")) << d;
+  }
+  EXPECT_EQ(g.string_attribute("/fields/r0", "units"), "Pa");
+  EXPECT_EQ(g.string_attribute("/realizations", "units"), "Pa");
+  EXPECT_EQ(g.string_attribute("/lattice_xyz_m", "units"), "m");
 }

@@ -67,7 +67,7 @@ for pd in smp["per_delta"]:
     ci = {}
     for bc, v in vals.items():
         r = rows[(bc, d)]
-        assert int(r["windows"]) == n and int(r["units"]) == n // 2, r
+        assert int(r["windows"]) == n and int(r["independent_samples"]) == n // 2, r
         units = 0.5 * (v[0::2] + v[1::2])
         m = v.mean()
         shown = np.linalg.inv(S[sel].mean(axis=0))[0, 0] if bc == "t" else m  # <S^t>^-1

@@ -1,7 +1,9 @@
 #!/bin/bash
-# Every figure of a small run of each workflow is made (plots on) and passes the label check of
-# scripts/periscale_plot.py (every data axis with an x and y label, every colour bar labelled);
-# a missing or unlabelled figure fails. Also: batch-log progress lines with an ETA (no TTY).
+# Every figure of a small run of each workflow is made (plots on) and passes the figure rules of
+# scripts/periscale/figures.py (save_figure refuses a figure that breaks one: units on every
+# axis and colour bar, fonts >= 8 pt, perceptual colour maps, one colour range per quantity, log
+# scales for heavy-tailed property fields, legends for categories, integer ticks for counts, no
+# overlapping text); a missing figure or a broken rule fails. Also: batch-log progress lines with an ETA (no TTY).
 # Skipped (77) without matplotlib/h5py in the figure interpreter.
 # Usage: check_figures.sh BIN_DIR WORK_DIR
 set -u
@@ -41,4 +43,4 @@ done
 n=$(find . -name '*.png' | wc -l)
 # progress in a batch log: each finished realization prints its ETA
 grep -q "on this rank, ETA" study.log || { echo "FAIL: no progress/ETA line in the study log"; cat study.log; exit 1; }
-echo "figures: $n PNG files made, every axis and colour bar labelled; progress lines with ETA"
+echo "figures: $n PNG files made, every axis and colour bar labelled, every figure rule kept; progress lines with ETA"

@@ -10,6 +10,7 @@ cmake --install "$build" --prefix "$work/prefix" > "$work/install.log"
 for f in lib/cmake/periscale/periscaleConfig.cmake lib/cmake/periscale/periscaleTargets.cmake \
          include/periscale/peridynamics/impact_run.h bin/impact bin/uncorrelated_heterogeneity \
          share/periscale/reference-values.csv share/periscale/scripts/plot_study.py \
+         share/periscale/scripts/periscale/__init__.py share/periscale/scripts/periscale/figures.py \
          share/doc/periscale/LICENSE; do
   [ -e "$work/prefix/$f" ] || { echo "FAIL: $f not installed"; exit 1; }
 done
@@ -23,4 +24,11 @@ out=$(cd "$work" && PERISCALE_DATA_DIR= "$work/prefix/bin/impact" --set discreti
       --set solver/end_time=2e-6 --set output/plots=false --output "$work/impact_out" 2>&1)
 grep -q '"paper_wave_speed_m_s": 5334' "$work/impact_out/summary.json" ||
   { echo "FAIL: installed impact did not find the paper's value"; echo "$out"; exit 1; }
+# the installed Python package reads the installed impact's outputs
+PYTHONPATH="$work/prefix/share/periscale/scripts" /usr/bin/python3 -c "
+import periscale, sys
+run = periscale.Run(sys.argv[1])
+s = run.snapshots()
+assert run.summary['workflow'] == 'impact' and s and s[-1]['velocity'].units == 'm/s', s
+" "$work/impact_out" || { echo "FAIL: the installed Python package does not read the run"; exit 1; }
 echo "installed tree: find_package(periscale) consumer built and ran; data found: ok"

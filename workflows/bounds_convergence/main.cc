@@ -620,7 +620,7 @@ int main(int argc, char** argv) {
     std::ostringstream csv, js;
     csv << "physics,bc,delta,windows,dofs,component,ensemble_mean,sd,ci95,naive_arithmetic,"
            "naive_harmonic,ensemble_minus_naive_arithmetic,max_abs_hill_mandel,"
-           "seconds_per_window,units,mean_phase1_fraction,max_asymmetry\n"
+           "seconds_per_window,independent_samples,mean_phase1_fraction,max_asymmetry\n"
         << std::setprecision(10);
     std::vector<std::string> items, elastic_rows;
     auto phase1_fraction = [&](std::size_t di) {
@@ -676,7 +676,7 @@ int main(int argc, char** argv) {
                {"bc", json_string(to_string(bcs[bi]))},
                {"delta", std::to_string(deltas[di])},
                {"windows", std::to_string(n)},
-               {"units", std::to_string(st.units)},
+               {"independent_samples", std::to_string(st.units)},
                {"tensor", json_string(bcs[bi] == BoundaryCondition::t ? "S^t (compliance)"
                                                                       : "C (stiffness)")},
                {"mean", json_array(mt)},
@@ -706,9 +706,12 @@ int main(int argc, char** argv) {
           realization_of.push_back(double(r));
           for (std::size_t q = 0; q < nphases; ++q) vf.push_back(store[di][r * per_window + q]);
         }
-      f.write("/delta", delta_of);
-      f.write("/realization", realization_of);
-      f.write("/volume_fractions", {total, nphases}, vf.data());
+      f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+      f.write("/realization", realization_of,
+              {"1", "realization index of each window within its delta (antithetic pairs: "
+                    "2k and 2k+1)"});
+      f.write("/volume_fractions", {total, nphases}, vf.data(),
+              {"1", "volume fraction of each phase in each window (windows, phases)"});
       for (std::size_t pi = 0; pi < physics.size(); ++pi)
         for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
           const std::uint64_t nv = std::uint64_t(voigt_size(physics[pi], dim));
@@ -723,11 +726,28 @@ int main(int argc, char** argv) {
               secs.push_back(w[2 * nv * nv + 1]);
               asym.push_back(w[2 * nv * nv + 2]);
             }
-          f.write(g + "C", {total, nv, nv}, C.data());
-          f.write(g + "S", {total, nv, nv}, S.data());
-          f.write(g + "max_abs_hill_mandel", hm);
-          f.write(g + "seconds", secs);
-          f.write(g + "asymmetry", asym);
+          const bool elastic = physics[pi] == Physics::elasticity;
+          const std::string under = " of each window under " + to_string(bcs[bi]) +
+                                    " boundary conditions (windows, nv, nv), Voigt order, "
+                                    "engineering shear";
+          f.write(g + "C", {total, nv, nv}, C.data(),
+                  {elastic ? "Pa" : "1", (elastic ? "apparent stiffness tensor"
+                                                  : "apparent conductivity tensor (in "
+                                                    "units of phase0_conductivity)") +
+                                             under});
+          f.write(g + "S", {total, nv, nv}, S.data(),
+                  {elastic ? "1/Pa" : "1",
+                   (elastic ? "apparent compliance tensor (inverse of C)"
+                            : "apparent resistivity tensor (inverse of C, in units of "
+                              "1/phase0_conductivity)") +
+                       under});
+          f.write(g + "max_abs_hill_mandel", hm,
+                  {elastic ? "Pa" : "1",
+                   "max over load cases of |<sigma . eps> - <sigma> . <eps>| of each window "
+                   "(the Hill-Mandel condition; 0 exactly)"});
+          f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
+          f.write(g + "asymmetry", asym,
+                  {"1", "max |M_ij - M_ji| / max |M_ii| of each window's response matrix"});
         }
       f.attribute("/", "description",
                   "Per-window apparent tensors (Voigt, engineering shear) of bounds_convergence: "

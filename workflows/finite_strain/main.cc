@@ -248,10 +248,11 @@ int main(int argc, char** argv) {
           realization_of.push_back(double(r));
           frac.push_back(buf[(di * Nw + r) * per_window]);
         }
-      f.write("/delta", delta_of);
-      f.write("/realization", realization_of);
-      f.write("/inclusion_fraction", frac);
-      f.write("/stretch", stretch);
+      f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+      f.write("/realization", realization_of,
+              {"1", "realization index of each window within its delta"});
+      f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
+      f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
       for (std::size_t b = 0; b < nb; ++b) {
         std::vector<double> P11, W, lat, hm;
         for (std::size_t di = 0; di < deltas.size(); ++di)
@@ -265,10 +266,18 @@ int main(int argc, char** argv) {
         std::ostringstream gs; // (a string sum here trips GCC 12's -Wrestrict)
         gs << "/" << to_string(bcs[b]) << "/";
         const std::string g = gs.str();
-        f.write(g + "nominal_stress", {total, ns}, P11.data());
-        f.write(g + "energy", {total, ns}, W.data());
-        f.write(g + "lateral_stretch", {total, ns}, lat.data());
-        f.write(g + "hill_mandel", {total, ns}, hm.data());
+        const std::string per = " of each window under " + to_string(bcs[b]) +
+                                " boundary conditions at each stretch (windows, steps)";
+        f.write(g + "nominal_stress", {total, ns}, P11.data(),
+                {"Pa", "volume-averaged nominal (first Piola-Kirchhoff) stress P_11" + per});
+        f.write(g + "energy", {total, ns}, W.data(),
+                {"J/m^3", "volume-averaged stored energy density W" + per});
+        f.write(g + "lateral_stretch", {total, ns}, lat.data(),
+                {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
+        f.write(g + "hill_mandel", {total, ns}, hm.data(),
+                {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
+                      "residual (0 exactly)" +
+                          per});
       }
       f.attribute("/", "description",
                   "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"

@@ -124,7 +124,8 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
           const auto x = s.position(b + q);
           xyz[3 * q] = x[0], xyz[3 * q + 1] = x[1], xyz[3 * q + 2] = x[2];
         }
-        f.write_rows("/position", N, 3, b, n, xyz.data());
+        f.write_rows("/position", N, 3, b, n, xyz.data(),
+                     {"m", "current position (x, y, z) of each node (N, 3)"});
         // what PD users look at in ParaView (LAMMPS and Peridigm write the same): velocity and
         // displacement as vectors, the reference position, the node volume
         std::vector<double> ref(3 * n), vel(3 * n), disp(3 * n);
@@ -136,31 +137,41 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
             disp[3 * q + a] = xyz[3 * q + a] - r[a];
           }
         }
-        f.write_rows("/reference_position", N, 3, b, n, ref.data());
-        f.write_rows("/velocity", N, 3, b, n, vel.data());
-        f.write_rows("/displacement", N, 3, b, n, disp.data());
+        f.write_rows("/reference_position", N, 3, b, n, ref.data(),
+                     {"m", "reference (initial lattice) position (x, y, z) of each node (N, 3)"});
+        f.write_rows("/velocity", N, 3, b, n, vel.data(),
+                     {"m/s", "velocity (v_x, v_y, v_z) of each node (N, 3)"});
+        f.write_rows("/displacement", N, 3, b, n, disp.data(),
+                     {"m", "displacement (current - reference position) of each node (N, 3)"});
         const char* names[3] = {"/reference_position_x", "/reference_position_y",
                                 "/reference_position_z"};
         for (std::size_t a = 0; a < 3; ++a) {
           for (std::size_t q = 0; q < n; ++q) column[q] = ref[3 * q + a];
-          f.write_columns(names[a], 0, N, b, n, column.data(), 0);
+          f.write_columns(names[a], 0, N, b, n, column.data(), 0,
+                          {"m", std::string("reference ") + "xyz"[a] +
+                                    " of each node (a column of /reference_position)"});
         }
         std::fill(column.begin(), column.end(), s.node_volume());
-        f.write_columns("/volume", 0, N, b, n, column.data(), 0);
+        f.write_columns("/volume", 0, N, b, n, column.data(), 0,
+                        {"m^3", "volume of each node (spacing^3)"});
         std::vector<std::int32_t> cells(n);
         for (std::size_t q = 0; q < n; ++q) cells[q] = std::int32_t(b + q);
-        f.write_columns("/connectivity", N, b, n, cells.data());
+        f.write_columns("/connectivity", N, b, n, cells.data(),
+                        {"1", "XDMF Polyvertex connectivity: node index of each cell (0..N-1)"});
         // (the own nodes' slots are consecutive)
-        f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + (n ? s.kinematic_slot(b) : 0), 0);
+        f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + (n ? s.kinematic_slot(b) : 0), 0,
+                        {"m/s", "x-velocity of each node (the impact direction)"});
         for (std::size_t q = 0; q < n; ++q) {
           const std::size_t i = b + q;
           const auto v = s.velocity(i);
           column[q] = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
           body[q] = s.active(i) ? s.body_of(i) : -1;
         }
-        f.write_columns("/speed", 0, N, b, n, column.data(), 0);
-        f.write_columns("/damage", 0, N, b, n, damage.data(), 0);
-        f.write_columns("/material", N, b, n, body.data());
+        f.write_columns("/speed", 0, N, b, n, column.data(), 0, {"m/s", "speed |v| of each node"});
+        f.write_columns("/damage", 0, N, b, n, damage.data(), 0,
+                        {"1", "damage of each node: fraction of its initial bonds broken, 0..1"});
+        f.write_columns("/material", N, b, n, body.data(),
+                        {"1", "body id of each node: 0 impactor, 1 column (target), -1 removed"});
       },
       [&](h5::File& f) { snapshot_attributes(app, s, f); },
       [&](const std::string& what) { return what + " (snapshot " + path + ")"; });
@@ -289,10 +300,12 @@ int main(int argc, char** argv) {
     ctl.checkpoint_interval = su.checkpoint_interval;
     ctl.save_extra = [&](h5::File& f) {
       std::vector<double> nodes(extra_nodes.begin(), extra_nodes.end());
-      f.write("/extra_tracer_nodes", nodes);
+      f.write("/extra_tracer_nodes", nodes, {"1", "node index of each extra tracer"});
       if (!extra_nodes.empty()) {
-        f.write("/extra_tracer_times", extra.times());
-        f.write("/extra_tracer_data", extra.raw());
+        f.write("/extra_tracer_times", extra.times(), {"s", "time of each extra-tracer sample"});
+        f.write("/extra_tracer_data", extra.raw(),
+                {"m, m/s, m/s, m/s", "per sample, per extra tracer: x, v_x, |v_perp|, |v| "
+                                     "(flattened)"});
       }
     };
     ctl.load_extra = [&](const h5::File& f) { // applied in obs.start, which has the System
@@ -373,7 +386,7 @@ int main(int argc, char** argv) {
       randomfields::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
       std::ostringstream tv;
       tv << "# x-velocity [m/s] of tracers at 1/4, 1/2, 3/4 of the column and its rear face\n"
-         << "time_s,v_quarter,v_half,v_three_quarter,v_rear\n"
+         << "time_s,vx_quarter_m_s,vx_half_m_s,vx_three_quarter_m_s,vx_rear_m_s\n"
          << std::setprecision(8);
       const std::size_t nq = tracer_nodes.size();
       const std::size_t stride = std::max<std::size_t>(1, tracers.samples() / 4000);
@@ -382,7 +395,9 @@ int main(int argc, char** argv) {
            << "," << tracers.vx(n, 3 * nq / 4) << "," << tracers.vx(n, nq - 1) << "\n";
       randomfields::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.str());
       std::ostringstream fr;
-      fr << "rank,body,nodes,mass_kg,centroid_x_m,centroid_y_m,centroid_z_m,velocity_x_m_s,"
+      fr << "# connected pieces over intact bonds at the end, largest first (at most 50): body "
+            "0 impactor, 1 column; mass-weighted centroid and velocity; touches_rear_face 1/0\n"
+            "fragment,body,nodes,mass_kg,centroid_x_m,centroid_y_m,centroid_z_m,velocity_x_m_s,"
             "velocity_y_m_s,velocity_z_m_s,touches_rear_face\n";
       for (std::size_t k = 0; k < std::min<std::size_t>(frags.size(), 50); ++k) {
         const auto& f = frags[k];

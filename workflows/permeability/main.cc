@@ -299,10 +299,13 @@ int main(int argc, char** argv) {
           por.push_back(at(di, r)[0]);
           unb.push_back(at(di, r)[1]);
         }
-      f.write("/delta", delta_of);
-      f.write("/realization", realization_of);
-      f.write("/porosity", por);
-      f.write("/unbounded", unb);
+      f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+      f.write("/realization", realization_of,
+              {"1", "realization index of each window within its delta"});
+      f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
+      const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
+      f.write("/unbounded", {unbounded.size()}, unbounded.data(),
+              {"1", "1 where the window is all pore fluid (k = inf), else 0"});
       for (std::size_t b = 0; b < nb; ++b) {
         std::vector<double> k, bal, secs;
         for (std::size_t di = 0; di < deltas.size(); ++di)
@@ -313,9 +316,13 @@ int main(int argc, char** argv) {
             secs.push_back(o[dd2 + 1]);
           }
         const std::string g = "/" + to_string(bcs[b]) + "/";
-        f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data());
-        f.write(g + "balance", bal);
-        f.write(g + "seconds", secs);
+        f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data(),
+                {"m^2", "apparent permeability tensor of each window under " + to_string(bcs[b]) +
+                            " boundary conditions (windows, dim, dim)"});
+        f.write(g + "balance", bal,
+                {"1", "max |<f.v> - D(v)| / max D over the loads of each window (energy "
+                      "balance; 0 exactly)"});
+        f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
       }
       f.attribute("/", "description",
                   "Per-window apparent permeability tensors [m^2] of permeability_bounds: "

@@ -240,17 +240,30 @@ void window_stage(const StudyContext& ctx, PipelineState& state) {
           }
       auto f = h5::File::create(file);
       const std::vector<std::uint64_t> shape{nodes[0], nodes[1], nodes[2]};
-      f.write("/bulk_modulus_d", shape, Kd.data());
-      f.write("/bulk_modulus_t", shape, Kt.data());
-      f.write("/shear_modulus_d", shape, Gd.data());
-      f.write("/shear_modulus_t", shape, Gt.data());
-      f.write("/density", shape, rho.data());
+      const std::string per_node = " of the window holding each PD node of the column, axes "
+                                   "(i, j, k) of the node lattice (spacing_m apart)";
+      f.write("/bulk_modulus_d", shape, Kd.data(),
+              {"Pa", "apparent bulk modulus K^d (displacement conditions)" + per_node});
+      f.write("/bulk_modulus_t", shape, Kt.data(),
+              {"Pa", "apparent bulk modulus K^t (traction conditions)" + per_node});
+      f.write("/shear_modulus_d", shape, Gd.data(),
+              {"Pa", "apparent shear modulus G^d (displacement conditions)" + per_node});
+      f.write("/shear_modulus_t", shape, Gt.data(),
+              {"Pa", "apparent shear modulus G^t (traction conditions)" + per_node});
+      f.write("/density", shape, rho.data(), {"kg/m^3", "mean density" + per_node});
       // a slice of the microstructure (phase ids, mid-plane z) for the report's figure
       std::vector<std::int32_t> slice;
       for (std::size_t i = 0; i < m.n[0]; ++i)
         for (std::size_t j = 0; j < m.n[1]; ++j)
           slice.push_back(m.phase[m.index(i, j, m.n[2] / 2)]);
-      f.write("/microstructure_midplane_phase", {m.n[0], m.n[1]}, slice.data());
+      f.write("/microstructure_midplane_phase", {m.n[0], m.n[1]}, slice.data(),
+              {"1", "phase id of each voxel of the microstructure's mid-plane z slice, axes "
+                    "(i, j) of the voxels (voxel_size_m apart): 0 quartz, 1 plagioclase, "
+                    "2 K-feldspar, 3 biotite, 4 compliant"});
+      f.attribute("/microstructure_midplane_phase", "phase_names",
+                  std::string("quartz,plagioclase,K-feldspar,biotite,compliant"));
+      f.attribute("/", "spacing_m", h);
+      f.attribute("/", "voxel_size_m", voxel);
       f.attribute("/", "signature", signature);
       f.attribute("/", "window_seconds", bf.seconds);
       f.attribute("/", "windows", std::int64_t(bf.size()));

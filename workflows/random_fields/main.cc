@@ -15,6 +15,8 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/random_field_parameters.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -94,6 +96,12 @@ int main(int argc, char** argv) {
           LatticeParameters::declare(prm);
           CorrelationParameters::declare(prm);
           MarginalParameters::declare(prm);
+          prm.enter_subsection("marginal");
+          prm.declare_entry("units", "1", dealii::Patterns::Anything(),
+                            "Units of the field values (and of mean, sd, weibull_scale, lower, "
+                            "upper), UDUNITS-style (e.g. Pa, kg/m^3); 1: a pure number. Written "
+                            "as the units attribute of the field datasets.");
+          prm.leave_subsection();
           EmbeddingParameters::declare(prm);
           EnsembleParameters::declare(prm, 2);
           StatisticsParameters::declare(prm);
@@ -128,6 +136,14 @@ int main(int argc, char** argv) {
                                "(0, inf) for random_fields (sd = 0 is a constant field: its "
                                "correlation is undefined)");
     }
+    app.prm.enter_subsection("marginal");
+    const std::string field_units = app.prm.get("units");
+    app.prm.leave_subsection();
+    if (field_units.empty() || field_units.size() > 40 ||
+        !std::all_of(field_units.begin(), field_units.end(),
+                     [](unsigned char c) { return std::isgraph(c); }))
+      throw InvalidParameter("marginal/units", field_units,
+                             "1 to 40 printable characters without spaces (e.g. 1, Pa, kg/m^3)");
     write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
 
     std::vector<CaseResult> results;
@@ -250,6 +266,7 @@ int main(int argc, char** argv) {
       if (op.write_fields) {
         FieldFileMetadata meta;
         meta.seed = ens.seed;
+        meta.field_units = field_units;
         meta.text["model"] = mp.correlated ? r.model.describe() : "white_noise";
         meta.text["marginal"] = mp.marginal.describe();
         meta.text["parameters"] = app.resolved_parameters();

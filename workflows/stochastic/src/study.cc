@@ -296,6 +296,20 @@ bool done(const std::string& path, const std::string& signature) {
   }
 }
 
+// The four centre-line probes of every x-velocity history, in column order.
+const std::string probe_columns =
+    "probes: tracers at 1/4, 1/2, 3/4 of the column length and at its rear face";
+
+// Units of a node-property field, and the suffix its name carries in ensemble.h5.
+struct PropertyUnits {
+  std::string units, suffix;
+};
+PropertyUnits property_units(const std::string& property) {
+  if (property == "density") return {"kg/m^3", "_kg_m3"};
+  if (property == "critical_stretch") return {"1", ""};
+  return {"Pa", "_Pa"}; // bulk_modulus, shear_modulus, yield_strength
+}
+
 void write_result(const std::string& path, const std::string& signature, const ImpactResult& r,
                   const MidplaneLayout& mid, const AppliedHeterogeneity& applied,
                   const std::vector<std::pair<std::string, std::vector<double>>>& mid_fields,
@@ -338,19 +352,28 @@ void write_result(const std::string& path, const std::string& signature, const I
   for (const auto& s : applied.fields)
     f.attribute("/", "field_" + to_string(s.property) + "_mean_sd_min_max",
                 std::vector<double>{s.mean, s.sd, s.min, s.max});
-  f.write("/history_time", r.history_time);
-  f.write("/history_vx", {r.history_time.size(), 4}, r.history_vx.data());
-  f.write("/field_times", r.field_times);
-  f.write("/midplane_speed", {F, M}, r.midplane_speed.data());
-  f.write("/midplane_x_current", {F, M}, r.midplane_x.data());
-  f.write("/midplane_y_current", {F, M}, r.midplane_y.data());
-  f.write("/midplane_damage_final", {M}, r.final_damage_midplane.data());
-  f.write("/midplane_reference_x", mid.x);
-  f.write("/midplane_reference_y", mid.y);
+  f.write("/history_time", r.history_time, {"s", "time of each history sample"});
+  f.write("/history_vx", {r.history_time.size(), 4}, r.history_vx.data(),
+          {"m/s", "x-velocity of the centre-line tracers (samples, probe); " + probe_columns});
+  f.write("/field_times", r.field_times, {"s", "time of each mid-plane field"});
+  f.write("/midplane_speed", {F, M}, r.midplane_speed.data(),
+          {"m/s", "speed of each mid-plane node (field time, node)"});
+  f.write("/midplane_x_current", {F, M}, r.midplane_x.data(),
+          {"m", "current x of each mid-plane node (field time, node)"});
+  f.write("/midplane_y_current", {F, M}, r.midplane_y.data(),
+          {"m", "current y of each mid-plane node (field time, node)"});
+  f.write("/midplane_damage_final", {M}, r.final_damage_midplane.data(),
+          {"1", "damage (fraction of initial bonds broken) of each mid-plane node at the end"});
+  f.write("/midplane_reference_x", mid.x, {"m", "reference x of each mid-plane node"});
+  f.write("/midplane_reference_y", mid.y, {"m", "reference y of each mid-plane node"});
   f.attribute("/", "midplane_z_m", mid.z);
-  f.write("/midplane_body", {M}, mid.body.data());
-  f.write("/final_speed", {r.final_speed.size()}, r.final_speed.data());
-  for (const auto& [name, v] : mid_fields) f.write("/midplane_" + name, v);
+  f.write("/midplane_body", {M}, mid.body.data(),
+          {"1", "body id of each mid-plane node: 0 impactor, 1 column"});
+  f.write("/final_speed", {r.final_speed.size()}, r.final_speed.data(),
+          {"m/s", "speed of every node at the end, in node order"});
+  for (const auto& [name, v] : mid_fields)
+    f.write("/midplane_" + name, v,
+            {property_units(name).units, name + " of each mid-plane node (this realization)"});
   f.commit();
 }
 
@@ -781,12 +804,15 @@ void StudyRun::gather() {
       }
       if (rs.empty()) continue; // nothing to gather for this case and speed
       st.n = rs.size();
-      std::vector<double> w, dmg, smass, sv, spall01;
+      std::vector<double> w, dmg, smass, sv;
+      std::vector<std::uint8_t> spall01, plane01, eject01; // the three criteria, per realization
       for (const auto& l : rs) {
         if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
         dmg.push_back(l.damage);
         smass.push_back(l.spall_mass);
         spall01.push_back(l.spall);
+        plane01.push_back(l.damage_plane);
+        eject01.push_back(l.ejection);
         st.spalls += l.spall;
         st.plane_spalls += l.damage_plane;
         st.ejections += l.ejection;
@@ -903,52 +929,87 @@ void StudyRun::gather() {
         ws.push_back(l.wave_speed);
         wse.push_back(l.fit_stderr);
       }
-      ens.write(g + "/wave_speed_m_s", ws);
-      ens.write(g + "/realization_index", indices);
-      ens.write(g + "/wave_speed_fit_stderr_m_s", wse);
-      ens.write(g + "/spall", spall01);
-      ens.write(g + "/spall_mass_kg", smass);
-      ens.write(g + "/column_damage", dmg);
-      ens.write(g + "/history_time_s", ht);
+      const std::string each = " of each realization (in realization_index order)";
+      ens.write(g + "/wave_speed_m_s", ws,
+                {"m/s", "wave speed fitted to the tracers' first-motion times" + each +
+                            "; NaN: no wave detected"});
+      ens.write(g + "/realization_index", indices, {"1", "index of each realization loaded"});
+      ens.write(g + "/wave_speed_fit_stderr_m_s", wse,
+                {"m/s", "standard error of the wave-speed fit" + each});
+      ens.write(g + "/spall", {spall01.size()}, spall01.data(),
+                {"1", "spall by the connectivity criterion" + each + ": 1 yes, 0 no"});
+      ens.write(g + "/spall_damage_plane", {plane01.size()}, plane01.data(),
+                {"1", "spall by the damage-plane criterion" + each + ": 1 yes, 0 no"});
+      ens.write(g + "/rear_ejection", {eject01.size()}, eject01.data(),
+                {"1", "rear-face ejection at the last field time" + each + ": 1 yes, 0 no"});
+      ens.write(g + "/spall_mass_kg", smass,
+                {"kg", "mass of the spalled pieces (connectivity criterion)" + each});
+      ens.write(g + "/column_damage", dmg,
+                {"1", "mean damage of the column's nodes at the end" + each});
+      ens.write(g + "/history_time_s", ht, {"s", "time of each history sample"});
       std::vector<double> hall;
       for (const auto& l : rs) hall.insert(hall.end(), l.history_vx.begin(), l.history_vx.end());
-      ens.write(g + "/history_vx_m_s", {rs.size(), ht.size(), 4}, hall.data());
+      ens.write(g + "/history_vx_m_s", {rs.size(), ht.size(), 4}, hall.data(),
+                {"m/s", "x-velocity histories (realization, sample, probe); " + probe_columns});
       std::vector<double> hm, hc;
       for (const auto& s : hs) {
         hm.push_back(s.mean);
         hc.push_back(s.n > 1 ? s.ci95 : NAN);
       }
-      ens.write(g + "/history_vx_mean_m_s", {ht.size(), 4}, hm.data());
-      ens.write(g + "/history_vx_ci95_m_s", {ht.size(), 4}, hc.data());
-      ens.write(g + "/field_times_s", rs[0].field_times);
-      ens.write(g + "/midplane_reference_x_m", rs[0].mid_x);
-      ens.write(g + "/midplane_reference_y_m", rs[0].mid_y);
+      ens.write(g + "/history_vx_mean_m_s", {ht.size(), 4}, hm.data(),
+                {"m/s", "ensemble mean x-velocity (sample, probe); " + probe_columns});
+      ens.write(g + "/history_vx_ci95_m_s", {ht.size(), 4}, hc.data(),
+                {"m/s", "half-width of the 95 % confidence interval of the mean (Student t) "
+                        "(sample, probe); " +
+                            probe_columns});
+      ens.write(g + "/field_times_s", rs[0].field_times, {"s", "time of each mid-plane field"});
+      ens.write(g + "/midplane_reference_x_m", rs[0].mid_x,
+                {"m", "reference x of each mid-plane node"});
+      ens.write(g + "/midplane_reference_y_m", rs[0].mid_y,
+                {"m", "reference y of each mid-plane node"});
       std::vector<double> xyz;
       for (std::size_t m = 0; m < M; ++m)
         xyz.insert(xyz.end(), {rs[0].mid_x[m], rs[0].mid_y[m], rs[0].mid_z});
-      ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data());
-      ens.write(g + "/midplane_connectivity", {M}, xdmf::vertex_connectivity(M).data());
+      ens.write(g + "/midplane_reference_xyz_m", {M, 3}, xyz.data(),
+                {"m", "reference position (x, y, z) of each mid-plane node (M, 3)"});
+      ens.write(g + "/midplane_connectivity", {M}, xdmf::vertex_connectivity(M).data(),
+                {"1", "XDMF Polyvertex connectivity: node index of each cell (0..M-1)"});
       if (same) {
-        ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data());
-        ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data());
+        ens.write(g + "/midplane_speed_mean_m_s", {F, M}, fmean.data(),
+                  {"m/s", "ensemble mean speed of each mid-plane node (field time, node)"});
+        ens.write(g + "/midplane_speed_sd_m_s", {F, M}, fsd.data(),
+                  {"m/s", "ensemble standard deviation of the speed (field time, node)"});
         // one dataset per field time as well: ParaView's XDMF3 reader takes no hyperslabs
         for (std::size_t f = 0; f < F; ++f) {
-          ens.write(g + "/midplane_speed_mean_m_s_t" + std::to_string(f), {M},
-                    fmean.data() + f * M);
-          ens.write(g + "/midplane_speed_sd_m_s_t" + std::to_string(f), {M}, fsd.data() + f * M);
+          const std::string at = " at field time " + std::to_string(f) +
+                                 " (a row of the (F, M) "
+                                 "dataset)";
+          ens.write(g + "/midplane_speed_mean_m_s_t" + std::to_string(f), {M}, fmean.data() + f * M,
+                    {"m/s", "ensemble mean speed of each node" + at});
+          ens.write(g + "/midplane_speed_sd_m_s_t" + std::to_string(f), {M}, fsd.data() + f * M,
+                    {"m/s", "ensemble standard deviation of the speed of each node" + at});
         }
       }
-      ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data());
-      ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data());
-      ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data());
-      for (const auto& [name, vals] : rs[0].fields)
-        ens.write(g + "/realization0_midplane_" + name, vals);
+      const std::string r0 = " of realization " + std::to_string(long(indices[0]));
+      ens.write(g + "/realization0_midplane_speed_m_s", {F, M}, rs[0].mid_speed.data(),
+                {"m/s", "speed of each mid-plane node (field time, node)" + r0});
+      ens.write(g + "/realization0_midplane_x_current_m", {F, M}, rs[0].mid_xc.data(),
+                {"m", "current x of each mid-plane node (field time, node)" + r0});
+      ens.write(g + "/realization0_midplane_y_current_m", {F, M}, rs[0].mid_yc.data(),
+                {"m", "current y of each mid-plane node (field time, node)" + r0});
+      for (const auto& [name, vals] : rs[0].fields) {
+        const auto u = property_units(name);
+        ens.write(g + "/realization0_midplane_" + name + u.suffix, vals,
+                  {u.units, name + " of each mid-plane node" + r0});
+      }
       if (st.has_naive) {
         ens.write(g + "/naive/midplane_speed_m_s",
-                  {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)},
-                  naive.mid_speed.data());
-        ens.write(g + "/naive/history_vx_m_s", {naive.history_time.size(), 4},
-                  naive.history_vx.data());
+                  {F, naive.mid_speed.size() / std::max<std::size_t>(1, F)}, naive.mid_speed.data(),
+                  {"m/s", "speed of each mid-plane node (field time, node) of the naive run "
+                          "(every node at the mean properties)"});
+        ens.write(
+            g + "/naive/history_vx_m_s", {naive.history_time.size(), 4}, naive.history_vx.data(),
+            {"m/s", "x-velocity histories of the naive run (sample, probe); " + probe_columns});
         ens.attribute(g + "/naive/midplane_speed_m_s", "wave_speed_m_s", naive.wave_speed);
       }
       ens.attribute(g + "/wave_speed_m_s", "label", sc.label);

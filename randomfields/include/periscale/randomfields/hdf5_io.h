@@ -15,6 +15,16 @@
 
 namespace periscale::h5 {
 
+// What a dataset holds, stored with it as the string attributes "units" and "description", so
+// that every file explains itself (docs/outputs.md lists every file and dataset). units:
+// UDUNITS-style symbols ("m", "s", "m/s", "Pa", "kg", "kg/m^3"); "1" for a pure number, an
+// index, an id or a 0/1 flag (the description says which). description: what the values are
+// and, for more than one axis, what each axis runs over. Neither may be empty.
+struct About {
+  std::string units;
+  std::string description;
+};
+
 class File {
 public:
   // Builds the file in memory; commit() writes it to a unique temporary name next to `path`
@@ -28,19 +38,23 @@ public:
   File(File&&) noexcept;
   File& operator=(File&&) = delete;
   ~File(); // without commit(): closes and removes the temporary file
+  // Refuses (std::logic_error) a file with a dataset that has no units or description.
   void commit();
 
+  // Each dataset is written with what it holds (units, description: see About).
   void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
-             const double* data);
+             const double* data, const About& about);
   void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
-             const std::int32_t* data);
+             const std::int32_t* data, const About& about);
   void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
-             const std::uint8_t* data);
-  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape,
-             const float* data);
-  void write(const std::string& dataset, const std::vector<double>& v) {
-    write(dataset, {v.size()}, v.data());
+             const std::uint8_t* data, const About& about);
+  void write(const std::string& dataset, const std::vector<std::uint64_t>& shape, const float* data,
+             const About& about);
+  void write(const std::string& dataset, const std::vector<double>& v, const About& about) {
+    write(dataset, {v.size()}, v.data(), about);
   }
+  // units and description of a dataset already in the file (e.g. one written collectively)
+  void describe(const std::string& dataset, const About& about);
   // Columns [col_begin, col_begin + col_count) of every row of a rows x cols double dataset,
   // row after row (rows * col_count values); the shape must be exactly (rows, cols). rows 0:
   // elements [col_begin, col_begin + col_count) of a one-dimensional dataset of cols.
@@ -54,7 +68,7 @@ public:
   // `dataset` of shape (n, item_shape...) made of the n double datasets `sources` of this file,
   // without copying them (an HDF5 virtual dataset).
   void write_virtual_stack(const std::string& dataset, const std::vector<std::string>& sources,
-                           const std::vector<std::uint64_t>& item_shape);
+                           const std::vector<std::uint64_t>& item_shape, const About& about);
   std::vector<double> read_doubles(const std::string& dataset,
                                    std::vector<std::uint64_t>* shape = nullptr) const;
   std::vector<std::uint8_t> read_bytes(const std::string& dataset) const;
@@ -71,11 +85,14 @@ public:
   std::string string_attribute(const std::string& object, const std::string& name) const;
   double double_attribute(const std::string& object, const std::string& name) const;
   bool has_attribute(const std::string& object, const std::string& name) const;
+  // Every dataset of the file (full paths, e.g. "/run/history_time"), in name order.
+  std::vector<std::string> datasets() const;
 
   const std::string& path() const { return path_; }
 
 private:
   File(std::int64_t id, std::string path, std::string tmp);
+  void check_described() const;
   std::int64_t id_ = -1;
   std::string path_, tmp_;
   bool on_disk_ = false; // open_for_commit: tmp_ is a file on disk, not an in-memory image
@@ -102,6 +119,7 @@ struct FieldFileMetadata {
   std::map<std::string, std::string> text; // e.g. model, marginal, parameters, git revision
   std::map<std::string, double> numbers;   // e.g. correlation_length_m, tau
   std::uint64_t seed = 0;
+  std::string field_units = "1"; // units of the field values (the "units" of their datasets)
 };
 
 // Writes realizations (each lattice.size() values) to `path` (HDF5): /fields/r<k> per
