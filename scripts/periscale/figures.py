@@ -12,7 +12,9 @@ every figure, tests/workflows/check_figures.sh, fails on it):
      HEAVY_TAIL_RATIO is drawn on a log scale;
   6. categorical data (ids) gets a legend with names, not a colour bar;
   7. an axis whose plotted values are all integers (counts such as N) has integer ticks;
-  8. no two texts (titles, axis labels, tick labels, colour-bar labels) overlap.
+  8. no two texts (titles, axis labels, tick labels, colour-bar labels) overlap;
+  9. a map is not transposed: x runs to the right (an x label "y ..." with a y label "x ..."
+     is the transpose of what ParaView shows of the same file).
 """
 import os
 import re
@@ -195,6 +197,12 @@ def rule_violations(fig):
             if cmap not in PERCEPTUAL and cmap != CATEGORICAL:
                 problems.append("'%s' uses colour map %s (perceptual maps only: %s)" %
                                 (ax.get_title() or "axes", cmap, ", ".join(PERCEPTUAL)))
+    # 9. maps with x to the right
+    for ax in fig.get_axes():
+        if ax.get_visible() and ax.axison and not _is_colorbar(ax) and \
+                ax.get_xlabel().lower().startswith("y") and ax.get_ylabel().lower().startswith("x"):
+            problems.append("'%s' shows x on the vertical axis (transposed)" %
+                            (ax.get_title() or "axes"))
     # 7. integer data, integer ticks
     for ax in fig.get_axes():
         if not ax.get_visible() or not ax.axison or _is_colorbar(ax) or not ax.lines:

@@ -1,7 +1,6 @@
 #!/usr/bin/python3
 """The figure rules of periscale.figures catch what they promise: each test draws a figure that
-breaks one rule (the faults issue 38 found: x on the vertical axis of a labelled image is not
-checkable, the rest are) and asserts that rule_violations reports it, and that the fixed figure
+breaks one rule (the faults issue 38 found in the figures) and asserts that rule_violations reports it, and that the fixed figure
 passes. Usage: test_figure_rules.py (PYTHONPATH: the scripts folder)."""
 import unittest
 
@@ -89,6 +88,16 @@ class FigureRules(unittest.TestCase):
         ax.set_ylabel("wave speed [m/s]")
         self.assertBreaks(fig, "integer ticks")
         integer_ticks(ax, "x")
+        self.assertEqual(rule_violations(fig), [])
+
+    def test_maps_are_not_transposed(self):
+        fig, ax = plt.subplots()
+        ax.imshow(np.zeros((3, 2)), origin="lower")
+        ax.set_xlabel("y [m]")
+        ax.set_ylabel("x [m]")
+        self.assertBreaks(fig, "x on the vertical axis")
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
         self.assertEqual(rule_violations(fig), [])
 
     def test_overlapping_labels(self):
