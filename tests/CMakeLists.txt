@@ -24,7 +24,7 @@ set_tests_properties(workflow.random_fields.help PROPERTIES
 add_test(NAME workflow.random_fields.rejects_out_of_range_in_file
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/bad_alpha.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad1)
 set_tests_properties(workflow.random_fields.rejects_out_of_range_in_file PROPERTIES
-  PASS_REGULAR_EXPRESSION "Line <4> of file <[^>]*bad_alpha.prm>.*alpha.*Double 0...2")
+  PASS_REGULAR_EXPRESSION "'correlation/alpha'; allowed: a list of values in \\[0, 2\\] \\[set at [^]]*bad_alpha.prm:4\\]")
 add_test(NAME workflow.random_fields.rejects_unknown_key
   COMMAND ${RF} ${PERISCALE_TEST_DATA}/unknown_key.prm --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bad2)
 set_tests_properties(workflow.random_fields.rejects_unknown_key PROPERTIES
@@ -156,11 +156,11 @@ set_tests_properties(workflow.impact.ranks_bit_identical PROPERTIES TIMEOUT 600
 add_test(NAME workflow.impact.rejects_negative_density
   COMMAND ${IMPACT} --set column/density=-1 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib1)
 set_tests_properties(workflow.impact.rejects_negative_density PROPERTIES
-  PASS_REGULAR_EXPRESSION "--set column/density=-1 .*Double 0...100000")
+  PASS_REGULAR_EXPRESSION "'column/density'; allowed: \\[0, 100000\\] \\[set at --set column/density=-1")
 add_test(NAME workflow.impact.rejects_horizon_below_spacing
   COMMAND ${IMPACT} --set discretization/horizon_factor=0.5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib2)
 set_tests_properties(workflow.impact.rejects_horizon_below_spacing PROPERTIES
-  PASS_REGULAR_EXPRESSION "horizon_factor.*Double 1...20")
+  PASS_REGULAR_EXPRESSION "horizon_factor'; allowed: \\[1, 20\\]")
 add_test(NAME workflow.impact.rejects_zero_critical_stretch
   COMMAND ${IMPACT} --set column/critical_stretch=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_ib3)
 set_tests_properties(workflow.impact.rejects_zero_critical_stretch PROPERTIES
@@ -312,6 +312,11 @@ set_tests_properties(workflow.bounds_convergence.statistics_and_phases PROPERTIE
 add_test(NAME workflow.bounds_convergence.rejects_negative_modulus
   COMMAND ${BCV} --set microstructure/phase0_bulk_modulus=-2 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc1)
 set_tests_properties(workflow.bounds_convergence.rejects_negative_modulus PROPERTIES
+  PASS_REGULAR_EXPRESSION "invalid value '-2' for parameter 'microstructure/phase0_bulk_modulus'; allowed: \\[0, inf\\) \\[set at --set")
+# zero passes the declared pattern [0, inf) and is refused by the run's own check, (0, inf)
+add_test(NAME workflow.bounds_convergence.rejects_zero_modulus
+  COMMAND ${BCV} --set microstructure/phase0_bulk_modulus=0 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc1z)
+set_tests_properties(workflow.bounds_convergence.rejects_zero_modulus PROPERTIES
   PASS_REGULAR_EXPRESSION "phase0_bulk_modulus.*\\(0, inf.*--set")
 add_test(NAME workflow.bounds_convergence.rejects_missing_hdf5
   COMMAND ${BCV} --set microstructure/type=hdf5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_bc2)

@@ -107,7 +107,7 @@ cli)
   # output times past end_time: what --help says is what happens
   "$bin/impact" --help | grep -q "one you set is an error" || fail "--help does not say a set time past end_time is an error"
   expect_error times "output/times" "$bin/impact" --set output/times=1e-3 --set solver/end_time=5e-6 --output o_times
-  expect_error pixel "microstructure/pixel_size.*1e-12\.\.\.1" "$bin/permeability_bounds" --set microstructure/pixel_size=1e300 --output o_px
+  expect_error pixel "microstructure/pixel_size.*\[1e-12, 1\]" "$bin/permeability_bounds" --set microstructure/pixel_size=1e300 --output o_px
   # A user's first hour, item 4: a misspelt name gets the nearest declared one; --help shows
   # the range the run enforces
   expect_error spacng "unknown parameter 'discretization/spacng'; did you mean 'discretization/spacing'\?" \

@@ -57,9 +57,9 @@ void declare(ParameterHandler& prm) {
   prm.declare_entry("pixels_per_grain", "4", P::Integer(1),
                     "Elements (pixels) per grain edge d; the window of delta grains has "
                     "delta * pixels_per_grain pixels per side.");
-  prm.declare_entry("phase0_conductivity", "1", P::Double(), "Conductivity of phase 0 (> 0).");
-  prm.declare_entry("phase0_bulk_modulus", "1", P::Double(), "K of phase 0 [Pa] (> 0).");
-  prm.declare_entry("phase0_shear_modulus", "0.6", P::Double(), "G of phase 0 [Pa] (> 0).");
+  prm.declare_entry("phase0_conductivity", "1", P::Double(0.), "Conductivity of phase 0 (> 0).");
+  prm.declare_entry("phase0_bulk_modulus", "1", P::Double(0.), "K of phase 0 [Pa] (> 0).");
+  prm.declare_entry("phase0_shear_modulus", "0.6", P::Double(0.), "G of phase 0 [Pa] (> 0).");
   prm.declare_entry("grains_per_window", "1", P::Double(0.),
                     "polycrystal: Voronoi grains per delta^dim (grain size d).");
   prm.declare_entry("hdf5_file", "", P::Anything(), "type = hdf5: file with the phase-id array.");

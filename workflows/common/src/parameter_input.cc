@@ -17,10 +17,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -42,6 +44,45 @@ std::string dealii_message(const std::exception& e) {
     return trim(os.str());
   }
   return e.what();
+}
+
+// deal.II's pattern text as the range the run reports elsewhere: "[Double 0...MAX_DOUBLE
+// (inclusive)]" -> "[0, inf)", "[Integer range 1...2147483647 (inclusive)]" -> "[1, inf)";
+// other patterns (selections, lists) as deal.II writes them.
+std::string readable_pattern(const std::string& p) {
+  static const std::regex range(
+      R"(\[(Double|Integer)(?: range)? (\S+)\.\.\.(\S+) \(inclusive\)\])");
+  static const std::regex list(
+      R"(\[List of <(.*)> of length (\d+)\.\.\.(\d+) \(inclusive\)(.*)\])");
+  std::smatch m;
+  if (std::regex_match(p, m, list)) {
+    const bool open = m[3] == "4294967295";
+    const std::string n = open ? (m[2] == "0" || m[2] == "1" ? "" : " of at least " + m[2].str())
+                          : m[2] == m[3] ? " of " + m[2].str()
+                                         : " of " + m[2].str() + " to " + m[3].str();
+    return "a list" + n + " of values in " + readable_pattern(m[1]);
+  }
+  if (!std::regex_match(p, m, range)) return p;
+  auto end = [](const std::string& x, bool low) {
+    if (x == "MAX_DOUBLE" || x == "2147483647") return std::string(low ? "-inf" : "inf");
+    if (x == "-MAX_DOUBLE" || x == "-2147483648") return std::string("-inf");
+    return x;
+  };
+  const std::string lo = end(m[2], true), hi = end(m[3], false);
+  return (lo == "-inf" ? "(" : "[") + lo + ", " + hi + (hi == "inf" ? ")" : "]");
+}
+
+// A deal.II "does not match the given pattern" message as periscale's own: "invalid value 'V'
+// for parameter 'P'; allowed: R [set at WHERE]"; empty if m is another message.
+std::string pattern_error(const std::string& m, const std::string& parameter,
+                          const std::string& where) {
+  static const std::regex mismatch(R"(The string <(.*)> does not match the given pattern <(.*)>)");
+  std::smatch r;
+  if (!std::regex_search(m, r, mismatch)) return "";
+  std::string out = "invalid value '";
+  out.append(r[1]).append("' for parameter '").append(parameter).append("'; allowed: ");
+  out.append(readable_pattern(r[2])).append(" [set at ").append(where).append("]");
+  return out;
 }
 
 // deal.II quotes input in <...>: at most 60 printable characters of each quote reach the
@@ -383,6 +424,24 @@ std::string App::normalize_json(const std::string& text, const std::string& file
       i = j;
       continue;
     }
+    if (!last_key.empty() &&
+        (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '+' || c == '.')) {
+      // a number or literal value (-2, 1e5, true): recorded like a string value, so that a
+      // pattern error names its entry and line
+      std::size_t j = i;
+      while (j < text.size() && !std::strchr(",}] \t\r\n", text[j])) ++j;
+      const std::string literal = text.substr(i, j - i);
+      out += literal;
+      std::string path;
+      for (auto& s : stack) path += s + "/";
+      const std::string param = last_key == "value"
+                                    ? path.substr(0, path.empty() ? 0 : path.size() - 1)
+                                    : path + last_key;
+      json_values_.push_back({literal, param, file + ":" + std::to_string(line)});
+      last_key.clear();
+      i = j - 1;
+      continue;
+    }
     if (c == '{') {
       const bool by_key = !last_key.empty();
       keyed_object.push_back(by_key);
@@ -531,11 +590,37 @@ bool App::parse(int argc, char** argv,
       const auto b = a == std::string::npos ? a : m.find('>', a + 12);
       if (json && b != std::string::npos) {
         const std::string v = m.substr(a + 12, b - a - 12);
-        std::string who;
+        std::vector<const JsonValue*> who;
         for (const auto& jv : json_values_)
-          if (jv.value == v)
-            who += (who.empty() ? "" : ", ") + jv.parameter + " (" + jv.where + ")";
-        if (!who.empty()) m = "parameter " + who + ": " + m;
+          if (jv.value == v) who.push_back(&jv);
+        if (who.size() == 1) { // one entry holds it: the message of every other bad value
+          const std::string own = pattern_error(m, who[0]->parameter, who[0]->where);
+          if (!own.empty()) throw std::runtime_error(short_excerpts(own));
+        }
+        std::string names;
+        for (const auto* jv : who)
+          names += (names.empty() ? "" : ", ") + jv->parameter + " (" + jv->where + ")";
+        if (!names.empty()) m = "parameter " + names + ": " + m;
+      }
+      // a .prm value: "Line <L> of file <F>: The entry value V for the entry named E does not
+      // match the given pattern: P" -> the entry's full name and the range
+      static const std::regex prm_mismatch(
+          R"(Line <(\d+)> of file <(.*?)>: The entry value (.*) for the entry named (.*) does not )"
+          R"(match the given pattern: (.*))");
+      std::smatch r;
+      const std::string flat = short_excerpts(m); // (one line)
+      if (!json && std::regex_search(flat, r, prm_mismatch)) {
+        const std::string where = std::string(r[2]) + ":" + std::string(r[1]);
+        for (const auto& [path, origin] : origins_) {
+          const std::string entry = "/" + r[4].str();
+          const bool named = path == r[4].str() ||
+                             (path.size() > entry.size() &&
+                              path.compare(path.size() - entry.size(), entry.size(), entry) == 0);
+          if (origin == where && named)
+            throw std::runtime_error(short_excerpts(
+                "invalid value '" + trim(r[3]) + "' for parameter '" + path +
+                "'; allowed: " + readable_pattern(trim(r[5])) + " [set at " + where + "]"));
+        }
       }
       throw std::runtime_error("in parameter file " + input_file_ + ": " + short_excerpts(m));
     }
@@ -557,8 +642,10 @@ bool App::parse(int argc, char** argv,
       prm.set(parts.back(), value);
       for (std::size_t k = 0; k + 1 < parts.size(); ++k) prm.leave_subsection();
     } catch (const std::exception& e) {
-      throw std::runtime_error("--set " + path + "=" + value +
-                               " (command line): " + dealii_message(e));
+      const std::string where = "--set " + path + "=" + value + " (command line)";
+      const std::string own = pattern_error(dealii_message(e), joined, where);
+      throw std::runtime_error(own.empty() ? where + ": " + dealii_message(e)
+                                           : short_excerpts(own));
     }
     origins_[path] = "--set (command line)";
   }

@@ -133,16 +133,16 @@ void MarginalParameters::declare(ParameterHandler& prm) {
   prm.declare_entry("mean", "0", P::Double(),
                     "Mean (gaussian, lognormal; weibull if "
                     "weibull_scale_from_mean) [unit of the property].");
-  prm.declare_entry("sd", "1", P::Double(), "Standard deviation (gaussian, lognormal), >= 0.");
-  prm.declare_entry("weibull_shape", "1", P::Double(), "Weibull shape m > 0.");
-  prm.declare_entry("weibull_scale", "1", P::Double(), "Weibull scale K0 > 0.");
+  prm.declare_entry("sd", "1", P::Double(0.), "Standard deviation (gaussian, lognormal), >= 0.");
+  prm.declare_entry("weibull_shape", "1", P::Double(0.), "Weibull shape m > 0.");
+  prm.declare_entry("weibull_scale", "1", P::Double(0.), "Weibull scale K0 > 0.");
   prm.declare_entry("weibull_scale_from_mean", "false", P::Bool(),
                     "If true, K0 = mean / Gamma(1 + 1/m) so the Weibull mean equals 'mean'.");
   prm.declare_entry("lower", "0", P::Double(), "Uniform lower bound.");
   prm.declare_entry("upper", "1", P::Double(), "Uniform upper bound (> lower).");
   prm.declare_entry("correlated", "true", P::Bool(),
                     "false: uncorrelated (white-noise) field with the same marginal.");
-  prm.declare_entry("fluctuation_divisor", "1", P::Double(),
+  prm.declare_entry("fluctuation_divisor", "1", P::Double(0., 1e12),
                     "Divide the fluctuation about the mean by this factor (> 0), keeping the "
                     "mean: the paper's 'RVs/1000' case is 1000.");
   prm.leave_subsection();
