@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 import periscale
-from periscale.figures import SEQUENTIAL, plt, save_figure
+from periscale.figures import SEQUENTIAL, panel_grid, plt, save_figure
 
 
 def main(out):
@@ -25,18 +25,13 @@ def main(out):
         fields.append((c, field, np.atleast_1d(d.attrs["spacing_m"]), d.units))
     # Fig. 3 analog: realization 0 of each case (mid-plane slice in 3D); the stored order is
     # (x, y[, z]), so the image is the transpose (x to the right, y up)
-    ncol = min(3, len(cases))
-    nrow = (len(cases) + ncol - 1) // ncol
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.3 * ncol, 3.9 * nrow), squeeze=False,
-                             constrained_layout=True)
-    for a in axes.flat[len(cases):]:
-        a.set_visible(False)
+    fig, axes = panel_grid(len(cases), 4.3, 3.9)
     finite = [f for _, f, _, _ in fields if f.ndim == 2]
     lo = min(float(np.nanmin(f)) for f in finite) if finite else 0.0
     hi = max(float(np.nanmax(f)) for f in finite) if finite else 1.0
     im = None
     for k, (c, field, spacing, units) in enumerate(fields):
-        ax = axes.flat[k]
+        ax = axes[k]
         if field.ndim == 1:
             ax.plot(np.arange(field.size) * spacing[0] * 1e3, field)
             ax.set_xlabel("x [mm]")
@@ -49,7 +44,7 @@ def main(out):
         ax.set_title("%s\nl_c = %.3g mm" % (c["label"], c["model_correlation_length_m"] * 1e3))
     if im is not None:
         units = fields[0][3]
-        fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8,
+        fig.colorbar(im, ax=axes, shrink=0.8,
                      label="field value X(x) [%s]" % ("-" if units == "1" else units))
     save_figure(fig, os.path.join(out, "fig3_realizations.png"))
 

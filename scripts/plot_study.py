@@ -12,8 +12,8 @@ import sys
 import numpy as np
 
 import periscale
-from periscale.figures import (SEQUENTIAL, field_norm, integer_ticks, plt, save_figure,
-                               shared_range)
+from periscale.figures import (SEQUENTIAL, field_norm, integer_ticks, panel_grid, plt,
+                               save_figure, shared_range)
 
 PROPERTIES = {"density_kg_m3": ("density", "kg/m^3"), "bulk_modulus_Pa": ("bulk modulus", "Pa"),
               "yield_strength_Pa": ("yield strength", "Pa"),
@@ -151,12 +151,7 @@ def property_fields(run, ens):
                 items.append((case, prop, g))
     if not items:
         return
-    ncol = min(3, len(items))
-    nrow = (len(items) + ncol - 1) // ncol
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 3.3 * nrow), squeeze=False,
-                             constrained_layout=True)
-    for a in axes.flat[len(items):]:
-        a.set_visible(False)
+    fig, axes = panel_grid(len(items), 4.6, 3.3)
     def column(g, prop):  # the column starts at x = 0, the impactor lies at x < 0
         x = g["midplane_reference_x_m"][:] * 1e3
         sel = x >= 0
@@ -167,7 +162,7 @@ def property_fields(run, ens):
     for prop in {p for _, p, _ in items}:
         norms[prop] = field_norm([column(g, p)[2] for _, p, g in items if p == prop])
     for k, (case, prop, g) in enumerate(items):
-        ax = axes[k // ncol][k % ncol]
+        ax = axes[k]
         x, y, v = column(g, prop)
         name, units = PROPERTIES[prop]
         sc = ax.scatter(x, y, c=v, s=4, cmap=SEQUENTIAL, norm=norms[prop])

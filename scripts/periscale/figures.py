@@ -83,6 +83,18 @@ def field_norm(arrays):
     return mcolors.Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1e-12 * max(1.0, abs(lo)))
 
 
+def panel_grid(n, panel_width, panel_height, max_columns=3):
+    """A figure with n panels in rows of at most max_columns (constrained layout), the unused
+    cells hidden: (fig, list of the n axes)."""
+    ncol = min(max_columns, n)
+    nrow = (n + ncol - 1) // ncol
+    fig, axes = plt.subplots(nrow, ncol, figsize=(panel_width * ncol, panel_height * nrow),
+                             squeeze=False, constrained_layout=True)
+    for a in axes.flat[n:]:
+        a.set_visible(False)
+    return fig, list(axes.flat[:n])
+
+
 def integer_ticks(ax, axis="x"):
     (ax.xaxis if axis == "x" else ax.yaxis).set_major_locator(MaxNLocator(integer=True))
 

@@ -243,6 +243,14 @@ std::string App::normalize_json(const std::string& text, const std::string& file
   std::vector<bool> keyed_object; // whether each open '{' was opened by a key
   std::string last_key;
   int line = 1;
+  // a scalar value of the entry last_key names (for messages that quote the value)
+  auto record_value = [&](const std::string& value) {
+    std::string path;
+    for (auto& s : stack) path += s + "/";
+    const std::string param =
+        last_key == "value" ? path.substr(0, path.empty() ? 0 : path.size() - 1) : path + last_key;
+    json_values_.push_back({value, param, file + ":" + std::to_string(line)});
+  };
   {
     const auto first = text.find_first_not_of(" \t\r\n");
     if (first == std::string::npos || text[first] != '{')
@@ -331,14 +339,7 @@ std::string App::normalize_json(const std::string& text, const std::string& file
         out += '"' + (entry_field ? str : mangle(plain)) + '"';
       } else {
         out += text.substr(i, j - i + 1);
-        if (!last_key.empty()) {
-          std::string path;
-          for (auto& s : stack) path += s + "/";
-          const std::string param = last_key == "value"
-                                        ? path.substr(0, path.empty() ? 0 : path.size() - 1)
-                                        : path + last_key;
-          json_values_.push_back({str, param, file + ":" + std::to_string(line)});
-        }
+        if (!last_key.empty()) record_value(str);
         last_key.clear();
       }
       i = j;
@@ -352,12 +353,7 @@ std::string App::normalize_json(const std::string& text, const std::string& file
       while (j < text.size() && !std::strchr(",}] \t\r\n", text[j])) ++j;
       const std::string literal = text.substr(i, j - i);
       out += literal;
-      std::string path;
-      for (auto& s : stack) path += s + "/";
-      const std::string param = last_key == "value"
-                                    ? path.substr(0, path.empty() ? 0 : path.size() - 1)
-                                    : path + last_key;
-      json_values_.push_back({literal, param, file + ":" + std::to_string(line)});
+      record_value(literal);
       last_key.clear();
       i = j - 1;
       continue;
