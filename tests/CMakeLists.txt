@@ -73,6 +73,9 @@ set_tests_properties(workflow.cli.version_help_print_parameters PROPERTIES
 add_test(NAME docs.mpirun_as_root
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_docs_mpirun.py
           ${PROJECT_SOURCE_DIR})
+# Rooms (issue 34): the peridynamics library calls MPI from its Domain and checkpoint writer only.
+add_test(NAME rooms.mpi_calls_in_domain_only
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_rooms.sh ${PROJECT_SOURCE_DIR})
 add_test(NAME package.find_package_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_install.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/pkg_install)

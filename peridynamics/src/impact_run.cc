@@ -276,24 +276,13 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
       const auto v = sys.velocity(i);
       mine[i - own[0]] = float(std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
     }
-    if (sys.ranks() == 1) {
-      r.final_speed = std::move(mine);
-    } else { // owned ranges are consecutive in rank order
-      const int n = int(mine.size());
-      std::vector<int> count(std::size_t(sys.ranks())), offset(count.size(), 0);
-      MPI_Gather(&n, 1, MPI_INT, count.data(), 1, MPI_INT, 0, sys.communicator());
-      for (std::size_t q = 1; q < count.size(); ++q) offset[q] = offset[q - 1] + count[q - 1];
-      if (sys.rank() == 0) r.final_speed.resize(sys.size());
-      MPI_Gatherv(mine.data(), n, MPI_FLOAT, r.final_speed.data(), count.data(), offset.data(),
-                  MPI_FLOAT, 0, sys.communicator());
-    }
+    // owned ranges are consecutive in rank order: every node's on rank 0
+    r.final_speed = sys.domain().gather(mine, 0);
   }
   const auto damage = sys.owned_damage();
   for (auto i : mid.node) // from its owner; the other ranks add exact zeros (damage >= 0)
     r.final_damage_midplane.push_back(i >= own[0] && i < own[1] ? float(damage[i - own[0]]) : 0.f);
-  if (sys.ranks() > 1)
-    MPI_Allreduce(MPI_IN_PLACE, r.final_damage_midplane.data(), int(r.final_damage_midplane.size()),
-                  MPI_FLOAT, MPI_SUM, sys.communicator());
+  sys.domain().sum_of_exclusive(r.final_damage_midplane.data(), r.final_damage_midplane.size());
   double dsum = 0.; // the column's nodes in index order, passed along the ranks
   sys.sum_along_ranks(&dsum, 1, [&](double* a) {
     for (std::size_t i = std::max(own[0], cb.first); i < std::min(own[1], cb.first + cb.size());

@@ -120,8 +120,7 @@ std::vector<double> section_velocity_x(const System& s, int body) {
   const std::size_t nx = s.bodies().at(std::size_t(body)).n[0];
   std::vector<double> acc(2 * nx), v(nx);
   section_sums(s, body, nullptr, acc.data(), acc.data() + nx);
-  if (s.ranks() > 1) // the other ranks add exact zeros
-    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
+  s.domain().sum_of_exclusive(acc.data(), acc.size()); // the other ranks add exact zeros
   for (std::size_t ix = 0; ix < nx; ++ix) v[ix] = acc[ix] > 0. ? acc[nx + ix] / acc[ix] : NAN;
   return v;
 }
@@ -140,8 +139,7 @@ void SectionArrivals::record(const System& s) {
   if (std::none_of(t_.begin(), t_.end(), [](double t) { return std::isnan(t); })) return;
   std::vector<double> acc(2 * nx);
   section_sums(s, body_, &t_, acc.data(), acc.data() + nx);
-  if (s.ranks() > 1)
-    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
+  s.domain().sum_of_exclusive(acc.data(), acc.size()); // one owner per slab
   for (std::size_t ix = 0; ix < nx; ++ix)
     if (std::isnan(t_[ix]) && acc[ix] > 0. && acc[nx + ix] / acc[ix] > threshold_)
       t_[ix] = s.time();
@@ -209,7 +207,6 @@ std::vector<std::size_t> serial_labels(const System& s) {
 // that a piece spread over ranks gets the smallest node of the whole piece, as on one rank.
 // Returns the own nodes' labels (node i at [i - owned_nodes()[0]]).
 std::vector<std::size_t> distributed_owned_labels(const System& s) {
-  const MPI_Comm comm = s.communicator();
   const std::size_t K = s.stencil_size();
   const auto own = s.owned_nodes();
   const auto win = s.bond_window();
@@ -239,16 +236,7 @@ std::vector<std::size_t> distributed_owned_labels(const System& s) {
     for (std::size_t x = lo; x < hi; ++x)
       if (x < lo + edge || x + edge >= hi) add(x);
   }
-  int P = 1;
-  MPI_Comm_size(comm, &P);
-  const std::size_t np = std::size_t(P);
-  std::vector<int> count(np, 0), offset(np, 0);
-  const int mine = int(pairs.size());
-  MPI_Allgather(&mine, 1, MPI_INT, count.data(), 1, MPI_INT, comm);
-  for (std::size_t q = 1; q < std::size_t(P); ++q) offset[q] = offset[q - 1] + count[q - 1];
-  std::vector<std::uint64_t> all(std::size_t(offset.back() + count.back()));
-  MPI_Allgatherv(pairs.data(), mine, MPI_UINT64_T, all.data(), count.data(), offset.data(),
-                 MPI_UINT64_T, comm);
+  const std::vector<std::uint64_t> all = s.domain().all_gather(pairs);
   std::vector<std::uint64_t> ids(all);
   std::sort(ids.begin(), ids.end());
   ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
@@ -278,7 +266,7 @@ template <class Add>
 PieceTable piece_sums(const System& s, const std::vector<std::size_t>& owned_label,
                       std::size_t width, Add&& add) {
   PieceTable t;
-  const MPI_Comm comm = s.communicator();
+  const Domain& d = s.domain();
   const bool many = s.ranks() > 1;
   const int rank = s.rank(), last = s.ranks() - 1;
   std::vector<std::uint64_t> key;
@@ -299,16 +287,15 @@ PieceTable piece_sums(const System& s, const std::vector<std::size_t>& owned_lab
   };
   auto transfer = [&](auto&& move) { // count, keys, values
     std::uint64_t n = key.size();
-    move(&n, 1, MPI_UINT64_T);
+    move(&n, 1);
     key.resize(n);
     value.resize(n * width);
-    move(key.data(), int(n), MPI_UINT64_T);
-    move(value.data(), int(n * width), MPI_DOUBLE);
+    move(key.data(), n);
+    move(value.data(), n * width);
   };
+  constexpr int tag = 14;
   if (many && rank > 0) {
-    transfer([&](void* d, int n, MPI_Datatype ty) {
-      MPI_Recv(d, n, ty, rank - 1, 14, comm, MPI_STATUS_IGNORE);
-    });
+    transfer([&](auto* v, std::size_t n) { d.receive(v, n, rank - 1, tag); });
     unpack();
   }
   const auto own = s.owned_nodes();
@@ -320,9 +307,8 @@ PieceTable piece_sums(const System& s, const std::vector<std::size_t>& owned_lab
   }
   if (many) {
     pack();
-    if (rank < last)
-      transfer([&](void* d, int n, MPI_Datatype ty) { MPI_Send(d, n, ty, rank + 1, 14, comm); });
-    transfer([&](void* d, int n, MPI_Datatype ty) { MPI_Bcast(d, n, ty, last, comm); });
+    if (rank < last) transfer([&](auto* v, std::size_t n) { d.send(v, n, rank + 1, tag); });
+    transfer([&](auto* v, std::size_t n) { d.broadcast(v, n, last); });
     if (rank < last) {
       t.clear();
       unpack();
@@ -343,20 +329,10 @@ std::vector<std::size_t> fragment_labels(const System& s) {
   if (s.ranks() == 1) return mine;
   // owned ranges are consecutive in rank order
   const auto own = s.owned_nodes();
-  const std::size_t P = std::size_t(s.ranks());
-  std::uint64_t range[2] = {own[0], own[1] - own[0]};
-  std::vector<std::uint64_t> ranges(2 * P);
-  MPI_Allgather(range, 2, MPI_UINT64_T, ranges.data(), 2, MPI_UINT64_T, s.communicator());
-  std::vector<int> count(P), offset(P);
-  for (std::size_t q = 0; q < P; ++q) {
-    offset[q] = int(ranges[2 * q]);
-    count[q] = int(ranges[2 * q + 1]);
-  }
   static_assert(sizeof(std::size_t) == sizeof(std::uint64_t));
   std::vector<std::size_t> label(s.size(), SIZE_MAX);
   std::copy(mine.begin(), mine.end(), label.begin() + std::ptrdiff_t(own[0]));
-  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, label.data(), count.data(), offset.data(),
-                 MPI_UINT64_T, s.communicator());
+  s.domain().all_gather_nodes(label.data());
   return label;
 }
 
@@ -456,7 +432,7 @@ namespace {
 // and finite): a bisection over the bit patterns, whose order is that of the values, with the
 // count of values at or below the midpoint all-reduced. Exactly the value a sort of all of them
 // on one rank gives; 63 small all-reduces.
-double kth_smallest(const std::vector<double>& mine, std::uint64_t k, MPI_Comm comm) {
+double kth_smallest(const std::vector<double>& mine, std::uint64_t k, const Domain& d) {
   std::vector<std::uint64_t> bits(mine.size());
   for (std::size_t q = 0; q < mine.size(); ++q) std::memcpy(&bits[q], &mine[q], sizeof(double));
   std::uint64_t lo = 0, hi = 0x7FF0000000000000ull; // +0 .. +inf
@@ -464,7 +440,7 @@ double kth_smallest(const std::vector<double>& mine, std::uint64_t k, MPI_Comm c
     const std::uint64_t mid = lo + (hi - lo) / 2;
     std::uint64_t c = 0;
     for (auto b : bits) c += b <= mid;
-    MPI_Allreduce(MPI_IN_PLACE, &c, 1, MPI_UINT64_T, MPI_SUM, comm);
+    c = d.sum(c);
     if (c >= k + 1)
       hi = mid;
     else
@@ -487,7 +463,7 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
   const auto own = s.owned_nodes();
   const std::size_t lo = std::max(own[0], b.first), hi = std::min(own[1], b.first + b.size());
   const bool many = s.ranks() > 1;
-  const MPI_Comm comm = s.communicator();
+  const Domain& d = s.domain();
   std::vector<double> speed;
   speed.reserve(hi > lo ? hi - lo : 0);
   for (std::size_t i = lo; i < hi; ++i)
@@ -498,10 +474,10 @@ RearEjection rear_ejection(const System& s, int body, double rear_fraction, doub
   RearEjection r;
   r.time = s.time();
   std::uint64_t n = speed.size();
-  if (many) MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UINT64_T, MPI_SUM, comm);
+  n = d.sum(n);
   if (n == 0) return r;
   if (many) {
-    r.bulk_speed = kth_smallest(speed, n / 2, comm);
+    r.bulk_speed = kth_smallest(speed, n / 2, d);
   } else {
     std::vector<double> sorted = speed;
     std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
@@ -554,8 +530,7 @@ DamagePlane damage_plane(const System& s, const std::vector<double>& damage, int
     }
   }
   // the other ranks add exact zeros
-  if (s.ranks() > 1)
-    MPI_Allreduce(MPI_IN_PLACE, acc.data(), int(acc.size()), MPI_DOUBLE, MPI_SUM, s.communicator());
+  s.domain().sum_of_exclusive(acc.data(), acc.size());
   DamagePlane p;
   // prefix sums of momentum and mass ahead of each slab
   std::vector<double> m_ahead(nx + 1, 0.), p_ahead(nx + 1, 0.);

@@ -440,17 +440,12 @@ void System::finalize() {
         yield_strength[i - p0] != m.yield_strength)
       uniform_ = false;
   }
-  if (distributed()) {
-    int u = uniform_ ? 1 : 0;
-    MPI_Allreduce(MPI_IN_PLACE, &u, 1, MPI_INT, MPI_LAND, comm_);
-    uniform_ = u != 0;
-  }
+  uniform_ = domain_.all(uniform_);
   // the stiffest micromodulus of any node (the contact springs' bound in the stable step)
   largest_micromodulus_ = 0.;
   for (std::size_t i = own_begin_; i < own_end_; ++i)
     if (active_[i]) largest_micromodulus_ = std::max(largest_micromodulus_, node_micromodulus(i));
-  if (distributed())
-    MPI_Allreduce(MPI_IN_PLACE, &largest_micromodulus_, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  largest_micromodulus_ = domain_.max(largest_micromodulus_);
   if (is_state_based(opt_.bond_model)) {
     // m over the family the node starts with, then fixed (state_kernel.inc says why); over the
     // bond window (every node on one rank), what the kernel and the stable step read
@@ -474,7 +469,7 @@ void System::finalize() {
     dt_stable_ = inf;
     for (std::size_t i = own_begin_; i < own_end_; ++i)
       if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i - own_begin_]);
-    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &dt_stable_, 1, MPI_DOUBLE, MPI_MIN, comm_);
+    dt_stable_ = domain_.min(dt_stable_);
   }
   contact_partners_dt_ = contact_partner_count();
   // Contact travel bound: a node must not cross a sizeable part of the contact distance in one
@@ -488,7 +483,7 @@ void System::finalize() {
       if (active_[i])
         vmax = std::max(vmax, std::sqrt(vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]));
     }
-    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &vmax, 1, MPI_DOUBLE, MPI_MAX, comm_);
+    vmax = domain_.max(vmax);
     const double dmin =
         std::min(opt_.contact.distance_factor, opt_.contact.max_distance_factor) * opt_.spacing;
     if (vmax > 0.) dt_kinematic_ = opt_.contact.max_travel_fraction * dmin / vmax;
@@ -516,8 +511,7 @@ void System::finalize() {
           break;
         }
   }
-  if (distributed())
-    MPI_Allreduce(MPI_IN_PLACE, has_cut_.data(), int(has_cut_.size()), MPI_UINT8_T, MPI_MAX, comm_);
+  domain_.max(has_cut_.data(), has_cut_.size());
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
   for (std::size_t i = window_lo; i < window_hi; ++i)
@@ -664,8 +658,7 @@ std::size_t System::half_bonds() const {
   for (std::size_t k = 0; k < stencil_.size(); ++k)
     for (std::size_t i = own_begin_; i < own_end_; ++i)
       n += (bond_state[bond_slot(i, k)] != absent);
-  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &n, 1, MPI_UINT64_T, MPI_SUM, comm_);
-  return std::size_t(n);
+  return std::size_t(domain_.sum(n));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -812,8 +805,8 @@ bool System::contact_list_stale() const {
   }
   if (distributed()) {
     double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
-    MPI_Allreduce(MPI_IN_PLACE, lo, 3, MPI_DOUBLE, MPI_MIN, comm_);
-    MPI_Allreduce(MPI_IN_PLACE, hi, 3, MPI_DOUBLE, MPI_MAX, comm_);
+    domain_.min(lo, 3);
+    domain_.max(hi, 3);
     lo0 = lo[0], lo1 = lo[1], lo2 = lo[2], hi0 = hi[0], hi1 = hi[1], hi2 = hi[2];
   }
   const double c0 = 0.5 * (lo0 + hi0), c1 = 0.5 * (lo1 + hi1), c2 = 0.5 * (lo2 + hi2);
@@ -826,12 +819,7 @@ bool System::contact_list_stale() const {
     const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
-  if (distributed()) {
-    int any = stale ? 1 : 0;
-    MPI_Allreduce(MPI_IN_PLACE, &any, 1, MPI_INT, MPI_LOR, comm_);
-    stale = any != 0;
-  }
-  return stale;
+  return domain_.any(stale);
 }
 
 std::vector<std::uint32_t>
@@ -842,7 +830,7 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   // nodes within reach of any of its nodes, which is all the search needs (contact_list.h).
   // Their owners send their current positions and micromoduli (the contact spring's stiffness;
   // a rank keeps only its property window), so nothing is gathered from every rank.
-  const std::size_t P = std::size_t(ranks_);
+  const std::size_t P = std::size_t(ranks());
   const double reach = (opt_.contact.max_distance_factor + opt_.contact.skin_factor) * opt_.spacing;
   std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
   for (std::size_t i = own_begin_; i < own_end_; ++i) {
@@ -851,14 +839,11 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
     for (int a = 0; a < 3; ++a)
       box[a] = std::min(box[a], x[a]), box[3 + a] = std::max(box[3 + a], x[a]);
   }
-  std::vector<double> boxes(6 * P);
-  MPI_Allgather(box.data(), 6, MPI_DOUBLE, boxes.data(), 6, MPI_DOUBLE, comm_);
-  std::vector<int> sc(P, 0), rc(P, 0), sd(P, 0), rd(P, 0);
-  std::vector<std::uint32_t> out;
+  const std::vector<double> boxes = domain_.all_gather(std::vector<double>(box.begin(), box.end()));
+  std::vector<std::vector<std::uint32_t>> out(P);
   for (std::size_t q = 0; q < P; ++q) {
-    sd[q] = int(out.size());
     const double* b = boxes.data() + 6 * q;
-    bool overlap = q != std::size_t(rank_);
+    bool overlap = q != std::size_t(rank());
     for (int a = 0; a < 3 && overlap; ++a) // this rank's box against q's grown by reach
       overlap = b[a] <= b[3 + a] && box[a] <= b[3 + a] + reach && box[3 + a] >= b[a] - reach;
     if (overlap)
@@ -866,25 +851,20 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
         const std::size_t w = kin(i);
         if (active_[i] && px[w] >= b[0] - reach && px[w] <= b[3] + reach && py[w] >= b[1] - reach &&
             py[w] <= b[4] + reach && pz[w] >= b[2] - reach && pz[w] <= b[5] + reach)
-          out.push_back(std::uint32_t(i));
+          out[q].push_back(std::uint32_t(i));
       }
-    sc[q] = int(out.size()) - sd[q];
   }
-  MPI_Alltoall(sc.data(), 1, MPI_INT, rc.data(), 1, MPI_INT, comm_);
-  int total = 0;
-  for (std::size_t q = 0; q < P; ++q) rd[q] = total, total += rc[q];
-  std::vector<std::uint32_t> in(static_cast<std::size_t>(total));
-  MPI_Alltoallv(out.data(), sc.data(), sd.data(), MPI_UINT32_T, in.data(), rc.data(), rd.data(),
-                MPI_UINT32_T, comm_);
-  std::vector<double> xo(4 * out.size()), xi(4 * in.size());
-  for (std::size_t n = 0; n < out.size(); ++n) {
-    const std::size_t i = out[n], w = kin(i);
-    xo[4 * n] = px[w], xo[4 * n + 1] = py[w], xo[4 * n + 2] = pz[w];
-    xo[4 * n + 3] = node_micromodulus(i);
-  }
-  for (std::size_t q = 0; q < P; ++q) sc[q] *= 4, sd[q] *= 4, rc[q] *= 4, rd[q] *= 4;
-  MPI_Alltoallv(xo.data(), sc.data(), sd.data(), MPI_DOUBLE, xi.data(), rc.data(), rd.data(),
-                MPI_DOUBLE, comm_);
+  // the candidates' indices, then 4 values each: position and micromodulus
+  std::vector<std::vector<double>> xo(P);
+  for (std::size_t q = 0; q < P; ++q)
+    for (const std::size_t i : out[q]) {
+      const std::size_t w = kin(i);
+      xo[q].insert(xo[q].end(), {px[w], py[w], pz[w], node_micromodulus(i)});
+    }
+  std::vector<std::uint32_t> in;
+  for (const auto& from : domain_.exchange(out)) in.insert(in.end(), from.begin(), from.end());
+  std::vector<double> xi;
+  for (const auto& from : domain_.exchange(xo)) xi.insert(xi.end(), from.begin(), from.end());
   std::vector<std::uint32_t> cand(own_end_ - own_begin_);
   std::iota(cand.begin(), cand.end(), std::uint32_t(own_begin_));
   remote_micromodulus.clear();
@@ -1052,7 +1032,7 @@ void System::check_state() const {
         !std::isfinite(ax[w] + ay[w] + az[w]))
       bad = std::min(bad, i);
   }
-  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &bad, 1, MPI_INT64_T, MPI_MIN, comm_);
+  bad = domain_.min(bad);
   if (bad == N) return;
   const std::size_t i = std::size_t(bad);
   // the owner's values (every rank stops with the same message)
@@ -1062,7 +1042,7 @@ void System::check_state() const {
     const double v[9] = {px[s], py[s], pz[s], vx[s], vy[s], vz[s], ax[w], ay[w], az[w]};
     std::copy(v, v + 9, a);
   }
-  if (distributed()) MPI_Bcast(a, 9, MPI_DOUBLE, owner_of(i), comm_);
+  domain_.broadcast(a, 9, owner_of(i));
   std::ostringstream os;
   os << "unstable or non-finite state at step " << step_ << " (t = " << time_ << " s), node " << i
      << " of body '" << bodies_[body_of(i)].name << "': position (" << a[0] << ", " << a[1] << ", "
@@ -1110,7 +1090,7 @@ std::vector<double> System::damage() const {
   if (!distributed()) return mine;
   std::vector<double> d(size(), 0.);
   std::copy(mine.begin(), mine.end(), d.begin() + std::ptrdiff_t(own_begin_));
-  allgather_nodes(d.data());
+  domain_.all_gather_nodes(d.data());
   return d;
 }
 
@@ -1264,7 +1244,7 @@ Energies System::energies() const {
   std::array<double, 3> carry{0., 0., 0.};
   const bool cut_before = distributed() && n0 % B != 0 && n0 < N;
   const bool cut_after = distributed() && n1 % B != 0 && n1 < N;
-  if (cut_before) MPI_Recv(carry.data(), 3, MPI_DOUBLE, rank_ - 1, 12, comm_, MPI_STATUS_IGNORE);
+  if (cut_before) domain_.receive(carry.data(), 3, rank() - 1, 12);
   std::vector<std::array<double, 3>> piece(q1 - q0, {0., 0., 0.});
 #pragma omp parallel for schedule(static)
   for (std::int64_t qq = std::int64_t(q0); qq < std::int64_t(q1); ++qq) {
@@ -1277,24 +1257,14 @@ Energies System::energies() const {
   if (cut_after) {
     // the running sum of the last block (the carry itself when this rank has no nodes)
     const std::array<double, 3> pass = q1 > q0 ? piece.back() : carry;
-    MPI_Send(pass.data(), 3, MPI_DOUBLE, rank_ + 1, 12, comm_);
+    domain_.send(pass.data(), 3, rank() + 1, 12);
   }
   // the blocks that end on this rank, gathered in rank order = block order
   std::vector<double> all;
   for (std::size_t q = q0; q < q1; ++q)
     if (std::min(N, q * B + B) <= n1)
       all.insert(all.end(), piece[q - q0].begin(), piece[q - q0].end());
-  if (distributed()) {
-    const std::size_t P = std::size_t(ranks_);
-    std::vector<int> count(P), offset(P, 0);
-    const int mine = int(all.size());
-    MPI_Allgather(&mine, 1, MPI_INT, count.data(), 1, MPI_INT, comm_);
-    for (std::size_t r = 1; r < P; ++r) offset[r] = offset[r - 1] + count[r - 1];
-    std::vector<double> gathered(std::size_t(offset.back() + count.back()));
-    MPI_Allgatherv(all.data(), mine, MPI_DOUBLE, gathered.data(), count.data(), offset.data(),
-                   MPI_DOUBLE, comm_);
-    all = std::move(gathered);
-  }
+  all = domain_.all_gather(all);
   Energies E;
   for (std::size_t q = 0; q + 2 < all.size(); q += 3) {
     E.kinetic += all[q];
@@ -1446,52 +1416,30 @@ std::uint64_t
 System::hash_rows(const std::vector<std::pair<const std::uint8_t*, std::size_t>>& rows) const {
   // A byte hash is sequential: rank q continues it over its part of a row and hands it on, the
   // last rank back to rank 0 for the next row.
-  if (!distributed()) {
-    Fnv1a h;
-    for (const auto& [p, bytes] : rows) h.add(p, bytes);
-    return h.value();
-  }
-  std::uint64_t v = Fnv1a().value();
-  const int last = ranks_ - 1;
-  for (std::size_t k = 0; k < rows.size(); ++k) {
-    if (rank_ > 0)
-      MPI_Recv(&v, 1, MPI_UINT64_T, rank_ - 1, 11, comm_, MPI_STATUS_IGNORE);
-    else if (k > 0)
-      MPI_Recv(&v, 1, MPI_UINT64_T, last, 11, comm_, MPI_STATUS_IGNORE);
+  return domain_.pass_round(rows.size(), Fnv1a().value(), [&](std::size_t k, std::uint64_t v) {
     Fnv1a part(v);
     if (rows[k].second) part.add(rows[k].first, rows[k].second);
-    v = part.value();
-    if (rank_ < last)
-      MPI_Send(&v, 1, MPI_UINT64_T, rank_ + 1, 11, comm_);
-    else if (k + 1 < rows.size())
-      MPI_Send(&v, 1, MPI_UINT64_T, 0, 11, comm_);
-  }
-  MPI_Bcast(&v, 1, MPI_UINT64_T, last, comm_);
-  return v;
+    return part.value();
+  });
 }
 
 // ---------------------------------------------------------------------------------------------
 // Domain decomposition (system.h says how it works).
 void System::distribute(MPI_Comm comm) {
   if (finalized_) throw std::logic_error("System::distribute must come before finalize()");
-  int initialized = 0;
-  MPI_Initialized(&initialized);
-  if (!initialized) throw std::logic_error("System::distribute needs MPI_Init");
-  comm_ = comm;
-  MPI_Comm_rank(comm, &rank_);
-  MPI_Comm_size(comm, &ranks_);
+  domain_ = Domain(comm);
 }
 
 void System::decompose() {
   // Work of a slab: its forward half-bonds (the kernel computes each bond once, from there).
-  // Slabs of all bodies in body order are cut into ranks_ contiguous runs, so a rank's nodes are
+  // Slabs of all bodies in body order are cut into ranks() contiguous runs, so a rank's nodes are
   // one index range. A rank that starts inside a body also recomputes, from the R slabs behind
   // its first one, the bonds that reach its slabs (bond_kernel.inc); the cut balances that too.
   // Every rank computes the same cut from the same state.
   const std::size_t K = stencil_.size(), N = size(), R = reaction_slabs_;
   if (!distributed()) {
     own_begin_ = 0, own_end_ = N;
-    node_count_ = {int(N)}, node_offset_ = {0};
+    domain_.set_node_ranges({0}, {int(N)});
     slab_own_.clear();
     for (const auto& b : bodies_) slab_own_.insert(slab_own_.end(), {0, b.n[0]});
     return;
@@ -1525,64 +1473,21 @@ void System::decompose() {
       }
     }
   }
-  const std::size_t S = work.size(), P = std::size_t(ranks_);
-  std::vector<double> prefix(S + 1, 0.);
-  for (std::size_t g = 0; g < S; ++g) prefix[g + 1] = prefix[g] + work[g];
-  // recomputed work of a rank whose first slab is g
-  auto recomputed = [&](std::size_t g) {
-    double e = 0.;
-    for (std::size_t m = 1; m <= R && m <= g; ++m)
-      if (slab_body[g - m] == slab_body[g]) e += reach[(g - m) * (R + 1) + m];
-    return e;
-  };
-  std::vector<std::size_t> cut(P + 1, S); // first slab of each rank
-  cut[0] = 0;
-  {
-    // equal shares of the work first ...
-    double acc = 0.;
-    std::size_t r = 1;
-    for (std::size_t g = 0; g < S && r < P; ++g) {
-      while (r < P && acc >= prefix[S] * double(r) / double(P)) cut[r++] = g;
-      acc += work[g];
-    }
-  }
-  auto cost = [&](std::size_t q) { // rank q's work, recomputation included
-    const std::size_t a = cut[q], e = cut[q + 1];
-    if (a >= e) return 0.;
-    return prefix[e] - prefix[a] + (q > 0 ? recomputed(a) : 0.);
-  };
-  // ... then each cut moved, between its neighbours, to where the larger of its two ranks'
-  // costs is least (a few sweeps; deterministic: a tie keeps the cut where it is, then the
-  // first strictly better position wins)
-  for (int sweep = 0; sweep < 8; ++sweep) {
-    bool moved = false;
-    for (std::size_t r = 1; r < P; ++r) {
-      if (cut[r - 1] + 1 >= cut[r + 1]) continue; // keep every rank at least one slab
-      const std::size_t was = cut[r];
-      std::size_t best = was;
-      double best_cost = std::max(cost(r - 1), cost(r));
-      for (std::size_t g = cut[r - 1] + 1; g < cut[r + 1]; ++g) {
-        cut[r] = g;
-        const double c = std::max(cost(r - 1), cost(r));
-        if (c < best_cost) best_cost = c, best = g;
-      }
-      cut[r] = best;
-      moved = moved || best != was;
-    }
-    if (!moved) break;
-  }
+  const std::size_t S = work.size();
+  const std::vector<std::size_t> cut = domain_.balance_slabs({work, reach, slab_body, R});
   auto node_of = [&](std::size_t g) { return g < S ? slab_node[g] : N; };
-  node_count_.assign(std::size_t(ranks_), 0);
-  node_offset_.assign(std::size_t(ranks_), 0);
-  for (int q = 0; q < ranks_; ++q) {
-    const std::size_t a = node_of(cut[std::size_t(q)]), b = node_of(cut[std::size_t(q) + 1]);
-    node_offset_[std::size_t(q)] = int(a);
-    node_count_[std::size_t(q)] = int(b - a);
+  const std::size_t P = std::size_t(ranks()), me = std::size_t(rank());
+  std::vector<int> first(P), count(P);
+  for (std::size_t q = 0; q < P; ++q) {
+    const std::size_t a = node_of(cut[q]), b = node_of(cut[q + 1]);
+    first[q] = int(a);
+    count[q] = int(b - a);
   }
-  own_begin_ = node_of(cut[std::size_t(rank_)]);
-  own_end_ = node_of(cut[std::size_t(rank_) + 1]);
+  domain_.set_node_ranges(std::move(first), std::move(count));
+  own_begin_ = node_of(cut[me]);
+  own_end_ = node_of(cut[me + 1]);
   slab_own_.assign(2 * bodies_.size(), 0);
-  for (std::size_t g = cut[std::size_t(rank_)]; g < cut[std::size_t(rank_) + 1]; ++g) {
+  for (std::size_t g = cut[me]; g < cut[me + 1]; ++g) {
     const std::size_t bi = slab_body[g], sl = bodies_[bi].n[1] * bodies_[bi].n[2];
     const std::size_t ix = (slab_node[g] - bodies_[bi].first) / sl;
     if (slab_own_[2 * bi] == slab_own_[2 * bi + 1]) slab_own_[2 * bi] = ix;
@@ -1645,7 +1550,7 @@ template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& wi
   for (std::size_t k = 0; k < K && !all.empty(); ++k) {
     std::copy_n(window.data() + bond_slot(own_begin_, k), own_end_ - own_begin_,
                 all.data() + k * N + own_begin_);
-    allgather_nodes(all.data() + k * N);
+    domain_.all_gather_nodes(all.data() + k * N);
   }
   return all;
 }
@@ -1657,12 +1562,6 @@ std::vector<double> System::gathered_plastic_stretch() const {
 std::vector<std::uint8_t> System::gathered_bond_state() const {
   require_bond_states("System::gathered_bond_state");
   return gathered_rows(bond_state);
-}
-
-int System::owner_of(std::size_t node) const {
-  return int(std::upper_bound(node_offset_.begin(), node_offset_.end(), int(node)) -
-             node_offset_.begin()) -
-         1;
 }
 
 void System::build_exchange() {
@@ -1685,62 +1584,34 @@ void System::build_exchange() {
       for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) add(contact_.j[p]);
   std::sort(need.begin(), need.end());
   need.erase(std::unique(need.begin(), need.end()), need.end());
-  recv_nodes_.assign(std::size_t(ranks_), {});
+  const std::size_t P = std::size_t(ranks());
+  recv_nodes_.assign(P, {});
   for (const std::uint32_t i : need) recv_nodes_[std::size_t(owner_of(i))].push_back(i);
-  // each owner learns what to send: counts, then the indices
-  const std::size_t P = std::size_t(ranks_);
-  std::vector<int> rc(P), sc(P), rd(P), sd(P);
-  for (std::size_t q = 0; q < P; ++q) rc[q] = int(recv_nodes_[q].size());
-  MPI_Alltoall(rc.data(), 1, MPI_INT, sc.data(), 1, MPI_INT, comm_);
-  std::vector<std::uint32_t> rflat, sflat;
+  // each owner learns what to send
+  send_nodes_ = domain_.exchange(recv_nodes_);
+  recv_count_.assign(P, 0), send_count_.assign(P, 0);
+  recv_slot_.clear(); // (every received node is held: window or ghost)
+  std::size_t sent = 0;
   for (std::size_t q = 0; q < P; ++q) {
-    rd[q] = int(rflat.size());
-    rflat.insert(rflat.end(), recv_nodes_[q].begin(), recv_nodes_[q].end());
+    recv_count_[q] = recv_nodes_[q].size(), send_count_[q] = send_nodes_[q].size();
+    sent += send_count_[q];
+    for (const std::uint32_t i : recv_nodes_[q])
+      recv_slot_.push_back(std::uint32_t(kinematic_slot(i)));
   }
-  int total = 0;
-  for (std::size_t q = 0; q < P; ++q) sd[q] = total, total += sc[q];
-  sflat.resize(std::size_t(total));
-  MPI_Alltoallv(rflat.data(), rc.data(), rd.data(), MPI_UINT32_T, sflat.data(), sc.data(),
-                sd.data(), MPI_UINT32_T, comm_);
-  send_nodes_.assign(P, {});
-  for (std::size_t q = 0; q < P; ++q)
-    send_nodes_[q].assign(sflat.begin() + sd[q], sflat.begin() + sd[q] + sc[q]);
-  recv_slot_.resize(rflat.size()); // (every received node is held: window or ghost)
-  for (std::size_t n = 0; n < rflat.size(); ++n)
-    recv_slot_[n] = std::uint32_t(kinematic_slot(rflat[n]));
-  recv_buf_.resize(3 * rflat.size());
-  send_buf_.resize(3 * sflat.size());
+  recv_buf_.resize(3 * recv_slot_.size());
+  send_buf_.resize(3 * sent);
 }
 
 void System::exchange_positions() {
   // halo and contact partners: packed x, y, z per node, one message per peer
-  std::vector<MPI_Request> req;
-  req.reserve(2 * std::size_t(ranks_));
-  std::size_t ro = 0, so = 0;
-  for (int q = 0; q < ranks_; ++q) {
-    const auto& r = recv_nodes_[std::size_t(q)];
-    if (!r.empty()) {
-      req.emplace_back();
-      MPI_Irecv(recv_buf_.data() + ro, int(3 * r.size()), MPI_DOUBLE, q, 7, comm_, &req.back());
+  double* buf = send_buf_.data();
+  for (const auto& snd : send_nodes_)
+    for (const std::uint32_t i : snd) {
+      const std::size_t w = kin(i);
+      buf[0] = px[w], buf[1] = py[w], buf[2] = pz[w];
+      buf += 3;
     }
-    ro += 3 * r.size();
-  }
-  for (int q = 0; q < ranks_; ++q) {
-    const auto& snd = send_nodes_[std::size_t(q)];
-    double* buf = send_buf_.data() + so;
-    for (std::size_t n = 0; n < snd.size(); ++n) {
-      const std::size_t w = kin(snd[n]);
-      buf[3 * n] = px[w];
-      buf[3 * n + 1] = py[w];
-      buf[3 * n + 2] = pz[w];
-    }
-    if (!snd.empty()) {
-      req.emplace_back();
-      MPI_Isend(buf, int(3 * snd.size()), MPI_DOUBLE, q, 7, comm_, &req.back());
-    }
-    so += 3 * snd.size();
-  }
-  MPI_Waitall(int(req.size()), req.data(), MPI_STATUSES_IGNORE);
+  domain_.exchange_halo(recv_count_, recv_buf_.data(), send_count_, send_buf_.data(), 3);
   for (std::size_t n = 0; n < recv_slot_.size(); ++n) { // (rank after rank, as received)
     const std::size_t w = recv_slot_[n];
     px[w] = recv_buf_[3 * n];
@@ -1760,7 +1631,7 @@ std::array<std::vector<double>, 6> System::gathered_kinematics() const {
     all[a].assign(size(), 0.);
     const std::size_t s = kin(own_begin_);
     std::copy_n(mine[a]->data() + s, own_end_ - own_begin_, all[a].data() + own_begin_);
-    allgather_nodes(all[a].data());
+    domain_.all_gather_nodes(all[a].data());
   }
   return all;
 }
@@ -1768,10 +1639,10 @@ std::array<std::vector<double>, 6> System::gathered_kinematics() const {
 std::size_t System::ghost_slot(std::size_t i) const {
   const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(i));
   if (it == ghost_.end() || *it != i)
-    throw std::logic_error("System: rank " + std::to_string(rank_) + " holds no position of node " +
-                           std::to_string(i) + " (neither in its property window [" +
-                           std::to_string(property_lo_) + ", " +
-                           std::to_string(property_lo_ + property_stride_) +
+    throw std::logic_error("System: rank " + std::to_string(rank()) +
+                           " holds no position of node " + std::to_string(i) +
+                           " (neither in its property window [" + std::to_string(property_lo_) +
+                           ", " + std::to_string(property_lo_ + property_stride_) +
                            ") nor a ghost: share_nodes makes one)");
   return property_stride_ + std::size_t(it - ghost_.begin());
 }
@@ -1817,18 +1688,17 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
       for (auto j : r) recv_slot_.push_back(std::uint32_t(kinematic_slot(j)));
   }
   // each owner's listed nodes in list order, 6 values each, gathered in rank order
-  const std::size_t P = std::size_t(ranks_);
+  const std::size_t P = std::size_t(ranks());
   std::vector<int> count(P, 0), offset(P, 0);
   for (auto i : nodes) count[std::size_t(owner_of(i))] += 6;
   for (std::size_t q = 1; q < P; ++q) offset[q] = offset[q - 1] + count[q - 1];
-  std::vector<double> mine, all(6 * nodes.size());
+  std::vector<double> mine;
   for (auto i : nodes)
     if (i >= own_begin_ && i < own_end_) {
       const std::size_t s = kin(i);
       mine.insert(mine.end(), {px[s], py[s], pz[s], vx[s], vy[s], vz[s]});
     }
-  MPI_Allgatherv(mine.data(), int(mine.size()), MPI_DOUBLE, all.data(), count.data(), offset.data(),
-                 MPI_DOUBLE, comm_);
+  const std::vector<double> all = domain_.all_gather(mine);
   std::vector<int> at = offset;
   for (auto i : nodes) {
     int& o = at[std::size_t(owner_of(i))];
@@ -1837,16 +1707,6 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
     const std::size_t s = kinematic_slot(i);
     px[s] = v[0], py[s] = v[1], pz[s] = v[2], vx[s] = v[3], vy[s] = v[4], vz[s] = v[5];
   }
-}
-
-template <class T> void System::allgather_nodes(T* data) const {
-  MPI_Datatype type;
-  if constexpr (std::is_same_v<T, double>)
-    type = MPI_DOUBLE;
-  else
-    type = MPI_UINT8_T;
-  MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, data, node_count_.data(), node_offset_.data(),
-                 type, comm_);
 }
 
 void System::require_bond_states(const char* what) const {

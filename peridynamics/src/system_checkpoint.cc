@@ -84,7 +84,7 @@ void System::write_checkpoint(const std::string& path, const std::string& sig,
   MPI_Initialized(&mpi);
   MPI_Finalized(&finalized);
   if (distributed() || (mpi && !finalized)) {
-    write_checkpoint_collective(path, sig, extra, distributed() ? comm_ : MPI_COMM_SELF);
+    write_checkpoint_collective(path, sig, extra, distributed() ? communicator() : MPI_COMM_SELF);
     return;
   }
   write_checkpoint_file(path, sig, extra);
@@ -174,14 +174,14 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
   // unusable file leaves the initial state intact, for the other candidate or a fresh start.
   auto agree = [&](std::string& why) { // true when every rank got here without an error
     int ok = why.empty() ? 1 : 0;
-    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm_);
+    ok = domain_.all(ok == 1) ? 1 : 0;
     if (!ok && why.empty()) why = "another rank could not read its part";
     return ok == 1;
   };
   for (int c = 0; c < 2; ++c) {
     const std::string& file = candidates[c];
     int present = std::filesystem::exists(file) ? 1 : 0;
-    if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &present, 1, MPI_INT, MPI_MIN, comm_);
+    present = domain_.all(present == 1) ? 1 : 0;
     if (!present) continue;
     std::string why;
     int ours = 1;
@@ -197,7 +197,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       why = e.what();
     }
     if (agree(why)) {
-      if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &ours, 1, MPI_INT, MPI_MIN, comm_);
+      ours = domain_.all(ours == 1) ? 1 : 0;
       if (!ours) continue; // another problem's state
       try {
         // another kernel's bits: a resume would match neither kernel's clean run
@@ -318,7 +318,7 @@ std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std:
     }
     sum += part;
   }
-  if (distributed()) MPI_Allreduce(MPI_IN_PLACE, &sum, 1, MPI_UINT64_T, MPI_SUM, comm_);
+  sum = domain_.sum(sum);
   return sum;
 }
 

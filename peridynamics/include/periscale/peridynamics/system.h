@@ -36,6 +36,7 @@
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/peridynamics/contact_list.h"
+#include "periscale/peridynamics/domain.h"
 #include "periscale/peridynamics/material.h"
 #include "periscale/randomfields/hdf5_io.h"
 #include "periscale/randomfields/names.h"
@@ -214,9 +215,11 @@ public:
   // Spread this system over the ranks of comm (every rank builds the same system, calls this
   // before finalize, then steps in lockstep). A communicator of one rank changes nothing.
   void distribute(MPI_Comm comm);
-  int rank() const { return rank_; }
-  MPI_Comm communicator() const { return comm_; } // MPI_COMM_NULL on one rank
-  int ranks() const { return ranks_; }
+  int rank() const { return domain_.rank(); }
+  MPI_Comm communicator() const { return domain_.communicator(); } // MPI_COMM_NULL on one rank
+  int ranks() const { return domain_.ranks(); }
+  // the ranks' collective operations (domain.h): what measurements over the ranks call
+  const Domain& domain() const { return domain_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
   std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
   // share_nodes(list): the owners' current positions and velocities of the listed nodes on every
@@ -274,13 +277,7 @@ public:
   // index order, and under distribute() the running sums are passed along the ranks in rank
   // order, so the result (on every rank) is the one-rank sum bit for bit. Collective.
   template <class F> void sum_along_ranks(double* acc, int n, F&& add) const {
-    if (distributed() && rank_ > 0)
-      MPI_Recv(acc, n, MPI_DOUBLE, rank_ - 1, 13, comm_, MPI_STATUS_IGNORE);
-    add(acc);
-    if (distributed()) {
-      if (rank_ + 1 < ranks_) MPI_Send(acc, n, MPI_DOUBLE, rank_ + 1, 13, comm_);
-      MPI_Bcast(acc, n, MPI_DOUBLE, ranks_ - 1, comm_);
-    }
+    domain_.sum_along_ranks(acc, n, std::forward<F>(add));
   }
   double node_mass(std::size_t i) const { return density[i - property_lo_] * volume_; }
   int body_of(std::size_t i) const;
@@ -449,14 +446,13 @@ private:
   std::size_t contact_rebuilds_ = 0;
   // domain decomposition: rank, owned node range, every rank's node counts/offsets, and per
   // body the owned slab range [slab_own_[2b], slab_own_[2b+1]) (empty: none)
-  MPI_Comm comm_ = MPI_COMM_NULL;
-  int rank_ = 0, ranks_ = 1;
+  Domain domain_;
   std::size_t own_begin_ = 0, own_end_ = 0;
-  std::vector<int> node_count_, node_offset_;
   std::vector<std::size_t> slab_own_;
   std::size_t halo_slabs_ = 0;
   // per step: node indices whose positions this rank receives from / sends to each rank
   std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
+  std::vector<std::size_t> recv_count_, send_count_; // their sizes
   std::vector<std::uint32_t> recv_slot_; // kinematic slots of recv_nodes_, rank after rank
   std::vector<double> recv_buf_, send_buf_;
   // Ghosts: nodes beyond the property window whose positions and velocities this rank holds,
@@ -467,12 +463,11 @@ private:
   // the new ghost set (ascending): the values of the nodes held before are kept, new ones NaN
   void set_ghosts(std::vector<std::uint32_t> ghosts);
   std::vector<std::uint32_t> contact_slot_; // kinematic slot of each contact partner
-  int owner_of(std::size_t node) const;
+  int owner_of(std::size_t node) const { return domain_.owner_of(node); }
   void build_exchange();     // halo + contact partners (after each contact-list build)
   void exchange_positions(); // per step
-  bool distributed() const { return ranks_ > 1; }
+  bool distributed() const { return domain_.distributed(); }
   void decompose();
-  template <class T> void allgather_nodes(T* data) const; // owners' values to every rank
   template <class T> std::vector<T> gathered_rows(const std::vector<T>& window) const;
   void require_bond_states(const char* what) const; // allocated (not deferred)
   void write_checkpoint_file(const std::string& path, const std::string& sig,
