@@ -89,7 +89,7 @@ void kernel(const KernelData& D, const KernelBody& b) {
   const double* Y = D.py;
   const double* Z = D.pz;
   const double* s0n = D.critical_stretch;
-  const double w_min = D.minimum_strength_rule ? 1. : 0.;
+  const double w_min = StrengthMixing::weight_of_minimum(D.minimum_strength_rule);
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
   const std::size_t slab = ny * nz;
@@ -150,8 +150,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const double wk = cb * D.volume_factor[k] * D.volume;
         const double len_k = D.length[k], inv_len = 1. / len_k;
         const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
-        // heterogeneous contact stiffness from the bond row c_ij g_ij beta V: divide beta out
-        const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
+        const double kc_scale =
+            ContactLaw::per_bond_row(D.contact_factor, D.volume_factor[k], D.delta);
         const double* Xi = X + (std::int64_t(i0) - PLO); // (property window)
         const double* Yi = Y + (std::int64_t(i0) - PLO);
         const double* Zi = Z + (std::int64_t(i0) - PLO);
@@ -172,10 +172,8 @@ void kernel(const KernelData& D, const KernelBody& b) {
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double s = Perturbed ? (r - r0) / r0 : r * inv_len - 1.; // stretch
           // minimum or arithmetic rule as an exact 0/1 blend (keeps the loop branch-free)
-          const double s0 =
-              Uniform ? s0b
-                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
-          const bool fails = ok & (s > s0); // irreversible failure past the critical stretch
+          const double s0 = Uniform ? s0b : StrengthMixing::blend(s0i[z], s0j[z], w_min);
+          const bool fails = BondFailure::fails(ok, s, s0);
           const bool carries = (ok & !fails) | cut;
           const std::uint8_t next = fails ? bond_broken : state;
           st[z] = next;

@@ -49,9 +49,9 @@ inline std::int64_t bond_window_entry(const KernelData& D, std::size_t k, std::s
 template <bool Uniform, bool Perturbed, bool Cut>
 void lps_dilatation(const KernelData& D, const KernelBody& b) {
   const std::size_t K = D.K, nx = b.nx, slab = b.ny * b.nz;
-  const double s0b = b.critical_stretch, w_min = D.minimum_strength_rule ? 1. : 0.;
-  const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
-  const double om_one = D.influence_inverse_distance ? 0. : 1.;
+  const double s0b = b.critical_stretch;
+  const double w_min = StrengthMixing::weight_of_minimum(D.minimum_strength_rule);
+  const bool inverse = D.influence_inverse_distance;
 #pragma omp parallel
   {
     std::vector<double> tq(slab);
@@ -73,7 +73,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
         std::uint8_t* __restrict st = D.bond_state + bond_window_entry(D, k, i0);
         const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
-        const double om_k = om_one + om_inv / len_k;
+        const double om_k = StateLaw::influence(inverse, D.delta, len_k);
         const std::int64_t pw = std::int64_t(i0) - std::int64_t(D.property_lo);
         const double *Xi = D.px + pw, *Yi = D.py + pw, *Zi = D.pz + pw; // (property window)
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
@@ -90,24 +90,22 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
           const double e = r - r0;
           const double s = Perturbed ? e / r0 : r / len_k - 1.;
-          const double s0 =
-              Uniform ? s0b
-                      : w_min * std::min(s0i[z], s0j[z]) + (1. - w_min) * (0.5 * (s0i[z] + s0j[z]));
-          const bool fails = ok & (s > s0);
+          const double s0 = Uniform ? s0b : StrengthMixing::blend(s0i[z], s0j[z], w_min);
+          const bool fails = BondFailure::fails(ok, s, s0);
           st[z] = fails ? bond_broken : state;
           const bool carries = (ok & !fails) | cut;
           const double ebar = cut ? std::min(e, 0.) : e;
-          const double wv = (Perturbed ? om_one + om_inv / r0 : om_k) * bV * r0;
-          TQ[z] += carries ? wv * ebar : 0.;
+          const double om = Perturbed ? StateLaw::influence(inverse, D.delta, r0) : om_k;
+          TQ[z] += carries ? StateLaw::dilatation_term(om * bV, r0, ebar) : 0.;
         }
       }
       for (std::size_t q = 0; q < slab; ++q) {
         const std::size_t w = i0 + q - D.bond_lo, p = i0 + q - D.property_lo;
         const double m = D.weighted_volume[w];
-        const double theta = m > 0. ? 3. * TQ[q] / m : 0.;
+        const double theta = StateLaw::dilatation(m, TQ[q]);
         D.dilatation[w] = theta;
-        D.lps_a[w] = m > 0. ? (3. * D.bulk_modulus[p] - 5. * D.shear_modulus[p]) * theta / m : 0.;
-        D.lps_b[w] = m > 0. ? 15. * D.shear_modulus[p] / m : 0.;
+        D.lps_a[w] = StateLaw::a(D.bulk_modulus[p], D.shear_modulus[p], theta, m);
+        D.lps_b[w] = StateLaw::b(D.shear_modulus[p], m);
       }
     }
   }
@@ -120,8 +118,7 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
   const double cb = b.micromodulus;
   const double c_df = D.contact_distance_factor, c_dmax = D.contact_max_distance;
   const double c_kb = ContactLaw::stiffness(D.contact_factor, cb, D.volume, D.delta);
-  const double om_inv = D.influence_inverse_distance ? D.delta : 0.;
-  const double om_one = D.influence_inverse_distance ? 0. : 1.;
+  const bool inverse = D.influence_inverse_distance;
   double* const G = D.reaction;
   const double* A = D.lps_a;
   const double* B = D.lps_b;
@@ -161,9 +158,10 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
           TZ = G + g + 2 * std::int64_t(NB);
         }
         const double len_k = D.length[k], bV = D.volume_factor[k] * D.volume;
-        const double om_k = om_one + om_inv / len_k;
+        const double om_k = StateLaw::influence(inverse, D.delta, len_k);
         const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
-        const double kc_scale = D.contact_factor / (D.volume_factor[k] * D.delta);
+        const double kc_scale =
+            ContactLaw::per_bond_row(D.contact_factor, D.volume_factor[k], D.delta);
         const std::int64_t pw = std::int64_t(i0) - std::int64_t(D.property_lo);
         const double *Xi = D.px + pw, *Yi = D.py + pw, *Zi = D.pz + pw; // (property window)
         const double *Xj = Xi + d, *Yj = Yi + d, *Zj = Zi + d;
@@ -182,8 +180,8 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
           // a closed crack pushes only while compressed (t = H(-e) t(min(e, 0)))
           const bool carries = ok | (cut & (e < 0.));
           const double ebar = cut ? std::min(e, 0.) : e;
-          const double om = Perturbed ? om_one + om_inv / r0 : om_k;
-          const double T = om * ((Bi[z] + Bj[z]) * ebar + (Ai[z] + Aj[z]) * r0);
+          const double om = Perturbed ? StateLaw::influence(inverse, D.delta, r0) : om_k;
+          const double T = StateLaw::pair_force(om, Ai[z] + Aj[z], Bi[z] + Bj[z], ebar, r0);
           const double inv_r = 1. / r;
           double coef = carries ? bV * T * inv_r : 0.;
           if constexpr (Contact) {

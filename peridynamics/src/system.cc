@@ -307,7 +307,7 @@ double System::pair_stiffness(double ci, double cj) const {
 }
 
 double System::pair_strength(double a, double b, StrengthRule r) const {
-  return r == StrengthRule::minimum ? std::min(a, b) : 0.5 * (a + b);
+  return StrengthMixing::mixed(a, b, r == StrengthRule::minimum);
 }
 
 std::uint8_t System::recorded_bond_state(std::size_t i, std::size_t k) const {
@@ -456,7 +456,7 @@ void System::finalize() {
           if (st != intact && st != bond_cut) return;
           const double r0 = bond_reference_length(i, k);
           weighted_volume_[i - bond_lo_] +=
-              influence(r0) * stencil_.volume_factor[k] * volume_ * r0 * r0;
+              StateLaw::weighted_volume_term(lps_bond_weight(r0, k), r0);
         },
         bond_lo_, bond_lo_ + bond_stride_);
   }
@@ -623,33 +623,34 @@ void System::add_lps_stiffness_bound(std::size_t lo, std::size_t hi,
       [&](std::size_t i, std::size_t k, std::size_t) {
         if (!carries(i, k)) return;
         const double r0 = bond_reference_length(i, k);
-        S[i - w0] += influence(r0) * stencil_.volume_factor[k] * volume_ * r0;
+        S[i - w0] += lps_bond_weight(r0, k) * r0;
       },
       w0, w1);
   auto bfac = [&](std::size_t i) {
-    const double mi = m[i - w0];
-    return mi > 0. ? 15. * shear_modulus[i - property_lo_] / mi : 0.;
+    return StateLaw::b(shear_modulus[i - property_lo_], m[i - w0]);
   };
   auto afac = [&](std::size_t i) {
-    const double mi = m[i - w0];
     const std::size_t w = i - property_lo_;
-    return mi > 0.
-               ? 3. * std::abs(3. * bulk_modulus[w] - 5. * shear_modulus[w]) * S[i - w0] / (mi * mi)
-               : 0.;
+    return StateLaw::dilatation_stiffness(bulk_modulus[w], shear_modulus[w], S[i - w0], m[i - w0]);
   };
   for_each_present_bond(
       [&](std::size_t i, std::size_t k, std::size_t j) {
         if (!carries(i, k)) return;
         const double r0 = bond_reference_length(i, k);
-        const double w = influence(r0) * stencil_.volume_factor[k] * volume_;
+        const double w = lps_bond_weight(r0, k);
         sum[i - lo] += w * (bfac(i) + bfac(j)) + w * r0 * afac(j);
       },
       lo, hi);
   for (std::size_t i = lo; i < hi; ++i) sum[i - lo] += afac(i) * S[i - w0];
 }
 
+double System::lps_bond_weight(double r0, std::size_t k) const {
+  return influence(r0) * stencil_.volume_factor[k] * volume_; // omega beta V
+}
+
 double System::influence(double r0) const {
-  return opt_.influence_function == InfluenceFunction::one ? 1. : delta_ / r0;
+  return StateLaw::influence(opt_.influence_function == InfluenceFunction::inverse_distance, delta_,
+                             r0);
 }
 
 std::size_t System::half_bonds() const {
@@ -1135,8 +1136,7 @@ template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
     const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
     const double r0 = bond_reference_length(i, k);
     const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
-    f(r0, state == bond_cut ? std::min(e, 0.) : e,
-      influence(r0) * stencil_.volume_factor[k] * volume_);
+    f(r0, state == bond_cut ? std::min(e, 0.) : e, lps_bond_weight(r0, k));
   }
 }
 
@@ -1149,8 +1149,9 @@ std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) cons
                            " outside this rank's bond window");
   const double m = weighted_volume_[i - bond_lo_];
   double t = 0.;
-  for_each_lps_bond(i, [&](double r0, double e, double w) { t += w * r0 * e; });
-  return {m, m > 0. ? 3. * t / m : 0.};
+  for_each_lps_bond(
+      i, [&](double r0, double e, double w) { t += StateLaw::dilatation_term(w, r0, e); });
+  return {m, StateLaw::dilatation(m, t)};
 }
 
 double System::lps_energy_density(std::size_t i) const {
@@ -1160,11 +1161,11 @@ double System::lps_energy_density(std::size_t i) const {
   if (!(m > 0.)) return 0.;
   double dev = 0.;
   for_each_lps_bond(i, [&, th = theta](double r0, double e, double w) {
-    const double ed = e - th * r0 / 3.;
+    const double ed = StateLaw::deviatoric_extension(e, th, r0);
     dev += w * ed * ed;
   });
   const std::size_t p = i - property_lo_;
-  return 0.5 * bulk_modulus[p] * theta * theta + 7.5 * shear_modulus[p] / m * dev;
+  return StateLaw::energy_density(bulk_modulus[p], shear_modulus[p], m, theta, dev);
 }
 
 double System::elastic_energy_density(std::size_t i) const {
@@ -1317,9 +1318,11 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
           const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
           if (r >= d) continue;
-          const double kc = uniform_ ? kcb[bi]
-                                     : bond_c_[bond_slot(i, k)] * opt_.contact.contact_factor /
-                                           (stencil_.volume_factor[k] * delta_);
+          const double kc = uniform_
+                                ? kcb[bi]
+                                : bond_c_[bond_slot(i, k)] *
+                                      ContactLaw::per_bond_row(opt_.contact.contact_factor,
+                                                               stencil_.volume_factor[k], delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
           contact[i - n0] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
         }
@@ -1365,15 +1368,16 @@ double System::predicted_wave_speed(std::size_t body) const {
     double m = 0.;
     for (std::size_t k = 0; k < stencil_.size(); ++k) {
       const double r = stencil_.length[k];
-      m += influence(r) * stencil_.volume_factor[k] * volume_ * r * r;
+      m += StateLaw::weighted_volume_term(lps_bond_weight(r, k), r);
     }
     double dev = 0.;
     for (std::size_t k = 0; k < stencil_.size(); ++k) {
       const double xx = stencil_.offset[k][0] * opt_.spacing, r = stencil_.length[k];
       const double q = xx * xx / r - r / 3.;
-      dev += influence(r) * stencil_.volume_factor[k] * volume_ * q * q;
+      dev += lps_bond_weight(r, k) * q * q;
     }
-    const double C11 = b.material.bulk_modulus + 15. * b.material.shear_modulus / m * dev;
+    const double C11 =
+        StateLaw::uniaxial_modulus(b.material.bulk_modulus, b.material.shear_modulus, m, dev);
     return std::sqrt(C11 / b.material.density);
   }
   const double c = micromodulus(b.material.bulk_modulus, delta_);

@@ -538,6 +538,8 @@ private:
   double lps_energy_density(std::size_t i) const;
   template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
+  // the state-based bond weight w = omega beta V of stencil entry k (StateLaw)
+  double lps_bond_weight(double reference_length, std::size_t k) const;
   void add_lps_stiffness_bound(std::size_t lo, std::size_t hi, std::vector<double>& sum) const;
   // per-node stable steps of nodes [lo, hi) (at [i - lo]; node_stable_time_steps: every node)
   std::vector<double> stable_time_steps(std::size_t lo, std::size_t hi) const;
