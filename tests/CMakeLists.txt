@@ -76,6 +76,12 @@ add_test(NAME docs.mpirun_as_root
 # Rooms (issue 34): the peridynamics library calls MPI from its Domain and checkpoint writer only.
 add_test(NAME rooms.mpi_calls_in_domain_only
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_mpi_rooms.sh ${PROJECT_SOURCE_DIR})
+# Every parameter path a library error names is a declared entry (the error's origin is found).
+add_test(NAME rooms.error_parameters_declared
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_error_parameters.py
+          ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
+set_tests_properties(rooms.error_parameters_declared PROPERTIES
+  PASS_REGULAR_EXPRESSION "declared: ok" FAIL_REGULAR_EXPRESSION "FAIL")
 add_test(NAME package.find_package_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_install.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/consumer ${CMAKE_CURRENT_BINARY_DIR}/pkg_install)

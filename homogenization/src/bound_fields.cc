@@ -20,9 +20,9 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
                          const WindowOptions& o, const std::vector<BoundaryCondition>& bcs) {
   const auto t0 = std::chrono::steady_clock::now();
   m.validate();
-  if (W == 0 || stride == 0) throw InvalidParameter("window/pixels", "0", ">= 1");
+  if (W == 0 || stride == 0) throw InvalidParameter("window/sizes", "0", ">= 1");
   if (double(W) < m.grain_size)
-    throw InvalidParameter("window/pixels", std::to_string(W),
+    throw InvalidParameter("window/sizes", std::to_string(W),
                            ">= the grain size (" + std::to_string(m.grain_size) +
                                " pixels): a window smaller than a grain has no mesoscale meaning");
   BoundFields f;
@@ -35,7 +35,7 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   for (int a = 0; a < 3; ++a) {
     if (a >= m.dim) continue;
     if (m.n[a] < W)
-      throw InvalidParameter("window/pixels", std::to_string(W),
+      throw InvalidParameter("window/sizes", std::to_string(W),
                              "<= " + std::to_string(m.n[a]) + " (the microstructure)");
     f.n[a] = (m.n[a] - W) / stride + 1;
   }

@@ -52,12 +52,12 @@ void Microstructure::validate() const {
   if (dim < 2 || dim > 3)
     throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
   if (phase.size() != size() || size() == 0)
-    throw InvalidParameter("microstructure/pixels", std::to_string(phase.size()),
+    throw InvalidParameter("Microstructure.phase (pixels)", std::to_string(phase.size()),
                            std::to_string(size()) + " phase ids");
   for (std::size_t q = 0; q < phases.size(); ++q) phases[q].validate("phase_" + std::to_string(q));
   for (auto p : phase)
     if (p < 0 || std::size_t(p) >= phases.size())
-      throw InvalidParameter("microstructure/phase_id", std::to_string(p),
+      throw InvalidParameter("Microstructure.phase (phase id)", std::to_string(p),
                              "[0, " + std::to_string(phases.size()) + ")");
   require_in_range("microstructure/pixel_size", pixel_size, 0., INFINITY, true);
 }
@@ -71,7 +71,7 @@ Microstructure Microstructure::window(std::array<std::size_t, 3> first,
       sz[a] = 1;
     }
     if (sz[a] == 0 || first[a] + sz[a] > n[a])
-      throw InvalidParameter("window/size", std::to_string(first[a] + sz[a]),
+      throw InvalidParameter("Microstructure::window(size)", std::to_string(first[a] + sz[a]),
                              "<= " + std::to_string(n[a]) + " pixels (the microstructure)");
   }
   w.n = sz;
@@ -91,7 +91,7 @@ namespace {
 Microstructure blank(int dim, std::size_t nside, std::vector<Phase> phases) {
   if (dim < 2 || dim > 3)
     throw InvalidParameter("microstructure/dim", std::to_string(dim), "2 or 3");
-  if (nside == 0) throw InvalidParameter("microstructure/pixels", "0", ">= 1");
+  if (nside == 0) throw InvalidParameter("microstructure side (pixels)", "0", ">= 1");
   Microstructure m;
   m.dim = dim;
   m.n = {nside, nside, dim == 3 ? nside : 1};
@@ -120,7 +120,7 @@ Microstructure random_checkerboard(int dim, std::size_t g, std::size_t ppg, doub
 
 Microstructure voronoi_polycrystal(int dim, std::size_t nside, std::size_t grains,
                                    const Phase& crystal, std::uint64_t seed) {
-  if (grains == 0) throw InvalidParameter("microstructure/grains", "0", ">= 1");
+  if (grains == 0) throw InvalidParameter("voronoi_polycrystal(grains)", "0", ">= 1");
   Microstructure m = blank(dim, nside, {crystal});
   randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x564f524full));
   std::vector<std::array<double, 3>> seeds(grains);
@@ -154,7 +154,7 @@ Microstructure random_inclusions(int dim, std::size_t nside, double rad, double 
                                  const Phase& matrix, const Phase& inc, std::uint64_t seed,
                                  bool periodic) {
   require_in_range("microstructure/volume_fraction", p, 0., 0.6);
-  require_in_range("microstructure/radius_pixels", rad, 0.5, double(nside) / 2);
+  require_in_range("random_inclusions(radius) [pixels]", rad, 0.5, double(nside) / 2);
   Microstructure m = blank(dim, nside, {matrix, inc});
   m.grain_size = 2 * rad;
   randomfields::Xoshiro256pp r(randomfields::stream_key(seed, 0x494e434cull));

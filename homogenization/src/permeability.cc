@@ -367,14 +367,14 @@ PermeabilityResult solve_permeability_window(const Microstructure& m, const Flow
     throw InvalidParameter("window/elements_per_pixel", std::to_string(o.elements_per_pixel),
                            "1..16");
   if (o.phase_permeability.size() < m.phases.size())
-    throw InvalidParameter("permeability/phase_permeability",
+    throw InvalidParameter("FlowOptions.phase_permeability",
                            std::to_string(o.phase_permeability.size()) + " values",
                            "one per phase (" + std::to_string(m.phases.size()) + ")");
   bool impermeable = false;
   for (std::size_t q = 0; q < m.phases.size(); ++q) {
     const double k = o.phase_permeability[q];
     if (std::isnan(k) || k < 0.)
-      throw InvalidParameter("permeability/phase_permeability", format_double(k),
+      throw InvalidParameter("FlowOptions.phase_permeability", format_double(k),
                              ">= 0 m^2 (0: impermeable, inf: pore fluid)",
                              "phase " + std::to_string(q));
     if (k == 0. && m.volume_fraction(int(q)) > 0.) impermeable = true;

@@ -14,15 +14,15 @@ namespace periscale::peridynamics {
 void ImpactProblem::validate() const {
   options.validate();
   if (target_body >= bodies.size())
-    throw InvalidParameter("impact/target_body", std::to_string(target_body),
+    throw InvalidParameter("ImpactProblem.target_body", std::to_string(target_body),
                            "< " + std::to_string(bodies.size()));
   require_in_range("impact/speed", speed, 0., 2e4, true);
   require_in_range("solver/end_time", end_time, 0., 1., true);
   require_in_range("tracers/threshold_fraction", threshold_fraction, 0., 1., true);
   require_in_range("tracers/fit_to", fit_to, fit_from, 1., true);
   require_in_range("tracers/section_threshold_fraction", section_threshold_fraction, 0., 1., true);
-  require_in_range("joint/half_width_x", joint_half_width_x, 0., 1e3);
-  require_in_range("output/history_samples", double(history_samples), 1., 1e6);
+  require_in_range("ImpactProblem.joint_half_width_x", joint_half_width_x, 0., 1e3);
+  require_in_range("ImpactProblem.history_samples", double(history_samples), 1., 1e6);
   require_in_range("spall/rear_fraction", spall_rear_fraction, 0., 0.5, true);
   require_in_range("spall/speed_excess", spall_speed_excess, 0., 1e5, true);
   require_in_range("spall/damage_threshold", spall_damage_threshold, 0., 1., true);

@@ -94,7 +94,7 @@ Stencil make_stencil(double h, double m, PartialVolume pv) {
 
 System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : opt_(opt) {
   opt_.validate();
-  if (specs.empty()) throw InvalidParameter("geometry/bodies", "0", ">= 1 body");
+  if (specs.empty()) throw InvalidParameter("System(bodies)", "0", ">= 1 body");
   const double h = opt_.spacing;
   delta_ = opt_.horizon_factor * h;
   volume_ = h * h * h;
@@ -145,7 +145,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt) : o
     resize(*v);
   active_.assign(total, 1);
   if (bodies_.size() > 255)
-    throw InvalidParameter("geometry/bodies", std::to_string(bodies_.size()), "<= 255 bodies");
+    throw InvalidParameter("System(bodies)", std::to_string(bodies_.size()), "<= 255 bodies");
   node_body_.assign(total, 0);
   // Bond states are allocated by finalize() (the rank's window only: a distributed run never
   // holds them all). Until then a bond is absent where the lattice stencil leaves the body or a
@@ -242,10 +242,11 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   if (mark != broken && mark != bond_cut)
     throw std::logic_error("break_bonds_through_slab: mark must be bond_broken or bond_cut");
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
-  require_in_range("joint/thickness", thickness, 0., INFINITY);
+  require_in_range("joint/thicknesses", thickness, 0., INFINITY);
   const double nn =
       std::sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
-  if (!(nn > 0)) throw InvalidParameter("joint/normal", "0", "a nonzero vector");
+  if (!(nn > 0))
+    throw InvalidParameter("break_bonds_through_slab(normal)", "0", "a nonzero vector");
   // distances matter only for a slab; the plane test needs just the sign (unscaled normal)
   const double scale = thickness > 0. ? 1. / nn : 1.;
   const std::array<double, 3> n{normal[0] * scale, normal[1] * scale, normal[2] * scale};
@@ -363,7 +364,7 @@ void System::set_time_step(double dt) {
     throw std::logic_error("set_time_step: after finalize(), before step()");
   const double limit = std::min(dt_stable_, dt_kinematic_);
   if (!(dt > 0.) || dt > limit)
-    throw InvalidParameter("solver/time_step", format_double(dt),
+    throw InvalidParameter("System::set_time_step(dt)", format_double(dt),
                            "(0, " + format_double(limit) + "] s (the stable step)");
   dt_ = dt;
 }

@@ -28,7 +28,7 @@ SampleMoments sample_moments(std::span<const double> v) {
 std::vector<double> axis_covariance(std::span<const double> v, const Lattice& lat, int axis,
                                     std::size_t max_lag) {
   if (axis < 0 || axis >= lat.dim)
-    throw InvalidParameter("statistics/axis", std::to_string(axis),
+    throw InvalidParameter("axis_covariance(axis)", std::to_string(axis),
                            "[0, " + std::to_string(lat.dim - 1) + "]");
   if (v.size() != lat.size()) throw std::invalid_argument("axis_covariance: size mismatch");
   const std::size_t na = lat.n[axis];
@@ -62,7 +62,7 @@ std::vector<double> axis_covariance(std::span<const double> v, const Lattice& la
 RadialCovariance radial_covariance(std::span<const double> v, const Lattice& lat, double max_r,
                                    double bin_width) {
   if (v.size() != lat.size()) throw std::invalid_argument("radial_covariance: size mismatch");
-  require_in_range("statistics/bin_width", bin_width, 0., INFINITY, true, true);
+  require_in_range("radial_covariance(bin_width)", bin_width, 0., INFINITY, true, true);
   std::array<std::size_t, 3> p{1, 1, 1};
   for (int a = 0; a < 3; ++a)
     if (lat.n[a] > 1) p[a] = fast_fft_size(2 * lat.n[a], true);

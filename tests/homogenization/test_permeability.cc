@@ -232,11 +232,11 @@ TEST(Permeability, InvalidInputsNameTheParameter) {
       "permeability/solid_permeability");
   EXPECT_EQ(
       invalid_parameter_name([&] { solve_permeability_window(m, flow(-1.), {FBC::pressure}); }),
-      "permeability/phase_permeability");
+      "FlowOptions.phase_permeability");
   FlowOptions one;
   one.phase_permeability = {INFINITY};
   EXPECT_EQ(invalid_parameter_name([&] { solve_permeability_window(m, one, {FBC::pressure}); }),
-            "permeability/phase_permeability");
+            "FlowOptions.phase_permeability");
   EXPECT_EQ(
       invalid_parameter_name([&] { solve_permeability_window(m, flow(1e-2, 0), {FBC::pressure}); }),
       "window/elements_per_pixel");

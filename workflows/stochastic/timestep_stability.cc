@@ -35,12 +35,13 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
   prm.leave_subsection();
   require_distinct("timestep/safety_factors_low_speed", low);
   require_distinct("timestep/safety_factors_high_speed", high);
+  for (double S : low) require_in_range("timestep/safety_factors_low_speed", S, 0., 1., true);
+  for (double S : high) require_in_range("timestep/safety_factors_high_speed", S, 0., 1., true);
   std::vector<double> all = low;
   for (double s : high)
     if (std::find(all.begin(), all.end(), s) == all.end()) all.push_back(s);
   std::vector<StudyCase> out;
   for (double S : all) {
-    require_in_range("timestep/safety_factors", S, 0., 1., true);
     std::ostringstream n;
     n << S;
     std::string name = "S", label = "S = "; // appended, not operator+ (GCC 12 -Wrestrict bug)

@@ -465,7 +465,7 @@ void StudyRun::plan() {
       naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
           c.heterogeneity.naive_average(opt.realizations), col, base.problem.options.spacing));
       if (c.safety_factor > 0)
-        require_in_range("timestep/safety_factors", c.safety_factor, 0., 1., true);
+        require_in_range("StudyCase.safety_factor", c.safety_factor, 0., 1., true);
     }
   }
   // every (speed, end time) problem is checked now, before any folder or file is made

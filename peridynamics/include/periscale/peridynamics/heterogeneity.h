@@ -28,7 +28,7 @@ inline std::string to_string(NodeProperty p) {
   return node_property_names.name(p);
 }
 inline NodeProperty node_property_from_string(const std::string& s) {
-  return node_property_names.parse(s, "field/property");
+  return node_property_names.parse(s, "custom_field/property");
 }
 // What a node property read from a file may hold [SI]: every node finite and in [node_lo,
 // node_hi], the field's mean in [mean_lo, mean_hi] (a solid's value). The node bounds are wide

@@ -108,9 +108,7 @@ inline StiffnessRule stiffness_rule_from_string(const std::string& s) {
   return stiffness_rule_names.parse(s, "bond_rules/stiffness");
 }
 // `parameter`: bond_rules/critical_stretch or bond_rules/yield (one rule type, two parameters).
-inline StrengthRule
-strength_rule_from_string(const std::string& s,
-                          const std::string& parameter = "bond_rules/strength") {
+inline StrengthRule strength_rule_from_string(const std::string& s, const std::string& parameter) {
   return strength_rule_names.parse(s, parameter);
 }
 
