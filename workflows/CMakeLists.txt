@@ -1,6 +1,6 @@
 # Workflows: the only code that parses input (deal.II ParameterHandler). One folder per study.
 add_library(periscale_workflow_common common/src/app.cc common/src/parameter_input.cc
-            common/src/parameter_messages.cc
+            common/src/parameter_messages.cc common/src/mpi_session.cc
             common/src/random_field_parameters.cc
             common/src/version.cc ${PERISCALE_GIT_REVISION_FILE})
 add_library(periscale::workflow_common ALIAS periscale_workflow_common)

@@ -18,6 +18,7 @@
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/mpi_session.h"
 
 #include <mpi.h>
 
@@ -211,17 +212,13 @@ Estimate estimate(const std::vector<double>& x, bool antithetic) {
 } // namespace
 
 int main(int argc, char** argv) {
-  int provided = 0; // MULTIPLE: concurrent window solves call MPI inside deal.II/Trilinos
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MpiSession mpi(argc, argv, MpiSession::Threads::multiple);
+  const int rank = mpi.rank(), ranks = mpi.ranks();
   App app("bounds_convergence",
           "scale-dependent bounds C^d, S^t, C^dt of random microstructures (paper Sec. 3, Fig. 4)");
   int rc = 0;
   try {
     if (!app.parse(argc, argv, declare)) {
-      MPI_Finalize();
       return 0;
     }
     auto& prm = app.prm;
@@ -612,7 +609,6 @@ int main(int argc, char** argv) {
       run_round(add);
     }
     if (rank != 0) {
-      MPI_Finalize();
       return 0;
     }
 
@@ -911,6 +907,5 @@ int main(int argc, char** argv) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;
   }
-  MPI_Finalize();
   return rc;
 }

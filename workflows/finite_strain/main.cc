@@ -12,6 +12,7 @@
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/spread.h"
 
 #include <mpi.h>
@@ -87,18 +88,14 @@ Phase neo_hookean(const std::string& name, double G, double K) {
 } // namespace
 
 int main(int argc, char** argv) {
-  int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MpiSession mpi(argc, argv, MpiSession::Threads::funneled);
+  const int rank = mpi.rank(), ranks = mpi.ranks();
   App app("finite_strain_bounds",
           "scale-dependent bounds on the finite-strain response of random neo-Hookean composites "
           "(paper Fig. 4c)");
   int rc = 0;
   try {
     if (!app.parse(argc, argv, declare)) {
-      MPI_Finalize();
       return 0;
     }
     auto& prm = app.prm;
@@ -189,7 +186,6 @@ int main(int argc, char** argv) {
           }
         });
     if (rank != 0) {
-      MPI_Finalize();
       return 0;
     }
     auto slot = [&](std::size_t di, std::size_t r, std::size_t b) {
@@ -349,6 +345,5 @@ int main(int argc, char** argv) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;
   }
-  MPI_Finalize();
   return rc;
 }

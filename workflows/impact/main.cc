@@ -18,6 +18,7 @@
 #include "periscale/randomfields/xdmf.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/study.h"
 
 #include <deal.II/base/utilities.h>
@@ -198,19 +199,8 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
 
 } // namespace
 
-// MPI for the whole process: `mpirun -np P impact` spreads the one run over P ranks (domain
-// decomposition, bit-identical to one rank); rank 0 writes every output.
-struct MpiSession {
-  int rank = 0, ranks = 1;
-  MpiSession(int& argc, char**& argv) {
-    int provided = 0;
-    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &ranks);
-  }
-  ~MpiSession() { MPI_Finalize(); }
-};
-
+// `mpirun -np P impact` spreads the one run over P ranks (domain decomposition, bit-identical to
+// one rank); rank 0 writes every output.
 int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);
   App app("impact", "bond-based peridynamic impact of steel on granite (paper Secs. 5-6)");
@@ -235,7 +225,7 @@ int main(int argc, char** argv) {
       su.output_times = kept;
     }
     if (su.threads > 0) omp_set_num_threads(su.threads);
-    const bool root = mpi.rank == 0;
+    const bool root = mpi.rank() == 0;
     if (root)
       randomfields::write_text_atomic(app.output("parameters.prm").string(),
                                       app.resolved_parameters());
@@ -267,7 +257,7 @@ int main(int argc, char** argv) {
                   << sys.stencil_size() << " stencil bonds per node, dt = " << sys.dt()
                   << " s (S = " << problem.options.safety_factor << " x " << sys.stable_time_step()
                   << " s, contact travel bound " << sys.kinematic_time_step() << " s), "
-                  << omp_get_max_threads() << " thread(s) x " << mpi.ranks << " rank(s), kernel "
+                  << omp_get_max_threads() << " thread(s) x " << mpi.ranks() << " rank(s), kernel "
                   << active_kernel_isa() << std::endl;
       if (resumed && root)
         std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
@@ -315,7 +305,7 @@ int main(int argc, char** argv) {
         saved_extra_data = f.read_doubles("/extra_tracer_data");
       }
     };
-    if (mpi.ranks > 1) ctl.domain = MPI_COMM_WORLD;
+    if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
     const ImpactResult res = run_impact(problem, {}, obs, ctl);
     if (prog) prog->finish();
     double rss_mb = 0.; // the largest peak resident set of any rank
@@ -484,7 +474,7 @@ int main(int argc, char** argv) {
         {"peak_rss_mb", json_number(ru.ru_maxrss / 1024.)},
         {"peak_rss_mb_max_over_ranks", json_number(rss_mb)},
         {"threads", std::to_string(omp_get_max_threads())},
-        {"ranks", std::to_string(mpi.ranks)},
+        {"ranks", std::to_string(mpi.ranks())},
         {"resumed_from_checkpoint", resumed ? "true" : "false"},
         {"state_hash", json_string(std::to_string(res.state_hash))},
     });

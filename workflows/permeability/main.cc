@@ -14,6 +14,7 @@
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/spread.h"
 
 #include <mpi.h>
@@ -95,18 +96,14 @@ double iso(const std::vector<double>& A, int dim) {
 } // namespace
 
 int main(int argc, char** argv) {
-  int provided = 0;
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MpiSession mpi(argc, argv, MpiSession::Threads::funneled);
+  const int rank = mpi.rank(), ranks = mpi.ranks();
   App app("permeability_bounds",
           "scale-dependent bounds on the permeability of random porous windows (Stokes-Brinkman, "
           "paper Fig. 4b)");
   int rc = 0;
   try {
     if (!app.parse(argc, argv, declare)) {
-      MPI_Finalize();
       return 0;
     }
     auto& prm = app.prm;
@@ -209,7 +206,6 @@ int main(int argc, char** argv) {
           }
         });
     if (rank != 0) {
-      MPI_Finalize();
       return 0;
     }
     auto at = [&](std::size_t di, std::size_t r) {
@@ -406,6 +402,5 @@ int main(int argc, char** argv) {
     if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
     rc = 1;
   }
-  MPI_Finalize();
   return rc;
 }

@@ -7,6 +7,7 @@
 #include "periscale/randomfields/statistics.h"
 #include "periscale/randomfields/xdmf.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/random_field_parameters.h"
 
 #include "realization_file.h"
@@ -1265,13 +1266,8 @@ void StudyRun::report() const {
 } // namespace
 
 int run_study(int argc, char** argv, const StudyDefinition& def) {
-  int provided = 0;
-  // MULTIPLE: window solves (pipeline) run on OpenMP threads, and deal.II/Trilinos call MPI
-  // inside them; with less, those solves fall back to one thread (mpi_allows_threads()).
-  MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
-  int rank = 0, ranks = 1;
-  MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-  MPI_Comm_size(MPI_COMM_WORLD, &ranks);
+  MpiSession mpi(argc, argv, MpiSession::Threads::multiple);
+  const int rank = mpi.rank(), ranks = mpi.ranks();
   App app(def.name, def.description);
   app.shared_subfolders = {"realizations", "naive"}; // keyed by their inputs, reused by design
   // a job running one realization range shares the folder with the other ranges' jobs: it
@@ -1297,16 +1293,14 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       if (def.declare) def.declare(prm);
     });
     if (!go) {
-      MPI_Finalize();
       return 0;
     }
     S.plan();
     computing = true;
     S.run();
-    MPI_Barrier(MPI_COMM_WORLD);
+    mpi.barrier();
     computing = false;
     if (rank != 0) {
-      MPI_Finalize();
       return 0;
     }
     if (!S.opt.gathers()) {
@@ -1315,7 +1309,6 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
       std::cerr << "[" << def.name << "] stage run: " << present << " of " << S.jobs.size()
                 << " runs of the study are done; build the ensemble with --set study/stage=gather"
                 << std::endl;
-      MPI_Finalize();
       return 0;
     }
     S.gather();
@@ -1325,10 +1318,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     if (rank == 0 || computing)
       // one write: under mpirun the ranks' lines do not interleave
       std::cerr << app.name() + ": error: " + app.explain(e) + "\n" << std::flush;
-    if (computing && ranks > 1) MPI_Abort(MPI_COMM_WORLD, 1);
+    if (computing && ranks > 1) mpi.abort(1);
     rc = 1;
   }
-  MPI_Finalize();
   return rc;
 }
 
