@@ -421,6 +421,16 @@ private:
   // (properties, reference and current positions, velocities) to it, before the micromodulus
   // and the surface factors are computed (over the window only)
   void keep_property_window();
+  // finalize, step by step: every node's properties valid; the rank's slabs, bond and property
+  // windows (the property fields cut to it); micromodulus, surface factors, uniformity and the
+  // weighted volumes; the stable, travel-bound and actual time step; the halo, accelerations,
+  // bond states and kernel buffers of the window; the derived per-bond arrays
+  void validate_node_properties() const;
+  void choose_slabs_and_windows();
+  void derive_node_properties();
+  void choose_time_step();
+  void allocate_window_state();
+  void derive_bond_properties();
   std::vector<double> bond_length_;      // perturbed reference lengths
   std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
   // per node over the property window (energy method only; else empty: 1)
