@@ -2,7 +2,8 @@ cmake_minimum_required(VERSION 3.25)
 project(periscale VERSION 0.1.0 LANGUAGES C CXX)
 
 # periscale: random fields -> scale-dependent homogenization bounds -> peridynamic impact ensembles.
-# Dependency direction (enforced by target links): workflows -> {homogenization, peridynamics} -> randomfields.
+# Dependency direction (enforced by target links):
+# workflows -> {homogenization, peridynamics} -> randomfields -> core (errors, names, hashes, HDF5, XDMF).
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -35,6 +36,7 @@ endif()
 include(cmake/PeriscaleDependencies.cmake)
 include(cmake/PeriscaleWarnings.cmake)
 
+add_subdirectory(core)
 add_subdirectory(randomfields)
 add_subdirectory(peridynamics)
 add_subdirectory(homogenization)

@@ -21,14 +21,14 @@ foreach(script ${_periscale_scripts})
 endforeach()
 
 set(PERISCALE_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/periscale)
-install(TARGETS periscale_randomfields periscale_peridynamics periscale_homogenization
+install(TARGETS periscale_core periscale_randomfields periscale_peridynamics periscale_homogenization
                 periscale_workflow_common periscale_stochastic
                 periscale_options periscale_native periscale_hdf5 periscale_dealii
         EXPORT periscaleTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-foreach(dir randomfields/include peridynamics/include homogenization/include
+foreach(dir core/include randomfields/include peridynamics/include homogenization/include
             workflows/common/include workflows/stochastic/include)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endforeach()

@@ -1,6 +1,6 @@
 #pragma once
 // Test helper: the name of the parameter an InvalidParameter names, or "none" if f() succeeds.
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <string>
 

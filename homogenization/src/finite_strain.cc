@@ -2,7 +2,7 @@
 // plane strain, geometry in pixel units, stresses in Pa.
 #include "periscale/homogenization/finite_strain.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include <deal.II/base/quadrature_lib.h>

@@ -5,7 +5,7 @@
 
 #include "periscale/homogenization/bounds.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>

@@ -5,7 +5,7 @@
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bounds.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <deal.II/base/function.h>
 #include <deal.II/base/index_set.h>

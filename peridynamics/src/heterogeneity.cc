@@ -2,8 +2,8 @@
 
 #include "periscale/peridynamics/bond_models.h"
 
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
 
 #include <algorithm>

@@ -1,7 +1,7 @@
 #include "periscale/peridynamics/impact_run.h"
 
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 
 #include <algorithm>
 #include <chrono>

@@ -1,6 +1,6 @@
 #include "periscale/peridynamics/material.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <cmath>
 #include <limits>

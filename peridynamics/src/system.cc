@@ -1,10 +1,10 @@
 #include "periscale/peridynamics/system.h"
 
-#include "periscale/randomfields/hash.h"
+#include "periscale/core/hash.h"
 
 #include "bond_kernel.h"
 #include "periscale/peridynamics/bond_models.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include <omp.h>

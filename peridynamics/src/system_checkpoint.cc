@@ -3,12 +3,12 @@
 // decomposition, the one source besides it where ranks meet (the checksum's sum).
 #include "periscale/peridynamics/system.h"
 
-#include "periscale/randomfields/hash.h"
+#include "periscale/core/hash.h"
 
 #include "periscale/peridynamics/bond_models.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
-#include "periscale/randomfields/hdf5_parallel.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
+#include "periscale/core/hdf5_parallel.h"
 #include "periscale/randomfields/rng.h"
 
 #include <omp.h>

@@ -3,7 +3,7 @@
 #include "periscale/peridynamics/system.h"
 
 #include "periscale/peridynamics/bond_models.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include "system_detail.h"
 

@@ -1,6 +1,6 @@
 #include "periscale/randomfields/correlation.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_integration.h>

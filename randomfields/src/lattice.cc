@@ -1,6 +1,6 @@
 #include "periscale/randomfields/lattice.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <cmath>
 #include <limits>

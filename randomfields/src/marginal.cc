@@ -1,6 +1,6 @@
 #include "periscale/randomfields/marginal.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include <cmath>

@@ -11,7 +11,7 @@
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bounds.h"
 #include "periscale/homogenization/finite_strain.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

@@ -8,7 +8,7 @@
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bound_fields.h"
 #include "periscale/homogenization/bounds.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>

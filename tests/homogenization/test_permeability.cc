@@ -8,7 +8,7 @@
 //  - an enclosed pore carries no flow and leaves the solve regular; invalid inputs.
 #include "periscale/homogenization/bounds.h"
 #include "periscale/homogenization/permeability.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

@@ -9,7 +9,7 @@
 #include "periscale/peridynamics/impact_run.h"
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include "contact_brute_force.h"

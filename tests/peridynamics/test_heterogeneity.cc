@@ -4,8 +4,8 @@
 // naive averaging replaces fields by their means, realizations are reproducible.
 #include "periscale/peridynamics/heterogeneity.h"
 #include "periscale/peridynamics/impact_run.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>

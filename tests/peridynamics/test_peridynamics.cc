@@ -6,7 +6,7 @@
 // reproducibility, and invalid inputs.
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

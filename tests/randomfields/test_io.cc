@@ -1,6 +1,7 @@
 // HDF5 field files: round trip of data and attributes, atomic write (no temporary left), XDMF.
-#include "periscale/randomfields/hdf5_io.h"
-#include "periscale/randomfields/xdmf.h"
+#include "periscale/core/hdf5_io.h"
+#include "periscale/randomfields/field_io.h"
+#include "periscale/core/xdmf.h"
 
 #include <gtest/gtest.h>
 

@@ -13,8 +13,8 @@
 // Every window's tensors go to windows.h5 (the scatter behind each mean).
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bounds.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -772,8 +772,8 @@ int main(int argc, char** argv) {
       Gs.push_back(q.shear_modulus);
     }
     const auto hse = hashin_shtrikman_elastic(Ks, Gs, fractions, dim);
-    randomfields::write_text_atomic(app.output("table.csv").string(), csv.str());
-    randomfields::write_text_atomic(app.output("parameters.prm").string(),
+    h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+    h5::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());
     std::vector<std::string> fr, per_delta;
     for (double x : fractions) fr.push_back(json_number(x));
@@ -818,7 +818,7 @@ int main(int argc, char** argv) {
           isotropic ? json_array({json_number(hse.shear_lower), json_number(hse.shear_upper)})
                     : "null"},
          {"results", json_array(items)}});
-    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+    h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
     bool figs = plots && run_plot_script("plot_bounds.py", {app.output_dir().string()});
     std::ostringstream md;
     md << "# bounds_convergence: scale-dependent bounds (paper Sec. 3, eq. (21), Fig. 4)\n\n"
@@ -900,7 +900,7 @@ int main(int argc, char** argv) {
        << "Files: `table.csv` (every diagonal component), `summary.json` (full mean tensors, SD, "
           "CI, sampling), `windows.h5` (every window's C and S, delta, realization, volume "
           "fractions), `parameters.prm`.\n";
-    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    h5::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[bounds_convergence] wrote " << app.output("report.md").string() << std::endl;
     app.record_run_files();
   } catch (const std::exception& e) {

@@ -7,8 +7,8 @@
 // homogeneous phase of averaged moduli). Windows go round robin over MPI ranks and over OpenMP
 // threads; each result lands in a fixed slot, so ranks and threads do not change the numbers.
 #include "periscale/homogenization/finite_strain.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -283,12 +283,12 @@ int main(int argc, char** argv) {
       f.attribute("/", "parameters", app.resolved_parameters());
       f.commit();
     }
-    randomfields::write_text_atomic(app.output("table.csv").string(), csv.str());
-    randomfields::write_text_atomic(app.output("parameters.prm").string(),
+    h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+    h5::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());
     const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
     const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
-    randomfields::write_text_atomic(
+    h5::write_text_atomic(
         app.output("summary.json").string(),
         json_object({{"workflow", json_string("finite_strain_bounds")},
                      {"git_revision", json_string(git_revision())},
@@ -338,7 +338,7 @@ int main(int argc, char** argv) {
                 : "(no figures)\n\n")
        << "Files: `table.csv` (every step), `summary.json`, `windows.h5` (every window's "
           "response), `parameters.prm`.\n";
-    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    h5::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
     app.record_run_files();
   } catch (const std::exception& e) {

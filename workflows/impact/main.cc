@@ -12,10 +12,10 @@
 //   6. write HDF5+XDMF snapshots, CSV tables, figures, summary.json, report.md.
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
-#include "periscale/randomfields/hdf5_parallel.h"
-#include "periscale/randomfields/xdmf.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
+#include "periscale/core/hdf5_parallel.h"
+#include "periscale/core/xdmf.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
 #include "periscale/workflows/mpi_session.h"
@@ -227,7 +227,7 @@ int main(int argc, char** argv) {
     if (su.threads > 0) omp_set_num_threads(su.threads);
     const bool root = mpi.rank() == 0;
     if (root)
-      randomfields::write_text_atomic(app.output("parameters.prm").string(),
+      h5::write_text_atomic(app.output("parameters.prm").string(),
                                       app.resolved_parameters());
     // the checkpoint must match everything but the output/debug choices
     const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
@@ -373,7 +373,7 @@ int main(int argc, char** argv) {
             << (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0) << ","
             << (q < section_t.size() ? section_t[q] : NAN) << "\n";
       }
-      randomfields::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
+      h5::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
       std::ostringstream tv;
       tv << "# x-velocity [m/s] of tracers at 1/4, 1/2, 3/4 of the column and its rear face\n"
          << "time_s,vx_quarter_m_s,vx_half_m_s,vx_three_quarter_m_s,vx_rear_m_s\n"
@@ -383,7 +383,7 @@ int main(int argc, char** argv) {
       for (std::size_t n = 0; n < tracers.samples(); n += stride)
         tv << tracers.times()[n] << "," << tracers.vx(n, nq / 4) << "," << tracers.vx(n, nq / 2)
            << "," << tracers.vx(n, 3 * nq / 4) << "," << tracers.vx(n, nq - 1) << "\n";
-      randomfields::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.str());
+      h5::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.str());
       std::ostringstream fr;
       fr << "# connected pieces over intact bonds at the end, largest first (at most 50): body "
             "0 impactor, 1 column; mass-weighted centroid and velocity; touches_rear_face 1/0\n"
@@ -395,7 +395,7 @@ int main(int argc, char** argv) {
            << f.centroid[1] << "," << f.centroid[2] << "," << f.velocity[0] << "," << f.velocity[1]
            << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
       }
-      randomfields::write_text_atomic(app.output("fragments.csv").string(), fr.str());
+      h5::write_text_atomic(app.output("fragments.csv").string(), fr.str());
       std::ostringstream ec;
       ec << "# global checks every " << su.energy_interval << " steps\n"
          << "time_s,kinetic_J,elastic_J,contact_J,total_J,momentum_x_kg_m_s,momentum_y_kg_m_s,"
@@ -403,7 +403,7 @@ int main(int argc, char** argv) {
          << std::setprecision(12);
       for (std::size_t r = 0; r + 8 <= checks.size(); r += 8)
         for (int c = 0; c < 8; ++c) ec << checks[r + c] << (c == 7 ? "\n" : ",");
-      randomfields::write_text_atomic(app.output("energy.csv").string(), ec.str());
+      h5::write_text_atomic(app.output("energy.csv").string(), ec.str());
       if (!extra_nodes.empty()) {
         std::ostringstream xt;
         xt << "# extra tracers (nearest nodes to tracers/extra_points): x-position [m], "
@@ -418,7 +418,7 @@ int main(int argc, char** argv) {
             xt << "," << extra.x(n, q) << "," << extra.vx(n, q) << "," << extra.speed(n, q);
           xt << "\n";
         }
-        randomfields::write_text_atomic(app.output("extra_tracers.csv").string(), xt.str());
+        h5::write_text_atomic(app.output("extra_tracers.csv").string(), xt.str());
       }
     }
     const bool strong = su.problem.speed > 3000.;
@@ -478,7 +478,7 @@ int main(int argc, char** argv) {
         {"resumed_from_checkpoint", resumed ? "true" : "false"},
         {"state_hash", json_string(std::to_string(res.state_hash))},
     });
-    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+    h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
 
     bool figures = false;
     if (su.plots) figures = run_plot_script("plot_impact.py", {app.output_dir().string()});
@@ -564,7 +564,7 @@ int main(int argc, char** argv) {
     md << "Files: `snapshots.xdmf` + `snapshot_*.h5` (ParaView), `arrival_times.csv`, "
           "`tracer_velocity.csv`, `fragments.csv`, `energy.csv` (energies and momentum over "
           "time), `summary.json`, `parameters.prm`.\n";
-    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    h5::write_text_atomic(app.output("report.md").string(), md.str());
     std::filesystem::remove(ctl.checkpoint_path); // complete: the checkpoint has done its job
     std::filesystem::remove(peridynamics::previous_checkpoint_path(ctl.checkpoint_path));
     std::cerr << "[impact] wave speed "

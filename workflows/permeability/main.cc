@@ -9,8 +9,8 @@
 // window's result lands in a fixed slot, so the numbers do not depend on ranks or threads.
 #include "periscale/homogenization/bounds.h"
 #include "periscale/homogenization/permeability.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -328,8 +328,8 @@ int main(int argc, char** argv) {
       f.attribute("/", "parameters", app.resolved_parameters());
       f.commit();
     }
-    randomfields::write_text_atomic(app.output("table.csv").string(), csv.str());
-    randomfields::write_text_atomic(app.output("parameters.prm").string(),
+    h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+    h5::write_text_atomic(app.output("parameters.prm").string(),
                                     app.resolved_parameters());
     const std::string summary = json_object({{"workflow", json_string("permeability_bounds")},
                                              {"git_revision", json_string(git_revision())},
@@ -341,7 +341,7 @@ int main(int argc, char** argv) {
                                              {"solid_permeability_m2", json_number(kappa_s)},
                                              {"ranks", std::to_string(ranks)},
                                              {"results", json_array(items)}});
-    randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+    h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
     const bool figs = plots && run_plot_script("plot_permeability.py", {app.output_dir().string()});
 
     // the hierarchy as the bounds require it: upper falling, lower rising with delta
@@ -395,7 +395,7 @@ int main(int argc, char** argv) {
        << (figs ? "![Permeability bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
        << "Files: `table.csv`, `summary.json` (mean tensors), `windows.h5` (every window's k), "
           "`parameters.prm`.\n";
-    randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+    h5::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
     app.record_run_files();
   } catch (const std::exception& e) {

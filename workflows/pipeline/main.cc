@@ -15,8 +15,8 @@
 // impact stage is rerun alone.
 #include "periscale/homogenization/bound_fields.h"
 #include "periscale/homogenization/bounds.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/study.h"

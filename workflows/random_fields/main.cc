@@ -9,8 +9,9 @@
 //      estimated l_c, with ensemble standard errors;
 //   4. write HDF5 + XDMF fields, CSV tables, summary.json, report.md, and the figures.
 #include "periscale/randomfields/circulant_embedding.h"
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
+#include "periscale/randomfields/field_io.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/random_field_parameters.h"
@@ -144,7 +145,7 @@ int main(int argc, char** argv) {
                      [](unsigned char c) { return std::isgraph(c); }))
       throw InvalidParameter("marginal/units", field_units,
                              "1 to 40 printable characters without spaces (e.g. 1, Pa, kg/m^3)");
-    write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
+    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
 
     std::vector<CaseResult> results;
     for (std::size_t c = 0; c < cp.cases.size(); ++c) {
@@ -249,7 +250,7 @@ int main(int argc, char** argv) {
         for (std::size_t k = 0; k <= max_lag; ++k)
           csv << k * h << "," << (mp.correlated ? r.model(k * h) : (k == 0 ? 1. : 0.)) << ","
               << r.correlation[k].mean << "," << r.correlation[k].stderr << "\n";
-        write_text_atomic(app.output("covariance_" + r.label + ".csv").string(), csv.str());
+        h5::write_text_atomic(app.output("covariance_" + r.label + ".csv").string(), csv.str());
       }
       if (sp.radial && lat.dim >= 2) {
         const auto rc = radial_covariance(fields[0], lat, max_lag * h, h);
@@ -261,7 +262,7 @@ int main(int argc, char** argv) {
         for (std::size_t b = 0; b < rc.r.size(); ++b)
           csv << rc.r[b] << "," << rc.covariance[b] << "," << rc.pairs[b] << ","
               << var * (mp.correlated ? r.model(rc.r[b]) : (b == 0 ? 1. : 0.)) << "\n";
-        write_text_atomic(app.output("radial_covariance_" + r.label + ".csv").string(), csv.str());
+        h5::write_text_atomic(app.output("radial_covariance_" + r.label + ".csv").string(), csv.str());
       }
       if (op.write_fields) {
         FieldFileMetadata meta;
@@ -316,7 +317,7 @@ int main(int argc, char** argv) {
                      {"n", json_array({std::to_string(lat.n[0]), std::to_string(lat.n[1]),
                                        std::to_string(lat.n[2])})},
                      {"spacing_m", json_number(h)}});
-    write_text_atomic(app.output("summary.json").string(),
+    h5::write_text_atomic(app.output("summary.json").string(),
                       json_object({{"workflow", json_string("random_fields")},
                                    {"git_revision", json_string(git_revision())},
                                    {"seed", std::to_string(ens.seed)},
@@ -363,7 +364,7 @@ int main(int argc, char** argv) {
     md << "\nFiles: `fields_<case>.h5` (dataset /realizations, shape (n, nx, ny[, nz]), C "
           "order), `fields_<case>.xdmf` (ParaView), `covariance_<case>.csv`, "
           "`radial_covariance_<case>.csv`, `summary.json`, `parameters.prm`.\n";
-    write_text_atomic(app.output("report.md").string(), md.str());
+    h5::write_text_atomic(app.output("report.md").string(), md.str());
     std::cerr << "[random_fields] wrote " << app.output_dir().string() << "/report.md" << std::endl;
     return 0;
   });

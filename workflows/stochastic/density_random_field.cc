@@ -2,7 +2,7 @@
 // density as a spatially correlated Gaussian random field (powered-exponential correlation),
 // the same field with its fluctuation divided by 1000, and uncorrelated Gaussian values with
 // the same mean and SD, at 100 and 4000 m/s; ensembles against naive averaging.
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/random_field_parameters.h"
 #include "periscale/workflows/study.h"

@@ -2,7 +2,7 @@
 // several safety factors S on the Silling-Askari stable step, at 100 m/s (to 250 us) and
 // 4000 m/s (to 15 us); reports the largest difference of the velocity-magnitude fields between
 // safety factors. Every run ends exactly at the end time (the step is shortened to land on it).
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/study.h"
 

@@ -2,7 +2,7 @@
 // column with perturbed node locations, Weibull bulk modulus, Weibull critical stretch, both,
 // and oblique joints, at 100 and 4000 m/s; Monte Carlo ensembles (Strategy 1) against naive
 // averaging (Strategy 2), beside the paper's tables.
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/study.h"
 

@@ -4,8 +4,8 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/spread.h"
 
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>
@@ -149,7 +149,7 @@ std::vector<std::string> App::record_run_files() const {
     for (const auto& f : foreign) text += "# " + f + "\n";
   }
   try {
-    randomfields::write_text_atomic((output_dir_ / "run_files.txt").string(), text);
+    h5::write_text_atomic((output_dir_ / "run_files.txt").string(), text);
   } catch (const std::exception& e) {
     std::cerr << "warning: " << e.what() << std::endl;
   }

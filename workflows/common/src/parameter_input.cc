@@ -6,8 +6,8 @@
 
 #include "parameter_messages.h"
 
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/utilities.h>

@@ -1,6 +1,6 @@
 #include "periscale/workflows/random_field_parameters.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/workflows/app.h"
 
 #include <sstream>

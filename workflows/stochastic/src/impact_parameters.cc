@@ -1,8 +1,8 @@
 #include "periscale/workflows/impact_parameters.h"
 
-#include "periscale/randomfields/hash.h"
+#include "periscale/core/hash.h"
 
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 #include "periscale/workflows/app.h"
 
 #include <deal.II/base/utilities.h>
@@ -167,17 +167,20 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
                     "this fraction (it can only fall: bonds break and yield).");
   prm.leave_subsection();
   prm.enter_subsection("contact");
-  prm.declare_entry("enabled", "true", P::Bool(), "Short-range repulsive forces.");
-  prm.declare_entry("distance_factor", "0.9", P::Double(0., 1.),
+  const peridynamics::ContactParameters contact; // the defaults are the library's
+  prm.declare_entry("enabled", contact.enabled ? "true" : "false", P::Bool(),
+                    "Short-range repulsive forces.");
+  prm.declare_entry("distance_factor", num(contact.distance_factor), P::Double(0., 1.),
                     "d_ij = min(factor |X_i - X_j|, max_distance_factor h) (Silling & Askari "
                     "2005; LAMMPS peri/pmb).");
-  prm.declare_entry("max_distance_factor", "1.35", P::Double(0., 3.), "See distance_factor.");
-  prm.declare_entry("contact_factor", "15", P::Double(0.),
+  prm.declare_entry("max_distance_factor", num(contact.max_distance_factor), P::Double(0., 3.),
+                    "See distance_factor.");
+  prm.declare_entry("contact_factor", num(contact.contact_factor), P::Double(0.),
                     "Contact stiffness in units of the "
                     "micromodulus c.");
-  prm.declare_entry("skin_factor", "0.3", P::Double(0., 2.),
+  prm.declare_entry("skin_factor", num(contact.skin_factor), P::Double(0., 2.),
                     "Verlet skin [h]; the contact list is rebuilt after skin/2 of motion.");
-  prm.declare_entry("max_travel_fraction", "0.2", P::Double(0., 1.),
+  prm.declare_entry("max_travel_fraction", num(contact.max_travel_fraction), P::Double(0., 1.),
                     "Time-step bound of the contact: at the largest initial speed a node moves at "
                     "most this fraction of the smallest contact distance (0.9 h) per step "
                     "(dt <= f 0.9 h / v; not scaled by the safety factor; active at high impact "

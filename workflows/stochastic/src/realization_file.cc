@@ -2,7 +2,7 @@
 // back by the gather (realization_file.h).
 #include "realization_file.h"
 
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/workflows/app.h"
 
 namespace periscale::workflows::detail {

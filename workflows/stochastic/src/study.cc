@@ -1,11 +1,11 @@
 #include "periscale/workflows/study.h"
 
-#include "periscale/randomfields/hash.h"
+#include "periscale/core/hash.h"
 
-#include "periscale/randomfields/errors.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/errors.h"
+#include "periscale/core/hdf5_io.h"
 #include "periscale/randomfields/statistics.h"
-#include "periscale/randomfields/xdmf.h"
+#include "periscale/core/xdmf.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/random_field_parameters.h"
@@ -480,7 +480,7 @@ void StudyRun::plan() {
                                                     std::to_string(opt.range_end)
                                               : std::string();
   if (rank == 0)
-    randomfields::write_text_atomic(
+    h5::write_text_atomic(
         app.output(opt.gathers() ? "parameters.prm" : "parameters" + range_tag + ".prm").string(),
         app.resolved_parameters());
   fs::create_directories(app.output("realizations"));
@@ -959,9 +959,9 @@ void StudyRun::gather() {
   ens.commit();
   for (const auto& [file, grids] : midplane_xdmf)
     xdmf::write(app.output(file).string(), "midplane", grids, xdmf::Collection::temporal);
-  randomfields::write_text_atomic(app.output("table.csv").string(), table.str());
-  randomfields::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
-  randomfields::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
+  h5::write_text_atomic(app.output("table.csv").string(), table.str());
+  h5::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
+  h5::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
 
   // field differences between cases (time-step study): every node's final speed
   std::vector<std::string> diff_items;
@@ -995,7 +995,7 @@ void StudyRun::gather() {
                                             {"rms_speed_difference_m_s", json_number(rms)}}));
         }
   if (def.compare_cases_fields)
-    randomfields::write_text_atomic(app.output("field_differences.csv").string(), dcsv.str());
+    h5::write_text_atomic(app.output("field_differences.csv").string(), dcsv.str());
 
   const std::string summary =
       json_object({{"workflow", json_string(def.name)},
@@ -1017,7 +1017,7 @@ void StudyRun::gather() {
                       return m;
                     }())},
                    {"field_differences", json_array(diff_items)}});
-  randomfields::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+  h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
 
   field_differences_csv = dcsv.str();
   if (opt.plots) figures = run_plot_script("plot_study.py", {app.output_dir().string()});
@@ -1252,7 +1252,7 @@ void StudyRun::report() const {
         "over time in ParaView), "
         "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
         "`parameters.prm`.\n";
-  randomfields::write_text_atomic(app.output("report.md").string(), md.str());
+  h5::write_text_atomic(app.output("report.md").string(), md.str());
   if (!missing.empty())
     std::cerr << "[" << def.name << "] warning: " << missing.size() << " of " << jobs.size()
               << " planned runs are missing (first: " << missing.front()
@@ -1288,7 +1288,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   try {
     // ---- 1. parameters (every rank; nothing runs on invalid input) --------------------------
     const bool go = app.parse(argc, argv, [&](ParameterHandler& prm) {
-      declare_impact_problem(prm, {1e-3, 0.8, 250e-6, 100.}, false);
+      declare_impact_problem(prm, {.spacing = 1e-3}, false);
       declare_study(prm, def);
       if (def.declare) def.declare(prm);
     });

@@ -29,7 +29,7 @@
 // rigid-body modes (translations and rotations) as its near-null space.
 #include "periscale/homogenization/microstructure.h"
 
-#include "periscale/randomfields/names.h"
+#include "periscale/core/names.h"
 
 #include <mpi.h>
 

@@ -39,7 +39,7 @@
 // Enclosed pores (no-slip walls all round) carry no flow; their pressure level is pinned.
 #include "periscale/homogenization/microstructure.h"
 
-#include "periscale/randomfields/names.h"
+#include "periscale/core/names.h"
 
 #include <string>
 #include <vector>

@@ -2,7 +2,7 @@
 // Proportional microelastic (plastic) bond-based peridynamic materials, paper eq. (33), Fig. 6.
 // Physics only (CabanaPD style): constants derived once, the bond force as a small function;
 // the loops live in system.cc.
-#include "periscale/randomfields/names.h"
+#include "periscale/core/names.h"
 
 #include <string>
 

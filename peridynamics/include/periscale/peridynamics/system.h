@@ -38,8 +38,8 @@
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/domain.h"
 #include "periscale/peridynamics/material.h"
-#include "periscale/randomfields/hdf5_io.h"
-#include "periscale/randomfields/names.h"
+#include "periscale/core/hdf5_io.h"
+#include "periscale/core/names.h"
 
 #include <mpi.h>
 

@@ -2,7 +2,7 @@
 // Isotropic correlation models rho(r) of wide-sense-stationary Gaussian fields (paper Sec. 2).
 // Every model is rho(r) = f(r / scale_length; shape); the model is defined by f alone and
 // everything else (correlation length, embedding spectrum) is derived from it.
-#include "periscale/randomfields/names.h"
+#include "periscale/core/names.h"
 
 #include <string>
 

@@ -3,7 +3,7 @@
 // X(x) = F^-1(Phi(Z(x))) with the target distribution function F. The translation changes the
 // correlation of X away from that of Z (except for the Gaussian marginal); statistics of X are
 // measured, not assumed.
-#include "periscale/randomfields/names.h"
+#include "periscale/core/names.h"
 
 #include <span>
 #include <string>

@@ -15,7 +15,7 @@ namespace periscale::workflows {
 
 struct ImpactDefaults {
   double spacing = 0.5e-3;    // [m]
-  double safety_factor = 0.8; // [-]
+  double safety_factor = peridynamics::SolverOptions{}.safety_factor; // [-]
   double end_time = 250e-6;   // [s]
   double speed = 100.;        // [m/s]
 };

@@ -3,7 +3,6 @@
 // serially), plus the field writer: dataset /realizations with shape (n, nx[, ny[, nz]]), C
 // order, and XDMF for ParaView. Files are written under a temporary name and renamed when
 // complete, so a killed run never leaves a result file that looks complete.
-#include "periscale/randomfields/lattice.h"
 
 #include <array>
 #include <cstdint>
@@ -110,37 +109,7 @@ std::set<std::string> files_read();
 // Writes bytes under a unique temporary name, fsyncs and renames to path; on any failure
 // (disk full, I/O error) the temporary file is removed and nothing appears under `path`.
 void write_bytes_atomic(const std::string& path, const char* data, std::size_t size);
-
-} // namespace periscale::h5
-
-namespace periscale::randomfields {
-
-struct FieldFileMetadata {
-  std::map<std::string, std::string> text; // e.g. model, marginal, parameters, git revision
-  std::map<std::string, double> numbers;   // e.g. correlation_length_m, tau
-  std::uint64_t seed = 0;
-  std::string field_units = "1"; // units of the field values (the "units" of their datasets)
-};
-
-// Writes realizations (each lattice.size() values) to `path` (HDF5): /fields/r<k> per
-// realization, /realizations (n, nx[, ny[, nz]]) as a virtual view of them, /lattice_xyz_m
-// (node coordinates for ParaView), spacing, lattice and metadata as attributes.
-void write_fields_h5(const std::string& path, const Lattice& lattice,
-                     const std::vector<std::vector<double>>& realizations,
-                     const FieldFileMetadata& meta);
-// XDMF that shows each realization as a grid of a collection, reading the HDF5 file (by its
-// file name relative to the XDMF file). 2D and 3D lattices.
-void write_fields_xdmf(const std::string& xdmf_path, const std::string& h5_file_name,
-                       const Lattice& lattice, std::size_t n_realizations,
-                       const std::string& attribute_name = "field");
-
-// "/fields/r<k>": the dataset of realization k in a field file.
-std::string realization_dataset(std::size_t k);
-// Node coordinates of a lattice in storage order (x slowest, z fastest), N x 3 [m], origin 0:
-// the XDMF geometry that puts every node where it is (see xdmf.h).
-std::vector<double> lattice_coordinates(const Lattice& lattice, std::array<double, 3> origin = {});
-
 // Writes `content` to path atomically (temporary name, then rename).
 void write_text_atomic(const std::string& path, const std::string& content);
 
-} // namespace periscale::randomfields
+} // namespace periscale::h5

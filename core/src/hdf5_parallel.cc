@@ -1,5 +1,5 @@
-#include "periscale/randomfields/hdf5_parallel.h"
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/hdf5_parallel.h"
+#include "periscale/core/hdf5_io.h"
 
 #include "hdf5_detail.h"
 

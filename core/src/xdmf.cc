@@ -1,6 +1,6 @@
-#include "periscale/randomfields/xdmf.h"
+#include "periscale/core/xdmf.h"
 
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/hdf5_io.h"
 
 #include <iomanip>
 #include <sstream>
@@ -133,7 +133,7 @@ std::vector<std::int32_t> vertex_connectivity(std::uint64_t n) {
 
 void write(const std::string& xdmf_path, const std::string& name, const std::vector<Grid>& grids,
            Collection kind) {
-  randomfields::write_text_atomic(xdmf_path, to_xml(name, grids, kind));
+  h5::write_text_atomic(xdmf_path, to_xml(name, grids, kind));
 }
 
 } // namespace periscale::xdmf

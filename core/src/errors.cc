@@ -1,4 +1,4 @@
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <cmath>
 #include <sstream>

@@ -7,7 +7,7 @@
 // small datasets are added afterwards by one rank, serially (h5::File::open_for_commit).
 // A failure on any rank is made known to all after each call (no rank is left waiting in a
 // collective call) and surfaces as the same exception everywhere.
-#include "periscale/randomfields/hdf5_io.h"
+#include "periscale/core/hdf5_io.h"
 
 #include <mpi.h>
 

@@ -2,7 +2,7 @@
 // One table per enumeration maps each value to the name a user types. The parameter
 // declarations (`Patterns::Selection(table.allowed())`), the parsers (`table.parse`) and the
 // writers (`table.name`) all read the same table, so an allowed string is spelled in one place.
-#include "periscale/randomfields/errors.h"
+#include "periscale/core/errors.h"
 
 #include <array>
 #include <cstddef>
