@@ -8,7 +8,8 @@ namespace periscale {
 namespace {
 std::string compose(const std::string& p, const std::string& v, const std::string& a,
                     const std::string& d) {
-  // Appends (not operator+ chains): GCC 12 warns falsely (-Wrestrict) on those at -O2.
+  // Appends, not operator+ chains of a literal and a string: GCC 12 at -O2 warns falsely
+  // (-Wrestrict) on those. The same reason stands behind the appends and streams elsewhere.
   std::string s;
   s.append("invalid value '").append(v).append("' for parameter '").append(p);
   s.append("'; allowed: ").append(a);

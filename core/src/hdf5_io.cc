@@ -481,7 +481,7 @@ void File::describe(const std::string& dataset, const About& about) {
 namespace {
 herr_t collect_dataset(hid_t, const char* name, const H5O_info_t* info, void* out) {
   if (info->type == H5O_TYPE_DATASET) {
-    std::string full = "/"; // (append, not "/" + string: GCC 12's -Wrestrict false positive)
+    std::string full = "/";
     full += name;
     static_cast<std::vector<std::string>*>(out)->push_back(std::move(full));
   }

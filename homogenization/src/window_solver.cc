@@ -59,19 +59,15 @@ std::mutex& ml_mutex() {
   static std::mutex m;
   return m;
 }
-// Trilinos objects need a communicator, and building them calls collectives (an Epetra map's
-// constructor calls MPI_Allreduce). MPI forbids concurrent collectives on one communicator,
-// even under MPI_THREAD_MULTIPLE: serial windows solved on several threads, all on
-// MPI_COMM_SELF, crashed intermittently in Epetra_MpiComm::MinAll (the bound-field stress
-// test: 1 of 25 runs; this, not deal.II's triangulations, was the crash that kept bound-field
-// windows in sequence). Each serial solve borrows a duplicate of MPI_COMM_SELF of its own.
-// Duplicates are made under comm_self_mutex() (MPI_Comm_dup is itself a collective on
-// MPI_COMM_SELF), returned to the pool after the solve and reused; MPI_Finalize frees them.
-// deal.II's own default-constructed Trilinos objects use one global Epetra communicator on
-// MPI_COMM_SELF (a default TrilinosWrappers::SparseMatrix builds an Epetra_Map on it, whose
-// constructor calls MPI_Allreduce: the backtrace of the remaining crash, two threads in
-// Epetra_MpiComm::MinAll under SparseMatrix::SparseMatrix()), so those are built under the
-// same lock, and only where needed.
+// Building Trilinos objects calls collectives (an Epetra map's constructor calls
+// MPI_Allreduce), and MPI forbids concurrent collectives on one communicator even under
+// MPI_THREAD_MULTIPLE. So each serial window solve on a thread borrows a duplicate of
+// MPI_COMM_SELF of its own: duplicates are made under comm_self_mutex() (MPI_Comm_dup is itself
+// a collective), returned to the pool after the solve and reused; MPI_Finalize frees them.
+// deal.II's default-constructed Trilinos objects share one global Epetra communicator on
+// MPI_COMM_SELF, so those are built under the same lock, and only where needed. Guarded by
+// BoundFieldsOnThreads.EqualOneThreadBitForBit and
+// Homogenization.ThreadedAmgSetupIsSafeAndAgreesWithOneThreadWithinTolerance.
 std::mutex& comm_self_mutex() {
   static std::mutex m;
   return m;

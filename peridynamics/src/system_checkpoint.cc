@@ -5,10 +5,10 @@
 
 #include "periscale/core/hash.h"
 
-#include "periscale/peridynamics/bond_models.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
 #include "periscale/core/hdf5_parallel.h"
+#include "periscale/peridynamics/bond_models.h"
 #include "periscale/randomfields/rng.h"
 
 #include <omp.h>

@@ -2,8 +2,8 @@
 // share_nodes and the gathers for tests (docs/decomposition.md). The MPI calls are the Domain's.
 #include "periscale/peridynamics/system.h"
 
-#include "periscale/peridynamics/bond_models.h"
 #include "periscale/core/errors.h"
+#include "periscale/peridynamics/bond_models.h"
 
 #include "system_detail.h"
 

@@ -2,8 +2,8 @@
 // properties, the time step and the window's state (system.h).
 #include "periscale/peridynamics/system.h"
 
-#include "periscale/peridynamics/bond_models.h"
 #include "periscale/core/errors.h"
+#include "periscale/peridynamics/bond_models.h"
 
 #include "system_detail.h"
 

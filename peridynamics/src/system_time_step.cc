@@ -2,8 +2,8 @@
 // bound (StateLaw) and the contact springs (system.h).
 #include "periscale/peridynamics/system.h"
 
-#include "periscale/peridynamics/bond_models.h"
 #include "periscale/core/errors.h"
+#include "periscale/peridynamics/bond_models.h"
 
 #include "system_detail.h"
 

@@ -634,7 +634,7 @@ int main(int argc, char** argv) {
         for (std::size_t di = 0; di < deltas.size(); ++di) {
           const auto st = stats(di, pi, bi);
           const std::size_t n = count(di);
-          std::ostringstream tail_s; // (a string sum here trips GCC 12's -Wrestrict)
+          std::ostringstream tail_s;
           tail_s << "," << st.units << "," << format_double(phase1_fraction(di)) << ","
                  << format_double(st.asymmetry) << "\n";
           const std::string tail = tail_s.str();

@@ -259,7 +259,7 @@ int main(int argc, char** argv) {
             lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
             hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
           }
-        std::ostringstream gs; // (a string sum here trips GCC 12's -Wrestrict)
+        std::ostringstream gs;
         gs << "/" << to_string(bcs[b]) << "/";
         const std::string g = gs.str();
         const std::string per = " of each window under " + to_string(bcs[b]) +

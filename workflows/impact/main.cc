@@ -183,7 +183,7 @@ void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>
   std::vector<xdmf::Grid> grids;
   for (const auto& [idx, t] : snaps) {
     const std::string f = snapshot_name(idx);
-    std::string grid = "t"; // (not "t" + to_string: GCC 12 -Wrestrict false positive)
+    std::string grid = "t";
     grid += std::to_string(idx);
     xdmf::Grid g{grid, {}, {f, "/position", {N, 3}},
                  {},   t,  {f, "/connectivity", {N}, xdmf::NumberType::int32}};

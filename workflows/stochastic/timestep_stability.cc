@@ -44,7 +44,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
   for (double S : all) {
     std::ostringstream n;
     n << S;
-    std::string name = "S", label = "S = "; // appended, not operator+ (GCC 12 -Wrestrict bug)
+    std::string name = "S", label = "S = ";
     name += n.str();
     label += n.str();
     StudyCase c{name, label, {}, S, "", "", "", "", {}};

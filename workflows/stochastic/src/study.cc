@@ -901,7 +901,6 @@ void StudyRun::gather() {
         // so one file each instead of overlapping blocks)
         std::vector<xdmf::Grid> grids;
         for (std::size_t f = 0; f < F; ++f) {
-          // (appends, not "literal" + to_string: a GCC 12 -Wrestrict false positive)
           std::string grid = "t";
           grid += std::to_string(f);
           const std::string t = "_" + grid;
