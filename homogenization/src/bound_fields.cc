@@ -1,10 +1,10 @@
 #include "periscale/homogenization/bound_fields.h"
 
-#include "periscale/homogenization/bounds.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
-#include "periscale/randomfields/field_io.h"
 #include "periscale/core/xdmf.h"
+#include "periscale/homogenization/bounds.h"
+#include "periscale/randomfields/field_io.h"
 
 #include <omp.h>
 

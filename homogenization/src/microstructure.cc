@@ -1,8 +1,8 @@
 #include "periscale/homogenization/microstructure.h"
 
-#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/randomfields/rng.h"
 
 #include <algorithm>

@@ -1,7 +1,7 @@
 #include "periscale/peridynamics/measurements.h"
 
-#include "periscale/peridynamics/bond_models.h"
 #include "periscale/core/errors.h"
+#include "periscale/peridynamics/bond_models.h"
 
 #include <mpi.h>
 

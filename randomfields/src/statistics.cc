@@ -1,7 +1,7 @@
 #include "periscale/randomfields/statistics.h"
 
-#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/core/errors.h"
+#include "periscale/randomfields/circulant_embedding.h"
 
 #include <fftw3.h>
 #include <gsl/gsl_cdf.h>

@@ -8,10 +8,10 @@
 //    finite-strain Hill-Mandel condition <P : dF> = Pbar : d<F> at every load step;
 //  - the small-stretch limit against the linear window solver (C^d, S^t, verified elsewhere
 //    against an independent FEM solve).
+#include "periscale/core/errors.h"
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bounds.h"
 #include "periscale/homogenization/finite_strain.h"
-#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

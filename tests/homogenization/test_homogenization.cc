@@ -5,10 +5,10 @@
 // C^d and S^t; the 2D 50/50 checkerboard's exact sqrt(s1 s2) (Dykhne) between the ensemble
 // bounds with the gap closing as delta grows; Hill-Mandel residuals at round-off; symmetry and
 // positive definiteness; mesh convergence; direct and AMG solvers agree; invalid inputs.
+#include "periscale/core/errors.h"
 #include "periscale/homogenization/apparent.h"
 #include "periscale/homogenization/bound_fields.h"
 #include "periscale/homogenization/bounds.h"
-#include "periscale/core/errors.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>

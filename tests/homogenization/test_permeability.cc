@@ -6,9 +6,9 @@
 //  - the variational orderings behind the bounds: k^v <= k^per <= k^p per window, and the
 //    sub-window (partition) inequalities of the upper and the lower bound;
 //  - an enclosed pore carries no flow and leaves the solve regular; invalid inputs.
+#include "periscale/core/errors.h"
 #include "periscale/homogenization/bounds.h"
 #include "periscale/homogenization/permeability.h"
-#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

@@ -5,11 +5,11 @@
 // counts, for every bond model, on a lattice that is perturbed, heterogeneous, pre-cut (closed
 // crack and open joint), fractured, in contact, and crossed by an ejected fragment; a checkpoint
 // written on P ranks restarts on one; run_impact over the ranks gives the one-rank result.
+#include "periscale/core/errors.h"
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/impact_run.h"
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
-#include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
 
 #include "contact_brute_force.h"

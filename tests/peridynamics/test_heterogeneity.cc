@@ -2,10 +2,10 @@
 // fields have the requested one-point statistics and correlation (checked against the model
 // with standard errors of the ensemble), joints break exactly the bonds their geometry says,
 // naive averaging replaces fields by their means, realizations are reproducible.
-#include "periscale/peridynamics/heterogeneity.h"
-#include "periscale/peridynamics/impact_run.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/peridynamics/heterogeneity.h"
+#include "periscale/peridynamics/impact_run.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>

@@ -4,9 +4,9 @@
 // energy conservation, the Silling-Askari stable time step, the energy surface correction
 // against the bulk lattice sum, thread-count and restart
 // reproducibility, and invalid inputs.
+#include "periscale/core/errors.h"
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
-#include "periscale/core/errors.h"
 
 #include "../expect_parameter.h"
 

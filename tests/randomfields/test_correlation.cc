@@ -1,7 +1,7 @@
 // Correlation models: l_c by quadrature against closed forms (independent reference: the
 // analytic integrals of eq. (4)), parameterizations, and invalid inputs.
-#include "periscale/randomfields/correlation.h"
 #include "periscale/core/errors.h"
+#include "periscale/randomfields/correlation.h"
 
 #include <gtest/gtest.h>
 

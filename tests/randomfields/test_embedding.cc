@@ -1,8 +1,8 @@
 // Circulant embedding: exactness in distribution (ensemble covariance against the model within
 // standard errors — the model is the independent reference), reproducibility, clipping and tau
 // (against a brute-force DFT of the embedding), hard cases, and invalid inputs.
-#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/core/errors.h"
+#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/randomfields/statistics.h"
 
 #include <gtest/gtest.h>

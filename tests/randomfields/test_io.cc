@@ -1,7 +1,7 @@
 // HDF5 field files: round trip of data and attributes, atomic write (no temporary left), XDMF.
 #include "periscale/core/hdf5_io.h"
-#include "periscale/randomfields/field_io.h"
 #include "periscale/core/xdmf.h"
+#include "periscale/randomfields/field_io.h"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // Marginal transforms against their target distributions (KS tests and means within standard
 // errors; the target CDFs and moments are the independent reference). Fixed seeds.
-#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/core/errors.h"
+#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/randomfields/marginal.h"
 #include "periscale/randomfields/statistics.h"
 

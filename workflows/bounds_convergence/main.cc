@@ -11,10 +11,10 @@
 // the d-t bound gap at that delta; antithetic (phase-swapped) pairs for the 50/50 two-phase
 // checkerboard. Batches do not depend on the number of ranks, so neither do the results.
 // Every window's tensors go to windows.h5 (the scatter behind each mean).
-#include "periscale/homogenization/apparent.h"
-#include "periscale/homogenization/bounds.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/homogenization/apparent.h"
+#include "periscale/homogenization/bounds.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -773,8 +773,7 @@ int main(int argc, char** argv) {
     }
     const auto hse = hashin_shtrikman_elastic(Ks, Gs, fractions, dim);
     h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-    h5::write_text_atomic(app.output("parameters.prm").string(),
-                                    app.resolved_parameters());
+    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
     std::vector<std::string> fr, per_delta;
     for (double x : fractions) fr.push_back(json_number(x));
     for (std::size_t di = 0; di < deltas.size(); ++di)

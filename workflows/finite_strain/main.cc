@@ -6,9 +6,9 @@
 // delta at the final stretch, the affine (Voigt-type) energy bound and the naive response (the
 // homogeneous phase of averaged moduli). Windows go round robin over MPI ranks and over OpenMP
 // threads; each result lands in a fixed slot, so ranks and threads do not change the numbers.
-#include "periscale/homogenization/finite_strain.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/homogenization/finite_strain.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -284,8 +284,7 @@ int main(int argc, char** argv) {
       f.commit();
     }
     h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-    h5::write_text_atomic(app.output("parameters.prm").string(),
-                                    app.resolved_parameters());
+    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
     const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
     const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
     h5::write_text_atomic(

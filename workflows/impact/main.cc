@@ -10,12 +10,12 @@
 //   4. step to the end time: tracers every step, snapshots at the output times, checkpoints;
 //   5. measure: wave speed fit, impedance match and Hugoniot, fragments/spall, energy, momentum;
 //   6. write HDF5+XDMF snapshots, CSV tables, figures, summary.json, report.md.
-#include "periscale/peridynamics/measurements.h"
-#include "periscale/peridynamics/system.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
 #include "periscale/core/hdf5_parallel.h"
 #include "periscale/core/xdmf.h"
+#include "periscale/peridynamics/measurements.h"
+#include "periscale/peridynamics/system.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
 #include "periscale/workflows/mpi_session.h"
@@ -227,8 +227,7 @@ int main(int argc, char** argv) {
     if (su.threads > 0) omp_set_num_threads(su.threads);
     const bool root = mpi.rank() == 0;
     if (root)
-      h5::write_text_atomic(app.output("parameters.prm").string(),
-                                      app.resolved_parameters());
+      h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
     // the checkpoint must match everything but the output/debug choices
     const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();

@@ -7,10 +7,10 @@
 // <k^v_delta> <= ... <= k_eff <= ... <= <k^p_delta> is reported against delta with 95 % CIs.
 // Windows are spread over MPI ranks (round robin) and over OpenMP threads inside a rank; every
 // window's result lands in a fixed slot, so the numbers do not depend on ranks or threads.
-#include "periscale/homogenization/bounds.h"
-#include "periscale/homogenization/permeability.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/homogenization/bounds.h"
+#include "periscale/homogenization/permeability.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -329,8 +329,7 @@ int main(int argc, char** argv) {
       f.commit();
     }
     h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-    h5::write_text_atomic(app.output("parameters.prm").string(),
-                                    app.resolved_parameters());
+    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
     const std::string summary = json_object({{"workflow", json_string("permeability_bounds")},
                                              {"git_revision", json_string(git_revision())},
                                              {"microstructure", json_string(type)},

@@ -13,10 +13,10 @@
 // (solver/bond_model = lps) uses K and G. Y and s0 stay those of Table 1 granite.
 // Stage 1 is cached per (microstructure seed, parameters): fields/*.h5 are reused when the
 // impact stage is rerun alone.
-#include "periscale/homogenization/bound_fields.h"
-#include "periscale/homogenization/bounds.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/homogenization/bound_fields.h"
+#include "periscale/homogenization/bounds.h"
 #include "periscale/randomfields/rng.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/study.h"

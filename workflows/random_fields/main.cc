@@ -8,9 +8,9 @@
 //   3. measure: sample mean and variance, covariance along the axes (and radially),
 //      estimated l_c, with ensemble standard errors;
 //   4. write HDF5 + XDMF fields, CSV tables, summary.json, report.md, and the figures.
-#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
+#include "periscale/randomfields/circulant_embedding.h"
 #include "periscale/randomfields/field_io.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
@@ -262,7 +262,8 @@ int main(int argc, char** argv) {
         for (std::size_t b = 0; b < rc.r.size(); ++b)
           csv << rc.r[b] << "," << rc.covariance[b] << "," << rc.pairs[b] << ","
               << var * (mp.correlated ? r.model(rc.r[b]) : (b == 0 ? 1. : 0.)) << "\n";
-        h5::write_text_atomic(app.output("radial_covariance_" + r.label + ".csv").string(), csv.str());
+        h5::write_text_atomic(app.output("radial_covariance_" + r.label + ".csv").string(),
+                              csv.str());
       }
       if (op.write_fields) {
         FieldFileMetadata meta;
@@ -318,13 +319,13 @@ int main(int argc, char** argv) {
                                        std::to_string(lat.n[2])})},
                      {"spacing_m", json_number(h)}});
     h5::write_text_atomic(app.output("summary.json").string(),
-                      json_object({{"workflow", json_string("random_fields")},
-                                   {"git_revision", json_string(git_revision())},
-                                   {"seed", std::to_string(ens.seed)},
-                                   {"marginal", json_string(mp.marginal.describe())},
-                                   {"lattice", lattice_json},
-                                   {"cases", json_array(cases)}}) +
-                          "\n");
+                          json_object({{"workflow", json_string("random_fields")},
+                                       {"git_revision", json_string(git_revision())},
+                                       {"seed", std::to_string(ens.seed)},
+                                       {"marginal", json_string(mp.marginal.describe())},
+                                       {"lattice", lattice_json},
+                                       {"cases", json_array(cases)}}) +
+                              "\n");
 
     // figures (never fail the computation)
     bool figures = false;

@@ -4,8 +4,8 @@
 
 #include "periscale/core/errors.h"
 #include "periscale/core/hdf5_io.h"
-#include "periscale/randomfields/statistics.h"
 #include "periscale/core/xdmf.h"
+#include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/random_field_parameters.h"

@@ -35,11 +35,11 @@
 // nodes until share_nodes(); accelerations are held for the bond window only (ax); bond
 // states and plastic stretch are exact in the owners' rows (gathered_bond_state,
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
+#include "periscale/core/hdf5_io.h"
+#include "periscale/core/names.h"
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/domain.h"
 #include "periscale/peridynamics/material.h"
-#include "periscale/core/hdf5_io.h"
-#include "periscale/core/names.h"
 
 #include <mpi.h>
 

@@ -14,10 +14,10 @@
 namespace periscale::workflows {
 
 struct ImpactDefaults {
-  double spacing = 0.5e-3;    // [m]
+  double spacing = 0.5e-3;                                            // [m]
   double safety_factor = peridynamics::SolverOptions{}.safety_factor; // [-]
-  double end_time = 250e-6;   // [s]
-  double speed = 100.;        // [m/s]
+  double end_time = 250e-6;                                           // [s]
+  double speed = 100.;                                                // [m/s]
 };
 
 struct ImpactSetup {
