@@ -13,6 +13,12 @@ target_link_libraries(test_randomfields PRIVATE periscale::randomfields periscal
                       GTest::gtest_main)
 gtest_discover_tests(test_randomfields DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# Workflow building blocks that need no workflow run (header-only CsvTable).
+add_executable(test_workflow_common workflows/test_csv.cc)
+target_include_directories(test_workflow_common PRIVATE ${PROJECT_SOURCE_DIR}/workflows/common/include)
+target_link_libraries(test_workflow_common PRIVATE periscale::options GTest::gtest_main)
+gtest_discover_tests(test_workflow_common DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 # Workflow command-line conventions: end-to-end runs of the random_fields binary.
 set(RF $<TARGET_FILE:random_fields>)
 add_test(NAME workflow.random_fields.small_run

@@ -33,12 +33,27 @@ bf=$(find pipeline -name 'bound_fields_*.xdmf' | sort | head -1)
 overlap=(--overlap "$bf" impact/snapshots.xdmf 2e-3)
 echo "$files"
 # renders need a display: Debian's ParaView aborts without one, so under xvfb-run where it exists
-xvfb=()
-# (-n: a server number of this process, so that two runs at once do not race for :99)
-command -v xvfb-run > /dev/null && xvfb=(xvfb-run -a -n $((100 + $$ % 800)) -s "-screen 0 1024x768x24")
-[ ${#xvfb[@]} -gt 0 ] || echo "xvfb-run not found (apt-get install xvfb xauth): no renders"
+# (-n: a server number of this process, so that two runs at once do not race for :99). A server
+# that does not come up (xvfb-run then runs the command anyway: "bad X server connection") is
+# retried on another number, up to 3 times; Xvfb's own messages go to xvfb.err. A failure that
+# is not on the X side fails at once.
+have_xvfb=0
+command -v xvfb-run > /dev/null && have_xvfb=1
+[ $have_xvfb = 1 ] || echo "xvfb-run not found (apt-get install xvfb xauth): no renders"
 render=()
-[ ${#xvfb[@]} -gt 0 ] && render=(--render "$work/renders")
-"${xvfb[@]}" pvpython "$here/paraview_check.py" $files "${overlap[@]}" "${render[@]}" 2>&1 |
-  grep -v "^$\|Deprecat\|vtkXdmfReader\|HDF5-DIAG" 
-exit "${PIPESTATUS[0]}"
+[ $have_xvfb = 1 ] && render=(--render "$work/renders")
+for attempt in 1 2 3; do
+  xvfb=()
+  [ $have_xvfb = 1 ] && xvfb=(xvfb-run -a -n $((100 + ($$ + 211 * attempt) % 800)) -e "$work/xvfb.err"
+                             -s "-screen 0 1024x768x24")
+  "${xvfb[@]}" pvpython "$here/paraview_check.py" $files "${overlap[@]}" "${render[@]}" \
+    > "$work/pvpython.log" 2>&1
+  rc=$?
+  grep -v "^$\|Deprecat\|vtkXdmfReader\|HDF5-DIAG" "$work/pvpython.log"
+  [ $rc = 0 ] && exit 0
+  # only a failure on the X side is retried (the connection, or a crash inside Xlib)
+  grep -q "bad X server connection\|XSync\|XOpenDisplay" "$work/pvpython.log" || exit $rc
+  echo "attempt $attempt: the X server did not come up (xvfb.err below); retrying"
+  cat "$work/xvfb.err" 2> /dev/null
+done
+exit $rc

@@ -17,6 +17,7 @@
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/csv.h"
 #include "periscale/workflows/impact_parameters.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/study.h"
@@ -35,6 +36,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <span>
 #include <sstream>
 
 using namespace periscale;
@@ -357,67 +359,65 @@ int main(int argc, char** argv) {
 
     // 6. outputs
     {
-      std::ostringstream csv;
-      csv << "# first-motion time of each centre-line tracer (speed > "
-          << (su.problem.threshold_fraction * su.problem.speed)
-          << " m/s) and bulk-front time of its cross-section (mean x-velocity > "
-          << res.section_arrivals.threshold()
-          << " m/s)\nreference_x_m,arrival_time_s,used_in_fit,section_arrival_time_s\n"
-          << std::setprecision(10);
+      std::ostringstream thresholds; // (the stream's default precision, as the comment always had)
+      thresholds << "first-motion time of each centre-line tracer (speed > "
+                 << (su.problem.threshold_fraction * su.problem.speed)
+                 << " m/s) and bulk-front time of its cross-section (mean x-velocity > "
+                 << res.section_arrivals.threshold() << " m/s)";
+      CsvTable csv(thresholds.str(),
+                   {"reference_x_m", "arrival_time_s", "used_in_fit", "section_arrival_time_s"},
+                   10);
       const auto& section_t = res.section_arrivals.times(); // one per slab, as the tracers
       for (std::size_t q = 0; q < tracer_nodes.size(); ++q) {
         const double x = tracers.reference_x(q);
-        csv << x << ","
-            << tracers.arrival_time(q, (su.problem.threshold_fraction * su.problem.speed)) << ","
-            << (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0) << ","
-            << (q < section_t.size() ? section_t[q] : NAN) << "\n";
+        csv.row(x, tracers.arrival_time(q, (su.problem.threshold_fraction * su.problem.speed)),
+                (x >= su.problem.fit_from * Lx && x <= su.problem.fit_to * Lx ? 1 : 0),
+                (q < section_t.size() ? section_t[q] : NAN));
       }
-      h5::write_text_atomic(app.output("arrival_times.csv").string(), csv.str());
-      std::ostringstream tv;
-      tv << "# x-velocity [m/s] of tracers at 1/4, 1/2, 3/4 of the column and its rear face\n"
-         << "time_s,vx_quarter_m_s,vx_half_m_s,vx_three_quarter_m_s,vx_rear_m_s\n"
-         << std::setprecision(8);
+      h5::write_text_atomic(app.output("arrival_times.csv").string(), csv.text());
+      CsvTable tv(
+          "x-velocity [m/s] of tracers at 1/4, 1/2, 3/4 of the column and its rear face",
+          {"time_s", "vx_quarter_m_s", "vx_half_m_s", "vx_three_quarter_m_s", "vx_rear_m_s"}, 8);
       const std::size_t nq = tracer_nodes.size();
       const std::size_t stride = std::max<std::size_t>(1, tracers.samples() / 4000);
       for (std::size_t n = 0; n < tracers.samples(); n += stride)
-        tv << tracers.times()[n] << "," << tracers.vx(n, nq / 4) << "," << tracers.vx(n, nq / 2)
-           << "," << tracers.vx(n, 3 * nq / 4) << "," << tracers.vx(n, nq - 1) << "\n";
-      h5::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.str());
-      std::ostringstream fr;
-      fr << "# connected pieces over intact bonds at the end, largest first (at most 50): body "
-            "0 impactor, 1 column; mass-weighted centroid and velocity; touches_rear_face 1/0\n"
-            "fragment,body,nodes,mass_kg,centroid_x_m,centroid_y_m,centroid_z_m,velocity_x_m_s,"
-            "velocity_y_m_s,velocity_z_m_s,touches_rear_face\n";
+        tv.row(tracers.times()[n], tracers.vx(n, nq / 4), tracers.vx(n, nq / 2),
+               tracers.vx(n, 3 * nq / 4), tracers.vx(n, nq - 1));
+      h5::write_text_atomic(app.output("tracer_velocity.csv").string(), tv.text());
+      CsvTable fr(
+          "connected pieces over intact bonds at the end, largest first (at most 50): body "
+          "0 impactor, 1 column; mass-weighted centroid and velocity; touches_rear_face 1/0",
+          {"fragment", "body", "nodes", "mass_kg", "centroid_x_m", "centroid_y_m", "centroid_z_m",
+           "velocity_x_m_s", "velocity_y_m_s", "velocity_z_m_s", "touches_rear_face"});
       for (std::size_t k = 0; k < std::min<std::size_t>(frags.size(), 50); ++k) {
         const auto& f = frags[k];
-        fr << k << "," << f.body << "," << f.nodes << "," << f.mass << "," << f.centroid[0] << ","
-           << f.centroid[1] << "," << f.centroid[2] << "," << f.velocity[0] << "," << f.velocity[1]
-           << "," << f.velocity[2] << "," << f.touches_rear_face << "\n";
+        fr.row(k, f.body, f.nodes, f.mass, f.centroid[0], f.centroid[1], f.centroid[2],
+               f.velocity[0], f.velocity[1], f.velocity[2], f.touches_rear_face);
       }
-      h5::write_text_atomic(app.output("fragments.csv").string(), fr.str());
-      std::ostringstream ec;
-      ec << "# global checks every " << su.energy_interval << " steps\n"
-         << "time_s,kinetic_J,elastic_J,contact_J,total_J,momentum_x_kg_m_s,momentum_y_kg_m_s,"
-            "momentum_z_kg_m_s\n"
-         << std::setprecision(12);
+      h5::write_text_atomic(app.output("fragments.csv").string(), fr.text());
+      CsvTable ec("global checks every " + std::to_string(su.energy_interval) + " steps",
+                  {"time_s", "kinetic_J", "elastic_J", "contact_J", "total_J", "momentum_x_kg_m_s",
+                   "momentum_y_kg_m_s", "momentum_z_kg_m_s"},
+                  12);
       for (std::size_t r = 0; r + 8 <= checks.size(); r += 8)
-        for (int c = 0; c < 8; ++c) ec << checks[r + c] << (c == 7 ? "\n" : ",");
-      h5::write_text_atomic(app.output("energy.csv").string(), ec.str());
+        ec.row_of(std::span<const double>(checks.data() + r, 8));
+      h5::write_text_atomic(app.output("energy.csv").string(), ec.text());
       if (!extra_nodes.empty()) {
-        std::ostringstream xt;
-        xt << "# extra tracers (nearest nodes to tracers/extra_points): x-position [m], "
-              "x-velocity and speed [m/s]\ntime_s";
+        std::vector<std::string> columns{"time_s"};
         for (std::size_t q = 0; q < extra_nodes.size(); ++q)
-          xt << ",x_" << q << ",vx_" << q << ",speed_" << q;
-        xt << "\n" << std::setprecision(8);
+          for (const char* what : {"x_", "vx_", "speed_"})
+            columns.push_back(what + std::to_string(q));
+        CsvTable xt("extra tracers (nearest nodes to tracers/extra_points): x-position [m], "
+                    "x-velocity and speed [m/s]",
+                    std::move(columns), 8);
         const std::size_t stride = std::max<std::size_t>(1, extra.samples() / 4000);
         for (std::size_t n = 0; n < extra.samples(); n += stride) {
-          xt << extra.times()[n];
+          xt.cell(extra.times()[n]);
           for (std::size_t q = 0; q < extra_nodes.size(); ++q)
-            xt << "," << extra.x(n, q) << "," << extra.vx(n, q) << "," << extra.speed(n, q);
-          xt << "\n";
+            xt.cell(extra.x(n, q)).cell(extra.vx(n, q)).cell(extra.speed(n, q));
+          xt.end_row();
         }
-        h5::write_text_atomic(app.output("extra_tracers.csv").string(), xt.str());
+        h5::write_text_atomic(app.output("extra_tracers.csv").string(), xt.text());
       }
     }
     const bool strong = su.problem.speed > 3000.;

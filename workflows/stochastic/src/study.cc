@@ -7,9 +7,11 @@
 #include "periscale/core/xdmf.h"
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/csv.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/random_field_parameters.h"
 
+#include "case_statistics.h"
 #include "realization_file.h"
 
 #include <mpi.h>
@@ -36,6 +38,10 @@ namespace periscale::workflows {
 
 using namespace periscale::peridynamics;
 namespace P = dealii::Patterns;
+using detail::case_columns;
+using detail::case_statistics;
+using detail::CaseColumns;
+using detail::CaseStats;
 using detail::load;
 using detail::Loaded;
 using detail::probe_columns;
@@ -354,18 +360,6 @@ std::pair<double, double> wilson(std::size_t k, std::size_t n) {
   return {std::max(0., c - h), std::min(1., c + h)};
 }
 
-struct CaseStats {
-  std::size_t n = 0, spalls = 0, plane_spalls = 0, ejections = 0;
-  double before_joint = NAN, across_joint = NAN, ejection_mass = NAN;
-  EnsembleSummary wave, damage, spall_mass;
-  // bulk front (SectionArrivals): ensemble summary, naive run, difference and its 95 % CI
-  EnsembleSummary front{NAN, NAN, NAN, NAN, 0};
-  double naive_front = NAN, front_diff = NAN, front_diff_ci = NAN;
-  double naive_wave = NAN, naive_stderr = NAN, paper = NAN, seconds = 0.;
-  bool naive_spall = false, naive_plane = false, naive_ejection = false, has_naive = false;
-  double diff = NAN, diff_ci = NAN, spall_velocity = NAN;
-};
-
 } // namespace
 
 namespace {
@@ -642,24 +636,54 @@ void StudyRun::gather() {
   ens.attribute("/", "study", def.name);
   ens.attribute("/", "seed", std::int64_t(opt.seed));
   ens.attribute("/", "spacing_m", base.problem.options.spacing);
-  std::ostringstream table, conv, hist, json_cases;
+  std::ostringstream json_cases;
   std::vector<std::pair<std::string, std::vector<xdmf::Grid>>> midplane_xdmf;
-  table << "case,label,impact_speed_m_s,realizations,wave_speed_mean_m_s,wave_speed_sd_m_s,"
-           "wave_speed_ci95_m_s,naive_wave_speed_m_s,difference_m_s,difference_ci95_m_s,"
-           "paper_wave_speed_m_s,spall_fraction,spall_fraction_ci95_low,"
-           "spall_fraction_ci95_high,naive_spall,spall_mass_mean_kg,spall_velocity_mean_m_s,"
-           "column_damage_mean,column_damage_sd,seconds_per_realization,wave_speed_n,"
-           "spall_damage_plane_fraction,spall_damage_plane_ci95_low,"
-           "spall_damage_plane_ci95_high,rear_ejection_fraction,rear_ejection_ci95_low,"
-           "rear_ejection_ci95_high,rear_ejection_mass_fraction_mean,"
-           "wave_speed_before_joint_m_s,wave_speed_across_joint_m_s,bulk_front_speed_mean_m_s,"
-           "bulk_front_speed_sd_m_s,bulk_front_speed_ci95_m_s,bulk_front_speed_n,"
-           "naive_bulk_front_speed_m_s,bulk_front_difference_m_s,"
-           "bulk_front_difference_ci95_m_s,naive_spall_damage_plane,naive_rear_ejection\n"
-        << std::setprecision(8);
-  conv << "case,impact_speed_m_s,n,running_mean_m_s,running_ci95_m_s\n" << std::setprecision(8);
-  hist << "case,impact_speed_m_s,time_s,probe,mean_vx_m_s,sd_vx_m_s,ci95_vx_m_s,naive_vx_m_s\n"
-       << std::setprecision(7);
+  CsvTable table("",
+                 {"case",
+                  "label",
+                  "impact_speed_m_s",
+                  "realizations",
+                  "wave_speed_mean_m_s",
+                  "wave_speed_sd_m_s",
+                  "wave_speed_ci95_m_s",
+                  "naive_wave_speed_m_s",
+                  "difference_m_s",
+                  "difference_ci95_m_s",
+                  "paper_wave_speed_m_s",
+                  "spall_fraction",
+                  "spall_fraction_ci95_low",
+                  "spall_fraction_ci95_high",
+                  "naive_spall",
+                  "spall_mass_mean_kg",
+                  "spall_velocity_mean_m_s",
+                  "column_damage_mean",
+                  "column_damage_sd",
+                  "seconds_per_realization",
+                  "wave_speed_n",
+                  "spall_damage_plane_fraction",
+                  "spall_damage_plane_ci95_low",
+                  "spall_damage_plane_ci95_high",
+                  "rear_ejection_fraction",
+                  "rear_ejection_ci95_low",
+                  "rear_ejection_ci95_high",
+                  "rear_ejection_mass_fraction_mean",
+                  "wave_speed_before_joint_m_s",
+                  "wave_speed_across_joint_m_s",
+                  "bulk_front_speed_mean_m_s",
+                  "bulk_front_speed_sd_m_s",
+                  "bulk_front_speed_ci95_m_s",
+                  "bulk_front_speed_n",
+                  "naive_bulk_front_speed_m_s",
+                  "bulk_front_difference_m_s",
+                  "bulk_front_difference_ci95_m_s",
+                  "naive_spall_damage_plane",
+                  "naive_rear_ejection"},
+                 8);
+  CsvTable conv("", {"case", "impact_speed_m_s", "n", "running_mean_m_s", "running_ci95_m_s"}, 8);
+  CsvTable hist("",
+                {"case", "impact_speed_m_s", "time_s", "probe", "mean_vx_m_s", "sd_vx_m_s",
+                 "ci95_vx_m_s", "naive_vx_m_s"},
+                7);
   std::vector<std::string> json_items;
   std::map<std::pair<std::size_t, std::size_t>, Loaded> first;
   const char* probes[4] = {"quarter", "half", "three_quarter", "rear"};
@@ -668,7 +692,6 @@ void StudyRun::gather() {
       const StudyCase& sc = cases[c];
       if (!sc.runs_at(opt.speeds[v])) continue;
       const std::string g = "/" + sc.name + "/" + speed_key(opt.speeds[v]);
-      CaseStats st;
       std::vector<Loaded> rs;
       std::vector<double> indices; // realization index of each entry of rs
       for (long r = 0; r < long(n_of[c]); ++r) {
@@ -682,97 +705,51 @@ void StudyRun::gather() {
         indices.push_back(double(r));
       }
       if (rs.empty()) continue; // nothing to gather for this case and speed
-      st.n = rs.size();
-      std::vector<double> w, dmg, smass, sv;
-      std::vector<std::uint8_t> spall01, plane01, eject01; // the three criteria, per realization
-      for (const auto& l : rs) {
-        if (std::isfinite(l.wave_speed)) w.push_back(l.wave_speed);
-        dmg.push_back(l.damage);
-        smass.push_back(l.spall_mass);
-        spall01.push_back(l.spall);
-        plane01.push_back(l.damage_plane);
-        eject01.push_back(l.ejection);
-        st.spalls += l.spall;
-        st.plane_spalls += l.damage_plane;
-        st.ejections += l.ejection;
-        if (l.spall) sv.push_back(l.spall_velocity);
-        st.seconds += l.seconds / double(rs.size());
-      }
-      st.wave = summarize(w);
-      std::vector<double> fw; // bulk-front speeds, failed fits left out (n reported)
-      for (const auto& l : rs)
-        if (std::isfinite(l.bulk_front)) fw.push_back(l.bulk_front);
-      if (!fw.empty()) st.front = summarize(fw);
-      {
-        std::vector<double> em, bj, aj;
-        for (const auto& l : rs) {
-          if (std::isfinite(l.ejection_mass)) em.push_back(l.ejection_mass);
-          if (std::isfinite(l.before_joint)) bj.push_back(l.before_joint);
-          if (std::isfinite(l.across_joint)) aj.push_back(l.across_joint);
-        }
-        if (!em.empty()) st.ejection_mass = summarize(em).mean;
-        if (!bj.empty()) st.before_joint = summarize(bj).mean;
-        if (!aj.empty()) st.across_joint = summarize(aj).mean;
-      }
-      st.damage = summarize(dmg);
-      st.spall_mass = summarize(smass);
-      if (!sv.empty()) st.spall_velocity = summarize(sv).mean;
-      st.paper = paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables);
+      // statistics (pure: case_statistics.cc), then the outputs
+      const CaseColumns col = case_columns(rs);
       Loaded naive;
+      bool has_naive = false;
       const std::string nf = app.output(job_file(sc, opt.speeds[v], -1)).string();
       const bool wants_naive = opt.naive && (sc.heterogeneity.random() || opt.all_as_ensembles);
       if (wants_naive && done(nf, signature_of[nf])) {
         naive = load(nf);
         revisions.insert(naive.revision);
-        st.has_naive = true;
+        has_naive = true;
       } else if (wants_naive) {
         missing.push_back(job_file(sc, opt.speeds[v], -1));
       } else if (!sc.heterogeneity.random() && !rs.empty()) {
         naive = rs[0]; // deterministic: Strategy 1 = Strategy 2
-        st.has_naive = true;
+        has_naive = true;
       }
-      if (st.has_naive) {
-        st.naive_wave = naive.wave_speed;
-        st.naive_stderr = naive.fit_stderr;
-        st.naive_spall = naive.spall;
-        st.naive_plane = naive.damage_plane;
-        st.naive_ejection = naive.ejection;
-        st.diff = st.wave.mean - st.naive_wave;
-        const double ci_fit = std::isfinite(naive.fit_stderr) ? 1.96 * naive.fit_stderr : 0.;
-        st.diff_ci = std::sqrt(std::pow(st.wave.n > 1 ? st.wave.ci95 : 0., 2) + ci_fit * ci_fit);
-        st.naive_front = naive.bulk_front;
-        if (!fw.empty() && std::isfinite(naive.bulk_front)) {
-          st.front_diff = st.front.mean - naive.bulk_front;
-          const double cf =
-              std::isfinite(naive.bulk_front_stderr) ? 1.96 * naive.bulk_front_stderr : 0.;
-          st.front_diff_ci = std::sqrt(std::pow(fw.size() > 1 ? st.front.ci95 : 0., 2) + cf * cf);
-        }
-      }
+      const CaseStats st =
+          case_statistics(rs, col, has_naive ? &naive : nullptr,
+                          paper_value(opt.reference_file, sc, opt.speeds[v], def.paper_tables));
       const auto [wl, wh] = wilson(st.spalls, st.n);
-      table << sc.name << ",\"" << sc.label << "\"," << opt.speeds[v] << "," << st.n << ","
-            << st.wave.mean << "," << st.wave.sd << "," << st.wave.ci95 << "," << st.naive_wave
-            << "," << st.diff << "," << st.diff_ci << "," << st.paper << ","
-            << double(st.spalls) / double(std::max<std::size_t>(1, st.n)) << "," << wl << "," << wh
-            << "," << (st.has_naive ? (st.naive_spall ? "1" : "0") : "") << ","
-            << st.spall_mass.mean << "," << st.spall_velocity << "," << st.damage.mean << ","
-            << st.damage.sd << "," << st.seconds << "," << w.size();
+      table.cell(sc.name).cell("\"" + sc.label + "\"").cell(opt.speeds[v]).cell(st.n);
+      table.cell(st.wave.mean).cell(st.wave.sd).cell(st.wave.ci95).cell(st.naive_wave);
+      table.cell(st.diff).cell(st.diff_ci).cell(st.paper);
+      table.cell(double(st.spalls) / double(std::max<std::size_t>(1, st.n))).cell(wl).cell(wh);
+      table.cell(st.has_naive ? (st.naive_spall ? "1" : "0") : "");
+      table.cell(st.spall_mass.mean).cell(st.spall_velocity).cell(st.damage.mean);
+      table.cell(st.damage.sd).cell(st.seconds).cell(col.wave.size());
       {
         const auto [pl, ph] = wilson(st.plane_spalls, st.n);
         const auto [el, eh] = wilson(st.ejections, st.n);
         const double nn = double(std::max<std::size_t>(1, st.n));
-        table << "," << double(st.plane_spalls) / nn << "," << pl << "," << ph << ","
-              << double(st.ejections) / nn << "," << el << "," << eh << "," << st.ejection_mass
-              << "," << st.before_joint << "," << st.across_joint << "," << st.front.mean << ","
-              << st.front.sd << "," << (fw.size() > 1 ? st.front.ci95 : NAN) << "," << fw.size()
-              << "," << st.naive_front << "," << st.front_diff << "," << st.front_diff_ci << ","
-              << (st.has_naive ? (st.naive_plane ? "1" : "0") : "") << ","
-              << (st.has_naive ? (st.naive_ejection ? "1" : "0") : "") << "\n";
+        table.cell(double(st.plane_spalls) / nn).cell(pl).cell(ph);
+        table.cell(double(st.ejections) / nn).cell(el).cell(eh).cell(st.ejection_mass);
+        table.cell(st.before_joint).cell(st.across_joint);
+        table.cell(st.front.mean).cell(st.front.sd);
+        table.cell(col.front.size() > 1 ? st.front.ci95 : NAN).cell(col.front.size());
+        table.cell(st.naive_front).cell(st.front_diff).cell(st.front_diff_ci);
+        table.cell(st.has_naive ? (st.naive_plane ? "1" : "0") : "");
+        table.cell(st.has_naive ? (st.naive_ejection ? "1" : "0") : "");
+        table.end_row();
       }
       // convergence of the ensemble mean wave speed with N
-      for (std::size_t n = 1; n <= w.size(); ++n) {
-        const auto s = summarize(std::span<const double>(w.data(), n));
-        conv << sc.name << "," << opt.speeds[v] << "," << n << "," << s.mean << ","
-             << (n > 1 ? s.ci95 : NAN) << "\n";
+      for (std::size_t n = 1; n <= col.wave.size(); ++n) {
+        const auto s = summarize(std::span<const double>(col.wave.data(), n));
+        conv.row(sc.name, opt.speeds[v], n, s.mean, (n > 1 ? s.ci95 : NAN));
       }
       // tracer histories: element-wise statistics
       std::vector<const std::vector<double>*> hv;
@@ -782,12 +759,10 @@ void StudyRun::gather() {
       for (std::size_t n = 0; n < ht.size(); ++n)
         for (int q = 0; q < 4; ++q) {
           const auto& s = hs[n * 4 + q];
-          hist << sc.name << "," << opt.speeds[v] << "," << ht[n] << "," << probes[q] << ","
-               << s.mean << "," << s.sd << "," << (s.n > 1 ? s.ci95 : NAN) << ","
-               << (st.has_naive && naive.history_vx.size() == hs.size()
-                       ? naive.history_vx[n * 4 + q]
-                       : NAN)
-               << "\n";
+          hist.row(sc.name, opt.speeds[v], ht[n], probes[q], s.mean, s.sd, (s.n > 1 ? s.ci95 : NAN),
+                   (st.has_naive && naive.history_vx.size() == hs.size()
+                        ? naive.history_vx[n * 4 + q]
+                        : NAN));
         }
       // mid-plane speed fields: per node over realizations (same nodes in every realization)
       const std::size_t M = rs[0].mid_x.size(), F = rs[0].field_times.size();
@@ -815,15 +790,15 @@ void StudyRun::gather() {
       ens.write(g + "/realization_index", indices, {"1", "index of each realization loaded"});
       ens.write(g + "/wave_speed_fit_stderr_m_s", wse,
                 {"m/s", "standard error of the wave-speed fit" + each});
-      ens.write(g + "/spall", {spall01.size()}, spall01.data(),
+      ens.write(g + "/spall", {col.spall.size()}, col.spall.data(),
                 {"1", "spall by the connectivity criterion" + each + ": 1 yes, 0 no"});
-      ens.write(g + "/spall_damage_plane", {plane01.size()}, plane01.data(),
+      ens.write(g + "/spall_damage_plane", {col.plane.size()}, col.plane.data(),
                 {"1", "spall by the damage-plane criterion" + each + ": 1 yes, 0 no"});
-      ens.write(g + "/rear_ejection", {eject01.size()}, eject01.data(),
+      ens.write(g + "/rear_ejection", {col.ejection.size()}, col.ejection.data(),
                 {"1", "rear-face ejection at the last field time" + each + ": 1 yes, 0 no"});
-      ens.write(g + "/spall_mass_kg", smass,
+      ens.write(g + "/spall_mass_kg", col.spall_mass,
                 {"kg", "mass of the spalled pieces (connectivity criterion)" + each});
-      ens.write(g + "/column_damage", dmg,
+      ens.write(g + "/column_damage", col.damage,
                 {"1", "mean damage of the column's nodes at the end" + each});
       ens.write(g + "/history_time_s", ht, {"s", "time of each history sample"});
       std::vector<double> hall;
@@ -923,7 +898,7 @@ void StudyRun::gather() {
           {"heterogeneity", json_string(sc.heterogeneity.describe())},
           {"impact_speed_m_s", json_number(opt.speeds[v])},
           {"realizations", std::to_string(st.n)},
-          {"wave_speed_n", std::to_string(w.size())},
+          {"wave_speed_n", std::to_string(col.wave.size())},
           {"spall_damage_plane_fraction",
            json_number(double(st.plane_spalls) / double(std::max<std::size_t>(1, st.n)))},
           {"rear_ejection_fraction",
@@ -932,8 +907,8 @@ void StudyRun::gather() {
           {"wave_speed_across_joint_m_s", json_number(st.across_joint)},
           {"wave_speed_mean_m_s", json_number(st.wave.mean)},
           {"bulk_front_speed_mean_m_s", json_number(st.front.mean)},
-          {"bulk_front_speed_ci95_m_s", json_number(fw.size() > 1 ? st.front.ci95 : NAN)},
-          {"bulk_front_speed_n", std::to_string(fw.size())},
+          {"bulk_front_speed_ci95_m_s", json_number(col.front.size() > 1 ? st.front.ci95 : NAN)},
+          {"bulk_front_speed_n", std::to_string(col.front.size())},
           {"naive_bulk_front_speed_m_s", json_number(st.naive_front)},
           {"wave_speed_sd_m_s", json_number(st.wave.sd)},
           {"wave_speed_ci95_m_s", json_number(st.wave.n > 1 ? st.wave.ci95 : NAN)},
@@ -958,9 +933,9 @@ void StudyRun::gather() {
   ens.commit();
   for (const auto& [file, grids] : midplane_xdmf)
     xdmf::write(app.output(file).string(), "midplane", grids, xdmf::Collection::temporal);
-  h5::write_text_atomic(app.output("table.csv").string(), table.str());
-  h5::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.str());
-  h5::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.str());
+  h5::write_text_atomic(app.output("table.csv").string(), table.text());
+  h5::write_text_atomic(app.output("wave_speed_convergence.csv").string(), conv.text());
+  h5::write_text_atomic(app.output("tracer_velocity_ensemble.csv").string(), hist.text());
 
   // field differences between cases (time-step study): every node's final speed
   std::vector<std::string> diff_items;
