@@ -1,5 +1,5 @@
 #pragma once
-// Internal to periscale_randomfields: the small helpers hdf5_io.cc and hdf5_parallel.cc share.
+// Internal to periscale_core: the small helpers hdf5_io.cc and hdf5_parallel.cc share.
 #include <hdf5.h>
 
 #include <stdexcept>
