@@ -99,7 +99,8 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   // is usable only with its signature, which comes last, and appears under `path` only whole.
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  const std::uint64_t N = size(), K = stencil_.size(), b = own_begin_, n = own_end_ - own_begin_;
+  const std::uint64_t N = size(), K = lattice_.stencil().size(), b = own_begin_,
+                      n = own_end_ - own_begin_;
   const std::string checksum = state_checksum_text(); // collective
   h5::write_collectively(
       path, comm,
@@ -143,7 +144,7 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
 
 void System::write_checkpoint_file(const std::string& path, const std::string& sig,
                                    const std::function<void(h5::File&)>& extra) const {
-  const std::uint64_t N = size(), K = stencil_.size();
+  const std::uint64_t N = size(), K = lattice_.stencil().size();
   auto f = h5::File::create(path);
   f.write("/px", {N}, px.data(), checkpoint_about("/px"));
   f.write("/py", {N}, py.data(), checkpoint_about("/py"));
@@ -219,7 +220,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       try {
         // this rank's own nodes' positions and velocities (its halo and contact partners come
         // from their owners below, as after any step): no rank reads every node's
-        const std::size_t n = size(), K = stencil_.size(), m = own_end_ - own_begin_;
+        const std::size_t n = size(), K = lattice_.stencil().size(), m = own_end_ - own_begin_;
         const char* names[6] = {"/px", "/py", "/pz", "/vx", "/vy", "/vz"};
         for (int a = 0; a < 6; ++a) own_kin[a] = f->read_column_block(names[a], 0, n, b, m);
         // this rank's bond window of every row
@@ -292,7 +293,8 @@ std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std:
   // addition is exact in any order, so the threads and the ranks each add their own nodes and
   // the value is the one-rank value on any rank and thread count; it costs one pass over the
   // state in parallel (a byte-serial hash of the 165 MB paper-problem state took 0.24 s).
-  const std::size_t K = stencil_.size(), N = size(), b = own_begin_, n = own_end_ - own_begin_;
+  const std::size_t K = lattice_.stencil().size(), N = size(), b = own_begin_,
+                    n = own_end_ - own_begin_;
   const std::size_t rows = 6 + K * (plastic ? 2 : 1);
   std::uint64_t sum = 0;
 #pragma omp parallel for reduction(+ : sum) schedule(static)

@@ -38,7 +38,7 @@ bool System::contact_list_stale() const {
                                                     : lo0, lo1, lo2) reduction(max                 \
                                                                                : hi0, hi1, hi2)
   for (std::int64_t i = i0; i < N; ++i) {
-    if (!active_[i]) continue;
+    if (!lattice_.active(i)) continue;
     const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
     const double dx = px[w] - bx_[o], dy = py[w] - by_[o], dz = pz[w] - bz_[o];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
@@ -56,7 +56,7 @@ bool System::contact_list_stale() const {
   bool stale = false;
 #pragma omp parallel for schedule(static) reduction(|| : stale)
   for (std::int64_t i = i0; i < N; ++i) {
-    if (!active_[i]) continue;
+    if (!lattice_.active(i)) continue;
     const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
     const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
@@ -76,7 +76,7 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   const double reach = (opt_.contact.max_distance_factor + opt_.contact.skin_factor) * opt_.spacing;
   std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
   for (std::size_t i = own_begin_; i < own_end_; ++i) {
-    if (!active_[i]) continue;
+    if (!lattice_.active(i)) continue;
     const double x[3] = {px[kin(i)], py[kin(i)], pz[kin(i)]};
     for (int a = 0; a < 3; ++a)
       box[a] = std::min(box[a], x[a]), box[3 + a] = std::max(box[3 + a], x[a]);
@@ -91,8 +91,9 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
     if (overlap)
       for (std::size_t i = own_begin_; i < own_end_; ++i) {
         const std::size_t w = kin(i);
-        if (active_[i] && px[w] >= b[0] - reach && px[w] <= b[3] + reach && py[w] >= b[1] - reach &&
-            py[w] <= b[4] + reach && pz[w] >= b[2] - reach && pz[w] <= b[5] + reach)
+        if (lattice_.active(i) && px[w] >= b[0] - reach && px[w] <= b[3] + reach &&
+            py[w] >= b[1] - reach && py[w] <= b[4] + reach && pz[w] >= b[2] - reach &&
+            pz[w] <= b[5] + reach)
           out[q].push_back(std::uint32_t(i));
       }
   }
@@ -125,7 +126,7 @@ void System::build_contact_list() {
   const std::size_t N = size();
   ContactSearch in;
   in.nodes = N;
-  in.bodies = bodies_.size();
+  in.bodies = lattice_.bodies().size();
   // a rank lists its own nodes' partners (the only ones its force and energy loops read)
   in.search_begin = own_begin_;
   in.search_end = own_end_;
@@ -151,16 +152,16 @@ void System::build_contact_list() {
     orx.push_back(r[0]), ory.push_back(r[1]), orz.push_back(r[2]);
   }
   in.other_rx = orx.data(), in.other_ry = ory.data(), in.other_rz = orz.data();
-  in.active = active_.data();
-  in.node_body = node_body_.data();
-  in.body_first = body_first_.data();
-  in.body_n = body_n_.data();
+  in.active = lattice_.active_flags();
+  in.node_body = lattice_.body_flags();
+  in.body_first = lattice_.body_first().data();
+  in.body_n = lattice_.body_n().data();
   in.spacing = opt_.spacing;
   in.skin = opt_.contact.skin_factor * opt_.spacing;
   in.max_distance = opt_.contact.max_distance_factor * opt_.spacing;
   in.distance_factor = opt_.contact.distance_factor;
   in.horizon_factor = opt_.horizon_factor;
-  in.max_perturbation = max_perturbation_;
+  in.max_perturbation = lattice_.max_perturbation();
   contact_.build(in);
   contact_k_.resize(contact_.j.size());
   // a partner's micromodulus: this rank's (property window) or the one its owner sent

@@ -24,8 +24,8 @@ namespace periscale::peridynamics {
 template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
   // f(r0, e, omega beta V) over node i's bonds that carry force; a pre-cut bond's extension
   // counts as min(e, 0) (state_kernel.inc)
-  const BodyLattice& b = bodies_[node_body_[i]];
-  for (std::size_t k = 0; k < stencil_.size(); ++k) {
+  const BodyLattice& b = lattice_.bodies()[lattice_.body_index(i)];
+  for (std::size_t k = 0; k < lattice_.stencil().size(); ++k) {
     const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
@@ -89,17 +89,19 @@ double System::bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t 
   const double r0 = bond_reference_length(i, k);
   const double s = (r - r0) / r0;
   const double sy = uniform_ ? syb : bond_sy_[bond_slot(i, k)];
-  const double syc = bodies_[node_body_[i]].material.compressive_yield_ratio * sy;
+  const double syc =
+      lattice_.bodies()[lattice_.body_index(i)].material.compressive_yield_ratio * sy;
   const double p = Law::has_plastic_stretch ? plastic_stretch[bond_slot(i, k)] : 0.;
   const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
-  const double wv = uniform_ ? cb * stencil_.volume_factor[k] * volume_ : bond_c_[bond_slot(i, k)];
+  const double wv =
+      uniform_ ? cb * lattice_.stencil().volume_factor[k] * volume_ : bond_c_[bond_slot(i, k)];
   return 0.5 * wv * r0 * Law::potential(se, sy, syc, p);
 }
 
 template <BondModel M> double System::energy_density(std::size_t i) const {
   // W_i = 1/2 sum_j w_ij V_j beta_ij
-  const std::size_t K = stencil_.size();
-  const BodyLattice& b = bodies_[node_body_[i]];
+  const std::size_t K = lattice_.stencil().size();
+  const BodyLattice& b = lattice_.bodies()[lattice_.body_index(i)];
   const double cb = micromodulus(b.material.bulk_modulus, delta_);
   const double syb = yield_stretch(b.material.bulk_modulus, b.material.yield_strength);
   double W = 0.;
@@ -180,13 +182,14 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   using BondM =
       std::conditional_t<state_based, std::integral_constant<BondModel, BondModel::elastic_brittle>,
                          std::integral_constant<BondModel, M>>;
-  const std::size_t K = stencil_.size(), B = 2048;
+  const std::size_t K = lattice_.stencil().size(), B = 2048;
   const std::size_t n0 = own_begin_, n1 = own_end_, nb = (n1 - n0 + B - 1) / B;
   const double df = opt_.contact.distance_factor;
   const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
-  std::vector<double> cb(bodies_.size()), syb(bodies_.size()), kcb(bodies_.size());
-  for (std::size_t q = 0; q < bodies_.size(); ++q) {
-    const auto& m = bodies_[q].material;
+  std::vector<double> cb(lattice_.bodies().size()), syb(lattice_.bodies().size()),
+      kcb(lattice_.bodies().size());
+  for (std::size_t q = 0; q < lattice_.bodies().size(); ++q) {
+    const auto& m = lattice_.bodies()[q].material;
     cb[q] = micromodulus(m.bulk_modulus, delta_);
     syb[q] = yield_stretch(m.bulk_modulus, m.yield_strength);
     kcb[q] = ContactLaw::stiffness(opt_.contact.contact_factor, cb[q], volume_, delta_);
@@ -196,8 +199,9 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
     const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
     for (std::size_t i = c0; i < c1; ++i) {
       const std::size_t s = kin(i);
-      kinetic[i - n0] =
-          active_[i] ? 0.5 * node_mass(i) * (vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]) : 0.;
+      kinetic[i - n0] = lattice_.active(i)
+                            ? 0.5 * node_mass(i) * (vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s])
+                            : 0.;
       elastic[i - n0] = 0.;
       contact[i - n0] = 0.;
     }
@@ -205,8 +209,8 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
       for (std::size_t i = c0; i < c1; ++i) {
         const auto state = bond_state[bond_slot(i, k)];
         if (state == absent) continue;
-        const std::size_t bi = node_body_[i];
-        const std::size_t j = std::size_t(std::int64_t(i) + bodies_[bi].linear_offset[k]);
+        const std::size_t bi = lattice_.body_index(i);
+        const std::size_t j = std::size_t(std::int64_t(i) + lattice_.bodies()[bi].linear_offset[k]);
         const std::size_t wi = kin(i), wj = kin(j);
         const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -215,18 +219,18 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         if (opt_.contact.enabled) { // family pairs (applied in the bond kernel): same potential
           const double d = ContactLaw::distance(df, dmax, bond_reference_length(i, k));
           if (r >= d) continue;
-          const double kc = uniform_
-                                ? kcb[bi]
-                                : bond_c_[bond_slot(i, k)] *
-                                      ContactLaw::per_bond_row(opt_.contact.contact_factor,
-                                                               stencil_.volume_factor[k], delta_);
+          const double kc =
+              uniform_ ? kcb[bi]
+                       : bond_c_[bond_slot(i, k)] *
+                             ContactLaw::per_bond_row(opt_.contact.contact_factor,
+                                                      lattice_.stencil().volume_factor[k], delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
           contact[i - n0] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
         }
       }
     for (std::size_t i = c0; i < c1; ++i) {
       if (state_based)
-        elastic[i - n0] = active_[i] ? lps_energy_density(i) * volume_ : 0.;
+        elastic[i - n0] = lattice_.active(i) ? lps_energy_density(i) * volume_ : 0.;
       else
         elastic[i - n0] *= volume_;
       if (opt_.contact.enabled)

@@ -27,7 +27,7 @@ void System::distribute(MPI_Comm comm) {
 
 template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& window) const {
   if (!distributed()) return window;
-  const std::size_t K = stencil_.size(), N = size();
+  const std::size_t K = lattice_.stencil().size(), N = size();
   std::vector<T> all(window.empty() ? 0 : K * N);
   for (std::size_t k = 0; k < K && !all.empty(); ++k) {
     std::copy_n(window.data() + bond_slot(own_begin_, k), own_end_ - own_begin_,
@@ -54,10 +54,11 @@ void System::build_exchange() {
   auto add = [&](std::size_t i) {
     if (i < own_begin_ || i >= own_end_) need.push_back(std::uint32_t(i));
   };
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) { // halo slabs of every body held here
+  for (std::size_t bi = 0; bi < lattice_.bodies().size();
+       ++bi) { // halo slabs of every body held here
     const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
     if (s0 >= s1) continue;
-    const auto& b = bodies_[bi];
+    const auto& b = lattice_.bodies()[bi];
     const std::size_t sl = b.n[1] * b.n[2], a = s0 > W ? s0 - W : 0, e = std::min(b.n[0], s1 + W);
     for (std::size_t i = b.first + a * sl; i < b.first + e * sl; ++i) add(i);
   }

@@ -40,8 +40,8 @@ void System::validate_node_properties() const {
   const std::size_t N = size();
   // Every property must be valid at every node: the first bad one is named.
   for (std::size_t i = 0; i < N; ++i) {
-    if (!active_[i]) continue;
-    const std::string who = bodies_[body_of(i)].name;
+    if (!lattice_.active(i)) continue;
+    const std::string who = lattice_.bodies()[body_of(i)].name;
     auto check = [&](const char* what, double v) {
       if (!(v > 0.) || !std::isfinite(v))
         throw InvalidParameter(who + "/" + what, format_double(v), "(0, inf)",
@@ -63,7 +63,7 @@ void System::validate_node_properties() const {
 void System::choose_slabs_and_windows() {
   // reaction buffers of the half-bond kernel: one per slab distance 1..max |offset_x|
   reaction_slabs_ = 0;
-  for (const auto& o : stencil_.offset)
+  for (const auto& o : lattice_.stencil().offset)
     if (o[0] > 0) reaction_slabs_ = std::max(reaction_slabs_, std::size_t(o[0]));
   // The rank's slabs first (from the bond counts), so that the weighted volumes and the stable
   // step need scratch for the rank's nodes only; every rank computes the same cut.
@@ -77,7 +77,7 @@ void System::choose_slabs_and_windows() {
 }
 
 void System::derive_node_properties() {
-  const std::size_t K = stencil_.size();
+  const std::size_t K = lattice_.stencil().size();
   const std::size_t p0 = property_lo_, p1 = property_lo_ + property_stride_;
   micromodulus_.resize(property_stride_);
   for (std::size_t i = p0; i < p1; ++i)
@@ -91,12 +91,13 @@ void System::derive_node_properties() {
   if (opt_.surface_correction == SurfaceCorrection::energy) {
     surface_factor_.assign(property_stride_, 1.);
     double bulk = 0.;
-    for (std::size_t k = 0; k < K; ++k) bulk += stencil_.volume_factor[k] * stencil_.length[k];
+    for (std::size_t k = 0; k < K; ++k)
+      bulk += lattice_.stencil().volume_factor[k] * lattice_.stencil().length[k];
     for (std::size_t i = p0; i < p1; ++i) {
       double w = 0.;
       for (std::size_t k = 0; k < K; ++k)
         if (setup_state(i, k) != absent)
-          w += stencil_.volume_factor[k] * bond_reference_length(i, k);
+          w += lattice_.stencil().volume_factor[k] * bond_reference_length(i, k);
       surface_factor_[i - p0] = w > 0 ? bulk / w : 1.;
     }
   }
@@ -104,7 +105,7 @@ void System::derive_node_properties() {
   // rank tests its window and all must agree (the kernel variant is part of the bit pattern).
   uniform_ = opt_.surface_correction == SurfaceCorrection::none;
   for (std::size_t i = p0; i < p1 && uniform_; ++i) {
-    const Material& m = bodies_[node_body_[i]].material;
+    const Material& m = lattice_.bodies()[lattice_.body_index(i)].material;
     if (bulk_modulus[i - p0] != m.bulk_modulus || critical_stretch[i - p0] != m.critical_stretch ||
         yield_strength[i - p0] != m.yield_strength)
       uniform_ = false;
@@ -113,7 +114,8 @@ void System::derive_node_properties() {
   // the stiffest micromodulus of any node (the contact springs' bound in the stable step)
   largest_micromodulus_ = 0.;
   for (std::size_t i = own_begin_; i < own_end_; ++i)
-    if (active_[i]) largest_micromodulus_ = std::max(largest_micromodulus_, node_micromodulus(i));
+    if (lattice_.active(i))
+      largest_micromodulus_ = std::max(largest_micromodulus_, node_micromodulus(i));
   largest_micromodulus_ = domain_.max(largest_micromodulus_);
   if (is_state_based(opt_.bond_model)) {
     // m over the family the node starts with, then fixed (state_kernel.inc says why); over the
@@ -140,7 +142,7 @@ void System::choose_time_step() {
     const auto dts = stable_time_steps(own_begin_, own_end_);
     dt_stable_ = inf;
     for (std::size_t i = own_begin_; i < own_end_; ++i)
-      if (active_[i]) dt_stable_ = std::min(dt_stable_, dts[i - own_begin_]);
+      if (lattice_.active(i)) dt_stable_ = std::min(dt_stable_, dts[i - own_begin_]);
     dt_stable_ = domain_.min(dt_stable_);
   }
   contact_partners_dt_ = contact_partner_count();
@@ -152,7 +154,7 @@ void System::choose_time_step() {
     double vmax = 0.; // over every node: each rank its own, then the maximum (exact)
     for (std::size_t i = own_begin_; i < own_end_; ++i) {
       const std::size_t s = kin(i);
-      if (active_[i])
+      if (lattice_.active(i))
         vmax = std::max(vmax, std::sqrt(vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]));
     }
     vmax = domain_.max(vmax);
@@ -164,7 +166,7 @@ void System::choose_time_step() {
 }
 
 void System::allocate_window_state() {
-  const std::size_t K = stencil_.size();
+  const std::size_t K = lattice_.stencil().size();
   // From here on every per-bond array, the bond states included, holds only the rank's bond
   // window, so that their memory falls as 1/P (the property fields were cut first: the cut does
   // not add to the peak).
@@ -175,9 +177,9 @@ void System::allocate_window_state() {
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later); from the owners' rows, so
   // that every rank picks the one-rank variant
-  has_cut_.assign(bodies_.size(), 0);
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
-    const auto& b = bodies_[bi];
+  has_cut_.assign(lattice_.bodies().size(), 0);
+  for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
+    const auto& b = lattice_.bodies()[bi];
     const std::size_t lo = std::max(b.first, own_begin_),
                       hi = std::min(b.first + b.size(), own_end_);
     for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
@@ -191,13 +193,13 @@ void System::allocate_window_state() {
 }
 
 void System::derive_bond_properties() {
-  const std::size_t K = stencil_.size();
+  const std::size_t K = lattice_.stencil().size();
   const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
   inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
   for (std::size_t i = window_lo; i < window_hi; ++i)
     inv_density_[i - window_lo] = 1. / density[i - property_lo_];
   reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
-  if (perturbed_) {
+  if (lattice_.perturbed()) {
     bond_length_.assign(bond_stride_ * K, 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
@@ -214,7 +216,7 @@ void System::derive_bond_properties() {
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j));
           const double g = 0.5 * (surface_factor(i) + surface_factor(j));
-          bond_c_[bond_slot(i, k)] = c * g * stencil_.volume_factor[k] * volume_;
+          bond_c_[bond_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
           const double Y = pair_strength(yield_strength[i - property_lo_],
                                          yield_strength[j - property_lo_], opt_.yield_rule);
@@ -233,12 +235,12 @@ void System::decompose() {
   // one index range. A rank that starts inside a body also recomputes, from the R slabs behind
   // its first one, the bonds that reach its slabs (bond_kernel.inc); the cut balances that too.
   // Every rank computes the same cut from the same state.
-  const std::size_t K = stencil_.size(), N = size(), R = reaction_slabs_;
+  const std::size_t K = lattice_.stencil().size(), N = size(), R = reaction_slabs_;
   if (!distributed()) {
     own_begin_ = 0, own_end_ = N;
     domain_.set_node_ranges({0}, {int(N)});
     slab_own_.clear();
-    for (const auto& b : bodies_) slab_own_.insert(slab_own_.end(), {0, b.n[0]});
+    for (const auto& b : lattice_.bodies()) slab_own_.insert(slab_own_.end(), {0, b.n[0]});
     return;
   }
   std::vector<std::size_t> slab_node, slab_body; // first node and body of every slab
@@ -248,15 +250,15 @@ void System::decompose() {
   // which recomputes whole slabs)
   std::vector<double> reach;
   const bool whole_slabs = is_state_based(opt_.bond_model);
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
-    const auto& b = bodies_[bi];
+  for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
+    const auto& b = lattice_.bodies()[bi];
     const std::size_t sl = b.n[1] * b.n[2];
     for (std::size_t ix = 0; ix < b.n[0]; ++ix) {
       const std::size_t i0 = b.first + ix * sl;
       std::vector<double> by_dx(R + 1, 0.); // present forward bonds by offset_x
       for (std::size_t k = K / 2; k < K; ++k)
         for (std::size_t q = 0; q < sl; ++q)
-          by_dx[std::size_t(stencil_.offset[k][0])] += setup_state(i0 + q, k) != absent;
+          by_dx[std::size_t(lattice_.stencil().offset[k][0])] += setup_state(i0 + q, k) != absent;
       double w = 0.;
       for (double c : by_dx) w += c;
       slab_node.push_back(i0);
@@ -283,10 +285,11 @@ void System::decompose() {
   domain_.set_node_ranges(std::move(first), std::move(count));
   own_begin_ = node_of(cut[me]);
   own_end_ = node_of(cut[me + 1]);
-  slab_own_.assign(2 * bodies_.size(), 0);
+  slab_own_.assign(2 * lattice_.bodies().size(), 0);
   for (std::size_t g = cut[me]; g < cut[me + 1]; ++g) {
-    const std::size_t bi = slab_body[g], sl = bodies_[bi].n[1] * bodies_[bi].n[2];
-    const std::size_t ix = (slab_node[g] - bodies_[bi].first) / sl;
+    const std::size_t bi = slab_body[g],
+                      sl = lattice_.bodies()[bi].n[1] * lattice_.bodies()[bi].n[2];
+    const std::size_t ix = (slab_node[g] - lattice_.bodies()[bi].first) / sl;
     if (slab_own_[2 * bi] == slab_own_[2 * bi + 1]) slab_own_[2 * bi] = ix;
     slab_own_[2 * bi + 1] = ix + 1;
   }
@@ -310,10 +313,10 @@ void System::set_bond_window() {
 
 std::array<std::size_t, 2> System::owned_slabs_and(std::size_t margin) const {
   std::size_t lo = size(), hi = 0;
-  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+  for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
     const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
     if (s0 >= s1) continue;
-    const auto& b = bodies_[bi];
+    const auto& b = lattice_.bodies()[bi];
     const std::size_t sl = b.n[1] * b.n[2];
     lo = std::min(lo, b.first + (s0 > margin ? s0 - margin : 0) * sl);
     hi = std::max(hi, b.first + std::min(b.n[0], s1 + margin) * sl);

@@ -31,8 +31,8 @@ void System::set_time_step(double dt) {
 std::size_t System::contact_partner_count() const {
   std::size_t n = 0;
   if (opt_.contact.enabled)
-    for (std::size_t k = 0; k < stencil_.size(); ++k)
-      n += stencil_.length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
+    for (std::size_t k = 0; k < lattice_.stencil().size(); ++k)
+      n += lattice_.stencil().length[k] <= opt_.contact.max_distance_factor * opt_.spacing;
   return n;
 }
 
@@ -60,7 +60,8 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j)) * 0.5 *
                            (surface_factor(i) + surface_factor(j));
-          sum[i - lo] += stencil_.volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+          sum[i - lo] +=
+              lattice_.stencil().volume_factor[k] * volume_ * c / bond_reference_length(i, k);
         },
         lo, hi);
   const std::size_t partners = contact_partner_count();
@@ -73,7 +74,7 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
     }
   }
   for (std::size_t i = lo; i < hi; ++i)
-    if (active_[i] && sum[i - lo] > 0)
+    if (lattice_.active(i) && sum[i - lo] > 0)
       dt[i - lo] = std::sqrt(2. * density[i - property_lo_] / sum[i - lo]);
   return dt;
 }

@@ -39,6 +39,7 @@
 #include "periscale/core/names.h"
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/domain.h"
+#include "periscale/peridynamics/lattice.h"
 #include "periscale/peridynamics/material.h"
 
 #include <mpi.h>
@@ -53,15 +54,6 @@
 
 namespace periscale::peridynamics {
 
-struct BodySpec {
-  std::string name = "body";
-  Material material;
-  std::array<double, 3> corner{0., 0., 0.};     // min corner of the body's box [m]
-  std::array<double, 3> size{1e-2, 1e-2, 1e-2}; // edge lengths [m]; n = round(size / spacing)
-  std::array<double, 3> velocity{0., 0., 0.};   // initial velocity [m/s]
-};
-
-enum class PartialVolume { none, linear };     // linear: Parks et al. 2008 (LAMMPS PERI)
 enum class SurfaceCorrection { none, energy }; // energy method (Madenci & Oterkus 2014)
 enum class StiffnessRule { harmonic, arithmetic, geometric };
 // Influence function omega(|xi|) of the state-based model (Silling et al. 2007): one (Peridigm's
@@ -76,8 +68,6 @@ inline InfluenceFunction influence_function_from_string(const std::string& s) {
   return influence_function_names.parse(s, "solver/influence_function");
 }
 enum class StrengthRule { minimum, arithmetic };
-inline constexpr NameTable<PartialVolume, 2> partial_volume_names{
-    {{{PartialVolume::none, "none"}, {PartialVolume::linear, "linear"}}}};
 inline constexpr NameTable<SurfaceCorrection, 2> surface_correction_names{
     {{{SurfaceCorrection::none, "none"}, {SurfaceCorrection::energy, "energy"}}}};
 inline constexpr NameTable<StiffnessRule, 3> stiffness_rule_names{
@@ -86,9 +76,6 @@ inline constexpr NameTable<StiffnessRule, 3> stiffness_rule_names{
       {StiffnessRule::geometric, "geometric"}}}};
 inline constexpr NameTable<StrengthRule, 2> strength_rule_names{
     {{{StrengthRule::minimum, "minimum"}, {StrengthRule::arithmetic, "arithmetic"}}}};
-inline std::string to_string(PartialVolume p) {
-  return partial_volume_names.name(p);
-}
 inline std::string to_string(SurfaceCorrection s) {
   return surface_correction_names.name(s);
 }
@@ -97,9 +84,6 @@ inline std::string to_string(StiffnessRule r) {
 }
 inline std::string to_string(StrengthRule r) {
   return strength_rule_names.name(r);
-}
-inline PartialVolume partial_volume_from_string(const std::string& s) {
-  return partial_volume_names.parse(s, "discretization/partial_volume");
 }
 inline SurfaceCorrection surface_correction_from_string(const std::string& s) {
   return surface_correction_names.parse(s, "discretization/surface_correction");
@@ -147,24 +131,6 @@ struct SolverOptions {
 // The instruction set the bond kernel runs with in this process ("generic", "avx2" or
 // "avx512"): the best this CPU supports, or PERISCALE_KERNEL_ISA from the environment.
 std::string active_kernel_isa();
-
-struct Stencil {
-  std::vector<std::array<int, 3>> offset; // lattice offsets with 0 < |offset| h <= delta
-  std::vector<double> length;             // |offset| h [m]
-  std::vector<double> volume_factor;      // partial-volume factor beta in (0, 1]
-  std::size_t size() const { return offset.size(); }
-};
-Stencil make_stencil(double spacing, double horizon_factor, PartialVolume pv);
-
-struct BodyLattice {
-  std::string name;
-  Material material;
-  std::size_t first = 0; // index of the body's first node
-  std::array<std::size_t, 3> n{1, 1, 1};
-  std::array<double, 3> origin{};          // position of node (0,0,0) [m]
-  std::vector<std::int64_t> linear_offset; // per stencil entry: index offset in this body
-  std::size_t size() const { return n[0] * n[1] * n[2]; }
-};
 
 struct Energies {
   double kinetic = 0., elastic = 0., contact = 0.;
@@ -252,10 +218,10 @@ public:
   void compute_forces(); // accelerations from the current positions
 
   // ---- measurements --------------------------------------------------------------------------
-  std::size_t size() const { return active_.size(); } // nodes (active_ is every node's)
+  std::size_t size() const { return lattice_.size(); } // nodes
   // Index of bond k of node i in the per-bond arrays (per-offset rows: k * N + i).
   std::size_t slot(std::size_t i, std::size_t k) const { return k * size() + i; }
-  std::size_t stencil_size() const { return stencil_.size(); }
+  std::size_t stencil_size() const { return lattice_.stencil().size(); }
   // The next three are collective under distribute() (each rank computes its own nodes, the
   // results are gathered and summed in the order of one rank).
   std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
@@ -278,10 +244,11 @@ public:
     domain_.sum_along_ranks(acc, n, std::forward<F>(add));
   }
   double node_mass(std::size_t i) const { return density[i - property_lo_] * volume_; }
-  int body_of(std::size_t i) const;
-  bool active(std::size_t i) const { return active_[i] != 0; }
-  const std::vector<BodyLattice>& bodies() const { return bodies_; }
-  const Stencil& stencil() const { return stencil_; }
+  int body_of(std::size_t i) const { return lattice_.body_of(i); }
+  bool active(std::size_t i) const { return lattice_.active(i); }
+  const Lattice& lattice() const { return lattice_; }
+  const std::vector<BodyLattice>& bodies() const { return lattice_.bodies(); }
+  const Stencil& stencil() const { return lattice_.stencil(); }
   const SolverOptions& options() const { return opt_; }
   double horizon() const { return delta_; }
   double node_volume() const { return volume_; }
@@ -298,7 +265,7 @@ public:
   // (its property window), else recomputed from the lattice and the recorded perturbations by
   // the same expressions, so bit for bit the value its owner holds.
   std::array<double, 3> reference_position(std::size_t i) const {
-    if (!in_property_window(i)) return recomputed_reference_position(i);
+    if (!in_property_window(i)) return lattice_.reference_position(i);
     const std::size_t w = i - property_lo_;
     return {rx[w], ry[w], rz[w]};
   }
@@ -385,25 +352,13 @@ public:
 
 private:
   SolverOptions opt_;
-  Stencil stencil_;
-  std::vector<BodyLattice> bodies_;
-  std::vector<std::uint8_t> active_;
-  std::vector<std::uint8_t> node_body_;          // body index per node
-  std::vector<std::uint8_t> has_cut_;            // per body: any bond_cut (kernel variant)
-  std::vector<std::size_t> body_first_, body_n_; // per body: first node, n[0..2] (contact search)
+  // the bodies, stencil, node flags and recorded set-up changes (lattice.h)
+  Lattice lattice_;
+  std::vector<std::uint8_t> has_cut_; // per body: any bond_cut (kernel variant)
   double delta_ = 0., volume_ = 0., dt_ = 0., dt_stable_ = 0., dt_kinematic_ = 0., time_ = 0.;
   std::size_t contact_partners_dt_ = 0;
-  double max_perturbation_ = 0.; // bound on |reference - lattice position| [m]
-  // perturb_reference_positions calls, in order (recomputed_reference_position replays them)
-  struct NodePerturbation {
-    double amplitude = 0.; // [m]
-    std::uint64_t seed = 0;
-    int body = -1;
-  };
-  std::vector<NodePerturbation> perturbations_;
-  std::array<double, 3> recomputed_reference_position(std::size_t i) const;
   std::size_t step_ = 0;
-  bool finalized_ = false, perturbed_ = false, uniform_ = true;
+  bool finalized_ = false, uniform_ = true;
   // derived per-bond data (only when needed), over the bond window (bond_slot)
   std::size_t bond_lo_ = 0, bond_stride_ = 0;
   bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
@@ -498,28 +453,21 @@ private:
   // by node, k ascending.
   template <class F>
   void for_each_present_bond(F&& f, std::size_t lo = 0, std::size_t hi = SIZE_MAX) const {
-    const std::size_t K = stencil_.size();
-    for (const auto& b : bodies_)
+    const std::size_t K = lattice_.stencil().size();
+    for (const auto& b : lattice_.bodies())
       for (std::size_t i = std::max(lo, b.first); i < std::min(hi, b.first + b.size()); ++i)
         for (std::size_t k = 0; k < K; ++k)
           if (setup_state(i, k) != 2) f(i, k, std::size_t(std::int64_t(i) + b.linear_offset[k]));
   }
   // Bond states before they are allocated (finalize allocates them: every node's on one rank,
   // the window's under distribute()): the lattice's with the set-up changes applied in call
-  // order. A removed node (active_ 0) makes its bonds absent both ways; a joint (setup_cuts_)
+  // order. A removed node makes its bonds absent both ways; a joint (recorded in the lattice)
   // marks the bonds it separates that are intact until then.
   bool bond_state_deferred_ = false;
-  struct SetupCut {
-    std::array<double, 3> point, normal; // normal unit for a slab, as given for a plane
-    double half = 0.;                    // half thickness [m]; 0: the plane test
-    int body = -1;                       // -1: every body
-    std::uint8_t mark = 1;               // bond_broken or bond_cut
-  };
-  std::vector<SetupCut> setup_cuts_;
-  bool separates(const SetupCut& c, std::size_t i, std::size_t j) const;
-  // state of lattice-intact bond (i, j) of body bi after the set-up changes
-  std::uint8_t changed_state(std::size_t bi, std::size_t i, std::size_t j) const;
-  std::uint8_t recorded_bond_state(std::size_t i, std::size_t k) const; // with the changes
+  // state of bond k of node i with the set-up changes (the lattice's record)
+  std::uint8_t recorded_bond_state(std::size_t i, std::size_t k) const {
+    return lattice_.recorded_state(i, k, [this](std::size_t n) { return reference_position(n); });
+  }
   void materialize_bond_state();
   std::uint8_t setup_state(std::size_t i, std::size_t k) const {
     return bond_state_deferred_ ? recorded_bond_state(i, k) : bond_state[bond_slot(i, k)];

@@ -1,0 +1,147 @@
+#include "periscale/peridynamics/lattice.h"
+
+#include "periscale/core/errors.h"
+#include "periscale/randomfields/rng.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace periscale::peridynamics {
+
+namespace {
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// node i's displacement by one perturbation: uniform in [-a, a]^3 from the node's own stream of
+// the seed (x, y, z drawn in that order)
+void add_perturbation(double a, std::uint64_t seed, std::size_t i, double& x, double& y,
+                      double& z) {
+  randomfields::Xoshiro256pp g(randomfields::stream_key(seed, 0x50455254ull, i));
+  x += a * (2. * g.uniform_open() - 1.);
+  y += a * (2. * g.uniform_open() - 1.);
+  z += a * (2. * g.uniform_open() - 1.);
+}
+} // namespace
+
+Stencil make_stencil(double h, double m, PartialVolume pv) {
+  Stencil s;
+  const int R = static_cast<int>(std::floor(m + 1e-12));
+  const double delta = m * h;
+  for (int i = -R; i <= R; ++i)
+    for (int j = -R; j <= R; ++j)
+      for (int k = -R; k <= R; ++k) {
+        const double r = std::sqrt(double(i * i + j * j + k * k)) * h;
+        if ((i == 0 && j == 0 && k == 0) || r > delta * (1 + 1e-12)) continue;
+        s.offset.push_back({i, j, k});
+        s.length.push_back(r);
+        // Partial volume (linear, Parks et al. 2008): the fraction of node j's cell inside
+        // the horizon, approximated along the bond.
+        double beta = 1.;
+        if (pv == PartialVolume::linear && r > delta - 0.5 * h) beta = (delta + 0.5 * h - r) / h;
+        s.volume_factor.push_back(beta);
+      }
+  return s;
+}
+
+Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_factor,
+                 PartialVolume pv)
+    : spacing_(h), horizon_(horizon_factor * h), stencil_(make_stencil(h, horizon_factor, pv)) {
+  if (specs.empty()) throw InvalidParameter("System(bodies)", "0", ">= 1 body");
+  if (specs.size() > 255)
+    throw InvalidParameter("System(bodies)", std::to_string(specs.size()), "<= 255 bodies");
+  const std::size_t K = stencil_.size();
+  std::size_t total = 0;
+  for (const auto& s : specs) {
+    s.material.validate(s.name);
+    BodyLattice b;
+    b.name = s.name;
+    b.material = s.material;
+    b.first = total;
+    for (int a = 0; a < 3; ++a) {
+      require_in_range(s.name + "/size", s.size[a], h, inf, false, true);
+      b.n[a] = static_cast<std::size_t>(std::llround(s.size[a] / h));
+      b.origin[a] = s.corner[a] + 0.5 * h;
+    }
+    for (const auto& o : stencil_.offset)
+      b.linear_offset.push_back(
+          (std::int64_t(o[0]) * std::int64_t(b.n[1]) + o[1]) * std::int64_t(b.n[2]) + o[2]);
+    total += b.size();
+    body_first_.push_back(b.first);
+    body_n_.insert(body_n_.end(), b.n.begin(), b.n.end());
+    bodies_.push_back(b);
+  }
+  // Bodies must not overlap: the boxes their lattices fill (n cells of h from the corner; n is
+  // rounded, so this may exceed the nominal size), with a tolerance of a hundredth of a spacing.
+  for (std::size_t a = 0; a < specs.size(); ++a)
+    for (std::size_t c = a + 1; c < specs.size(); ++c) {
+      bool overlap = true;
+      for (int d = 0; d < 3; ++d) {
+        const double lo = std::max(specs[a].corner[d], specs[c].corner[d]);
+        const double hi = std::min(specs[a].corner[d] + double(bodies_[a].n[d]) * h,
+                                   specs[c].corner[d] + double(bodies_[c].n[d]) * h);
+        if (hi - lo <= 0.01 * h) overlap = false;
+      }
+      if (overlap)
+        throw InvalidParameter("geometry/" + specs[c].name + "/corner", "overlaps " + specs[a].name,
+                               "bodies whose boxes do not overlap");
+    }
+  if (total * K > std::size_t(std::numeric_limits<std::uint32_t>::max()) * 4)
+    throw InvalidParameter("discretization/spacing", format_double(h), "a coarser lattice",
+                           "too many bonds");
+  active_.assign(total, 1);
+  node_body_.assign(total, 0);
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi)
+    std::fill_n(node_body_.begin() + std::ptrdiff_t(bodies_[bi].first), bodies_[bi].size(),
+                std::uint8_t(bi));
+}
+
+std::array<double, 3> Lattice::lattice_position(std::size_t i) const {
+  const BodyLattice& b = bodies_[node_body_[i]];
+  const std::size_t q = i - b.first, nz = b.n[2], ny = b.n[1];
+  const double h = spacing_;
+  return {b.origin[0] + double(q / (ny * nz)) * h, b.origin[1] + double((q / nz) % ny) * h,
+          b.origin[2] + double(q % nz) * h};
+}
+
+void Lattice::perturb(double amp, std::uint64_t seed, int body, double* x, double* y, double* z) {
+  perturbations_.push_back({amp, seed, body});
+  for (std::size_t i = 0; i < size(); ++i) {
+    if (body >= 0 && body_of(i) != body) continue;
+    add_perturbation(amp, seed, i, x[i], y[i], z[i]);
+    max_perturbation_ = std::max(max_perturbation_, std::sqrt(3.) * amp); // |offset| bound
+  }
+  perturbed_ = amp > 0.;
+}
+
+std::array<double, 3> Lattice::reference_position(std::size_t i) const {
+  // the lattice position, then each perturbation in call order: the same expressions as the
+  // values perturb left (bit-identical)
+  const std::size_t bi = node_body_[i];
+  std::array<double, 3> r = lattice_position(i);
+  for (const auto& p : perturbations_)
+    if (p.body < 0 || std::size_t(p.body) == bi)
+      add_perturbation(p.amplitude, p.seed, i, r[0], r[1], r[2]);
+  return r;
+}
+
+bool Lattice::separates(const SetupCut& c, const std::array<double, 3>& ri,
+                        const std::array<double, 3>& rj) {
+  const auto& p = c.point;
+  const auto& n = c.normal;
+  const double si = (ri[0] - p[0]) * n[0] + (ri[1] - p[1]) * n[1] + (ri[2] - p[2]) * n[2];
+  const double sj = (rj[0] - p[0]) * n[0] + (rj[1] - p[1]) * n[1] + (rj[2] - p[2]) * n[2];
+  // thickness 0: the plane test of break_bonds_crossing_plane (s < 0 is one side)
+  const bool same_side = c.half > 0
+                             ? (si >= c.half && sj >= c.half) || (si <= -c.half && sj <= -c.half)
+                             : (si < 0) == (sj < 0);
+  return !same_side;
+}
+
+std::uint8_t Lattice::stencil_state(const BodyLattice& b, const long c[3], std::size_t k) const {
+  const auto& o = stencil_.offset[k];
+  for (int a = 0; a < 3; ++a)
+    if (c[a] + o[a] < 0 || c[a] + o[a] >= long(b.n[a])) return bond_absent;
+  return bond_intact;
+}
+
+} // namespace periscale::peridynamics
