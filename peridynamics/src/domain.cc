@@ -3,6 +3,8 @@
 #include "periscale/peridynamics/domain.h"
 
 #include <algorithm>
+#include <cmath>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -40,13 +42,142 @@ template <class T> T reduced(MPI_Comm comm, bool many, T v, MPI_Op op) {
 }
 } // namespace
 
-Domain::Domain(MPI_Comm c) {
+void Domain::set_communicator(MPI_Comm c) {
   int initialized = 0;
   MPI_Initialized(&initialized);
   if (!initialized) throw std::logic_error("System::distribute needs MPI_Init");
   comm_ = c;
   MPI_Comm_rank(c, &rank_);
   MPI_Comm_size(c, &ranks_);
+}
+
+// ---- where the nodes live --------------------------------------------------------------------
+void Domain::set_owned(std::size_t begin, std::size_t end, std::vector<std::size_t> owned_slabs) {
+  own_begin_ = begin, own_end_ = end;
+  slab_own_ = std::move(owned_slabs);
+}
+
+std::array<std::size_t, 2> Domain::owned_slabs_and(const std::vector<BodyLattice>& bodies,
+                                                   std::size_t margin) const {
+  std::size_t lo = std::numeric_limits<std::size_t>::max(), hi = 0;
+  for (std::size_t bi = 0; bi < bodies.size(); ++bi) {
+    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
+    if (s0 >= s1) continue;
+    const auto& b = bodies[bi];
+    const std::size_t sl = b.n[1] * b.n[2];
+    lo = std::min(lo, b.first + (s0 > margin ? s0 - margin : 0) * sl);
+    hi = std::max(hi, b.first + std::min(b.n[0], s1 + margin) * sl);
+  }
+  if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
+  return {lo, hi};
+}
+
+std::size_t Domain::ghost_slot(std::size_t i) const {
+  const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(i));
+  if (it == ghost_.end() || *it != i)
+    throw std::logic_error("System: rank " + std::to_string(rank_) + " holds no position of node " +
+                           std::to_string(i) + " (neither in its property window [" +
+                           std::to_string(property_lo_) + ", " +
+                           std::to_string(property_lo_ + property_stride_) +
+                           ") nor a ghost: share_nodes makes one)");
+  return property_stride_ + std::size_t(it - ghost_.begin());
+}
+
+void Domain::set_ghosts(std::vector<std::uint32_t> g,
+                        std::initializer_list<std::vector<double>*> kinematic) {
+  if (g == ghost_) return;
+  const std::size_t W = property_stride_;
+  for (auto* v : kinematic) {
+    const std::vector<double> old(v->begin() + std::ptrdiff_t(W), v->end());
+    v->resize(W + g.size());
+    for (std::size_t q = 0; q < g.size(); ++q) {
+      const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), g[q]);
+      (*v)[W + q] = it != ghost_.end() && *it == g[q] ? old[std::size_t(it - ghost_.begin())] : NAN;
+    }
+  }
+  ghost_ = std::move(g);
+}
+
+void Domain::plan_halo(const std::vector<std::uint32_t>& need) {
+  const std::size_t P = std::size_t(ranks_);
+  recv_nodes_.assign(P, {});
+  for (const std::uint32_t i : need) recv_nodes_[std::size_t(owner_of(i))].push_back(i);
+  send_nodes_ = exchange(recv_nodes_); // each owner learns what to send
+  recv_count_.assign(P, 0), send_count_.assign(P, 0);
+  std::size_t sent = 0;
+  for (std::size_t q = 0; q < P; ++q) {
+    recv_count_[q] = recv_nodes_[q].size(), send_count_[q] = send_nodes_[q].size();
+    sent += send_count_[q];
+  }
+  refresh_received_slots();
+  recv_buf_.resize(3 * recv_slot_.size());
+  send_buf_.resize(3 * sent);
+}
+
+void Domain::refresh_received_slots() {
+  recv_slot_.clear(); // (every received node is held: window or ghost)
+  for (const auto& r : recv_nodes_)
+    for (const std::uint32_t i : r) recv_slot_.push_back(std::uint32_t(slot(i)));
+}
+
+void Domain::exchange_positions(double* px, double* py, double* pz) {
+  // packed x, y, z per node, one message per peer
+  double* buf = send_buf_.data();
+  for (const auto& snd : send_nodes_)
+    for (const std::uint32_t i : snd) {
+      const std::size_t w = slot(i);
+      buf[0] = px[w], buf[1] = py[w], buf[2] = pz[w];
+      buf += 3;
+    }
+  exchange_halo(recv_count_, recv_buf_.data(), send_count_, send_buf_.data(), 3);
+  for (std::size_t n = 0; n < recv_slot_.size(); ++n) { // (rank after rank, as received)
+    const std::size_t w = recv_slot_[n];
+    px[w] = recv_buf_[3 * n];
+    py[w] = recv_buf_[3 * n + 1];
+    pz[w] = recv_buf_[3 * n + 2];
+  }
+}
+
+bool Domain::share_nodes(const std::vector<std::size_t>& nodes,
+                         const std::array<std::vector<double>*, 6>& kin) {
+  // a listed node beyond the window becomes a ghost, for good
+  std::vector<std::uint32_t> add;
+  for (auto i : nodes)
+    if (!in_property_window(i) &&
+        !std::binary_search(shared_ghost_.begin(), shared_ghost_.end(), std::uint32_t(i)))
+      add.push_back(std::uint32_t(i));
+  if (!add.empty()) {
+    shared_ghost_.insert(shared_ghost_.end(), add.begin(), add.end());
+    std::sort(shared_ghost_.begin(), shared_ghost_.end());
+    shared_ghost_.erase(std::unique(shared_ghost_.begin(), shared_ghost_.end()),
+                        shared_ghost_.end());
+    std::vector<std::uint32_t> g;
+    std::set_union(ghost_.begin(), ghost_.end(), shared_ghost_.begin(), shared_ghost_.end(),
+                   std::back_inserter(g));
+    set_ghosts(std::move(g), {kin[0], kin[1], kin[2], kin[3], kin[4], kin[5]});
+    refresh_received_slots(); // (the exchange itself is unchanged)
+  }
+  // each owner's listed nodes in list order, 6 values each, gathered in rank order
+  const std::size_t P = std::size_t(ranks_);
+  std::vector<int> count(P, 0), offset(P, 0);
+  for (auto i : nodes) count[std::size_t(owner_of(i))] += 6;
+  for (std::size_t q = 1; q < P; ++q) offset[q] = offset[q - 1] + count[q - 1];
+  std::vector<double> mine;
+  for (auto i : nodes)
+    if (owns(i)) {
+      const std::size_t s = slot(i);
+      for (int a = 0; a < 6; ++a) mine.push_back((*kin[std::size_t(a)])[s]);
+    }
+  const std::vector<double> all = all_gather(mine);
+  std::vector<int> at = offset;
+  for (auto i : nodes) {
+    int& o = at[std::size_t(owner_of(i))];
+    const double* v = all.data() + o;
+    o += 6;
+    const std::size_t s = slot(i);
+    for (int a = 0; a < 6; ++a) (*kin[std::size_t(a)])[s] = v[a];
+  }
+  return !add.empty();
 }
 
 // ---- ownership ------------------------------------------------------------------------------

@@ -55,8 +55,8 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt)
   // removed node ends it, and the recorded joints mark it (recorded_bond_state).
   bond_state.clear();
   bond_state_deferred_ = true;
-  bond_lo_ = 0, bond_stride_ = total; // until finalize: every node (bond_slot = slot)
-  property_lo_ = 0, property_stride_ = total;
+  domain_.set_bond_window(0, total); // until finalize: every node (bond_slot = slot)
+  domain_.set_property_window(0, total);
   for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
     const auto& b = lattice_.bodies()[bi];
     const auto& s = specs[bi];
@@ -171,12 +171,13 @@ double System::pair_strength(double a, double b, StrengthRule r) const {
 
 void System::materialize_bond_state() {
   if (!bond_state_deferred_) return;
-  // the rows of [bond_lo_, bond_lo_ + bond_stride_) with the set-up changes applied: every node
-  // on one rank, the window under distribute() (walked in lattice order, so no node's
-  // coordinates need a division)
-  const std::size_t K = lattice_.stencil().size(), lo = bond_lo_, hi = bond_lo_ + bond_stride_;
+  // the rows of [domain_.bond_lo(), domain_.bond_lo() + domain_.bond_stride()) with the set-up
+  // changes applied: every node on one rank, the window under distribute() (walked in lattice
+  // order, so no node's coordinates need a division)
+  const std::size_t K = lattice_.stencil().size(), lo = domain_.bond_lo(),
+                    hi = domain_.bond_lo() + domain_.bond_stride();
   const auto ref = [this](std::size_t n) { return reference_position(n); };
-  bond_state.resize(K * bond_stride_);
+  bond_state.resize(K * domain_.bond_stride());
   for (const auto& b : lattice_.bodies()) {
     if (b.first >= hi || b.first + b.size() <= lo) continue;
     const long n[3] = {long(b.n[0]), long(b.n[1]), long(b.n[2])};
@@ -202,7 +203,7 @@ void System::materialize_bond_state() {
 
 double System::bond_reference_length(std::size_t i, std::size_t k) const {
   if (!lattice_.perturbed()) return lattice_.stencil().length[k];
-  if (in_bond_window(i) && !bond_length_.empty()) return bond_length_[bond_slot(i, k)];
+  if (domain_.in_bond_window(i) && !bond_length_.empty()) return bond_length_[bond_slot(i, k)];
   // outside this rank's bond window: the same expression as the stored lengths (finalize)
   const std::size_t j =
       std::size_t(std::int64_t(i) + lattice_.bodies()[body_of(i)].linear_offset[k]);
@@ -224,7 +225,7 @@ std::size_t System::half_bonds() const {
   require_bond_states("System::half_bonds");
   std::uint64_t n = 0; // each rank its own nodes' rows (exact on the owner)
   for (std::size_t k = 0; k < lattice_.stencil().size(); ++k)
-    for (std::size_t i = own_begin_; i < own_end_; ++i)
+    for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i)
       n += (bond_state[bond_slot(i, k)] != absent);
   return std::size_t(domain_.sum(n));
 }
@@ -280,9 +281,9 @@ void System::compute_bond_forces() {
   d.contact = opt_.contact.enabled;
   d.K = lattice_.stencil().size();
   d.reaction_slabs = reaction_slabs_;
-  d.bond_lo = bond_lo_;
-  d.bond_stride = bond_stride_;
-  d.property_lo = property_lo_;
+  d.bond_lo = domain_.bond_lo();
+  d.bond_stride = domain_.bond_stride();
+  d.property_lo = domain_.property_lo();
   d.offset = lattice_.stencil().offset.data();
   d.length = lattice_.stencil().length.data();
   d.volume_factor = lattice_.stencil().volume_factor.data();
@@ -330,8 +331,8 @@ void System::compute_bond_forces() {
     kb.compressive_yield_ratio = b.material.compressive_yield_ratio;
     const std::size_t bi = std::size_t(&b - lattice_.bodies().data());
     kb.has_cut = has_cut_[bi] != 0;
-    kb.own_begin = slab_own_[2 * bi];
-    kb.own_end = slab_own_[2 * bi + 1];
+    kb.own_begin = domain_.owned_slabs()[2 * bi];
+    kb.own_end = domain_.owned_slabs()[2 * bi + 1];
     if (kb.own_begin >= kb.own_end) continue; // none of this body's slabs is on this rank
     switch (isa) {
     case KernelIsa::avx512:
@@ -354,13 +355,13 @@ void System::compute_forces() {
 }
 
 void System::check_state() const {
-  const std::int64_t N = std::int64_t(size()), i0 = std::int64_t(own_begin_),
-                     i1 = std::int64_t(own_end_);
+  const std::int64_t N = std::int64_t(size()), i0 = std::int64_t(domain_.own_begin()),
+                     i1 = std::int64_t(domain_.own_end());
   const double vmax2 = opt_.max_speed * opt_.max_speed;
   std::int64_t bad = N;
 #pragma omp parallel for schedule(static) reduction(min : bad)
   for (std::int64_t i = i0; i < i1; ++i) {
-    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
     const double v2 = vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s];
     if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[s] + py[s] + pz[s]) ||
         !std::isfinite(ax[w] + ay[w] + az[w]))
@@ -371,8 +372,9 @@ void System::check_state() const {
   const std::size_t i = std::size_t(bad);
   // the owner's values (every rank stops with the same message)
   double a[9] = {NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN, NAN};
-  if (i >= own_begin_ && i < own_end_) { // the owner's values (its windows hold its nodes)
-    const std::size_t s = kin(i), w = i - bond_lo_;
+  if (i >= domain_.own_begin() &&
+      i < domain_.own_end()) { // the owner's values (its windows hold its nodes)
+    const std::size_t s = kinematic_slot(i), w = i - domain_.bond_lo();
     const double v[9] = {px[s], py[s], pz[s], vx[s], vy[s], vz[s], ax[w], ay[w], az[w]};
     std::copy(v, v + 9, a);
   }
@@ -389,13 +391,13 @@ void System::check_state() const {
 
 void System::step() {
   if (!finalized_) throw std::logic_error("System::finalize() must be called first");
-  const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
+  const std::int64_t i0 = std::int64_t(domain_.own_begin()), i1 = std::int64_t(domain_.own_end());
   const double dt = dt_, h = 0.5 * dt_;
   // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
     vx[s] += h * ax[w];
     vy[s] += h * ay[w];
     vz[s] += h * az[w];
@@ -408,7 +410,7 @@ void System::step() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t w = std::size_t(i) - bond_lo_, s = kin(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
     vx[s] += h * ax[w];
     vy[s] += h * ay[w];
     vz[s] += h * az[w];
@@ -423,7 +425,7 @@ std::vector<double> System::damage() const {
   auto mine = owned_damage();
   if (!distributed()) return mine;
   std::vector<double> d(size(), 0.);
-  std::copy(mine.begin(), mine.end(), d.begin() + std::ptrdiff_t(own_begin_));
+  std::copy(mine.begin(), mine.end(), d.begin() + std::ptrdiff_t(domain_.own_begin()));
   domain_.all_gather_nodes(d.data());
   return d;
 }
@@ -431,9 +433,9 @@ std::vector<double> System::damage() const {
 std::vector<double> System::owned_damage() const {
   require_bond_states("System::damage");
   // per-offset rows: walk each row contiguously (a node-by-node walk strides by N per bond)
-  const std::int64_t N = std::int64_t(own_end_), n0 = std::int64_t(own_begin_);
+  const std::int64_t N = std::int64_t(domain_.own_end()), n0 = std::int64_t(domain_.own_begin());
   const std::size_t K = lattice_.stencil().size();
-  std::vector<double> d(own_end_ - own_begin_, 0.);
+  std::vector<double> d(domain_.own_end() - domain_.own_begin(), 0.);
 #pragma omp parallel
   {
     std::vector<std::uint16_t> all, b;
@@ -463,10 +465,10 @@ std::array<double, 3> System::momentum() const {
   // sum is the one-rank sum bit for bit
   std::array<double, 3> p{0., 0., 0.};
   sum_along_ranks(p.data(), 3, [&](double* acc) {
-    for (std::size_t i = own_begin_; i < own_end_; ++i) {
+    for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i) {
       if (!lattice_.active(i)) continue;
       const double m = node_mass(i);
-      const std::size_t s = kin(i);
+      const std::size_t s = kinematic_slot(i);
       acc[0] += m * vx[s];
       acc[1] += m * vy[s];
       acc[2] += m * vz[s];
@@ -522,13 +524,14 @@ std::uint64_t System::state_hash() const {
   // Positions, velocities, then the bond states row by row, over all nodes, as on one rank.
   // Under distribute() each rank holds exact values for its own nodes only, so the hash goes
   // round the ranks (hash_rows). Nothing is gathered.
-  const std::size_t K = lattice_.stencil().size(), n = own_end_ - own_begin_;
+  const std::size_t K = lattice_.stencil().size(), n = domain_.own_end() - domain_.own_begin();
   std::vector<std::pair<const std::uint8_t*, std::size_t>> rows; // this rank's part of each row
   for (const auto* v : {&px, &py, &pz, &vx, &vy, &vz})
-    rows.emplace_back(reinterpret_cast<const std::uint8_t*>(v->data() + kin(own_begin_)),
-                      n * sizeof(double));
+    rows.emplace_back(
+        reinterpret_cast<const std::uint8_t*>(v->data() + kinematic_slot(domain_.own_begin())),
+        n * sizeof(double));
   for (std::size_t k = 0; k < K; ++k)
-    rows.emplace_back(n ? bond_state.data() + bond_slot(own_begin_, k) : nullptr, n);
+    rows.emplace_back(n ? bond_state.data() + bond_slot(domain_.own_begin(), k) : nullptr, n);
   return hash_rows(rows);
 }
 

@@ -56,7 +56,7 @@ std::string hex64(std::uint64_t v) {
 std::string System::state_checksum_text() const {
   const double* kin_rows[6];
   const std::vector<double>* src[6] = {&px, &py, &pz, &vx, &vy, &vz};
-  for (int a = 0; a < 6; ++a) kin_rows[a] = src[a]->data() + kin(own_begin_);
+  for (int a = 0; a < 6; ++a) kin_rows[a] = src[a]->data() + kinematic_slot(domain_.own_begin());
   return hex64(checkpoint_checksum(kin_rows, bond_state.data(),
                                    plastic_stretch.empty() ? nullptr : plastic_stretch.data()));
 }
@@ -99,13 +99,13 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
   // is usable only with its signature, which comes last, and appears under `path` only whole.
   int ranks = 1;
   MPI_Comm_size(comm, &ranks);
-  const std::uint64_t N = size(), K = lattice_.stencil().size(), b = own_begin_,
-                      n = own_end_ - own_begin_;
+  const std::uint64_t N = size(), K = lattice_.stencil().size(), b = domain_.own_begin(),
+                      n = domain_.own_end() - domain_.own_begin();
   const std::string checksum = state_checksum_text(); // collective
   h5::write_collectively(
       path, comm,
       [&](h5::CollectiveFile& f) {
-        const std::size_t s = kin(b); // the own nodes' slots: consecutive in the window
+        const std::size_t s = kinematic_slot(b); // the own nodes' slots: consecutive in the window
         f.write_columns("/px", 0, N, b, n, px.data() + s, 0, checkpoint_about("/px"));
         f.write_columns("/py", 0, N, b, n, py.data() + s, 0, checkpoint_about("/py"));
         f.write_columns("/pz", 0, N, b, n, pz.data() + s, 0, checkpoint_about("/pz"));
@@ -114,10 +114,10 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
         f.write_columns("/vz", 0, N, b, n, vz.data() + s, 0, checkpoint_about("/vz"));
         // this rank's bond window holds its nodes' rows of the per-bond arrays
         f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
-                        bond_stride_, checkpoint_about("/bond_state"));
+                        domain_.bond_stride(), checkpoint_about("/bond_state"));
         if (!plastic_stretch.empty())
           f.write_columns("/plastic_stretch", K, N, b, n,
-                          plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), bond_stride_,
+                          plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), domain_.bond_stride(),
                           checkpoint_about("/plastic_stretch"));
       },
       [&](h5::File& f) {
@@ -190,7 +190,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     std::vector<double> own_kin[6], nps;
     std::vector<std::uint8_t> nbs;
     double step = -1.;
-    const std::size_t b = own_begin_;
+    const std::size_t b = domain_.own_begin();
     try {
       f.emplace(h5::File::open_read(file));
       ours = f->string_attribute("/", "signature") == sig ? 1 : 0;
@@ -220,13 +220,16 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
       try {
         // this rank's own nodes' positions and velocities (its halo and contact partners come
         // from their owners below, as after any step): no rank reads every node's
-        const std::size_t n = size(), K = lattice_.stencil().size(), m = own_end_ - own_begin_;
+        const std::size_t n = size(), K = lattice_.stencil().size(),
+                          m = domain_.own_end() - domain_.own_begin();
         const char* names[6] = {"/px", "/py", "/pz", "/vx", "/vy", "/vz"};
         for (int a = 0; a < 6; ++a) own_kin[a] = f->read_column_block(names[a], 0, n, b, m);
         // this rank's bond window of every row
-        nbs = f->read_byte_column_block("/bond_state", K, n, bond_lo_, bond_stride_);
+        nbs = f->read_byte_column_block("/bond_state", K, n, domain_.bond_lo(),
+                                        domain_.bond_stride());
         if (!plastic_stretch.empty())
-          nps = f->read_column_block("/plastic_stretch", K, n, bond_lo_, bond_stride_);
+          nps = f->read_column_block("/plastic_stretch", K, n, domain_.bond_lo(),
+                                     domain_.bond_stride());
         step = f->double_attribute("/", "step");
         if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
         if (!f->has_attribute("/", "state_checksum"))
@@ -262,7 +265,8 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     }
     std::vector<double>* to[6] = {&px, &py, &pz, &vx, &vy, &vz};
     for (int a = 0; a < 6; ++a)
-      std::copy(own_kin[a].begin(), own_kin[a].end(), to[a]->begin() + std::ptrdiff_t(kin(b)));
+      std::copy(own_kin[a].begin(), own_kin[a].end(),
+                to[a]->begin() + std::ptrdiff_t(kinematic_slot(b)));
     bond_state = std::move(nbs);
     if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
     step_ = std::size_t(step);
@@ -293,8 +297,8 @@ std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std:
   // addition is exact in any order, so the threads and the ranks each add their own nodes and
   // the value is the one-rank value on any rank and thread count; it costs one pass over the
   // state in parallel (a byte-serial hash of the 165 MB paper-problem state took 0.24 s).
-  const std::size_t K = lattice_.stencil().size(), N = size(), b = own_begin_,
-                    n = own_end_ - own_begin_;
+  const std::size_t K = lattice_.stencil().size(), N = size(), b = domain_.own_begin(),
+                    n = domain_.own_end() - domain_.own_begin();
   const std::size_t rows = 6 + K * (plastic ? 2 : 1);
   std::uint64_t sum = 0;
 #pragma omp parallel for reduction(+ : sum) schedule(static)

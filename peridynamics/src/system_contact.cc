@@ -31,7 +31,7 @@ bool System::contact_list_stale() const {
   // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
   if (!contact_.built()) return true;
   // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
-  const std::int64_t i0 = std::int64_t(own_begin_), N = std::int64_t(own_end_);
+  const std::int64_t i0 = std::int64_t(domain_.own_begin()), N = std::int64_t(domain_.own_end());
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
          hi2 = -INFINITY;
 #pragma omp parallel for schedule(static) reduction(min                                            \
@@ -39,7 +39,7 @@ bool System::contact_list_stale() const {
                                                                                : hi0, hi1, hi2)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
+    const std::size_t o = std::size_t(i - i0), w = kinematic_slot(std::size_t(i));
     const double dx = px[w] - bx_[o], dy = py[w] - by_[o], dz = pz[w] - bz_[o];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
     lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
@@ -57,7 +57,7 @@ bool System::contact_list_stale() const {
 #pragma omp parallel for schedule(static) reduction(|| : stale)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = kin(std::size_t(i));
+    const std::size_t o = std::size_t(i - i0), w = kinematic_slot(std::size_t(i));
     const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
@@ -75,9 +75,9 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   const std::size_t P = std::size_t(ranks());
   const double reach = (opt_.contact.max_distance_factor + opt_.contact.skin_factor) * opt_.spacing;
   std::array<double, 6> box{inf, inf, inf, -inf, -inf, -inf};
-  for (std::size_t i = own_begin_; i < own_end_; ++i) {
+  for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i) {
     if (!lattice_.active(i)) continue;
-    const double x[3] = {px[kin(i)], py[kin(i)], pz[kin(i)]};
+    const double x[3] = {px[kinematic_slot(i)], py[kinematic_slot(i)], pz[kinematic_slot(i)]};
     for (int a = 0; a < 3; ++a)
       box[a] = std::min(box[a], x[a]), box[3 + a] = std::max(box[3 + a], x[a]);
   }
@@ -89,8 +89,8 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
     for (int a = 0; a < 3 && overlap; ++a) // this rank's box against q's grown by reach
       overlap = b[a] <= b[3 + a] && box[a] <= b[3 + a] + reach && box[3 + a] >= b[a] - reach;
     if (overlap)
-      for (std::size_t i = own_begin_; i < own_end_; ++i) {
-        const std::size_t w = kin(i);
+      for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i) {
+        const std::size_t w = kinematic_slot(i);
         if (lattice_.active(i) && px[w] >= b[0] - reach && px[w] <= b[3] + reach &&
             py[w] >= b[1] - reach && py[w] <= b[4] + reach && pz[w] >= b[2] - reach &&
             pz[w] <= b[5] + reach)
@@ -101,15 +101,15 @@ System::contact_candidates(std::vector<std::pair<std::uint32_t, double>>& remote
   std::vector<std::vector<double>> xo(P);
   for (std::size_t q = 0; q < P; ++q)
     for (const std::size_t i : out[q]) {
-      const std::size_t w = kin(i);
+      const std::size_t w = kinematic_slot(i);
       xo[q].insert(xo[q].end(), {px[w], py[w], pz[w], node_micromodulus(i)});
     }
   std::vector<std::uint32_t> in;
   for (const auto& from : domain_.exchange(out)) in.insert(in.end(), from.begin(), from.end());
   std::vector<double> xi;
   for (const auto& from : domain_.exchange(xo)) xi.insert(xi.end(), from.begin(), from.end());
-  std::vector<std::uint32_t> cand(own_end_ - own_begin_);
-  std::iota(cand.begin(), cand.end(), std::uint32_t(own_begin_));
+  std::vector<std::uint32_t> cand(domain_.own_end() - domain_.own_begin());
+  std::iota(cand.begin(), cand.end(), std::uint32_t(domain_.own_begin()));
   remote_micromodulus.clear();
   remote_position.clear();
   for (std::size_t n = 0; n < in.size(); ++n) {
@@ -128,8 +128,8 @@ void System::build_contact_list() {
   in.nodes = N;
   in.bodies = lattice_.bodies().size();
   // a rank lists its own nodes' partners (the only ones its force and energy loops read)
-  in.search_begin = own_begin_;
-  in.search_end = own_end_;
+  in.search_begin = domain_.own_begin();
+  in.search_end = domain_.own_end();
   std::vector<std::uint32_t> candidates;
   std::vector<std::pair<std::uint32_t, double>> remote_c;
   std::vector<double> remote_x; // current positions of the candidates from other ranks
@@ -140,14 +140,14 @@ void System::build_contact_list() {
   }
   // current positions: the searched nodes' from the window, the other candidates' as sent
   in.px = px.data(), in.py = py.data(), in.pz = pz.data();
-  in.position_first = property_lo_;
+  in.position_first = domain_.property_lo();
   in.other_p = remote_x.data();
   // reference positions: the rank's own (property window) and those of the candidates from
   // other ranks, held or recomputed (reference_position), in candidate order
   in.rx = rx.data(), in.ry = ry.data(), in.rz = rz.data();
-  in.reference_first = property_lo_;
+  in.reference_first = domain_.property_lo();
   std::vector<double> orx, ory, orz;
-  for (std::size_t s = own_end_ - own_begin_; s < candidates.size(); ++s) {
+  for (std::size_t s = domain_.own_end() - domain_.own_begin(); s < candidates.size(); ++s) {
     const auto r = reference_position(candidates[s]);
     orx.push_back(r[0]), ory.push_back(r[1]), orz.push_back(r[2]);
   }
@@ -167,14 +167,15 @@ void System::build_contact_list() {
   // a partner's micromodulus: this rank's (property window) or the one its owner sent
   // (NaN: neither, which the candidate set rules out; checked below)
   auto partner_micromodulus = [&](std::size_t j) {
-    if (in_property_window(j)) return node_micromodulus(j);
+    if (domain_.in_property_window(j)) return node_micromodulus(j);
     const auto it = std::lower_bound(remote_c.begin(), remote_c.end(),
                                      std::pair<std::uint32_t, double>(std::uint32_t(j), -inf));
     return it != remote_c.end() && it->first == j ? it->second : NAN;
   };
   std::int64_t unknown = std::numeric_limits<std::int64_t>::max();
 #pragma omp parallel for schedule(static) reduction(min : unknown)
-  for (std::int64_t ii = std::int64_t(own_begin_); ii < std::int64_t(own_end_); ++ii) {
+  for (std::int64_t ii = std::int64_t(domain_.own_begin()); ii < std::int64_t(domain_.own_end());
+       ++ii) {
     const std::size_t i = std::size_t(ii);
     const double ci = node_micromodulus(i);
     for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
@@ -192,23 +193,20 @@ void System::build_contact_list() {
     // candidate held here takes the position its owner just sent: a ghost's is new, and a node
     // of the property window beyond the halo is not exchanged each step (only once it is a
     // partner, from the next step on), so its slot may be old; then every pair's kinematic slot
-    std::vector<std::uint32_t> g = shared_ghost_;
+    std::vector<std::uint32_t> g = domain_.shared_ghosts();
     for (auto j : contact_.j)
-      if (!in_property_window(j)) g.push_back(j);
+      if (!domain_.in_property_window(j)) g.push_back(j);
     std::sort(g.begin(), g.end());
     g.erase(std::unique(g.begin(), g.end()), g.end());
-    set_ghosts(std::move(g));
-    const std::size_t own = own_end_ - own_begin_;
+    domain_.set_ghosts(std::move(g), {&px, &py, &pz, &vx, &vy, &vz});
+    const std::size_t own = domain_.own_end() - domain_.own_begin();
     for (std::size_t s = own; s < candidates.size(); ++s) {
       const std::size_t j = candidates[s];
-      std::size_t w = 0;
-      if (in_property_window(j))
-        w = kin(j); // (a halo node's: the value exchanged this step, bit for bit)
-      else {
-        const auto it = std::lower_bound(ghost_.begin(), ghost_.end(), std::uint32_t(j));
-        if (it == ghost_.end() || *it != j) continue;
-        w = property_stride_ + std::size_t(it - ghost_.begin());
-      }
+      const auto& held = domain_.ghosts(); // (a halo node's: the value exchanged this step)
+      if (!domain_.in_property_window(j) &&
+          !std::binary_search(held.begin(), held.end(), std::uint32_t(j)))
+        continue;
+      const std::size_t w = kinematic_slot(j);
       const double* x = remote_x.data() + 3 * (s - own);
       px[w] = x[0], py[w] = x[1], pz[w] = x[2];
     }
@@ -216,7 +214,8 @@ void System::build_contact_list() {
   contact_slot_.resize(contact_.j.size());
   for (std::size_t p = 0; p < contact_.j.size(); ++p)
     contact_slot_[p] = std::uint32_t(kinematic_slot(contact_.j[p]));
-  const std::int64_t a = std::int64_t(kin(own_begin_)), e = a + std::int64_t(own_end_ - own_begin_);
+  const std::int64_t a = std::int64_t(kinematic_slot(domain_.own_begin())),
+                     e = a + std::int64_t(domain_.own_end() - domain_.own_begin());
   bx_.assign(px.begin() + a, px.begin() + e);
   by_.assign(py.begin() + a, py.begin() + e);
   bz_.assign(pz.begin() + a, pz.begin() + e);
@@ -228,11 +227,11 @@ void System::compute_contact_forces() {
   // (the new list may pair a node with any node: under distribute() the candidates within
   // reach of this rank's nodes come from their owners, contact_candidates)
   if (contact_list_stale()) build_contact_list();
-  const std::int64_t i0 = std::int64_t(own_begin_), i1 = std::int64_t(own_end_);
+  const std::int64_t i0 = std::int64_t(domain_.own_begin()), i1 = std::int64_t(domain_.own_end());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
-    const std::size_t wi = kin(std::size_t(i));
+    const std::size_t wi = kinematic_slot(std::size_t(i));
     for (std::size_t p = contact_.begin(std::size_t(i)); p < contact_.end(std::size_t(i)); ++p) {
       const std::size_t wj = contact_slot_[p];
       const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
@@ -247,7 +246,7 @@ void System::compute_contact_forces() {
       fz += coef * dz;
     }
     if (fx != 0. || fy != 0. || fz != 0.) {
-      const std::size_t w = std::size_t(i) - bond_lo_;
+      const std::size_t w = std::size_t(i) - domain_.bond_lo();
       const double inv_rho = inv_density_[w];
       ax[w] += fx * inv_rho;
       ay[w] += fy * inv_rho;

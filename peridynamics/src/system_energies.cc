@@ -29,7 +29,7 @@ template <class F> void System::for_each_lps_bond(std::size_t i, F&& f) const {
     const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    const std::size_t wi = kin(i), wj = kin(j);
+    const std::size_t wi = kinematic_slot(i), wj = kinematic_slot(j);
     const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
     const double r0 = bond_reference_length(i, k);
     const double e = std::sqrt(dx * dx + dy * dy + dz * dz) - r0;
@@ -41,10 +41,10 @@ std::array<double, 2> System::weighted_volume_and_dilatation(std::size_t i) cons
   // eqs. (41)-(42) of Silling et al. (2007) over the bonds that carry force (state_kernel.inc)
   if (!finalized_ || !is_state_based(opt_.bond_model))
     throw std::logic_error("weighted_volume_and_dilatation: state-based model, after finalize()");
-  if (!in_bond_window(i))
+  if (!domain_.in_bond_window(i))
     throw std::logic_error("weighted_volume_and_dilatation: node " + std::to_string(i) +
                            " outside this rank's bond window");
-  const double m = weighted_volume_[i - bond_lo_];
+  const double m = weighted_volume_[i - domain_.bond_lo()];
   double t = 0.;
   for_each_lps_bond(
       i, [&](double r0, double e, double w) { t += StateLaw::dilatation_term(w, r0, e); });
@@ -61,7 +61,7 @@ double System::lps_energy_density(std::size_t i) const {
     const double ed = StateLaw::deviatoric_extension(e, th, r0);
     dev += w * ed * ed;
   });
-  const std::size_t p = i - property_lo_;
+  const std::size_t p = i - domain_.property_lo();
   return StateLaw::energy_density(bulk_modulus[p], shear_modulus[p], m, theta, dev);
 }
 
@@ -109,7 +109,7 @@ template <BondModel M> double System::energy_density(std::size_t i) const {
     const auto state = bond_state[bond_slot(i, k)];
     if (state != intact && state != bond_cut) continue;
     const std::size_t j = std::size_t(std::int64_t(i) + b.linear_offset[k]);
-    const std::size_t wi = kin(i), wj = kin(j);
+    const std::size_t wi = kinematic_slot(i), wj = kinematic_slot(j);
     const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
     W += bond_energy<M>(i, k, std::sqrt(dx * dx + dy * dy + dz * dz), state, cb, syb);
   }
@@ -122,7 +122,7 @@ Energies System::energies() const {
   // [q B, (q + 1) B)), then the block sums in block order: the same numbers on any number of
   // ranks and threads. A block cut by a rank boundary is summed in node order across it: the
   // rank before passes its running sum on (exact, and no rank holds another's per-node values).
-  const std::size_t N = size(), B = 2048, n0 = own_begin_, n1 = own_end_;
+  const std::size_t N = size(), B = 2048, n0 = domain_.own_begin(), n1 = domain_.own_end();
   std::vector<double> ek(n1 - n0), ee(n1 - n0), ec(n1 - n0); // [i - n0]
   switch (opt_.bond_model) {
   case BondModel::lps:
@@ -183,7 +183,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
       std::conditional_t<state_based, std::integral_constant<BondModel, BondModel::elastic_brittle>,
                          std::integral_constant<BondModel, M>>;
   const std::size_t K = lattice_.stencil().size(), B = 2048;
-  const std::size_t n0 = own_begin_, n1 = own_end_, nb = (n1 - n0 + B - 1) / B;
+  const std::size_t n0 = domain_.own_begin(), n1 = domain_.own_end(), nb = (n1 - n0 + B - 1) / B;
   const double df = opt_.contact.distance_factor;
   const double dmax = opt_.contact.max_distance_factor * opt_.spacing;
   std::vector<double> cb(lattice_.bodies().size()), syb(lattice_.bodies().size()),
@@ -198,7 +198,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
   for (std::int64_t blk = 0; blk < std::int64_t(nb); ++blk) {
     const std::size_t c0 = n0 + std::size_t(blk) * B, c1 = std::min(n1, c0 + B);
     for (std::size_t i = c0; i < c1; ++i) {
-      const std::size_t s = kin(i);
+      const std::size_t s = kinematic_slot(i);
       kinetic[i - n0] = lattice_.active(i)
                             ? 0.5 * node_mass(i) * (vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s])
                             : 0.;
@@ -211,7 +211,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         if (state == absent) continue;
         const std::size_t bi = lattice_.body_index(i);
         const std::size_t j = std::size_t(std::int64_t(i) + lattice_.bodies()[bi].linear_offset[k]);
-        const std::size_t wi = kin(i), wj = kin(j);
+        const std::size_t wi = kinematic_slot(i), wj = kinematic_slot(j);
         const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
         const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
         if (!state_based && (state == intact || state == bond_cut))
@@ -235,7 +235,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
         elastic[i - n0] *= volume_;
       if (opt_.contact.enabled)
         for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
-          const std::size_t wi = kin(i), wj = contact_slot_[p];
+          const std::size_t wi = kinematic_slot(i), wj = contact_slot_[p];
           const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
           const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
           // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)

@@ -78,8 +78,9 @@ void System::choose_slabs_and_windows() {
 
 void System::derive_node_properties() {
   const std::size_t K = lattice_.stencil().size();
-  const std::size_t p0 = property_lo_, p1 = property_lo_ + property_stride_;
-  micromodulus_.resize(property_stride_);
+  const std::size_t p0 = domain_.property_lo(),
+                    p1 = domain_.property_lo() + domain_.property_stride();
+  micromodulus_.resize(domain_.property_stride());
   for (std::size_t i = p0; i < p1; ++i)
     micromodulus_[i - p0] = micromodulus(bulk_modulus[i - p0], delta_);
   // Then what reads the bonds of other nodes: surface factors, weighted volumes, the stable
@@ -89,7 +90,7 @@ void System::derive_node_properties() {
   // g_i = W_bulk / W_i with W_i = sum over its bonds of beta_k r0; bond factor (g_i + g_j)/2.
   surface_factor_.clear();
   if (opt_.surface_correction == SurfaceCorrection::energy) {
-    surface_factor_.assign(property_stride_, 1.);
+    surface_factor_.assign(domain_.property_stride(), 1.);
     double bulk = 0.;
     for (std::size_t k = 0; k < K; ++k)
       bulk += lattice_.stencil().volume_factor[k] * lattice_.stencil().length[k];
@@ -113,23 +114,23 @@ void System::derive_node_properties() {
   uniform_ = domain_.all(uniform_);
   // the stiffest micromodulus of any node (the contact springs' bound in the stable step)
   largest_micromodulus_ = 0.;
-  for (std::size_t i = own_begin_; i < own_end_; ++i)
+  for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i)
     if (lattice_.active(i))
       largest_micromodulus_ = std::max(largest_micromodulus_, node_micromodulus(i));
   largest_micromodulus_ = domain_.max(largest_micromodulus_);
   if (is_state_based(opt_.bond_model)) {
     // m over the family the node starts with, then fixed (state_kernel.inc says why); over the
     // bond window (every node on one rank), what the kernel and the stable step read
-    weighted_volume_.assign(bond_stride_, 0.);
+    weighted_volume_.assign(domain_.bond_stride(), 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t) {
           const auto st = setup_state(i, k);
           if (st != intact && st != bond_cut) return;
           const double r0 = bond_reference_length(i, k);
-          weighted_volume_[i - bond_lo_] +=
+          weighted_volume_[i - domain_.bond_lo()] +=
               StateLaw::weighted_volume_term(lps_bond_weight(r0, k), r0);
         },
-        bond_lo_, bond_lo_ + bond_stride_);
+        domain_.bond_lo(), domain_.bond_lo() + domain_.bond_stride());
   }
 }
 
@@ -139,10 +140,10 @@ void System::choose_time_step() {
   // The contact springs of the partners within reach are part of it (node_stable_time_steps).
   // Each rank its own nodes, then the minimum over the ranks (exact: the one-rank value).
   {
-    const auto dts = stable_time_steps(own_begin_, own_end_);
+    const auto dts = stable_time_steps(domain_.own_begin(), domain_.own_end());
     dt_stable_ = inf;
-    for (std::size_t i = own_begin_; i < own_end_; ++i)
-      if (lattice_.active(i)) dt_stable_ = std::min(dt_stable_, dts[i - own_begin_]);
+    for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i)
+      if (lattice_.active(i)) dt_stable_ = std::min(dt_stable_, dts[i - domain_.own_begin()]);
     dt_stable_ = domain_.min(dt_stable_);
   }
   contact_partners_dt_ = contact_partner_count();
@@ -152,8 +153,8 @@ void System::choose_time_step() {
   dt_kinematic_ = inf;
   if (opt_.contact.enabled) {
     double vmax = 0.; // over every node: each rank its own, then the maximum (exact)
-    for (std::size_t i = own_begin_; i < own_end_; ++i) {
-      const std::size_t s = kin(i);
+    for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i) {
+      const std::size_t s = kinematic_slot(i);
       if (lattice_.active(i))
         vmax = std::max(vmax, std::sqrt(vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s]));
     }
@@ -172,7 +173,7 @@ void System::allocate_window_state() {
   // not add to the peak).
   build_exchange(); // the halo (slots in the window cut above)
   // accelerations over the bond window (the kernel's slabs and R ahead; one rank: every node)
-  for (auto* v : {&ax, &ay, &az}) std::vector<double>(bond_stride_, 0.).swap(*v);
+  for (auto* v : {&ax, &ay, &az}) std::vector<double>(domain_.bond_stride(), 0.).swap(*v);
   materialize_bond_state(); // this rank's window only (one rank: done above)
   // bodies with closed-crack bonds take the kernel variant that handles them (cut bonds only
   // arise before finalize: nothing turns a bond into one later); from the owners' rows, so
@@ -180,8 +181,8 @@ void System::allocate_window_state() {
   has_cut_.assign(lattice_.bodies().size(), 0);
   for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
     const auto& b = lattice_.bodies()[bi];
-    const std::size_t lo = std::max(b.first, own_begin_),
-                      hi = std::min(b.first + b.size(), own_end_);
+    const std::size_t lo = std::max(b.first, domain_.own_begin()),
+                      hi = std::min(b.first + b.size(), domain_.own_end());
     for (std::size_t k = 0; k < K && !has_cut_[bi]; ++k)
       for (std::size_t i = lo; i < hi; ++i)
         if (bond_state[bond_slot(i, k)] == bond_cut) {
@@ -194,13 +195,14 @@ void System::allocate_window_state() {
 
 void System::derive_bond_properties() {
   const std::size_t K = lattice_.stencil().size();
-  const std::size_t window_lo = bond_lo_, window_hi = bond_lo_ + bond_stride_;
-  inv_density_.resize(bond_stride_); // what the kernel divides by: the bond window
+  const std::size_t window_lo = domain_.bond_lo(),
+                    window_hi = domain_.bond_lo() + domain_.bond_stride();
+  inv_density_.resize(domain_.bond_stride()); // what the kernel divides by: the bond window
   for (std::size_t i = window_lo; i < window_hi; ++i)
-    inv_density_[i - window_lo] = 1. / density[i - property_lo_];
-  reaction_.assign(reaction_slabs_ * 3 * bond_stride_, 0.); // slab distance 1..R, x/y/z
+    inv_density_[i - window_lo] = 1. / density[i - domain_.property_lo()];
+  reaction_.assign(reaction_slabs_ * 3 * domain_.bond_stride(), 0.); // slab distance 1..R, x/y/z
   if (lattice_.perturbed()) {
-    bond_length_.assign(bond_stride_ * K, 0.);
+    bond_length_.assign(domain_.bond_stride() * K, 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const auto ri = reference_position(i), rj = reference_position(j);
@@ -210,23 +212,25 @@ void System::derive_bond_properties() {
         window_lo, window_hi);
   }
   if (!uniform_) {
-    bond_c_.assign(bond_stride_ * K, 0.);
-    bond_sy_.assign(bond_stride_ * K, 0.);
+    bond_c_.assign(domain_.bond_stride() * K, 0.);
+    bond_sy_.assign(domain_.bond_stride() * K, 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j));
           const double g = 0.5 * (surface_factor(i) + surface_factor(j));
           bond_c_[bond_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
-          const double Y = pair_strength(yield_strength[i - property_lo_],
-                                         yield_strength[j - property_lo_], opt_.yield_rule);
+          const double Y =
+              pair_strength(yield_strength[i - domain_.property_lo()],
+                            yield_strength[j - domain_.property_lo()], opt_.yield_rule);
           bond_sy_[bond_slot(i, k)] = yield_stretch(Kij, Y);
         },
         window_lo, window_hi);
   }
-  if (opt_.bond_model == BondModel::microplastic) plastic_stretch.assign(bond_stride_ * K, 0.);
+  if (opt_.bond_model == BondModel::microplastic)
+    plastic_stretch.assign(domain_.bond_stride() * K, 0.);
   if (is_state_based(opt_.bond_model))
-    for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(bond_stride_, 0.);
+    for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(domain_.bond_stride(), 0.);
 }
 
 void System::decompose() {
@@ -237,10 +241,10 @@ void System::decompose() {
   // Every rank computes the same cut from the same state.
   const std::size_t K = lattice_.stencil().size(), N = size(), R = reaction_slabs_;
   if (!distributed()) {
-    own_begin_ = 0, own_end_ = N;
     domain_.set_node_ranges({0}, {int(N)});
-    slab_own_.clear();
-    for (const auto& b : lattice_.bodies()) slab_own_.insert(slab_own_.end(), {0, b.n[0]});
+    std::vector<std::size_t> slabs;
+    for (const auto& b : lattice_.bodies()) slabs.insert(slabs.end(), {0, b.n[0]});
+    domain_.set_owned(0, N, std::move(slabs));
     return;
   }
   std::vector<std::size_t> slab_node, slab_body; // first node and body of every slab
@@ -283,19 +287,18 @@ void System::decompose() {
     count[q] = int(b - a);
   }
   domain_.set_node_ranges(std::move(first), std::move(count));
-  own_begin_ = node_of(cut[me]);
-  own_end_ = node_of(cut[me + 1]);
-  slab_own_.assign(2 * lattice_.bodies().size(), 0);
+  std::vector<std::size_t> slab_own(2 * lattice_.bodies().size(), 0);
   for (std::size_t g = cut[me]; g < cut[me + 1]; ++g) {
     const std::size_t bi = slab_body[g],
                       sl = lattice_.bodies()[bi].n[1] * lattice_.bodies()[bi].n[2];
     const std::size_t ix = (slab_node[g] - lattice_.bodies()[bi].first) / sl;
-    if (slab_own_[2 * bi] == slab_own_[2 * bi + 1]) slab_own_[2 * bi] = ix;
-    slab_own_[2 * bi + 1] = ix + 1;
+    if (slab_own[2 * bi] == slab_own[2 * bi + 1]) slab_own[2 * bi] = ix;
+    slab_own[2 * bi + 1] = ix + 1;
   }
+  domain_.set_owned(node_of(cut[me]), node_of(cut[me + 1]), std::move(slab_own));
   if (N > std::size_t(std::numeric_limits<int>::max()))
     throw std::runtime_error("domain decomposition: more than 2^31 nodes");
-  halo_slabs_ = (is_state_based(opt_.bond_model) ? 2 : 1) * reaction_slabs_;
+  domain_.set_halo_slabs((is_state_based(opt_.bond_model) ? 2 : 1) * reaction_slabs_);
 }
 
 void System::set_bond_window() {
@@ -304,25 +307,11 @@ void System::set_bond_window() {
   // forward bonds, and the LPS dilatation pass). The rank's slabs are one run across the
   // bodies, so the union is one node range.
   if (!distributed()) {
-    bond_lo_ = 0, bond_stride_ = size();
+    domain_.set_bond_window(0, size());
     return;
   }
-  const auto [lo, hi] = owned_slabs_and(reaction_slabs_);
-  bond_lo_ = lo, bond_stride_ = hi - lo;
-}
-
-std::array<std::size_t, 2> System::owned_slabs_and(std::size_t margin) const {
-  std::size_t lo = size(), hi = 0;
-  for (std::size_t bi = 0; bi < lattice_.bodies().size(); ++bi) {
-    const std::size_t s0 = slab_own_[2 * bi], s1 = slab_own_[2 * bi + 1];
-    if (s0 >= s1) continue;
-    const auto& b = lattice_.bodies()[bi];
-    const std::size_t sl = b.n[1] * b.n[2];
-    lo = std::min(lo, b.first + (s0 > margin ? s0 - margin : 0) * sl);
-    hi = std::max(hi, b.first + std::min(b.n[0], s1 + margin) * sl);
-  }
-  if (lo >= hi) lo = hi = own_begin_; // a rank without slabs
-  return {lo, hi};
+  const auto [lo, hi] = domain_.owned_slabs_and(lattice_.bodies(), reaction_slabs_);
+  domain_.set_bond_window(lo, hi);
 }
 
 void System::keep_property_window() {
@@ -331,7 +320,7 @@ void System::keep_property_window() {
   // window. Cut in place (rows moved down, the pages past the window given back), as the bond
   // states are.
   if (!distributed()) return;
-  const auto [lo, hi] = owned_slabs_and(2 * reaction_slabs_);
+  const auto [lo, hi] = domain_.owned_slabs_and(lattice_.bodies(), 2 * reaction_slabs_);
   auto keep = [](std::vector<double>& v, std::size_t from, std::size_t count) {
     if (v.empty()) return;
     if (from > 0) std::memmove(v.data(), v.data() + from, count * sizeof(double));
@@ -340,7 +329,7 @@ void System::keep_property_window() {
   for (auto* v : {&density, &bulk_modulus, &yield_strength, &critical_stretch, &shear_modulus, &rx,
                   &ry, &rz, &px, &py, &pz, &vx, &vy, &vz})
     keep(*v, lo, hi - lo);
-  property_lo_ = lo, property_stride_ = hi - lo;
+  domain_.set_property_window(lo, hi);
 }
 
 } // namespace periscale::peridynamics

@@ -75,7 +75,7 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
   }
   for (std::size_t i = lo; i < hi; ++i)
     if (lattice_.active(i) && sum[i - lo] > 0)
-      dt[i - lo] = std::sqrt(2. * density[i - property_lo_] / sum[i - lo]);
+      dt[i - lo] = std::sqrt(2. * density[i - domain_.property_lo()] / sum[i - lo]);
   return dt;
 }
 
@@ -89,11 +89,11 @@ void System::add_lps_stiffness_bound(std::size_t lo, std::size_t hi,
   //         + sum_j omega |xi| beta V 3 |3K_j - 5G_j| S_j / m_j^2 (theta_j of each neighbour),
   // S_i = sum_j omega |xi| beta V. For nu = 1/4 (3K = 5G) and omega = delta/|xi| it is the
   // bond-based sum with c = 30 G delta / m, the model's exact bond-based equivalent.
-  // Nodes [lo, hi) into sum[i - lo]; m and S over the bond window (index i - bond_lo_), which
-  // holds [lo, hi) and the far ends of their bonds (the rank's nodes, or every node).
-  const std::size_t w0 = bond_lo_, w1 = bond_lo_ + bond_stride_;
+  // Nodes [lo, hi) into sum[i - lo]; m and S over the bond window (index i - domain_.bond_lo()),
+  // which holds [lo, hi) and the far ends of their bonds (the rank's nodes, or every node).
+  const std::size_t w0 = domain_.bond_lo(), w1 = domain_.bond_lo() + domain_.bond_stride();
   const std::vector<double>& m = weighted_volume_;
-  std::vector<double> S(bond_stride_, 0.);
+  std::vector<double> S(domain_.bond_stride(), 0.);
   auto carries = [&](std::size_t i, std::size_t k) {
     const auto st = setup_state(i, k);
     return st == intact || st == bond_cut;
@@ -106,10 +106,10 @@ void System::add_lps_stiffness_bound(std::size_t lo, std::size_t hi,
       },
       w0, w1);
   auto bfac = [&](std::size_t i) {
-    return StateLaw::b(shear_modulus[i - property_lo_], m[i - w0]);
+    return StateLaw::b(shear_modulus[i - domain_.property_lo()], m[i - w0]);
   };
   auto afac = [&](std::size_t i) {
-    const std::size_t w = i - property_lo_;
+    const std::size_t w = i - domain_.property_lo();
     return StateLaw::dilatation_stiffness(bulk_modulus[w], shear_modulus[w], S[i - w0], m[i - w0]);
   };
   for_each_present_bond(

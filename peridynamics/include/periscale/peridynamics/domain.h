@@ -1,9 +1,10 @@
 #pragma once
 // The ranks of one distributed system: its communicator, which rank owns which nodes, the cut of
-// the x-slabs into per-rank runs (balance_slabs), and every collective operation the physics
-// needs. Physics code (System, the measurements, the impact driver) calls these, never MPI: the
-// MPI calls of the peridynamics library live here and in the checkpoint writer only
-// (tests/check_mpi_rooms.sh says so).
+// the x-slabs into per-rank runs (balance_slabs), where each node lives on this rank (the bond
+// and property windows, the ghosts, one slot map), the per-step halo exchange and share_nodes,
+// and every collective operation the physics needs. Physics code (System, the measurements, the
+// impact driver) calls these, never MPI: the MPI calls of the peridynamics library live here and in
+// the checkpoint writer only (tests/check_mpi_rooms.sh says so).
 //
 // What makes the results bit-identical on any rank count is in these operations:
 //   - min, max, all, any and integer sums round nothing, so their order does not matter;
@@ -12,11 +13,14 @@
 //   - gathers concatenate in rank order (= node order).
 // One exception is named as such: sum_of_exclusive adds with MPI_SUM, right only where every
 // entry has at most one rank that contributes a value other than an exact zero.
+#include "periscale/peridynamics/lattice.h"
+
 #include <mpi.h>
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 namespace periscale::peridynamics {
@@ -33,8 +37,10 @@ struct SlabCosts {
 
 class Domain {
 public:
-  Domain() = default;          // one rank, no MPI
-  explicit Domain(MPI_Comm c); // needs MPI_Init; a communicator of one rank is one rank
+  Domain() = default; // one rank, no MPI
+  // Spreads this domain over comm's ranks (needs MPI_Init; a communicator of one rank is one
+  // rank); where the nodes live is kept until the caller sets it anew.
+  void set_communicator(MPI_Comm c);
 
   bool distributed() const { return ranks_ > 1; }
   int rank() const { return rank_; }
@@ -51,6 +57,69 @@ public:
   int owner_of(std::size_t node) const;
   const std::vector<int>& node_counts() const { return node_count_; }
   const std::vector<int>& node_offsets() const { return node_offset_; }
+
+  // ---- where the nodes live on this rank ---------------------------------------------------
+  // Own nodes: the node range [own_begin, own_end) this rank integrates; per body b its slabs
+  // [owned_slabs[2b], owned_slabs[2b + 1]) (equal: none). One rank: every node.
+  void set_owned(std::size_t begin, std::size_t end, std::vector<std::size_t> owned_slabs);
+  std::size_t own_begin() const { return own_begin_; }
+  std::size_t own_end() const { return own_end_; }
+  bool owns(std::size_t i) const { return i >= own_begin_ && i < own_end_; }
+  const std::vector<std::size_t>& owned_slabs() const { return slab_own_; }
+  // Node range of the owned slabs and `margin` slabs more each side, per body (the rank's slabs
+  // are one run across the bodies, so the union is one range; a rank without slabs: empty at
+  // own_begin).
+  std::array<std::size_t, 2> owned_slabs_and(const std::vector<BodyLattice>& bodies,
+                                             std::size_t margin) const;
+  // Bond window: the nodes whose per-bond arrays this rank holds, entry (i, k) at
+  // bond_slot(i, k) (K rows of bond_stride).
+  void set_bond_window(std::size_t lo, std::size_t hi) { bond_lo_ = lo, bond_stride_ = hi - lo; }
+  std::size_t bond_lo() const { return bond_lo_; }
+  std::size_t bond_stride() const { return bond_stride_; }
+  bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
+  std::size_t bond_slot(std::size_t i, std::size_t k) const {
+    return k * bond_stride_ + (i - bond_lo_);
+  }
+  // Property window: the nodes whose properties and reference positions this rank holds, node i
+  // at [i - property_lo]; the kinematic arrays (px .. vz) hold it and then the ghosts.
+  void set_property_window(std::size_t lo, std::size_t hi) {
+    property_lo_ = lo, property_stride_ = hi - lo;
+  }
+  std::size_t property_lo() const { return property_lo_; }
+  std::size_t property_stride() const { return property_stride_; }
+  bool in_property_window(std::size_t i) const {
+    return i >= property_lo_ && i - property_lo_ < property_stride_;
+  }
+  // The one slot map: index of node i in the kinematic arrays, i - property_lo in the property
+  // window, property_stride + g for ghost g; a node this rank does not hold is a logic_error.
+  std::size_t slot(std::size_t i) const {
+    return in_property_window(i) ? i - property_lo_ : ghost_slot(i);
+  }
+  // Ghosts: nodes beyond the property window whose positions and velocities this rank holds,
+  // ascending (the contact partners there, whose positions come every step, and the nodes
+  // share_nodes asked for, kept for good).
+  const std::vector<std::uint32_t>& ghosts() const { return ghost_; }
+  const std::vector<std::uint32_t>& shared_ghosts() const { return shared_ghost_; }
+  // The new ghost set (ascending); each array (the property window, then the old ghosts) is
+  // laid out for it: the values of the nodes held before kept, new ones NaN. (The halo's slots
+  // follow at the next plan_halo.)
+  void set_ghosts(std::vector<std::uint32_t> ghosts,
+                  std::initializer_list<std::vector<double>*> kinematic);
+
+  // ---- the halo: positions received every step ----------------------------------------------
+  // Slabs each side whose positions a rank receives every step (besides its contact partners).
+  void set_halo_slabs(std::size_t n) { halo_slabs_ = n; }
+  std::size_t halo_slabs() const { return halo_slabs_; }
+  // Plans the exchange (collective): `need` (ascending, none owned here, every one held: window
+  // or ghost) arrive every step from their owners, who learn here what to send.
+  void plan_halo(const std::vector<std::uint32_t>& need);
+  // Positions of the planned nodes from their owners, into this rank's slots (per step).
+  void exchange_positions(double* x, double* y, double* z);
+  // share_nodes: the owners' current values of the listed nodes (six arrays: px .. vz) on
+  // every rank (collective); a listed node beyond the property window becomes a ghost for good.
+  // Returns whether the ghost set changed (the caller's slots of ghosts move with it).
+  bool share_nodes(const std::vector<std::size_t>& nodes,
+                   const std::array<std::vector<double>*, 6>& kinematic);
 
   // ---- reductions over the ranks (exact: nothing rounds) ------------------------------------
   double min(double v) const;
@@ -127,6 +196,18 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, ranks_ = 1;
   std::vector<int> node_count_, node_offset_;
+  std::size_t own_begin_ = 0, own_end_ = 0;
+  std::vector<std::size_t> slab_own_;
+  std::size_t bond_lo_ = 0, bond_stride_ = 0, property_lo_ = 0, property_stride_ = 0;
+  std::size_t halo_slabs_ = 0;
+  std::vector<std::uint32_t> ghost_, shared_ghost_;
+  std::size_t ghost_slot(std::size_t i) const;
+  // per step: node indices this rank receives from / sends to each rank, and where they land
+  std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
+  std::vector<std::size_t> recv_count_, send_count_; // their sizes
+  std::vector<std::uint32_t> recv_slot_;             // slots of recv_nodes_, rank after rank
+  std::vector<double> recv_buf_, send_buf_;
+  void refresh_received_slots();
 };
 
 } // namespace periscale::peridynamics

@@ -185,7 +185,9 @@ public:
   // the ranks' collective operations (domain.h): what measurements over the ranks call
   const Domain& domain() const { return domain_; }
   // [first, last) node range this rank integrates (all nodes on one rank)
-  std::array<std::size_t, 2> owned_nodes() const { return {own_begin_, own_end_}; }
+  std::array<std::size_t, 2> owned_nodes() const {
+    return {domain_.own_begin(), domain_.own_end()};
+  }
   // share_nodes(list): the owners' current positions and velocities of the listed nodes on every
   // rank (tracers, every step; collective). A listed node outside this rank's property window
   // becomes a ghost (kinematic_slot) and stays one. gathered_kinematics(): px, py, pz, vx, vy,
@@ -243,7 +245,7 @@ public:
   template <class F> void sum_along_ranks(double* acc, int n, F&& add) const {
     domain_.sum_along_ranks(acc, n, std::forward<F>(add));
   }
-  double node_mass(std::size_t i) const { return density[i - property_lo_] * volume_; }
+  double node_mass(std::size_t i) const { return density[i - domain_.property_lo()] * volume_; }
   int body_of(std::size_t i) const { return lattice_.body_of(i); }
   bool active(std::size_t i) const { return lattice_.active(i); }
   const Lattice& lattice() const { return lattice_; }
@@ -265,8 +267,8 @@ public:
   // (its property window), else recomputed from the lattice and the recorded perturbations by
   // the same expressions, so bit for bit the value its owner holds.
   std::array<double, 3> reference_position(std::size_t i) const {
-    if (!in_property_window(i)) return lattice_.reference_position(i);
-    const std::size_t w = i - property_lo_;
+    if (!domain_.in_property_window(i)) return lattice_.reference_position(i);
+    const std::size_t w = i - domain_.property_lo();
     return {rx[w], ry[w], rz[w]};
   }
 
@@ -282,10 +284,7 @@ public:
   std::vector<double> px, py, pz, vx, vy, vz, ax, ay, az, rx, ry, rz;
   // Index of node i in px .. vz: i - property_window()[0] in the window (every node on one
   // rank), else its ghost slot; a node this rank does not hold is a logic_error.
-  std::size_t kinematic_slot(std::size_t i) const {
-    if (in_property_window(i)) return i - property_lo_;
-    return ghost_slot(i);
-  }
+  std::size_t kinematic_slot(std::size_t i) const { return domain_.slot(i); }
   std::array<double, 3> position(std::size_t i) const {
     const std::size_t s = kinematic_slot(i);
     return {px[s], py[s], pz[s]};
@@ -294,7 +293,7 @@ public:
     const std::size_t s = kinematic_slot(i);
     return {vx[s], vy[s], vz[s]};
   }
-  std::size_t ghost_nodes() const { return ghost_.size(); }
+  std::size_t ghost_nodes() const { return domain_.ghosts().size(); }
   // K rows over this rank's bond window (bond_slot(i, k)): on one rank the window is every node
   // and bond_slot = slot. gathered_bond_state(): K * N at slot(i, k). Empty before finalize: the
   // set-up steps that change bonds (remove_node, break_bonds_*) are recorded and applied when
@@ -308,18 +307,18 @@ public:
   // [bond_window()[0], bond_window()[1]): under distribute() the slabs this rank computes and
   // the R slabs behind and ahead of them, so that their memory falls as 1/P; every node on one
   // rank. Entry (i, k) at bond_slot(i, k) for i in the window.
-  std::array<std::size_t, 2> bond_window() const { return {bond_lo_, bond_lo_ + bond_stride_}; }
+  std::array<std::size_t, 2> bond_window() const {
+    return {domain_.bond_lo(), domain_.bond_lo() + domain_.bond_stride()};
+  }
   // The nodes whose properties (bulk_modulus, yield_strength, critical_stretch, shear_modulus,
   // and the micromodulus) and reference positions this rank keeps after finalize(): the bond
   // window and the R slabs beyond it each side (the far ends of the bonds the state-based
   // dilatation pass reads and the bond window's bonds end in); every node on one rank and
   // before finalize().
   std::array<std::size_t, 2> property_window() const {
-    return {property_lo_, property_lo_ + property_stride_};
+    return {domain_.property_lo(), domain_.property_lo() + domain_.property_stride()};
   }
-  std::size_t bond_slot(std::size_t i, std::size_t k) const {
-    return k * bond_stride_ + (i - bond_lo_);
-  }
+  std::size_t bond_slot(std::size_t i, std::size_t k) const { return domain_.bond_slot(i, k); }
   // collective under distribute(); each row exact in its owners' columns
   std::vector<double> gathered_plastic_stretch() const;
   std::vector<std::uint8_t> gathered_bond_state() const;
@@ -359,19 +358,8 @@ private:
   std::size_t contact_partners_dt_ = 0;
   std::size_t step_ = 0;
   bool finalized_ = false, uniform_ = true;
-  // derived per-bond data (only when needed), over the bond window (bond_slot)
-  std::size_t bond_lo_ = 0, bond_stride_ = 0;
-  bool in_bond_window(std::size_t i) const { return i >= bond_lo_ && i - bond_lo_ < bond_stride_; }
+  // the bond window (domain.h: where the nodes live on this rank)
   void set_bond_window();
-  // node range of this rank's slabs and `margin` slabs more each side, per body (the rank's
-  // slabs are one run across the bodies, so the union is one range)
-  std::array<std::size_t, 2> owned_slabs_and(std::size_t margin) const;
-  std::size_t property_lo_ = 0, property_stride_ = 0;
-  bool in_property_window(std::size_t i) const {
-    return i >= property_lo_ && i - property_lo_ < property_stride_;
-  }
-  // slot of node i of the property window in px .. vz (unchecked; kinematic_slot: any node)
-  std::size_t kin(std::size_t i) const { return i - property_lo_; }
   // finalize, distributed: chooses the property window and cuts the caller's per-node fields
   // (properties, reference and current positions, velocities) to it, before the micromodulus
   // and the surface factors are computed (over the window only)
@@ -391,14 +379,14 @@ private:
   // per node over the property window (energy method only; else empty: 1)
   std::vector<double> surface_factor_;
   double surface_factor(std::size_t i) const {
-    return surface_factor_.empty() ? 1. : surface_factor_[i - property_lo_];
+    return surface_factor_.empty() ? 1. : surface_factor_[i - domain_.property_lo()];
   }
-  std::vector<double> micromodulus_; // over the property window (index i - property_lo_)
+  std::vector<double> micromodulus_; // over the property window (index i - domain_.property_lo())
   double largest_micromodulus_ = 0.; // of every active node (finalize)
-  double node_micromodulus(std::size_t i) const { return micromodulus_[i - property_lo_]; }
-  std::vector<double> inv_density_; // 1 / rho over the bond window (index i - bond_lo_)
+  double node_micromodulus(std::size_t i) const { return micromodulus_[i - domain_.property_lo()]; }
+  std::vector<double> inv_density_; // 1 / rho over the bond window (index i - domain_.bond_lo())
   // state-based (lps) per-node scratch of the kernel: m, theta, (3K - 5G) theta / m, 15 G / m;
-  // over the bond window (index i - bond_lo_; finalize computes m over it only)
+  // over the bond window (index i - domain_.bond_lo(); finalize computes m over it only)
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
   std::size_t reaction_slabs_ = 0;
@@ -407,24 +395,8 @@ private:
   std::vector<double> contact_k_;
   std::vector<double> bx_, by_, bz_; // owned nodes' positions at the last list build
   std::size_t contact_rebuilds_ = 0;
-  // domain decomposition: rank, owned node range, every rank's node counts/offsets, and per
-  // body the owned slab range [slab_own_[2b], slab_own_[2b+1]) (empty: none)
+  // domain decomposition: the ranks, where each node lives on this rank, the halo (domain.h)
   Domain domain_;
-  std::size_t own_begin_ = 0, own_end_ = 0;
-  std::vector<std::size_t> slab_own_;
-  std::size_t halo_slabs_ = 0;
-  // per step: node indices whose positions this rank receives from / sends to each rank
-  std::vector<std::vector<std::uint32_t>> recv_nodes_, send_nodes_;
-  std::vector<std::size_t> recv_count_, send_count_; // their sizes
-  std::vector<std::uint32_t> recv_slot_; // kinematic slots of recv_nodes_, rank after rank
-  std::vector<double> recv_buf_, send_buf_;
-  // Ghosts: nodes beyond the property window whose positions and velocities this rank holds,
-  // ascending, at px[property_stride_ + g]: the contact partners of its nodes there (their
-  // positions come every step) and shared_ghost_ (share_nodes; kept for good).
-  std::vector<std::uint32_t> ghost_, shared_ghost_;
-  std::size_t ghost_slot(std::size_t i) const;
-  // the new ghost set (ascending): the values of the nodes held before are kept, new ones NaN
-  void set_ghosts(std::vector<std::uint32_t> ghosts);
   std::vector<std::uint32_t> contact_slot_; // kinematic slot of each contact partner
   int owner_of(std::size_t node) const { return domain_.owner_of(node); }
   void build_exchange();     // halo + contact partners (after each contact-list build)
@@ -490,7 +462,7 @@ private:
                      double syb) const;
   template <BondModel M>
   void node_energies(double* kinetic, double* elastic,
-                     double* contact) const; // owned: [i - own_begin_]
+                     double* contact) const; // owned: [i - domain_.own_begin()]
   double lps_energy_density(std::size_t i) const;
   template <class F> void for_each_lps_bond(std::size_t i, F&& f) const;
   double influence(double reference_length) const;
