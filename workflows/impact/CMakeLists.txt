@@ -1,3 +1,3 @@
-add_executable(impact main.cc)
+add_executable(impact main.cc impact_setup.cc impact_outputs.cc impact_report.cc)
 target_link_libraries(impact PRIVATE periscale::stochastic periscale::peridynamics
                       periscale::options)

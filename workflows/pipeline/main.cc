@@ -326,11 +326,11 @@ std::vector<StudyCase> pipeline_cases(const PipelineState& state) {
       out.push_back(c);
     }
   }
-  StudyCase v{"naive_voigt", "naive: Voigt <K>, <G>, <rho>", {}, 0., "", "", "", "", {}};
+  StudyCase v{"naive_voigt", "naive: Voigt <K>, <G>, <rho>", {}, std::nullopt, "", "", "", "", {}};
   v.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kv),
                             constant(NodeProperty::shear_modulus, Gv),
                             constant(NodeProperty::density, rho)};
-  StudyCase re{"naive_reuss", "naive: Reuss K, G, <rho>", {}, 0., "", "", "", "", {}};
+  StudyCase re{"naive_reuss", "naive: Reuss K, G, <rho>", {}, std::nullopt, "", "", "", "", {}};
   re.heterogeneity.fields = {constant(NodeProperty::bulk_modulus, Kr),
                              constant(NodeProperty::shear_modulus, Gr),
                              constant(NodeProperty::density, rho)};

@@ -54,22 +54,36 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup&) 
     return f;
   };
   std::vector<StudyCase> out;
-  out.push_back({"homogeneous", "Homogeneous", {}, 0., "homogeneous", "", "", "", {}});
-  StudyCase c1{
-      "density_correlated", "Correlated", {}, 0., "density_correlated", "", "", "262.7", {}};
+  out.push_back({"homogeneous", "Homogeneous", {}, std::nullopt, "homogeneous", "", "", "", {}});
+  StudyCase c1{"density_correlated",
+               "Correlated",
+               {},
+               std::nullopt,
+               "density_correlated",
+               "",
+               "",
+               "262.7",
+               {}};
   c1.heterogeneity.fields.push_back(field(true, 1.));
   StudyCase c2{"density_correlated_rv_over_1000",
                "Correlated (RV/1000)",
                {},
-               0.,
+               std::nullopt,
                "density_correlated_rv_over_1000",
                "",
                "",
                "262.7",
                {}};
   c2.heterogeneity.fields.push_back(field(true, divisor));
-  StudyCase c3{
-      "density_uncorrelated", "Uncorrelated", {}, 0., "density_uncorrelated", "", "", "262.7", {}};
+  StudyCase c3{"density_uncorrelated",
+               "Uncorrelated",
+               {},
+               std::nullopt,
+               "density_uncorrelated",
+               "",
+               "",
+               "262.7",
+               {}};
   c3.heterogeneity.fields.push_back(field(false, 1.));
   out.insert(out.end(), {c1, c2, c3});
   for (auto& c : parse_custom_field(prm)) out.push_back(c);

@@ -85,11 +85,11 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     return f;
   };
   std::vector<StudyCase> out;
-  out.push_back({"homogeneous", "Homogeneous", {}, 0., "homogeneous", "", "", "", {}});
+  out.push_back({"homogeneous", "Homogeneous", {}, std::nullopt, "homogeneous", "", "", "", {}});
   StudyCase pert{"node_locations_perturbed",
                  "Node locations perturbed",
                  {},
-                 0.,
+                 std::nullopt,
                  "node_locations_perturbed",
                  "",
                  "",
@@ -101,7 +101,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     StudyCase c{"weibull_K_m" + num(m),
                 "Weibull K, m = " + num(m),
                 {},
-                0.,
+                std::nullopt,
                 "weibull_K",
                 num(m),
                 "",
@@ -114,7 +114,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     StudyCase c{"weibull_s0_m" + num(m),
                 "Weibull s0, m = " + num(m),
                 {},
-                0.,
+                std::nullopt,
                 "weibull_s0",
                 "",
                 num(m),
@@ -128,7 +128,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     StudyCase c{"weibull_K_and_s0_m" + num(mboth),
                 "Weibull K and s0, m = " + num(mboth),
                 {},
-                0.,
+                std::nullopt,
                 "weibull_K_and_s0",
                 num(mboth),
                 num(mboth),
@@ -144,7 +144,7 @@ std::vector<StudyCase> cases(dealii::ParameterHandler& prm, const ImpactSetup& b
     StudyCase c{"joint_oblique_" + mm,
                 "Joint (oblique), " + num(t * 1e3) + " mm",
                 {},
-                0.,
+                std::nullopt,
                 "joint_oblique_" + mm,
                 "",
                 "",

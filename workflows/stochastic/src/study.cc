@@ -459,8 +459,8 @@ void StudyRun::plan() {
                                                                 base.problem.options.spacing));
       naive_samplers.push_back(std::make_unique<HeterogeneitySampler>(
           c.heterogeneity.naive_average(opt.realizations), col, base.problem.options.spacing));
-      if (c.safety_factor > 0)
-        require_in_range("StudyCase.safety_factor", c.safety_factor, 0., 1., true);
+      if (c.safety_factor)
+        require_in_range("StudyCase.safety_factor", *c.safety_factor, 0., 1., true);
     }
   }
   // every (speed, end time) problem is checked now, before any folder or file is made
@@ -495,7 +495,7 @@ void StudyRun::plan() {
     p.end_time = opt.end_times[v];
     p.field_times.clear();
     for (double f : opt.field_fractions) p.field_times.push_back(f * p.end_time);
-    if (c.safety_factor > 0) p.options.safety_factor = c.safety_factor;
+    if (c.safety_factor) p.options.safety_factor = *c.safety_factor;
     if (c.heterogeneity.joint.enabled) { // where the centre line crosses the joint plane
       const auto& joint = c.heterogeneity.joint;
       p.joint_x = p.bodies.at(p.target_body).corner[0] +
@@ -522,7 +522,8 @@ void StudyRun::plan() {
         std::ostringstream s;
         s << std::setprecision(17) << base_sig << "\ncase " << cases[c].name << " "
           << cases[c].heterogeneity.describe() << "\nspeed " << opt.speeds[v] << " end "
-          << opt.end_times[v] << " safety " << cases[c].safety_factor << " fields";
+          << opt.end_times[v] << " safety " << cases[c].safety_factor.value_or(0.)
+          << " fields"; // (0: the solver's)
         for (double f : opt.field_fractions) s << " " << f;
         s << "\nseed " << opt.seed << " realization " << r;
         // a field read from a file enters by its content, not its path (the path depends on

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,7 +29,7 @@ struct StudyCase {
   std::string name;  // key in file names, CSV and HDF5 (letters, digits, '_', '.')
   std::string label; // for tables and figures
   peridynamics::Heterogeneity heterogeneity;
-  double safety_factor = 0.; // > 0: overrides solver/safety_factor for this case
+  std::optional<double> safety_factor; // set: overrides solver/safety_factor for this case
   // Row of reference-values.csv to compare with: its `case` column, and the Weibull shapes.
   std::string paper_case, paper_m_K, paper_m_s0;
   std::string paper_density_sd; // density study: the SD column ("" for homogeneous)

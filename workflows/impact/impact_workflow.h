@@ -1,0 +1,54 @@
+#pragma once
+// The impact workflow's pieces (main.cc is the recipe): its parameters, the run with the
+// workflow's observers (snapshots, extra tracers, progress), and the outputs.
+#include "periscale/peridynamics/impact_run.h"
+#include "periscale/peridynamics/measurements.h"
+#include "periscale/peridynamics/system.h"
+#include "periscale/workflows/app.h"
+#include "periscale/workflows/impact_parameters.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace periscale::workflows::impact {
+
+// ---- parameters (impact_setup.cc) -----------------------------------------------------------
+struct Setup : ImpactSetup {
+  std::vector<double> output_times; // snapshot times [s], none past the end time
+  bool plots = true;
+  std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
+};
+void declare(dealii::ParameterHandler& prm);
+// The parameters as read; default snapshot times past the end time dropped with a note, one
+// the user set there is an error.
+Setup parse(const App& app, dealii::ParameterHandler& prm);
+
+// ---- what the workflow adds to the library's run (main.cc) ----------------------------------
+struct Run {
+  peridynamics::ImpactResult result;
+  std::vector<std::size_t> extra_nodes; // nearest nodes to tracers/extra_points
+  peridynamics::Tracers extra;          // their histories
+  std::vector<peridynamics::Fragment> fragments;
+  std::vector<std::pair<std::size_t, double>> snapshots; // (output index, actual time)
+  bool resumed = false;
+  std::size_t first_step = 0;    // the step this process started from
+  double peak_rss_mb_ranks = 0.; // the largest peak resident set of any rank [MB]
+  std::string checkpoint_path;
+};
+
+// ---- outputs (impact_outputs.cc: snapshots and tables; impact_report.cc) --------------------
+std::string snapshot_name(std::size_t index);
+// one output time's snapshot, written collectively by the ranks (parallel HDF5)
+void write_snapshot(const App& app, const peridynamics::System& s, std::size_t index);
+void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,
+                std::size_t nodes);
+// arrival_times.csv, tracer_velocity.csv, fragments.csv, energy.csv, extra_tracers.csv
+void write_tables(const App& app, const Setup& su, const Run& run);
+// summary.json, the figures, report.md (rank 0)
+void write_summary_and_report(const App& app, const Setup& su, const Run& run, int ranks);
+
+} // namespace periscale::workflows::impact
