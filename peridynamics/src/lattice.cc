@@ -105,11 +105,14 @@ std::array<double, 3> Lattice::lattice_position(std::size_t i) const {
 
 void Lattice::perturb(double amp, std::uint64_t seed, int body, double* x, double* y, double* z) {
   perturbations_.push_back({amp, seed, body});
+  bool moved = false;
   for (std::size_t i = 0; i < size(); ++i) {
     if (body >= 0 && body_of(i) != body) continue;
     add_perturbation(amp, seed, i, x[i], y[i], z[i]);
-    max_perturbation_ = std::max(max_perturbation_, std::sqrt(3.) * amp); // |offset| bound
+    moved = true;
   }
+  // |displacement| <= sqrt(3) a per call, and the calls add up (a node may be moved by each)
+  if (moved) max_perturbation_ += std::sqrt(3.) * amp;
   perturbed_ = amp > 0.;
 }
 

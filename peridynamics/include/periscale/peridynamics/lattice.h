@@ -109,7 +109,8 @@ public:
   // perturb left in the caller's arrays
   std::array<double, 3> reference_position(std::size_t i) const;
   bool perturbed() const { return perturbed_; }
-  double max_perturbation() const { return max_perturbation_; } // bound on |displacement| [m]
+  // bound on |reference - lattice position| [m]: sqrt(3) times the amplitudes, summed
+  double max_perturbation() const { return max_perturbation_; }
   bool has_perturbations() const { return !perturbations_.empty(); }
 
   // ---- bond states before they are allocated -----------------------------------------------
