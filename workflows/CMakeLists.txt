@@ -2,7 +2,7 @@
 add_library(periscale_workflow_common common/src/app.cc common/src/parameter_input.cc
             common/src/parameter_messages.cc common/src/mpi_session.cc
             common/src/random_field_parameters.cc
-            common/src/version.cc ${PERISCALE_GIT_REVISION_FILE})
+            common/src/version.cc common/src/window_study.cc ${PERISCALE_GIT_REVISION_FILE})
 add_library(periscale::workflow_common ALIAS periscale_workflow_common)
 add_dependencies(periscale_workflow_common periscale_git_revision_stamp)
 target_include_directories(periscale_workflow_common PUBLIC

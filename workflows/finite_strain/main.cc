@@ -14,6 +14,7 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/spread.h"
+#include "periscale/workflows/window_study.h"
 
 #include <mpi.h>
 #include <omp.h>
@@ -60,20 +61,6 @@ void declare(ParameterHandler& prm) {
                     "Final mean stretch lambda along x (tension > 1, compression < 1; != 1).");
   prm.declare_entry("load_steps", "4", P::Integer(1, 1000), "Equal stretch increments.");
   prm.leave_subsection();
-  prm.enter_subsection("study");
-  prm.declare_entry("deltas", "1, 2, 4", P::List(P::Integer(1), 1),
-                    "Window sizes delta = L / d (distinct).");
-  prm.declare_entry("realizations", "8", P::Integer(1), "Windows per delta.");
-  prm.declare_entry("seed", "2016", P::Integer(0),
-                    "Master seed; window r of delta draws from the stream (seed, delta, r).");
-  prm.declare_entry("boundary_conditions", "d, dt, t",
-                    P::MultipleSelection(boundary_condition_names.allowed()),
-                    "d: affine displacement (lateral stretch free, upper); dt: normal "
-                    "displacement on the x faces, free y faces; t: dead-load traction (lower).");
-  prm.leave_subsection();
-  prm.enter_subsection("output");
-  prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
-  prm.leave_subsection();
 }
 
 Phase neo_hookean(const std::string& name, double G, double K) {
@@ -85,264 +72,245 @@ Phase neo_hookean(const std::string& name, double G, double K) {
   return p;
 }
 
+bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
+  const int rank = mpi.rank(), ranks = mpi.ranks();
+  auto& prm = app.prm;
+  prm.enter_subsection("microstructure");
+  const std::string type = prm.get("type");
+  const double p = prm.get_double("inclusion_fraction");
+  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
+  const Phase matrix = neo_hookean("matrix", prm.get_double("matrix_shear_modulus"),
+                                   prm.get_double("matrix_bulk_modulus"));
+  const Phase inclusion = neo_hookean("inclusion", prm.get_double("inclusion_shear_modulus"),
+                                      prm.get_double("inclusion_bulk_modulus"));
+  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
+  prm.leave_subsection();
+  for (const auto& [key, v] : {std::pair{"matrix_shear_modulus", matrix.shear_modulus},
+                               std::pair{"matrix_bulk_modulus", matrix.bulk_modulus},
+                               std::pair{"inclusion_shear_modulus", inclusion.shear_modulus},
+                               std::pair{"inclusion_bulk_modulus", inclusion.bulk_modulus}})
+    require_in_range(std::string("microstructure/") + key, v, 0., 1e15, true);
+  if (type == "inclusions") require_in_range("microstructure/inclusion_fraction", p, 0., 0.6);
+  FiniteStrainOptions fo;
+  prm.enter_subsection("finite_strain");
+  fo.max_stretch = prm.get_double("max_stretch");
+  fo.load_steps = prm.get_integer("load_steps");
+  prm.leave_subsection();
+  if (fo.max_stretch == 1.)
+    throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
+  std::vector<std::size_t> deltas = ensemble.deltas;
+  const std::size_t N = ensemble.realizations;
+  const std::uint64_t seed = ensemble.seed;
+  std::vector<BoundaryCondition> bcs;
+  for (const auto& s : ensemble.boundary_conditions)
+    bcs.push_back(boundary_condition_names.parse(s, "study/boundary_conditions"));
+  const bool plots = ensemble.plots;
+  if (type == "hdf5") {
+    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
+    deltas = {1};
+  }
+  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
+  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
+    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
+    if (type == "hdf5") return read_microstructure_h5(h5file, h5set, {matrix, inclusion}, 1.);
+    if (type == "checkerboard") return random_checkerboard(2, delta, d, p, matrix, inclusion, s);
+    // cut from a periodic RSA box with a one-grain margin: disks straddle the window's edges as
+    // in the bulk, and the centre density is uniform (see random_inclusions)
+    // one box size for every delta (that of the largest window), so every window comes from
+    // the same medium
+    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
+    return random_inclusions(2, big, 0.5 * double(d), p, matrix, inclusion, s, true)
+        .window({off, off, 0}, {n, n, 1});
+  };
+  solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
+  const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
+                    ns = std::size_t(fo.load_steps) + 1;
+  // per window: inclusion fraction, dofs, then per BC and step: P11, W, lateral, HM; seconds
+  const std::size_t per_bc = 4 * ns + 1, per_window = 2 + nb * per_bc;
+  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
+  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
+    const auto m = make(deltas[jobs[j].first], jobs[j].second);
+    const auto w = solve_finite_strain_window(m, fo, bcs);
+    out[0] = m.volume_fraction(1);
+    out[1] = double(w.dofs);
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& s = w.responses[b];
+      double* o = out + 2 + b * per_bc;
+      for (std::size_t k = 0; k < ns; ++k) {
+        o[k] = s.nominal_stress[k];
+        o[ns + k] = s.energy[k];
+        o[2 * ns + k] = s.lateral_stretch[k];
+        o[3 * ns + k] = s.hill_mandel[k];
+      }
+      o[4 * ns] = s.seconds;
+    }
+  });
+  if (rank != 0) return false;
+  auto slot = [&](std::size_t di, std::size_t r, std::size_t b) {
+    return buf.data() + (di * Nw + r) * per_window + 2 + b * per_bc;
+  };
+  std::vector<double> stretch(ns);
+  for (std::size_t k = 0; k < ns; ++k)
+    stretch[k] = 1. + double(k) * (fo.max_stretch - 1.) / double(fo.load_steps);
+  const std::vector<Phase> phases{matrix, inclusion};
+  Phase naive = neo_hookean("naive", (1. - p) * matrix.shear_modulus + p * inclusion.shear_modulus,
+                            (1. - p) * matrix.bulk_modulus + p * inclusion.bulk_modulus);
+
+  std::ostringstream csv;
+  csv << "bc,delta,stretch,windows,nominal_stress_Pa,ci95_Pa,energy_J_m3,energy_ci95_J_m3,"
+         "lateral_stretch,max_hill_mandel,seconds_per_window,affine_bound_energy_J_m3,"
+         "naive_nominal_stress_Pa\n"
+      << std::setprecision(10);
+  struct Final {
+    double P = 0., Pci = 0., W = 0., Wci = 0.;
+  };
+  std::vector<std::vector<Final>> final_rows(nb, std::vector<Final>(deltas.size()));
+  double hm_max = 0.;
+  for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      double secs = 0.;
+      for (std::size_t r = 0; r < Nw; ++r) secs += slot(di, r, b)[4 * ns] / double(Nw);
+      for (std::size_t k = 1; k < ns; ++k) {
+        std::vector<double> Pk, Wk;
+        double lat = 0., hm = 0.;
+        for (std::size_t r = 0; r < Nw; ++r) {
+          const double* o = slot(di, r, b);
+          Pk.push_back(o[k]);
+          Wk.push_back(o[ns + k]);
+          lat += o[2 * ns + k] / double(Nw);
+          hm = std::max(hm, o[3 * ns + k]);
+        }
+        hm_max = std::max(hm_max, hm);
+        const auto sp = randomfields::summarize(Pk), sw = randomfields::summarize(Wk);
+        const double pci = Nw > 1 ? sp.ci95 : NAN, wci = Nw > 1 ? sw.ci95 : NAN;
+        csv << to_string(bcs[b]) << "," << deltas[di] << "," << stretch[k] << "," << Nw << ","
+            << sp.mean << "," << pci << "," << sw.mean << "," << wci << "," << lat << "," << hm
+            << "," << secs << "," << affine_uniaxial(stretch[k], phases, {1. - p, p}).energy << ","
+            << affine_uniaxial(stretch[k], {naive}, {1.}).nominal_stress << "\n";
+        if (k + 1 == ns) final_rows[b][di] = {sp.mean, pci, sw.mean, wci};
+      }
+    }
+
+  { // every window's response
+    auto f = h5::File::create(app.output("windows.h5").string());
+    const std::size_t total = deltas.size() * Nw;
+    std::vector<double> delta_of, realization_of, frac;
+    for (std::size_t di = 0; di < deltas.size(); ++di)
+      for (std::size_t r = 0; r < Nw; ++r) {
+        delta_of.push_back(double(deltas[di]));
+        realization_of.push_back(double(r));
+        frac.push_back(buf[(di * Nw + r) * per_window]);
+      }
+    f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+    f.write("/realization", realization_of,
+            {"1", "realization index of each window within its delta"});
+    f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
+    f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
+    for (std::size_t b = 0; b < nb; ++b) {
+      std::vector<double> P11, W, lat, hm;
+      for (std::size_t di = 0; di < deltas.size(); ++di)
+        for (std::size_t r = 0; r < Nw; ++r) {
+          const double* o = slot(di, r, b);
+          P11.insert(P11.end(), o, o + ns);
+          W.insert(W.end(), o + ns, o + 2 * ns);
+          lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
+          hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
+        }
+      std::ostringstream gs;
+      gs << "/" << to_string(bcs[b]) << "/";
+      const std::string g = gs.str();
+      const std::string per = " of each window under " + to_string(bcs[b]) +
+                              " boundary conditions at each stretch (windows, steps)";
+      f.write(g + "nominal_stress", {total, ns}, P11.data(),
+              {"Pa", "volume-averaged nominal (first Piola-Kirchhoff) stress P_11" + per});
+      f.write(g + "energy", {total, ns}, W.data(),
+              {"J/m^3", "volume-averaged stored energy density W" + per});
+      f.write(g + "lateral_stretch", {total, ns}, lat.data(),
+              {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
+      f.write(g + "hill_mandel", {total, ns}, hm.data(),
+              {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
+                    "residual (0 exactly)" +
+                        per});
+    }
+    f.attribute("/", "description",
+                "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"
+                "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch, /hill_mandel have "
+                "shape (windows, steps) at /stretch; row i belongs to /delta[i], "
+                "/realization[i].");
+    f.attribute("/", "parameters", app.resolved_parameters());
+    f.commit();
+  }
+  h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
+  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
+  h5::write_text_atomic(
+      app.output("summary.json").string(),
+      json_object({{"workflow", json_string("finite_strain_bounds")},
+                   {"git_revision", json_string(git_revision())},
+                   {"microstructure", json_string(type)},
+                   {"inclusion_fraction", json_number(p)},
+                   {"max_stretch", json_number(fo.max_stretch)},
+                   {"affine_bound_energy_at_max_stretch", json_number(vb.energy)},
+                   {"naive_nominal_stress_at_max_stretch", json_number(nv.nominal_stress)},
+                   {"max_hill_mandel", json_number(hm_max)},
+                   {"ranks", std::to_string(ranks)}}) +
+          "\n");
+  const bool figs = plots && run_plot_script("plot_finite_strain.py", {app.output_dir().string()});
+  std::ostringstream md;
+  md << std::setprecision(5);
+  md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c analog)\n\n"
+     << "Microstructure `" << type << "`, 2D plane strain, inclusion fraction " << p << ", grain "
+     << d << " pixels; neo-Hookean matrix G = " << matrix.shear_modulus
+     << ", K = " << matrix.bulk_modulus << " Pa, inclusions G = " << inclusion.shear_modulus
+     << ", K = " << inclusion.bulk_modulus << " Pa; uniaxial stress to lambda = " << fo.max_stretch
+     << " in " << fo.load_steps << " steps; " << Nw << " windows per delta; " << ranks
+     << " MPI rank(s) x " << omp_get_max_threads() << " thread(s); git " << git_revision()
+     << ".\n\n"
+     << "Conditions (`homogenization/include/periscale/homogenization/finite_strain.h`): d "
+        "(affine), dt (normal displacement on the x faces), t (dead load); each minimizes <W> "
+        "over nested sets at the same <F>_11 = lambda, so W^d >= W^dt >= W^t per window. The "
+        "paper's Fig. 4c shows such a hierarchy without numbers to compare with. Naive "
+        "averaging = the homogeneous window of volume-averaged G and K; the affine bound = "
+        "every phase at the same F (an upper bound on <W^d>); the neo-Hookean energy is linear "
+        "in G "
+        "and L at fixed F, so the two energies coincide.\n\n"
+     << "At lambda = " << fo.max_stretch << ": affine-bound energy " << vb.energy
+     << " J/m^3; naive nominal stress " << nv.nominal_stress << " Pa (energy " << nv.energy
+     << " J/m^3). Largest Hill-Mandel residual |<P:dF> - Pbar dlambda| / |Pbar dlambda| over "
+        "all windows and steps: "
+     << hm_max << ".\n\n"
+     << "| BC | delta | P11 [Pa] | 95 % CI | <W> [J/m^3] | 95 % CI "
+        "|\n|---|---|---|---|---|---|\n";
+  for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      const auto& fr = final_rows[b][di];
+      md << "| " << to_string(bcs[b]) << " | " << deltas[di] << " | " << fr.P << " | " << fr.Pci
+         << " | " << fr.W << " | " << fr.Wci << " |\n";
+    }
+  md << "\n"
+     << (figs ? "![Stress-stretch responses and the hierarchy against delta](hierarchy.png)\n\n"
+              : "(no figures)\n\n")
+     << "Files: `table.csv` (every step), `summary.json`, `windows.h5` (every window's "
+        "response), `parameters.prm`.\n";
+  h5::write_text_atomic(app.output("report.md").string(), md.str());
+  std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
+  return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
-  MpiSession mpi(argc, argv, MpiSession::Threads::funneled);
-  const int rank = mpi.rank(), ranks = mpi.ranks();
-  App app("finite_strain_bounds",
-          "scale-dependent bounds on the finite-strain response of random neo-Hookean composites "
-          "(paper Fig. 4c)");
-  int rc = 0;
-  try {
-    if (!app.parse(argc, argv, declare)) {
-      return 0;
-    }
-    auto& prm = app.prm;
-    prm.enter_subsection("microstructure");
-    const std::string type = prm.get("type");
-    const double p = prm.get_double("inclusion_fraction");
-    const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
-    const Phase matrix = neo_hookean("matrix", prm.get_double("matrix_shear_modulus"),
-                                     prm.get_double("matrix_bulk_modulus"));
-    const Phase inclusion = neo_hookean("inclusion", prm.get_double("inclusion_shear_modulus"),
-                                        prm.get_double("inclusion_bulk_modulus"));
-    const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
-    prm.leave_subsection();
-    for (const auto& [key, v] : {std::pair{"matrix_shear_modulus", matrix.shear_modulus},
-                                 std::pair{"matrix_bulk_modulus", matrix.bulk_modulus},
-                                 std::pair{"inclusion_shear_modulus", inclusion.shear_modulus},
-                                 std::pair{"inclusion_bulk_modulus", inclusion.bulk_modulus}})
-      require_in_range(std::string("microstructure/") + key, v, 0., 1e15, true);
-    if (type == "inclusions") require_in_range("microstructure/inclusion_fraction", p, 0., 0.6);
-    FiniteStrainOptions fo;
-    prm.enter_subsection("finite_strain");
-    fo.max_stretch = prm.get_double("max_stretch");
-    fo.load_steps = prm.get_integer("load_steps");
-    prm.leave_subsection();
-    if (fo.max_stretch == 1.)
-      throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
-    prm.enter_subsection("study");
-    std::vector<std::size_t> deltas;
-    for (const auto& x : split_list(prm.get("deltas"))) deltas.push_back(std::stoul(x));
-    const std::size_t N = std::size_t(prm.get_integer("realizations"));
-    const std::uint64_t seed = std::uint64_t(prm.get_integer("seed"));
-    std::vector<BoundaryCondition> bcs;
-    for (const auto& s : split_list(prm.get("boundary_conditions")))
-      bcs.push_back(boundary_condition_names.parse(s, "study/boundary_conditions"));
-    prm.leave_subsection();
-    {
-      std::vector<double> dd(deltas.begin(), deltas.end());
-      require_distinct("study/deltas", dd);
-      std::vector<std::string> bs;
-      for (auto bc : bcs) bs.push_back(to_string(bc));
-      require_nonempty("study/boundary_conditions", bs.size(), "d, dt, t");
-      require_distinct("study/boundary_conditions", bs);
-    }
-    prm.enter_subsection("output");
-    const bool plots = prm.get_bool("plots");
-    prm.leave_subsection();
-    if (type == "hdf5") {
-      if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
-      deltas = {1};
-    }
-    const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
-    auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
-      const std::uint64_t s = randomfields::stream_key(seed, delta, r);
-      if (type == "hdf5") return read_microstructure_h5(h5file, h5set, {matrix, inclusion}, 1.);
-      if (type == "checkerboard") return random_checkerboard(2, delta, d, p, matrix, inclusion, s);
-      // cut from a periodic RSA box with a one-grain margin: disks straddle the window's edges as
-      // in the bulk, and the centre density is uniform (see random_inclusions)
-      // one box size for every delta (that of the largest window), so every window comes from
-      // the same medium
-      const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
-      return random_inclusions(2, big, 0.5 * double(d), p, matrix, inclusion, s, true)
-          .window({off, off, 0}, {n, n, 1});
-    };
-    solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
-    const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
-                      ns = std::size_t(fo.load_steps) + 1;
-    // per window: inclusion fraction, dofs, then per BC and step: P11, W, lateral, HM; seconds
-    const std::size_t per_bc = 4 * ns + 1, per_window = 2 + nb * per_bc;
-    std::vector<std::pair<std::size_t, std::size_t>> jobs; // (delta index, realization)
-    for (std::size_t di = 0; di < deltas.size(); ++di)
-      for (std::size_t r = 0; r < Nw; ++r) jobs.push_back({di, r});
-    const auto buf =
-        run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
-          const auto m = make(deltas[jobs[j].first], jobs[j].second);
-          const auto w = solve_finite_strain_window(m, fo, bcs);
-          out[0] = m.volume_fraction(1);
-          out[1] = double(w.dofs);
-          for (std::size_t b = 0; b < nb; ++b) {
-            const auto& s = w.responses[b];
-            double* o = out + 2 + b * per_bc;
-            for (std::size_t k = 0; k < ns; ++k) {
-              o[k] = s.nominal_stress[k];
-              o[ns + k] = s.energy[k];
-              o[2 * ns + k] = s.lateral_stretch[k];
-              o[3 * ns + k] = s.hill_mandel[k];
-            }
-            o[4 * ns] = s.seconds;
-          }
-        });
-    if (rank != 0) {
-      return 0;
-    }
-    auto slot = [&](std::size_t di, std::size_t r, std::size_t b) {
-      return buf.data() + (di * Nw + r) * per_window + 2 + b * per_bc;
-    };
-    std::vector<double> stretch(ns);
-    for (std::size_t k = 0; k < ns; ++k)
-      stretch[k] = 1. + double(k) * (fo.max_stretch - 1.) / double(fo.load_steps);
-    const std::vector<Phase> phases{matrix, inclusion};
-    Phase naive =
-        neo_hookean("naive", (1. - p) * matrix.shear_modulus + p * inclusion.shear_modulus,
-                    (1. - p) * matrix.bulk_modulus + p * inclusion.bulk_modulus);
-
-    std::ostringstream csv;
-    csv << "bc,delta,stretch,windows,nominal_stress_Pa,ci95_Pa,energy_J_m3,energy_ci95_J_m3,"
-           "lateral_stretch,max_hill_mandel,seconds_per_window,affine_bound_energy_J_m3,"
-           "naive_nominal_stress_Pa\n"
-        << std::setprecision(10);
-    struct Final {
-      double P = 0., Pci = 0., W = 0., Wci = 0.;
-    };
-    std::vector<std::vector<Final>> final_rows(nb, std::vector<Final>(deltas.size()));
-    double hm_max = 0.;
-    for (std::size_t b = 0; b < nb; ++b)
-      for (std::size_t di = 0; di < deltas.size(); ++di) {
-        double secs = 0.;
-        for (std::size_t r = 0; r < Nw; ++r) secs += slot(di, r, b)[4 * ns] / double(Nw);
-        for (std::size_t k = 1; k < ns; ++k) {
-          std::vector<double> Pk, Wk;
-          double lat = 0., hm = 0.;
-          for (std::size_t r = 0; r < Nw; ++r) {
-            const double* o = slot(di, r, b);
-            Pk.push_back(o[k]);
-            Wk.push_back(o[ns + k]);
-            lat += o[2 * ns + k] / double(Nw);
-            hm = std::max(hm, o[3 * ns + k]);
-          }
-          hm_max = std::max(hm_max, hm);
-          const auto sp = randomfields::summarize(Pk), sw = randomfields::summarize(Wk);
-          const double pci = Nw > 1 ? sp.ci95 : NAN, wci = Nw > 1 ? sw.ci95 : NAN;
-          csv << to_string(bcs[b]) << "," << deltas[di] << "," << stretch[k] << "," << Nw << ","
-              << sp.mean << "," << pci << "," << sw.mean << "," << wci << "," << lat << "," << hm
-              << "," << secs << "," << affine_uniaxial(stretch[k], phases, {1. - p, p}).energy
-              << "," << affine_uniaxial(stretch[k], {naive}, {1.}).nominal_stress << "\n";
-          if (k + 1 == ns) final_rows[b][di] = {sp.mean, pci, sw.mean, wci};
-        }
-      }
-
-    { // every window's response
-      auto f = h5::File::create(app.output("windows.h5").string());
-      const std::size_t total = deltas.size() * Nw;
-      std::vector<double> delta_of, realization_of, frac;
-      for (std::size_t di = 0; di < deltas.size(); ++di)
-        for (std::size_t r = 0; r < Nw; ++r) {
-          delta_of.push_back(double(deltas[di]));
-          realization_of.push_back(double(r));
-          frac.push_back(buf[(di * Nw + r) * per_window]);
-        }
-      f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
-      f.write("/realization", realization_of,
-              {"1", "realization index of each window within its delta"});
-      f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
-      f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
-      for (std::size_t b = 0; b < nb; ++b) {
-        std::vector<double> P11, W, lat, hm;
-        for (std::size_t di = 0; di < deltas.size(); ++di)
-          for (std::size_t r = 0; r < Nw; ++r) {
-            const double* o = slot(di, r, b);
-            P11.insert(P11.end(), o, o + ns);
-            W.insert(W.end(), o + ns, o + 2 * ns);
-            lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
-            hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
-          }
-        std::ostringstream gs;
-        gs << "/" << to_string(bcs[b]) << "/";
-        const std::string g = gs.str();
-        const std::string per = " of each window under " + to_string(bcs[b]) +
-                                " boundary conditions at each stretch (windows, steps)";
-        f.write(g + "nominal_stress", {total, ns}, P11.data(),
-                {"Pa", "volume-averaged nominal (first Piola-Kirchhoff) stress P_11" + per});
-        f.write(g + "energy", {total, ns}, W.data(),
-                {"J/m^3", "volume-averaged stored energy density W" + per});
-        f.write(g + "lateral_stretch", {total, ns}, lat.data(),
-                {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
-        f.write(g + "hill_mandel", {total, ns}, hm.data(),
-                {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
-                      "residual (0 exactly)" +
-                          per});
-      }
-      f.attribute("/", "description",
-                  "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"
-                  "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch, /hill_mandel have "
-                  "shape (windows, steps) at /stretch; row i belongs to /delta[i], "
-                  "/realization[i].");
-      f.attribute("/", "parameters", app.resolved_parameters());
-      f.commit();
-    }
-    h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
-    const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
-    const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
-    h5::write_text_atomic(
-        app.output("summary.json").string(),
-        json_object({{"workflow", json_string("finite_strain_bounds")},
-                     {"git_revision", json_string(git_revision())},
-                     {"microstructure", json_string(type)},
-                     {"inclusion_fraction", json_number(p)},
-                     {"max_stretch", json_number(fo.max_stretch)},
-                     {"affine_bound_energy_at_max_stretch", json_number(vb.energy)},
-                     {"naive_nominal_stress_at_max_stretch", json_number(nv.nominal_stress)},
-                     {"max_hill_mandel", json_number(hm_max)},
-                     {"ranks", std::to_string(ranks)}}) +
-            "\n");
-    const bool figs =
-        plots && run_plot_script("plot_finite_strain.py", {app.output_dir().string()});
-    std::ostringstream md;
-    md << std::setprecision(5);
-    md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c analog)\n\n"
-       << "Microstructure `" << type << "`, 2D plane strain, inclusion fraction " << p << ", grain "
-       << d << " pixels; neo-Hookean matrix G = " << matrix.shear_modulus
-       << ", K = " << matrix.bulk_modulus << " Pa, inclusions G = " << inclusion.shear_modulus
-       << ", K = " << inclusion.bulk_modulus
-       << " Pa; uniaxial stress to lambda = " << fo.max_stretch << " in " << fo.load_steps
-       << " steps; " << Nw << " windows per delta; " << ranks << " MPI rank(s) x "
-       << omp_get_max_threads() << " thread(s); git " << git_revision() << ".\n\n"
-       << "Conditions (`homogenization/include/periscale/homogenization/finite_strain.h`): d "
-          "(affine), dt (normal displacement on the x faces), t (dead load); each minimizes <W> "
-          "over nested sets at the same <F>_11 = lambda, so W^d >= W^dt >= W^t per window. The "
-          "paper's Fig. 4c shows such a hierarchy without numbers to compare with. Naive "
-          "averaging = the homogeneous window of volume-averaged G and K; the affine bound = "
-          "every phase at the same F (an upper bound on <W^d>); the neo-Hookean energy is linear "
-          "in G "
-          "and L at fixed F, so the two energies coincide.\n\n"
-       << "At lambda = " << fo.max_stretch << ": affine-bound energy " << vb.energy
-       << " J/m^3; naive nominal stress " << nv.nominal_stress << " Pa (energy " << nv.energy
-       << " J/m^3). Largest Hill-Mandel residual |<P:dF> - Pbar dlambda| / |Pbar dlambda| over "
-          "all windows and steps: "
-       << hm_max << ".\n\n"
-       << "| BC | delta | P11 [Pa] | 95 % CI | <W> [J/m^3] | 95 % CI "
-          "|\n|---|---|---|---|---|---|\n";
-    for (std::size_t b = 0; b < nb; ++b)
-      for (std::size_t di = 0; di < deltas.size(); ++di) {
-        const auto& fr = final_rows[b][di];
-        md << "| " << to_string(bcs[b]) << " | " << deltas[di] << " | " << fr.P << " | " << fr.Pci
-           << " | " << fr.W << " | " << fr.Wci << " |\n";
-      }
-    md << "\n"
-       << (figs ? "![Stress-stretch responses and the hierarchy against delta](hierarchy.png)\n\n"
-                : "(no figures)\n\n")
-       << "Files: `table.csv` (every step), `summary.json`, `windows.h5` (every window's "
-          "response), `parameters.prm`.\n";
-    h5::write_text_atomic(app.output("report.md").string(), md.str());
-    std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
-    app.record_run_files();
-  } catch (const std::exception& e) {
-    if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
-    rc = 1;
-  }
-  return rc;
+  WindowStudyDefinition def;
+  def.name = "finite_strain_bounds";
+  def.description = "scale-dependent bounds on the finite-strain response of random neo-Hookean "
+                    "composites (paper Fig. 4c)";
+  def.ensemble.realizations = "8";
+  def.ensemble.boundary_conditions = "d, dt, t";
+  def.ensemble.boundary_conditions_allowed = boundary_condition_names.allowed();
+  def.ensemble.boundary_conditions_doc =
+      "d: affine displacement (lateral stretch free, upper); dt: normal displacement on the x "
+      "faces, free y faces; t: dead-load traction (lower).";
+  def.declare = declare;
+  def.run = run;
+  return run_window_study(argc, argv, def);
 }

@@ -16,6 +16,7 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/spread.h"
+#include "periscale/workflows/window_study.h"
 
 #include <mpi.h>
 #include <omp.h>
@@ -64,24 +65,9 @@ void declare(ParameterHandler& prm) {
                     "value > 0, and its bound falls to 0 as this does. The default is 1e-3 "
                     "pixel^2 at the default pixel size.");
   prm.leave_subsection();
-  prm.enter_subsection("study");
-  prm.declare_entry("deltas", "1, 2, 4", P::List(P::Integer(1), 1),
-                    "Window sizes delta = L / d (distinct).");
-  prm.declare_entry("realizations", "16", P::Integer(1), "Windows per delta.");
-  prm.declare_entry("seed", "2016", P::Integer(0),
-                    "Master seed; window r of delta draws from the stream (seed, delta, r).");
-  prm.declare_entry("boundary_conditions", "pressure, periodic, velocity",
-                    P::MultipleSelection(flow_boundary_condition_names.allowed()),
-                    "pressure: no boundary condition besides the linear pressure (upper bound); "
-                    "velocity: uniform velocity on the boundary (lower bound); periodic: "
-                    "periodic velocity and pressure (between the two, not a bound).");
-  prm.leave_subsection();
   prm.enter_subsection("window");
   prm.declare_entry("elements_per_pixel", "1", P::Integer(1, 16),
                     "Q2/Q1 Taylor-Hood cells per pixel edge.");
-  prm.leave_subsection();
-  prm.enter_subsection("output");
-  prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
   prm.leave_subsection();
 }
 
@@ -93,313 +79,292 @@ double iso(const std::vector<double>& A, int dim) {
   return t / dim;
 }
 
+bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
+  const int rank = mpi.rank(), ranks = mpi.ranks();
+  auto& prm = app.prm;
+  prm.enter_subsection("microstructure");
+  const std::string type = prm.get("type");
+  const int dim = prm.get_integer("dim");
+  const double p = prm.get_double("solid_fraction");
+  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
+  const double pixel = prm.get_double("pixel_size");
+  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
+  prm.leave_subsection();
+  require_in_range("microstructure/pixel_size", pixel, 1e-12, 1.);
+  prm.enter_subsection("permeability");
+  const double kappa_s = prm.get_double("solid_permeability");
+  prm.leave_subsection();
+  std::vector<std::size_t> deltas = ensemble.deltas;
+  const std::size_t N = ensemble.realizations;
+  const std::uint64_t seed = ensemble.seed;
+  std::vector<FlowBoundaryCondition> bcs;
+  for (const auto& s : ensemble.boundary_conditions)
+    bcs.push_back(flow_boundary_condition_names.parse(s, "study/boundary_conditions"));
+  FlowOptions fo;
+  fo.phase_permeability = {INFINITY, kappa_s};
+  prm.enter_subsection("window");
+  fo.elements_per_pixel = prm.get_integer("elements_per_pixel");
+  prm.leave_subsection();
+  const bool plots = ensemble.plots;
+  const bool wants_velocity =
+      std::find(bcs.begin(), bcs.end(), FlowBoundaryCondition::velocity) != bcs.end();
+  if (wants_velocity && kappa_s == 0.)
+    throw InvalidParameter("permeability/solid_permeability", "0",
+                           "> 0 m^2 when study/boundary_conditions has velocity",
+                           "a uniform boundary velocity meets a no-slip solid with a jump "
+                           "(unbounded dissipation)");
+  Phase fluid, solid;
+  fluid.name = "pore";
+  solid.name = "solid";
+  if (type == "hdf5") {
+    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
+    deltas = {1};
+  }
+  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
+  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
+    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
+    Microstructure m;
+    // Windows must be samples of one stationary medium (the hierarchy compares windows of
+    // different sizes from the same medium): disks come from a periodic RSA (uniform centre
+    // density) in a box one grain larger all round, so they straddle the window's edges as
+    // in the bulk, and the field is thresholded at the normal quantile, so the window's
+    // porosity fluctuates freely.
+    // one box size for every delta (that of the largest window plus the margin), so every
+    // window comes from the same medium
+    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
+    if (type == "hdf5")
+      m = read_microstructure_h5(h5file, h5set, {fluid, solid}, pixel);
+    else if (type == "inclusions")
+      m = random_inclusions(dim, big, 0.5 * double(d), p, fluid, solid, s, true)
+              .window({off, off, off}, {n, n, n});
+    else
+      m = thresholded_gaussian(dim, big, double(d), p, fluid, solid, s, false)
+              .window({off, off, off}, {n, n, n});
+    m.pixel_size = pixel;
+    return m;
+  };
+  // the first window checks the whole set-up before the ensemble starts
+  solve_permeability_window(make(deltas[0], 0), fo, bcs);
+  const std::size_t Nw = type == "hdf5" ? 1 : N;
+  const std::size_t nb = bcs.size(), dd2 = std::size_t(dim * dim);
+  // per window: porosity, unbounded, dofs, then per BC: k (dim^2), balance, seconds
+  const std::size_t per_window = 3 + nb * (dd2 + 2);
+  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
+  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
+    const auto m = make(deltas[jobs[j].first], jobs[j].second);
+    const auto w = solve_permeability_window(m, fo, bcs);
+    out[0] = w.porosity;
+    out[1] = w.unbounded ? 1. : 0.;
+    out[2] = double(w.dofs);
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& t = w.tensors[b];
+      double* o = out + 3 + b * (dd2 + 2);
+      std::copy(t.k.begin(), t.k.end(), o);
+      o[dd2] = t.balance;
+      o[dd2 + 1] = t.seconds;
+    }
+  });
+  if (rank != 0) return false;
+  auto at = [&](std::size_t di, std::size_t r) { return buf.data() + (di * Nw + r) * per_window; };
+
+  // statistics per (bc, delta): the isotropic value of the window tensors; for velocity the
+  // ensemble mean of the resistivity R = k^-1 (the quantity whose average is bounded), shown
+  // as 1 / <R_iso> with the CI by the delta method ci(R) / R^2
+  struct Row {
+    std::size_t windows = 0, unbounded = 0;
+    double shown = NAN, ci95 = NAN, sd = NAN, porosity = 0., seconds = 0., balance = 0., dofs = 0.;
+    std::vector<double> mean_tensor;
+  };
+  auto row = [&](std::size_t b, std::size_t di) {
+    Row rw;
+    const bool lower = bcs[b] == FlowBoundaryCondition::velocity;
+    std::vector<double> x;
+    rw.mean_tensor.assign(dd2, 0.);
+    for (std::size_t r = 0; r < Nw; ++r) {
+      const double* w = at(di, r);
+      const double* o = w + 3 + b * (dd2 + 2);
+      std::vector<double> k(o, o + dd2);
+      const bool unb = w[1] != 0.;
+      rw.unbounded += unb ? 1 : 0;
+      std::vector<double> T = k;
+      if (lower) T = unb ? std::vector<double>(dd2, 0.) : invert(k, dim);
+      for (std::size_t e = 0; e < dd2; ++e) rw.mean_tensor[e] += T[e] / double(Nw);
+      x.push_back(iso(T, dim));
+      rw.porosity += w[0] / double(Nw);
+      rw.seconds += o[dd2 + 1] / double(Nw);
+      rw.balance = std::max(rw.balance, o[dd2]);
+      rw.dofs = std::max(rw.dofs, w[2]);
+    }
+    rw.windows = Nw;
+    const auto s = randomfields::summarize(x);
+    if (lower) {
+      rw.shown = 1. / s.mean;
+      rw.ci95 = Nw > 1 ? s.ci95 / (s.mean * s.mean) : NAN;
+      rw.sd = Nw > 1 ? s.sd : NAN; // of R_iso [1/m^2]
+    } else {
+      rw.shown = rw.unbounded ? INFINITY : s.mean;
+      rw.ci95 = Nw > 1 && !rw.unbounded ? s.ci95 : NAN;
+      rw.sd = Nw > 1 && !rw.unbounded ? s.sd : NAN;
+    }
+    return rw;
+  };
+  std::ostringstream csv;
+  csv << "bc,delta,windows,unbounded_windows,k_iso_m2,ci95_m2,sd,mean_porosity,dofs,"
+         "seconds_per_window,max_balance\n"
+      << std::setprecision(10);
+  std::vector<std::string> items;
+  std::vector<std::vector<Row>> rows(nb);
+  for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      const auto rw = row(b, di);
+      rows[b].push_back(rw);
+      csv << to_string(bcs[b]) << "," << deltas[di] << "," << rw.windows << "," << rw.unbounded
+          << "," << rw.shown << "," << rw.ci95 << "," << rw.sd << "," << rw.porosity << ","
+          << rw.dofs << "," << rw.seconds << "," << rw.balance << "\n";
+      std::vector<std::string> mt;
+      for (double v : rw.mean_tensor) mt.push_back(json_number(v));
+      items.push_back(
+          json_object({{"bc", json_string(to_string(bcs[b]))},
+                       {"delta", std::to_string(deltas[di])},
+                       {"windows", std::to_string(rw.windows)},
+                       {"unbounded_windows", std::to_string(rw.unbounded)},
+                       {"k_iso_m2", json_number(rw.shown)},
+                       {"ci95_m2", json_number(rw.ci95)},
+                       {"mean_tensor", json_array(mt)},
+                       {"mean_tensor_is", json_string(bcs[b] == FlowBoundaryCondition::velocity
+                                                          ? "resistivity <k^-1> [1/m^2]"
+                                                          : "permeability <k> [m^2]")},
+                       {"seconds_per_window", json_number(rw.seconds)},
+                       {"max_balance", json_number(rw.balance)}}));
+    }
+
+  { // every window (the scatter behind each mean)
+    auto f = h5::File::create(app.output("windows.h5").string());
+    const std::size_t total = deltas.size() * Nw;
+    std::vector<double> delta_of, realization_of, por, unb;
+    for (std::size_t di = 0; di < deltas.size(); ++di)
+      for (std::size_t r = 0; r < Nw; ++r) {
+        delta_of.push_back(double(deltas[di]));
+        realization_of.push_back(double(r));
+        por.push_back(at(di, r)[0]);
+        unb.push_back(at(di, r)[1]);
+      }
+    f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+    f.write("/realization", realization_of,
+            {"1", "realization index of each window within its delta"});
+    f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
+    const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
+    f.write("/unbounded", {unbounded.size()}, unbounded.data(),
+            {"1", "1 where the window is all pore fluid (k = inf), else 0"});
+    for (std::size_t b = 0; b < nb; ++b) {
+      std::vector<double> k, bal, secs;
+      for (std::size_t di = 0; di < deltas.size(); ++di)
+        for (std::size_t r = 0; r < Nw; ++r) {
+          const double* o = at(di, r) + 3 + b * (dd2 + 2);
+          k.insert(k.end(), o, o + dd2);
+          bal.push_back(o[dd2]);
+          secs.push_back(o[dd2 + 1]);
+        }
+      const std::string g = "/" + to_string(bcs[b]) + "/";
+      f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data(),
+              {"m^2", "apparent permeability tensor of each window under " + to_string(bcs[b]) +
+                          " boundary conditions (windows, dim, dim)"});
+      f.write(g + "balance", bal,
+              {"1", "max |<f.v> - D(v)| / max D over the loads of each window (energy "
+                    "balance; 0 exactly)"});
+      f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
+    }
+    f.attribute("/", "description",
+                "Per-window apparent permeability tensors [m^2] of permeability_bounds: "
+                "/<bc>/k has shape (windows, dim, dim); row i belongs to /delta[i], "
+                "/realization[i], /porosity[i]; /unbounded[i] = 1 where the window is all pore "
+                "fluid (k = inf).");
+    f.attribute("/", "parameters", app.resolved_parameters());
+    f.commit();
+  }
+  h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+  const std::string summary = json_object({{"workflow", json_string("permeability_bounds")},
+                                           {"git_revision", json_string(git_revision())},
+                                           {"microstructure", json_string(type)},
+                                           {"dim", std::to_string(dim)},
+                                           {"solid_fraction", json_number(p)},
+                                           {"grain_pixels", std::to_string(d)},
+                                           {"pixel_size_m", json_number(pixel)},
+                                           {"solid_permeability_m2", json_number(kappa_s)},
+                                           {"ranks", std::to_string(ranks)},
+                                           {"results", json_array(items)}});
+  h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
+  const bool figs = plots && run_plot_script("plot_permeability.py", {app.output_dir().string()});
+
+  // the hierarchy as the bounds require it: upper falling, lower rising with delta
+  auto monotone = [&](std::size_t b, bool falling) {
+    for (std::size_t di = 1; di < deltas.size(); ++di) {
+      const double a = rows[b][di - 1].shown, c = rows[b][di].shown;
+      if (!(falling ? c <= a : c >= a) && !std::isinf(a)) return false;
+    }
+    return true;
+  };
+  std::ostringstream md;
+  md << std::setprecision(4);
+  md << "# permeability_bounds: scale-dependent permeability bounds (paper Fig. 4b analog)\n\n"
+     << "Microstructure `" << type << "`, " << dim << "D, solid fraction " << p
+     << ", grain size d = " << d << " pixels of " << pixel << " m; solid permeability " << kappa_s
+     << " m^2 (" << kappa_s / (pixel * pixel) << " pixel^2"
+     << (kappa_s == 0. ? ", no-slip" : ", Brinkman") << "); Taylor-Hood Q2/Q1, "
+     << fo.elements_per_pixel << " cell(s) per pixel edge; " << Nw << " windows per delta; "
+     << ranks << " MPI rank(s) x " << omp_get_max_threads() << " thread(s); git " << git_revision()
+     << ".\n\n"
+     << "Boundary conditions (formulation and proofs of the orderings: "
+        "`homogenization/include/periscale/homogenization/permeability.h`): **pressure** "
+        "(linear pressure, no other constraint) gives <k^p_delta>, an upper bound falling "
+        "with delta; **velocity** (uniform velocity on the boundary) gives <R^v_delta>^-1 with "
+        "R = k^-1, a lower bound rising with delta; **periodic** lies between them per window "
+        "and is not a bound. Values are isotropic: trace / dim of <k> (pressure, periodic) and "
+        "1 / (trace / dim of <R>) (velocity). Windows that are all pore fluid have k = inf "
+        "(counted).\n\n"
+     << "The paper's Fig. 4b shows this hierarchy for a porous medium without numbers; there "
+        "is nothing to compare value by value. Naive (arithmetic) averaging of the phase "
+        "permeabilities is infinite here (the pores are Stokes fluid), so the naive-versus-"
+        "ensemble comparison of the other studies has no finite counterpart.\n\n"
+     << "| BC | delta | windows | all-fluid windows | k [m^2] | 95 % CI | mean porosity | DoFs "
+        "| s / window | max balance |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      const auto& rw = rows[b][di];
+      md << "| " << to_string(bcs[b]) << " | " << deltas[di] << " | " << rw.windows << " | "
+         << rw.unbounded << " | " << rw.shown << " | " << rw.ci95 << " | " << rw.porosity << " | "
+         << rw.dofs << " | " << rw.seconds << " | " << rw.balance << " |\n";
+    }
+  md << "\n";
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (bcs[b] == FlowBoundaryCondition::periodic) continue;
+    const bool up = bcs[b] == FlowBoundaryCondition::pressure;
+    md << "- " << to_string(bcs[b]) << ": the ensemble means " << (up ? "fall" : "rise")
+       << " with delta: " << (monotone(b, up) ? "yes" : "**no**") << " (means only; see the CIs)\n";
+  }
+  md << "\n"
+     << (figs ? "![Permeability bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
+     << "Files: `table.csv`, `summary.json` (mean tensors), `windows.h5` (every window's k), "
+        "`parameters.prm`.\n";
+  h5::write_text_atomic(app.output("report.md").string(), md.str());
+  std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
+  return true;
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
-  MpiSession mpi(argc, argv, MpiSession::Threads::funneled);
-  const int rank = mpi.rank(), ranks = mpi.ranks();
-  App app("permeability_bounds",
-          "scale-dependent bounds on the permeability of random porous windows (Stokes-Brinkman, "
-          "paper Fig. 4b)");
-  int rc = 0;
-  try {
-    if (!app.parse(argc, argv, declare)) {
-      return 0;
-    }
-    auto& prm = app.prm;
-    prm.enter_subsection("microstructure");
-    const std::string type = prm.get("type");
-    const int dim = prm.get_integer("dim");
-    const double p = prm.get_double("solid_fraction");
-    const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
-    const double pixel = prm.get_double("pixel_size");
-    const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
-    prm.leave_subsection();
-    require_in_range("microstructure/pixel_size", pixel, 1e-12, 1.);
-    prm.enter_subsection("permeability");
-    const double kappa_s = prm.get_double("solid_permeability");
-    prm.leave_subsection();
-    prm.enter_subsection("study");
-    std::vector<std::size_t> deltas;
-    for (const auto& x : split_list(prm.get("deltas"))) deltas.push_back(std::stoul(x));
-    const std::size_t N = std::size_t(prm.get_integer("realizations"));
-    const std::uint64_t seed = std::uint64_t(prm.get_integer("seed"));
-    std::vector<FlowBoundaryCondition> bcs;
-    for (const auto& s : split_list(prm.get("boundary_conditions")))
-      bcs.push_back(flow_boundary_condition_names.parse(s, "study/boundary_conditions"));
-    prm.leave_subsection();
-    {
-      std::vector<double> dd(deltas.begin(), deltas.end());
-      require_distinct("study/deltas", dd);
-      std::vector<std::string> bs;
-      for (auto bc : bcs) bs.push_back(to_string(bc));
-      require_nonempty("study/boundary_conditions", bs.size(), "pressure, periodic, velocity");
-      require_distinct("study/boundary_conditions", bs);
-    }
-    FlowOptions fo;
-    fo.phase_permeability = {INFINITY, kappa_s};
-    prm.enter_subsection("window");
-    fo.elements_per_pixel = prm.get_integer("elements_per_pixel");
-    prm.leave_subsection();
-    prm.enter_subsection("output");
-    const bool plots = prm.get_bool("plots");
-    prm.leave_subsection();
-    const bool wants_velocity =
-        std::find(bcs.begin(), bcs.end(), FlowBoundaryCondition::velocity) != bcs.end();
-    if (wants_velocity && kappa_s == 0.)
-      throw InvalidParameter("permeability/solid_permeability", "0",
-                             "> 0 m^2 when study/boundary_conditions has velocity",
-                             "a uniform boundary velocity meets a no-slip solid with a jump "
-                             "(unbounded dissipation)");
-    Phase fluid, solid;
-    fluid.name = "pore";
-    solid.name = "solid";
-    if (type == "hdf5") {
-      if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
-      deltas = {1};
-    }
-    const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
-    auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
-      const std::uint64_t s = randomfields::stream_key(seed, delta, r);
-      Microstructure m;
-      // Windows must be samples of one stationary medium (the hierarchy compares windows of
-      // different sizes from the same medium): disks come from a periodic RSA (uniform centre
-      // density) in a box one grain larger all round, so they straddle the window's edges as
-      // in the bulk, and the field is thresholded at the normal quantile, so the window's
-      // porosity fluctuates freely.
-      // one box size for every delta (that of the largest window plus the margin), so every
-      // window comes from the same medium
-      const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
-      if (type == "hdf5")
-        m = read_microstructure_h5(h5file, h5set, {fluid, solid}, pixel);
-      else if (type == "inclusions")
-        m = random_inclusions(dim, big, 0.5 * double(d), p, fluid, solid, s, true)
-                .window({off, off, off}, {n, n, n});
-      else
-        m = thresholded_gaussian(dim, big, double(d), p, fluid, solid, s, false)
-                .window({off, off, off}, {n, n, n});
-      m.pixel_size = pixel;
-      return m;
-    };
-    // the first window checks the whole set-up before the ensemble starts
-    solve_permeability_window(make(deltas[0], 0), fo, bcs);
-    const std::size_t Nw = type == "hdf5" ? 1 : N;
-    const std::size_t nb = bcs.size(), dd2 = std::size_t(dim * dim);
-    // per window: porosity, unbounded, dofs, then per BC: k (dim^2), balance, seconds
-    const std::size_t per_window = 3 + nb * (dd2 + 2);
-    std::vector<std::pair<std::size_t, std::size_t>> jobs; // (delta index, realization)
-    for (std::size_t di = 0; di < deltas.size(); ++di)
-      for (std::size_t r = 0; r < Nw; ++r) jobs.push_back({di, r});
-    const auto buf =
-        run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
-          const auto m = make(deltas[jobs[j].first], jobs[j].second);
-          const auto w = solve_permeability_window(m, fo, bcs);
-          out[0] = w.porosity;
-          out[1] = w.unbounded ? 1. : 0.;
-          out[2] = double(w.dofs);
-          for (std::size_t b = 0; b < nb; ++b) {
-            const auto& t = w.tensors[b];
-            double* o = out + 3 + b * (dd2 + 2);
-            std::copy(t.k.begin(), t.k.end(), o);
-            o[dd2] = t.balance;
-            o[dd2 + 1] = t.seconds;
-          }
-        });
-    if (rank != 0) {
-      return 0;
-    }
-    auto at = [&](std::size_t di, std::size_t r) {
-      return buf.data() + (di * Nw + r) * per_window;
-    };
-
-    // statistics per (bc, delta): the isotropic value of the window tensors; for velocity the
-    // ensemble mean of the resistivity R = k^-1 (the quantity whose average is bounded), shown
-    // as 1 / <R_iso> with the CI by the delta method ci(R) / R^2
-    struct Row {
-      std::size_t windows = 0, unbounded = 0;
-      double shown = NAN, ci95 = NAN, sd = NAN, porosity = 0., seconds = 0., balance = 0.,
-             dofs = 0.;
-      std::vector<double> mean_tensor;
-    };
-    auto row = [&](std::size_t b, std::size_t di) {
-      Row rw;
-      const bool lower = bcs[b] == FlowBoundaryCondition::velocity;
-      std::vector<double> x;
-      rw.mean_tensor.assign(dd2, 0.);
-      for (std::size_t r = 0; r < Nw; ++r) {
-        const double* w = at(di, r);
-        const double* o = w + 3 + b * (dd2 + 2);
-        std::vector<double> k(o, o + dd2);
-        const bool unb = w[1] != 0.;
-        rw.unbounded += unb ? 1 : 0;
-        std::vector<double> T = k;
-        if (lower) T = unb ? std::vector<double>(dd2, 0.) : invert(k, dim);
-        for (std::size_t e = 0; e < dd2; ++e) rw.mean_tensor[e] += T[e] / double(Nw);
-        x.push_back(iso(T, dim));
-        rw.porosity += w[0] / double(Nw);
-        rw.seconds += o[dd2 + 1] / double(Nw);
-        rw.balance = std::max(rw.balance, o[dd2]);
-        rw.dofs = std::max(rw.dofs, w[2]);
-      }
-      rw.windows = Nw;
-      const auto s = randomfields::summarize(x);
-      if (lower) {
-        rw.shown = 1. / s.mean;
-        rw.ci95 = Nw > 1 ? s.ci95 / (s.mean * s.mean) : NAN;
-        rw.sd = Nw > 1 ? s.sd : NAN; // of R_iso [1/m^2]
-      } else {
-        rw.shown = rw.unbounded ? INFINITY : s.mean;
-        rw.ci95 = Nw > 1 && !rw.unbounded ? s.ci95 : NAN;
-        rw.sd = Nw > 1 && !rw.unbounded ? s.sd : NAN;
-      }
-      return rw;
-    };
-    std::ostringstream csv;
-    csv << "bc,delta,windows,unbounded_windows,k_iso_m2,ci95_m2,sd,mean_porosity,dofs,"
-           "seconds_per_window,max_balance\n"
-        << std::setprecision(10);
-    std::vector<std::string> items;
-    std::vector<std::vector<Row>> rows(nb);
-    for (std::size_t b = 0; b < nb; ++b)
-      for (std::size_t di = 0; di < deltas.size(); ++di) {
-        const auto rw = row(b, di);
-        rows[b].push_back(rw);
-        csv << to_string(bcs[b]) << "," << deltas[di] << "," << rw.windows << "," << rw.unbounded
-            << "," << rw.shown << "," << rw.ci95 << "," << rw.sd << "," << rw.porosity << ","
-            << rw.dofs << "," << rw.seconds << "," << rw.balance << "\n";
-        std::vector<std::string> mt;
-        for (double v : rw.mean_tensor) mt.push_back(json_number(v));
-        items.push_back(
-            json_object({{"bc", json_string(to_string(bcs[b]))},
-                         {"delta", std::to_string(deltas[di])},
-                         {"windows", std::to_string(rw.windows)},
-                         {"unbounded_windows", std::to_string(rw.unbounded)},
-                         {"k_iso_m2", json_number(rw.shown)},
-                         {"ci95_m2", json_number(rw.ci95)},
-                         {"mean_tensor", json_array(mt)},
-                         {"mean_tensor_is", json_string(bcs[b] == FlowBoundaryCondition::velocity
-                                                            ? "resistivity <k^-1> [1/m^2]"
-                                                            : "permeability <k> [m^2]")},
-                         {"seconds_per_window", json_number(rw.seconds)},
-                         {"max_balance", json_number(rw.balance)}}));
-      }
-
-    { // every window (the scatter behind each mean)
-      auto f = h5::File::create(app.output("windows.h5").string());
-      const std::size_t total = deltas.size() * Nw;
-      std::vector<double> delta_of, realization_of, por, unb;
-      for (std::size_t di = 0; di < deltas.size(); ++di)
-        for (std::size_t r = 0; r < Nw; ++r) {
-          delta_of.push_back(double(deltas[di]));
-          realization_of.push_back(double(r));
-          por.push_back(at(di, r)[0]);
-          unb.push_back(at(di, r)[1]);
-        }
-      f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
-      f.write("/realization", realization_of,
-              {"1", "realization index of each window within its delta"});
-      f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
-      const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
-      f.write("/unbounded", {unbounded.size()}, unbounded.data(),
-              {"1", "1 where the window is all pore fluid (k = inf), else 0"});
-      for (std::size_t b = 0; b < nb; ++b) {
-        std::vector<double> k, bal, secs;
-        for (std::size_t di = 0; di < deltas.size(); ++di)
-          for (std::size_t r = 0; r < Nw; ++r) {
-            const double* o = at(di, r) + 3 + b * (dd2 + 2);
-            k.insert(k.end(), o, o + dd2);
-            bal.push_back(o[dd2]);
-            secs.push_back(o[dd2 + 1]);
-          }
-        const std::string g = "/" + to_string(bcs[b]) + "/";
-        f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data(),
-                {"m^2", "apparent permeability tensor of each window under " + to_string(bcs[b]) +
-                            " boundary conditions (windows, dim, dim)"});
-        f.write(g + "balance", bal,
-                {"1", "max |<f.v> - D(v)| / max D over the loads of each window (energy "
-                      "balance; 0 exactly)"});
-        f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
-      }
-      f.attribute("/", "description",
-                  "Per-window apparent permeability tensors [m^2] of permeability_bounds: "
-                  "/<bc>/k has shape (windows, dim, dim); row i belongs to /delta[i], "
-                  "/realization[i], /porosity[i]; /unbounded[i] = 1 where the window is all pore "
-                  "fluid (k = inf).");
-      f.attribute("/", "parameters", app.resolved_parameters());
-      f.commit();
-    }
-    h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-    h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
-    const std::string summary = json_object({{"workflow", json_string("permeability_bounds")},
-                                             {"git_revision", json_string(git_revision())},
-                                             {"microstructure", json_string(type)},
-                                             {"dim", std::to_string(dim)},
-                                             {"solid_fraction", json_number(p)},
-                                             {"grain_pixels", std::to_string(d)},
-                                             {"pixel_size_m", json_number(pixel)},
-                                             {"solid_permeability_m2", json_number(kappa_s)},
-                                             {"ranks", std::to_string(ranks)},
-                                             {"results", json_array(items)}});
-    h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
-    const bool figs = plots && run_plot_script("plot_permeability.py", {app.output_dir().string()});
-
-    // the hierarchy as the bounds require it: upper falling, lower rising with delta
-    auto monotone = [&](std::size_t b, bool falling) {
-      for (std::size_t di = 1; di < deltas.size(); ++di) {
-        const double a = rows[b][di - 1].shown, c = rows[b][di].shown;
-        if (!(falling ? c <= a : c >= a) && !std::isinf(a)) return false;
-      }
-      return true;
-    };
-    std::ostringstream md;
-    md << std::setprecision(4);
-    md << "# permeability_bounds: scale-dependent permeability bounds (paper Fig. 4b analog)\n\n"
-       << "Microstructure `" << type << "`, " << dim << "D, solid fraction " << p
-       << ", grain size d = " << d << " pixels of " << pixel << " m; solid permeability " << kappa_s
-       << " m^2 (" << kappa_s / (pixel * pixel) << " pixel^2"
-       << (kappa_s == 0. ? ", no-slip" : ", Brinkman") << "); Taylor-Hood Q2/Q1, "
-       << fo.elements_per_pixel << " cell(s) per pixel edge; " << Nw << " windows per delta; "
-       << ranks << " MPI rank(s) x " << omp_get_max_threads() << " thread(s); git "
-       << git_revision() << ".\n\n"
-       << "Boundary conditions (formulation and proofs of the orderings: "
-          "`homogenization/include/periscale/homogenization/permeability.h`): **pressure** "
-          "(linear pressure, no other constraint) gives <k^p_delta>, an upper bound falling "
-          "with delta; **velocity** (uniform velocity on the boundary) gives <R^v_delta>^-1 with "
-          "R = k^-1, a lower bound rising with delta; **periodic** lies between them per window "
-          "and is not a bound. Values are isotropic: trace / dim of <k> (pressure, periodic) and "
-          "1 / (trace / dim of <R>) (velocity). Windows that are all pore fluid have k = inf "
-          "(counted).\n\n"
-       << "The paper's Fig. 4b shows this hierarchy for a porous medium without numbers; there "
-          "is nothing to compare value by value. Naive (arithmetic) averaging of the phase "
-          "permeabilities is infinite here (the pores are Stokes fluid), so the naive-versus-"
-          "ensemble comparison of the other studies has no finite counterpart.\n\n"
-       << "| BC | delta | windows | all-fluid windows | k [m^2] | 95 % CI | mean porosity | DoFs "
-          "| s / window | max balance |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    for (std::size_t b = 0; b < nb; ++b)
-      for (std::size_t di = 0; di < deltas.size(); ++di) {
-        const auto& rw = rows[b][di];
-        md << "| " << to_string(bcs[b]) << " | " << deltas[di] << " | " << rw.windows << " | "
-           << rw.unbounded << " | " << rw.shown << " | " << rw.ci95 << " | " << rw.porosity << " | "
-           << rw.dofs << " | " << rw.seconds << " | " << rw.balance << " |\n";
-      }
-    md << "\n";
-    for (std::size_t b = 0; b < nb; ++b) {
-      if (bcs[b] == FlowBoundaryCondition::periodic) continue;
-      const bool up = bcs[b] == FlowBoundaryCondition::pressure;
-      md << "- " << to_string(bcs[b]) << ": the ensemble means " << (up ? "fall" : "rise")
-         << " with delta: " << (monotone(b, up) ? "yes" : "**no**")
-         << " (means only; see the CIs)\n";
-    }
-    md << "\n"
-       << (figs ? "![Permeability bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
-       << "Files: `table.csv`, `summary.json` (mean tensors), `windows.h5` (every window's k), "
-          "`parameters.prm`.\n";
-    h5::write_text_atomic(app.output("report.md").string(), md.str());
-    std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
-    app.record_run_files();
-  } catch (const std::exception& e) {
-    if (rank == 0) std::cerr << app.name() << ": error: " << app.explain(e) << std::endl;
-    rc = 1;
-  }
-  return rc;
+  WindowStudyDefinition def;
+  def.name = "permeability_bounds";
+  def.description = "scale-dependent bounds on the permeability of random porous windows "
+                    "(Stokes-Brinkman, paper Fig. 4b)";
+  def.ensemble.boundary_conditions = "pressure, periodic, velocity";
+  def.ensemble.boundary_conditions_allowed = flow_boundary_condition_names.allowed();
+  def.ensemble.boundary_conditions_doc =
+      "pressure: no boundary condition besides the linear pressure (upper bound); velocity: "
+      "uniform velocity on the boundary (lower bound); periodic: periodic velocity and pressure "
+      "(between the two, not a bound).";
+  def.declare = declare;
+  def.run = run;
+  return run_window_study(argc, argv, def);
 }
