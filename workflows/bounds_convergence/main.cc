@@ -19,6 +19,7 @@
 #include "periscale/randomfields/statistics.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
+#include "periscale/workflows/spread.h"
 #include "periscale/workflows/window_study.h"
 
 #include <mpi.h>
@@ -416,41 +417,35 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
     std::vector<std::pair<std::size_t, std::size_t>> jobs; // (delta index, realization)
     for (std::size_t di = 0; di < deltas.size(); ++di)
       for (std::size_t k = 0; k < add[di]; ++k) jobs.push_back({di, count(di) + k});
-    std::vector<double> buf(jobs.size() * per_window, 0.);
-    Progress prog(round_no++ == 0 ? "windows" : "more windows", jobs.size());
-    std::size_t done_here = 0;
-    for (std::size_t j = 0; j < jobs.size(); ++j) {
-      if (!distributed && int(j % std::size_t(ranks)) != rank) continue;
-      const auto [di, r] = jobs[j];
-      const auto m = make(deltas[di], r);
-      double* out = buf.data() + j * per_window;
-      const bool add_here = !distributed || rank == 0; // distributed: every rank has it
-      if (add_here)
-        for (std::size_t q = 0; q < nphases; ++q)
-          out[q] = type == "polycrystal" ? 1. : m.volume_fraction(int(q));
-      for (std::size_t pi = 0; pi < physics.size(); ++pi) {
-        WindowOptions o = wo;
-        o.physics = physics[pi];
-        const auto w = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
-                                   : solve_window(m, o, bcs);
-        if (pi == 0) dofs[di] = double(w.dofs);
-        if (!add_here) continue;
-        for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
-          const auto& t = w.tensors[bi];
-          double* o2 = out + slot_offset(pi, bi);
-          std::copy(t.C.begin(), t.C.end(), o2);
-          std::copy(t.S.begin(), t.S.end(), o2 + t.C.size());
-          double hm = 0.;
-          for (double x : t.hill_mandel) hm = std::max(hm, std::abs(x));
-          o2[2 * t.C.size()] = hm;
-          o2[2 * t.C.size() + 1] = t.seconds;
-          o2[2 * t.C.size() + 2] = t.asymmetry;
-        }
-      }
-      prog.update(++done_here * std::size_t(distributed ? 1 : ranks));
-    }
-    prog.finish();
-    MPI_Allreduce(MPI_IN_PLACE, buf.data(), int(buf.size()), MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD);
+    // one window after another on a rank (its solve uses the rank's threads), or each window
+    // by all ranks together (distributed)
+    const auto buf = run_spread(
+        jobs.size(), per_window, round_no++ == 0 ? "windows" : "more windows",
+        [&](std::size_t j, double* out) {
+          const auto [di, r] = jobs[j];
+          const auto m = make(deltas[di], r);
+          for (std::size_t q = 0; q < nphases; ++q)
+            out[q] = type == "polycrystal" ? 1. : m.volume_fraction(int(q));
+          for (std::size_t pi = 0; pi < physics.size(); ++pi) {
+            WindowOptions o = wo;
+            o.physics = physics[pi];
+            const auto w = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
+                                       : solve_window(m, o, bcs);
+            if (pi == 0) dofs[di] = double(w.dofs);
+            for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
+              const auto& t = w.tensors[bi];
+              double* o2 = out + slot_offset(pi, bi);
+              std::copy(t.C.begin(), t.C.end(), o2);
+              std::copy(t.S.begin(), t.S.end(), o2 + t.C.size());
+              double hm = 0.;
+              for (double x : t.hill_mandel) hm = std::max(hm, std::abs(x));
+              o2[2 * t.C.size()] = hm;
+              o2[2 * t.C.size() + 1] = t.seconds;
+              o2[2 * t.C.size() + 2] = t.asymmetry;
+            }
+          }
+        },
+        distributed ? SpreadMode::all_ranks : SpreadMode::serial);
     MPI_Allreduce(MPI_IN_PLACE, dofs.data(), int(dofs.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     for (std::size_t j = 0; j < jobs.size(); ++j)
       store[jobs[j].first].insert(store[jobs[j].first].end(),

@@ -371,21 +371,27 @@ std::vector<std::string> split_list(const std::string& s) {
 
 // (spread.h; here, not in a file of its own, to spare the build one more ParameterHandler TU)
 std::vector<double> run_spread(std::size_t jobs, std::size_t per_job, const std::string& stage,
-                               const std::function<void(std::size_t, double*)>& run) {
+                               const std::function<void(std::size_t, double*)>& run,
+                               SpreadMode mode) {
   int rank = 0, ranks = 1;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   std::vector<double> buf(jobs * per_job, 0.);
   std::vector<std::size_t> mine;
   for (std::size_t j = 0; j < jobs; ++j)
-    if (int(j % std::size_t(ranks)) == rank) mine.push_back(j);
+    if (mode == SpreadMode::all_ranks || int(j % std::size_t(ranks)) == rank) mine.push_back(j);
   Progress prog(stage, mine.size());
   std::exception_ptr failure;
   std::size_t done = 0;
-#pragma omp parallel for schedule(dynamic, 1)
+  const bool on_threads = mode == SpreadMode::threads;
+#pragma omp parallel for schedule(dynamic, 1) if (on_threads)
   for (std::size_t q = 0; q < mine.size(); ++q) {
+    if (!on_threads && failure) continue; // one after another: stop at the first failure
     try {
-      run(mine[q], buf.data() + mine[q] * per_job);
+      double* slot = buf.data() + mine[q] * per_job;
+      run(mine[q], slot);
+      // all_ranks: one copy of each job's values in the sum (rank 0's)
+      if (mode == SpreadMode::all_ranks && rank != 0) std::fill_n(slot, per_job, 0.);
 #pragma omp critical
       prog.update(++done);
     } catch (...) {
