@@ -14,6 +14,7 @@
 #include "case_statistics.h"
 #include "ensemble_outputs.h"
 #include "realization_file.h"
+#include "study_run.h"
 
 #include <mpi.h>
 
@@ -47,10 +48,15 @@ using detail::CaseColumns;
 using detail::CaseStats;
 using detail::field_differences;
 using detail::FieldDifferences;
+using detail::Job;
+using detail::job_file;
 using detail::load;
 using detail::Loaded;
+using detail::Options;
 using detail::probe_columns;
 using detail::property_units;
+using detail::speed_key;
+using detail::StudyRun;
 using detail::wilson;
 using detail::write_case_group;
 using detail::write_result;
@@ -110,36 +116,6 @@ std::vector<StudyCase> parse_custom_field(ParameterHandler& prm) {
 
 namespace {
 
-struct Options {
-  std::vector<double> speeds, end_times, field_fractions;
-  unsigned realizations = 8;
-  std::uint64_t seed = 20161;
-  std::vector<std::string> selected;
-  bool naive = true, all_as_ensembles = false, plots = true;
-  std::string reference_file;
-  std::size_t kill_after = 0;
-  // ranks that share one run (its domain decomposition); groups of this size take the runs
-  int ranks_per_realization = 1;
-  // realizations [range_begin, range_end) run in this job (the naive run and deterministic
-  // cases belong to the range holding 0); stage: run and/or gather
-  std::size_t range_begin = 0, range_end = std::numeric_limits<std::size_t>::max();
-  bool range_set = false;
-  std::string stage = "all";
-  bool runs() const { return stage != "gather"; }
-  bool gathers() const { return stage != "run"; }
-  bool in_range(long r) const {
-    const std::size_t k = std::size_t(std::max(0L, r));
-    return k >= range_begin && k < range_end;
-  }
-};
-
-// Bump when the layout or meaning of a realization file changes: files of another format are
-// recomputed. Physics changes that should invalidate finished realizations bump it too; a
-// rebuild alone (a new git revision) does not (issue 13: realization files are keyed by their
-// physics inputs, the revision is only recorded).
-constexpr const char* result_format = "f3"; // f3: + bulk_front_speed_m_s
-
-// "a:b" -> [a, b); empty -> everything.
 std::pair<std::size_t, std::size_t> parse_realization_range(const std::string& text) {
   const std::string allowed =
       "empty (every realization) or a:b with integers 0 <= a < b (realizations a .. b-1)";
@@ -272,29 +248,6 @@ Options parse_study(ParameterHandler& prm) {
   return o;
 }
 
-// One unit of work: a realization (r >= 0) or the naive run (r = -1) of a case at a speed.
-struct Job {
-  std::size_t c = 0, v = 0;
-  long r = 0;
-  std::string file, signature;
-};
-
-std::string speed_key(double v) {
-  std::ostringstream o;
-  o << "v" << v;
-  return o.str();
-}
-
-std::string job_file(const StudyCase& c, double v, long r) {
-  std::ostringstream o;
-  if (r < 0)
-    o << "naive/" << c.name << "_" << speed_key(v) << ".h5";
-  else
-    o << "realizations/" << c.name << "_" << speed_key(v) << "_r" << std::setw(5)
-      << std::setfill('0') << r << ".h5";
-  return o.str();
-}
-
 // FNV-1a of a file's bytes ("missing" when absent: its run will fail with a clear error).
 std::string file_content_hash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -318,6 +271,22 @@ bool done(const std::string& path, const std::string& signature) {
 }
 
 } // namespace
+
+std::string detail::speed_key(double v) {
+  std::ostringstream o;
+  o << "v" << v;
+  return o.str();
+}
+
+std::string detail::job_file(const StudyCase& c, double v, long r) {
+  std::ostringstream o;
+  if (r < 0)
+    o << "naive/" << c.name << "_" << speed_key(v) << ".h5";
+  else
+    o << "realizations/" << c.name << "_" << speed_key(v) << "_r" << std::setw(5)
+      << std::setfill('0') << r << ".h5";
+  return o.str();
+}
 
 std::string default_reference_file() {
   return (data_dir() / "reference-values.csv").string();
@@ -360,45 +329,7 @@ std::vector<EnsembleSummary> column_summaries(const std::vector<const std::vecto
 
 } // namespace
 
-namespace {
-
-// Everything the stages of one study share: each stage reads and writes only this (no stage
-// reaches into another's locals), so a job can stop after any stage (study/stage).
-struct StudyRun {
-  StudyRun(App& a, const StudyDefinition& d, int r, int n) : app(a), def(d), rank(r), ranks(n) {}
-  App& app;
-  const StudyDefinition& def;
-  int rank = 0, ranks = 1;
-  // groups of ranks that share a run (study/ranks_per_realization): this rank's group, its
-  // rank in it, the number of groups and the group's communicator (MPI_COMM_NULL: alone)
-  int group = 0, group_rank = 0, groups = 1;
-  MPI_Comm group_comm = MPI_COMM_NULL; // freed at the end of run (before MPI_Finalize)
-  // plan
-  ImpactSetup base;
-  Options opt;
-  std::vector<StudyCase> cases;
-  std::vector<std::unique_ptr<HeterogeneitySampler>> samplers, naive_samplers;
-  std::function<ImpactProblem(const StudyCase&, std::size_t)> problem_for; // case, speed index
-  std::vector<Job> jobs;         // cases x speeds x realizations and the naive runs
-  std::vector<std::size_t> n_of; // realizations per case
-  std::vector<std::size_t> mine; // this job's jobs (its realization range)
-  std::size_t todo = 0, todo_here = 0;
-  std::string params; // resolved parameters
-  // gather -> report
-  std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats; // (case, speed)
-  std::vector<std::string> missing; // runs of the plan without a finished file
-  std::set<std::string> revisions;  // git revisions that computed the gathered runs
-  std::string field_differences_csv;
-  bool figures = false;
-
-  // the stages, in order (below)
-  void plan();
-  void run();
-  void gather();
-  void report() const;
-  void toughness_table(std::ostringstream& md, std::size_t v) const;
-  void bulk_front_table(std::ostringstream& md, std::size_t v) const;
-};
+namespace detail {
 
 StudyContext context(const StudyRun& S) {
   return {S.app.output_dir().string(), S.rank, S.ranks, &S.app.prm, &S.base, S.opt.plots};
@@ -795,242 +726,7 @@ void StudyRun::gather() {
 // motion of single centre-line nodes is set by nodes bouncing ahead of the shock through
 // contacts and varies chaotically between realizations (docs/peridynamics.md, "Wave speed at
 // 4000 m/s"); a section's momentum averages over the cross-section.
-void StudyRun::bulk_front_table(std::ostringstream& md, std::size_t v) const {
-  const double thr = base.problem.section_threshold_fraction * opt.speeds[v];
-  md << "Bulk front (a cross-section's mean x-velocity above " << fmt(thr, 4)
-     << " m/s = tracers/section_threshold_fraction x impact speed; fitted over the same part of "
-        "the column; N counts the realizations whose front was detected)"
-     << (opt.speeds[v] > 3000.
-             ? ". At this speed the first-motion speed above is set by single nodes knocked ahead "
-               "through contacts and varies chaotically between realizations (docs/"
-               "peridynamics.md, 'Wave speed at 4000 m/s'): read ensemble − naive here"
-             : std::string())
-     << ":\n\n"
-     << "| case | N | bulk-front speed, ensemble [m/s] | naive [m/s] | difference [m/s] "
-        "|\n|---|---|---|---|---|\n";
-  for (std::size_t c = 0; c < cases.size(); ++c) {
-    if (!stats.count({c, v})) continue;
-    const auto& st = stats.at({c, v});
-    md << "| " << cases[c].label << " | " << st.front.n << "/" << st.n << " | "
-       << (st.front.n ? fmt(st.front.mean) : std::string("no front detected"));
-    if (st.front.n > 1)
-      md << " ± " << fmt(st.front.ci95, 3) << " (SD " << fmt(st.front.sd, 3) << ")";
-    md << " | " << (std::isfinite(st.naive_front) ? fmt(st.naive_front) : "-") << " | "
-       << (std::isfinite(st.front_diff) && st.front.n > 1
-               ? fmt(st.front_diff, 4) + " ± " + fmt(st.front_diff_ci, 3)
-               : "-")
-       << " |\n";
-  }
-  md << "\n";
-}
-
-// Disorder toughness (paper Sec. 6.2, Fig. 12: the homogeneous column spalls at 100 m/s, the
-// perturbed and m = 0.5 columns do not), one row per spall criterion: the homogeneous outcome,
-// each disordered case's spall count with its Wilson 95 % interval, and a verdict. Reproduced:
-// the homogeneous column spalls and in every disordered case spall is the minority outcome at
-// 95 % confidence (upper bound < 1/2). Not reproduced: in some disordered case spall is the
-// majority at 95 % (lower bound > 1/2). Otherwise inconclusive at this N.
-void StudyRun::toughness_table(std::ostringstream& md, std::size_t v) const {
-  std::size_t hom = cases.size();
-  for (std::size_t c = 0; c < cases.size(); ++c)
-    if (cases[c].name == "homogeneous" && stats.count({c, v})) hom = c;
-  std::vector<std::size_t> tough;
-  for (std::size_t c = 0; c < cases.size(); ++c)
-    if (stats.count({c, v}) && std::find(def.toughness_cases.begin(), def.toughness_cases.end(),
-                                         cases[c].name) != def.toughness_cases.end())
-      tough.push_back(c);
-  md << "**Disorder toughness** (paper Sec. 6.2, Fig. 12: spall in the homogeneous column at 100 "
-        "m/s, none with ";
-  for (std::size_t k = 0; k < def.toughness_cases.size(); ++k)
-    md << (k ? ", " : "") << def.toughness_cases[k];
-  md << "). Verdict: *reproduced* when the homogeneous column spalls and every disordered case "
-        "spalls in under half of its realizations at 95 % confidence (Wilson upper bound < 0.5); "
-        "*not reproduced* when some disordered case spalls in over half (lower bound > 0.5); "
-        "*inconclusive* otherwise; *not testable* when the homogeneous column does not "
-        "spall.\n\n| spall criterion | "
-        "homogeneous |";
-  for (std::size_t c : tough) md << " " << cases[c].label << " |";
-  md << " verdict |\n|---|---|";
-  for (std::size_t k = 0; k < tough.size(); ++k) md << "---|";
-  md << "---|\n";
-  using Count = std::size_t CaseStats::*;
-  const std::pair<const char*, Count> criteria[] = {
-      {"connectivity (a rear piece broken off)", &CaseStats::spalls},
-      {"damage plane with the rear moving away", &CaseStats::plane_spalls},
-      {"rear-end ejection (Figs. 8, 12)", &CaseStats::ejections}};
-  for (const auto& [label, count] : criteria) {
-    const bool hom_spalls = hom < cases.size() && stats.at({hom, v}).*count > 0;
-    md << "| " << label << " | " << (hom < cases.size() ? (hom_spalls ? "yes" : "no") : "not run")
-       << " |";
-    bool all_below = !tough.empty(), some_above = false;
-    for (std::size_t c : tough) {
-      const auto& st = stats.at({c, v});
-      const auto [lo, hi] = wilson(st.*count, st.n);
-      md << " " << st.*count << "/" << st.n << " (" << fmt(lo, 2) << "–" << fmt(hi, 2) << ") |";
-      all_below = all_below && hi < 0.5;
-      some_above = some_above || lo > 0.5;
-    }
-    md << " "
-       << (hom >= cases.size() ? "not testable (no homogeneous run)"
-           : !hom_spalls       ? "not testable"
-           : all_below         ? "**reproduced**"
-           : some_above        ? "**not reproduced**"
-                               : "inconclusive at this N")
-       << " |\n";
-  }
-  md << "\n";
-}
-
-// Stage 4, report (rank 0): report.md beside the paper's values, from the gathered statistics.
-void StudyRun::report() const {
-  // ---- 5. report ----------------------------------------------------------------------------
-  const auto& o = base.problem.options;
-  std::ostringstream md;
-  std::vector<StudyRow> rows; // for the workflow's own report section
-  md << "# " << def.name << ": " << def.description << "\n\n"
-     << "Steel on Westerly granite (Fig. 8), "
-     << (is_state_based(o.bond_model)
-             ? "state-based peridynamics (linear peridynamic solid, influence " +
-                   to_string(o.influence_function) + ")"
-             : "bond-based peridynamics (" + to_string(o.bond_model) + " bonds, eq. (33))")
-     << ", spacing **" << o.spacing * 1e3 << " mm** (paper 0.5 mm), horizon " << o.horizon_factor
-     << " spacings, safety factor " << o.safety_factor
-     << " (paper 0.1) unless a case sets its own, bond rules: stiffness "
-     << to_string(o.stiffness_rule) << ", s0 " << to_string(o.critical_stretch_rule)
-     << ", column compressive yield ratio Y_c/Y = "
-     << base.problem.bodies[base.problem.target_body].material.compressive_yield_ratio
-     << " (1: the paper's symmetric Fig. 6)"
-     << "; **N = " << opt.realizations << "** realizations per random case (seed " << opt.seed
-     << "), " << ranks << " MPI rank(s)"
-     << (opt.ranks_per_realization > 1
-             ? " in groups of " + std::to_string(opt.ranks_per_realization) + " per run"
-             : std::string())
-     << "; git " << git_revision() << ".\n\n"
-     << "Strategy 1 (ensemble): mean ± 95 % CI (Student t) over realizations. Strategy 2 "
-        "(naive averaging): one run with every random property replaced by its mean "
-        "(eq. (32)). Difference = ensemble mean − naive, with the 95 % half-width of the "
-        "ensemble mean combined with the naive run's own fit error. Paper values are for "
-        "comparison only (its resolution, safety factor and, for random cases, a single "
-        "realization).\n\n";
-  for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
-    md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
-       << "Spall, by each criterion that `table.csv` holds (realizations that spall / N, "
-          "95 % Wilson interval; naive: the naive run): connectivity (a rear fragment "
-          "separated), damage plane (a fully damaged plane with the rear moving away), rear "
-          "ejection (rear-face material ejected faster than the bulk).\n\n"
-       << "| case | N | wave speed, ensemble [m/s] | naive [m/s] | difference [m/s] | paper "
-          "[m/s] | spall: connectivity | spall: damage plane | spall: rear ejection | naive "
-          "spall (conn. / plane / ejection) | mean damage | s / realization |\n"
-          "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (std::size_t c = 0; c < cases.size(); ++c) {
-      if (!stats.count({c, v})) continue;
-      const auto& st = stats.at({c, v});
-      // N: realizations, and of them those whose wave was detected (the wave speed's sample)
-      md << "| " << cases[c].label << " | " << st.n;
-      if (st.wave.n != st.n) md << " (wave in " << st.wave.n << ")";
-      md << " | " << (st.wave.n ? fmt(st.wave.mean) : std::string("no wave detected"));
-      if (st.wave.n > 1)
-        md << " ± " << fmt(st.wave.ci95, 3) << " (SD " << fmt(st.wave.sd, 3) << ")";
-      md << " | "
-         << (st.has_naive ? std::isfinite(st.naive_wave) ? fmt(st.naive_wave)
-                                                         : std::string("no wave detected")
-                          : "-")
-         << " | "
-         << (st.has_naive && st.wave.n > 1 && std::isfinite(st.diff)
-                 ? fmt(st.diff, 4) + " ± " + fmt(st.diff_ci, 3)
-                 : "-")
-         << " | " << (std::isfinite(st.paper) ? fmt(st.paper) : "-");
-      for (const std::size_t k : {st.spalls, st.plane_spalls, st.ejections}) {
-        md << " | " << k << "/" << st.n;
-        if (st.n > 1) {
-          const auto [lo, hi] = wilson(k, st.n);
-          md << " (" << fmt(lo, 2) << "–" << fmt(hi, 2) << ")";
-        }
-      }
-      auto yn = [](bool b) { return b ? "yes" : "no"; };
-      md << " | "
-         << (st.has_naive ? std::string(yn(st.naive_spall)) + " / " + yn(st.naive_plane) + " / " +
-                                yn(st.naive_ejection)
-                          : std::string("-"))
-         << " | " << fmt(st.damage.mean, 3) << " | " << fmt(st.seconds, 3) << " |\n";
-    }
-    md << "\n";
-    bulk_front_table(md, v);
-    if (!def.toughness_cases.empty()) toughness_table(md, v);
-    if (figures)
-      md << "![Mid-plane speed, ensemble mean and realization 0, at " << speed_key(opt.speeds[v])
-         << "](midplane_speed_" << speed_key(opt.speeds[v]) << ".png)\n\n"
-         << "![Rear-face velocity, ensemble mean ± 95 % CI and naive](tracer_velocity_"
-         << speed_key(opt.speeds[v]) << ".png)\n\n";
-  }
-  if (def.compare_cases_fields) {
-    md << "## Largest differences of the velocity-magnitude fields between cases (all nodes, "
-          "end time)\n\n| speed [m/s] | case a | case b | max abs difference [m/s] | max "
-          "speed [m/s] | relative | RMS difference [m/s] |\n|---|---|---|---|---|---|---|\n";
-    std::istringstream in(field_differences_csv);
-    std::string line;
-    std::getline(in, line);
-    while (std::getline(in, line)) {
-      std::string x;
-      std::stringstream ss(line);
-      md << "|";
-      while (std::getline(ss, x, ',')) md << " " << x << " |";
-      md << "\n";
-    }
-    md << "\n";
-  }
-  if (figures) md << "![Ensemble mean wave speed against N](wave_speed_convergence.png)\n\n";
-  if (figures && fs::exists(app.output("property_fields.png")))
-    md << "![Property fields on the mid-plane, realization 0 (Fig. 14)](property_fields.png)\n\n";
-  if (!figures) md << "(figures not made: see the warning on stderr)\n\n";
-  if (def.extra_report) {
-    for (std::size_t v = 0; v < opt.speeds.size(); ++v)
-      for (std::size_t c = 0; c < cases.size(); ++c)
-        if (stats.count({c, v})) {
-          const auto& st = stats.at({c, v});
-          rows.push_back({cases[c].name, cases[c].label, opt.speeds[v], st.n, st.wave.mean,
-                          st.wave.ci95, st.naive_wave});
-        }
-    md << def.extra_report(context(*this), rows);
-  }
-  if (!missing.empty()) {
-    md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
-       << " planned runs have no finished file**; the statistics above use the runs present "
-          "(N per row). Run them (e.g. `--set study/realization_range=a:b --set "
-          "study/stage=run`) and gather again:\n\n";
-    for (std::size_t k = 0; k < missing.size() && k < 50; ++k) md << "- `" << missing[k] << "`\n";
-    if (missing.size() > 50) md << "- ... and " << missing.size() - 50 << " more\n";
-    md << "\n";
-  }
-  if (revisions.size() > 1) {
-    md << "**The gathered runs come from " << revisions.size() << " git revisions** (";
-    std::size_t k = 0;
-    for (const auto& r : revisions) md << (k++ ? ", " : "") << "`" << r << "`";
-    md << "): realization files are keyed by their physics inputs and file format, so a "
-          "rebuild does not recompute them; check that the revisions do not differ in the "
-          "physics.\n\n";
-  }
-  md << "Cases:\n\n";
-  for (const auto& c : cases) md << "- `" << c.name << "`: " << c.heterogeneity.describe() << "\n";
-  md << "\nFiles: `table.csv`, `wave_speed_convergence.csv`, `tracer_velocity_ensemble.csv`"
-     << (def.compare_cases_fields ? ", `field_differences.csv`" : "")
-     << ", `ensemble.h5` (every realization's results and the statistics; "
-        "`ensemble_midplane_<case>_<speed>.xdmf` show the mean and SD of the mid-plane speed "
-        "over time in ParaView), "
-        "`realizations/` and `naive/` (one file per run; re-running resumes), `summary.json`, "
-        "`parameters.prm`.\n";
-  h5::write_text_atomic(app.output("report.md").string(), md.str());
-  if (!missing.empty())
-    std::cerr << "[" << def.name << "] warning: " << missing.size() << " of " << jobs.size()
-              << " planned runs are missing (first: " << missing.front()
-              << "); the report lists them" << std::endl;
-  if (revisions.size() > 1)
-    std::cerr << "[" << def.name << "] note: the gathered runs come from " << revisions.size()
-              << " git revisions (see report.md)" << std::endl;
-  std::cerr << "[" << def.name << "] wrote " << app.output("report.md").string() << std::endl;
-}
-
-} // namespace
+} // namespace detail
 
 int run_study(int argc, char** argv, const StudyDefinition& def) {
   MpiSession mpi(argc, argv, MpiSession::Threads::multiple);

@@ -1,0 +1,110 @@
+#pragma once
+// Internal to periscale_stochastic: the state a study's stages share (plan, run, gather, report)
+// and the names of its files; study.cc runs the stages, study_report.cc writes report.md.
+#include "periscale/workflows/app.h"
+#include "periscale/workflows/study.h"
+
+#include "case_statistics.h"
+
+#include <mpi.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <map>
+#include <memory>
+#include <set>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace periscale::workflows::detail {
+
+using peridynamics::HeterogeneitySampler;
+using peridynamics::ImpactProblem;
+
+struct Options {
+  std::vector<double> speeds, end_times, field_fractions;
+  unsigned realizations = 8;
+  std::uint64_t seed = 20161;
+  std::vector<std::string> selected;
+  bool naive = true, all_as_ensembles = false, plots = true;
+  std::string reference_file;
+  std::size_t kill_after = 0;
+  // ranks that share one run (its domain decomposition); groups of this size take the runs
+  int ranks_per_realization = 1;
+  // realizations [range_begin, range_end) run in this job (the naive run and deterministic
+  // cases belong to the range holding 0); stage: run and/or gather
+  std::size_t range_begin = 0, range_end = std::numeric_limits<std::size_t>::max();
+  bool range_set = false;
+  std::string stage = "all";
+  bool runs() const { return stage != "gather"; }
+  bool gathers() const { return stage != "run"; }
+  bool in_range(long r) const {
+    const std::size_t k = std::size_t(std::max(0L, r));
+    return k >= range_begin && k < range_end;
+  }
+};
+
+// Bump when the layout or meaning of a realization file changes: files of another format are
+// recomputed. Physics changes that should invalidate finished realizations bump it too; a
+// rebuild alone (a new git revision) does not (issue 13: realization files are keyed by their
+// physics inputs, the revision is only recorded).
+constexpr const char* result_format = "f3"; // f3: + bulk_front_speed_m_s
+
+// "a:b" -> [a, b); empty -> everything.
+// One unit of work: a realization (r >= 0) or the naive run (r = -1) of a case at a speed.
+struct Job {
+  std::size_t c = 0, v = 0;
+  long r = 0;
+  std::string file, signature;
+};
+
+// file names of a run: v<speed>, realizations/<case>_v<speed>_r<00000>.h5, naive/<case>_v<speed>.h5
+std::string speed_key(double v);
+std::string job_file(const StudyCase& c, double v, long r);
+
+// Everything the stages of one study share: each stage reads and writes only this (no stage
+// reaches into another's locals), so a job can stop after any stage (study/stage).
+struct StudyRun {
+  StudyRun(App& a, const StudyDefinition& d, int r, int n) : app(a), def(d), rank(r), ranks(n) {}
+  App& app;
+  const StudyDefinition& def;
+  int rank = 0, ranks = 1;
+  // groups of ranks that share a run (study/ranks_per_realization): this rank's group, its
+  // rank in it, the number of groups and the group's communicator (MPI_COMM_NULL: alone)
+  int group = 0, group_rank = 0, groups = 1;
+  MPI_Comm group_comm = MPI_COMM_NULL; // freed at the end of run (before MPI_Finalize)
+  // plan
+  ImpactSetup base;
+  Options opt;
+  std::vector<StudyCase> cases;
+  std::vector<std::unique_ptr<HeterogeneitySampler>> samplers, naive_samplers;
+  std::function<ImpactProblem(const StudyCase&, std::size_t)> problem_for; // case, speed index
+  std::vector<Job> jobs;         // cases x speeds x realizations and the naive runs
+  std::vector<std::size_t> n_of; // realizations per case
+  std::vector<std::size_t> mine; // this job's jobs (its realization range)
+  std::size_t todo = 0, todo_here = 0;
+  std::string params; // resolved parameters
+  // gather -> report
+  std::map<std::pair<std::size_t, std::size_t>, CaseStats> stats; // (case, speed)
+  std::vector<std::string> missing; // runs of the plan without a finished file
+  std::set<std::string> revisions;  // git revisions that computed the gathered runs
+  std::string field_differences_csv;
+  bool figures = false;
+
+  // the stages, in order (below)
+  void plan();
+  void run();
+  void gather();
+  void report() const;
+  void toughness_table(std::ostringstream& md, std::size_t v) const;
+  void bulk_front_table(std::ostringstream& md, std::size_t v) const;
+};
+
+// what a study definition's hooks see of the run
+StudyContext context(const StudyRun& S);
+
+} // namespace periscale::workflows::detail
