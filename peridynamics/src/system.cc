@@ -359,9 +359,10 @@ void System::check_state() const {
                      i1 = std::int64_t(domain_.own_end());
   const double vmax2 = opt_.max_speed * opt_.max_speed;
   std::int64_t bad = N;
+  const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
 #pragma omp parallel for schedule(static) reduction(min : bad)
   for (std::int64_t i = i0; i < i1; ++i) {
-    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = std::size_t(s0 + (i - i0));
     const double v2 = vx[s] * vx[s] + vy[s] * vy[s] + vz[s] * vz[s];
     if (!std::isfinite(v2) || v2 > vmax2 || !std::isfinite(px[s] + py[s] + pz[s]) ||
         !std::isfinite(ax[w] + ay[w] + az[w]))
@@ -393,11 +394,13 @@ void System::step() {
   if (!finalized_) throw std::logic_error("System::finalize() must be called first");
   const std::int64_t i0 = std::int64_t(domain_.own_begin()), i1 = std::int64_t(domain_.own_end());
   const double dt = dt_, h = 0.5 * dt_;
+  // the own nodes' slots are consecutive: node i at s0 + (i - i0) (Domain::slot)
+  const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
   // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = std::size_t(s0 + (i - i0));
     vx[s] += h * ax[w];
     vy[s] += h * ay[w];
     vz[s] += h * az[w];
@@ -410,7 +413,7 @@ void System::step() {
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = kinematic_slot(std::size_t(i));
+    const std::size_t w = std::size_t(i) - domain_.bond_lo(), s = std::size_t(s0 + (i - i0));
     vx[s] += h * ax[w];
     vy[s] += h * ay[w];
     vz[s] += h * az[w];

@@ -32,6 +32,8 @@ bool System::contact_list_stale() const {
   if (!contact_.built()) return true;
   // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
   const std::int64_t i0 = std::int64_t(domain_.own_begin()), N = std::int64_t(domain_.own_end());
+  // the own nodes' slots are consecutive: node i at s0 + (i - i0) (Domain::slot)
+  const std::int64_t s0 = N > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
   double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
          hi2 = -INFINITY;
 #pragma omp parallel for schedule(static) reduction(min                                            \
@@ -39,7 +41,7 @@ bool System::contact_list_stale() const {
                                                                                : hi0, hi1, hi2)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = kinematic_slot(std::size_t(i));
+    const std::size_t o = std::size_t(i - i0), w = std::size_t(s0 + (i - i0));
     const double dx = px[w] - bx_[o], dy = py[w] - by_[o], dz = pz[w] - bz_[o];
     lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
     lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
@@ -57,7 +59,7 @@ bool System::contact_list_stale() const {
 #pragma omp parallel for schedule(static) reduction(|| : stale)
   for (std::int64_t i = i0; i < N; ++i) {
     if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = kinematic_slot(std::size_t(i));
+    const std::size_t o = std::size_t(i - i0), w = std::size_t(s0 + (i - i0));
     const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
     if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
   }
@@ -228,10 +230,11 @@ void System::compute_contact_forces() {
   // reach of this rank's nodes come from their owners, contact_candidates)
   if (contact_list_stale()) build_contact_list();
   const std::int64_t i0 = std::int64_t(domain_.own_begin()), i1 = std::int64_t(domain_.own_end());
+  const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     double fx = 0., fy = 0., fz = 0.;
-    const std::size_t wi = kinematic_slot(std::size_t(i));
+    const std::size_t wi = std::size_t(s0 + (i - i0)); // (consecutive own slots)
     for (std::size_t p = contact_.begin(std::size_t(i)); p < contact_.end(std::size_t(i)); ++p) {
       const std::size_t wj = contact_slot_[p];
       const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
