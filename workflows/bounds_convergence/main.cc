@@ -407,17 +407,14 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
     auto f = h5::File::create(app.output("windows.h5").string());
     std::size_t total = 0;
     for (std::size_t di = 0; di < deltas.size(); ++di) total += count(di);
-    std::vector<double> delta_of, realization_of, vf;
-    for (std::size_t di = 0; di < deltas.size(); ++di)
-      for (std::size_t r = 0; r < count(di); ++r) {
-        delta_of.push_back(double(deltas[di]));
-        realization_of.push_back(double(r));
+    std::vector<double> vf;
+    std::vector<std::size_t> windows;
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      windows.push_back(count(di));
+      for (std::size_t r = 0; r < count(di); ++r)
         for (std::size_t q = 0; q < nphases; ++q) vf.push_back(store[di][r * per_window + q]);
-      }
-    f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
-    f.write("/realization", realization_of,
-            {"1", "realization index of each window within its delta (antithetic pairs: "
-                  "2k and 2k+1)"});
+    }
+    write_window_rows(f, deltas, windows, " (antithetic pairs: 2k and 2k+1)");
     f.write("/volume_fractions", {total, nphases}, vf.data(),
             {"1", "volume fraction of each phase in each window (windows, phases)"});
     for (std::size_t pi = 0; pi < physics.size(); ++pi)

@@ -194,16 +194,9 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   { // every window's response
     auto f = h5::File::create(app.output("windows.h5").string());
     const std::size_t total = deltas.size() * Nw;
-    std::vector<double> delta_of, realization_of, frac;
-    for (std::size_t di = 0; di < deltas.size(); ++di)
-      for (std::size_t r = 0; r < Nw; ++r) {
-        delta_of.push_back(double(deltas[di]));
-        realization_of.push_back(double(r));
-        frac.push_back(buf[(di * Nw + r) * per_window]);
-      }
-    f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
-    f.write("/realization", realization_of,
-            {"1", "realization index of each window within its delta"});
+    std::vector<double> frac;
+    for (std::size_t w = 0; w < total; ++w) frac.push_back(buf[w * per_window]);
+    write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
     f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
     f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
     for (std::size_t b = 0; b < nb; ++b) {

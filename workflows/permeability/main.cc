@@ -241,17 +241,13 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   { // every window (the scatter behind each mean)
     auto f = h5::File::create(app.output("windows.h5").string());
     const std::size_t total = deltas.size() * Nw;
-    std::vector<double> delta_of, realization_of, por, unb;
+    std::vector<double> por, unb;
     for (std::size_t di = 0; di < deltas.size(); ++di)
       for (std::size_t r = 0; r < Nw; ++r) {
-        delta_of.push_back(double(deltas[di]));
-        realization_of.push_back(double(r));
         por.push_back(at(di, r)[0]);
         unb.push_back(at(di, r)[1]);
       }
-    f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
-    f.write("/realization", realization_of,
-            {"1", "realization index of each window within its delta"});
+    write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
     f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
     const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
     f.write("/unbounded", {unbounded.size()}, unbounded.data(),

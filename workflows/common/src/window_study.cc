@@ -16,6 +16,19 @@ std::vector<std::pair<std::size_t, std::size_t>> WindowEnsemble::jobs(std::size_
   return out;
 }
 
+void write_window_rows(h5::File& f, const std::vector<std::size_t>& deltas,
+                       const std::vector<std::size_t>& windows, const std::string& note) {
+  std::vector<double> delta_of, realization_of;
+  for (std::size_t di = 0; di < deltas.size(); ++di)
+    for (std::size_t r = 0; r < windows[di]; ++r) {
+      delta_of.push_back(double(deltas[di]));
+      realization_of.push_back(double(r));
+    }
+  f.write("/delta", delta_of, {"1", "window size delta = L/d of each window (row)"});
+  f.write("/realization", realization_of,
+          {"1", "realization index of each window within its delta" + note});
+}
+
 namespace {
 void declare_ensemble(dealii::ParameterHandler& prm, const WindowEnsembleEntries& e) {
   prm.enter_subsection("study");

@@ -6,6 +6,7 @@
 // command line, the errors), the study/ entries every window study has (deltas, realizations,
 // seed, boundary_conditions) and output/plots, and the closing files (parameters.prm,
 // run_files.txt); a study declares its own sections and runs its windows and outputs.
+#include "periscale/core/hdf5_io.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/mpi_session.h"
 
@@ -54,6 +55,11 @@ struct WindowStudyDefinition {
   // this rank wrote the study's outputs (the driver then adds parameters.prm and run_files.txt)
   std::function<bool(App&, const WindowEnsemble&, const MpiSession&)> run;
 };
+
+// windows.h5's row index: /delta and /realization of every window, delta by delta (windows[di]
+// rows of delta di, realizations 0 ..); note adds to the realization's description.
+void write_window_rows(h5::File& f, const std::vector<std::size_t>& deltas,
+                       const std::vector<std::size_t>& windows, const std::string& note = "");
 
 // main() of a window study: 0 on success (and after --help), 1 after an error, reported once (by
 // rank 0) with the parameter's origin.
