@@ -1,5 +1,6 @@
-// Contact (system.h): the Verlet list over the ranks' candidates, its staleness test, and the
-// contact forces between nodes of different bodies or fragments (ContactLaw).
+// System's side of contact (contact.h): the Verlet list built over the ranks' candidates with
+// each pair's stiffness (the pair rule) and partner slot; Contact tests staleness and adds the
+// forces between nodes of different bodies or fragments (ContactLaw).
 #include "periscale/peridynamics/system.h"
 
 #include "periscale/core/errors.h"
@@ -24,46 +25,17 @@ namespace periscale::peridynamics {
 // ---------------------------------------------------------------------------------------------
 // Contact: Verlet list of pairs closer than d_ij + skin, from a cell list of the current
 // positions; rebuilt once any node has moved more than skin/2 since the last build.
+OwnNodes System::own_nodes() const {
+  OwnNodes own;
+  own.px = px.data(), own.py = py.data(), own.pz = pz.data();
+  own.i0 = domain_.own_begin(), own.i1 = domain_.own_end();
+  own.s0 = own.i1 > own.i0 ? kinematic_slot(own.i0) : 0;
+  own.active = lattice_.active_flags();
+  return own;
+}
+
 bool System::contact_list_stale() const {
-  // A pair's status can change only if the two ends moved by `skin` relative to each other
-  // since the build. |du_i - du_j| <= |du_i - u_c| + |du_j - u_c| for any u_c; we take u_c the
-  // centre of the displacements' bounding box, so a rigid drift of everything (or half of a
-  // relative drift) costs nothing: stale iff 2 max_i |du_i - u_c| >= skin.
-  if (!contact_.built()) return true;
-  // each rank its own nodes; min, max and "or" are exact, so every rank decides alike
-  const std::int64_t i0 = std::int64_t(domain_.own_begin()), N = std::int64_t(domain_.own_end());
-  // the own nodes' slots are consecutive: node i at s0 + (i - i0) (Domain::slot)
-  const std::int64_t s0 = N > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
-  double lo0 = INFINITY, lo1 = INFINITY, lo2 = INFINITY, hi0 = -INFINITY, hi1 = -INFINITY,
-         hi2 = -INFINITY;
-#pragma omp parallel for schedule(static) reduction(min                                            \
-                                                    : lo0, lo1, lo2) reduction(max                 \
-                                                                               : hi0, hi1, hi2)
-  for (std::int64_t i = i0; i < N; ++i) {
-    if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = std::size_t(s0 + (i - i0));
-    const double dx = px[w] - bx_[o], dy = py[w] - by_[o], dz = pz[w] - bz_[o];
-    lo0 = std::min(lo0, dx), hi0 = std::max(hi0, dx);
-    lo1 = std::min(lo1, dy), hi1 = std::max(hi1, dy);
-    lo2 = std::min(lo2, dz), hi2 = std::max(hi2, dz);
-  }
-  if (distributed()) {
-    double lo[3] = {lo0, lo1, lo2}, hi[3] = {hi0, hi1, hi2};
-    domain_.min(lo, 3);
-    domain_.max(hi, 3);
-    lo0 = lo[0], lo1 = lo[1], lo2 = lo[2], hi0 = hi[0], hi1 = hi[1], hi2 = hi[2];
-  }
-  const double c0 = 0.5 * (lo0 + hi0), c1 = 0.5 * (lo1 + hi1), c2 = 0.5 * (lo2 + hi2);
-  const double lim = 0.25 * std::pow(opt_.contact.skin_factor * opt_.spacing, 2);
-  bool stale = false;
-#pragma omp parallel for schedule(static) reduction(|| : stale)
-  for (std::int64_t i = i0; i < N; ++i) {
-    if (!lattice_.active(i)) continue;
-    const std::size_t o = std::size_t(i - i0), w = std::size_t(s0 + (i - i0));
-    const double dx = px[w] - bx_[o] - c0, dy = py[w] - by_[o] - c1, dz = pz[w] - bz_[o] - c2;
-    if (dx * dx + dy * dy + dz * dz >= lim) stale = true;
-  }
-  return domain_.any(stale);
+  return contact_.stale(own_nodes(), opt_.contact.skin_factor * opt_.spacing, domain_);
 }
 
 std::vector<std::uint32_t>
@@ -164,8 +136,8 @@ void System::build_contact_list() {
   in.distance_factor = opt_.contact.distance_factor;
   in.horizon_factor = opt_.horizon_factor;
   in.max_perturbation = lattice_.max_perturbation();
-  contact_.build(in);
-  contact_k_.resize(contact_.j.size());
+  contact_.list.build(in);
+  contact_.stiffness.resize(contact_.list.j.size());
   // a partner's micromodulus: this rank's (property window) or the one its owner sent
   // (NaN: neither, which the candidate set rules out; checked below)
   auto partner_micromodulus = [&](std::size_t j) {
@@ -180,10 +152,10 @@ void System::build_contact_list() {
        ++ii) {
     const std::size_t i = std::size_t(ii);
     const double ci = node_micromodulus(i);
-    for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
-      const double cj = partner_micromodulus(contact_.j[p]);
-      if (std::isnan(cj)) unknown = std::min(unknown, std::int64_t(contact_.j[p]));
-      contact_k_[p] = ContactLaw::stiffness(
+    for (std::size_t p = contact_.list.begin(i); p < contact_.list.end(i); ++p) {
+      const double cj = partner_micromodulus(contact_.list.j[p]);
+      if (std::isnan(cj)) unknown = std::min(unknown, std::int64_t(contact_.list.j[p]));
+      contact_.stiffness[p] = ContactLaw::stiffness(
           opt_.contact.contact_factor, ci == cj ? ci : pair_stiffness(ci, cj), volume_, delta_);
     }
   }
@@ -196,7 +168,7 @@ void System::build_contact_list() {
     // of the property window beyond the halo is not exchanged each step (only once it is a
     // partner, from the next step on), so its slot may be old; then every pair's kinematic slot
     std::vector<std::uint32_t> g = domain_.shared_ghosts();
-    for (auto j : contact_.j)
+    for (auto j : contact_.list.j)
       if (!domain_.in_property_window(j)) g.push_back(j);
     std::sort(g.begin(), g.end());
     g.erase(std::unique(g.begin(), g.end()), g.end());
@@ -213,15 +185,11 @@ void System::build_contact_list() {
       px[w] = x[0], py[w] = x[1], pz[w] = x[2];
     }
   }
-  contact_slot_.resize(contact_.j.size());
-  for (std::size_t p = 0; p < contact_.j.size(); ++p)
-    contact_slot_[p] = std::uint32_t(kinematic_slot(contact_.j[p]));
-  const std::int64_t a = std::int64_t(kinematic_slot(domain_.own_begin())),
-                     e = a + std::int64_t(domain_.own_end() - domain_.own_begin());
-  bx_.assign(px.begin() + a, px.begin() + e);
-  by_.assign(py.begin() + a, py.begin() + e);
-  bz_.assign(pz.begin() + a, pz.begin() + e);
-  ++contact_rebuilds_;
+  contact_.partner_slot.resize(contact_.list.j.size());
+  for (std::size_t p = 0; p < contact_.list.j.size(); ++p)
+    contact_.partner_slot[p] = std::uint32_t(kinematic_slot(contact_.list.j[p]));
+  contact_.remember_positions(own_nodes());
+  ++contact_.rebuilds;
   build_exchange(); // the new partners' positions come every step
 }
 
@@ -229,33 +197,8 @@ void System::compute_contact_forces() {
   // (the new list may pair a node with any node: under distribute() the candidates within
   // reach of this rank's nodes come from their owners, contact_candidates)
   if (contact_list_stale()) build_contact_list();
-  const std::int64_t i0 = std::int64_t(domain_.own_begin()), i1 = std::int64_t(domain_.own_end());
-  const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = i0; i < i1; ++i) {
-    double fx = 0., fy = 0., fz = 0.;
-    const std::size_t wi = std::size_t(s0 + (i - i0)); // (consecutive own slots)
-    for (std::size_t p = contact_.begin(std::size_t(i)); p < contact_.end(std::size_t(i)); ++p) {
-      const std::size_t wj = contact_slot_[p];
-      const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
-      const double r2 = dx * dx + dy * dy + dz * dz, d = contact_.d[p];
-      if (r2 >= d * d) continue;
-      const double r = std::sqrt(r2);
-      // repulsive: along -(x_j - x_i); coincident nodes get no force rather than a NaN
-      const double coef =
-          -contact_k_[p] * ContactLaw::penetration(d, r) / std::max(r, 1e-6 * opt_.spacing);
-      fx += coef * dx;
-      fy += coef * dy;
-      fz += coef * dz;
-    }
-    if (fx != 0. || fy != 0. || fz != 0.) {
-      const std::size_t w = std::size_t(i) - domain_.bond_lo();
-      const double inv_rho = inv_density_[w];
-      ax[w] += fx * inv_rho;
-      ay[w] += fy * inv_rho;
-      az[w] += fz * inv_rho;
-    }
-  }
+  contact_.add_forces(own_nodes(), opt_.spacing, inv_density_.data(), domain_.bond_lo(), ax.data(),
+                      ay.data(), az.data());
 }
 
 } // namespace periscale::peridynamics

@@ -234,12 +234,12 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
       else
         elastic[i - n0] *= volume_;
       if (opt_.contact.enabled)
-        for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) {
-          const std::size_t wi = kinematic_slot(i), wj = contact_slot_[p];
+        for (std::size_t p = contact_.list.begin(i); p < contact_.list.end(i); ++p) {
+          const std::size_t wi = kinematic_slot(i), wj = contact_.partner_slot[p];
           const double dx = px[wj] - px[wi], dy = py[wj] - py[wi], dz = pz[wj] - pz[wi];
-          const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.d[p];
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz), d = contact_.list.d[p];
           // pair potential k V (d - r)^2 / 2 per unordered pair (each seen twice)
-          contact[i - n0] += 0.5 * ContactLaw::potential(contact_k_[p], d, r) * volume_;
+          contact[i - n0] += 0.5 * ContactLaw::potential(contact_.stiffness[p], d, r) * volume_;
         }
     }
   }

@@ -65,7 +65,8 @@ void System::build_exchange() {
   }
   if (contact_.built()) // contact partners of this rank's nodes
     for (std::size_t i = domain_.own_begin(); i < domain_.own_end(); ++i)
-      for (std::size_t p = contact_.begin(i); p < contact_.end(i); ++p) add(contact_.j[p]);
+      for (std::size_t p = contact_.list.begin(i); p < contact_.list.end(i); ++p)
+        add(contact_.list.j[p]);
   std::sort(need.begin(), need.end());
   need.erase(std::unique(need.begin(), need.end()), need.end());
   domain_.plan_halo(need);
@@ -96,8 +97,8 @@ void System::share_nodes(const std::vector<std::size_t>& nodes) {
   if (!distributed() || nodes.empty()) return;
   // the ghosts behind the window moved: the contact pairs' slots with them
   if (domain_.share_nodes(nodes, {&px, &py, &pz, &vx, &vy, &vz}))
-    for (std::size_t p = 0; p < contact_.j.size(); ++p)
-      contact_slot_[p] = std::uint32_t(kinematic_slot(contact_.j[p]));
+    for (std::size_t p = 0; p < contact_.list.j.size(); ++p)
+      contact_.partner_slot[p] = std::uint32_t(kinematic_slot(contact_.list.j[p]));
 }
 
 } // namespace periscale::peridynamics

@@ -2,6 +2,12 @@
 // Bond-based peridynamic bodies on regular lattices, explicit velocity-Verlet dynamics (eq. (29)),
 // bond failure, short-range contact, stable time step.
 //
+// System composes the Lattice (lattice.h: bodies, stencil, recorded set-up changes), the Domain
+// (domain.h: the ranks, where each node lives on this rank, the halo, every collective), the
+// per-node fields, the derived bond properties (system_setup.cc), the time step
+// (system_time_step.cc), contact (system_contact.cc), energies (system_energies.cc) and the
+// checkpoint writer (system_checkpoint.cc); the bond laws are bond_models.h's.
+//
 // Data layout (structure of arrays):
 //   nodes    — px,py,pz (current position), vx.., ax.. (acceleration), rx.. (reference position),
 //              density, bulk_modulus, yield_strength, critical_stretch, all of length N;
@@ -37,6 +43,7 @@
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/core/hdf5_io.h"
 #include "periscale/core/names.h"
+#include "periscale/peridynamics/contact.h"
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/domain.h"
 #include "periscale/peridynamics/lattice.h"
@@ -254,8 +261,8 @@ public:
   const SolverOptions& options() const { return opt_; }
   double horizon() const { return delta_; }
   double node_volume() const { return volume_; }
-  std::size_t contact_pairs() const { return contact_.j.size(); } // of this rank's nodes
-  std::size_t contact_rebuilds() const { return contact_rebuilds_; }
+  std::size_t contact_pairs() const { return contact_.pairs(); } // of this rank's nodes
+  std::size_t contact_rebuilds() const { return contact_.rebuilds; }
   // Long-wave speed the discretization predicts along x for an interior node: sqrt(C11 / rho),
   // bond-based C11 = 1/2 sum_k c beta V xi_x^4 / |xi|^3; state-based (lps) C11 = K + 15 G / m
   // sum_k omega beta V (xi_x^2 / |xi| - |xi| / 3)^2 (uniaxial strain; the lattice's m). Lattice
@@ -390,14 +397,11 @@ private:
   std::vector<double> weighted_volume_, dilatation_, lps_a_, lps_b_;
   std::vector<double> reaction_; // half-bond kernel: reactions for slabs ahead (bond window)
   std::size_t reaction_slabs_ = 0;
-  // contact Verlet list (contact_list.h) and each pair's spring stiffness
-  ContactList contact_;
-  std::vector<double> contact_k_;
-  std::vector<double> bx_, by_, bz_; // owned nodes' positions at the last list build
-  std::size_t contact_rebuilds_ = 0;
+  // contact of this rank's nodes: the Verlet list, pair stiffnesses and slots (contact.h)
+  Contact contact_;
+  OwnNodes own_nodes() const; // the own nodes' positions and flags (Contact's view)
   // domain decomposition: the ranks, where each node lives on this rank, the halo (domain.h)
   Domain domain_;
-  std::vector<std::uint32_t> contact_slot_; // kinematic slot of each contact partner
   int owner_of(std::size_t node) const { return domain_.owner_of(node); }
   void build_exchange();     // halo + contact partners (after each contact-list build)
   void exchange_positions(); // per step
