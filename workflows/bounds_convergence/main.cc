@@ -31,6 +31,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -137,193 +138,47 @@ Estimate estimate(const std::vector<double>& x, bool antithetic) {
   return e;
 }
 
-bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
-  const int rank = mpi.rank(), ranks = mpi.ranks();
-  const bounds::BoundsSetup su = bounds::read_setup(app, ensemble, ranks);
+// Statistics of one (delta, physics, bc): per entry of C (d, dt) or S (t) over the windows;
+// `shown` is stiffness-like (t: the inverse of the mean compliance, CI of its diagonal by
+// the delta method ci(S_ii) / S_ii^2).
+struct Stats {
+  std::vector<Estimate> entry;            // nv^2
+  std::vector<double> mean, shown;        // nv^2
+  std::vector<double> shown_sd, shown_ci; // diagonal, nv
+  double hm = 0., seconds = 0., asymmetry = 0.;
+  std::size_t units = 0;
+};
+// What the windows gave, for the outputs: per delta the windows' values (per_window each, in
+// realization order: volume fractions, then per (physics, bc) C, S, max |HM|, seconds,
+// asymmetry), the largest dofs, the naive tensors per physics, and the statistics.
+struct Ensemble {
+  std::size_t nphases = 0, per_window = 0;
+  const std::vector<std::vector<double>>& store;
+  const std::vector<double>& dofs;
+  const std::vector<std::vector<double>>&naive_a, &naive_h;
+  const homogenization::Phase &avg, &harm; // the naive phases (arithmetic, harmonic)
+  std::size_t windows_first = 0;           // windows per delta of the first round
+  const std::vector<bool>& reached;        // per delta: the sampling target was met
+  std::function<std::size_t(std::size_t pi, std::size_t bi)> slot_offset;
+  std::function<Stats(std::size_t di, std::size_t pi, std::size_t bi)> stats;
+};
+
+// table.csv, summary.json, windows.h5, the figures and report.md (rank 0)
+bool write_outputs(App& app, const bounds::BoundsSetup& su, const Ensemble& ens, int ranks) {
   // (the set-up's names, as the paper's equations use them)
   const auto& [type, dim, p, a, b, deltas, N, N_max, batch, target_ci] = std::tie(
       su.type, su.dim, su.p, su.a, su.b, su.deltas, su.N, su.N_max, su.batch, su.target_ci);
   const auto& [physics, bcs, wo, distributed, plots, phases, fractions, antithetic] = std::tie(
       su.physics, su.bcs, su.wo, su.distributed, su.plots, su.phases, su.fractions, su.antithetic);
   const auto& [contrast, ppg] = std::tie(su.contrast, su.ppg);
-  auto make = [&](std::size_t delta, std::uint64_t r) { return bounds::window(su, delta, r); };
-  // per window: volume fractions (one per phase), then per (physics, bc): C (nv^2), S (nv^2),
-  // max |HM|, seconds, asymmetry
-  const std::size_t nphases = type == "polycrystal" ? 1 : phases.size();
-  auto slot_size = [&](Physics ph) {
-    const int nv = voigt_size(ph, dim);
-    return std::size_t(2 * nv * nv + 3);
-  };
-  std::size_t per_window = nphases;
-  for (auto ph : physics) per_window += slot_size(ph) * bcs.size();
-  auto slot_offset = [&](std::size_t pi, std::size_t bi) {
-    std::size_t off = nphases;
-    for (std::size_t q = 0; q < pi; ++q) off += slot_size(physics[q]) * bcs.size();
-    return off + bi * slot_size(physics[pi]);
-  };
-  // store[di]: the windows of delta di so far, per_window values each, in realization order
-  std::vector<std::vector<double>> store(deltas.size());
-  std::vector<double> dofs(deltas.size(), 0.);
+  const std::size_t nphases = ens.nphases, per_window = ens.per_window;
+  const auto& [store, dofs, naive_a, naive_h] =
+      std::tie(ens.store, ens.dofs, ens.naive_a, ens.naive_h);
+  const auto& [avg, harm, reached] = std::tie(ens.avg, ens.harm, ens.reached);
+  const std::size_t Nw = ens.windows_first;
+  const auto& stats = ens.stats;
+  const auto& slot_offset = ens.slot_offset;
   auto count = [&](std::size_t di) { return store[di].size() / per_window; };
-  // One step: windows [count, count + add[di]) of every delta, round robin over the ranks.
-  std::size_t round_no = 0;
-  auto run_round = [&](const std::vector<std::size_t>& add) {
-    std::vector<std::pair<std::size_t, std::size_t>> jobs; // (delta index, realization)
-    for (std::size_t di = 0; di < deltas.size(); ++di)
-      for (std::size_t k = 0; k < add[di]; ++k) jobs.push_back({di, count(di) + k});
-    // one window after another on a rank (its solve uses the rank's threads), or each window
-    // by all ranks together (distributed)
-    const auto buf = run_spread(
-        jobs.size(), per_window, round_no++ == 0 ? "windows" : "more windows",
-        [&](std::size_t j, double* out) {
-          const auto [di, r] = jobs[j];
-          const auto m = make(deltas[di], r);
-          for (std::size_t q = 0; q < nphases; ++q)
-            out[q] = type == "polycrystal" ? 1. : m.volume_fraction(int(q));
-          for (std::size_t pi = 0; pi < physics.size(); ++pi) {
-            WindowOptions o = wo;
-            o.physics = physics[pi];
-            const auto w = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
-                                       : solve_window(m, o, bcs);
-            if (pi == 0) dofs[di] = double(w.dofs);
-            for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
-              const auto& t = w.tensors[bi];
-              double* o2 = out + slot_offset(pi, bi);
-              std::copy(t.C.begin(), t.C.end(), o2);
-              std::copy(t.S.begin(), t.S.end(), o2 + t.C.size());
-              double hm = 0.;
-              for (double x : t.hill_mandel) hm = std::max(hm, std::abs(x));
-              o2[2 * t.C.size()] = hm;
-              o2[2 * t.C.size() + 1] = t.seconds;
-              o2[2 * t.C.size() + 2] = t.asymmetry;
-            }
-          }
-        },
-        distributed ? SpreadMode::all_ranks : SpreadMode::serial);
-    MPI_Allreduce(MPI_IN_PLACE, dofs.data(), int(dofs.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    for (std::size_t j = 0; j < jobs.size(); ++j)
-      store[jobs[j].first].insert(store[jobs[j].first].end(),
-                                  buf.begin() + std::ptrdiff_t(j * per_window),
-                                  buf.begin() + std::ptrdiff_t((j + 1) * per_window));
-  };
-
-  // naive averaging (eq. (15)): a homogeneous window with the volume-averaged coefficient
-  // (arithmetic) and with the harmonic one, over the reference volume fractions
-  auto mean_phase = [&](bool harmonic) {
-    Phase m = a;
-    m.conductivity = m.bulk_modulus = m.shear_modulus = 0.;
-    for (std::size_t q = 0; q < phases.size(); ++q) {
-      const double c = fractions[q];
-      m.conductivity += harmonic ? c / phases[q].conductivity : c * phases[q].conductivity;
-      m.bulk_modulus += harmonic ? c / phases[q].bulk_modulus : c * phases[q].bulk_modulus;
-      m.shear_modulus += harmonic ? c / phases[q].shear_modulus : c * phases[q].shear_modulus;
-    }
-    if (harmonic) {
-      m.conductivity = 1. / m.conductivity;
-      m.bulk_modulus = 1. / m.bulk_modulus;
-      m.shear_modulus = 1. / m.shear_modulus;
-    }
-    return m;
-  };
-  const Phase avg = mean_phase(false), harm = mean_phase(true);
-  std::vector<std::vector<double>> naive_a, naive_h; // per physics
-  for (auto ph : physics) {
-    WindowOptions o = wo;
-    o.physics = ph;
-    naive_a.push_back(
-        solve_window(random_checkerboard(dim, 1, 2, 0., avg, avg, 1), o, {BoundaryCondition::d})
-            .get(BoundaryCondition::d)
-            .C);
-    naive_h.push_back(
-        solve_window(random_checkerboard(dim, 1, 2, 0., harm, harm, 1), o, {BoundaryCondition::d})
-            .get(BoundaryCondition::d)
-            .C);
-  }
-
-  // Statistics of one (delta, physics, bc): per entry of C (d, dt) or S (t) over the windows;
-  // `shown` is stiffness-like (t: the inverse of the mean compliance, CI of its diagonal by
-  // the delta method ci(S_ii) / S_ii^2).
-  struct Stats {
-    std::vector<Estimate> entry;            // nv^2
-    std::vector<double> mean, shown;        // nv^2
-    std::vector<double> shown_sd, shown_ci; // diagonal, nv
-    double hm = 0., seconds = 0., asymmetry = 0.;
-    std::size_t units = 0;
-  };
-  auto stats = [&](std::size_t di, std::size_t pi, std::size_t bi) {
-    const int nv = voigt_size(physics[pi], dim);
-    const bool t = bcs[bi] == BoundaryCondition::t;
-    const std::size_t n = count(di), off = slot_offset(pi, bi);
-    Stats st;
-    st.mean.resize(std::size_t(nv * nv));
-    std::vector<double> x(n);
-    for (int e = 0; e < nv * nv; ++e) {
-      for (std::size_t r = 0; r < n; ++r)
-        x[r] = store[di][r * per_window + off + (t ? std::size_t(nv * nv) : 0) + std::size_t(e)];
-      st.entry.push_back(estimate(x, antithetic));
-      st.mean[std::size_t(e)] = st.entry.back().mean;
-    }
-    st.units = st.entry.front().units;
-    for (std::size_t r = 0; r < n; ++r) {
-      const double* w = store[di].data() + r * per_window + off + std::size_t(2 * nv * nv);
-      st.hm = std::max(st.hm, w[0]);
-      st.seconds += w[1] / double(n);
-      st.asymmetry = std::max(st.asymmetry, w[2]);
-    }
-    st.shown = t ? invert(st.mean, nv) : st.mean;
-    for (int i = 0; i < nv; ++i) {
-      const auto& e = st.entry[std::size_t(i * nv + i)];
-      const double scale = t ? 1. / (e.mean * e.mean) : 1.;
-      st.shown_sd.push_back(e.sd * scale);
-      st.shown_ci.push_back(e.ci95 * scale);
-    }
-    return st;
-  };
-  // bound gap per diagonal component at delta di: <C^d> - <S^t>^-1, or Voigt - Reuss
-  const auto bc_index = [&](BoundaryCondition bc) -> std::ptrdiff_t {
-    const auto it = std::find(bcs.begin(), bcs.end(), bc);
-    return it == bcs.end() ? -1 : it - bcs.begin();
-  };
-  auto converged = [&](std::size_t di) {
-    for (std::size_t pi = 0; pi < physics.size(); ++pi) {
-      const int nv = voigt_size(physics[pi], dim);
-      std::vector<Stats> st; // each BC's statistics once
-      for (std::size_t bi = 0; bi < bcs.size(); ++bi) st.push_back(stats(di, pi, bi));
-      std::vector<double> gap(static_cast<std::size_t>(nv), 0.);
-      const auto id = bc_index(BoundaryCondition::d), it = bc_index(BoundaryCondition::t);
-      for (int i = 0; i < nv; ++i) {
-        const std::size_t e = std::size_t(i * nv + i);
-        gap[std::size_t(i)] = id >= 0 && it >= 0
-                                  ? st[std::size_t(id)].shown[e] - st[std::size_t(it)].shown[e]
-                                  : std::abs(naive_a[pi][e] - naive_h[pi][e]);
-      }
-      for (const auto& s : st)
-        for (int i = 0; i < nv; ++i)
-          if (!(s.shown_ci[std::size_t(i)] <= target_ci * gap[std::size_t(i)])) return false;
-    }
-    return true;
-  };
-
-  const std::size_t Nw = type == "hdf5" ? 1 : N;
-  run_round(std::vector<std::size_t>(deltas.size(), Nw));
-  std::vector<bool> reached(deltas.size(), target_ci == 0. || type == "hdf5");
-  for (;;) { // sequential sampling: every rank takes the same decision from the same data
-    std::vector<std::size_t> add(deltas.size(), 0);
-    bool any = false;
-    for (std::size_t di = 0; di < deltas.size(); ++di) {
-      if (reached[di]) continue;
-      if (converged(di)) {
-        reached[di] = true;
-        continue;
-      }
-      add[di] = std::min(batch, N_max - count(di));
-      any = any || add[di] > 0;
-    }
-    if (!any) break;
-    run_round(add);
-  }
-  if (rank != 0) return false;
-
   // statistics, tables, summary
   std::ostringstream csv, js;
   csv << "physics,bc,delta,windows,dofs,component,ensemble_mean,sd,ci95,naive_arithmetic,"
@@ -610,6 +465,189 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   h5::write_text_atomic(app.output("report.md").string(), md.str());
   std::cerr << "[bounds_convergence] wrote " << app.output("report.md").string() << std::endl;
   return true;
+}
+
+bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
+  const int rank = mpi.rank(), ranks = mpi.ranks();
+  const bounds::BoundsSetup su = bounds::read_setup(app, ensemble, ranks);
+  // (the set-up's names, as the paper's equations use them)
+  const auto& [type, dim, p, a, b, deltas, N, N_max, batch, target_ci] = std::tie(
+      su.type, su.dim, su.p, su.a, su.b, su.deltas, su.N, su.N_max, su.batch, su.target_ci);
+  const auto& [physics, bcs, wo, distributed, plots, phases, fractions, antithetic] = std::tie(
+      su.physics, su.bcs, su.wo, su.distributed, su.plots, su.phases, su.fractions, su.antithetic);
+  auto make = [&](std::size_t delta, std::uint64_t r) { return bounds::window(su, delta, r); };
+  // per window: volume fractions (one per phase), then per (physics, bc): C (nv^2), S (nv^2),
+  // max |HM|, seconds, asymmetry
+  const std::size_t nphases = type == "polycrystal" ? 1 : phases.size();
+  auto slot_size = [&](Physics ph) {
+    const int nv = voigt_size(ph, dim);
+    return std::size_t(2 * nv * nv + 3);
+  };
+  std::size_t per_window = nphases;
+  for (auto ph : physics) per_window += slot_size(ph) * bcs.size();
+  auto slot_offset = [&](std::size_t pi, std::size_t bi) {
+    std::size_t off = nphases;
+    for (std::size_t q = 0; q < pi; ++q) off += slot_size(physics[q]) * bcs.size();
+    return off + bi * slot_size(physics[pi]);
+  };
+  // store[di]: the windows of delta di so far, per_window values each, in realization order
+  std::vector<std::vector<double>> store(deltas.size());
+  std::vector<double> dofs(deltas.size(), 0.);
+  auto count = [&](std::size_t di) { return store[di].size() / per_window; };
+  // One step: windows [count, count + add[di]) of every delta, round robin over the ranks.
+  std::size_t round_no = 0;
+  auto run_round = [&](const std::vector<std::size_t>& add) {
+    std::vector<std::pair<std::size_t, std::size_t>> jobs; // (delta index, realization)
+    for (std::size_t di = 0; di < deltas.size(); ++di)
+      for (std::size_t k = 0; k < add[di]; ++k) jobs.push_back({di, count(di) + k});
+    // one window after another on a rank (its solve uses the rank's threads), or each window
+    // by all ranks together (distributed)
+    const auto buf = run_spread(
+        jobs.size(), per_window, round_no++ == 0 ? "windows" : "more windows",
+        [&](std::size_t j, double* out) {
+          const auto [di, r] = jobs[j];
+          const auto m = make(deltas[di], r);
+          for (std::size_t q = 0; q < nphases; ++q)
+            out[q] = type == "polycrystal" ? 1. : m.volume_fraction(int(q));
+          for (std::size_t pi = 0; pi < physics.size(); ++pi) {
+            WindowOptions o = wo;
+            o.physics = physics[pi];
+            const auto w = distributed ? solve_window_distributed(m, o, bcs, MPI_COMM_WORLD)
+                                       : solve_window(m, o, bcs);
+            if (pi == 0) dofs[di] = double(w.dofs);
+            for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
+              const auto& t = w.tensors[bi];
+              double* o2 = out + slot_offset(pi, bi);
+              std::copy(t.C.begin(), t.C.end(), o2);
+              std::copy(t.S.begin(), t.S.end(), o2 + t.C.size());
+              double hm = 0.;
+              for (double x : t.hill_mandel) hm = std::max(hm, std::abs(x));
+              o2[2 * t.C.size()] = hm;
+              o2[2 * t.C.size() + 1] = t.seconds;
+              o2[2 * t.C.size() + 2] = t.asymmetry;
+            }
+          }
+        },
+        distributed ? SpreadMode::all_ranks : SpreadMode::serial);
+    MPI_Allreduce(MPI_IN_PLACE, dofs.data(), int(dofs.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    for (std::size_t j = 0; j < jobs.size(); ++j)
+      store[jobs[j].first].insert(store[jobs[j].first].end(),
+                                  buf.begin() + std::ptrdiff_t(j * per_window),
+                                  buf.begin() + std::ptrdiff_t((j + 1) * per_window));
+  };
+
+  // naive averaging (eq. (15)): a homogeneous window with the volume-averaged coefficient
+  // (arithmetic) and with the harmonic one, over the reference volume fractions
+  auto mean_phase = [&](bool harmonic) {
+    Phase m = a;
+    m.conductivity = m.bulk_modulus = m.shear_modulus = 0.;
+    for (std::size_t q = 0; q < phases.size(); ++q) {
+      const double c = fractions[q];
+      m.conductivity += harmonic ? c / phases[q].conductivity : c * phases[q].conductivity;
+      m.bulk_modulus += harmonic ? c / phases[q].bulk_modulus : c * phases[q].bulk_modulus;
+      m.shear_modulus += harmonic ? c / phases[q].shear_modulus : c * phases[q].shear_modulus;
+    }
+    if (harmonic) {
+      m.conductivity = 1. / m.conductivity;
+      m.bulk_modulus = 1. / m.bulk_modulus;
+      m.shear_modulus = 1. / m.shear_modulus;
+    }
+    return m;
+  };
+  const Phase avg = mean_phase(false), harm = mean_phase(true);
+  std::vector<std::vector<double>> naive_a, naive_h; // per physics
+  for (auto ph : physics) {
+    WindowOptions o = wo;
+    o.physics = ph;
+    naive_a.push_back(
+        solve_window(random_checkerboard(dim, 1, 2, 0., avg, avg, 1), o, {BoundaryCondition::d})
+            .get(BoundaryCondition::d)
+            .C);
+    naive_h.push_back(
+        solve_window(random_checkerboard(dim, 1, 2, 0., harm, harm, 1), o, {BoundaryCondition::d})
+            .get(BoundaryCondition::d)
+            .C);
+  }
+
+  auto stats = [&](std::size_t di, std::size_t pi, std::size_t bi) {
+    const int nv = voigt_size(physics[pi], dim);
+    const bool t = bcs[bi] == BoundaryCondition::t;
+    const std::size_t n = count(di), off = slot_offset(pi, bi);
+    Stats st;
+    st.mean.resize(std::size_t(nv * nv));
+    std::vector<double> x(n);
+    for (int e = 0; e < nv * nv; ++e) {
+      for (std::size_t r = 0; r < n; ++r)
+        x[r] = store[di][r * per_window + off + (t ? std::size_t(nv * nv) : 0) + std::size_t(e)];
+      st.entry.push_back(estimate(x, antithetic));
+      st.mean[std::size_t(e)] = st.entry.back().mean;
+    }
+    st.units = st.entry.front().units;
+    for (std::size_t r = 0; r < n; ++r) {
+      const double* w = store[di].data() + r * per_window + off + std::size_t(2 * nv * nv);
+      st.hm = std::max(st.hm, w[0]);
+      st.seconds += w[1] / double(n);
+      st.asymmetry = std::max(st.asymmetry, w[2]);
+    }
+    st.shown = t ? invert(st.mean, nv) : st.mean;
+    for (int i = 0; i < nv; ++i) {
+      const auto& e = st.entry[std::size_t(i * nv + i)];
+      const double scale = t ? 1. / (e.mean * e.mean) : 1.;
+      st.shown_sd.push_back(e.sd * scale);
+      st.shown_ci.push_back(e.ci95 * scale);
+    }
+    return st;
+  };
+  // bound gap per diagonal component at delta di: <C^d> - <S^t>^-1, or Voigt - Reuss
+  const auto bc_index = [&](BoundaryCondition bc) -> std::ptrdiff_t {
+    const auto it = std::find(bcs.begin(), bcs.end(), bc);
+    return it == bcs.end() ? -1 : it - bcs.begin();
+  };
+  auto converged = [&](std::size_t di) {
+    for (std::size_t pi = 0; pi < physics.size(); ++pi) {
+      const int nv = voigt_size(physics[pi], dim);
+      std::vector<Stats> st; // each BC's statistics once
+      for (std::size_t bi = 0; bi < bcs.size(); ++bi) st.push_back(stats(di, pi, bi));
+      std::vector<double> gap(static_cast<std::size_t>(nv), 0.);
+      const auto id = bc_index(BoundaryCondition::d), it = bc_index(BoundaryCondition::t);
+      for (int i = 0; i < nv; ++i) {
+        const std::size_t e = std::size_t(i * nv + i);
+        gap[std::size_t(i)] = id >= 0 && it >= 0
+                                  ? st[std::size_t(id)].shown[e] - st[std::size_t(it)].shown[e]
+                                  : std::abs(naive_a[pi][e] - naive_h[pi][e]);
+      }
+      for (const auto& s : st)
+        for (int i = 0; i < nv; ++i)
+          if (!(s.shown_ci[std::size_t(i)] <= target_ci * gap[std::size_t(i)])) return false;
+    }
+    return true;
+  };
+
+  const std::size_t Nw = type == "hdf5" ? 1 : N;
+  run_round(std::vector<std::size_t>(deltas.size(), Nw));
+  std::vector<bool> reached(deltas.size(), target_ci == 0. || type == "hdf5");
+  for (;;) { // sequential sampling: every rank takes the same decision from the same data
+    std::vector<std::size_t> add(deltas.size(), 0);
+    bool any = false;
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      if (reached[di]) continue;
+      if (converged(di)) {
+        reached[di] = true;
+        continue;
+      }
+      add[di] = std::min(batch, N_max - count(di));
+      any = any || add[di] > 0;
+    }
+    if (!any) break;
+    run_round(add);
+  }
+  if (rank != 0) return false;
+
+  return write_outputs(
+      app, su,
+      {nphases, per_window, store, dofs, naive_a, naive_h, avg, harm, Nw, reached, slot_offset,
+       [&](std::size_t di, std::size_t pi, std::size_t bi) { return stats(di, pi, bi); }},
+      ranks);
 }
 
 } // namespace
