@@ -25,6 +25,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 using namespace periscale;
 using namespace periscale::homogenization;
@@ -72,80 +73,30 @@ Phase neo_hookean(const std::string& name, double G, double K) {
   return p;
 }
 
-bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
-  const int rank = mpi.rank(), ranks = mpi.ranks();
-  auto& prm = app.prm;
-  prm.enter_subsection("microstructure");
-  const std::string type = prm.get("type");
-  const double p = prm.get_double("inclusion_fraction");
-  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
-  const Phase matrix = neo_hookean("matrix", prm.get_double("matrix_shear_modulus"),
-                                   prm.get_double("matrix_bulk_modulus"));
-  const Phase inclusion = neo_hookean("inclusion", prm.get_double("inclusion_shear_modulus"),
-                                      prm.get_double("inclusion_bulk_modulus"));
-  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
-  prm.leave_subsection();
-  for (const auto& [key, v] : {std::pair{"matrix_shear_modulus", matrix.shear_modulus},
-                               std::pair{"matrix_bulk_modulus", matrix.bulk_modulus},
-                               std::pair{"inclusion_shear_modulus", inclusion.shear_modulus},
-                               std::pair{"inclusion_bulk_modulus", inclusion.bulk_modulus}})
-    require_in_range(std::string("microstructure/") + key, v, 0., 1e15, true);
-  if (type == "inclusions") require_in_range("microstructure/inclusion_fraction", p, 0., 0.6);
-  FiniteStrainOptions fo;
-  prm.enter_subsection("finite_strain");
-  fo.max_stretch = prm.get_double("max_stretch");
-  fo.load_steps = prm.get_integer("load_steps");
-  prm.leave_subsection();
-  if (fo.max_stretch == 1.)
-    throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
-  std::vector<std::size_t> deltas = ensemble.deltas;
-  const std::size_t N = ensemble.realizations;
-  const std::uint64_t seed = ensemble.seed;
-  std::vector<BoundaryCondition> bcs;
-  for (const auto& s : ensemble.boundary_conditions)
-    bcs.push_back(boundary_condition_names.parse(s, "study/boundary_conditions"));
-  const bool plots = ensemble.plots;
-  if (type == "hdf5") {
-    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
-    deltas = {1};
-  }
-  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
-  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
-    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
-    if (type == "hdf5") return read_microstructure_h5(h5file, h5set, {matrix, inclusion}, 1.);
-    if (type == "checkerboard") return random_checkerboard(2, delta, d, p, matrix, inclusion, s);
-    // cut from a periodic RSA box with a one-grain margin: disks straddle the window's edges as
-    // in the bulk, and the centre density is uniform (see random_inclusions)
-    // one box size for every delta (that of the largest window), so every window comes from
-    // the same medium
-    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
-    return random_inclusions(2, big, 0.5 * double(d), p, matrix, inclusion, s, true)
-        .window({off, off, 0}, {n, n, 1});
-  };
-  solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
-  const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
-                    ns = std::size_t(fo.load_steps) + 1;
-  // per window: inclusion fraction, dofs, then per BC and step: P11, W, lateral, HM; seconds
-  const std::size_t per_bc = 4 * ns + 1, per_window = 2 + nb * per_bc;
-  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
-  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
-    const auto m = make(deltas[jobs[j].first], jobs[j].second);
-    const auto w = solve_finite_strain_window(m, fo, bcs);
-    out[0] = m.volume_fraction(1);
-    out[1] = double(w.dofs);
-    for (std::size_t b = 0; b < nb; ++b) {
-      const auto& s = w.responses[b];
-      double* o = out + 2 + b * per_bc;
-      for (std::size_t k = 0; k < ns; ++k) {
-        o[k] = s.nominal_stress[k];
-        o[ns + k] = s.energy[k];
-        o[2 * ns + k] = s.lateral_stretch[k];
-        o[3 * ns + k] = s.hill_mandel[k];
-      }
-      o[4 * ns] = s.seconds;
-    }
-  });
-  if (rank != 0) return false;
+// What the outputs need of a finished ensemble: the set-up and every window's values (buf:
+// per window the inclusion fraction, dofs, then per BC and step P11, W, lateral stretch, HM;
+// seconds).
+struct Solved {
+  const std::string& type;
+  double p;
+  std::size_t d;
+  const Phase &matrix, &inclusion;
+  const FiniteStrainOptions& fo;
+  const std::vector<std::size_t>& deltas;
+  const std::vector<BoundaryCondition>& bcs;
+  std::size_t Nw, ns, per_bc, per_window;
+  bool plots;
+  const std::vector<double>& buf;
+};
+
+// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
+void write_outputs(App& app, const Solved& sv, int ranks) {
+  const auto& [type, matrix, inclusion, fo, deltas, bcs, buf] =
+      std::tie(sv.type, sv.matrix, sv.inclusion, sv.fo, sv.deltas, sv.bcs, sv.buf);
+  const double p = sv.p;
+  const std::size_t d = sv.d, Nw = sv.Nw, ns = sv.ns, per_bc = sv.per_bc,
+                    per_window = sv.per_window, nb = bcs.size();
+  const bool plots = sv.plots;
   auto slot = [&](std::size_t di, std::size_t r, std::size_t b) {
     return buf.data() + (di * Nw + r) * per_window + 2 + b * per_bc;
   };
@@ -287,6 +238,85 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
         "response), `parameters.prm`.\n";
   h5::write_text_atomic(app.output("report.md").string(), md.str());
   std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
+}
+
+bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
+  const int rank = mpi.rank(), ranks = mpi.ranks();
+  auto& prm = app.prm;
+  prm.enter_subsection("microstructure");
+  const std::string type = prm.get("type");
+  const double p = prm.get_double("inclusion_fraction");
+  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
+  const Phase matrix = neo_hookean("matrix", prm.get_double("matrix_shear_modulus"),
+                                   prm.get_double("matrix_bulk_modulus"));
+  const Phase inclusion = neo_hookean("inclusion", prm.get_double("inclusion_shear_modulus"),
+                                      prm.get_double("inclusion_bulk_modulus"));
+  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
+  prm.leave_subsection();
+  for (const auto& [key, v] : {std::pair{"matrix_shear_modulus", matrix.shear_modulus},
+                               std::pair{"matrix_bulk_modulus", matrix.bulk_modulus},
+                               std::pair{"inclusion_shear_modulus", inclusion.shear_modulus},
+                               std::pair{"inclusion_bulk_modulus", inclusion.bulk_modulus}})
+    require_in_range(std::string("microstructure/") + key, v, 0., 1e15, true);
+  if (type == "inclusions") require_in_range("microstructure/inclusion_fraction", p, 0., 0.6);
+  FiniteStrainOptions fo;
+  prm.enter_subsection("finite_strain");
+  fo.max_stretch = prm.get_double("max_stretch");
+  fo.load_steps = prm.get_integer("load_steps");
+  prm.leave_subsection();
+  if (fo.max_stretch == 1.)
+    throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
+  std::vector<std::size_t> deltas = ensemble.deltas;
+  const std::size_t N = ensemble.realizations;
+  const std::uint64_t seed = ensemble.seed;
+  std::vector<BoundaryCondition> bcs;
+  for (const auto& s : ensemble.boundary_conditions)
+    bcs.push_back(boundary_condition_names.parse(s, "study/boundary_conditions"));
+  const bool plots = ensemble.plots;
+  if (type == "hdf5") {
+    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
+    deltas = {1};
+  }
+  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
+  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
+    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
+    if (type == "hdf5") return read_microstructure_h5(h5file, h5set, {matrix, inclusion}, 1.);
+    if (type == "checkerboard") return random_checkerboard(2, delta, d, p, matrix, inclusion, s);
+    // cut from a periodic RSA box with a one-grain margin: disks straddle the window's edges as
+    // in the bulk, and the centre density is uniform (see random_inclusions)
+    // one box size for every delta (that of the largest window), so every window comes from
+    // the same medium
+    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
+    return random_inclusions(2, big, 0.5 * double(d), p, matrix, inclusion, s, true)
+        .window({off, off, 0}, {n, n, 1});
+  };
+  solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
+  const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
+                    ns = std::size_t(fo.load_steps) + 1;
+  // per window: inclusion fraction, dofs, then per BC and step: P11, W, lateral, HM; seconds
+  const std::size_t per_bc = 4 * ns + 1, per_window = 2 + nb * per_bc;
+  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
+  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
+    const auto m = make(deltas[jobs[j].first], jobs[j].second);
+    const auto w = solve_finite_strain_window(m, fo, bcs);
+    out[0] = m.volume_fraction(1);
+    out[1] = double(w.dofs);
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& s = w.responses[b];
+      double* o = out + 2 + b * per_bc;
+      for (std::size_t k = 0; k < ns; ++k) {
+        o[k] = s.nominal_stress[k];
+        o[ns + k] = s.energy[k];
+        o[2 * ns + k] = s.lateral_stretch[k];
+        o[3 * ns + k] = s.hill_mandel[k];
+      }
+      o[4 * ns] = s.seconds;
+    }
+  });
+  if (rank != 0) return false;
+  write_outputs(
+      app, {type, p, d, matrix, inclusion, fo, deltas, bcs, Nw, ns, per_bc, per_window, plots, buf},
+      ranks);
   return true;
 }
 
