@@ -27,6 +27,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 using namespace periscale;
 using namespace periscale::homogenization;
@@ -79,92 +80,29 @@ double iso(const std::vector<double>& A, int dim) {
   return t / dim;
 }
 
-bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
-  const int rank = mpi.rank(), ranks = mpi.ranks();
-  auto& prm = app.prm;
-  prm.enter_subsection("microstructure");
-  const std::string type = prm.get("type");
-  const int dim = prm.get_integer("dim");
-  const double p = prm.get_double("solid_fraction");
-  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
-  const double pixel = prm.get_double("pixel_size");
-  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
-  prm.leave_subsection();
-  require_in_range("microstructure/pixel_size", pixel, 1e-12, 1.);
-  prm.enter_subsection("permeability");
-  const double kappa_s = prm.get_double("solid_permeability");
-  prm.leave_subsection();
-  std::vector<std::size_t> deltas = ensemble.deltas;
-  const std::size_t N = ensemble.realizations;
-  const std::uint64_t seed = ensemble.seed;
-  std::vector<FlowBoundaryCondition> bcs;
-  for (const auto& s : ensemble.boundary_conditions)
-    bcs.push_back(flow_boundary_condition_names.parse(s, "study/boundary_conditions"));
-  FlowOptions fo;
-  fo.phase_permeability = {INFINITY, kappa_s};
-  prm.enter_subsection("window");
-  fo.elements_per_pixel = prm.get_integer("elements_per_pixel");
-  prm.leave_subsection();
-  const bool plots = ensemble.plots;
-  const bool wants_velocity =
-      std::find(bcs.begin(), bcs.end(), FlowBoundaryCondition::velocity) != bcs.end();
-  if (wants_velocity && kappa_s == 0.)
-    throw InvalidParameter("permeability/solid_permeability", "0",
-                           "> 0 m^2 when study/boundary_conditions has velocity",
-                           "a uniform boundary velocity meets a no-slip solid with a jump "
-                           "(unbounded dissipation)");
-  Phase fluid, solid;
-  fluid.name = "pore";
-  solid.name = "solid";
-  if (type == "hdf5") {
-    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
-    deltas = {1};
-  }
-  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
-  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
-    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
-    Microstructure m;
-    // Windows must be samples of one stationary medium (the hierarchy compares windows of
-    // different sizes from the same medium): disks come from a periodic RSA (uniform centre
-    // density) in a box one grain larger all round, so they straddle the window's edges as
-    // in the bulk, and the field is thresholded at the normal quantile, so the window's
-    // porosity fluctuates freely.
-    // one box size for every delta (that of the largest window plus the margin), so every
-    // window comes from the same medium
-    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
-    if (type == "hdf5")
-      m = read_microstructure_h5(h5file, h5set, {fluid, solid}, pixel);
-    else if (type == "inclusions")
-      m = random_inclusions(dim, big, 0.5 * double(d), p, fluid, solid, s, true)
-              .window({off, off, off}, {n, n, n});
-    else
-      m = thresholded_gaussian(dim, big, double(d), p, fluid, solid, s, false)
-              .window({off, off, off}, {n, n, n});
-    m.pixel_size = pixel;
-    return m;
-  };
-  // the first window checks the whole set-up before the ensemble starts
-  solve_permeability_window(make(deltas[0], 0), fo, bcs);
-  const std::size_t Nw = type == "hdf5" ? 1 : N;
-  const std::size_t nb = bcs.size(), dd2 = std::size_t(dim * dim);
-  // per window: porosity, unbounded, dofs, then per BC: k (dim^2), balance, seconds
-  const std::size_t per_window = 3 + nb * (dd2 + 2);
-  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
-  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
-    const auto m = make(deltas[jobs[j].first], jobs[j].second);
-    const auto w = solve_permeability_window(m, fo, bcs);
-    out[0] = w.porosity;
-    out[1] = w.unbounded ? 1. : 0.;
-    out[2] = double(w.dofs);
-    for (std::size_t b = 0; b < nb; ++b) {
-      const auto& t = w.tensors[b];
-      double* o = out + 3 + b * (dd2 + 2);
-      std::copy(t.k.begin(), t.k.end(), o);
-      o[dd2] = t.balance;
-      o[dd2 + 1] = t.seconds;
-    }
-  });
-  if (rank != 0) return false;
+// What the outputs need of a finished ensemble: the set-up and every window's values (buf:
+// per window porosity, unbounded, dofs, then per BC k (dim^2), balance, seconds).
+struct Solved {
+  const std::string& type;
+  int dim;
+  double p, pixel, kappa_s;
+  std::size_t d;
+  const FlowOptions& fo;
+  const std::vector<std::size_t>& deltas;
+  const std::vector<FlowBoundaryCondition>& bcs;
+  std::size_t Nw, per_window;
+  bool plots;
+  const std::vector<double>& buf;
+};
+
+// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
+void write_outputs(App& app, const Solved& sv, int ranks) {
+  const auto& [type, fo, deltas, bcs, buf] = std::tie(sv.type, sv.fo, sv.deltas, sv.bcs, sv.buf);
+  const int dim = sv.dim;
+  const double p = sv.p, pixel = sv.pixel, kappa_s = sv.kappa_s;
+  const std::size_t d = sv.d, Nw = sv.Nw, per_window = sv.per_window, nb = bcs.size(),
+                    dd2 = std::size_t(dim * dim);
+  const bool plots = sv.plots;
   auto at = [&](std::size_t di, std::size_t r) { return buf.data() + (di * Nw + r) * per_window; };
 
   // statistics per (bc, delta): the isotropic value of the window tensors; for velocity the
@@ -344,6 +282,96 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
         "`parameters.prm`.\n";
   h5::write_text_atomic(app.output("report.md").string(), md.str());
   std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
+}
+
+bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
+  const int rank = mpi.rank(), ranks = mpi.ranks();
+  auto& prm = app.prm;
+  prm.enter_subsection("microstructure");
+  const std::string type = prm.get("type");
+  const int dim = prm.get_integer("dim");
+  const double p = prm.get_double("solid_fraction");
+  const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
+  const double pixel = prm.get_double("pixel_size");
+  const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
+  prm.leave_subsection();
+  require_in_range("microstructure/pixel_size", pixel, 1e-12, 1.);
+  prm.enter_subsection("permeability");
+  const double kappa_s = prm.get_double("solid_permeability");
+  prm.leave_subsection();
+  std::vector<std::size_t> deltas = ensemble.deltas;
+  const std::size_t N = ensemble.realizations;
+  const std::uint64_t seed = ensemble.seed;
+  std::vector<FlowBoundaryCondition> bcs;
+  for (const auto& s : ensemble.boundary_conditions)
+    bcs.push_back(flow_boundary_condition_names.parse(s, "study/boundary_conditions"));
+  FlowOptions fo;
+  fo.phase_permeability = {INFINITY, kappa_s};
+  prm.enter_subsection("window");
+  fo.elements_per_pixel = prm.get_integer("elements_per_pixel");
+  prm.leave_subsection();
+  const bool plots = ensemble.plots;
+  const bool wants_velocity =
+      std::find(bcs.begin(), bcs.end(), FlowBoundaryCondition::velocity) != bcs.end();
+  if (wants_velocity && kappa_s == 0.)
+    throw InvalidParameter("permeability/solid_permeability", "0",
+                           "> 0 m^2 when study/boundary_conditions has velocity",
+                           "a uniform boundary velocity meets a no-slip solid with a jump "
+                           "(unbounded dissipation)");
+  Phase fluid, solid;
+  fluid.name = "pore";
+  solid.name = "solid";
+  if (type == "hdf5") {
+    if (h5file.empty()) throw InvalidParameter("microstructure/hdf5_file", "", "a file");
+    deltas = {1};
+  }
+  const std::size_t max_delta = *std::max_element(deltas.begin(), deltas.end());
+  auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
+    const std::uint64_t s = randomfields::stream_key(seed, delta, r);
+    Microstructure m;
+    // Windows must be samples of one stationary medium (the hierarchy compares windows of
+    // different sizes from the same medium): disks come from a periodic RSA (uniform centre
+    // density) in a box one grain larger all round, so they straddle the window's edges as
+    // in the bulk, and the field is thresholded at the normal quantile, so the window's
+    // porosity fluctuates freely.
+    // one box size for every delta (that of the largest window plus the margin), so every
+    // window comes from the same medium
+    const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
+    if (type == "hdf5")
+      m = read_microstructure_h5(h5file, h5set, {fluid, solid}, pixel);
+    else if (type == "inclusions")
+      m = random_inclusions(dim, big, 0.5 * double(d), p, fluid, solid, s, true)
+              .window({off, off, off}, {n, n, n});
+    else
+      m = thresholded_gaussian(dim, big, double(d), p, fluid, solid, s, false)
+              .window({off, off, off}, {n, n, n});
+    m.pixel_size = pixel;
+    return m;
+  };
+  // the first window checks the whole set-up before the ensemble starts
+  solve_permeability_window(make(deltas[0], 0), fo, bcs);
+  const std::size_t Nw = type == "hdf5" ? 1 : N;
+  const std::size_t nb = bcs.size(), dd2 = std::size_t(dim * dim);
+  // per window: porosity, unbounded, dofs, then per BC: k (dim^2), balance, seconds
+  const std::size_t per_window = 3 + nb * (dd2 + 2);
+  const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
+  const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
+    const auto m = make(deltas[jobs[j].first], jobs[j].second);
+    const auto w = solve_permeability_window(m, fo, bcs);
+    out[0] = w.porosity;
+    out[1] = w.unbounded ? 1. : 0.;
+    out[2] = double(w.dofs);
+    for (std::size_t b = 0; b < nb; ++b) {
+      const auto& t = w.tensors[b];
+      double* o = out + 3 + b * (dd2 + 2);
+      std::copy(t.k.begin(), t.k.end(), o);
+      o[dd2] = t.balance;
+      o[dd2 + 1] = t.seconds;
+    }
+  });
+  if (rank != 0) return false;
+  write_outputs(app, {type, dim, p, pixel, kappa_s, d, fo, deltas, bcs, Nw, per_window, plots, buf},
+                ranks);
   return true;
 }
 
