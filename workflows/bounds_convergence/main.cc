@@ -148,6 +148,7 @@ struct Stats {
   double hm = 0., seconds = 0., asymmetry = 0.;
   std::size_t units = 0;
 };
+
 // What the windows gave, for the outputs: per delta the windows' values (per_window each, in
 // realization order: volume fractions, then per (physics, bc) C, S, max |HM|, seconds,
 // asymmetry), the largest dofs, the naive tensors per physics, and the statistics.
@@ -179,6 +180,7 @@ bool write_outputs(App& app, const bounds::BoundsSetup& su, const Ensemble& ens,
   const auto& stats = ens.stats;
   const auto& slot_offset = ens.slot_offset;
   auto count = [&](std::size_t di) { return store[di].size() / per_window; };
+
   // statistics, tables, summary
   std::ostringstream csv, js;
   csv << "physics,bc,delta,windows,dofs,component,ensemble_mean,sd,ci95,naive_arithmetic,"
