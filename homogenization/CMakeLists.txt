@@ -1,7 +1,8 @@
 # periscale::homogenization — apparent properties of mesoscale windows on deal.II (paper Sec. 3).
-# The only library that includes deal.II headers (window_solver.cc).
+# The only library that includes deal.II headers (the window solver: src/window_*.cc).
 add_library(periscale_homogenization src/microstructure.cc src/bounds.cc src/window_solver.cc
-            src/bound_fields.cc src/permeability.cc
+            src/window_mesh.cc src/window_loads.cc src/window_linear_solve.cc
+            src/window_threads.cc src/bound_fields.cc src/permeability.cc
             src/finite_strain.cc)
 add_library(periscale::homogenization ALIAS periscale_homogenization)
 target_include_directories(periscale_homogenization PUBLIC

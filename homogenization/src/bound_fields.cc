@@ -52,7 +52,7 @@ BoundFields bound_fields(const Microstructure& m, std::size_t W, std::size_t str
   // fields do not depend on the thread count or schedule. They ran in sequence while an
   // intermittent crash was blamed on threaded deal.II set-up; its backtrace (reproduced by the
   // test BoundFieldsOnThreadsEqualOneThreadBitForBit) is concurrent MPI collectives on
-  // MPI_COMM_SELF from Trilinos objects, fixed in window_solver.cc (SelfCommunicator). Without
+  // MPI_COMM_SELF from Trilinos objects, fixed in window_threads.h (SelfCommunicator). Without
   // MPI_THREAD_MULTIPLE no thread but the main one may call MPI, so then the windows stay in
   // sequence.
   WindowOptions wo = o;

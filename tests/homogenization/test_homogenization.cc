@@ -538,7 +538,7 @@ TEST(Homogenization, ThreadedAmgSetupIsSafeAndAgreesWithOneThreadWithinTolerance
 // Bound-field windows run on OpenMP threads (issue 12): each window is one independent solve
 // on one thread, so the fields must equal the one-thread fields bit for bit, with the direct
 // solver and with CG + AMG. Repeated to give an intermittent crash a chance to show: before
-// the fix in window_solver.cc (SelfCommunicator, comm_self_mutex), threads built Trilinos
+// the fix in window_threads.h (SelfCommunicator, comm_self_mutex), threads built Trilinos
 // objects on one MPI_COMM_SELF at once and crashed in Epetra_MpiComm::MinAll (this test: 1 of
 // 50 runs, and again 1 in 8 x 5 repetitions with only the explicit matrices moved off it).
 class BoundFieldsOnThreads : public ::testing::TestWithParam<LinearSolver> {};
