@@ -1,3 +1,3 @@
-add_executable(bounds_convergence main.cc bounds_setup.cc)
+add_executable(bounds_convergence main.cc bounds_setup.cc bounds_outputs.cc)
 target_link_libraries(bounds_convergence PRIVATE periscale::workflow_common
                       periscale::homogenization MPI::MPI_CXX periscale::options)
