@@ -95,57 +95,68 @@ struct Solved {
   const std::vector<double>& buf;
 };
 
-// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
-void write_outputs(App& app, const Solved& sv, int ranks) {
-  const auto& [type, fo, deltas, bcs, buf] = std::tie(sv.type, sv.fo, sv.deltas, sv.bcs, sv.buf);
-  const int dim = sv.dim;
-  const double p = sv.p, pixel = sv.pixel, kappa_s = sv.kappa_s;
-  const std::size_t d = sv.d, Nw = sv.Nw, per_window = sv.per_window, nb = bcs.size(),
-                    dd2 = std::size_t(dim * dim);
-  const bool plots = sv.plots;
-  auto at = [&](std::size_t di, std::size_t r) { return buf.data() + (di * Nw + r) * per_window; };
+// statistics per (bc, delta): the isotropic value of the window tensors; for velocity the
+// ensemble mean of the resistivity R = k^-1 (the quantity whose average is bounded), shown
+// as 1 / <R_iso> with the CI by the delta method ci(R) / R^2
+struct Row {
+  std::size_t windows = 0, unbounded = 0;
+  double shown = NAN, ci95 = NAN, sd = NAN, porosity = 0., seconds = 0., balance = 0., dofs = 0.;
+  std::vector<double> mean_tensor;
+};
 
-  // statistics per (bc, delta): the isotropic value of the window tensors; for velocity the
-  // ensemble mean of the resistivity R = k^-1 (the quantity whose average is bounded), shown
-  // as 1 / <R_iso> with the CI by the delta method ci(R) / R^2
-  struct Row {
-    std::size_t windows = 0, unbounded = 0;
-    double shown = NAN, ci95 = NAN, sd = NAN, porosity = 0., seconds = 0., balance = 0., dofs = 0.;
-    std::vector<double> mean_tensor;
-  };
-  auto row = [&](std::size_t b, std::size_t di) {
-    Row rw;
-    const bool lower = bcs[b] == FlowBoundaryCondition::velocity;
-    std::vector<double> x;
-    rw.mean_tensor.assign(dd2, 0.);
-    for (std::size_t r = 0; r < Nw; ++r) {
-      const double* w = at(di, r);
-      const double* o = w + 3 + b * (dd2 + 2);
-      std::vector<double> k(o, o + dd2);
-      const bool unb = w[1] != 0.;
-      rw.unbounded += unb ? 1 : 0;
-      std::vector<double> T = k;
-      if (lower) T = unb ? std::vector<double>(dd2, 0.) : invert(k, dim);
-      for (std::size_t e = 0; e < dd2; ++e) rw.mean_tensor[e] += T[e] / double(Nw);
-      x.push_back(iso(T, dim));
-      rw.porosity += w[0] / double(Nw);
-      rw.seconds += o[dd2 + 1] / double(Nw);
-      rw.balance = std::max(rw.balance, o[dd2]);
-      rw.dofs = std::max(rw.dofs, w[2]);
-    }
-    rw.windows = Nw;
-    const auto s = randomfields::summarize(x);
-    if (lower) {
-      rw.shown = 1. / s.mean;
-      rw.ci95 = Nw > 1 ? s.ci95 / (s.mean * s.mean) : NAN;
-      rw.sd = Nw > 1 ? s.sd : NAN; // of R_iso [1/m^2]
-    } else {
-      rw.shown = rw.unbounded ? INFINITY : s.mean;
-      rw.ci95 = Nw > 1 && !rw.unbounded ? s.ci95 : NAN;
-      rw.sd = Nw > 1 && !rw.unbounded ? s.sd : NAN;
-    }
-    return rw;
-  };
+const double* window_values(const Solved& sv, std::size_t di, std::size_t r) {
+  return sv.buf.data() + (di * sv.Nw + r) * sv.per_window;
+}
+
+Row row_stats(const Solved& sv, std::size_t b, std::size_t di) {
+  const auto& bcs = sv.bcs;
+  const int dim = sv.dim;
+  const std::size_t Nw = sv.Nw, dd2 = std::size_t(dim * dim);
+  auto at = [&](std::size_t d, std::size_t r) { return window_values(sv, d, r); };
+  Row rw;
+  const bool lower = bcs[b] == FlowBoundaryCondition::velocity;
+  std::vector<double> x;
+  rw.mean_tensor.assign(dd2, 0.);
+  for (std::size_t r = 0; r < Nw; ++r) {
+    const double* w = at(di, r);
+    const double* o = w + 3 + b * (dd2 + 2);
+    std::vector<double> k(o, o + dd2);
+    const bool unb = w[1] != 0.;
+    rw.unbounded += unb ? 1 : 0;
+    std::vector<double> T = k;
+    if (lower) T = unb ? std::vector<double>(dd2, 0.) : invert(k, dim);
+    for (std::size_t e = 0; e < dd2; ++e) rw.mean_tensor[e] += T[e] / double(Nw);
+    x.push_back(iso(T, dim));
+    rw.porosity += w[0] / double(Nw);
+    rw.seconds += o[dd2 + 1] / double(Nw);
+    rw.balance = std::max(rw.balance, o[dd2]);
+    rw.dofs = std::max(rw.dofs, w[2]);
+  }
+  rw.windows = Nw;
+  const auto s = randomfields::summarize(x);
+  if (lower) {
+    rw.shown = 1. / s.mean;
+    rw.ci95 = Nw > 1 ? s.ci95 / (s.mean * s.mean) : NAN;
+    rw.sd = Nw > 1 ? s.sd : NAN; // of R_iso [1/m^2]
+  } else {
+    rw.shown = rw.unbounded ? INFINITY : s.mean;
+    rw.ci95 = Nw > 1 && !rw.unbounded ? s.ci95 : NAN;
+    rw.sd = Nw > 1 && !rw.unbounded ? s.sd : NAN;
+  }
+  return rw;
+}
+
+// table.csv's text, summary.json's result items and the rows per (bc, delta)
+struct Tables {
+  std::string csv;
+  std::vector<std::string> items;
+  std::vector<std::vector<Row>> rows;
+};
+
+Tables tables(const Solved& sv) {
+  const auto& [deltas, bcs] = std::tie(sv.deltas, sv.bcs);
+  const std::size_t nb = bcs.size();
+  auto row = [&](std::size_t b, std::size_t di) { return row_stats(sv, b, di); };
   std::ostringstream csv;
   csv << "bc,delta,windows,unbounded_windows,k_iso_m2,ci95_m2,sd,mean_porosity,dofs,"
          "seconds_per_window,max_balance\n"
@@ -176,60 +187,75 @@ void write_outputs(App& app, const Solved& sv, int ranks) {
                        {"max_balance", json_number(rw.balance)}}));
     }
 
-  { // every window (the scatter behind each mean)
-    auto f = h5::File::create(app.output("windows.h5").string());
-    const std::size_t total = deltas.size() * Nw;
-    std::vector<double> por, unb;
+  return {csv.str(), items, rows};
+}
+
+// every window (the scatter behind each mean)
+void write_windows_h5(App& app, const Solved& sv) {
+  const auto& [deltas, bcs] = std::tie(sv.deltas, sv.bcs);
+  const int dim = sv.dim;
+  const std::size_t Nw = sv.Nw, nb = bcs.size(), dd2 = std::size_t(dim * dim);
+  auto at = [&](std::size_t di, std::size_t r) { return window_values(sv, di, r); };
+  auto f = h5::File::create(app.output("windows.h5").string());
+  const std::size_t total = deltas.size() * Nw;
+  std::vector<double> por, unb;
+  for (std::size_t di = 0; di < deltas.size(); ++di)
+    for (std::size_t r = 0; r < Nw; ++r) {
+      por.push_back(at(di, r)[0]);
+      unb.push_back(at(di, r)[1]);
+    }
+  write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
+  f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
+  const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
+  f.write("/unbounded", {unbounded.size()}, unbounded.data(),
+          {"1", "1 where the window is all pore fluid (k = inf), else 0"});
+  for (std::size_t b = 0; b < nb; ++b) {
+    std::vector<double> k, bal, secs;
     for (std::size_t di = 0; di < deltas.size(); ++di)
       for (std::size_t r = 0; r < Nw; ++r) {
-        por.push_back(at(di, r)[0]);
-        unb.push_back(at(di, r)[1]);
+        const double* o = at(di, r) + 3 + b * (dd2 + 2);
+        k.insert(k.end(), o, o + dd2);
+        bal.push_back(o[dd2]);
+        secs.push_back(o[dd2 + 1]);
       }
-    write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
-    f.write("/porosity", por, {"1", "pore (fluid) volume fraction of each window"});
-    const std::vector<std::uint8_t> unbounded(unb.begin(), unb.end());
-    f.write("/unbounded", {unbounded.size()}, unbounded.data(),
-            {"1", "1 where the window is all pore fluid (k = inf), else 0"});
-    for (std::size_t b = 0; b < nb; ++b) {
-      std::vector<double> k, bal, secs;
-      for (std::size_t di = 0; di < deltas.size(); ++di)
-        for (std::size_t r = 0; r < Nw; ++r) {
-          const double* o = at(di, r) + 3 + b * (dd2 + 2);
-          k.insert(k.end(), o, o + dd2);
-          bal.push_back(o[dd2]);
-          secs.push_back(o[dd2 + 1]);
-        }
-      const std::string g = "/" + to_string(bcs[b]) + "/";
-      f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data(),
-              {"m^2", "apparent permeability tensor of each window under " + to_string(bcs[b]) +
-                          " boundary conditions (windows, dim, dim)"});
-      f.write(g + "balance", bal,
-              {"1", "max |<f.v> - D(v)| / max D over the loads of each window (energy "
-                    "balance; 0 exactly)"});
-      f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
-    }
-    f.attribute("/", "description",
-                "Per-window apparent permeability tensors [m^2] of permeability_bounds: "
-                "/<bc>/k has shape (windows, dim, dim); row i belongs to /delta[i], "
-                "/realization[i], /porosity[i]; /unbounded[i] = 1 where the window is all pore "
-                "fluid (k = inf).");
-    f.attribute("/", "parameters", app.resolved_parameters());
-    f.commit();
+    const std::string g = "/" + to_string(bcs[b]) + "/";
+    f.write(g + "k", {total, std::uint64_t(dim), std::uint64_t(dim)}, k.data(),
+            {"m^2", "apparent permeability tensor of each window under " + to_string(bcs[b]) +
+                        " boundary conditions (windows, dim, dim)"});
+    f.write(g + "balance", bal,
+            {"1", "max |<f.v> - D(v)| / max D over the loads of each window (energy "
+                  "balance; 0 exactly)"});
+    f.write(g + "seconds", secs, {"s", "wall time of each window's solves"});
   }
-  h5::write_text_atomic(app.output("table.csv").string(), csv.str());
-  const std::string summary = json_object({{"workflow", json_string("permeability_bounds")},
-                                           {"git_revision", json_string(git_revision())},
-                                           {"microstructure", json_string(type)},
-                                           {"dim", std::to_string(dim)},
-                                           {"solid_fraction", json_number(p)},
-                                           {"grain_pixels", std::to_string(d)},
-                                           {"pixel_size_m", json_number(pixel)},
-                                           {"solid_permeability_m2", json_number(kappa_s)},
-                                           {"ranks", std::to_string(ranks)},
-                                           {"results", json_array(items)}});
-  h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
-  const bool figs = plots && run_plot_script("plot_permeability.py", {app.output_dir().string()});
+  f.attribute("/", "description",
+              "Per-window apparent permeability tensors [m^2] of permeability_bounds: "
+              "/<bc>/k has shape (windows, dim, dim); row i belongs to /delta[i], "
+              "/realization[i], /porosity[i]; /unbounded[i] = 1 where the window is all pore "
+              "fluid (k = inf).");
+  f.attribute("/", "parameters", app.resolved_parameters());
+  f.commit();
+}
 
+std::string summary_json(const Solved& sv, const Tables& t, int ranks) {
+  const auto& items = t.items;
+  return json_object({{"workflow", json_string("permeability_bounds")},
+                      {"git_revision", json_string(git_revision())},
+                      {"microstructure", json_string(sv.type)},
+                      {"dim", std::to_string(sv.dim)},
+                      {"solid_fraction", json_number(sv.p)},
+                      {"grain_pixels", std::to_string(sv.d)},
+                      {"pixel_size_m", json_number(sv.pixel)},
+                      {"solid_permeability_m2", json_number(sv.kappa_s)},
+                      {"ranks", std::to_string(ranks)},
+                      {"results", json_array(items)}});
+}
+
+std::string report_md(const Solved& sv, const Tables& t, int ranks, bool figs) {
+  const auto& [type, fo, deltas, bcs] = std::tie(sv.type, sv.fo, sv.deltas, sv.bcs);
+  const int dim = sv.dim;
+  const double p = sv.p, pixel = sv.pixel, kappa_s = sv.kappa_s;
+  const std::size_t d = sv.d, Nw = sv.Nw, nb = bcs.size();
+  const auto& rows = t.rows;
   // the hierarchy as the bounds require it: upper falling, lower rising with delta
   auto monotone = [&](std::size_t b, bool falling) {
     for (std::size_t di = 1; di < deltas.size(); ++di) {
@@ -280,7 +306,18 @@ void write_outputs(App& app, const Solved& sv, int ranks) {
      << (figs ? "![Permeability bounds against delta](hierarchy.png)\n\n" : "(no figures)\n\n")
      << "Files: `table.csv`, `summary.json` (mean tensors), `windows.h5` (every window's k), "
         "`parameters.prm`.\n";
-  h5::write_text_atomic(app.output("report.md").string(), md.str());
+  return md.str();
+}
+
+// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
+void write_outputs(App& app, const Solved& sv, int ranks) {
+  const Tables t = tables(sv);
+  write_windows_h5(app, sv);
+  h5::write_text_atomic(app.output("table.csv").string(), t.csv);
+  h5::write_text_atomic(app.output("summary.json").string(), summary_json(sv, t, ranks) + "\n");
+  const bool figs =
+      sv.plots && run_plot_script("plot_permeability.py", {app.output_dir().string()});
+  h5::write_text_atomic(app.output("report.md").string(), report_md(sv, t, ranks, figs));
   std::cerr << "[permeability_bounds] wrote " << app.output("report.md").string() << std::endl;
 }
 
