@@ -89,32 +89,51 @@ struct Solved {
   const std::vector<double>& buf;
 };
 
-// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
-void write_outputs(App& app, const Solved& sv, int ranks) {
-  const auto& [type, matrix, inclusion, fo, deltas, bcs, buf] =
-      std::tie(sv.type, sv.matrix, sv.inclusion, sv.fo, sv.deltas, sv.bcs, sv.buf);
-  const double p = sv.p;
-  const std::size_t d = sv.d, Nw = sv.Nw, ns = sv.ns, per_bc = sv.per_bc,
-                    per_window = sv.per_window, nb = bcs.size();
-  const bool plots = sv.plots;
-  auto slot = [&](std::size_t di, std::size_t r, std::size_t b) {
-    return buf.data() + (di * Nw + r) * per_window + 2 + b * per_bc;
-  };
+// the applied stretch of each load step
+std::vector<double> stretches(const FiniteStrainOptions& fo, std::size_t ns) {
   std::vector<double> stretch(ns);
   for (std::size_t k = 0; k < ns; ++k)
     stretch[k] = 1. + double(k) * (fo.max_stretch - 1.) / double(fo.load_steps);
-  const std::vector<Phase> phases{matrix, inclusion};
-  Phase naive = neo_hookean("naive", (1. - p) * matrix.shear_modulus + p * inclusion.shear_modulus,
-                            (1. - p) * matrix.bulk_modulus + p * inclusion.bulk_modulus);
+  return stretch;
+}
 
+// the homogeneous window of volume-averaged G and K (naive averaging)
+Phase naive_phase(const Solved& sv) {
+  const double p = sv.p;
+  return neo_hookean("naive", (1. - p) * sv.matrix.shear_modulus + p * sv.inclusion.shear_modulus,
+                     (1. - p) * sv.matrix.bulk_modulus + p * sv.inclusion.bulk_modulus);
+}
+
+// window r of delta di under BC b: P11, W, lateral stretch, Hill-Mandel per step, seconds
+const double* bc_values(const Solved& sv, std::size_t di, std::size_t r, std::size_t b) {
+  return sv.buf.data() + (di * sv.Nw + r) * sv.per_window + 2 + b * sv.per_bc;
+}
+
+struct Final {
+  double P = 0., Pci = 0., W = 0., Wci = 0.;
+};
+
+// table.csv's text, the final step's rows per (bc, delta), the largest Hill-Mandel residual
+struct Tables {
+  std::string csv;
+  std::vector<std::vector<Final>> final_rows;
+  double hm_max = 0.;
+};
+
+Tables tables(const Solved& sv) {
+  const auto& [matrix, inclusion, fo, deltas, bcs] =
+      std::tie(sv.matrix, sv.inclusion, sv.fo, sv.deltas, sv.bcs);
+  const double p = sv.p;
+  const std::size_t Nw = sv.Nw, ns = sv.ns, nb = bcs.size();
+  auto slot = [&](std::size_t di, std::size_t r, std::size_t b) { return bc_values(sv, di, r, b); };
+  const auto stretch = stretches(fo, ns);
+  const std::vector<Phase> phases{matrix, inclusion};
+  const Phase naive = naive_phase(sv);
   std::ostringstream csv;
   csv << "bc,delta,stretch,windows,nominal_stress_Pa,ci95_Pa,energy_J_m3,energy_ci95_J_m3,"
          "lateral_stretch,max_hill_mandel,seconds_per_window,affine_bound_energy_J_m3,"
          "naive_nominal_stress_Pa\n"
       << std::setprecision(10);
-  struct Final {
-    double P = 0., Pci = 0., W = 0., Wci = 0.;
-  };
   std::vector<std::vector<Final>> final_rows(nb, std::vector<Final>(deltas.size()));
   double hm_max = 0.;
   for (std::size_t b = 0; b < nb; ++b)
@@ -142,64 +161,86 @@ void write_outputs(App& app, const Solved& sv, int ranks) {
       }
     }
 
-  { // every window's response
-    auto f = h5::File::create(app.output("windows.h5").string());
-    const std::size_t total = deltas.size() * Nw;
-    std::vector<double> frac;
-    for (std::size_t w = 0; w < total; ++w) frac.push_back(buf[w * per_window]);
-    write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
-    f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
-    f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
-    for (std::size_t b = 0; b < nb; ++b) {
-      std::vector<double> P11, W, lat, hm;
-      for (std::size_t di = 0; di < deltas.size(); ++di)
-        for (std::size_t r = 0; r < Nw; ++r) {
-          const double* o = slot(di, r, b);
-          P11.insert(P11.end(), o, o + ns);
-          W.insert(W.end(), o + ns, o + 2 * ns);
-          lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
-          hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
-        }
-      std::ostringstream gs;
-      gs << "/" << to_string(bcs[b]) << "/";
-      const std::string g = gs.str();
-      const std::string per = " of each window under " + to_string(bcs[b]) +
-                              " boundary conditions at each stretch (windows, steps)";
-      f.write(g + "nominal_stress", {total, ns}, P11.data(),
-              {"Pa", "volume-averaged nominal (first Piola-Kirchhoff) stress P_11" + per});
-      f.write(g + "energy", {total, ns}, W.data(),
-              {"J/m^3", "volume-averaged stored energy density W" + per});
-      f.write(g + "lateral_stretch", {total, ns}, lat.data(),
-              {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
-      f.write(g + "hill_mandel", {total, ns}, hm.data(),
-              {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
-                    "residual (0 exactly)" +
-                        per});
-    }
-    f.attribute("/", "description",
-                "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"
-                "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch, /hill_mandel have "
-                "shape (windows, steps) at /stretch; row i belongs to /delta[i], "
-                "/realization[i].");
-    f.attribute("/", "parameters", app.resolved_parameters());
-    f.commit();
+  return {csv.str(), final_rows, hm_max};
+}
+
+// every window's response
+void write_windows_h5(App& app, const Solved& sv) {
+  const auto& [fo, deltas, bcs, buf] = std::tie(sv.fo, sv.deltas, sv.bcs, sv.buf);
+  const std::size_t Nw = sv.Nw, ns = sv.ns, per_window = sv.per_window, nb = bcs.size();
+  auto slot = [&](std::size_t di, std::size_t r, std::size_t b) { return bc_values(sv, di, r, b); };
+  const auto stretch = stretches(fo, ns);
+  auto f = h5::File::create(app.output("windows.h5").string());
+  const std::size_t total = deltas.size() * Nw;
+  std::vector<double> frac;
+  for (std::size_t w = 0; w < total; ++w) frac.push_back(buf[w * per_window]);
+  write_window_rows(f, deltas, std::vector<std::size_t>(deltas.size(), Nw));
+  f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
+  f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
+  for (std::size_t b = 0; b < nb; ++b) {
+    std::vector<double> P11, W, lat, hm;
+    for (std::size_t di = 0; di < deltas.size(); ++di)
+      for (std::size_t r = 0; r < Nw; ++r) {
+        const double* o = slot(di, r, b);
+        P11.insert(P11.end(), o, o + ns);
+        W.insert(W.end(), o + ns, o + 2 * ns);
+        lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
+        hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
+      }
+    std::ostringstream gs;
+    gs << "/" << to_string(bcs[b]) << "/";
+    const std::string g = gs.str();
+    const std::string per = " of each window under " + to_string(bcs[b]) +
+                            " boundary conditions at each stretch (windows, steps)";
+    f.write(g + "nominal_stress", {total, ns}, P11.data(),
+            {"Pa", "volume-averaged nominal (first Piola-Kirchhoff) stress P_11" + per});
+    f.write(g + "energy", {total, ns}, W.data(),
+            {"J/m^3", "volume-averaged stored energy density W" + per});
+    f.write(g + "lateral_stretch", {total, ns}, lat.data(),
+            {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
+    f.write(g + "hill_mandel", {total, ns}, hm.data(),
+            {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
+                  "residual (0 exactly)" +
+                      per});
   }
-  h5::write_text_atomic(app.output("table.csv").string(), csv.str());
+  f.attribute("/", "description",
+              "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"
+              "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch, /hill_mandel have "
+              "shape (windows, steps) at /stretch; row i belongs to /delta[i], "
+              "/realization[i].");
+  f.attribute("/", "parameters", app.resolved_parameters());
+  f.commit();
+}
+
+std::string summary_json(const Solved& sv, const Tables& t, int ranks) {
+  const auto& [type, matrix, inclusion, fo] = std::tie(sv.type, sv.matrix, sv.inclusion, sv.fo);
+  const double p = sv.p, hm_max = t.hm_max;
+  const std::vector<Phase> phases{matrix, inclusion};
+  const Phase naive = naive_phase(sv);
   const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
   const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
-  h5::write_text_atomic(
-      app.output("summary.json").string(),
-      json_object({{"workflow", json_string("finite_strain_bounds")},
-                   {"git_revision", json_string(git_revision())},
-                   {"microstructure", json_string(type)},
-                   {"inclusion_fraction", json_number(p)},
-                   {"max_stretch", json_number(fo.max_stretch)},
-                   {"affine_bound_energy_at_max_stretch", json_number(vb.energy)},
-                   {"naive_nominal_stress_at_max_stretch", json_number(nv.nominal_stress)},
-                   {"max_hill_mandel", json_number(hm_max)},
-                   {"ranks", std::to_string(ranks)}}) +
-          "\n");
-  const bool figs = plots && run_plot_script("plot_finite_strain.py", {app.output_dir().string()});
+  return json_object({{"workflow", json_string("finite_strain_bounds")},
+                      {"git_revision", json_string(git_revision())},
+                      {"microstructure", json_string(type)},
+                      {"inclusion_fraction", json_number(p)},
+                      {"max_stretch", json_number(fo.max_stretch)},
+                      {"affine_bound_energy_at_max_stretch", json_number(vb.energy)},
+                      {"naive_nominal_stress_at_max_stretch", json_number(nv.nominal_stress)},
+                      {"max_hill_mandel", json_number(hm_max)},
+                      {"ranks", std::to_string(ranks)}}) +
+         "\n";
+}
+
+std::string report_md(const Solved& sv, const Tables& t, int ranks, bool figs) {
+  const auto& [type, matrix, inclusion, fo, deltas, bcs] =
+      std::tie(sv.type, sv.matrix, sv.inclusion, sv.fo, sv.deltas, sv.bcs);
+  const double p = sv.p, hm_max = t.hm_max;
+  const std::size_t d = sv.d, Nw = sv.Nw, nb = bcs.size();
+  const auto& final_rows = t.final_rows;
+  const std::vector<Phase> phases{matrix, inclusion};
+  const Phase naive = naive_phase(sv);
+  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
+  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
   std::ostringstream md;
   md << std::setprecision(5);
   md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c analog)\n\n"
@@ -236,7 +277,18 @@ void write_outputs(App& app, const Solved& sv, int ranks) {
               : "(no figures)\n\n")
      << "Files: `table.csv` (every step), `summary.json`, `windows.h5` (every window's "
         "response), `parameters.prm`.\n";
-  h5::write_text_atomic(app.output("report.md").string(), md.str());
+  return md.str();
+}
+
+// table.csv, windows.h5, summary.json, the figures, report.md (rank 0)
+void write_outputs(App& app, const Solved& sv, int ranks) {
+  const Tables t = tables(sv);
+  write_windows_h5(app, sv);
+  h5::write_text_atomic(app.output("table.csv").string(), t.csv);
+  h5::write_text_atomic(app.output("summary.json").string(), summary_json(sv, t, ranks));
+  const bool figs =
+      sv.plots && run_plot_script("plot_finite_strain.py", {app.output_dir().string()});
+  h5::write_text_atomic(app.output("report.md").string(), report_md(sv, t, ranks, figs));
   std::cerr << "[finite_strain_bounds] wrote " << app.output("report.md").string() << std::endl;
 }
 
