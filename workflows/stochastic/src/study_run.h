@@ -107,4 +107,8 @@ struct StudyRun {
 // what a study definition's hooks see of the run
 StudyContext context(const StudyRun& S);
 
+// study_parameters.cc: the study/ section (and a StudyDefinition's own entries)
+void declare_study(dealii::ParameterHandler& prm, const StudyDefinition& def);
+Options parse_study(dealii::ParameterHandler& prm);
+
 } // namespace periscale::workflows::detail
