@@ -52,8 +52,9 @@ void ImpactRecorder::sample_energy() { // energies() and momentum() are collecti
   const auto P = sys_.momentum();
   r_.energy_samples.insert(r_.energy_samples.end(), {sys_.time(), E.kinetic, E.elastic, E.contact,
                                                      E.total(), P[0], P[1], P[2]});
-  // growth beyond round-off means the integration is unstable (nothing here adds energy)
-  if (r_.initial_energy > 0 && E.total() > r_.initial_energy * (1. + p_.max_energy_growth)) {
+  // growth beyond round-off and the boundary conditions' work means the integration is unstable
+  if (r_.initial_energy > 0 &&
+      E.total() - E.boundary_work > r_.initial_energy * (1. + p_.max_energy_growth)) {
     std::ostringstream os;
     os << "unstable run: total energy grew by " << 100. * (E.total() / r_.initial_energy - 1.)
        << " % (limit solver/max_energy_growth = " << 100. * p_.max_energy_growth << " %) at step "

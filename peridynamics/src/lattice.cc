@@ -12,6 +12,19 @@ namespace periscale::peridynamics {
 namespace {
 constexpr double inf = std::numeric_limits<double>::infinity();
 
+// a body with a shape: its box is the shape's bounding box
+BodySpec with_bounding_box(const BodySpec& spec) {
+  if (!spec.shape) return spec;
+  validate(*spec.shape, spec.name + "/shape");
+  BodySpec s = spec;
+  const auto bb = bounding_box(*spec.shape);
+  for (int a = 0; a < 3; ++a) {
+    s.corner[a] = bb[0][a];
+    s.size[a] = bb[1][a] - bb[0][a];
+  }
+  return s;
+}
+
 // node i's displacement by one perturbation: uniform in [-a, a]^3 from the node's own stream of
 // the seed (x, y, z drawn in that order)
 void add_perturbation(double a, std::uint64_t seed, std::size_t i, double& x, double& y,
@@ -51,7 +64,10 @@ Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_fa
     throw InvalidParameter("System(bodies)", std::to_string(specs.size()), "<= 255 bodies");
   const std::size_t K = stencil_.size();
   std::size_t total = 0;
-  for (const auto& s : specs) {
+  std::vector<std::array<double, 3>> corners; // of the boxes (a shape's bounding box)
+  for (const auto& spec : specs) {
+    const BodySpec s = with_bounding_box(spec);
+    corners.push_back(s.corner);
     s.material.validate(s.name);
     BodyLattice b;
     b.name = s.name;
@@ -76,9 +92,10 @@ Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_fa
     for (std::size_t c = a + 1; c < specs.size(); ++c) {
       bool overlap = true;
       for (int d = 0; d < 3; ++d) {
-        const double lo = std::max(specs[a].corner[d], specs[c].corner[d]);
-        const double hi = std::min(specs[a].corner[d] + double(bodies_[a].n[d]) * h,
-                                   specs[c].corner[d] + double(bodies_[c].n[d]) * h);
+        const double ca = corners[a][d], cc = corners[c][d];
+        const double lo = std::max(ca, cc);
+        const double hi =
+            std::min(ca + double(bodies_[a].n[d]) * h, cc + double(bodies_[c].n[d]) * h);
         if (hi - lo <= 0.01 * h) overlap = false;
       }
       if (overlap)
@@ -93,6 +110,19 @@ Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_fa
   for (std::size_t bi = 0; bi < bodies_.size(); ++bi)
     std::fill_n(node_body_.begin() + std::ptrdiff_t(bodies_[bi].first), bodies_[bi].size(),
                 std::uint8_t(bi));
+  for (std::size_t bi = 0; bi < bodies_.size(); ++bi) {
+    if (!specs[bi].shape) continue;
+    const BodyLattice& b = bodies_[bi];
+    std::size_t kept = 0;
+    for (std::size_t i = b.first; i < b.first + b.size(); ++i) {
+      active_[i] = contains(*specs[bi].shape, lattice_position(i)) ? 1 : 0;
+      kept += active_[i];
+    }
+    if (kept == 0)
+      throw InvalidParameter(b.name + "/shape", "(no lattice node inside)",
+                             "a shape that holds at least one node of the lattice of spacing " +
+                                 format_double(h) + " m");
+  }
 }
 
 std::array<double, 3> Lattice::lattice_position(std::size_t i) const {

@@ -396,7 +396,9 @@ void System::step() {
   const double dt = dt_, h = 0.5 * dt_;
   // the own nodes' slots are consecutive: node i at s0 + (i - i0) (Domain::slot)
   const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
-  // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
+  const bool constrained = !boundaries_.empty();
+  if (constrained) boundaries_.save_start(boundary_arrays());
+    // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
@@ -408,6 +410,8 @@ void System::step() {
     py[s] += dt * vy[s];
     pz[s] += dt * vz[s];
   }
+  if (constrained)
+    boundaries_.impose_half_step(boundary_arrays(), time_, double(step_ + 1) * dt_, dt);
   if (distributed()) exchange_positions();
   compute_forces();
 #pragma omp parallel for schedule(static)
@@ -418,6 +422,7 @@ void System::step() {
     vy[s] += h * ay[w];
     vz[s] += h * az[w];
   }
+  if (constrained) boundaries_.finish_step(boundary_arrays(), time_, double(step_ + 1) * dt_, dt);
   ++step_;
   time_ = double(step_) * dt_;
   check_state();

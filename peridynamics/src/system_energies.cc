@@ -171,6 +171,7 @@ Energies System::energies() const {
     E.elastic += all[q + 1];
     E.contact += all[q + 2];
   }
+  E.boundary_work = boundary_work(); // (collective; 0 without boundary conditions)
   return E;
 }
 

@@ -33,6 +33,7 @@ void System::finalize() {
   derive_bond_properties();
   finalized_ = true;
   if (opt_.contact.enabled) build_contact_list();
+  if (!boundaries_.empty()) select_boundary_nodes();
   compute_forces();
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // The set-up of a peridynamic system: its bodies on one regular lattice (each a box of n[0] x
-// n[1] x n[2] nodes, numbered body after body, x slowest), the bond stencil of the horizon, and
+// n[1] x n[2] nodes, numbered body after body, x slowest; a body of another shape is the box
+// that bounds it with the nodes outside the shape removed), the bond stencil of the horizon, and
 // the set-up changes recorded before the bond states exist (removed nodes, the perturbations of
 // the reference positions, the joints). Everything here is the same on every rank and small
 // (2 B per node plus the records), so any rank can answer for any node: its body, whether it is
@@ -10,9 +11,11 @@
 #include "periscale/core/names.h"
 #include "periscale/peridynamics/bond_models.h"
 #include "periscale/peridynamics/material.h"
+#include "periscale/peridynamics/shape.h"
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +27,9 @@ struct BodySpec {
   std::array<double, 3> corner{0., 0., 0.};     // min corner of the body's box [m]
   std::array<double, 3> size{1e-2, 1e-2, 1e-2}; // edge lengths [m]; n = round(size / spacing)
   std::array<double, 3> velocity{0., 0., 0.};   // initial velocity [m/s]
+  // Any other shape (shape.h): the body's box is then the shape's bounding box (corner and size
+  // are set from it) and only its lattice nodes inside the shape are present.
+  std::optional<Shape> shape = std::nullopt;
 };
 
 enum class PartialVolume { none, linear }; // linear: Parks et al. 2008 (LAMMPS PERI)
@@ -72,7 +78,8 @@ struct NodePerturbation {
 
 class Lattice {
 public:
-  // The bodies' boxes must not overlap; sizes are rounded to whole spacings.
+  // The bodies' boxes must not overlap; sizes are rounded to whole spacings. A body with a shape
+  // fills its bounding box and keeps the nodes inside the shape (at least one).
   Lattice(const std::vector<BodySpec>& bodies, double spacing, double horizon_factor,
           PartialVolume partial_volume);
 

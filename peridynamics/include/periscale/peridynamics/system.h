@@ -43,6 +43,7 @@
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/core/hdf5_io.h"
 #include "periscale/core/names.h"
+#include "periscale/peridynamics/boundary_conditions.h"
 #include "periscale/peridynamics/contact.h"
 #include "periscale/peridynamics/contact_list.h"
 #include "periscale/peridynamics/domain.h"
@@ -141,6 +142,9 @@ std::string active_kernel_isa();
 
 struct Energies {
   double kinetic = 0., elastic = 0., contact = 0.;
+  // work the boundary conditions have done on the system since t = 0 [J] (0 without any): the
+  // balance total() - initial total = boundary_work - dissipation
+  double boundary_work = 0.;
   double total() const { return kinetic + elastic + contact; }
 };
 
@@ -180,6 +184,10 @@ public:
   std::size_t break_bonds_through_slab(const std::array<double, 3>& point,
                                        const std::array<double, 3>& normal, double thickness,
                                        int body = -1, std::uint8_t mark = 1 /*bond_broken*/);
+  // A prescribed velocity or displacement (or a fixed support) on the nodes of a region
+  // (boundary_conditions.h); selected and checked at finalize: a condition whose region holds
+  // no node, or two conditions on one node, is an error.
+  void add_boundary(const PrescribedMotion& condition);
   void finalize();
 
   // ---- domain decomposition ------------------------------------------------------------------
@@ -236,6 +244,14 @@ public:
   std::size_t half_bonds() const;     // intact + broken bonds counted from both ends
   std::vector<double> damage() const; // broken / (intact + broken) per node
   Energies energies() const;
+  // Per boundary condition (in add_boundary order), the force it applied on the body over the
+  // last step [N], summed over its nodes in node order (collective).
+  std::vector<std::array<double, 3>> boundary_reactions() const;
+  // Work of all boundary conditions since t = 0 [J] (collective).
+  double boundary_work() const;
+  const Boundaries& boundaries() const { return boundaries_; }
+  // per boundary condition: its number of nodes (collective)
+  std::vector<std::size_t> boundary_node_counts() const;
   // damage() of the nodes this rank owns only, node i at [i - owned_nodes()[0]] (not
   // collective, nothing gathered; every node on one rank)
   std::vector<double> owned_damage() const;
@@ -399,6 +415,9 @@ private:
   std::size_t reaction_slabs_ = 0;
   // contact of this rank's nodes: the Verlet list, pair stiffnesses and slots (contact.h)
   Contact contact_;
+  Boundaries boundaries_;
+  void select_boundary_nodes(); // finalize: this rank's constrained nodes, checked
+  Boundaries::Arrays boundary_arrays();
   OwnNodes own_nodes() const; // the own nodes' positions and flags (Contact's view)
   // domain decomposition: the ranks, where each node lives on this rank, the halo (domain.h)
   Domain domain_;
