@@ -170,7 +170,7 @@ void Boundaries::finish_step(const Arrays& k, double t0, double t1, double dt) {
       const double vh = (c.displacement(a, t1) - c.displacement(a, t0)) / dt;
       const double v1 = c.velocity(a, t1);
       e.reaction[q] = e.mass * ((v1 - e.v0[q]) / dt - 0.5 * (e.a0[q] + acc[a][e.accel]));
-      e.work += e.reaction[q] * vh * dt;
+      e.work[q] += e.reaction[q] * vh * dt;
       v[a][e.slot] = v1;
     }
   }

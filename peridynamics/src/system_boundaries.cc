@@ -86,7 +86,7 @@ double System::boundary_work() const {
   if (boundaries_.empty()) return 0.;
   double w = 0.;
   sum_along_ranks(&w, 1, [&](double* a) {
-    for (const auto& e : boundaries_.entries()) *a += e.work;
+    for (const auto& e : boundaries_.entries()) *a += e.work[0] + e.work[1] + e.work[2];
   });
   return w;
 }

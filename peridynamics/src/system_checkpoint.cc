@@ -69,6 +69,9 @@ h5::About checkpoint_about(const std::string& name) {
                  "2 absent, 3 pre-cut (bond_models.h); (K, N)"};
   if (name == "/plastic_stretch")
     return {"1", "plastic stretch of each half-bond (stencil offset k, node i); (K, N)"};
+  if (name == "/boundary_work")
+    return {"J", "work of the boundary condition on component a (x, y, z) of node i since t = 0 "
+                 "(0 where none constrains it); (3, N)"};
   const bool position = name[1] == 'p';
   return {position ? "m" : "m/s", std::string(position ? "current position " : "velocity ") +
                                       name[2] + " of each node, in node order"};
@@ -119,6 +122,11 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
           f.write_columns("/plastic_stretch", K, N, b, n,
                           plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), domain_.bond_stride(),
                           checkpoint_about("/plastic_stretch"));
+        if (!boundaries_.empty()) {
+          const auto w = boundary_work_rows(b, n);
+          f.write_columns("/boundary_work", 3, N, b, n, w.data(), n,
+                          checkpoint_about("/boundary_work"));
+        }
       },
       [&](h5::File& f) {
         f.attribute("/", "signature", sig);
@@ -156,6 +164,9 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
   if (!plastic_stretch.empty())
     f.write("/plastic_stretch", {K, N}, plastic_stretch.data(),
             checkpoint_about("/plastic_stretch"));
+  if (!boundaries_.empty())
+    f.write("/boundary_work", {3, N}, boundary_work_rows(0, N).data(),
+            checkpoint_about("/boundary_work"));
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   f.attribute("/", "written_by_ranks", std::int64_t(1));
@@ -187,7 +198,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     std::string why;
     int ours = 1;
     std::optional<h5::File> f;
-    std::vector<double> own_kin[6], nps;
+    std::vector<double> own_kin[6], nps, nbw;
     std::vector<std::uint8_t> nbs;
     double step = -1.;
     const std::size_t b = domain_.own_begin();
@@ -230,6 +241,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
         if (!plastic_stretch.empty())
           nps = f->read_column_block("/plastic_stretch", K, n, domain_.bond_lo(),
                                      domain_.bond_stride());
+        if (!boundaries_.empty()) nbw = f->read_column_block("/boundary_work", 3, n, b, m);
         step = f->double_attribute("/", "step");
         if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
         if (!f->has_attribute("/", "state_checksum"))
@@ -269,6 +281,13 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
                 to[a]->begin() + std::ptrdiff_t(kinematic_slot(b)));
     bond_state = std::move(nbs);
     if (!plastic_stretch.empty()) plastic_stretch = std::move(nps);
+    if (!boundaries_.empty()) {
+      const std::size_t m = domain_.own_end() - b;
+      for (auto& e : boundaries_.entries())
+        for (std::size_t a = 0; a < 3; ++a)
+          if (boundaries_.conditions()[e.condition].constrained[a])
+            e.work[a] = nbw[a * m + (e.node - b)];
+    }
     step_ = std::size_t(step);
     time_ = double(step_) * dt_;
     if (opt_.contact.enabled) build_contact_list(); // from the own nodes and their candidates
@@ -278,6 +297,14 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     return true;
   }
   return false;
+}
+
+std::vector<double> System::boundary_work_rows(std::size_t b, std::size_t n) const {
+  std::vector<double> w(3 * n, 0.); // row a: component a of nodes b .. b + n - 1
+  for (const auto& e : boundaries_.entries())
+    for (std::size_t a = 0; a < 3; ++a)
+      if (boundaries_.conditions()[e.condition].constrained[a]) w[a * n + (e.node - b)] = e.work[a];
+  return w;
 }
 
 namespace {

@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <memory>
 #include <numbers>
 #include <vector>
 
@@ -320,4 +322,39 @@ TEST(BoundaryConditions, EmptyAndOverlappingRegionsAreRefused) {
       EXPECT_EQ(e.parameter(), "push/ramp_end");
     }
   }
+}
+
+// A run under boundary conditions resumed from a checkpoint ends bit-identical to the
+// uninterrupted run: state, reactions and the boundary work (kept per node and component).
+TEST(BoundaryConditions, CheckpointResumeIsBitIdentical) {
+  Bar bar;
+  auto make = [&] {
+    auto s = std::make_unique<System>(std::vector<BodySpec>{bar.spec()}, elastic_options(Bar::h));
+    PrescribedMotion push = Bar::push();
+    push.time_function.kind = TimeFunctionKind::ramp;
+    push.time_function.t1 = 2e-6;
+    s->add_boundary(Bar::lateral());
+    s->add_boundary(push);
+    s->finalize();
+    return s;
+  };
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "periscale_bc_ckpt.h5").string();
+  std::filesystem::remove(path);
+  std::filesystem::remove(previous_checkpoint_path(path));
+  auto ref = make();
+  for (int n = 0; n < 80; ++n) {
+    ref->step();
+    if (n == 39) ref->write_checkpoint(path, "bc");
+  }
+  auto resumed = make();
+  ASSERT_TRUE(resumed->read_checkpoint(path, "bc"));
+  EXPECT_EQ(resumed->steps_done(), 40u);
+  while (resumed->steps_done() < 80) resumed->step();
+  EXPECT_EQ(resumed->state_hash(), ref->state_hash());
+  EXPECT_EQ(resumed->boundary_reactions(), ref->boundary_reactions());
+  EXPECT_EQ(resumed->boundary_work(), ref->boundary_work());
+  EXPECT_GT(ref->boundary_work(), 0.);
+  std::filesystem::remove(path);
+  std::filesystem::remove(previous_checkpoint_path(path));
 }

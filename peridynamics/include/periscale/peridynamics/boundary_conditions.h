@@ -67,7 +67,7 @@ public:
     double mass = 0.;                           // [kg]
     std::array<double, 3> x0{}, v0{}, a0{};     // at the start of the step
     std::array<double, 3> reaction{0., 0., 0.}; // force the condition applies, last step [N]
-    double work = 0.;                           // work done on the node since t = 0 [J]
+    std::array<double, 3> work{0., 0., 0.};     // per component: work on the node since t = 0 [J]
   };
 
   void add(const PrescribedMotion& c); // validates it

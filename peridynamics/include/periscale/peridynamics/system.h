@@ -418,6 +418,8 @@ private:
   Boundaries boundaries_;
   void select_boundary_nodes(); // finalize: this rank's constrained nodes, checked
   Boundaries::Arrays boundary_arrays();
+  // the work per component of nodes b .. b + n - 1 (3 rows of n; checkpoints)
+  std::vector<double> boundary_work_rows(std::size_t b, std::size_t n) const;
   OwnNodes own_nodes() const; // the own nodes' positions and flags (Contact's view)
   // domain decomposition: the ranks, where each node lives on this rank, the halo (domain.h)
   Domain domain_;
