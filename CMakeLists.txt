@@ -41,6 +41,7 @@ add_subdirectory(randomfields)
 add_subdirectory(peridynamics)
 add_subdirectory(homogenization)
 add_subdirectory(workflows)
+add_subdirectory(examples)
 
 # Install rules, exported targets periscale::*, periscaleConfig.cmake, share/periscale data.
 include(cmake/PeriscaleInstall.cmake)

@@ -121,6 +121,10 @@ add_test(NAME python.outputs
           ${CMAKE_CURRENT_BINARY_DIR}/wf_figures ${PROJECT_SOURCE_DIR}/docs/outputs.md)
 set_tests_properties(python.outputs PROPERTIES ENVIRONMENT "${PERISCALE_PYTHONPATH}"
   FIXTURES_REQUIRED wf_outputs PASS_REGULAR_EXPRESSION "OK")
+# The C++ example runs to its end and leaves its two files (its physics: test_boundaries.cc).
+add_test(NAME example.pushed_bar
+  COMMAND bash -c "rm -rf pushed_bar && $<TARGET_FILE:example_pushed_bar> pushed_bar && test -s pushed_bar/load_time.csv && grep -q 'rho c v A' pushed_bar/report.md"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 add_test(NAME workflow.examples.parse
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_examples.sh ${PROJECT_BINARY_DIR}/bin
           ${PROJECT_SOURCE_DIR}/examples
