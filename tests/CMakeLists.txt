@@ -153,7 +153,8 @@ foreach(isa generic avx2)
 endforeach()
 
 # One impact run over 1, 2 and 3 ranks (domain decomposition) against the same run on one rank.
-add_executable(test_decomposition peridynamics/test_decomposition.cc)
+add_executable(test_decomposition peridynamics/test_decomposition.cc
+               peridynamics/test_decomposition_boundaries.cc)
 target_link_libraries(test_decomposition PRIVATE periscale::peridynamics periscale::options
                       GTest::gtest)
 foreach(np 1 2 3)
