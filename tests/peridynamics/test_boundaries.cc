@@ -10,6 +10,7 @@
 #include "periscale/peridynamics/system.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -338,8 +339,10 @@ TEST(BoundaryConditions, CheckpointResumeIsBitIdentical) {
     s->finalize();
     return s;
   };
-  const std::string path =
-      (std::filesystem::temp_directory_path() / "periscale_bc_ckpt.h5").string();
+  // one file per process: ctest runs this test under each kernel ISA at once
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("periscale_bc_ckpt_" + std::to_string(getpid()) + ".h5"))
+                               .string();
   std::filesystem::remove(path);
   std::filesystem::remove(previous_checkpoint_path(path));
   auto ref = make();
