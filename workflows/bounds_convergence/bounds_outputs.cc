@@ -152,7 +152,8 @@ void write_windows_h5(App& app, const BoundsSetup& su, const Ensemble& ens) {
   for (std::size_t pi = 0; pi < physics.size(); ++pi)
     for (std::size_t bi = 0; bi < bcs.size(); ++bi) {
       const std::uint64_t nv = std::uint64_t(voigt_size(physics[pi], dim));
-      const std::string g = "/" + to_string(physics[pi]) + "/" + to_string(bcs[bi]) + "/";
+      std::string g = "/"; // (appended: GCC 12 -Wrestrict false positive on a + chain here)
+      g.append(to_string(physics[pi])).append("/").append(to_string(bcs[bi])).append("/");
       std::vector<double> C, S, hm, secs, asym;
       for (std::size_t di = 0; di < deltas.size(); ++di)
         for (std::size_t r = 0; r < count(di); ++r) {
@@ -240,7 +241,7 @@ std::string summary_json(const BoundsSetup& su, const Ensemble& ens, const Refer
       ref.scalar_voigt, ref.scalar_reuss, ref.hs_lo, ref.hs_hi, ref.exact, ref.isotropic, ref.hse);
   const auto& reached = ens.reached;
   const std::size_t Nw = ens.windows_first;
-  const std::size_t nphases = ens.nphases, per_window = ens.per_window;
+  const std::size_t per_window = ens.per_window;
   const auto& store = ens.store;
   auto count = [&](std::size_t di) { return store[di].size() / per_window; };
   auto phase1_fraction = [&](std::size_t di) { return bounds::phase1_fraction(ens, di); };
@@ -300,7 +301,7 @@ std::string report_md(const BoundsSetup& su, const Ensemble& ens, const Referenc
       ref.scalar_voigt, ref.scalar_reuss, ref.hs_lo, ref.hs_hi, ref.exact, ref.isotropic, ref.hse);
   const auto& reached = ens.reached;
   const std::size_t Nw = ens.windows_first;
-  const std::size_t nphases = ens.nphases, per_window = ens.per_window;
+  const std::size_t per_window = ens.per_window;
   const auto& store = ens.store;
   auto count = [&](std::size_t di) { return store[di].size() / per_window; };
   auto phase1_fraction = [&](std::size_t di) { return bounds::phase1_fraction(ens, di); };
