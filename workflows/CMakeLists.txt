@@ -1,5 +1,5 @@
 # Workflows: the only code that parses input (deal.II ParameterHandler). One folder per study.
-add_library(periscale_workflow_common common/src/app.cc common/src/parameter_input.cc
+add_library(periscale_workflow_common common/src/app.cc common/src/parameter_input.cc common/src/parameter_first_pass.cc
             common/src/parameter_messages.cc common/src/mpi_session.cc
             common/src/random_field_parameters.cc
             common/src/version.cc common/src/window_study.cc ${PERISCALE_GIT_REVISION_FILE})

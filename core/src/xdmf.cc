@@ -93,11 +93,12 @@ std::string to_xml(const std::string& name, const std::vector<Grid>& grids, Coll
     if (g.lattice_dims.empty()) {
       // one vertex cell per node, listed explicitly: without the connectivity ParaView's XDMF3
       // reader makes no cells and draws nothing (test workflow.paraview.every_xdmf counts them)
-      if (g.connectivity.dims.size() != 1 || g.connectivity.dims[0] != n ||
+      // (at most N cells: nodes that are not drawn, a shaped body's removed ones, have none)
+      if (g.connectivity.dims.size() != 1 || g.connectivity.dims[0] > n ||
           g.connectivity.type != NumberType::int32)
         throw std::invalid_argument("xdmf: point set " + g.name +
-                                    " needs its connectivity (N int32 node indices 0..N-1)");
-      x << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+                                    " needs its connectivity (at most N int32 node indices)");
+      x << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << g.connectivity.dims[0]
         << "\" NodesPerElement=\"1\">" << data_item(g.connectivity) << "</Topology>\n";
     } else {
       if (product(g.lattice_dims) != n || g.lattice_dims.size() < 2 || g.lattice_dims.size() > 3)

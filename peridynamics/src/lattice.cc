@@ -167,7 +167,13 @@ bool Lattice::separates(const SetupCut& c, const std::array<double, 3>& ri,
   const bool same_side = c.half > 0
                              ? (si >= c.half && sj >= c.half) || (si <= -c.half && sj <= -c.half)
                              : (si < 0) == (sj < 0);
-  return !same_side;
+  if (same_side || !c.extent) return !same_side;
+  // a bounded crack: where the segment meets the plane (the point nearest it for a bond that
+  // only touches the slab) must lie inside the extent
+  const double t = si == sj ? 0.5 : std::clamp(si / (si - sj), 0., 1.);
+  const std::array<double, 3> x{ri[0] + t * (rj[0] - ri[0]), ri[1] + t * (rj[1] - ri[1]),
+                                ri[2] + t * (rj[2] - ri[2])};
+  return contains(*c.extent, x);
 }
 
 std::uint8_t Lattice::stencil_state(const BodyLattice& b, const long c[3], std::size_t k) const {

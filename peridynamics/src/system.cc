@@ -113,7 +113,7 @@ std::size_t System::break_bonds_crossing_plane(const std::array<double, 3>& p,
 
 std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
                                              const std::array<double, 3>& normal, double thickness,
-                                             int body, std::uint8_t mark) {
+                                             int body, std::uint8_t mark, const Shape* extent) {
   if (mark != broken && mark != bond_cut)
     throw std::logic_error("break_bonds_through_slab: mark must be bond_broken or bond_cut");
   if (finalized_) throw std::logic_error("break_bonds_through_slab after finalize()");
@@ -125,7 +125,8 @@ std::size_t System::break_bonds_through_slab(const std::array<double, 3>& p,
   // distances matter only for a slab; the plane test needs just the sign (unscaled normal)
   const double scale = thickness > 0. ? 1. / nn : 1.;
   const std::array<double, 3> n{normal[0] * scale, normal[1] * scale, normal[2] * scale};
-  const SetupCut cut{p, n, 0.5 * thickness, body, mark};
+  SetupCut cut{p, n, 0.5 * thickness, body, mark};
+  if (extent) cut.extent = *extent;
   // Recorded, applied when finalize allocates the bond states. The count: the bonds it
   // separates that are intact now (in the lattice, both ends present, no earlier joint's).
   const std::size_t K = lattice_.stencil().size();

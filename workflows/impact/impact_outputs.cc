@@ -85,10 +85,21 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
         std::fill(column.begin(), column.end(), s.node_volume());
         f.write_columns("/volume", 0, N, b, n, column.data(), 0,
                         {"m^3", "volume of each node (spacing^3)"});
-        std::vector<std::int32_t> cells(n);
-        for (std::size_t q = 0; q < n; ++q) cells[q] = std::int32_t(b + q);
-        f.write_columns("/connectivity", N, b, n, cells.data(),
-                        {"1", "XDMF Polyvertex connectivity: node index of each cell (0..N-1)"});
+        // one cell per present node: a shaped body's lattice box holds removed nodes, which
+        // ParaView must not draw (the cells of each rank follow the earlier ranks')
+        std::vector<std::int32_t> cells;
+        for (std::size_t q = 0; q < n; ++q)
+          if (s.active(b + q)) cells.push_back(std::int32_t(b + q));
+        std::uint64_t first_cell = 0; // the cells of the ranks before this one
+        double running[1] = {0.};
+        s.sum_along_ranks(running, 1, [&](double* acc) {
+          first_cell = std::uint64_t(acc[0]);
+          acc[0] += double(cells.size());
+        });
+        const std::uint64_t M = std::uint64_t(running[0]); // (every rank: the last rank's sum)
+        f.write_columns("/connectivity", M, first_cell, cells.size(), cells.data(),
+                        {"1", "XDMF Polyvertex connectivity: node index of each cell, one per "
+                              "present node"});
         // (the own nodes' slots are consecutive)
         f.write_columns("/velocity_x", 0, N, b, n, s.vx.data() + (n ? s.kinematic_slot(b) : 0), 0,
                         {"m/s", "x-velocity of each node (the impact direction)"});
@@ -109,14 +120,15 @@ void write_snapshot(const App& app, const System& s, std::size_t index) {
 }
 
 void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,
-                std::size_t N) {
+                std::size_t N, std::size_t cells) {
+  if (cells == 0) cells = N;
   std::vector<xdmf::Grid> grids;
   for (const auto& [idx, t] : snaps) {
     const std::string f = snapshot_name(idx);
     std::string grid = "t";
     grid += std::to_string(idx);
     xdmf::Grid g{grid, {}, {f, "/position", {N, 3}},
-                 {},   t,  {f, "/connectivity", {N}, xdmf::NumberType::int32}};
+                 {},   t,  {f, "/connectivity", {cells}, xdmf::NumberType::int32}};
     for (const char* a : {"speed", "damage", "velocity_x", "volume"})
       g.attributes.push_back({a, {f, std::string("/") + a, {N}}});
     for (const char* a : {"velocity", "displacement", "reference_position"})

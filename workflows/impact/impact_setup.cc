@@ -3,6 +3,7 @@
 
 #include "periscale/core/errors.h"
 
+#include <filesystem>
 #include <iostream>
 
 namespace periscale::workflows::impact {
@@ -12,6 +13,7 @@ using dealii::ParameterHandler;
 
 void declare(ParameterHandler& prm) {
   declare_impact_problem(prm);
+  declare_problem_lists(prm);
   prm.enter_subsection("output");
   prm.declare_entry(
       "times", "1e-6, 25e-6, 50e-6, 100e-6, 250e-6", P::List(P::Double(0.), 0),
@@ -35,7 +37,13 @@ void declare(ParameterHandler& prm) {
 
 Setup parse(const App& app, ParameterHandler& prm) {
   Setup s;
-  static_cast<ImpactSetup&>(s) = parse_impact_problem(prm);
+  s.user_problem = has_user_problem(prm);
+  static_cast<ImpactSetup&>(s) = parse_impact_problem(prm, true, !s.user_problem);
+  if (s.user_problem) {
+    const std::filesystem::path input = app.input_file();
+    s.user = parse_user_problem(prm, input.empty() ? std::filesystem::current_path()
+                                                   : std::filesystem::absolute(input).parent_path());
+  }
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));
   s.plots = prm.get_bool("plots");

@@ -5,7 +5,9 @@
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/impact_parameters.h"
+#include "periscale/workflows/problem_parameters.h"
 
 #include <deal.II/base/parameter_handler.h>
 
@@ -21,6 +23,8 @@ struct Setup : ImpactSetup {
   std::vector<double> output_times; // snapshot times [s], none past the end time
   bool plots = true;
   std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
+  bool user_problem = false; // problem/bodies given: `user` is the problem, not the paper's
+  UserProblem user;
 };
 void declare(dealii::ParameterHandler& prm);
 // The parameters as read; default snapshot times past the end time dropped with a note, one
@@ -40,12 +44,28 @@ struct Run {
   std::string checkpoint_path;
 };
 
+// ---- a problem of the user's own (problem_run.cc, problem_outputs.cc) ----------------------
+struct SpecimenRun {
+  peridynamics::SpecimenResult result;
+  std::vector<std::pair<std::size_t, double>> snapshots; // (output index, actual time)
+  std::size_t lattice_nodes = 0;                         // (removed nodes of shapes included)
+  double peak_rss_mb_ranks = 0.;
+  std::string checkpoint_path;
+};
+SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
+                             const std::string& signature);
+// load_time.csv, probes.csv, planes.csv, damage.csv, energy.csv, crack.h5, summary.json,
+// report.md (rank 0)
+void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run,
+                                int ranks);
+
 // ---- outputs (impact_outputs.cc: snapshots and tables; impact_report.cc) --------------------
 std::string snapshot_name(std::size_t index);
 // one output time's snapshot, written collectively by the ranks (parallel HDF5)
 void write_snapshot(const App& app, const peridynamics::System& s, std::size_t index);
+// cells: the present nodes (0: all `nodes`; a shaped body's box holds removed ones)
 void write_xdmf(const App& app, const std::vector<std::pair<std::size_t, double>>& snaps,
-                std::size_t nodes);
+                std::size_t nodes, std::size_t cells = 0);
 // arrival_times.csv, tracer_velocity.csv, fragments.csv, energy.csv, extra_tracers.csv
 void write_tables(const App& app, const Setup& su, const Run& run);
 // summary.json, the figures, report.md (rank 0)

@@ -130,6 +130,8 @@ Run run_problem(const App& app, const Setup& su, const MpiSession& mpi,
 int main(int argc, char** argv) {
   MpiSession mpi(argc, argv);
   App app("impact", "bond-based peridynamic impact of steel on granite (paper Secs. 5-6)");
+  app.declare_named = declare_problem_sections; // a problem of the user's own: body: NAME ...
+  app.named_sections_help = problem_sections_help();
   return run_workflow(app, [&]() -> int {
     // 1. parameters (nothing runs on invalid input)
     if (!app.parse(argc, argv, declare)) return 0;
@@ -141,6 +143,16 @@ int main(int argc, char** argv) {
     // the checkpoint must match everything but the output/debug choices
     const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
+    if (su.user_problem) { // the problem section's bodies, boundary conditions and probes
+      const SpecimenRun run = run_user_problem(app, su, mpi, signature);
+      if (!root) return 0;
+      for (const auto& s : run.snapshots) app.adopt(snapshot_name(s.first));
+      write_xdmf(app, run.snapshots, run.lattice_nodes, run.result.nodes);
+      write_user_problem_outputs(app, su, run, mpi.ranks());
+      std::filesystem::remove(run.checkpoint_path);
+      std::filesystem::remove(peridynamics::previous_checkpoint_path(run.checkpoint_path));
+      return 0;
+    }
     // 2.-4. bodies, time step, resume, stepping
     const Run run = run_problem(app, su, mpi, signature);
     if (!root) return 0; // every rank holds the same result: rank 0 writes it

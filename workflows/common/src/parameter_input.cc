@@ -452,6 +452,7 @@ bool App::parse(int argc, char** argv,
     if (a == "--help" || a == "-h") {
       print_usage(name_, description_);
       print_help_listing(prm);
+      std::cout << named_sections_help;
       return false;
     } else if (a == "--version") {
       std::cout << version_text(name_);
@@ -477,6 +478,7 @@ bool App::parse(int argc, char** argv,
       input_file_ = a;
     }
   }
+  if (declare_named) first_pass(declare, sets);
   if (!input_file_.empty()) {
     if (!std::filesystem::exists(input_file_))
       throw std::runtime_error("parameter file " + input_file_ + " does not exist");

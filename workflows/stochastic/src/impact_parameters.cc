@@ -224,7 +224,8 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.leave_subsection();
 }
 
-ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time) {
+ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time,
+                                 bool paper_bodies) {
   ImpactSetup s;
   auto& pb = s.problem;
   double speed = 100.;
@@ -286,6 +287,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time)
   prm.leave_subsection();
   o.validate();
   require_in_range("tracers/fit_to", pb.fit_to, pb.fit_from, 1., true);
+  if (!paper_bodies) return s; // a problem of the user's own (problem_parameters.h)
   {
     // the spacing is what the user changed when it does not fit the bodies: name it
     double hmax = 10.;

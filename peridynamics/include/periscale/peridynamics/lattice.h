@@ -66,6 +66,8 @@ struct SetupCut {
   double half = 0.;                    // half thickness [m]; 0: the plane test
   int body = -1;                       // -1: every body
   std::uint8_t mark = bond_broken;     // or bond_cut
+  // a bounded crack (a rectangle: a thin box): only bonds that cross the plane inside it
+  std::optional<Shape> extent = std::nullopt;
 };
 
 // A perturb_reference_positions call, recorded so that any node's reference position can be

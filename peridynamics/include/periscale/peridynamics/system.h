@@ -180,10 +180,12 @@ public:
   // A joint of finite thickness: with s the signed distance of a reference position from the
   // plane, break every intact bond that touches the slab |s| < thickness/2 or crosses it (ends
   // on opposite sides). thickness 0 is the plane itself. Only bonds of `body` (>= 0) or of all
-  // bodies (-1). Returns the number of half-bonds broken.
+  // bodies (-1); with an extent (a thin box: a rectangular crack) only bonds that meet the plane
+  // inside it. Returns the number of half-bonds broken.
   std::size_t break_bonds_through_slab(const std::array<double, 3>& point,
                                        const std::array<double, 3>& normal, double thickness,
-                                       int body = -1, std::uint8_t mark = 1 /*bond_broken*/);
+                                       int body = -1, std::uint8_t mark = 1 /*bond_broken*/,
+                                       const Shape* extent = nullptr);
   // A prescribed velocity or displacement (or a fixed support) on the nodes of a region
   // (boundary_conditions.h); selected and checked at finalize: a condition whose region holds
   // no node, or two conditions on one node, is an error.

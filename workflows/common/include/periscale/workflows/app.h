@@ -37,6 +37,12 @@ public:
   // naive/, keyed by their physics inputs): left out of the end-of-run check for an earlier
   // run's files.
   std::vector<std::string> shared_subfolders;
+  // Parameter files whose lists name the sections that follow (a problem's `body: NAME`):
+  // parse reads the input once with the fixed declarations, passes that handler here to
+  // declare the named sections in prm, then reads it for good (unknown keys are errors again).
+  std::function<void(dealii::ParameterHandler& prm, const dealii::ParameterHandler& listed)>
+      declare_named;
+  std::string named_sections_help; // printed after --help's listing
 
   // Declares (callback), reads the input file and --set overrides, creates the output folder
   // and locks it (OUTPUT/.periscale.lock, held until exit; a second run into the same folder
@@ -86,6 +92,10 @@ private:
   std::string normalize_json(const std::string& text, const std::string& file);
   static std::string demangle_message(const std::string& m);
   void lock_output_folder();
+  // The first pass for declare_named (parameter_first_pass.cc): the file and the --set values
+  // read leniently into a handler of the fixed declarations.
+  void first_pass(const std::function<void(dealii::ParameterHandler&)>& declare,
+                  const std::vector<std::pair<std::string, std::string>>& sets);
 };
 
 // `--version` text: periscale version, git revision, build type, target ISA, dependency versions.

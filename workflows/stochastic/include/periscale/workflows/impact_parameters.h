@@ -29,7 +29,10 @@ struct ImpactSetup {
 // speed_and_end_time = false: the caller sets them per case (studies list several).
 void declare_impact_problem(dealii::ParameterHandler& prm, const ImpactDefaults& d = {},
                             bool speed_and_end_time = true);
-ImpactSetup parse_impact_problem(dealii::ParameterHandler& prm, bool speed_and_end_time = true);
+// paper_bodies = false: the solver, contact and discretization only (the bodies are the
+// problem section's), without the checks of the spacing against geometry/.
+ImpactSetup parse_impact_problem(dealii::ParameterHandler& prm, bool speed_and_end_time = true,
+                                 bool paper_bodies = true);
 
 // The impactor moves along +x at `speed` [m/s].
 void set_impact_speed(peridynamics::ImpactProblem& p, double speed);

@@ -1,0 +1,80 @@
+// A problem of the user's own (the `problem` section): the library's run_specimen with this
+// workflow's observers (snapshots, progress, the debug kill) and its checkpoint.
+#include "impact_workflow.h"
+
+#include <omp.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+namespace periscale::workflows::impact {
+
+using namespace periscale::peridynamics;
+
+SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
+                             const std::string& signature) {
+  const bool root = mpi.rank() == 0;
+  SpecimenProblem p;
+  p.bodies = su.user.bodies;
+  p.boundaries = su.user.boundaries;
+  p.cracks = su.user.cracks;
+  p.points = su.user.points;
+  p.planes = su.user.planes;
+  p.history_samples = su.user.history_samples;
+  p.options = su.problem.options;
+  p.end_time = su.problem.end_time;
+  p.field_times = su.output_times;
+  p.max_energy_growth = su.problem.max_energy_growth;
+  p.energy_interval = su.energy_interval;
+  SpecimenRun run;
+  std::unique_ptr<Progress> prog;
+  bool resumed = false;
+  ImpactObserver obs;
+  obs.start = [&](System& sys, bool was_resumed) {
+    resumed = was_resumed;
+    run.lattice_nodes = sys.size();
+    const std::size_t total = std::size_t(std::llround(p.end_time / sys.dt()));
+    const std::size_t half_bonds = sys.half_bonds(); // collective
+    if (root) {
+      std::size_t present = 0;
+      for (std::size_t i = 0; i < sys.size(); ++i) present += sys.active(i);
+      std::cerr << "[impact] problem of " << p.bodies.size() << " bodies, "
+                << p.boundaries.size() << " boundary conditions: " << present << " nodes ("
+                << sys.size() << " in the bodies' lattice boxes), " << half_bonds
+                << " half-bonds, dt = " << sys.dt() << " s (S = " << p.options.safety_factor
+                << " x " << sys.stable_time_step() << " s), " << omp_get_max_threads()
+                << " thread(s) x " << mpi.ranks() << " rank(s), kernel " << active_kernel_isa()
+                << std::endl;
+      if (resumed) std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done()
+                             << std::endl;
+      prog = std::make_unique<Progress>("impact", total);
+    }
+  };
+  obs.field = [&](const System& sys, std::size_t index) { write_snapshot(app, sys, index); };
+  obs.step = [&](const System& sys) {
+    if (prog) prog->update(sys.steps_done());
+    if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
+  };
+  ImpactControl ctl;
+  ctl.checkpoint_path = run.checkpoint_path = app.output("checkpoint.h5").string();
+  ctl.signature = signature;
+  ctl.checkpoint_interval = su.checkpoint_interval;
+  if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
+  run.result = run_specimen(p, {}, obs, ctl);
+  if (prog) prog->finish();
+  {
+    rusage r{};
+    getrusage(RUSAGE_SELF, &r);
+    const double mine = double(r.ru_maxrss) / 1024.;
+    MPI_Reduce(&mine, &run.peak_rss_mb_ranks, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+  }
+  for (std::size_t k = 0; k < run.result.field_times.size(); ++k)
+    run.snapshots.emplace_back(k, run.result.field_times[k]);
+  return run;
+}
+
+} // namespace periscale::workflows::impact

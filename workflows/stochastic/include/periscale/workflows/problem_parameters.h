@@ -1,0 +1,48 @@
+#pragma once
+// The `problem` section: a user-defined problem in the parameter file (bodies of any shape with
+// their materials and initial velocities, named shapes, boundary conditions, pre-cracks and
+// probes; docs/problem-files.md). The lists in `problem` name the sections that follow
+// (`body: NAME`, `shape: NAME`, `boundary: NAME`, `crack: NAME`, `probe: NAME`): they are read
+// in a first pass (App::parse with declare_named), the named sections declared, and the file
+// read again. With every list empty the workflow poses the paper's problem (geometry/ etc.).
+#include "periscale/peridynamics/specimen_run.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace periscale::workflows {
+
+// problem/ (the lists and the history sampling)
+void declare_problem_lists(dealii::ParameterHandler& prm);
+// One section per name listed in `listed` (a handler holding the first pass's values).
+void declare_problem_sections(dealii::ParameterHandler& prm,
+                              const dealii::ParameterHandler& listed);
+// --help text of the named sections (their keys, defaults and documentation)
+std::string problem_sections_help();
+
+// Whether the file defines its own problem (problem/bodies is not empty).
+bool has_user_problem(dealii::ParameterHandler& prm);
+
+// Everything of the problem sections, validated: names resolved (a body, shape or boundary that
+// does not exist is an error naming the entry), shapes checked, bodies that overlap refused.
+// Relative table files are read from base_dir (the parameter file's folder). Solver options,
+// end time and output times are the caller's.
+struct UserProblem {
+  std::vector<peridynamics::BodySpec> bodies;
+  std::vector<peridynamics::PrescribedMotion> boundaries;
+  std::vector<peridynamics::PreCrack> cracks;
+  std::vector<peridynamics::PointProbe> points;   // point probes and the points of lines
+  std::vector<std::string> point_probe_of;        // per point: the probe it belongs to
+  std::vector<peridynamics::PlaneProbe> planes;
+  std::size_t history_samples = 500;
+};
+UserProblem parse_user_problem(dealii::ParameterHandler& prm, const std::filesystem::path& base_dir);
+
+// Table 1 materials by name ("westerly_granite", "steel_4340"): the values the impact
+// workflow's column/ and impactor/ sections default to, bit for bit.
+peridynamics::Material table1_material(const std::string& preset, const std::string& where);
+
+} // namespace periscale::workflows

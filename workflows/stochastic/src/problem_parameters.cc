@@ -1,0 +1,668 @@
+// The `problem` section and its named sections (problem_parameters.h; docs/problem-files.md).
+#include "periscale/workflows/problem_parameters.h"
+
+#include "periscale/core/errors.h"
+#include "periscale/workflows/app.h"
+#include "periscale/workflows/impact_parameters.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+namespace periscale::workflows {
+
+using namespace periscale::peridynamics;
+namespace P = dealii::Patterns;
+using dealii::ParameterHandler;
+
+namespace {
+
+// the kinds of named section, in the order of problem/'s lists
+struct NamedKind {
+  const char* list;   // entry of problem/
+  const char* prefix; // section "prefix: NAME"
+};
+constexpr NamedKind kinds[] = {{"bodies", "body"},
+                               {"shapes", "shape"},
+                               {"boundary_conditions", "boundary"},
+                               {"cracks", "crack"},
+                               {"probes", "probe"}};
+
+std::string section(const char* prefix, const std::string& name) {
+  return std::string(prefix).append(": ").append(name);
+}
+
+// The names of one list, checked: distinct, letters, digits and underscores (they become
+// section names and CSV column names).
+std::vector<std::string> names_of(const std::string& value, const std::string& entry) {
+  const auto names = split_list(value);
+  static const std::regex ok("[A-Za-z][A-Za-z0-9_]*");
+  for (const auto& n : names)
+    if (!std::regex_match(n, ok))
+      throw InvalidParameter(entry, n,
+                             "names of letters, digits and underscores, starting with a letter");
+  require_distinct(entry, names);
+  return names;
+}
+
+void declare_geometry(ParameterHandler& prm, const std::string& default_shape) {
+  prm.declare_entry("shape", default_shape, P::Selection("box|cylinder|sphere|union|difference"),
+                    "box (corner, size), cylinder (centre, axis, radius, length), sphere (centre, "
+                    "radius), union or difference of the shape: sections named in parts (a "
+                    "difference keeps what lies in the first part and in none of the others: "
+                    "holes, notches).");
+  prm.declare_entry("corner", "0, 0, 0", P::Anything(), "box: min corner x, y, z [m].");
+  prm.declare_entry("size", "0.01, 0.01, 0.01", P::Anything(), "box: edge lengths x, y, z [m].");
+  prm.declare_entry("centre", "0, 0, 0", P::Anything(),
+                    "cylinder (middle of its axis), sphere: x, y, z [m].");
+  prm.declare_entry("axis", "0, 0, 1", P::Anything(), "cylinder: axis direction x, y, z.");
+  prm.declare_entry("radius", "0.005", P::Double(0., 10.), "cylinder, sphere: radius [m].");
+  prm.declare_entry("length", "0.01", P::Double(0., 10.), "cylinder: length along the axis [m].");
+  prm.declare_entry("parts", "", P::Anything(),
+                    "union, difference: names of shape: sections (problem/shapes).");
+}
+
+void declare_body(ParameterHandler& prm) {
+  prm.declare_entry("material", "westerly_granite",
+                    P::Selection("westerly_granite|steel_4340|custom"),
+                    "A Table 1 material (westerly_granite, steel_4340: the impact workflow's "
+                    "column/ and impactor/ defaults), or custom (density, bulk_sound_speed, "
+                    "yield_strength, critical_stretch and shear_modulus below are then required). "
+                    "An entry below set for a preset replaces the preset's value.");
+  prm.declare_entry("density", "", P::Anything(), "Mass density [kg/m^3], in (0, 1e5].");
+  prm.declare_entry("bulk_sound_speed", "", P::Anything(),
+                    "Bulk sound speed sqrt(K/rho) [m/s], in (0, 1e5].");
+  prm.declare_entry("yield_strength", "", P::Anything(), "Yield strength Y [Pa], > 0.");
+  prm.declare_entry("critical_stretch", "", P::Anything(), "Critical bond stretch s0 [-], > 0.");
+  prm.declare_entry("shear_modulus", "", P::Anything(),
+                    "Shear modulus G [Pa], > 0 (solver/bond_model = lps only).");
+  prm.declare_entry("compressive_yield_ratio", "", P::Anything(),
+                    "Y_c / Y [-], in (0, 1e6] (preset and custom default 1).");
+  prm.declare_entry("velocity", "0, 0, 0", P::Anything(), "Initial velocity x, y, z [m/s].");
+  declare_geometry(prm, "box");
+}
+
+void declare_boundary(ParameterHandler& prm) {
+  prm.declare_entry("region", "", P::Anything(),
+                    "The nodes it holds: 'body NAME' (every node of a body), 'face F of NAME' "
+                    "(F one of -x, +x, -y, +y, -z, +z: the layer of nodes within one spacing of "
+                    "that face of the body's box), or 'shape NAME' (the nodes inside a shape: "
+                    "section, of the body given in `body`, or of every body).");
+  prm.declare_entry("body", "", P::Anything(),
+                    "With region 'shape NAME': only this body's nodes (empty: every body's).");
+  prm.declare_entry("kind", "velocity", P::Selection("velocity|displacement|fixed"),
+                    "velocity [m/s] or displacement from the reference position [m] per "
+                    "component, times the time function; fixed: zero velocity on every "
+                    "component (a support).");
+  prm.declare_entry("prescribed", "-, -, -", P::Anything(),
+                    "x, y, z: a number, or '-' for a free component (e.g. '-, -0.1, -': a "
+                    "push along -y, free laterally).");
+  prm.declare_entry("time_function", "constant", P::Anything(),
+                    "constant | ramp T0 T1 (0 before T0 [s], linear to 1 at T1, 1 after) | table "
+                    "FILE.csv (two columns t [s], f; piecewise linear, held at the ends; a "
+                    "relative path is read from the parameter file's folder).");
+}
+
+void declare_crack(ParameterHandler& prm) {
+  prm.declare_entry("point", "0, 0, 0", P::Anything(), "A point of the crack plane x, y, z [m].");
+  prm.declare_entry("normal", "1, 0, 0", P::Anything(), "The plane's normal x, y, z.");
+  prm.declare_entry("thickness", "0", P::Double(0., 1.),
+                    "[m]: the bonds touching the slab |s| < thickness / 2 break too (0: the bonds "
+                    "crossing the plane).");
+  prm.declare_entry("extent", "", P::Anything(),
+                    "A shape: section: only bonds meeting the plane inside it break (a thin box: "
+                    "a rectangular crack, a notch); empty: the whole plane.");
+  prm.declare_entry("body", "", P::Anything(), "Only this body's bonds (empty: every body's).");
+  prm.declare_entry("closed", "false", P::Bool(),
+                    "A closed crack carries compression (bond_cut); open: contact only.");
+}
+
+void declare_probe(ParameterHandler& prm) {
+  prm.declare_entry("kind", "point", P::Selection("point|line|plane"),
+                    "point: displacement and velocity of the node nearest `point`; line: `count` "
+                    "points from `point` to `to`; plane: mass-weighted mean velocity of the nodes "
+                    "within h/2 of the plane through `point` with `normal`.");
+  prm.declare_entry("point", "0, 0, 0", P::Anything(), "x, y, z [m] (reference configuration).");
+  prm.declare_entry("to", "0, 0, 0", P::Anything(), "line: end point x, y, z [m].");
+  prm.declare_entry("count", "10", P::Integer(2, 10000), "line: number of points.");
+  prm.declare_entry("normal", "1, 0, 0", P::Anything(), "plane: normal x, y, z.");
+  prm.declare_entry("body", "", P::Anything(), "plane: only this body's nodes (empty: all).");
+}
+
+const std::map<std::string, std::function<void(ParameterHandler&)>>& declarers() {
+  static const std::map<std::string, std::function<void(ParameterHandler&)>> d{
+      {"body", declare_body},
+      {"shape", [](ParameterHandler& p) { declare_geometry(p, "box"); }},
+      {"boundary", declare_boundary},
+      {"crack", declare_crack},
+      {"probe", declare_probe}};
+  return d;
+}
+
+// an optional number of a named section ("" -> fallback)
+double number_or(ParameterHandler& prm, const std::string& key, const std::string& where,
+                 double fallback, double lo, double hi, bool lo_open) {
+  const std::string v = prm.get(key);
+  if (v.empty()) return fallback;
+  double x = NAN;
+  try {
+    std::size_t used = 0;
+    x = std::stod(v, &used);
+    if (used != v.size()) x = NAN;
+  } catch (const std::exception&) {
+  }
+  if (!std::isfinite(x))
+    throw InvalidParameter(where, v, "a number in " + std::string(lo_open ? "(" : "[") +
+                                         format_double(lo) + ", " + format_double(hi) + "]");
+  require_in_range(where, x, lo, hi, lo_open, false);
+  return x;
+}
+
+std::array<double, 3> unit_or_error(const std::array<double, 3>& v, const std::string& where,
+                                    const std::string& text) {
+  const double n = std::hypot(v[0], v[1], v[2]);
+  if (!(n > 0.)) throw InvalidParameter(where, text, "a nonzero direction x, y, z");
+  return v;
+}
+
+struct Reader {
+  ParameterHandler& prm;
+  std::filesystem::path base;
+  std::map<std::string, std::size_t> body_index;
+  std::vector<std::string> shape_names;
+  std::map<std::string, Shape> shapes; // resolved
+  std::set<std::string> resolving;     // cycle check
+
+  // The geometry of the current section; `where` is its path ("shape: hole").
+  Shape geometry(const std::string& where) {
+    const std::string kind = prm.get("shape");
+    Shape s;
+    if (kind == "box") {
+      s = Shape::box(parse3(prm.get("corner"), where + "/corner"),
+                     parse3(prm.get("size"), where + "/size"));
+    } else if (kind == "cylinder") {
+      const auto axis = parse3(prm.get("axis"), where + "/axis");
+      s = Shape::cylinder(parse3(prm.get("centre"), where + "/centre"),
+                          unit_or_error(axis, where + "/axis", prm.get("axis")),
+                          prm.get_double("radius"), prm.get_double("length"));
+    } else if (kind == "sphere") {
+      s = Shape::sphere(parse3(prm.get("centre"), where + "/centre"), prm.get_double("radius"));
+    } else {
+      const auto names = split_list(prm.get("parts"));
+      if (names.empty() || (kind == "difference" && names.size() < 2))
+        throw InvalidParameter(where + "/parts", prm.get("parts"),
+                               kind == "union" ? "one or more shape: names (problem/shapes)"
+                                               : "two or more shape: names: the first minus "
+                                                 "the others");
+      const std::string leaf_where = where; // (prm leaves and re-enters below)
+      std::vector<Shape> parts;
+      for (const auto& n : names) parts.push_back(named_shape(n, leaf_where + "/parts"));
+      if (kind == "union") {
+        s = Shape::union_of(std::move(parts));
+      } else {
+        Shape first = parts.front();
+        parts.erase(parts.begin());
+        s = Shape::difference(std::move(first), std::move(parts));
+      }
+    }
+    validate(s, where);
+    return s;
+  }
+
+  // A shape: section by name (from any section: prm is left at the top level and restored).
+  Shape named_shape(const std::string& name, const std::string& entry) {
+    if (std::find(shape_names.begin(), shape_names.end(), name) == shape_names.end())
+      throw InvalidParameter(entry, name,
+                             "a name listed in problem/shapes (" +
+                                 (shape_names.empty() ? std::string("none")
+                                                      : join(shape_names)) +
+                                 ")");
+    if (auto it = shapes.find(name); it != shapes.end()) return it->second;
+    if (!resolving.insert(name).second)
+      throw InvalidParameter(entry, name, "shapes that do not contain themselves",
+                             "the parts of shape: " + name + " lead back to it");
+    // named sections are entered from the top level: leave the caller's, come back after
+    const std::vector<std::string> path = stack;
+    while (!stack.empty()) leave();
+    enter(section("shape", name));
+    Shape s = geometry(section("shape", name));
+    leave();
+    for (const auto& p : path) enter(p);
+    resolving.erase(name);
+    shapes[name] = s;
+    return s;
+  }
+
+  std::vector<std::string> stack; // the sections entered through enter()
+  void enter(const std::string& s) {
+    prm.enter_subsection(s);
+    stack.push_back(s);
+  }
+  void leave() {
+    prm.leave_subsection();
+    stack.pop_back();
+  }
+
+  static std::string join(const std::vector<std::string>& v) {
+    std::string o;
+    for (const auto& x : v) o.append(o.empty() ? "" : ", ").append(x);
+    return o;
+  }
+
+  int body_or_all(const std::string& value, const std::string& entry) const {
+    if (value.empty()) return -1;
+    const auto it = body_index.find(value);
+    if (it == body_index.end()) {
+      std::vector<std::string> names;
+      for (const auto& [n, i] : body_index) names.push_back(n);
+      throw InvalidParameter(entry, value, "a name listed in problem/bodies (" + join(names) +
+                                               ")");
+    }
+    return int(it->second);
+  }
+};
+
+TimeFunction parse_time_function(const std::string& text, const std::string& where,
+                                 const std::filesystem::path& base) {
+  std::istringstream in(text);
+  std::string kind;
+  in >> kind;
+  TimeFunction f;
+  const std::string allowed = "constant | ramp T0 T1 | table FILE.csv";
+  if (kind == "constant") {
+    std::string rest;
+    if (in >> rest) throw InvalidParameter(where, text, allowed);
+  } else if (kind == "ramp") {
+    f.kind = TimeFunctionKind::ramp;
+    std::string a, b, rest;
+    if (!(in >> a >> b) || (in >> rest)) throw InvalidParameter(where, text, allowed);
+    try {
+      f.t0 = std::stod(a), f.t1 = std::stod(b);
+    } catch (const std::exception&) {
+      throw InvalidParameter(where, text, "ramp T0 T1 with times T0 < T1 [s]");
+    }
+  } else if (kind == "table") {
+    f.kind = TimeFunctionKind::table;
+    std::string file;
+    std::getline(in >> std::ws, file);
+    if (file.empty()) throw InvalidParameter(where, text, allowed);
+    std::filesystem::path path(file);
+    if (path.is_relative()) path = base / path;
+    std::ifstream csv(path);
+    if (!csv) throw InvalidParameter(where, text, "a readable CSV file", path.string() + " not found");
+    std::string line;
+    for (int lineno = 1; std::getline(csv, line); ++lineno) {
+      if (line.empty() || line[0] == '#') continue;
+      std::replace(line.begin(), line.end(), ',', ' ');
+      std::istringstream ls(line);
+      std::string ta, fa;
+      ls >> ta >> fa;
+      if (ta.empty()) continue;
+      double t = NAN, v = NAN;
+      try {
+        t = std::stod(ta), v = std::stod(fa);
+      } catch (const std::exception&) {
+        if (f.times.empty() && lineno == 1) continue; // a header line
+        throw InvalidParameter(where, text, "a CSV of two numbers per line (t [s], f)",
+                               path.string() + ":" + std::to_string(lineno) + ": '" + line + "'");
+      }
+      f.times.push_back(t);
+      f.values.push_back(v);
+    }
+  } else {
+    throw InvalidParameter(where, text, allowed);
+  }
+  f.validate(where);
+  return f;
+}
+
+} // namespace
+
+Material table1_material(const std::string& preset, const std::string& where) {
+  // the round trip through the text the impact workflow's sections default to (declare_material:
+  // std::to_string, and 12 digits for G and the yield ratio), so that a problem file that poses
+  // the paper's problem gives the default run bit for bit
+  const auto txt = [](double v) { return std::stod(std::to_string(v)); };
+  const auto num12 = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(12) << v;
+    return std::stod(o.str());
+  };
+  Material base;
+  double c = 0.;
+  if (preset == "westerly_granite") {
+    base = Material::westerly_granite(), c = 3750.;
+  } else if (preset == "steel_4340") {
+    base = Material::steel_4340(), c = 3212.;
+  } else {
+    throw InvalidParameter(where, preset, "westerly_granite, steel_4340 or custom");
+  }
+  Material m = Material::from_sound_speed(base.name, txt(base.density), txt(c),
+                                          txt(base.yield_strength), txt(base.critical_stretch));
+  m.shear_modulus = num12(base.shear_modulus);
+  m.compressive_yield_ratio = num12(base.compressive_yield_ratio);
+  return m;
+}
+
+void declare_problem_lists(ParameterHandler& prm) {
+  prm.enter_subsection("problem");
+  prm.declare_entry("bodies", "", P::Anything(),
+                    "Names of the bodies of a problem of your own, each defined in a section "
+                    "'body: NAME' (material, shape, velocity). Empty: the paper's steel block on "
+                    "a granite column (geometry/, impactor/, column/, impact/). See "
+                    "docs/problem-files.md and examples/problems/.");
+  prm.declare_entry("shapes", "", P::Anything(),
+                    "Names of 'shape: NAME' sections: parts of union and difference bodies, "
+                    "boundary regions, crack extents.");
+  prm.declare_entry("boundary_conditions", "", P::Anything(),
+                    "Names of 'boundary: NAME' sections: prescribed velocity or displacement "
+                    "per component with a time function, or a fixed support, on a region; the "
+                    "reaction force of each is recorded (load_time.csv).");
+  prm.declare_entry("cracks", "", P::Anything(),
+                    "Names of 'crack: NAME' sections: pre-cracks (planes, rectangles).");
+  prm.declare_entry("probes", "", P::Anything(),
+                    "Names of 'probe: NAME' sections: points, lines and planes recorded on "
+                    "history_samples equal intervals (probes.csv, planes.csv).");
+  prm.declare_entry("history_samples", "500", P::Integer(1, 1000000),
+                    "Reactions, probes and damage are recorded on this many equal intervals "
+                    "of the run.");
+  prm.leave_subsection();
+}
+
+void declare_problem_sections(ParameterHandler& prm, const ParameterHandler& listed) {
+  auto& l = const_cast<ParameterHandler&>(listed); // (get needs enter_subsection)
+  l.enter_subsection("problem");
+  std::vector<std::pair<std::string, std::vector<std::string>>> found;
+  for (const auto& k : kinds) {
+    std::vector<std::string> names;
+    try {
+      names = names_of(l.get(k.list), std::string("problem/") + k.list);
+    } catch (const std::exception&) {
+      // reported by the second pass, which parses the same value
+    }
+    found.emplace_back(k.prefix, names);
+  }
+  l.leave_subsection();
+  for (const auto& [prefix, names] : found)
+    for (const auto& n : names) {
+      prm.enter_subsection(section(prefix.c_str(), n));
+      declarers().at(prefix)(prm);
+      prm.leave_subsection();
+    }
+}
+
+std::string problem_sections_help() {
+  std::ostringstream o;
+  o << "\nNamed sections of a problem of your own (one per name in the problem/ lists; "
+       "docs/problem-files.md):\n";
+  for (const auto& k : kinds) {
+    ParameterHandler t;
+    t.enter_subsection(section(k.prefix, "NAME"));
+    declarers().at(k.prefix)(t);
+    t.leave_subsection();
+    std::ostringstream s;
+    t.print_parameters(s, ParameterHandler::PRM);
+    std::istringstream in(s.str());
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) o << "  # " << line << "\n"; // (not a --help entry of the workflow)
+  }
+  return o.str();
+}
+
+bool has_user_problem(ParameterHandler& prm) {
+  prm.enter_subsection("problem");
+  const bool any = !split_list(prm.get("bodies")).empty();
+  prm.leave_subsection();
+  return any;
+}
+
+namespace {
+
+BodySpec parse_body(Reader& r, const std::string& name) {
+  const std::string where = section("body", name);
+  ParameterHandler& prm = r.prm;
+  r.enter(where);
+  BodySpec b;
+  b.name = name;
+  const std::string preset = prm.get("material");
+  const bool custom = preset == "custom";
+  const Material base = custom ? Material{} : table1_material(preset, where + "/material");
+  const auto need = [&](const std::string& key) {
+    if (custom && prm.get(key).empty())
+      throw InvalidParameter(where + "/" + key, "", "a value (material = custom)");
+  };
+  for (const char* key : {"density", "bulk_sound_speed", "yield_strength", "critical_stretch",
+                          "shear_modulus"})
+    need(key);
+  const double c0 = custom ? 0. : std::sqrt(base.bulk_modulus / base.density);
+  const double rho = number_or(prm, "density", where + "/density", base.density, 0., 1e5, true);
+  const double c = number_or(prm, "bulk_sound_speed", where + "/bulk_sound_speed", c0, 0., 1e5,
+                             true);
+  const double Y = number_or(prm, "yield_strength", where + "/yield_strength",
+                             base.yield_strength, 0., 1e15, true);
+  const double s0 = number_or(prm, "critical_stretch", where + "/critical_stretch",
+                              base.critical_stretch, 0., 10., true);
+  const double G = number_or(prm, "shear_modulus", where + "/shear_modulus", base.shear_modulus,
+                             0., 1e15, true);
+  const double ratio = number_or(prm, "compressive_yield_ratio",
+                                 where + "/compressive_yield_ratio",
+                                 custom ? 1. : base.compressive_yield_ratio, 0., 1e6, true);
+  // a preset untouched keeps its modulus bit for bit (c0 above is rounded)
+  const bool same_modulus = !custom && prm.get("density").empty() &&
+                            prm.get("bulk_sound_speed").empty();
+  b.material = same_modulus ? base : Material::from_sound_speed(name, rho, c, Y, s0);
+  b.material.name = custom ? name : base.name;
+  b.material.yield_strength = Y;
+  b.material.critical_stretch = s0;
+  b.material.shear_modulus = G;
+  b.material.compressive_yield_ratio = ratio;
+  b.material.validate(where);
+  b.velocity = parse3(prm.get("velocity"), where + "/velocity");
+  const std::string kind = prm.get("shape");
+  Shape s = r.geometry(where);
+  if (kind == "box") {
+    b.corner = s.corner, b.size = s.size; // a plain box body: the paper's path, bit for bit
+  } else {
+    b.shape = s;
+  }
+  r.leave();
+  return b;
+}
+
+PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserProblem& up,
+                                double h) {
+  const std::string where = section("boundary", name);
+  ParameterHandler& prm = r.prm;
+  r.enter(where);
+  PrescribedMotion c;
+  c.name = name;
+  const std::string region = prm.get("region");
+  std::istringstream in(region);
+  std::string how, a, of, target, rest;
+  in >> how >> a;
+  const std::string allowed = "'body NAME', 'face F of NAME' (F: -x, +x, -y, +y, -z, +z) or "
+                              "'shape NAME'";
+  if (how == "body" && !a.empty() && !(in >> rest)) {
+    c.body = r.body_or_all(a, where + "/region");
+    const auto& b = up.bodies[std::size_t(c.body)];
+    const auto bb = b.shape ? bounding_box(*b.shape)
+                            : std::array<std::array<double, 3>, 2>{
+                                  {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
+                                              b.corner[2] + b.size[2]}}};
+    std::array<double, 3> lo{}, sz{};
+    for (int d = 0; d < 3; ++d) lo[d] = bb[0][d] - h, sz[d] = bb[1][d] - bb[0][d] + 2. * h;
+    c.region = Shape::box(lo, sz);
+  } else if (how == "face" && (in >> of >> target) && of == "of" && !(in >> rest)) {
+    static const std::map<std::string, std::pair<int, int>> faces{
+        {"-x", {0, -1}}, {"+x", {0, 1}}, {"-y", {1, -1}}, {"+y", {1, 1}}, {"-z", {2, -1}},
+        {"+z", {2, 1}}};
+    const auto f = faces.find(a);
+    if (f == faces.end()) throw InvalidParameter(where + "/region", region, allowed);
+    c.body = r.body_or_all(target, where + "/region");
+    const auto& b = up.bodies[std::size_t(c.body)];
+    // the body's lattice box: n = round(size / h) cells from the corner (as the Lattice)
+    std::array<double, 3> lo{}, hi{};
+    const auto bb = b.shape ? bounding_box(*b.shape)
+                            : std::array<std::array<double, 3>, 2>{
+                                  {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
+                                              b.corner[2] + b.size[2]}}};
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = bb[0][d];
+      hi[d] = lo[d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
+    }
+    const int ax = f->second.first;
+    std::array<double, 3> corner{}, size{};
+    for (int d = 0; d < 3; ++d) corner[d] = lo[d] - 0.5 * h, size[d] = hi[d] - lo[d] + h;
+    // the outermost layer: its nodes lie h/2 inside the face, the next layer's 3h/2
+    corner[ax] = f->second.second < 0 ? lo[ax] : hi[ax] - h;
+    size[ax] = h;
+    c.region = Shape::box(corner, size);
+  } else if (how == "shape" && !a.empty() && !(in >> rest)) {
+    c.region = r.named_shape(a, where + "/region");
+    c.body = r.body_or_all(prm.get("body"), where + "/body");
+  } else {
+    throw InvalidParameter(where + "/region", region, allowed);
+  }
+  const std::string kind = prm.get("kind");
+  if (kind == "fixed") {
+    c.kind = PrescribedKind::velocity;
+    c.constrained = {true, true, true};
+    c.value = {0., 0., 0.};
+  } else {
+    c.kind = kind == "velocity" ? PrescribedKind::velocity : PrescribedKind::displacement;
+    const std::string v = prm.get("prescribed");
+    const auto items = split_list(v);
+    const std::string what = kind == "velocity" ? "[m/s]" : "[m]";
+    if (items.size() != 3)
+      throw InvalidParameter(where + "/prescribed", v, "three components x, y, z " + what +
+                                                      ", each a number or '-' (free)");
+    bool any = false;
+    for (std::size_t d = 0; d < 3; ++d) {
+      c.constrained[d] = items[d] != "-";
+      any = any || c.constrained[d];
+      if (!c.constrained[d]) continue;
+      try {
+        std::size_t used = 0;
+        c.value[d] = std::stod(items[d], &used);
+        if (used != items[d].size() || !std::isfinite(c.value[d])) throw std::invalid_argument("");
+      } catch (const std::exception&) {
+        throw InvalidParameter(where + "/prescribed", v, "three components x, y, z " + what +
+                                                        ", each a finite number or '-' (free)");
+      }
+    }
+    if (!any)
+      throw InvalidParameter(where + "/prescribed", v, "at least one constrained component",
+                             "'-' everywhere constrains nothing");
+  }
+  c.time_function = parse_time_function(prm.get("time_function"), where + "/time_function",
+                                        r.base);
+  c.validate(where);
+  r.leave();
+  return c;
+}
+
+PreCrack parse_crack(Reader& r, const std::string& name) {
+  const std::string where = section("crack", name);
+  ParameterHandler& prm = r.prm;
+  r.enter(where);
+  PreCrack c;
+  c.name = name;
+  c.point = parse3(prm.get("point"), where + "/point");
+  c.normal = unit_or_error(parse3(prm.get("normal"), where + "/normal"), where + "/normal",
+                           prm.get("normal"));
+  c.thickness = prm.get_double("thickness");
+  c.closed = prm.get_bool("closed");
+  c.body = r.body_or_all(prm.get("body"), where + "/body");
+  if (!prm.get("extent").empty()) c.extent = r.named_shape(prm.get("extent"), where + "/extent");
+  r.leave();
+  return c;
+}
+
+void parse_probe(Reader& r, const std::string& name, UserProblem& up) {
+  const std::string where = section("probe", name);
+  ParameterHandler& prm = r.prm;
+  r.enter(where);
+  const std::string kind = prm.get("kind");
+  const auto p = parse3(prm.get("point"), where + "/point");
+  if (kind == "point") {
+    up.points.push_back({name, p});
+    up.point_probe_of.push_back(name);
+  } else if (kind == "line") {
+    const auto q = parse3(prm.get("to"), where + "/to");
+    const long n = prm.get_integer("count");
+    for (long k = 0; k < n; ++k) {
+      const double t = double(k) / double(n - 1);
+      up.points.push_back({name + "_" + std::to_string(k),
+                           {p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]),
+                            p[2] + t * (q[2] - p[2])}});
+      up.point_probe_of.push_back(name);
+    }
+  } else {
+    PlaneProbe pl;
+    pl.name = name;
+    pl.point = p;
+    pl.normal = unit_or_error(parse3(prm.get("normal"), where + "/normal"), where + "/normal",
+                              prm.get("normal"));
+    pl.body = r.body_or_all(prm.get("body"), where + "/body");
+    up.planes.push_back(pl);
+  }
+  r.leave();
+}
+
+} // namespace
+
+UserProblem parse_user_problem(ParameterHandler& prm, const std::filesystem::path& base_dir) {
+  prm.enter_subsection("problem");
+  std::map<std::string, std::vector<std::string>> names;
+  for (const auto& k : kinds) names[k.prefix] = names_of(prm.get(k.list), std::string("problem/") + k.list);
+  UserProblem up;
+  up.history_samples = std::size_t(prm.get_integer("history_samples"));
+  prm.leave_subsection();
+  prm.enter_subsection("discretization");
+  const double h = prm.get_double("spacing");
+  prm.leave_subsection();
+  Reader r{prm, base_dir, {}, names["shape"], {}, {}, {}};
+  for (const auto& n : names["body"]) {
+    r.body_index[n] = up.bodies.size();
+    up.bodies.push_back(parse_body(r, n));
+  }
+  for (const auto& n : names["shape"]) r.named_shape(n, "problem/shapes"); // each checked
+  // bodies whose lattice boxes overlap (n = round(size / h) cells from the corner) are refused
+  // here, naming both: a body's nodes fill its own box
+  const auto box_of = [&](const BodySpec& b) {
+    std::array<std::array<double, 3>, 2> bb =
+        b.shape ? bounding_box(*b.shape)
+                : std::array<std::array<double, 3>, 2>{
+                      {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
+                                  b.corner[2] + b.size[2]}}};
+    for (int d = 0; d < 3; ++d)
+      bb[1][d] = bb[0][d] +
+                 double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
+    return bb;
+  };
+  for (std::size_t a = 0; a < up.bodies.size(); ++a)
+    for (std::size_t c = a + 1; c < up.bodies.size(); ++c) {
+      const auto A = box_of(up.bodies[a]), C = box_of(up.bodies[c]);
+      bool overlap = true;
+      for (int d = 0; d < 3; ++d)
+        if (std::min(A[1][d], C[1][d]) - std::max(A[0][d], C[0][d]) <= 0.01 * h) overlap = false;
+      if (overlap)
+        throw InvalidParameter(
+            section("body", up.bodies[c].name) + "/shape", "overlaps body " + up.bodies[a].name,
+            "bodies whose lattice boxes do not overlap",
+            "each body fills the lattice of its bounding box (rounded to whole spacings of " +
+                format_double(h) + " m)");
+    }
+  for (const auto& n : names["boundary"]) up.boundaries.push_back(parse_boundary(r, n, up, h));
+  for (const auto& n : names["crack"]) up.cracks.push_back(parse_crack(r, n));
+  for (const auto& n : names["probe"]) parse_probe(r, n, up);
+  return up;
+}
+
+} // namespace periscale::workflows
