@@ -20,6 +20,9 @@ include(GNUInstallDirs)
 
 option(PERISCALE_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PERISCALE_BUILD_BENCH "Build the benchmarks in bench/" ON)
+# deal.II's headers take ~5 s of compiler time per source that includes them (2-core CI machine):
+# precompiled once per target, they are parsed once (cmake/PeriscalePch.cmake)
+option(PERISCALE_PCH "Precompile the deal.II headers of the targets that include them" ON)
 option(PERISCALE_NATIVE "Compile the peridynamics library with -march=native (binaries then run only on CPUs like the build machine's)" OFF)
 set(PERISCALE_ARCH "x86-64-v2" CACHE STRING
     "Target ISA of the peridynamics library when PERISCALE_NATIVE is off (the bond kernel is also built for x86-64-v3 and -v4 and chosen at run time)")
@@ -35,6 +38,7 @@ endif()
 
 include(cmake/PeriscaleDependencies.cmake)
 include(cmake/PeriscaleWarnings.cmake)
+include(cmake/PeriscalePch.cmake)
 
 add_subdirectory(core)
 add_subdirectory(randomfields)

@@ -10,3 +10,10 @@ target_include_directories(periscale_homogenization PUBLIC
 set_target_properties(periscale_homogenization PROPERTIES EXPORT_NAME homogenization)
 target_link_libraries(periscale_homogenization PUBLIC periscale::randomfields OpenMP::OpenMP_CXX MPI::MPI_CXX
                       PRIVATE periscale::dealii periscale::options Eigen3::Eigen)
+periscale_pch(periscale_homogenization <deal.II/base/quadrature_lib.h> <deal.II/base/tensor.h>
+  <deal.II/grid/tria.h> <deal.II/grid/grid_generator.h> <deal.II/dofs/dof_handler.h>
+  <deal.II/dofs/dof_tools.h> <deal.II/fe/fe_q.h> <deal.II/fe/fe_system.h> <deal.II/fe/fe_values.h>
+  <deal.II/lac/affine_constraints.h> <deal.II/lac/dynamic_sparsity_pattern.h>
+  <deal.II/lac/full_matrix.h> <deal.II/lac/sparse_matrix.h> <deal.II/lac/sparsity_pattern.h>
+  <deal.II/lac/sparse_direct.h> <deal.II/lac/vector.h> <deal.II/lac/trilinos_vector.h>
+  <deal.II/lac/trilinos_sparse_matrix.h> <deal.II/lac/trilinos_precondition.h>)

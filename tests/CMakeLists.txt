@@ -276,6 +276,15 @@ add_test(NAME workflow.bounds_convergence.hdf5_windows_and_sizes
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_bounds_hdf5.sh
           $<TARGET_FILE_DIR:bounds_convergence> ${CMAKE_CURRENT_BINARY_DIR}/wf_bc_hdf5)
 set_tests_properties(workflow.bounds_convergence.hdf5_windows_and_sizes PROPERTIES TIMEOUT 300)
+# User-defined problems (the problem section): every feature, resume, 2 ranks, the paper's
+# problem as a file, bad problem files, the examples against their references.
+foreach(mode features paper errors examples)
+  add_test(NAME workflow.problem.${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_problem_files.sh ${mode}
+            $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_problem_${mode}
+            ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(workflow.problem.${mode} PROPERTIES TIMEOUT 600)
+endforeach()
 # Bad values for every numeric/list parameter of every workflow (huge and duplicate values in CI; run the
 # script without --kinds for the full table, about 11 min on 2 cores).
 add_test(NAME workflow.fuzz_parameters

@@ -21,6 +21,7 @@ target_compile_definitions(periscale_workflow_common PRIVATE
   PERISCALE_VERSION="${PROJECT_VERSION}"
   PERISCALE_BUILD_TYPE="${CMAKE_BUILD_TYPE}"
   PERISCALE_TARGET_ISA="${_periscale_isa}")
+periscale_pch(periscale_workflow_common <deal.II/base/parameter_handler.h>)
 
 add_subdirectory(random_fields)
 add_subdirectory(stochastic)

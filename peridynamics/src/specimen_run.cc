@@ -17,7 +17,7 @@ void SpecimenProblem::validate() const {
   options.validate();
   if (bodies.empty()) throw InvalidParameter("problem/bodies", "", "at least one body");
   require_in_range("solver/end_time", end_time, 0., 1., true);
-  require_in_range("output/history_samples", double(history_samples), 1., 1e6);
+  require_in_range("problem/history_samples", double(history_samples), 1., 1e6);
   require_in_range("solver/max_energy_growth", max_energy_growth, 0., 1e3, true);
   require_in_range("output/energy_interval", double(energy_interval), 1., 1e9);
   for (double t : field_times) require_in_range("output/times", t, 0., end_time);
@@ -43,8 +43,9 @@ namespace {
 // Records the histories; every method is called on every rank alike (several are collective).
 class SpecimenRecorder {
 public:
-  SpecimenRecorder(System& sys, const SpecimenProblem& p, SpecimenResult& r)
-      : sys_(sys), p_(p), r_(r) {
+  // samples: the history intervals, at most one per step
+  SpecimenRecorder(System& sys, const SpecimenProblem& p, SpecimenResult& r, std::size_t samples)
+      : sys_(sys), p_(p), r_(r), samples_(samples) {
     for (const auto& q : p.points) r.point_nodes.push_back(sys.nearest_node(q.point));
     for (auto i : r.point_nodes) point_ref_.push_back(sys.reference_position(i));
     const double h = sys.options().spacing;
@@ -66,8 +67,8 @@ public:
       }
       r.plane_nodes.push_back(std::size_t(sys.domain().sum(count)));
       if (r.plane_nodes.back() == 0)
-        throw InvalidParameter("probe: " + pl.name + "/point", "a plane", "a plane through the bodies",
-                               "no node lies within h/2 of it");
+        throw InvalidParameter("probe: " + pl.name + "/point", "a plane",
+                               "a plane through the bodies", "no node lies within h/2 of it");
     }
     r.boundary_nodes = sys.boundary_node_counts();
     initial_broken_ = broken_flags();
@@ -88,9 +89,8 @@ public:
 
   void record_step(std::size_t total, const ImpactObserver& obs) {
     const double dt = sys_.dt();
-    while (next_history_ <= p_.history_samples &&
-           sys_.time() >=
-               double(next_history_) * p_.end_time / double(p_.history_samples) - 0.5 * dt) {
+    while (next_history_ <= samples_ &&
+           sys_.time() >= double(next_history_) * p_.end_time / double(samples_) - 0.5 * dt) {
       record_history();
       ++next_history_;
     }
@@ -164,7 +164,7 @@ private:
   std::vector<std::array<double, 3>> point_ref_;
   std::vector<std::vector<std::size_t>> plane_nodes_; // this rank's own nodes of each plane
   std::vector<std::uint8_t> initial_broken_;          // own nodes' bonds broken at t = 0
-  std::size_t next_history_ = 0, next_field_ = 0;
+  std::size_t samples_ = 1, next_history_ = 0, next_field_ = 0;
 
   // per own node and bond: whether it is broken (or cut) now; index (i - own_begin) * K + k
   std::vector<std::uint8_t> broken_flags() const {
@@ -187,9 +187,8 @@ private:
       const auto& cond = p_.boundaries[c];
       for (int a = 0; a < 3; ++a) {
         r_.reactions.push_back(R[c][std::size_t(a)]);
-        r_.boundary_displacement.push_back(cond.constrained[std::size_t(a)]
-                                               ? cond.displacement(a, t)
-                                               : NAN);
+        r_.boundary_displacement.push_back(
+            cond.constrained[std::size_t(a)] ? cond.displacement(a, t) : NAN);
       }
     }
     for (std::size_t q = 0; q < r_.point_nodes.size(); ++q) {
@@ -250,9 +249,9 @@ private:
     if (excess > p_.max_energy_growth * scale) {
       std::ostringstream os;
       os << "unstable run: total energy exceeds the initial energy plus the boundary work by "
-         << 100. * excess / scale << " % (limit solver/max_energy_growth = "
-         << 100. * p_.max_energy_growth << " %) at step " << sys_.steps_done()
-         << " (t = " << sys_.time() << " s) with dt = " << sys_.dt()
+         << 100. * excess / scale
+         << " % (limit solver/max_energy_growth = " << 100. * p_.max_energy_growth << " %) at step "
+         << sys_.steps_done() << " (t = " << sys_.time() << " s) with dt = " << sys_.dt()
          << " s. Reduce solver/safety_factor (now " << p_.options.safety_factor << ").";
       throw std::runtime_error(os.str());
     }
@@ -268,8 +267,7 @@ private:
     for (std::size_t i = own[0]; i < own[1]; ++i)
       for (std::size_t k = 0; k < K; ++k) {
         const auto s = sys_.bond_state[sys_.bond_slot(i, k)];
-        if ((s != bond_broken && s != bond_cut) || initial_broken_[(i - own[0]) * K + k])
-          continue;
+        if ((s != bond_broken && s != bond_cut) || initial_broken_[(i - own[0]) * K + k]) continue;
         const std::size_t j = sys_.lattice().neighbour(i, k);
         if (j < i) continue;
         const auto a = sys_.reference_position(i), b = sys_.reference_position(j);
@@ -314,7 +312,7 @@ SpecimenResult run_specimen(const SpecimenProblem& p, const std::function<void(S
   const std::size_t total = fit_steps(sys, p.end_time);
 
   SpecimenResult r;
-  SpecimenRecorder rec(sys, p, r);
+  SpecimenRecorder rec(sys, p, r, std::min(p.history_samples, total));
   const bool use_ckpt = !ctl.checkpoint_path.empty();
   if (use_ckpt)
     r.resumed = sys.read_checkpoint(ctl.checkpoint_path, ctl.signature, [&](const h5::File& f) {

@@ -2,3 +2,4 @@ add_executable(impact main.cc impact_setup.cc impact_outputs.cc impact_report.cc
                problem_outputs.cc)
 target_link_libraries(impact PRIVATE periscale::stochastic periscale::peridynamics
                       periscale::options)
+periscale_pch(impact <deal.II/base/parameter_handler.h>)

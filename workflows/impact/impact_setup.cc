@@ -41,8 +41,9 @@ Setup parse(const App& app, ParameterHandler& prm) {
   static_cast<ImpactSetup&>(s) = parse_impact_problem(prm, true, !s.user_problem);
   if (s.user_problem) {
     const std::filesystem::path input = app.input_file();
-    s.user = parse_user_problem(prm, input.empty() ? std::filesystem::current_path()
-                                                   : std::filesystem::absolute(input).parent_path());
+    s.user =
+        parse_user_problem(prm, input.empty() ? std::filesystem::current_path()
+                                              : std::filesystem::absolute(input).parent_path());
   }
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));

@@ -109,7 +109,8 @@ void write_tables(const App& app, const Setup& su, const SpecimenRun& run) {
       const std::string name = "/t" + std::to_string(k) + "_midpoints";
       f.write(name, {pts.size() / 3, 3}, pts.data(),
               {"m", "reference midpoints (x, y, z) of the bonds broken since t = 0 at output "
-                    "time " + std::to_string(k) + " (attribute time_s)"});
+                    "time " +
+                        std::to_string(k) + " (attribute time_s)"});
       f.attribute(name, "time_s", r.field_times[k]);
       counts.push_back(double(pts.size() / 3));
     }
@@ -134,16 +135,13 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
       const double* f = r.reactions.data() + (s * B + c) * 3;
       peak[c] = std::max(peak[c], std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]));
     }
-  const double E_end = r.energy_samples.size() >= 9
-                           ? r.energy_samples[r.energy_samples.size() - 5]
-                           : NAN;
-  const double W_end = r.energy_samples.size() >= 9
-                           ? r.energy_samples[r.energy_samples.size() - 4]
-                           : NAN;
+  const double E_end =
+      r.energy_samples.size() >= 9 ? r.energy_samples[r.energy_samples.size() - 5] : NAN;
+  const double W_end =
+      r.energy_samples.size() >= 9 ? r.energy_samples[r.energy_samples.size() - 4] : NAN;
   const double ns_per_half_bond =
-      r.steps && r.half_bonds
-          ? r.seconds_stepping / (double(r.steps) * double(r.half_bonds)) * 1e9
-          : NAN;
+      r.steps && r.half_bonds ? r.seconds_stepping / (double(r.steps) * double(r.half_bonds)) * 1e9
+                              : NAN;
   std::vector<std::string> bodies, conditions;
   for (std::size_t b = 0; b < nb; ++b)
     bodies.push_back(json_object(
@@ -182,16 +180,20 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
   h5::write_text_atomic(app.output("summary.json").string(), summary + "\n");
   std::ostringstream md;
   md << "# impact: a problem of your own\n\n"
-     << "Posed by the `problem` section of " << (app.input_file().empty() ? "the command line"
-                                                                             : app.input_file())
+     << "Posed by the `problem` section of "
+     << (app.input_file().empty() ? "the command line" : app.input_file())
      << " (parameters.prm has every value). The paper (Demmie & Ostoja-Starzewski 2016) has no "
         "values for this problem: compare with the reference the problem file names.\n\n"
-     << "| body | material | density kg/m^3 | K Pa | s0 | final mean damage |\n|---|---|---|---|---|---|\n";
+     << "| body | material | density kg/m^3 | K Pa | s0 | heterogeneity (seed " << up.seed
+     << ") | final mean damage |\n|---|---|---|---|---|---|---|\n";
   for (std::size_t b = 0; b < nb; ++b) {
     const auto& m = up.bodies[b].material;
     md << "| " << up.bodies[b].name << " | " << m.name << " | " << m.density << " | "
        << m.bulk_modulus << " | " << m.critical_stretch << " | "
-       << (S ? r.body_damage[(S - 1) * nb + b] : NAN) << " |\n";
+       << (up.heterogeneity[b].random() || up.heterogeneity[b].node_perturbation > 0.
+               ? up.heterogeneity[b].describe()
+               : std::string("none"))
+       << " | " << (S ? r.body_damage[(S - 1) * nb + b] : NAN) << " |\n";
   }
   if (B) {
     md << "\n| boundary condition | nodes | peak reaction N |\n|---|---|---|\n";
@@ -200,16 +202,17 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
          << " |\n";
   }
   md << "\n- " << r.nodes << " nodes (" << run.lattice_nodes << " in the lattice boxes), "
-     << r.half_bonds << " half-bonds, " << r.steps << " steps of " << r.dt
-     << " s (stable step " << r.stable_dt << " s), " << ranks << " rank(s)\n"
-     << "- energy: initial " << r.initial_energy << " J, final " << E_end
-     << " J, boundary work " << W_end << " J; (E - E0 - W) / max(E0, |W|) = "
-     << r.unaccounted_energy << " (minus the dissipated fraction; > 0 would mean instability)\n"
+     << r.half_bonds << " half-bonds, " << r.steps << " steps of " << r.dt << " s (stable step "
+     << r.stable_dt << " s), " << ranks << " rank(s)\n"
+     << "- energy: initial " << r.initial_energy << " J, final " << E_end << " J, boundary work "
+     << W_end << " J; (E - E0 - W) / max(E0, |W|) = " << r.unaccounted_energy
+     << " (minus the dissipated fraction; > 0 would mean instability)\n"
      << "- " << r.seconds << " s in all, " << r.seconds_stepping << " s stepping ("
      << ns_per_half_bond << " ns per half-bond and step), peak memory " << run.peak_rss_mb_ranks
      << " MB per rank\n\n"
      << "Files: load_time.csv (reaction and prescribed displacement of every boundary "
-        "condition), probes.csv, planes.csv, damage.csv, energy.csv, crack.h5 (broken-bond midpoints per output time), snapshots.xdmf "
+        "condition), probes.csv, planes.csv, damage.csv, energy.csv, crack.h5 (broken-bond "
+        "midpoints per output time), snapshots.xdmf "
         "(ParaView).\n";
   h5::write_text_atomic(app.output("report.md").string(), md.str());
 }

@@ -2,6 +2,8 @@
 // workflow's observers (snapshots, progress, the debug kill) and its checkpoint.
 #include "impact_workflow.h"
 
+#include "periscale/core/errors.h"
+
 #include <omp.h>
 #include <signal.h>
 #include <sys/resource.h>
@@ -42,15 +44,15 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
     if (root) {
       std::size_t present = 0;
       for (std::size_t i = 0; i < sys.size(); ++i) present += sys.active(i);
-      std::cerr << "[impact] problem of " << p.bodies.size() << " bodies, "
-                << p.boundaries.size() << " boundary conditions: " << present << " nodes ("
-                << sys.size() << " in the bodies' lattice boxes), " << half_bonds
+      std::cerr << "[impact] problem of " << p.bodies.size() << " bodies, " << p.boundaries.size()
+                << " boundary conditions: " << present << " nodes (" << sys.size()
+                << " in the bodies' lattice boxes), " << half_bonds
                 << " half-bonds, dt = " << sys.dt() << " s (S = " << p.options.safety_factor
                 << " x " << sys.stable_time_step() << " s), " << omp_get_max_threads()
                 << " thread(s) x " << mpi.ranks() << " rank(s), kernel " << active_kernel_isa()
                 << std::endl;
-      if (resumed) std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done()
-                             << std::endl;
+      if (resumed)
+        std::cerr << "[impact] resumed from checkpoint at step " << sys.steps_done() << std::endl;
       prog = std::make_unique<Progress>("impact", total);
     }
   };
@@ -64,7 +66,20 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
   ctl.signature = signature;
   ctl.checkpoint_interval = su.checkpoint_interval;
   if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
-  run.result = run_specimen(p, {}, obs, ctl);
+  try {
+    // the bodies' heterogeneity: realization 0 of problem/seed (before the pre-cracks)
+    const auto prepare = [&](System& sys) {
+      for (std::size_t b = 0; b < su.user.heterogeneity.size(); ++b) {
+        const Heterogeneity& h = su.user.heterogeneity[b];
+        if (h.node_perturbation > 0. || !h.fields.empty())
+          HeterogeneitySampler(h, sys.bodies()[b], sys.options().spacing)
+              .apply(sys, b, su.user.seed, 0);
+      }
+    };
+    run.result = run_specimen(p, prepare, obs, ctl);
+  } catch (const InvalidParameter& e) { // named by the library: the section's entry
+    throw e.renamed(problem_entry(su.user, e.parameter()));
+  }
   if (prog) prog->finish();
   {
     rusage r{};

@@ -8,6 +8,7 @@ target_include_directories(periscale_stochastic PUBLIC
 set_target_properties(periscale_stochastic PROPERTIES EXPORT_NAME stochastic)
 target_link_libraries(periscale_stochastic PUBLIC periscale::workflow_common periscale::peridynamics
                       MPI::MPI_CXX PRIVATE periscale::options)
+periscale_pch(periscale_stochastic <deal.II/base/parameter_handler.h>)
 
 foreach(study uncorrelated_heterogeneity density_random_field timestep_stability)
   add_executable(${study} ${study}.cc)

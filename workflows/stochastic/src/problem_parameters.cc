@@ -2,8 +2,10 @@
 #include "periscale/workflows/problem_parameters.h"
 
 #include "periscale/core/errors.h"
+#include "periscale/peridynamics/heterogeneity.h"
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
+#include "periscale/workflows/random_field_parameters.h"
 
 #include <algorithm>
 #include <cmath>
@@ -86,6 +88,20 @@ void declare_body(ParameterHandler& prm) {
                     "Y_c / Y [-], in (0, 1e6] (preset and custom default 1).");
   prm.declare_entry("velocity", "0, 0, 0", P::Anything(), "Initial velocity x, y, z [m/s].");
   declare_geometry(prm, "box");
+  // heterogeneity (one realization, drawn from problem/seed)
+  prm.declare_entry("node_perturbation", "0", P::Double(0., 0.5),
+                    "Amplitude of uniform random node displacements, in spacings (0: none).");
+  prm.declare_entry("random_property", "none",
+                    P::Selection("none|" + node_property_names.allowed()),
+                    "A random field of this node property over the body (SI units: kg/m^3, Pa, "
+                    "Pa, -, Pa), drawn from the subsections correlation and marginal (or read "
+                    "from random_hdf5_file); none: the material's value everywhere.");
+  prm.declare_entry("random_hdf5_file", "", P::Anything(),
+                    "If set: the field from this HDF5 file (one double per node of the body's "
+                    "lattice box, nx x ny x nz in C order, z fastest) instead of a draw.");
+  prm.declare_entry("random_hdf5_dataset", "/field", P::Anything(), "Dataset in random_hdf5_file.");
+  CorrelationParameters::declare(prm, "1", 3e-3);
+  MarginalParameters::declare(prm);
 }
 
 void declare_boundary(ParameterHandler& prm) {
@@ -158,8 +174,9 @@ double number_or(ParameterHandler& prm, const std::string& key, const std::strin
   } catch (const std::exception&) {
   }
   if (!std::isfinite(x))
-    throw InvalidParameter(where, v, "a number in " + std::string(lo_open ? "(" : "[") +
-                                         format_double(lo) + ", " + format_double(hi) + "]");
+    throw InvalidParameter(where, v,
+                           "a number in " + std::string(lo_open ? "(" : "[") + format_double(lo) +
+                               ", " + format_double(hi) + "]");
   require_in_range(where, x, lo, hi, lo_open, false);
   return x;
 }
@@ -178,6 +195,7 @@ struct Reader {
   std::vector<std::string> shape_names;
   std::map<std::string, Shape> shapes; // resolved
   std::set<std::string> resolving;     // cycle check
+  std::vector<Heterogeneity> heterogeneity; // per body, in parse order
 
   // The geometry of the current section; `where` is its path ("shape: hole").
   Shape geometry(const std::string& where) {
@@ -220,8 +238,7 @@ struct Reader {
     if (std::find(shape_names.begin(), shape_names.end(), name) == shape_names.end())
       throw InvalidParameter(entry, name,
                              "a name listed in problem/shapes (" +
-                                 (shape_names.empty() ? std::string("none")
-                                                      : join(shape_names)) +
+                                 (shape_names.empty() ? std::string("none") : join(shape_names)) +
                                  ")");
     if (auto it = shapes.find(name); it != shapes.end()) return it->second;
     if (!resolving.insert(name).second)
@@ -261,8 +278,7 @@ struct Reader {
     if (it == body_index.end()) {
       std::vector<std::string> names;
       for (const auto& [n, i] : body_index) names.push_back(n);
-      throw InvalidParameter(entry, value, "a name listed in problem/bodies (" + join(names) +
-                                               ")");
+      throw InvalidParameter(entry, value, "a name listed in problem/bodies (" + join(names) + ")");
     }
     return int(it->second);
   }
@@ -295,7 +311,8 @@ TimeFunction parse_time_function(const std::string& text, const std::string& whe
     std::filesystem::path path(file);
     if (path.is_relative()) path = base / path;
     std::ifstream csv(path);
-    if (!csv) throw InvalidParameter(where, text, "a readable CSV file", path.string() + " not found");
+    if (!csv)
+      throw InvalidParameter(where, text, "a readable CSV file", path.string() + " not found");
     std::string line;
     for (int lineno = 1; std::getline(csv, line); ++lineno) {
       if (line.empty() || line[0] == '#') continue;
@@ -369,6 +386,9 @@ void declare_problem_lists(ParameterHandler& prm) {
   prm.declare_entry("probes", "", P::Anything(),
                     "Names of 'probe: NAME' sections: points, lines and planes recorded on "
                     "history_samples equal intervals (probes.csv, planes.csv).");
+  prm.declare_entry("seed", "20161", P::Integer(0),
+                    "Seed of the bodies' random fields and node perturbations (one realization; "
+                    "the same seed gives the same numbers on any thread or rank count).");
   prm.declare_entry("history_samples", "500", P::Integer(1, 1000000),
                     "Reactions, probes and damage are recorded on this many equal intervals "
                     "of the run.");
@@ -424,7 +444,7 @@ bool has_user_problem(ParameterHandler& prm) {
 
 namespace {
 
-BodySpec parse_body(Reader& r, const std::string& name) {
+BodySpec parse_body(Reader& r, const std::string& name, double h) {
   const std::string where = section("body", name);
   ParameterHandler& prm = r.prm;
   r.enter(where);
@@ -437,25 +457,24 @@ BodySpec parse_body(Reader& r, const std::string& name) {
     if (custom && prm.get(key).empty())
       throw InvalidParameter(where + "/" + key, "", "a value (material = custom)");
   };
-  for (const char* key : {"density", "bulk_sound_speed", "yield_strength", "critical_stretch",
-                          "shear_modulus"})
+  for (const char* key :
+       {"density", "bulk_sound_speed", "yield_strength", "critical_stretch", "shear_modulus"})
     need(key);
   const double c0 = custom ? 0. : std::sqrt(base.bulk_modulus / base.density);
   const double rho = number_or(prm, "density", where + "/density", base.density, 0., 1e5, true);
-  const double c = number_or(prm, "bulk_sound_speed", where + "/bulk_sound_speed", c0, 0., 1e5,
-                             true);
-  const double Y = number_or(prm, "yield_strength", where + "/yield_strength",
-                             base.yield_strength, 0., 1e15, true);
+  const double c =
+      number_or(prm, "bulk_sound_speed", where + "/bulk_sound_speed", c0, 0., 1e5, true);
+  const double Y = number_or(prm, "yield_strength", where + "/yield_strength", base.yield_strength,
+                             0., 1e15, true);
   const double s0 = number_or(prm, "critical_stretch", where + "/critical_stretch",
                               base.critical_stretch, 0., 10., true);
-  const double G = number_or(prm, "shear_modulus", where + "/shear_modulus", base.shear_modulus,
-                             0., 1e15, true);
-  const double ratio = number_or(prm, "compressive_yield_ratio",
-                                 where + "/compressive_yield_ratio",
+  const double G =
+      number_or(prm, "shear_modulus", where + "/shear_modulus", base.shear_modulus, 0., 1e15, true);
+  const double ratio = number_or(prm, "compressive_yield_ratio", where + "/compressive_yield_ratio",
                                  custom ? 1. : base.compressive_yield_ratio, 0., 1e6, true);
   // a preset untouched keeps its modulus bit for bit (c0 above is rounded)
-  const bool same_modulus = !custom && prm.get("density").empty() &&
-                            prm.get("bulk_sound_speed").empty();
+  const bool same_modulus =
+      !custom && prm.get("density").empty() && prm.get("bulk_sound_speed").empty();
   b.material = same_modulus ? base : Material::from_sound_speed(name, rho, c, Y, s0);
   b.material.name = custom ? name : base.name;
   b.material.yield_strength = Y;
@@ -464,8 +483,42 @@ BodySpec parse_body(Reader& r, const std::string& name) {
   b.material.compressive_yield_ratio = ratio;
   b.material.validate(where);
   b.velocity = parse3(prm.get("velocity"), where + "/velocity");
+  Heterogeneity het;
+  het.node_perturbation = prm.get_double("node_perturbation");
+  if (prm.get("random_property") != "none") {
+    PropertyFieldSpec f;
+    f.property = node_property_names.parse(prm.get("random_property"), where + "/random_property");
+    f.hdf5_file = prm.get("random_hdf5_file");
+    if (!f.hdf5_file.empty() && std::filesystem::path(f.hdf5_file).is_relative())
+      f.hdf5_file = (r.base / f.hdf5_file).string();
+    f.hdf5_dataset = prm.get("random_hdf5_dataset");
+    CorrelationParameters cp;
+    cp.parse(prm, where + "/");
+    MarginalParameters mp;
+    mp.parse(prm, where + "/");
+    if (cp.cases.size() != 1)
+      throw InvalidParameter(where + "/correlation/alpha", std::to_string(cp.cases.size()),
+                             "one exponent");
+    f.correlation = cp.cases[0];
+    f.marginal = mp.marginal;
+    f.correlated = mp.correlated;
+    f.fluctuation_divisor = mp.fluctuation_divisor;
+    f.parameter_section = where;
+    f.validate(where);
+    het.fields.push_back(f);
+  }
+  r.heterogeneity.push_back(het);
   const std::string kind = prm.get("shape");
   Shape s = r.geometry(where);
+  const auto bb = bounding_box(s);
+  const std::string extent_key = kind == "box"                             ? "size"
+                                 : kind == "union" || kind == "difference" ? "parts"
+                                                                           : "radius";
+  for (int d = 0; d < 3; ++d)
+    if (!(bb[1][d] - bb[0][d] >= h))
+      throw InvalidParameter(where + "/" + extent_key, prm.get(extent_key),
+                             "a body at least one spacing (" + format_double(h) +
+                                 " m) across in x, y and z");
   if (kind == "box") {
     b.corner = s.corner, b.size = s.size; // a plain box body: the paper's path, bit for bit
   } else {
@@ -491,27 +544,31 @@ PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserPr
   if (how == "body" && !a.empty() && !(in >> rest)) {
     c.body = r.body_or_all(a, where + "/region");
     const auto& b = up.bodies[std::size_t(c.body)];
-    const auto bb = b.shape ? bounding_box(*b.shape)
-                            : std::array<std::array<double, 3>, 2>{
-                                  {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
-                                              b.corner[2] + b.size[2]}}};
+    const auto bb =
+        b.shape
+            ? bounding_box(*b.shape)
+            : std::array<std::array<double, 3>, 2>{
+                  {b.corner,
+                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
     std::array<double, 3> lo{}, sz{};
     for (int d = 0; d < 3; ++d) lo[d] = bb[0][d] - h, sz[d] = bb[1][d] - bb[0][d] + 2. * h;
     c.region = Shape::box(lo, sz);
   } else if (how == "face" && (in >> of >> target) && of == "of" && !(in >> rest)) {
-    static const std::map<std::string, std::pair<int, int>> faces{
-        {"-x", {0, -1}}, {"+x", {0, 1}}, {"-y", {1, -1}}, {"+y", {1, 1}}, {"-z", {2, -1}},
-        {"+z", {2, 1}}};
+    static const std::map<std::string, std::pair<int, int>> faces{{"-x", {0, -1}}, {"+x", {0, 1}},
+                                                                  {"-y", {1, -1}}, {"+y", {1, 1}},
+                                                                  {"-z", {2, -1}}, {"+z", {2, 1}}};
     const auto f = faces.find(a);
     if (f == faces.end()) throw InvalidParameter(where + "/region", region, allowed);
     c.body = r.body_or_all(target, where + "/region");
     const auto& b = up.bodies[std::size_t(c.body)];
     // the body's lattice box: n = round(size / h) cells from the corner (as the Lattice)
     std::array<double, 3> lo{}, hi{};
-    const auto bb = b.shape ? bounding_box(*b.shape)
-                            : std::array<std::array<double, 3>, 2>{
-                                  {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
-                                              b.corner[2] + b.size[2]}}};
+    const auto bb =
+        b.shape
+            ? bounding_box(*b.shape)
+            : std::array<std::array<double, 3>, 2>{
+                  {b.corner,
+                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
     for (int d = 0; d < 3; ++d) {
       lo[d] = bb[0][d];
       hi[d] = lo[d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
@@ -540,8 +597,8 @@ PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserPr
     const auto items = split_list(v);
     const std::string what = kind == "velocity" ? "[m/s]" : "[m]";
     if (items.size() != 3)
-      throw InvalidParameter(where + "/prescribed", v, "three components x, y, z " + what +
-                                                      ", each a number or '-' (free)");
+      throw InvalidParameter(where + "/prescribed", v,
+                             "three components x, y, z " + what + ", each a number or '-' (free)");
     bool any = false;
     for (std::size_t d = 0; d < 3; ++d) {
       c.constrained[d] = items[d] != "-";
@@ -552,16 +609,16 @@ PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserPr
         c.value[d] = std::stod(items[d], &used);
         if (used != items[d].size() || !std::isfinite(c.value[d])) throw std::invalid_argument("");
       } catch (const std::exception&) {
-        throw InvalidParameter(where + "/prescribed", v, "three components x, y, z " + what +
-                                                        ", each a finite number or '-' (free)");
+        throw InvalidParameter(where + "/prescribed", v,
+                               "three components x, y, z " + what +
+                                   ", each a finite number or '-' (free)");
       }
     }
     if (!any)
       throw InvalidParameter(where + "/prescribed", v, "at least one constrained component",
                              "'-' everywhere constrains nothing");
   }
-  c.time_function = parse_time_function(prm.get("time_function"), where + "/time_function",
-                                        r.base);
+  c.time_function = parse_time_function(prm.get("time_function"), where + "/time_function", r.base);
   c.validate(where);
   r.leave();
   return c;
@@ -598,9 +655,9 @@ void parse_probe(Reader& r, const std::string& name, UserProblem& up) {
     const long n = prm.get_integer("count");
     for (long k = 0; k < n; ++k) {
       const double t = double(k) / double(n - 1);
-      up.points.push_back({name + "_" + std::to_string(k),
-                           {p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]),
-                            p[2] + t * (q[2] - p[2])}});
+      up.points.push_back(
+          {name + "_" + std::to_string(k),
+           {p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])}});
       up.point_probe_of.push_back(name);
     }
   } else {
@@ -617,33 +674,70 @@ void parse_probe(Reader& r, const std::string& name, UserProblem& up) {
 
 } // namespace
 
+namespace {
+// The declared entry an error belongs to: "boundary: push/time_function/ramp_end" (the library's
+// name of a part of the time function) belongs to "boundary: push/time_function", so that the
+// message says where the value was set.
+std::string declared_entry(const std::string& path) {
+  const auto tf = path.find("/time_function/");
+  return tf == std::string::npos ? path : path.substr(0, tf + 14);
+}
+UserProblem parse_sections(Reader& r, const std::filesystem::path& base_dir);
+} // namespace
+
 UserProblem parse_user_problem(ParameterHandler& prm, const std::filesystem::path& base_dir) {
-  prm.enter_subsection("problem");
+  Reader r{prm, base_dir, {}, {}, {}, {}, {}, {}};
+  try {
+    return parse_sections(r, base_dir);
+  } catch (const InvalidParameter& e) {
+    while (!r.stack.empty()) r.leave();
+    throw e.renamed(declared_entry(e.parameter()));
+  }
+}
+
+std::string problem_entry(const UserProblem& up, const std::string& parameter) {
+  const auto starts = [&](const std::string& name) {
+    return parameter.size() > name.size() && parameter.compare(0, name.size() + 1, name + "/") == 0;
+  };
+  for (const auto& b : up.bodies)
+    if (starts(b.name)) return section("body", parameter);
+  for (const auto& c : up.boundaries)
+    if (starts(c.name)) return section("boundary", parameter);
+  return parameter;
+}
+
+namespace {
+UserProblem parse_sections(Reader& r, const std::filesystem::path&) {
+  ParameterHandler& prm = r.prm;
+  r.enter("problem");
   std::map<std::string, std::vector<std::string>> names;
-  for (const auto& k : kinds) names[k.prefix] = names_of(prm.get(k.list), std::string("problem/") + k.list);
+  for (const auto& k : kinds)
+    names[k.prefix] = names_of(prm.get(k.list), std::string("problem/") + k.list);
   UserProblem up;
   up.history_samples = std::size_t(prm.get_integer("history_samples"));
-  prm.leave_subsection();
-  prm.enter_subsection("discretization");
+  up.seed = std::uint64_t(std::stoull(prm.get("seed")));
+  r.leave();
+  r.enter("discretization");
   const double h = prm.get_double("spacing");
-  prm.leave_subsection();
-  Reader r{prm, base_dir, {}, names["shape"], {}, {}, {}};
+  r.leave();
+  r.shape_names = names["shape"];
   for (const auto& n : names["body"]) {
     r.body_index[n] = up.bodies.size();
-    up.bodies.push_back(parse_body(r, n));
+    up.bodies.push_back(parse_body(r, n, h));
   }
   for (const auto& n : names["shape"]) r.named_shape(n, "problem/shapes"); // each checked
   // bodies whose lattice boxes overlap (n = round(size / h) cells from the corner) are refused
   // here, naming both: a body's nodes fill its own box
   const auto box_of = [&](const BodySpec& b) {
     std::array<std::array<double, 3>, 2> bb =
-        b.shape ? bounding_box(*b.shape)
-                : std::array<std::array<double, 3>, 2>{
-                      {b.corner, {b.corner[0] + b.size[0], b.corner[1] + b.size[1],
-                                  b.corner[2] + b.size[2]}}};
+        b.shape
+            ? bounding_box(*b.shape)
+            : std::array<std::array<double, 3>, 2>{
+                  {b.corner,
+                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
     for (int d = 0; d < 3; ++d)
-      bb[1][d] = bb[0][d] +
-                 double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
+      bb[1][d] =
+          bb[0][d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
     return bb;
   };
   for (std::size_t a = 0; a < up.bodies.size(); ++a)
@@ -662,7 +756,9 @@ UserProblem parse_user_problem(ParameterHandler& prm, const std::filesystem::pat
   for (const auto& n : names["boundary"]) up.boundaries.push_back(parse_boundary(r, n, up, h));
   for (const auto& n : names["crack"]) up.cracks.push_back(parse_crack(r, n));
   for (const auto& n : names["probe"]) parse_probe(r, n, up);
+  up.heterogeneity = r.heterogeneity;
   return up;
 }
+} // namespace
 
 } // namespace periscale::workflows

@@ -97,7 +97,6 @@ struct SpecimenResult {
 // after set-up (System::share_nodes allowed), observer.finish at the end.
 SpecimenResult run_specimen(const SpecimenProblem& p,
                             const std::function<void(System&)>& prepare = {},
-                            const ImpactObserver& observer = {},
-                            const ImpactControl& control = {});
+                            const ImpactObserver& observer = {}, const ImpactControl& control = {});
 
 } // namespace periscale::peridynamics

@@ -5,6 +5,7 @@
 // (`body: NAME`, `shape: NAME`, `boundary: NAME`, `crack: NAME`, `probe: NAME`): they are read
 // in a first pass (App::parse with declare_named), the named sections declared, and the file
 // read again. With every list empty the workflow poses the paper's problem (geometry/ etc.).
+#include "periscale/peridynamics/heterogeneity.h"
 #include "periscale/peridynamics/specimen_run.h"
 
 #include <deal.II/base/parameter_handler.h>
@@ -34,12 +35,19 @@ struct UserProblem {
   std::vector<peridynamics::BodySpec> bodies;
   std::vector<peridynamics::PrescribedMotion> boundaries;
   std::vector<peridynamics::PreCrack> cracks;
-  std::vector<peridynamics::PointProbe> points;   // point probes and the points of lines
-  std::vector<std::string> point_probe_of;        // per point: the probe it belongs to
+  std::vector<peridynamics::PointProbe> points; // point probes and the points of lines
+  std::vector<std::string> point_probe_of;      // per point: the probe it belongs to
   std::vector<peridynamics::PlaneProbe> planes;
   std::size_t history_samples = 500;
+  std::vector<peridynamics::Heterogeneity> heterogeneity; // per body (random fields, nodes)
+  std::uint64_t seed = 20161;
 };
-UserProblem parse_user_problem(dealii::ParameterHandler& prm, const std::filesystem::path& base_dir);
+UserProblem parse_user_problem(dealii::ParameterHandler& prm,
+                               const std::filesystem::path& base_dir);
+
+// The section entry of a library error about a body or boundary condition ("disc/shape" ->
+// "body: disc/shape", "push/region" -> "boundary: push/region"); others unchanged.
+std::string problem_entry(const UserProblem& up, const std::string& parameter);
 
 // Table 1 materials by name ("westerly_granite", "steel_4340"): the values the impact
 // workflow's column/ and impactor/ sections default to, bit for bit.

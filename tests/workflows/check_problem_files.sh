@@ -1,0 +1,228 @@
+#!/bin/bash
+# User-defined problems (the impact workflow's problem section), one ctest per mode:
+#   features  tests/workflows/problems/every_feature.prm (every shape, boundary-condition kind,
+#             time function, bounded crack and probe): its tables; a SIGKILLed run resumed from
+#             its checkpoint ends with the uninterrupted run's state hash and load_time.csv;
+#             2 MPI ranks give the 1-rank state hash and load_time.csv; --help documents the
+#             named sections, --print-parameters of a problem file prints them
+#   paper     examples/problems/paper_impact.prm poses the paper's problem: the default run's
+#             state hash, bit for bit
+#   errors    bad problem files stop before any work with one error naming the entry and the
+#             file line
+#   examples  examples/problems/brazilian_disc.prm and sphere_on_plate.prm against their
+#             references (tests/workflows/check_problem_examples.py)
+# Usage: check_problem_files.sh MODE BIN_DIR WORK_DIR SOURCE_DIR MPIEXEC
+set -u
+mode=$1 bin=$2 work=$3 src=$4 mpiexec=$5
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+fail() { echo "FAIL: $*"; exit 1; }
+export OMP_NUM_THREADS=2 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+CRASH='Segmentation|Aborted|core dumped|terminate called|Stacktrace'
+hash_of() { grep -o '"state_hash": "[0-9]*"' "$1/summary.json" | grep -o '[0-9]*'; }
+features=$src/tests/workflows/problems/every_feature.prm
+
+expect_error() { # NAME PATTERN...: runs $NAME.prm, expects rc 1 and an error matching each
+  local name=$1
+  shift
+  "$bin/impact" "$name.prm" --output "out_$name" >"$name.out" 2>"$name.log"
+  local rc=$?
+  [[ $rc -eq 1 ]] || fail "$name: rc $rc (expected 1): $(tail -3 "$name.log")"
+  grep -Eq "$CRASH" "$name.log" && fail "$name: crash output: $(tail -3 "$name.log")"
+  [[ $(grep -c "error:" "$name.log") -eq 1 ]] || fail "$name: not one error line: $(cat "$name.log")"
+  local pattern
+  for pattern in "$@"; do
+    grep -Eq -- "$pattern" "$name.log" || fail "$name: the error does not say '$pattern': $(cat "$name.log")"
+  done
+  [[ -e "out_$name/summary.json" || -e "out_$name/load_time.csv" ]] && fail "$name: wrote results"
+  echo "ok: $name: $(grep error: "$name.log" | cut -c1-200)"
+}
+
+# a two-body problem with one edit: problem FILE "extra lines" (appended)
+base() {
+  cat >"$1.prm" <<PRM
+subsection problem
+  set bodies = plate, ball
+  set boundary_conditions = hold
+  $2
+end
+subsection discretization
+  set spacing = 1e-3
+end
+subsection solver
+  set end_time = 1e-6
+end
+subsection body: plate
+  set shape  = box
+  set corner = 0, 0, 0
+  set size   = 0.01, 0.01, 0.004
+end
+subsection body: ball
+  set material = steel_4340
+  set shape    = sphere
+  set centre   = 0.005, 0.005, 0.007
+  set radius   = 0.003
+  set velocity = 0, 0, -100
+end
+subsection boundary: hold
+  set region = face -z of plate
+  set kind   = fixed
+end
+$3
+PRM
+}
+
+case $mode in
+features)
+  cp "$src/tests/workflows/problems/"* . || fail "copy"
+  "$bin/impact" every_feature.prm --output full >full.log 2>&1 || fail "every_feature: $(tail -3 full.log)"
+  for f in load_time.csv probes.csv planes.csv damage.csv energy.csv crack.h5 snapshots.xdmf \
+           snapshot_000.h5 snapshot_001.h5 report.md summary.json; do
+    [[ -s full/$f ]] || fail "every_feature: no $f"
+  done
+  # 4 conditions x 6 columns + time; 1 + 4 line points, 6 each + time
+  [[ $(sed -n 2p full/load_time.csv | tr ',' '\n' | wc -l) -eq 25 ]] || fail "load_time.csv columns"
+  [[ $(sed -n 2p full/probes.csv | tr ',' '\n' | wc -l) -eq 31 ]] || fail "probes.csv columns"
+  [[ $(grep -vc '^#' full/load_time.csv) -eq 22 ]] || fail "load_time.csv: 21 samples expected"
+  [[ -e full/checkpoint.h5 ]] && fail "the checkpoint of a complete run stays"
+  # killed after step 25 (a checkpoint every 10 steps), then the same command resumes
+  "$bin/impact" every_feature.prm --output killed --set debug/sigkill_after_step=25 >k1.log 2>&1
+  [[ $? -eq 137 ]] || fail "sigkill run did not die by SIGKILL: $(tail -2 k1.log)"
+  "$bin/impact" every_feature.prm --output killed >k2.log 2>&1 || fail "resume: $(tail -3 k2.log)"
+  grep -q "resumed from checkpoint at step 20" k2.log || fail "did not resume at step 20: $(cat k2.log)"
+  [[ $(hash_of killed) == $(hash_of full) ]] || fail "resumed state hash $(hash_of killed) != $(hash_of full)"
+  cmp -s killed/load_time.csv full/load_time.csv || fail "resumed load_time.csv differs"
+  cmp -s killed/probes.csv full/probes.csv || fail "resumed probes.csv differs"
+  echo "ok: resumed run = uninterrupted run (state hash $(hash_of full))"
+  "$mpiexec" --oversubscribe -np 2 "$bin/impact" every_feature.prm --output np2 \
+    --set solver/threads=1 >np2.log 2>&1 || fail "2 ranks: $(tail -3 np2.log)"
+  [[ $(hash_of np2) == $(hash_of full) ]] || fail "2-rank state hash $(hash_of np2) != $(hash_of full)"
+  for f in load_time.csv probes.csv planes.csv damage.csv; do
+    cmp -s np2/$f full/$f || fail "2 ranks: $f differs"
+  done
+  echo "ok: 2 ranks = 1 rank"
+  "$bin/impact" --help >help.txt 2>&1 || fail "--help"
+  for s in "body: NAME" "shape: NAME" "boundary: NAME" "crack: NAME" "probe: NAME"; do
+    grep -q "# subsection $s" help.txt || fail "--help does not document '$s'"
+  done
+  "$bin/impact" every_feature.prm --print-parameters >printed.prm 2>&1 || fail "--print-parameters"
+  grep -q "subsection boundary: pull_block" printed.prm || fail "--print-parameters: no named sections"
+  "$bin/impact" printed.prm --output reprinted --set solver/end_time=2e-7 --set output/times=2e-7 \
+    >rp.log 2>&1 ||
+    fail "the printed parameters do not run: $(tail -2 rp.log)"
+  ;;
+paper)
+  common=(--set discretization/spacing=1e-3 --set solver/end_time=3e-6)
+  "$bin/impact" "${common[@]}" --output default >d.log 2>&1 || fail "default: $(tail -2 d.log)"
+  "$bin/impact" "$src/examples/problems/paper_impact.prm" "${common[@]}" --output file >f.log 2>&1 ||
+    fail "paper_impact.prm: $(tail -2 f.log)"
+  [[ -n $(hash_of default) && $(hash_of file) == $(hash_of default) ]] ||
+    fail "paper_impact.prm state hash $(hash_of file) != default $(hash_of default)"
+  echo "ok: paper_impact.prm = the default run (state hash $(hash_of default))"
+  ;;
+errors)
+  base unknown_body "" "subsection boundary: hold
+  set region = face -z of slab
+end"
+  # (the second boundary: section of the same name is the same section: region replaced)
+  expect_error unknown_body "slab" "boundary: hold/region" "problem/bodies" "unknown_body.prm:[0-9]+"
+  base bad_face "" "subsection boundary: hold
+  set region = face up of plate
+end"
+  expect_error bad_face "boundary: hold/region" "face F of NAME"
+  base empty_region "set shapes = far" "subsection shape: far
+  set corner = 1, 1, 1
+  set size = 0.001, 0.001, 0.001
+end
+subsection boundary: hold
+  set region = shape far
+end"
+  expect_error empty_region "boundary: hold/region" "selects no node"
+  base overlap "" "subsection body: ball
+  set centre = 0.005, 0.005, 0.003
+end"
+  expect_error overlap "body: ball/shape" "overlaps body plate"
+  base too_small "" "subsection body: ball
+  set radius = 0.0001
+end"
+  expect_error too_small "body: ball/radius" "at least one spacing"
+  base no_node "set shapes = s1" "subsection shape: s1
+  set shape = sphere
+  set centre = 0.005, 0.005, 0.007
+  set radius = 0.003
+end
+subsection body: ball
+  set shape = difference
+  set parts = s1, s1
+end"
+  expect_error no_node "body: ball/shape" "at least one node"
+  base custom_missing "" "subsection body: plate
+  set material = custom
+  set density = 2000
+end"
+  expect_error custom_missing "body: plate/bulk_sound_speed" "material = custom"
+  base bad_density "" "subsection body: plate
+  set density = -5
+end"
+  expect_error bad_density "body: plate/density" "\\(0, 100000\\]"
+  base bad_ramp "" "subsection boundary: hold
+  set kind = velocity
+  set prescribed = 0, 0, 1
+  set time_function = ramp 2e-6 1e-6
+end"
+  expect_error bad_ramp "boundary: hold/time_function"
+  base missing_table "" "subsection boundary: hold
+  set kind = velocity
+  set prescribed = 0, 0, 1
+  set time_function = table nowhere.csv
+end"
+  expect_error missing_table "boundary: hold/time_function" "nowhere.csv"
+  printf 't,f\n0,0\n1e-6,abc\n' > bad_rows.csv
+  base bad_table "" "subsection boundary: hold
+  set kind = velocity
+  set prescribed = 0, 0, 1
+  set time_function = table bad_rows.csv
+end"
+  expect_error bad_table "boundary: hold/time_function" "bad_rows.csv:3"
+  base free_everywhere "" "subsection boundary: hold
+  set kind = velocity
+  set prescribed = -, -, -
+end"
+  expect_error free_everywhere "boundary: hold/prescribed" "at least one constrained"
+  base cycle "set shapes = a, b" "subsection shape: a
+  set shape = union
+  set parts = b
+end
+subsection shape: b
+  set shape = difference
+  set parts = a, a
+end"
+  expect_error cycle "shape: [ab]/parts" "contain themselves"
+  base unknown_key "" "subsection body: plate
+  set colour = red
+end"
+  expect_error unknown_key "unknown parameter 'body: plate/colour'"
+  base bad_name "set probes = 2fast" ""
+  expect_error bad_name "problem/probes" "letters, digits"
+  base plane_outside "set probes = far_plane" "subsection probe: far_plane
+  set kind = plane
+  set point = 0, 0, 1
+  set normal = 0, 0, 1
+end"
+  expect_error plane_outside "probe: far_plane/point" "no node"
+  base crack_nothing "set cracks = c" "subsection crack: c
+  set point = 0, 0, 5
+  set normal = 0, 0, 1
+end"
+  expect_error crack_nothing "crack: c/point" "separates no bond"
+  ;;
+examples)
+  for ex in brazilian_disc sphere_on_plate; do
+    /usr/bin/time -f "%e" -o $ex.wall "$bin/impact" "$src/examples/problems/$ex.prm" --output $ex \
+      --set output/plots=false >$ex.log 2>&1 || fail "$ex: $(tail -3 $ex.log)"
+    echo "$ex: $(cat $ex.wall) s wall"
+  done
+  /usr/bin/python3 "$src/tests/workflows/check_problem_examples.py" . || fail "example checks"
+  ;;
+*) fail "unknown mode $mode" ;;
+esac
+echo "check_problem_files $mode: passed"
