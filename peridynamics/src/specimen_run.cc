@@ -22,6 +22,7 @@ void SpecimenProblem::validate() const {
   require_in_range("output/energy_interval", double(energy_interval), 1., 1e9);
   for (double t : field_times) require_in_range("output/times", t, 0., end_time);
   for (const auto& c : boundaries) c.validate("boundary: " + c.name);
+  for (const auto& l : loads) l.validate("boundary: " + l.name);
   const auto nb = int(bodies.size());
   for (const auto& c : cracks) {
     const double nn = std::hypot(c.normal[0], c.normal[1], c.normal[2]);
@@ -71,6 +72,7 @@ public:
                                "a plane through the bodies", "no node lies within h/2 of it");
     }
     r.boundary_nodes = sys.boundary_node_counts();
+    r.load_nodes = sys.load_node_counts();
     initial_broken_ = broken_flags();
   }
 
@@ -111,6 +113,8 @@ public:
             {"N", "per sample, per boundary: reaction x, y, z (flattened)"});
     f.write("/specimen/boundary_displacement", r_.boundary_displacement,
             {"m", "per sample, per boundary: prescribed displacement x, y, z (flattened)"});
+    f.write("/specimen/load_forces", r_.load_forces,
+            {"N", "per sample, per load: total applied force x, y, z (flattened)"});
     f.write("/specimen/point_data", r_.point_data,
             {"m, m/s", "per sample, per point probe: u x, y, z, v x, y, z (flattened)"});
     f.write("/specimen/plane_velocity", r_.plane_velocity,
@@ -137,6 +141,7 @@ public:
     l.times = f.read_doubles("/specimen/times");
     l.reactions = f.read_doubles("/specimen/reactions");
     l.boundary_displacement = f.read_doubles("/specimen/boundary_displacement");
+    l.load_forces = f.read_doubles("/specimen/load_forces");
     l.point_data = f.read_doubles("/specimen/point_data");
     l.plane_velocity = f.read_doubles("/specimen/plane_velocity");
     l.body_damage = f.read_doubles("/specimen/body_damage");
@@ -191,6 +196,10 @@ private:
             cond.constrained[std::size_t(a)] ? cond.displacement(a, t) : NAN);
       }
     }
+    for (std::size_t l = 0; l < p_.loads.size(); ++l)
+      for (int a = 0; a < 3; ++a)
+        r_.load_forces.push_back(double(r_.load_nodes[l]) *
+                                 p_.loads[l].node_force(a, t, sys_.options().spacing));
     for (std::size_t q = 0; q < r_.point_nodes.size(); ++q) {
       const auto x = sys_.position(r_.point_nodes[q]), v = sys_.velocity(r_.point_nodes[q]);
       for (int a = 0; a < 3; ++a) r_.point_data.push_back(x[a] - point_ref_[q][a]);
@@ -307,6 +316,7 @@ SpecimenResult run_specimen(const SpecimenProblem& p, const std::function<void(S
                              "a crack through a body's bonds", "it separates no bond");
   }
   for (const auto& b : p.boundaries) sys.add_boundary(b);
+  for (const auto& l : p.loads) sys.add_load(l);
   if (ctl.domain != MPI_COMM_NULL) sys.distribute(ctl.domain);
   sys.finalize();
   const std::size_t total = fit_steps(sys, p.end_time);

@@ -353,6 +353,9 @@ void System::compute_forces() {
   if (!finalized_) throw std::logic_error("System::finalize() must be called first");
   compute_bond_forces();
   if (opt_.contact.enabled) compute_contact_forces();
+  if (!loads_.empty()) // at the time of the positions: t + dt inside a step
+    loads_.add_accelerations(double(step_ + (stepping_ ? 1 : 0)) * dt_, opt_.spacing, ax.data(),
+                             ay.data(), az.data());
 }
 
 void System::check_state() const {
@@ -399,6 +402,7 @@ void System::step() {
   const std::int64_t s0 = i1 > i0 ? std::int64_t(kinematic_slot(std::size_t(i0))) : 0;
   const bool constrained = !boundaries_.empty();
   if (constrained) boundaries_.save_start(boundary_arrays());
+  if (!loads_.empty()) loads_.save_start(px.data(), py.data(), pz.data());
     // velocity Verlet: half kick, drift, forces, half kick (each rank its own nodes)
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
@@ -414,7 +418,9 @@ void System::step() {
   if (constrained)
     boundaries_.impose_half_step(boundary_arrays(), time_, double(step_ + 1) * dt_, dt);
   if (distributed()) exchange_positions();
+  stepping_ = true;
   compute_forces();
+  stepping_ = false;
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = i0; i < i1; ++i) {
     if (!lattice_.active(i)) continue;
@@ -424,6 +430,9 @@ void System::step() {
     vz[s] += h * az[w];
   }
   if (constrained) boundaries_.finish_step(boundary_arrays(), time_, double(step_ + 1) * dt_, dt);
+  if (!loads_.empty())
+    loads_.finish_step(px.data(), py.data(), pz.data(), time_, double(step_ + 1) * dt_,
+                       opt_.spacing);
   ++step_;
   time_ = double(step_) * dt_;
   check_state();

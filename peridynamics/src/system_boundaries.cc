@@ -83,12 +83,51 @@ std::vector<std::array<double, 3>> System::boundary_reactions() const {
 }
 
 double System::boundary_work() const {
-  if (boundaries_.empty()) return 0.;
+  if (boundaries_.empty() && loads_.empty()) return 0.;
   double w = 0.;
   sum_along_ranks(&w, 1, [&](double* a) {
     for (const auto& e : boundaries_.entries()) *a += e.work[0] + e.work[1] + e.work[2];
+    for (const auto& e : loads_.entries()) *a += e.work;
   });
   return w;
+}
+
+void System::add_load(const AppliedLoad& l) {
+  if (finalized_) throw std::logic_error("add_load after finalize()");
+  if (l.body >= int(lattice_.bodies().size()))
+    throw InvalidParameter(l.name + "/body", std::to_string(l.body),
+                           "-1 (every body) or a body index < " +
+                               std::to_string(lattice_.bodies().size()));
+  loads_.add(l);
+}
+
+void System::select_load_nodes() {
+  const auto& loads = loads_.loads();
+  loads_.select(
+      domain_.own_begin(), domain_.own_end(),
+      [&](std::size_t l, std::size_t i) {
+        return lattice_.active(i) && (loads[l].body < 0 || body_of(i) == loads[l].body) &&
+               contains(loads[l].region, lattice_.reference_position(i));
+      },
+      [&](std::size_t i) { return kinematic_slot(i); },
+      [&](std::size_t i) { return i - domain_.bond_lo(); },
+      [&](std::size_t i) { return node_mass(i); });
+  const auto counts = load_node_counts();
+  for (std::size_t l = 0; l < counts.size(); ++l)
+    if (counts[l] == 0)
+      throw InvalidParameter(loads[l].name + "/region", "(selects no node)",
+                             "a region that holds at least one node");
+}
+
+std::vector<std::size_t> System::load_node_counts() const {
+  const std::size_t n = loads_.loads().size();
+  std::vector<double> acc(n, 0.);
+  sum_along_ranks(acc.data(), int(n), [&](double* a) {
+    for (const auto& e : loads_.entries()) a[e.load] += 1.;
+  });
+  std::vector<std::size_t> counts;
+  for (double x : acc) counts.push_back(std::size_t(x));
+  return counts;
 }
 
 } // namespace periscale::peridynamics

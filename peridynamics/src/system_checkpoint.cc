@@ -69,6 +69,9 @@ h5::About checkpoint_about(const std::string& name) {
                  "2 absent, 3 pre-cut (bond_models.h); (K, N)"};
   if (name == "/plastic_stretch")
     return {"1", "plastic stretch of each half-bond (stencil offset k, node i); (K, N)"};
+  if (name == "/load_work")
+    return {"J", "work of applied load l (traction, body force) on node i since t = 0 (0 where "
+                 "it does not act); (L, N)"};
   if (name == "/boundary_work")
     return {"J", "work of the boundary condition on component a (x, y, z) of node i since t = 0 "
                  "(0 where none constrains it); (3, N)"};
@@ -127,6 +130,11 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
           f.write_columns("/boundary_work", 3, N, b, n, w.data(), n,
                           checkpoint_about("/boundary_work"));
         }
+        if (!loads_.empty()) {
+          const auto w = load_work_rows(b, n);
+          f.write_columns("/load_work", loads_.loads().size(), N, b, n, w.data(), n,
+                          checkpoint_about("/load_work"));
+        }
       },
       [&](h5::File& f) {
         f.attribute("/", "signature", sig);
@@ -167,6 +175,9 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
   if (!boundaries_.empty())
     f.write("/boundary_work", {3, N}, boundary_work_rows(0, N).data(),
             checkpoint_about("/boundary_work"));
+  if (!loads_.empty())
+    f.write("/load_work", {loads_.loads().size(), N}, load_work_rows(0, N).data(),
+            checkpoint_about("/load_work"));
   f.attribute("/", "signature", sig);
   f.attribute("/", "step", static_cast<double>(step_)); // exact below 2^53
   f.attribute("/", "written_by_ranks", std::int64_t(1));
@@ -198,7 +209,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     std::string why;
     int ours = 1;
     std::optional<h5::File> f;
-    std::vector<double> own_kin[6], nps, nbw;
+    std::vector<double> own_kin[6], nps, nbw, nlw;
     std::vector<std::uint8_t> nbs;
     double step = -1.;
     const std::size_t b = domain_.own_begin();
@@ -242,6 +253,8 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
           nps = f->read_column_block("/plastic_stretch", K, n, domain_.bond_lo(),
                                      domain_.bond_stride());
         if (!boundaries_.empty()) nbw = f->read_column_block("/boundary_work", 3, n, b, m);
+        if (!loads_.empty())
+          nlw = f->read_column_block("/load_work", loads_.loads().size(), n, b, m);
         step = f->double_attribute("/", "step");
         if (!(step >= 0.) || step != std::floor(step)) throw std::runtime_error("bad step");
         if (!f->has_attribute("/", "state_checksum"))
@@ -288,6 +301,10 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
           if (boundaries_.conditions()[e.condition].constrained[a])
             e.work[a] = nbw[a * m + (e.node - b)];
     }
+    if (!loads_.empty()) {
+      const std::size_t m = domain_.own_end() - b;
+      for (auto& e : loads_.entries()) e.work = nlw[e.load * m + (e.node - b)];
+    }
     step_ = std::size_t(step);
     time_ = double(step_) * dt_;
     if (opt_.contact.enabled) build_contact_list(); // from the own nodes and their candidates
@@ -297,6 +314,12 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
     return true;
   }
   return false;
+}
+
+std::vector<double> System::load_work_rows(std::size_t b, std::size_t n) const {
+  std::vector<double> w(loads_.loads().size() * n, 0.); // row l: load l on nodes b .. b + n - 1
+  for (const auto& e : loads_.entries()) w[e.load * n + (e.node - b)] = e.work;
+  return w;
 }
 
 std::vector<double> System::boundary_work_rows(std::size_t b, std::size_t n) const {

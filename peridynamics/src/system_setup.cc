@@ -34,6 +34,7 @@ void System::finalize() {
   finalized_ = true;
   if (opt_.contact.enabled) build_contact_list();
   if (!boundaries_.empty()) select_boundary_nodes();
+  if (!loads_.empty()) select_load_nodes();
   compute_forces();
 }
 

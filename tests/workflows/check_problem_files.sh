@@ -75,13 +75,14 @@ case $mode in
 features)
   cp "$src/tests/workflows/problems/"* . || fail "copy"
   "$bin/impact" every_feature.prm --output full >full.log 2>&1 || fail "every_feature: $(tail -3 full.log)"
-  for f in load_time.csv probes.csv planes.csv damage.csv energy.csv crack.h5 snapshots.xdmf \
+  for f in load_time.csv loads.csv probes.csv planes.csv damage.csv energy.csv crack.h5 snapshots.xdmf \
            snapshot_000.h5 snapshot_001.h5 report.md summary.json; do
     [[ -s full/$f ]] || fail "every_feature: no $f"
   done
   # 4 conditions x 6 columns + time; 1 + 4 line points, 6 each + time
   [[ $(sed -n 2p full/load_time.csv | tr ',' '\n' | wc -l) -eq 25 ]] || fail "load_time.csv columns"
   [[ $(sed -n 2p full/probes.csv | tr ',' '\n' | wc -l) -eq 31 ]] || fail "probes.csv columns"
+  [[ $(sed -n 2p full/loads.csv | tr ',' '\n' | wc -l) -eq 7 ]] || fail "loads.csv columns"
   [[ $(grep -vc '^#' full/load_time.csv) -eq 22 ]] || fail "load_time.csv: 21 samples expected"
   [[ -e full/checkpoint.h5 ]] && fail "the checkpoint of a complete run stays"
   # killed after step 25 (a checkpoint every 10 steps), then the same command resumes
@@ -92,14 +93,31 @@ features)
   [[ $(hash_of killed) == $(hash_of full) ]] || fail "resumed state hash $(hash_of killed) != $(hash_of full)"
   cmp -s killed/load_time.csv full/load_time.csv || fail "resumed load_time.csv differs"
   cmp -s killed/probes.csv full/probes.csv || fail "resumed probes.csv differs"
+  cmp -s killed/energy.csv full/energy.csv || fail "resumed energy.csv (boundary and load work) differs"
   echo "ok: resumed run = uninterrupted run (state hash $(hash_of full))"
   "$mpiexec" --oversubscribe -np 2 "$bin/impact" every_feature.prm --output np2 \
     --set solver/threads=1 >np2.log 2>&1 || fail "2 ranks: $(tail -3 np2.log)"
   [[ $(hash_of np2) == $(hash_of full) ]] || fail "2-rank state hash $(hash_of np2) != $(hash_of full)"
-  for f in load_time.csv probes.csv planes.csv damage.csv; do
+  for f in load_time.csv loads.csv probes.csv planes.csv damage.csv energy.csv; do
     cmp -s np2/$f full/$f || fail "2 ranks: $f differs"
   done
   echo "ok: 2 ranks = 1 rank"
+  cat >problem.json <<'JSON'
+{
+  "problem": {"bodies": "plate, ball", "boundary_conditions": "hold"},
+  "discretization": {"spacing": "1e-3"},
+  "solver": {"end_time": "1e-6"},
+  "output": {"times": "1e-6"},
+  "body: plate": {"shape": "box", "corner": "0, 0, 0", "size": "0.01, 0.01, 0.004"},
+  "body: ball": {"material": "steel_4340", "shape": "sphere", "centre": "0.005, 0.005, 0.007",
+                 "radius": "0.003", "velocity": "0, 0, -100"},
+  "boundary: hold": {"region": "face -z of plate", "kind": "fixed"}
+}
+JSON
+  "$bin/impact" problem.json --output json --set "boundary: hold/kind=velocity" \
+    --set "boundary: hold/prescribed=0, 0, -1" >json.log 2>&1 || fail "JSON problem file: $(tail -2 json.log)"
+  grep -q "| hold | 100 |" json/report.md || fail "JSON problem file: the boundary's 100 nodes not reported"
+  grep -Eq "set kind +[=] velocity" json/parameters.prm || fail "JSON: --set of a named section not applied"
   "$bin/impact" --help >help.txt 2>&1 || fail "--help"
   for s in "body: NAME" "shape: NAME" "boundary: NAME" "crack: NAME" "probe: NAME"; do
     grep -q "# subsection $s" help.txt || fail "--help does not document '$s'"

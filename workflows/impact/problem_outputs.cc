@@ -40,6 +40,22 @@ void write_tables(const App& app, const Setup& su, const SpecimenRun& run) {
     }
     h5::write_text_atomic(app.output("load_time.csv").string(), t.text());
   }
+  const std::size_t NL = up.loads.size();
+  if (NL > 0) {
+    std::vector<std::string> cols{"time_s"};
+    for (const auto& l : up.loads)
+      for (const char* q : {"force_x_N", "force_y_N", "force_z_N"})
+        cols.push_back(l.name + "_" + q);
+    CsvTable t("per load (traction, body force): the total force it applies (nodes x value x "
+               "h^2 or h^3 x f(t))",
+               std::move(cols), 10);
+    for (std::size_t s = 0; s < S; ++s) {
+      t.cell(r.times[s]);
+      for (std::size_t k = 0; k < NL * 3; ++k) t.cell(r.load_forces[s * NL * 3 + k]);
+      t.end_row();
+    }
+    h5::write_text_atomic(app.output("loads.csv").string(), t.text());
+  }
   const std::size_t Q = r.point_nodes.size();
   if (Q > 0) {
     std::vector<std::string> cols{"time_s"};
@@ -195,6 +211,15 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
                : std::string("none"))
        << " | " << (S ? r.body_damage[(S - 1) * nb + b] : NAN) << " |\n";
   }
+  if (!up.loads.empty()) {
+    md << "\n| load | kind | nodes | value (Pa or N/m^3) |\n|---|---|---|---|\n";
+    for (std::size_t l = 0; l < up.loads.size(); ++l) {
+      const auto& L = up.loads[l];
+      md << "| " << L.name << " | " << (L.kind == LoadKind::traction ? "traction" : "body force")
+         << " | " << r.load_nodes[l] << " | (" << L.value[0] << ", " << L.value[1] << ", "
+         << L.value[2] << ") |\n";
+    }
+  }
   if (B) {
     md << "\n| boundary condition | nodes | peak reaction N |\n|---|---|---|\n";
     for (std::size_t c = 0; c < B; ++c)
@@ -211,7 +236,8 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
      << ns_per_half_bond << " ns per half-bond and step), peak memory " << run.peak_rss_mb_ranks
      << " MB per rank\n\n"
      << "Files: load_time.csv (reaction and prescribed displacement of every boundary "
-        "condition), probes.csv, planes.csv, damage.csv, energy.csv, crack.h5 (broken-bond "
+        "condition), loads.csv (the applied loads' total forces), probes.csv, planes.csv, "
+        "damage.csv, energy.csv, crack.h5 (broken-bond "
         "midpoints per output time), snapshots.xdmf "
         "(ParaView).\n";
   h5::write_text_atomic(app.output("report.md").string(), md.str());

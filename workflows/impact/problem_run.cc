@@ -23,6 +23,7 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
   SpecimenProblem p;
   p.bodies = su.user.bodies;
   p.boundaries = su.user.boundaries;
+  p.loads = su.user.loads;
   p.cracks = su.user.cracks;
   p.points = su.user.points;
   p.planes = su.user.planes;

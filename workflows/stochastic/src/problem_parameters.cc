@@ -112,10 +112,13 @@ void declare_boundary(ParameterHandler& prm) {
                     "section, of the body given in `body`, or of every body).");
   prm.declare_entry("body", "", P::Anything(),
                     "With region 'shape NAME': only this body's nodes (empty: every body's).");
-  prm.declare_entry("kind", "velocity", P::Selection("velocity|displacement|fixed"),
+  prm.declare_entry("kind", "velocity",
+                    P::Selection("velocity|displacement|fixed|traction|body_force"),
                     "velocity [m/s] or displacement from the reference position [m] per "
                     "component, times the time function; fixed: zero velocity on every "
-                    "component (a support).");
+                    "component (a support); traction [Pa] on a face (each node of the region "
+                    "carries traction x h^2: use a 'face F of NAME' region) or body_force "
+                    "[N/m^3] (each node carries it x h^3), times the time function ('-': 0).");
   prm.declare_entry("prescribed", "-, -, -", P::Anything(),
                     "x, y, z: a number, or '-' for a free component (e.g. '-, -0.1, -': a "
                     "push along -y, free laterally).");
@@ -193,8 +196,8 @@ struct Reader {
   std::filesystem::path base;
   std::map<std::string, std::size_t> body_index;
   std::vector<std::string> shape_names;
-  std::map<std::string, Shape> shapes; // resolved
-  std::set<std::string> resolving;     // cycle check
+  std::map<std::string, Shape> shapes;      // resolved
+  std::set<std::string> resolving;          // cycle check
   std::vector<Heterogeneity> heterogeneity; // per body, in parse order
 
   // The geometry of the current section; `where` is its path ("shape: hole").
@@ -528,8 +531,8 @@ BodySpec parse_body(Reader& r, const std::string& name, double h) {
   return b;
 }
 
-PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserProblem& up,
-                                double h) {
+// into up.boundaries (a prescribed motion) or up.loads (a traction or body force)
+void parse_boundary(Reader& r, const std::string& name, UserProblem& up, double h) {
   const std::string where = section("boundary", name);
   ParameterHandler& prm = r.prm;
   r.enter(where);
@@ -595,7 +598,10 @@ PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserPr
     c.kind = kind == "velocity" ? PrescribedKind::velocity : PrescribedKind::displacement;
     const std::string v = prm.get("prescribed");
     const auto items = split_list(v);
-    const std::string what = kind == "velocity" ? "[m/s]" : "[m]";
+    const std::string what = kind == "velocity"       ? "[m/s]"
+                             : kind == "displacement" ? "[m]"
+                             : kind == "traction"     ? "[Pa]"
+                                                      : "[N/m^3]";
     if (items.size() != 3)
       throw InvalidParameter(where + "/prescribed", v,
                              "three components x, y, z " + what + ", each a number or '-' (free)");
@@ -619,9 +625,21 @@ PrescribedMotion parse_boundary(Reader& r, const std::string& name, const UserPr
                              "'-' everywhere constrains nothing");
   }
   c.time_function = parse_time_function(prm.get("time_function"), where + "/time_function", r.base);
-  c.validate(where);
+  if (kind == "traction" || kind == "body_force") {
+    AppliedLoad l;
+    l.name = name;
+    l.region = c.region;
+    l.body = c.body;
+    l.kind = kind == "traction" ? LoadKind::traction : LoadKind::body_force;
+    for (std::size_t d = 0; d < 3; ++d) l.value[d] = c.constrained[d] ? c.value[d] : 0.;
+    l.time_function = c.time_function;
+    l.validate(where);
+    up.loads.push_back(l);
+  } else {
+    c.validate(where);
+    up.boundaries.push_back(c);
+  }
   r.leave();
-  return c;
 }
 
 PreCrack parse_crack(Reader& r, const std::string& name) {
@@ -703,6 +721,8 @@ std::string problem_entry(const UserProblem& up, const std::string& parameter) {
     if (starts(b.name)) return section("body", parameter);
   for (const auto& c : up.boundaries)
     if (starts(c.name)) return section("boundary", parameter);
+  for (const auto& l : up.loads)
+    if (starts(l.name)) return section("boundary", parameter);
   return parameter;
 }
 
@@ -753,7 +773,7 @@ UserProblem parse_sections(Reader& r, const std::filesystem::path&) {
             "each body fills the lattice of its bounding box (rounded to whole spacings of " +
                 format_double(h) + " m)");
     }
-  for (const auto& n : names["boundary"]) up.boundaries.push_back(parse_boundary(r, n, up, h));
+  for (const auto& n : names["boundary"]) parse_boundary(r, n, up, h);
   for (const auto& n : names["crack"]) up.cracks.push_back(parse_crack(r, n));
   for (const auto& n : names["probe"]) parse_probe(r, n, up);
   up.heterogeneity = r.heterogeneity;

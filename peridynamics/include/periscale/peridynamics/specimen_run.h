@@ -47,6 +47,7 @@ struct PreCrack {
 struct SpecimenProblem {
   std::vector<BodySpec> bodies;
   std::vector<PrescribedMotion> boundaries;
+  std::vector<AppliedLoad> loads; // tractions and body forces
   std::vector<PreCrack> cracks;
   std::vector<PointProbe> points;
   std::vector<PlaneProbe> planes;
@@ -77,6 +78,9 @@ struct SpecimenResult {
   // per sample, per body: mean damage [-] and broken half-bonds (as doubles)
   std::vector<double> body_damage, body_broken;
   std::vector<std::size_t> boundary_nodes; // per boundary condition
+  // per sample, per load: its total applied force x, y, z [N]; its node count
+  std::vector<double> load_forces;
+  std::vector<std::size_t> load_nodes;
   // at each field time: the broken bonds' reference midpoints (x, y, z [m], flattened) of the
   // bonds broken since t = 0, and their count
   std::vector<double> field_times;

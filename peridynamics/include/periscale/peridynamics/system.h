@@ -43,6 +43,7 @@
 // gathered_plastic_stretch gather them). P ranks give results bit-identical to one rank.
 #include "periscale/core/hdf5_io.h"
 #include "periscale/core/names.h"
+#include "periscale/peridynamics/applied_loads.h"
 #include "periscale/peridynamics/boundary_conditions.h"
 #include "periscale/peridynamics/contact.h"
 #include "periscale/peridynamics/contact_list.h"
@@ -190,6 +191,9 @@ public:
   // (boundary_conditions.h); selected and checked at finalize: a condition whose region holds
   // no node, or two conditions on one node, is an error.
   void add_boundary(const PrescribedMotion& condition);
+  // A traction or body force with a time function on the nodes of a region (applied_loads.h);
+  // selected at finalize (a region that holds no node is an error).
+  void add_load(const AppliedLoad& load);
   void finalize();
 
   // ---- domain decomposition ------------------------------------------------------------------
@@ -249,8 +253,11 @@ public:
   // Per boundary condition (in add_boundary order), the force it applied on the body over the
   // last step [N], summed over its nodes in node order (collective).
   std::vector<std::array<double, 3>> boundary_reactions() const;
-  // Work of all boundary conditions since t = 0 [J] (collective).
+  // Work of all boundary conditions since t = 0 [J] (collective): prescribed motions and loads.
   double boundary_work() const;
+  const Loads& loads() const { return loads_; }
+  // per load: its number of nodes (collective)
+  std::vector<std::size_t> load_node_counts() const;
   const Boundaries& boundaries() const { return boundaries_; }
   // per boundary condition: its number of nodes (collective)
   std::vector<std::size_t> boundary_node_counts() const;
@@ -418,6 +425,10 @@ private:
   // contact of this rank's nodes: the Verlet list, pair stiffnesses and slots (contact.h)
   Contact contact_;
   Boundaries boundaries_;
+  Loads loads_;
+  void select_load_nodes(); // finalize: this rank's loaded nodes, checked
+  std::vector<double> load_work_rows(std::size_t b, std::size_t n) const;
+  bool stepping_ = false;       // compute_forces inside step(): the forces are those of t + dt
   void select_boundary_nodes(); // finalize: this rank's constrained nodes, checked
   Boundaries::Arrays boundary_arrays();
   // the work per component of nodes b .. b + n - 1 (3 rows of n; checkpoints)

@@ -34,6 +34,7 @@ bool has_user_problem(dealii::ParameterHandler& prm);
 struct UserProblem {
   std::vector<peridynamics::BodySpec> bodies;
   std::vector<peridynamics::PrescribedMotion> boundaries;
+  std::vector<peridynamics::AppliedLoad> loads; // boundary: sections of kind traction, body_force
   std::vector<peridynamics::PreCrack> cracks;
   std::vector<peridynamics::PointProbe> points; // point probes and the points of lines
   std::vector<std::string> point_probe_of;      // per point: the probe it belongs to
