@@ -3,8 +3,9 @@
 
 brazilian_disc: the splitting crack runs along the loaded diameter (Hondros 1959, ISRM 1978):
   of the bonds broken by the end, at least 2.5 times the uniform share lie in the band |x| < 5 mm
-  about it (uniform: 10 / 50 of the disc's width); the crack starts in the disc, not only under
-  the platens (broken bonds with |y| < 15 mm); the two platens' reactions are equal and opposite
+  about it (uniform: 10 / 50 of the disc's width); the split crosses the disc's middle, not only
+  the crushed zones under the platens (broken bonds with |y| < 15 mm), and the crack-tip probe
+  from the top platen reaches the centre; the two platens' reactions are equal and opposite
   to 1e-9 of the peak (the problem is mirror-symmetric about y = 0, and the kernel's fixed
   summation order keeps it so); sigma_t = 2 P_max / (pi D t) is printed beside
   Table 1's Y = 9.8 MPa (the paper's granite strength: a comparison, not a fit).
@@ -60,6 +61,13 @@ if len(p):
     inner = np.mean(np.abs(p[:, 1]) < 0.015)
     check(inner > 0.2, f"brazilian_disc: {100 * inner:.1f} % of them in the disc's middle "
                        f"(|y| < 15 mm), not only under the platens")
+
+ct = table(f"{work}/brazilian_disc/crack_tip.csv")
+reached = ct["split_tip_m"][-1]
+check(reached >= 0.95 * 0.0245, f"brazilian_disc: the crack-tip probe reaches {1e3 * reached:.3g} "
+                                 f"mm of the 24.5 mm from the top platen to the centre")
+first = next((t for t, x in zip(ct["time_s"], ct["split_tip_m"]) if x == x), float("nan"))
+print(f"brazilian_disc: first broken bond on the split path at {1e6 * first:.3g} us")
 
 # ---- sphere on a plate ---------------------------------------------------------------------
 en = table(f"{work}/sphere_on_plate/energy.csv")

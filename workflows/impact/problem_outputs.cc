@@ -136,11 +136,42 @@ void write_tables(const App& app, const Setup& su, const SpecimenRun& run) {
   }
 }
 
+// crack_tip.csv: per crack-tip probe, the tip along its path and its speed between output times
+void write_crack_tips(const App& app, const Setup& su, const SpecimenRun& run) {
+  const auto& probes = su.user.crack_tips;
+  const SpecimenResult& r = run.result;
+  if (probes.empty()) return;
+  std::vector<std::string> cols{"time_s"};
+  for (const auto& c : probes)
+    for (const char* q : {"tip_m", "speed_m_s", "broken_bonds_on_path"})
+      cols.push_back(c.name + "_" + q);
+  CsvTable t("crack-tip probes: the farthest bond broken since t = 0 along each path (distance "
+             "from its start, NaN: none) and the tip's speed since the previous output time",
+             std::move(cols), 10);
+  std::vector<double> last(probes.size(), NAN);
+  for (std::size_t f = 0; f < r.field_times.size(); ++f) {
+    t.cell(r.field_times[f]);
+    for (std::size_t c = 0; c < probes.size(); ++c) {
+      std::size_t n = 0;
+      const double tip = probes[c].tip(r.crack_points[f], &n);
+      const double speed =
+          f > 0 ? ((std::isnan(tip) ? 0. : tip) - (std::isnan(last[c]) ? 0. : last[c])) /
+                      (r.field_times[f] - r.field_times[f - 1])
+                : NAN;
+      t.cell(tip).cell(speed).cell(n);
+      last[c] = tip;
+    }
+    t.end_row();
+  }
+  h5::write_text_atomic(app.output("crack_tip.csv").string(), t.text());
+}
+
 } // namespace
 
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run,
                                 int ranks) {
   write_tables(app, su, run);
+  write_crack_tips(app, su, run);
   const SpecimenResult& r = run.result;
   const auto& up = su.user;
   const std::size_t S = r.times.size(), B = up.boundaries.size(), nb = up.bodies.size();
@@ -236,7 +267,8 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
      << ns_per_half_bond << " ns per half-bond and step), peak memory " << run.peak_rss_mb_ranks
      << " MB per rank\n\n"
      << "Files: load_time.csv (reaction and prescribed displacement of every boundary "
-        "condition), loads.csv (the applied loads' total forces), probes.csv, planes.csv, "
+        "condition), loads.csv (the applied loads' total forces), crack_tip.csv, probes.csv, "
+        "planes.csv, "
         "damage.csv, energy.csv, crack.h5 (broken-bond "
         "midpoints per output time), snapshots.xdmf "
         "(ParaView).\n";

@@ -143,10 +143,15 @@ void declare_crack(ParameterHandler& prm) {
 }
 
 void declare_probe(ParameterHandler& prm) {
-  prm.declare_entry("kind", "point", P::Selection("point|line|plane"),
+  prm.declare_entry("kind", "point", P::Selection("point|line|plane|crack_tip"),
                     "point: displacement and velocity of the node nearest `point`; line: `count` "
                     "points from `point` to `to`; plane: mass-weighted mean velocity of the nodes "
-                    "within h/2 of the plane through `point` with `normal`.");
+                    "within h/2 of the plane through `point` with `normal`; crack_tip: at each "
+                    "output time the farthest bond broken since t = 0 along the path from "
+                    "`point` to `to` within `width`, and the tip's speed between output times.");
+  prm.declare_entry("width", "0.003", P::Double(0., 10.),
+                    "crack_tip: width [m] of the band about the path in which broken bonds "
+                    "count.");
   prm.declare_entry("point", "0, 0, 0", P::Anything(), "x, y, z [m] (reference configuration).");
   prm.declare_entry("to", "0, 0, 0", P::Anything(), "line: end point x, y, z [m].");
   prm.declare_entry("count", "10", P::Integer(2, 10000), "line: number of points.");
@@ -343,6 +348,23 @@ TimeFunction parse_time_function(const std::string& text, const std::string& whe
 }
 
 } // namespace
+
+double CrackTipProbe::tip(const std::vector<double>& pts, std::size_t* count) const {
+  const double d[3] = {to[0] - from[0], to[1] - from[1], to[2] - from[2]};
+  const double L = std::hypot(d[0], d[1], d[2]);
+  double best = NAN;
+  std::size_t n = 0;
+  for (std::size_t k = 0; k + 3 <= pts.size(); k += 3) {
+    const double r[3] = {pts[k] - from[0], pts[k + 1] - from[1], pts[k + 2] - from[2]};
+    const double s = (r[0] * d[0] + r[1] * d[1] + r[2] * d[2]) / L;
+    const double q[3] = {r[0] - s * d[0] / L, r[1] - s * d[1] / L, r[2] - s * d[2] / L};
+    if (s < 0. || s > L || std::hypot(q[0], q[1], q[2]) > 0.5 * width) continue;
+    ++n;
+    if (!(s <= best)) best = s; // (NaN first)
+  }
+  if (count) *count = n;
+  return best;
+}
 
 Material table1_material(const std::string& preset, const std::string& where) {
   // the round trip through the text the impact workflow's sections default to (declare_material:
@@ -678,6 +700,16 @@ void parse_probe(Reader& r, const std::string& name, UserProblem& up) {
            {p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1]), p[2] + t * (q[2] - p[2])}});
       up.point_probe_of.push_back(name);
     }
+  } else if (kind == "crack_tip") {
+    CrackTipProbe c;
+    c.name = name;
+    c.from = p;
+    c.to = parse3(prm.get("to"), where + "/to");
+    const double L = std::hypot(c.to[0] - p[0], c.to[1] - p[1], c.to[2] - p[2]);
+    if (!(L > 0.))
+      throw InvalidParameter(where + "/to", prm.get("to"), "a point other than `point`");
+    c.width = prm.get_double("width");
+    up.crack_tips.push_back(c);
   } else {
     PlaneProbe pl;
     pl.name = name;

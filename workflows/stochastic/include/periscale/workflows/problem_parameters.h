@@ -10,6 +10,7 @@
 
 #include <deal.II/base/parameter_handler.h>
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -31,6 +32,16 @@ bool has_user_problem(dealii::ParameterHandler& prm);
 // does not exist is an error naming the entry), shapes checked, bodies that overlap refused.
 // Relative table files are read from base_dir (the parameter file's folder). Solver options,
 // end time and output times are the caller's.
+// A crack-tip probe (problem outputs): the path from `from` to `to` and the band about it [m].
+struct CrackTipProbe {
+  std::string name;
+  std::array<double, 3> from{}, to{};
+  double width = 0.003;
+  // the tip: the largest distance along the path [m] of the points (x, y, z flattened) within
+  // width / 2 of it and between its ends (NaN: none); `count` gets how many there are
+  double tip(const std::vector<double>& points, std::size_t* count = nullptr) const;
+};
+
 struct UserProblem {
   std::vector<peridynamics::BodySpec> bodies;
   std::vector<peridynamics::PrescribedMotion> boundaries;
@@ -39,6 +50,7 @@ struct UserProblem {
   std::vector<peridynamics::PointProbe> points; // point probes and the points of lines
   std::vector<std::string> point_probe_of;      // per point: the probe it belongs to
   std::vector<peridynamics::PlaneProbe> planes;
+  std::vector<CrackTipProbe> crack_tips;
   std::size_t history_samples = 500;
   std::vector<peridynamics::Heterogeneity> heterogeneity; // per body (random fields, nodes)
   std::uint64_t seed = 20161;
