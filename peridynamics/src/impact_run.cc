@@ -51,25 +51,21 @@ MidplaneLayout midplane_layout(const System& s, std::size_t target) {
   return m;
 }
 
-namespace {
-// The step shortened so that an integer number of steps ends exactly at end_time (the same end
-// time for any safety factor); returns that number.
-std::size_t fit_steps_to_end_time(System& sys, const ImpactProblem& p) {
-  const double steps = std::ceil(p.end_time / sys.dt() - 1e-9);
+std::size_t fit_steps_to_end_time(System& sys, double end_time) {
+  const double steps = std::ceil(end_time / sys.dt() - 1e-9);
   if (!(steps <= max_impact_steps)) // a tiny safety factor or density: a run that never ends
     throw InvalidParameter("solver/time_step", format_double(sys.dt()) + " s",
-                           "a step that reaches solver/end_time = " + format_double(p.end_time) +
+                           "a step that reaches solver/end_time = " + format_double(end_time) +
                                " s in at most " + format_double(max_impact_steps) + " steps",
                            "it would take " + format_double(steps) +
                                " steps; the step is solver/safety_factor x the stable step, "
                                "which the densities, moduli and spacing set")
         .derived_from({"solver/safety_factor", "solver/end_time", "discretization/spacing",
                        "*/density", "*/bulk_sound_speed", "*/shear_modulus"});
-  const std::size_t total = std::size_t(steps);
-  sys.set_time_step(p.end_time / double(total));
+  const std::size_t total = std::max<std::size_t>(1, std::size_t(steps));
+  sys.set_time_step(end_time / double(total));
   return total;
 }
-} // namespace
 
 ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare,
                         const ImpactObserver& obs, const ImpactControl& ctl) {
@@ -79,7 +75,7 @@ ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&
   if (prepare) prepare(sys);
   if (ctl.domain != MPI_COMM_NULL) sys.distribute(ctl.domain);
   sys.finalize();
-  const std::size_t total = fit_steps_to_end_time(sys, p);
+  const std::size_t total = fit_steps_to_end_time(sys, p.end_time);
 
   ImpactResult r;
   detail::ImpactRecorder rec(sys, p, obs, r);

@@ -287,19 +287,6 @@ private:
   }
 };
 
-std::size_t fit_steps(System& sys, double end_time) {
-  const double steps = std::ceil(end_time / sys.dt() - 1e-9);
-  if (!(steps <= max_impact_steps))
-    throw InvalidParameter("solver/time_step", format_double(sys.dt()) + " s",
-                           "a step that reaches solver/end_time = " + format_double(end_time) +
-                               " s in at most " + format_double(max_impact_steps) + " steps")
-        .derived_from({"solver/safety_factor", "solver/end_time", "discretization/spacing",
-                       "*/density", "*/bulk_sound_speed"});
-  const std::size_t total = std::max<std::size_t>(1, std::size_t(steps));
-  sys.set_time_step(end_time / double(total));
-  return total;
-}
-
 } // namespace
 
 SpecimenResult run_specimen(const SpecimenProblem& p, const std::function<void(System&)>& prepare,
@@ -319,7 +306,7 @@ SpecimenResult run_specimen(const SpecimenProblem& p, const std::function<void(S
   for (const auto& l : p.loads) sys.add_load(l);
   if (ctl.domain != MPI_COMM_NULL) sys.distribute(ctl.domain);
   sys.finalize();
-  const std::size_t total = fit_steps(sys, p.end_time);
+  const std::size_t total = fit_steps_to_end_time(sys, p.end_time);
 
   SpecimenResult r;
   SpecimenRecorder rec(sys, p, r, std::min(p.history_samples, total));

@@ -5,8 +5,8 @@
 #include "periscale/peridynamics/measurements.h"
 #include "periscale/peridynamics/system.h"
 #include "periscale/workflows/app.h"
-#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/impact_parameters.h"
+#include "periscale/workflows/mpi_session.h"
 #include "periscale/workflows/problem_parameters.h"
 
 #include <deal.II/base/parameter_handler.h>
@@ -52,12 +52,13 @@ struct SpecimenRun {
   double peak_rss_mb_ranks = 0.;
   std::string checkpoint_path;
 };
+// the largest peak resident set of any rank [MB], on rank 0 (collective)
+double peak_rss_mb_over_ranks();
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
                              const std::string& signature);
 // load_time.csv, probes.csv, planes.csv, damage.csv, energy.csv, crack.h5, summary.json,
 // report.md (rank 0)
-void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run,
-                                int ranks);
+void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run, int ranks);
 
 // ---- outputs (impact_outputs.cc: snapshots and tables; impact_report.cc) --------------------
 std::string snapshot_name(std::size_t index);

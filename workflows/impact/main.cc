@@ -110,12 +110,7 @@ Run run_problem(const App& app, const Setup& su, const MpiSession& mpi,
   if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
   run.result = run_impact(problem, {}, obs, ctl);
   if (prog) prog->finish();
-  {
-    rusage r{};
-    getrusage(RUSAGE_SELF, &r);
-    const double mine = double(r.ru_maxrss) / 1024.;
-    MPI_Reduce(&mine, &run.peak_rss_mb_ranks, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
-  }
+  run.peak_rss_mb_ranks = peak_rss_mb_over_ranks();
   // snapshots: every output time reached, at its actual time (also those written before a
   // resume: their times come back with the run's field records)
   for (std::size_t k = 0; k < run.result.field_times.size(); ++k)

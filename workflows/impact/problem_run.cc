@@ -17,6 +17,15 @@ namespace periscale::workflows::impact {
 
 using namespace periscale::peridynamics;
 
+double peak_rss_mb_over_ranks() {
+  rusage r{};
+  getrusage(RUSAGE_SELF, &r);
+  const double mine = double(r.ru_maxrss) / 1024.;
+  double out = 0.;
+  MPI_Reduce(&mine, &out, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
+  return out;
+}
+
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
                              const std::string& signature) {
   const bool root = mpi.rank() == 0;
@@ -82,12 +91,7 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
     throw e.renamed(problem_entry(su.user, e.parameter()));
   }
   if (prog) prog->finish();
-  {
-    rusage r{};
-    getrusage(RUSAGE_SELF, &r);
-    const double mine = double(r.ru_maxrss) / 1024.;
-    MPI_Reduce(&mine, &run.peak_rss_mb_ranks, 1, MPI_DOUBLE, MPI_MAX, 0, MPI_COMM_WORLD);
-  }
+  run.peak_rss_mb_ranks = peak_rss_mb_over_ranks();
   for (std::size_t k = 0; k < run.result.field_times.size(); ++k)
     run.snapshots.emplace_back(k, run.result.field_times[k]);
   return run;

@@ -553,6 +553,20 @@ BodySpec parse_body(Reader& r, const std::string& name, double h) {
   return b;
 }
 
+// The box a body's lattice fills {min, max} [m]: its shape's bounding box (or its box), with
+// round(size / h) cells of h per axis from the corner, as the Lattice builds it.
+std::array<std::array<double, 3>, 2> lattice_box(const BodySpec& b, double h) {
+  std::array<std::array<double, 3>, 2> bb =
+      b.shape ? bounding_box(*b.shape)
+              : std::array<std::array<double, 3>, 2>{
+                    {b.corner,
+                     {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
+  for (int d = 0; d < 3; ++d)
+    bb[1][d] =
+        bb[0][d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
+  return bb;
+}
+
 // into up.boundaries (a prescribed motion) or up.loads (a traction or body force)
 void parse_boundary(Reader& r, const std::string& name, UserProblem& up, double h) {
   const std::string where = section("boundary", name);
@@ -569,12 +583,7 @@ void parse_boundary(Reader& r, const std::string& name, UserProblem& up, double 
   if (how == "body" && !a.empty() && !(in >> rest)) {
     c.body = r.body_or_all(a, where + "/region");
     const auto& b = up.bodies[std::size_t(c.body)];
-    const auto bb =
-        b.shape
-            ? bounding_box(*b.shape)
-            : std::array<std::array<double, 3>, 2>{
-                  {b.corner,
-                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
+    const auto bb = lattice_box(b, h);
     std::array<double, 3> lo{}, sz{};
     for (int d = 0; d < 3; ++d) lo[d] = bb[0][d] - h, sz[d] = bb[1][d] - bb[0][d] + 2. * h;
     c.region = Shape::box(lo, sz);
@@ -587,17 +596,8 @@ void parse_boundary(Reader& r, const std::string& name, UserProblem& up, double 
     c.body = r.body_or_all(target, where + "/region");
     const auto& b = up.bodies[std::size_t(c.body)];
     // the body's lattice box: n = round(size / h) cells from the corner (as the Lattice)
-    std::array<double, 3> lo{}, hi{};
-    const auto bb =
-        b.shape
-            ? bounding_box(*b.shape)
-            : std::array<std::array<double, 3>, 2>{
-                  {b.corner,
-                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
-    for (int d = 0; d < 3; ++d) {
-      lo[d] = bb[0][d];
-      hi[d] = lo[d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
-    }
+    const auto bb = lattice_box(b, h);
+    const std::array<double, 3> lo = bb[0], hi = bb[1];
     const int ax = f->second.first;
     std::array<double, 3> corner{}, size{};
     for (int d = 0; d < 3; ++d) corner[d] = lo[d] - 0.5 * h, size[d] = hi[d] - lo[d] + h;
@@ -780,18 +780,7 @@ UserProblem parse_sections(Reader& r, const std::filesystem::path&) {
   for (const auto& n : names["shape"]) r.named_shape(n, "problem/shapes"); // each checked
   // bodies whose lattice boxes overlap (n = round(size / h) cells from the corner) are refused
   // here, naming both: a body's nodes fill its own box
-  const auto box_of = [&](const BodySpec& b) {
-    std::array<std::array<double, 3>, 2> bb =
-        b.shape
-            ? bounding_box(*b.shape)
-            : std::array<std::array<double, 3>, 2>{
-                  {b.corner,
-                   {b.corner[0] + b.size[0], b.corner[1] + b.size[1], b.corner[2] + b.size[2]}}};
-    for (int d = 0; d < 3; ++d)
-      bb[1][d] =
-          bb[0][d] + double(std::max<long long>(1, std::llround((bb[1][d] - bb[0][d]) / h))) * h;
-    return bb;
-  };
+  const auto box_of = [&](const BodySpec& b) { return lattice_box(b, h); };
   for (std::size_t a = 0; a < up.bodies.size(); ++a)
     for (std::size_t c = a + 1; c < up.bodies.size(); ++c) {
       const auto A = box_of(up.bodies[a]), C = box_of(up.bodies[c]);

@@ -127,6 +127,11 @@ struct ImpactResult {
 // density of 1e-300 kg/m^3) is refused before any work, naming the parameters it follows from.
 inline constexpr double max_impact_steps = 1e9;
 
+// The step shortened so that an integer number of steps ends exactly at end_time (the same end
+// time for any safety factor); returns that number. A step that needs more than
+// max_impact_steps is refused, naming the parameters it follows from.
+std::size_t fit_steps_to_end_time(System& sys, double end_time);
+
 // prepare(sys) runs before finalize(): fill the property fields, perturb, cut joints.
 ImpactResult run_impact(const ImpactProblem& p, const std::function<void(System&)>& prepare = {},
                         const ImpactObserver& observer = {}, const ImpactControl& control = {});
