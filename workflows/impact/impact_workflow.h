@@ -52,6 +52,9 @@ struct SpecimenRun {
   double peak_rss_mb_ranks = 0.;
   std::string checkpoint_path;
 };
+// the run's checkpoint (OUTPUT/checkpoint.h5, output/checkpoint_interval) under the signature
+peridynamics::ImpactControl checkpoint_control(const App& app, const Setup& su,
+                                               const std::string& signature);
 // the largest peak resident set of any rank [MB], on rank 0 (collective)
 double peak_rss_mb_over_ranks();
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,

@@ -86,10 +86,8 @@ Run run_problem(const App& app, const Setup& su, const MpiSession& mpi,
     if (prog) prog->update(sys.steps_done());
     if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
   };
-  ImpactControl ctl;
-  ctl.checkpoint_path = run.checkpoint_path = app.output("checkpoint.h5").string();
-  ctl.signature = signature;
-  ctl.checkpoint_interval = su.checkpoint_interval;
+  ImpactControl ctl = checkpoint_control(app, su, signature);
+  run.checkpoint_path = ctl.checkpoint_path;
   ctl.save_extra = [&](h5::File& f) {
     std::vector<double> nodes(extra_nodes.begin(), extra_nodes.end());
     f.write("/extra_tracer_nodes", nodes, {"1", "node index of each extra tracer"});

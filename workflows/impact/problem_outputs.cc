@@ -93,8 +93,8 @@ void write_tables(const App& app, const Setup& su, const SpecimenRun& run) {
       cols.push_back(b.name + "_mean_damage");
       cols.push_back(b.name + "_broken_half_bonds");
     }
-    CsvTable t("per body: mean damage of its nodes and its broken half-bonds (pre-cracks "
-               "included)",
+    CsvTable t("per body: mean damage of its nodes and its broken half-bonds (open pre-cracks "
+               "included; closed ones, bond_cut, are not broken bonds)",
                std::move(cols), 10);
     for (std::size_t s = 0; s < S; ++s) {
       t.cell(r.times[s]);

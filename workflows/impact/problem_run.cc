@@ -17,6 +17,14 @@ namespace periscale::workflows::impact {
 
 using namespace periscale::peridynamics;
 
+ImpactControl checkpoint_control(const App& app, const Setup& su, const std::string& signature) {
+  ImpactControl ctl;
+  ctl.checkpoint_path = app.output("checkpoint.h5").string();
+  ctl.signature = signature;
+  ctl.checkpoint_interval = su.checkpoint_interval;
+  return ctl;
+}
+
 double peak_rss_mb_over_ranks() {
   rusage r{};
   getrusage(RUSAGE_SELF, &r);
@@ -71,10 +79,8 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
     if (prog) prog->update(sys.steps_done());
     if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
   };
-  ImpactControl ctl;
-  ctl.checkpoint_path = run.checkpoint_path = app.output("checkpoint.h5").string();
-  ctl.signature = signature;
-  ctl.checkpoint_interval = su.checkpoint_interval;
+  ImpactControl ctl = checkpoint_control(app, su, signature);
+  run.checkpoint_path = ctl.checkpoint_path;
   if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
   try {
     // the bodies' heterogeneity: realization 0 of problem/seed (before the pre-cracks)

@@ -1,6 +1,7 @@
-// App::first_pass: the lenient first reading of a parameter file whose lists name the sections
-// that follow (App::declare_named). Nothing here reports an error: whatever does not parse
-// keeps its default, and the second pass, with every section declared, says what is wrong.
+// App::first_pass (and the input file's JSON text, which both passes read): the lenient first
+// reading of a parameter file whose lists name the sections that follow (App::declare_named).
+// Nothing here reports an error: whatever does not parse keeps its default, and the second pass,
+// with every section declared, says what is wrong.
 #include "periscale/workflows/app.h"
 
 #include <filesystem>
@@ -9,22 +10,29 @@
 
 namespace periscale::workflows {
 
+bool App::input_is_json() const {
+  return input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
+}
+
+std::string App::read_normalized_json() {
+  std::ifstream in(input_file_);
+  std::stringstream text;
+  text << in.rdbuf();
+  return normalize_json(text.str(), input_file_);
+}
+
 void App::first_pass(const std::function<void(dealii::ParameterHandler&)>& declare,
                      const std::vector<std::pair<std::string, std::string>>& sets) {
   dealii::ParameterHandler listed;
   declare(listed);
   if (!input_file_.empty() && std::filesystem::is_regular_file(input_file_)) {
-    const bool json =
-        input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
+    const bool json = input_is_json();
     // normalize_json records origins and values for the messages: the second pass does that
     const auto origins = origins_;
     const auto values = json_values_;
     try {
       if (json) {
-        std::ifstream in(input_file_);
-        std::stringstream text;
-        text << in.rdbuf();
-        std::istringstream normalized(normalize_json(text.str(), input_file_));
+        std::istringstream normalized(read_normalized_json());
         listed.parse_input_from_json(normalized, true);
       } else {
         listed.parse_input(input_file_, "", true, false);

@@ -485,14 +485,10 @@ bool App::parse(int argc, char** argv,
     if (!std::filesystem::is_regular_file(input_file_))
       throw std::runtime_error("parameter file " + input_file_ +
                                " is not a regular file (a directory?); give a .prm or .json file");
-    const bool json =
-        input_file_.size() > 5 && input_file_.substr(input_file_.size() - 5) == ".json";
+    const bool json = input_is_json();
     try {
       if (json) {
-        std::ifstream in(input_file_);
-        std::stringstream text;
-        text << in.rdbuf();
-        std::istringstream normalized(normalize_json(text.str(), input_file_));
+        std::istringstream normalized(read_normalized_json());
         for (const auto& [path, where] : origins_) require_declared(path, where, true);
         prm.parse_input_from_json(normalized, false);
       } else {

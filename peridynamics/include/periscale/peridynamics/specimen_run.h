@@ -75,7 +75,8 @@ struct SpecimenResult {
   // per sample, per plane probe: mass-weighted mean velocity x, y, z [m/s]
   std::vector<double> plane_velocity;
   std::vector<std::size_t> plane_nodes; // per plane probe: its node count
-  // per sample, per body: mean damage [-] and broken half-bonds (as doubles)
+  // per sample, per body: mean damage [-] and broken half-bonds (as doubles; open pre-cracks
+  // included, closed ones are bond_cut)
   std::vector<double> body_damage, body_broken;
   std::vector<std::size_t> boundary_nodes; // per boundary condition
   // per sample, per load: its total applied force x, y, z [N]; its node count

@@ -90,6 +90,9 @@ private:
   mutable std::set<std::string> declared_entries_, declared_sections_;
   std::set<std::string> adopted_;
   std::string normalize_json(const std::string& text, const std::string& file);
+  bool input_is_json() const; // the input file ends in .json
+  // the input file's text in deal.II's mangled-key form (normalize_json)
+  std::string read_normalized_json();
   static std::string demangle_message(const std::string& m);
   void lock_output_folder();
   // The first pass for declare_named (parameter_first_pass.cc): the file and the --set values
