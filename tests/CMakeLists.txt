@@ -289,8 +289,7 @@ endforeach()
 # script without --kinds for the full table, about 11 min on 2 cores).
 add_test(NAME workflow.fuzz_parameters
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/workflows/fuzz_parameters.py
-          $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fuzz --kinds huge,duplicate,special
-          --run-seconds 1)
+          $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_fuzz --kinds huge,duplicate,special)
 set_tests_properties(workflow.fuzz_parameters PROPERTIES TIMEOUT 1200)
 
 add_executable(test_homogenization homogenization/test_homogenization.cc)
@@ -369,6 +368,13 @@ add_test(NAME workflow.pipeline.rejects_window_not_fitting_lattice
   COMMAND ${PL} --set window/sizes=1.5e-3 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_pl2)
 set_tests_properties(workflow.pipeline.rejects_window_not_fitting_lattice PROPERTIES
   PASS_REGULAR_EXPRESSION "window/sizes.*whole number of lattice spacings")
+# a bad study entry stops the run before the window stage computes anything (no fields/)
+add_test(NAME workflow.pipeline.rejects_study_entry_before_windows
+  COMMAND /bin/bash -c "rm -rf \"$1\"; \"$0\" --set study/cases=bogus --output \"$1\"; rc=$?; \
+    [ $rc -eq 1 ] || { echo \"rc $rc\"; exit 1; }; [ ! -e \"$1/fields\" ] || { echo 'window stage ran'; exit 1; }"
+          ${PL} ${CMAKE_CURRENT_BINARY_DIR}/wf_pl3)
+set_tests_properties(workflow.pipeline.rejects_study_entry_before_windows PROPERTIES
+  PASS_REGULAR_EXPRESSION "study/cases.*bound_Kd")
 
 # Every case a user can select runs dynamically in every study workflow, for every bond model
 # (the state-based lps included):

@@ -4,7 +4,7 @@ list parameters (discovered from --help), a table of bad values. Each attempt mu
 
   rejected  exit code 1, one clear 'error:' line that names the parameter, no output files under
             final names (parameters.prm and the folder lock are allowed), or
-  accepted  the value is legal: the run starts (it is stopped after a few seconds);
+  accepted  the value is legal: the run starts (it is stopped at its first progress line);
 
 never in a crash (signal, abort, uncaught exception, sanitizer report, deal.II stack trace) or a
 message that names nothing. Writes a table of counts per workflow and value kind to
@@ -15,8 +15,8 @@ Usage: fuzz_parameters.py BIN_DIR WORK_DIR [--kinds k1,k2] [--run-seconds S] [wo
   without it every kind is tried; "special" is the set of non-numeric inputs: empty keys,
   included non-parameter files, JSON shapes, huge thread counts, shell metacharacters in file
   parameters)
-  --run-seconds: how long an accepted run may go before it is stopped (default 2; ctest uses 1,
-  enough for parsing, validation and set-up to fail if they are going to)
+  --run-seconds: how long a run may go without a progress line before it is stopped (default 10;
+  an accepted run is stopped at its first progress line, after every input check)
 """
 import concurrent.futures as cf
 import os
@@ -24,11 +24,12 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 
 BIN, WORK = sys.argv[1], sys.argv[2]
 ARGS = sys.argv[3:]
 KINDS = None
-RUN_SECONDS = 2  # an accepted value's run is stopped after this long (--run-seconds)
+RUN_SECONDS = 10  # a run with no progress line is stopped after this long (--run-seconds)
 while ARGS[:1] in (["--kinds"], ["--run-seconds"]):
     if ARGS[0] == "--kinds":
         KINDS = set(ARGS[1].split(","))
@@ -82,12 +83,30 @@ def attempt(workflow, path, kind, value, k, args=None, expect=None, forbid=None)
     shutil.rmtree(out, ignore_errors=True)
     cmd = [os.path.join(BIN, workflow)] + (args or ["--set", f"{path}={value}"]) + ["--output", out]
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    try:
-        p = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_SECONDS, env=env)
-    except subprocess.TimeoutExpired as e:
+    # The run has started once it prints its first progress line ("[workflow] ..."): every
+    # workflow checks all its input before that line. It is stopped then, or at RUN_SECONDS if
+    # no line came (a start slower than that is counted as accepted, as a legal value).
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                         env=env)
+    slow = threading.Event()
+    timer = threading.Timer(RUN_SECONDS, lambda: (slow.set(), p.kill()))
+    timer.start()
+    progress = re.compile(rf"\[({re.escape(workflow)}|windows)[\] ]")  # not MPI's "[host:pid]"
+    lines, started = [], False
+    for line in p.stderr:
+        if progress.match(line):
+            started = True
+            p.kill()
+            break
+        lines.append(line)
+    p.stderr.close()
+    p.wait()
+    timer.cancel()
+    if started or slow.is_set():
         shutil.rmtree(out, ignore_errors=True)
-        return ("accepted", workflow, path, kind, value, "")
-    err = p.stderr.strip()
+        return ("accepted", workflow, path, kind, value,
+                "" if started else f"no progress line in {RUN_SECONDS:g} s")
+    err = "".join(lines).strip()
     last = err.splitlines()[-1] if err else ""
     files = set(os.listdir(out)) if os.path.isdir(out) else set()
     shutil.rmtree(out, ignore_errors=True)
@@ -198,7 +217,8 @@ def main():
     for r in fails:
         lines.append(f"- FAIL {r[1]} --set {r[2]}={r[4]!r} ({r[3]}): {r[5]}")
     text = "\n".join(lines) + "\n"
-    accepted = [f"- {r[1]} --set {r[2]}={r[4]!r}" for r in results if r[0] == "accepted"]
+    accepted = [f"- {r[1]} --set {r[2]}={r[4]!r}" + (f" ({r[5]})" if r[5] else "")
+                for r in results if r[0] == "accepted"]
     with open(os.path.join(WORK, "fuzz_accepted.md"), "w") as f:
         f.write("values accepted as legal (the run started):\n" + "\n".join(accepted) + "\n")
     with open(os.path.join(WORK, "fuzz_table.md"), "w") as f:

@@ -47,6 +47,7 @@ Setup parse(const App& app, ParameterHandler& prm) {
   }
   prm.enter_subsection("output");
   s.output_times = parse_double_list(prm.get("times"));
+  require_distinct("output/times", s.output_times); // two snapshots of one state
   s.plots = prm.get_bool("plots");
   s.checkpoint_interval = prm.get_integer("checkpoint_interval");
   s.energy_interval = prm.get_integer("energy_interval");

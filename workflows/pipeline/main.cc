@@ -51,6 +51,13 @@ struct PipelineState {
   double window_seconds = 0.;
   std::size_t windows = 0;
   std::array<std::size_t, 3> column_nodes{};
+  // what the window stage's computation needs of the checked parameters
+  std::size_t voxels_per_grain = 0;
+  std::uint64_t microstructure_seed = 0;
+  double compliant_fraction = 0.;
+  std::vector<double> mineral_fractions; // as given (the four minerals, sum 1)
+  std::array<std::size_t, 3> column_voxels{};
+  std::string signature_prefix, resolved;
 };
 
 void declare(dealii::ParameterHandler& prm) {
@@ -98,11 +105,10 @@ std::string mm(double L) {
   return o.str();
 }
 
-// The window stage (the study's `prepare` stage, before the plan): the microstructure and
-// window parameters checked, then the bound fields of every rank's realizations (r % ranks),
-// then a barrier: the impact jobs of any rank may need any realization's fields.
-void window_stage(const StudyContext& ctx, PipelineState& state) {
-  const int rank = ctx.rank, ranks = ctx.ranks;
+// The window stage's parameters (the study's `prepare` stage, before the plan is checked): the
+// microstructure and window parameters checked, nothing computed, so a bad study entry is
+// refused before the windows run.
+void window_parameters(const StudyContext& ctx, PipelineState& state) {
   dealii::ParameterHandler& prm = *ctx.prm;
   const ImpactSetup& base = *ctx.base;
   state.out = ctx.output_dir;
@@ -182,6 +188,34 @@ void window_stage(const StudyContext& ctx, PipelineState& state) {
   sig << " compliant " << pc << " " << compliant.bulk_modulus << " " << compliant.shear_modulus
       << " " << compliant.density;
   for (int a = 0; a < 3; ++a) sig << " " << col.size[a];
+  state.voxels_per_grain = vpg;
+  state.microstructure_seed = mseed;
+  state.compliant_fraction = pc;
+  state.mineral_fractions = fr;
+  state.column_voxels = vox;
+  state.signature_prefix = sig.str();
+  state.resolved = resolved;
+}
+
+// The window stage's computation (the study's `prepare_fields` stage, after the whole plan is
+// checked): the bound fields of every rank's realizations (r % ranks), then a barrier: the
+// impact jobs of any rank may need any realization's fields.
+void window_fields(const StudyContext& ctx, PipelineState& state) {
+  const int rank = ctx.rank, ranks = ctx.ranks;
+  const std::size_t N = state.realizations, vpg = state.voxels_per_grain;
+  const std::uint64_t mseed = state.microstructure_seed;
+  const double pc = state.compliant_fraction, voxel = state.voxel, h = state.spacing,
+               d = state.grain;
+  const std::vector<double>& fr = state.mineral_fractions;
+  const std::vector<double>& sizes = state.sizes;
+  const auto& vox = state.column_voxels;
+  const auto& nodes = state.column_nodes;
+  const std::string& resolved = state.resolved;
+  std::ostringstream sig;
+  sig << state.signature_prefix;
+  if (rank == 0)
+    std::cerr << "[pipeline] window stage: " << N << " microstructure(s) x " << sizes.size()
+              << " window size(s) over " << ranks << " rank(s)" << std::endl;
   const auto t0 = std::chrono::steady_clock::now();
   WindowOptions wo;
   wo.physics = Physics::elasticity;
@@ -451,7 +485,8 @@ int main(int argc, char** argv) {
   def.default_realizations = 3;
   def.naive_by_default = false;
   def.declare = declare;
-  def.prepare = [&](const StudyContext& ctx) { window_stage(ctx, state); };
+  def.prepare = [&](const StudyContext& ctx) { window_parameters(ctx, state); };
+  def.prepare_fields = [&](const StudyContext& ctx) { window_fields(ctx, state); };
   def.cases = [&](dealii::ParameterHandler&, const ImpactSetup&) { return pipeline_cases(state); };
   def.extra_report = [&](const StudyContext& ctx, const std::vector<StudyRow>& rows) {
     return extra_report(ctx, rows, state);

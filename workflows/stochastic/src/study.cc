@@ -161,7 +161,7 @@ StudyContext context(const StudyRun& S) {
 void StudyRun::plan() {
   base = parse_impact_problem(app.prm, false);
   opt = parse_study(app.prm);
-  // the workflow's own stage before the plan (the pipeline's window stage), then its cases
+  // the workflow's own parameters (the pipeline's window stage), then its cases
   if (def.prepare) def.prepare(context(*this));
   std::vector<StudyCase> all = def.cases(app.prm, base);
   for (auto& c : all)
@@ -199,6 +199,15 @@ void StudyRun::plan() {
   else if (node_ranks > 1)
     omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
 
+  // every (speed, end time) problem is checked now, before any folder or file is made
+  for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+    ImpactProblem p = base.problem;
+    set_impact_speed(p, opt.speeds[v]);
+    p.end_time = opt.end_times[v];
+    p.validate();
+  }
+  // the workflow's own computation (the pipeline's windows: the fields its cases read)
+  if (def.prepare_fields) def.prepare_fields(context(*this));
   // validate every case's heterogeneity on the column lattice and set up its sampler once
   {
     System probe(base.problem.bodies, base.problem.options);
@@ -211,13 +220,6 @@ void StudyRun::plan() {
       if (c.safety_factor)
         require_in_range("StudyCase.safety_factor", *c.safety_factor, 0., 1., true);
     }
-  }
-  // every (speed, end time) problem is checked now, before any folder or file is made
-  for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
-    ImpactProblem p = base.problem;
-    set_impact_speed(p, opt.speeds[v]);
-    p.end_time = opt.end_times[v];
-    p.validate();
   }
   const std::string range_tag = opt.range_set ? "_run_" + std::to_string(opt.range_begin) + "_" +
                                                     std::to_string(opt.range_end)

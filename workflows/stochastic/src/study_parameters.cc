@@ -152,6 +152,7 @@ detail::Options detail::parse_study(ParameterHandler& prm) {
   o.speeds = parse_double_list(prm.get("speeds"));
   o.end_times = parse_double_list(prm.get("end_times"));
   o.field_fractions = parse_double_list(prm.get("field_fractions"));
+  require_distinct("study/field_fractions", o.field_fractions);
   o.realizations = unsigned(prm.get_integer("realizations"));
   o.seed = std::uint64_t(prm.get_integer("seed"));
   for (const auto& s : dealii::Utilities::split_string_list(prm.get("cases"), ','))

@@ -71,9 +71,13 @@ struct StudyDefinition {
   bool compare_cases_fields = false;        // timestep study: largest field differences
   bool naive_by_default = true;
   std::function<void(dealii::ParameterHandler&)> declare;
-  // Optional: the workflow's own stage before the plan, on every rank after the parameters are
-  // parsed (the pipeline's window stage: bound fields the cases then read).
+  // Optional: the workflow's own parameters, checked on every rank before the plan's cases
+  // (the pipeline's window parameters): nothing costly, so any bad entry stops the run first.
   std::function<void(const StudyContext&)> prepare;
+  // Optional: the workflow's own computation, on every rank once the whole plan is checked and
+  // before the cases' samplers are set up (the pipeline's window stage: the bound fields the
+  // cases read).
+  std::function<void(const StudyContext&)> prepare_fields;
   std::function<std::vector<StudyCase>(dealii::ParameterHandler&, const ImpactSetup&)> cases;
   // Optional (rank 0, after the gather): more Markdown for report.md (e.g. the pipeline's
   // window-stage results and bracketing table), from the gathered rows.
