@@ -9,7 +9,7 @@
 #             state hash, bit for bit
 #   errors    bad problem files stop before any work with one error naming the entry and the
 #             file line
-#   examples  examples/problems/brazilian_disc.prm and sphere_on_plate.prm against their
+#   examples  examples/problems/brazilian_disc.prm, sphere_on_plate.prm and pushed_bar.prm against their
 #             references (tests/workflows/check_problem_examples.py)
 # Usage: check_problem_files.sh MODE BIN_DIR WORK_DIR SOURCE_DIR MPIEXEC
 set -u
@@ -234,7 +234,7 @@ end"
   expect_error crack_nothing "crack: c/point" "separates no bond"
   ;;
 examples)
-  for ex in brazilian_disc sphere_on_plate; do
+  for ex in brazilian_disc sphere_on_plate pushed_bar; do
     /usr/bin/time -f "%e" -o $ex.wall "$bin/impact" "$src/examples/problems/$ex.prm" --output $ex \
       --set output/plots=false >$ex.log 2>&1 || fail "$ex: $(tail -3 $ex.log)"
     echo "$ex: $(cat $ex.wall) s wall"
