@@ -278,7 +278,7 @@ add_test(NAME workflow.bounds_convergence.hdf5_windows_and_sizes
 set_tests_properties(workflow.bounds_convergence.hdf5_windows_and_sizes PROPERTIES TIMEOUT 300)
 # User-defined problems (the problem section): every feature, resume, 2 ranks, the paper's
 # problem as a file, bad problem files, the examples against their references.
-foreach(mode features paper errors examples)
+foreach(mode features paper errors ensemble examples)
   add_test(NAME workflow.problem.${mode}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_problem_files.sh ${mode}
             $<TARGET_FILE_DIR:impact> ${CMAKE_CURRENT_BINARY_DIR}/wf_problem_${mode}

@@ -9,6 +9,11 @@
 #             state hash, bit for bit
 #   errors    bad problem files stop before any work with one error naming the entry and the
 #             file line
+#   ensemble  tests/workflows/problems/ensemble.prm as a Monte Carlo study (ensemble/): one job,
+#             the same split into two realization ranges and a gather, 2 MPI ranks, and a run
+#             SIGKILLed after two realizations then rerun all give the same ensemble tables,
+#             byte for byte; a rerun runs nothing; the statistics agree with the rows
+#             (check_problem_ensemble.py)
 #   examples  examples/problems/brazilian_disc.prm, sphere_on_plate.prm and pushed_bar.prm against their
 #             references (tests/workflows/check_problem_examples.py)
 # Usage: check_problem_files.sh MODE BIN_DIR WORK_DIR SOURCE_DIR MPIEXEC
@@ -232,6 +237,54 @@ end"
   set normal = 0, 0, 1
 end"
   expect_error crack_nothing "crack: c/point" "separates no bond"
+  base not_random "" "subsection ensemble
+  set realizations = 3
+end"
+  expect_error not_random "ensemble/realizations" "without random heterogeneity"
+  base bad_range "" "subsection body: plate
+  set node_perturbation = 0.05
+end
+subsection ensemble
+  set realizations = 3
+  set realization_range = 2:1
+end"
+  expect_error bad_range "ensemble/realization_range" "a < b"
+  ;;
+ensemble)
+  cp "$src/tests/workflows/problems/ensemble.prm" . || fail "copy"
+  tables="ensemble.csv ensemble_summary.csv ensemble_load_time.csv"
+  same() { # DIR: its tables are one's, byte for byte
+    local f
+    for f in $tables; do cmp -s "one/$f" "$1/$f" || fail "$1/$f differs from one job's"; done
+    echo "ok: $1: the same tables as one job"
+  }
+  "$bin/impact" ensemble.prm --output one >one.log 2>&1 || fail "one job: $(tail -3 one.log)"
+  for f in $tables summary.json report.md naive.h5 realizations/r00003.h5; do
+    [[ -s one/$f ]] || fail "one job: no $f"
+  done
+  "$bin/impact" ensemble.prm --output one >again.log 2>&1 || fail "rerun: $(tail -3 again.log)"
+  grep -q "5 run(s) in this job, 5 already done" again.log || fail "a rerun ran again: $(cat again.log)"
+  same one
+  "$bin/impact" ensemble.prm --output split --set ensemble/realization_range=0:2 \
+    --set ensemble/stage=run >s1.log 2>&1 || fail "range 0:2: $(tail -3 s1.log)"
+  [[ -e split/ensemble.csv ]] && fail "stage run gathered"
+  "$bin/impact" ensemble.prm --output split --set ensemble/realization_range=2:4 \
+    --set ensemble/stage=run >s2.log 2>&1 || fail "range 2:4: $(tail -3 s2.log)"
+  "$bin/impact" ensemble.prm --output split --set ensemble/stage=gather >s3.log 2>&1 ||
+    fail "gather: $(tail -3 s3.log)"
+  same split
+  "$mpiexec" --oversubscribe -np 2 "$bin/impact" ensemble.prm --output two >two.log 2>&1 ||
+    fail "2 ranks: $(tail -3 two.log)"
+  same two
+  "$bin/impact" ensemble.prm --output killed --set debug/sigkill_after_realizations=2 \
+    >k1.log 2>&1
+  rc=$?
+  [[ $rc -eq 137 ]] || fail "the SIGKILL run ended with rc $rc: $(tail -3 k1.log)"
+  [[ -e killed/ensemble.csv ]] && fail "a killed ensemble wrote its tables"
+  "$bin/impact" ensemble.prm --output killed >k2.log 2>&1 || fail "resume: $(tail -3 k2.log)"
+  grep -q "5 run(s) in this job, 2 already done" k2.log || fail "resume: $(head -3 k2.log)"
+  same killed
+  /usr/bin/python3 "$src/tests/workflows/check_problem_ensemble.py" one || fail "ensemble statistics"
   ;;
 examples)
   for ex in brazilian_disc sphere_on_plate pushed_bar; do

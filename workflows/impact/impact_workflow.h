@@ -12,6 +12,7 @@
 #include <deal.II/base/parameter_handler.h>
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -19,12 +20,22 @@
 namespace periscale::workflows::impact {
 
 // ---- parameters (impact_setup.cc) -----------------------------------------------------------
+// ensemble/: a problem of the user's own as a Monte Carlo study (problem_ensemble.cc)
+struct EnsembleSetup {
+  std::size_t realizations = 0; // 0: one run of realization 0, every output
+  bool naive = true;
+  std::size_t range_begin = 0, range_end = 0; // this job's realizations [begin, end)
+  std::string stage = "all";                  // all | run | gather
+  std::size_t kill_after = 0;                 // debug: SIGKILL after this many realizations
+};
+
 struct Setup : ImpactSetup {
   std::vector<double> output_times; // snapshot times [s], none past the end time
   bool plots = true;
   std::size_t checkpoint_interval = 0, kill_after = 0, energy_interval = 50;
   bool user_problem = false; // problem/bodies given: `user` is the problem, not the paper's
   UserProblem user;
+  EnsembleSetup ensemble;
 };
 void declare(dealii::ParameterHandler& prm);
 // The parameters as read; default snapshot times past the end time dropped with a note, one
@@ -57,8 +68,23 @@ peridynamics::ImpactControl checkpoint_control(const App& app, const Setup& su,
                                                const std::string& signature);
 // the largest peak resident set of any rank [MB], on rank 0 (collective)
 double peak_rss_mb_over_ranks();
+// Which run of a problem of the user's own: realization r of its heterogeneity (-1: the naive
+// run), with the single run's snapshots, checkpoint and domain decomposition over every rank,
+// or (an ensemble's realization) alone on this rank with none of them.
+struct SpecimenJob {
+  long realization = 0;
+  bool single_run = true;
+  // the samplers of the bodies' heterogeneity, set up on the first run and kept for the next
+  std::vector<std::unique_ptr<peridynamics::HeterogeneitySampler>>* samplers = nullptr;
+};
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
-                             const std::string& signature);
+                             const std::string& signature, const SpecimenJob& job = {});
+// A problem of the user's own as an ensemble (ensemble/realizations > 0): this job's
+// realizations round robin over the ranks, each rank alone, each finished one a file under
+// realizations/ (resumable), then on rank 0 the gather: ensemble.csv, ensemble_summary.csv,
+// ensemble_load_time.csv, summary.json, report.md.
+void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi,
+                          const std::string& signature);
 // load_time.csv, probes.csv, planes.csv, damage.csv, energy.csv, crack.h5, summary.json,
 // report.md (rank 0)
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run, int ranks);

@@ -131,11 +131,22 @@ int main(int argc, char** argv) {
     const Setup su = parse(app, app.prm);
     if (su.threads > 0) omp_set_num_threads(su.threads);
     const bool root = mpi.rank() == 0;
+    const auto& E = su.ensemble;
     if (root)
-      h5::write_text_atomic(app.output("parameters.prm").string(), app.resolved_parameters());
-    // the checkpoint must match everything but the output/debug choices
-    const std::string sig_text = strip_subsections(app.resolved_parameters(), {"output", "debug"});
+      h5::write_text_atomic(app.output(E.stage == "run"
+                                           ? "parameters_run_" + std::to_string(E.range_begin) +
+                                                 "_" + std::to_string(E.range_end) + ".prm"
+                                           : std::string("parameters.prm"))
+                                .string(),
+                            app.resolved_parameters());
+    // the checkpoint must match everything but the output/debug choices and the ensemble's job
+    const std::string sig_text =
+        strip_subsections(app.resolved_parameters(), {"output", "debug", "ensemble"});
     const std::string signature = std::to_string(fnv(sig_text)) + "-" + git_revision();
+    if (su.user_problem && E.realizations > 0) { // Strategies 1 and 2 on the user's problem
+      run_problem_ensemble(app, su, mpi, signature);
+      return 0;
+    }
     if (su.user_problem) { // the problem section's bodies, boundary conditions and probes
       const SpecimenRun run = run_user_problem(app, su, mpi, signature);
       if (!root) return 0;
