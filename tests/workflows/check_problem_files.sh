@@ -293,6 +293,15 @@ examples)
     echo "$ex: $(cat $ex.wall) s wall"
   done
   /usr/bin/python3 "$src/tests/workflows/check_problem_examples.py" . || fail "example checks"
+  # examples/README.md's ensemble command, shortened: 2 realizations to 20 us
+  "$bin/impact" "$src/examples/problems/brazilian_disc.prm" --output weibull --set output/plots=false \
+    --set "body: disc/random_property=critical_stretch" --set "body: disc/marginal/distribution=weibull" \
+    --set "body: disc/marginal/weibull_shape=5" --set "body: disc/marginal/mean=0.000256" \
+    --set "body: disc/marginal/weibull_scale_from_mean=true" --set "body: disc/marginal/correlated=false" \
+    --set ensemble/realizations=2 --set solver/end_time=2e-5 --set output/times=2e-5 >weibull.log 2>&1 ||
+    fail "the disc's ensemble: $(tail -3 weibull.log)"
+  grep -q "^push_top_peak_reaction_N,N,2," weibull/ensemble_summary.csv || fail "the disc's ensemble: no summary row"
+  echo "ok: the disc's ensemble command runs"
   ;;
 *) fail "unknown mode $mode" ;;
 esac

@@ -81,7 +81,7 @@ void declare_body(ParameterHandler& prm) {
                     "Y_c / Y [-], in (0, 1e6] (preset and custom default 1).");
   prm.declare_entry("velocity", "0, 0, 0", P::Anything(), "Initial velocity x, y, z [m/s].");
   declare_geometry(prm, "box");
-  // heterogeneity (one realization, drawn from problem/seed)
+  // heterogeneity (realization 0 of problem/seed; an ensemble draws realization r of it)
   prm.declare_entry("node_perturbation", "0", P::Double(0., 0.5),
                     "Amplitude of uniform random node displacements, in spacings (0: none).");
   prm.declare_entry("random_property", "none",
@@ -184,8 +184,9 @@ void declare_problem_lists(ParameterHandler& prm) {
                     "Names of 'probe: NAME' sections: points, lines and planes recorded on "
                     "history_samples equal intervals (probes.csv, planes.csv).");
   prm.declare_entry("seed", "20161", P::Integer(0),
-                    "Seed of the bodies' random fields and node perturbations (one realization; "
-                    "the same seed gives the same numbers on any thread or rank count).");
+                    "Seed of the bodies' random fields and node perturbations: a single run "
+                    "is realization 0, an ensemble's realization r is drawn from (seed, r) "
+                    "only; the same seed gives the same numbers on any thread or rank count.");
   prm.declare_entry("history_samples", "500", P::Integer(1, 1000000),
                     "Reactions, probes and damage are recorded on this many equal intervals "
                     "of the run.");
