@@ -253,6 +253,29 @@ std::vector<double> HeterogeneitySampler::field_values(std::size_t f, std::uint6
   return v;
 }
 
+void apply_label_materials(System& sys, std::size_t body, const Shape& labels,
+                           const std::vector<std::pair<std::int32_t, Material>>& materials,
+                           const std::string& where) {
+  const BodyLattice& b = sys.bodies().at(body);
+  for (const auto& [label, m] : materials)
+    if (m.compressive_yield_ratio != b.material.compressive_yield_ratio)
+      throw InvalidParameter(where, std::to_string(label) + ": " + m.name,
+                             "materials with the body's compressive_yield_ratio (" +
+                                 format_double(b.material.compressive_yield_ratio) + ")");
+  for (std::size_t q = 0; q < b.size(); ++q) {
+    const std::size_t i = b.first + q;
+    const std::int64_t l = voxel_label(labels, sys.lattice().lattice_position(i));
+    for (const auto& [label, m] : materials)
+      if (l == label) {
+        sys.density[i] = m.density;
+        sys.bulk_modulus[i] = m.bulk_modulus;
+        sys.shear_modulus[i] = m.shear_modulus;
+        sys.yield_strength[i] = m.yield_strength;
+        sys.critical_stretch[i] = m.critical_stretch;
+      }
+  }
+}
+
 AppliedHeterogeneity HeterogeneitySampler::apply(System& sys, std::size_t body, std::uint64_t seed,
                                                  std::uint64_t r) const {
   const BodyLattice& b = sys.bodies().at(body);

@@ -47,6 +47,32 @@ Shape Shape::difference(Shape from, std::vector<Shape> removed) {
   return s;
 }
 
+Shape Shape::voxels(const std::array<double, 3>& corner, double voxel_size,
+                    const std::array<std::size_t, 3>& dims, std::vector<std::int32_t> labels,
+                    std::vector<std::int32_t> inside_labels) {
+  Shape s;
+  s.kind = ShapeKind::voxels;
+  s.corner = corner;
+  s.voxel_size = voxel_size;
+  s.voxel_dims = dims;
+  for (int a = 0; a < 3; ++a) s.size[a] = double(dims[a]) * voxel_size;
+  s.voxel_labels = std::make_shared<const std::vector<std::int32_t>>(std::move(labels));
+  s.inside_labels = std::move(inside_labels);
+  return s;
+}
+
+std::int64_t voxel_label(const Shape& s, const std::array<double, 3>& x) {
+  if (s.kind != ShapeKind::voxels || !s.voxel_labels) return -1;
+  std::size_t idx[3];
+  for (int a = 0; a < 3; ++a) {
+    const double u = (x[a] - s.corner[a]) / s.voxel_size;
+    const double n = double(s.voxel_dims[a]);
+    if (u < -1e-9 || u > n + 1e-9) return -1;
+    idx[a] = std::size_t(std::clamp(std::floor(u), 0., n - 1.));
+  }
+  return (*s.voxel_labels)[(idx[0] * s.voxel_dims[1] + idx[1]) * s.voxel_dims[2] + idx[2]];
+}
+
 namespace {
 std::array<double, 3> unit(const std::array<double, 3>& a) {
   const double n = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
@@ -60,6 +86,8 @@ double extent(const Shape& s) { // a length scale for the boundary tolerance
     return std::max(s.radius, s.length);
   case ShapeKind::sphere:
     return s.radius;
+  case ShapeKind::voxels:
+    return std::max({s.size[0], s.size[1], s.size[2]});
   default:
     return 0.;
   }
@@ -95,6 +123,11 @@ bool contains(const Shape& s, const std::array<double, 3>& x) {
     for (std::size_t k = 1; k < s.parts.size(); ++k)
       if (contains(s.parts[k], x)) return false;
     return true;
+  case ShapeKind::voxels: {
+    const std::int64_t l = voxel_label(s, x);
+    if (s.inside_labels.empty()) return l > 0;
+    return std::find(s.inside_labels.begin(), s.inside_labels.end(), l) != s.inside_labels.end();
+  }
   }
   return false;
 }
@@ -104,6 +137,7 @@ std::array<std::array<double, 3>, 2> bounding_box(const Shape& s) {
   std::array<std::array<double, 3>, 2> b{{{inf, inf, inf}, {-inf, -inf, -inf}}};
   switch (s.kind) {
   case ShapeKind::box:
+  case ShapeKind::voxels:
     for (int a = 0; a < 3; ++a) {
       b[0][a] = s.corner[a];
       b[1][a] = s.corner[a] + s.size[a];
@@ -178,6 +212,17 @@ void validate(const Shape& s, const std::string& where) {
     for (std::size_t k = 0; k < s.parts.size(); ++k)
       validate(s.parts[k], where + "/parts[" + std::to_string(k) + "]");
     return;
+  case ShapeKind::voxels: {
+    finite3("corner", s.corner);
+    positive("voxel_size", s.voxel_size);
+    const std::size_t n = s.voxel_dims[0] * s.voxel_dims[1] * s.voxel_dims[2];
+    if (n == 0 || !s.voxel_labels || s.voxel_labels->size() != n)
+      throw InvalidParameter(where + "/labels_hdf5_file",
+                             std::to_string(s.voxel_labels ? s.voxel_labels->size() : 0) +
+                                 " labels",
+                             "a three-dimensional label image (nx x ny x nz >= 1 voxels)");
+    return;
+  }
   }
 }
 
@@ -189,6 +234,14 @@ double volume(const Shape& s) {
     return std::numbers::pi * s.radius * s.radius * s.length;
   case ShapeKind::sphere:
     return 4. / 3. * std::numbers::pi * s.radius * s.radius * s.radius;
+  case ShapeKind::voxels: {
+    std::size_t n = 0;
+    for (const std::int32_t l : *s.voxel_labels)
+      n += s.inside_labels.empty() ? l > 0
+                                   : std::find(s.inside_labels.begin(), s.inside_labels.end(), l) !=
+                                         s.inside_labels.end();
+    return double(n) * s.voxel_size * s.voxel_size * s.voxel_size;
+  }
   default:
     return NAN;
   }

@@ -4,7 +4,9 @@
 #             time function, bounded crack and probe): its tables; a SIGKILLed run resumed from
 #             its checkpoint ends with the uninterrupted run's state hash and load_time.csv;
 #             2 MPI ranks give the 1-rank state hash and load_time.csv; --help documents the
-#             named sections, --print-parameters of a problem file prints them
+#             named sections, --print-parameters of a problem file prints them; every other
+#             bond model (elastic_brittle, microelastic, lps) runs it a few steps; a body cut
+#             from a voxel label image with a material per label (nodes, mass)
 #   paper     examples/problems/paper_impact.prm poses the paper's problem: the default run's
 #             state hash, bit for bit
 #   errors    bad problem files stop before any work with one error naming the entry and the
@@ -107,6 +109,60 @@ features)
     cmp -s np2/$f full/$f || fail "2 ranks: $f differs"
   done
   echo "ok: 2 ranks = 1 rank"
+  # every bond model on the problem (the default is microplastic): a few steps each (the run's
+  # own guard stops a growing energy); the state-based lps is other physics than a bond law
+  for model in elastic_brittle microelastic lps; do
+    "$bin/impact" every_feature.prm --output model_$model --set solver/bond_model=$model \
+      --set solver/end_time=1e-6 --set output/times=1e-6 >model_$model.log 2>&1 ||
+      fail "bond model $model: $(tail -3 model_$model.log)"
+    echo "ok: bond model $model runs the problem ($(grep -o '"unaccounted_energy_fraction": [^,]*' model_$model/summary.json))"
+  done
+  [[ $(hash_of model_lps) != $(hash_of model_elastic_brittle) ]] || fail "lps gave the bond-based state"
+  # a body cut from a voxel label image (12 x 8 x 4 voxels of 1 mm: label 1 for x < 6 mm, 2
+  # beyond, 0 in a 2 x 2 mm hole through z): one node per voxel of label > 0; label 2 steel, the
+  # rest the body's granite; its momentum at 1 m/s is sum(rho_label h^3) (Table 1 densities)
+  /usr/bin/python3 - <<'PY' || fail "labels.h5"
+import h5py, numpy as np
+lab = np.ones((12, 8, 4), dtype=np.int32)
+lab[6:] = 2
+lab[2:4, 3:5, :] = 0
+with h5py.File("labels.h5", "w") as f:
+    f["labels"] = lab
+PY
+  cat >voxels.prm <<'PRM'
+subsection problem
+  set bodies = slab
+end
+subsection discretization
+  set spacing = 1e-3
+end
+subsection solver
+  set end_time = 2e-7
+end
+subsection output
+  set times = 2e-7
+end
+subsection body: slab
+  set shape            = voxels
+  set labels_hdf5_file = labels.h5
+  set voxel_size       = 1e-3
+  set corner           = 0.01, 0, 0
+  set label_materials  = 2: steel_4340
+  set velocity         = 0, 0, 1
+end
+PRM
+  "$bin/impact" voxels.prm --output voxels >voxels.log 2>&1 || fail "voxels: $(tail -3 voxels.log)"
+  grep -q '"nodes": 368,' voxels/summary.json || fail "voxels: not 368 nodes: $(head -c 300 voxels/summary.json)"
+  /usr/bin/python3 - <<'PY' || fail "voxels: momentum"
+rows = [l for l in open("voxels/energy.csv") if not l.startswith("#")]
+pz = float(rows[1].split(",")[rows[0].strip().split(",").index("momentum_z_kg_m_s")])
+want = (176 * 2627.0 + 192 * 7850.0) * 1e-9  # granite, steel (Table 1) x h^3 x 1 m/s
+assert abs(pz / want - 1) < 1e-12, (pz, want)
+print(f"ok: voxels: 368 nodes, momentum {pz:.9g} = sum rho h^3 v {want:.9g}")
+PY
+  "$bin/impact" voxels.prm --output voxels2 --set "body: slab/labels=2" >voxels2.log 2>&1 ||
+    fail "voxels labels=2: $(tail -3 voxels2.log)"
+  grep -q '"nodes": 192,' voxels2/summary.json || fail "voxels labels=2: not 192 nodes"
   cat >problem.json <<'JSON'
 {
   "problem": {"bodies": "plate, ball", "boundary_conditions": "hold"},
@@ -237,6 +293,15 @@ end"
   set normal = 0, 0, 1
 end"
   expect_error crack_nothing "crack: c/point" "separates no bond"
+  base voxels_missing "" "subsection body: plate
+  set shape = voxels
+  set labels_hdf5_file = nowhere.h5
+end"
+  expect_error voxels_missing "body: plate/labels_hdf5_file" "nowhere.h5"
+  base labels_not_voxels "" "subsection body: plate
+  set label_materials = 2: steel_4340
+end"
+  expect_error labels_not_voxels "body: plate/label_materials" "unless shape = voxels"
   base not_random "" "subsection ensemble
   set realizations = 3
 end"

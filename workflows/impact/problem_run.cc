@@ -95,6 +95,10 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
     std::vector<std::unique_ptr<HeterogeneitySampler>> own;
     auto& samplers = job.samplers ? *job.samplers : own;
     const auto prepare = [&](System& sys) {
+      for (std::size_t b = 0; b < su.user.label_materials.size(); ++b)
+        if (!su.user.label_materials[b].empty())
+          apply_label_materials(sys, b, *p.bodies[b].shape, su.user.label_materials[b],
+                                "body: " + p.bodies[b].name + "/label_materials");
       samplers.resize(su.user.heterogeneity.size());
       for (std::size_t b = 0; b < su.user.heterogeneity.size(); ++b) {
         const Heterogeneity& h = su.user.heterogeneity[b];

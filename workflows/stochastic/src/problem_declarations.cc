@@ -47,12 +47,25 @@ using problem_detail::section;
 namespace {
 
 void declare_geometry(ParameterHandler& prm, const std::string& default_shape) {
-  prm.declare_entry("shape", default_shape, P::Selection("box|cylinder|sphere|union|difference"),
+  prm.declare_entry("shape", default_shape,
+                    P::Selection("box|cylinder|sphere|union|difference|voxels"),
                     "box (corner, size), cylinder (centre, axis, radius, length), sphere (centre, "
                     "radius), union or difference of the shape: sections named in parts (a "
                     "difference keeps what lies in the first part and in none of the others: "
-                    "holes, notches).");
-  prm.declare_entry("corner", "0, 0, 0", P::Anything(), "box: min corner x, y, z [m].");
+                    "holes, notches), voxels (a label image: labels_hdf5_file, voxel_size, "
+                    "corner, labels).");
+  prm.declare_entry("corner", "0, 0, 0", P::Anything(),
+                    "box: min corner x, y, z [m]; voxels: the image's min corner (its offset).");
+  prm.declare_entry("labels_hdf5_file", "", P::Anything(),
+                    "voxels: an HDF5 file holding a 3-D integer label image (axes x, y, z; C "
+                    "order, z fastest), e.g. a segmented CT scan or a microstructure's phase "
+                    "ids; relative to the parameter file's folder.");
+  prm.declare_entry("labels_dataset", "/labels", P::Anything(),
+                    "voxels: the dataset of labels_hdf5_file.");
+  prm.declare_entry("voxel_size", "0.001", P::Double(0., 10.), "voxels: voxel edge [m].");
+  prm.declare_entry("labels", "", P::Anything(),
+                    "voxels: the labels inside the shape (comma-separated integers; empty: "
+                    "every label > 0).");
   prm.declare_entry("size", "0.01, 0.01, 0.01", P::Anything(), "box: edge lengths x, y, z [m].");
   prm.declare_entry("centre", "0, 0, 0", P::Anything(),
                     "cylinder (middle of its axis), sphere: x, y, z [m].");
@@ -81,6 +94,10 @@ void declare_body(ParameterHandler& prm) {
                     "Y_c / Y [-], in (0, 1e6] (preset and custom default 1).");
   prm.declare_entry("velocity", "0, 0, 0", P::Anything(), "Initial velocity x, y, z [m/s].");
   declare_geometry(prm, "box");
+  prm.declare_entry("label_materials", "", P::Anything(),
+                    "shape = voxels: materials by label, as LABEL: PRESET pairs "
+                    "(\"1: westerly_granite, 2: steel_4340\"); nodes of other labels take the "
+                    "body's material. Each node takes its voxel's density, K, G, Y and s0.");
   // heterogeneity (realization 0 of problem/seed; an ensemble draws realization r of it)
   prm.declare_entry("node_perturbation", "0", P::Double(0., 0.5),
                     "Amplitude of uniform random node displacements, in spacings (0: none).");

@@ -26,7 +26,9 @@ namespace P = dealii::Patterns;
 using dealii::ParameterHandler;
 using problem_detail::kinds;
 using problem_detail::names_of;
+using problem_detail::label_materials;
 using problem_detail::section;
+using problem_detail::voxel_shape;
 
 namespace {
 
@@ -65,6 +67,7 @@ struct Reader {
   std::map<std::string, Shape> shapes;      // resolved
   std::set<std::string> resolving;          // cycle check
   std::vector<Heterogeneity> heterogeneity; // per body, in parse order
+  std::vector<std::vector<std::pair<std::int32_t, Material>>> label_materials; // per body
 
   // The geometry of the current section; `where` is its path ("shape: hole").
   Shape geometry(const std::string& where) {
@@ -80,6 +83,8 @@ struct Reader {
                           prm.get_double("radius"), prm.get_double("length"));
     } else if (kind == "sphere") {
       s = Shape::sphere(parse3(prm.get("centre"), where + "/centre"), prm.get_double("radius"));
+    } else if (kind == "voxels") {
+      s = voxel_shape(prm, base, where);
     } else {
       const auto names = split_list(prm.get("parts"));
       if (names.empty() || (kind == "difference" && names.size() < 2))
@@ -321,6 +326,8 @@ BodySpec parse_body(Reader& r, const std::string& name, double h) {
   r.heterogeneity.push_back(het);
   const std::string kind = prm.get("shape");
   Shape s = r.geometry(where);
+  r.label_materials.push_back(
+      label_materials(prm, where, kind == "voxels", b.material.compressive_yield_ratio));
   const auto bb = bounding_box(s);
   const std::string extent_key = kind == "box"                             ? "size"
                                  : kind == "union" || kind == "difference" ? "parts"
@@ -522,7 +529,7 @@ UserProblem parse_sections(Reader& r, const std::filesystem::path& base_dir);
 } // namespace
 
 UserProblem parse_user_problem(ParameterHandler& prm, const std::filesystem::path& base_dir) {
-  Reader r{prm, base_dir, {}, {}, {}, {}, {}, {}};
+  Reader r{prm, base_dir, {}, {}, {}, {}, {}, {}, {}};
   try {
     return parse_sections(r, base_dir);
   } catch (const InvalidParameter& e) {
@@ -584,6 +591,7 @@ UserProblem parse_sections(Reader& r, const std::filesystem::path&) {
   for (const auto& n : names["crack"]) up.cracks.push_back(parse_crack(r, n));
   for (const auto& n : names["probe"]) parse_probe(r, n, up);
   up.heterogeneity = r.heterogeneity;
+  up.label_materials = r.label_materials;
   return up;
 }
 } // namespace

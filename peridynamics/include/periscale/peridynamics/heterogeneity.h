@@ -108,6 +108,15 @@ struct AppliedHeterogeneity {
   std::size_t joint_half_bonds_broken = 0;
 };
 
+// A body cut from a voxel label image (Shape::voxels) made of several materials: every node of
+// body `body` whose voxel carries a label of `materials` takes that material's density, bulk and
+// shear moduli, yield strength and critical stretch; the others keep the body's (before
+// finalize(), before any random field). Throws InvalidParameter naming `where` if a material's
+// compressive yield ratio differs from the body's (one ratio per body).
+void apply_label_materials(System& sys, std::size_t body, const Shape& labels,
+                           const std::vector<std::pair<std::int32_t, Material>>& materials,
+                           const std::string& where);
+
 // Draws realizations of a Heterogeneity on one body. Correlated fields set up their circulant
 // embedding once (the costly part) and reuse it for every realization.
 class HeterogeneitySampler {

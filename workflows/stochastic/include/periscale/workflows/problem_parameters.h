@@ -53,6 +53,8 @@ struct UserProblem {
   std::vector<CrackTipProbe> crack_tips;
   std::size_t history_samples = 500;
   std::vector<peridynamics::Heterogeneity> heterogeneity; // per body (random fields, nodes)
+  // per body: materials by voxel label (shape = voxels, label_materials; empty: one material)
+  std::vector<std::vector<std::pair<std::int32_t, peridynamics::Material>>> label_materials;
   std::uint64_t seed = 20161;
 };
 UserProblem parse_user_problem(dealii::ParameterHandler& prm,
