@@ -25,8 +25,8 @@ using namespace periscale::peridynamics;
 namespace P = dealii::Patterns;
 using dealii::ParameterHandler;
 using problem_detail::kinds;
-using problem_detail::names_of;
 using problem_detail::label_materials;
+using problem_detail::names_of;
 using problem_detail::section;
 using problem_detail::voxel_shape;
 
