@@ -12,6 +12,7 @@
 #include "periscale/workflows/csv.h"
 
 #include <mpi.h>
+#include <omp.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -193,6 +194,16 @@ void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi
       std::string(ensemble_format) + " " + signature.substr(0, signature.find('-'));
   if (root) fs::create_directories(app.output("realizations"));
   MPI_Barrier(MPI_COMM_WORLD);
+  // threads: an explicit solver/threads wins; otherwise the ranks of a node share its cores
+  // (each run is one rank's own)
+  if (su.threads == 0) {
+    MPI_Comm node;
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, mpi.rank(), MPI_INFO_NULL, &node);
+    int node_ranks = 1;
+    MPI_Comm_size(node, &node_ranks);
+    MPI_Comm_free(&node);
+    if (node_ranks > 1) omp_set_num_threads(std::max(1, omp_get_num_procs() / node_ranks));
+  }
 
   // 1. this job's runs: realizations [begin, end) and the naive run (with the range holding 0),
   // round robin over the ranks, each rank alone; finished files are skipped (resume)
