@@ -176,11 +176,23 @@ def special_jobs(wf, k):
     return out, k
 
 
+# The study workflows share run_study and its parameter reading: with --kinds (the CI budget),
+# an entry (path and default) that one of them already had is not tried again in the next, and
+# the App-level special inputs only in the first; without --kinds every entry of every
+# workflow is tried.
+STUDIES = ("uncorrelated_heterogeneity", "density_random_field", "timestep_stability", "pipeline")
+
+
 def main():
     os.makedirs(WORK, exist_ok=True)
     jobs, k = [], 0
+    seen_in_studies = set()
     for wf in WORKFLOWS:
         for path, default, is_list in entries(wf):
+            if KINDS is not None and wf in STUDIES:
+                if (path, default) in seen_in_studies:
+                    continue
+                seen_in_studies.add((path, default))
             values = dict(NUMERIC)
             if is_list:
                 first = default.split(",")[0].strip()
@@ -193,6 +205,10 @@ def main():
                 k += 1
         if KINDS is None or "special" in KINDS:
             extra, k = special_jobs(wf, k)
+            # App-level inputs (empty keys, includes, JSON shapes, thread counts) are read by
+            # the same code in every study: tried in the first; file entries in each
+            if KINDS is not None and wf in STUDIES and wf != STUDIES[0]:
+                extra = [j for j in extra if j[2] == "metachar_path"]
             jobs += extra
     cwd_before = set(os.listdir("."))
     with cf.ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as ex:
