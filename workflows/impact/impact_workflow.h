@@ -85,6 +85,10 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
 // ensemble_load_time.csv, summary.json, report.md.
 void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi,
                           const std::string& signature);
+// The largest |v| over `samples` history samples of the 3-vectors at data[s * stride + offset]
+// (a reaction, a probe's velocity): what the single run's report and an ensemble's measures give.
+double peak_magnitude(const std::vector<double>& data, std::size_t samples, std::size_t stride,
+                      std::size_t offset);
 // load_time.csv, probes.csv, planes.csv, damage.csv, energy.csv, crack.h5, summary.json,
 // report.md (rank 0)
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run, int ranks);

@@ -72,29 +72,18 @@ std::vector<double> values_of(const UserProblem& up, const SpecimenResult& r) {
   const std::size_t S = r.times.size(), B = up.boundaries.size(), nb = up.bodies.size(),
                     Q = up.points.size(), NP = up.planes.size();
   std::vector<double> v;
-  for (std::size_t c = 0; c < B; ++c) {
-    double peak = 0.;
-    for (std::size_t s = 0; s < S; ++s) peak = std::max(peak, norm3(&r.reactions[(s * B + c) * 3]));
-    v.push_back(peak);
-  }
+  for (std::size_t c = 0; c < B; ++c) v.push_back(peak_magnitude(r.reactions, S, B * 3, c * 3));
   for (std::size_t b = 0; b < nb; ++b) {
     v.push_back(S ? r.body_damage[(S - 1) * nb + b] : NAN);
     v.push_back(S ? r.body_broken[(S - 1) * nb + b] : NAN);
   }
   for (std::size_t k = 0; k < Q; ++k) {
     if (up.point_probe_of[k] != up.points[k].name) continue;
-    double peak = 0.;
-    for (std::size_t s = 0; s < S; ++s)
-      peak = std::max(peak, norm3(&r.point_data[(s * Q + k) * 6 + 3]));
     v.push_back(S ? norm3(&r.point_data[((S - 1) * Q + k) * 6 + 3]) : NAN);
-    v.push_back(peak);
+    v.push_back(peak_magnitude(r.point_data, S, Q * 6, k * 6 + 3));
   }
-  for (std::size_t p = 0; p < NP; ++p) {
-    double peak = 0.;
-    for (std::size_t s = 0; s < S; ++s)
-      peak = std::max(peak, norm3(&r.plane_velocity[(s * NP + p) * 3]));
-    v.push_back(peak);
-  }
+  for (std::size_t p = 0; p < NP; ++p)
+    v.push_back(peak_magnitude(r.plane_velocity, S, NP * 3, p * 3));
   for (const auto& c : up.crack_tips)
     v.push_back(r.crack_points.empty() ? NAN : c.tip(r.crack_points.back()));
   v.push_back(-r.unaccounted_energy);

@@ -168,6 +168,16 @@ void write_crack_tips(const App& app, const Setup& su, const SpecimenRun& run) {
 
 } // namespace
 
+double peak_magnitude(const std::vector<double>& data, std::size_t samples, std::size_t stride,
+                      std::size_t offset) {
+  double peak = 0.;
+  for (std::size_t s = 0; s < samples; ++s) {
+    const double* v = data.data() + s * stride + offset;
+    peak = std::max(peak, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  }
+  return peak;
+}
+
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run,
                                 int ranks) {
   write_tables(app, su, run);
@@ -177,11 +187,7 @@ void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenR
   const std::size_t S = r.times.size(), B = up.boundaries.size(), nb = up.bodies.size();
   // peak reaction magnitude of each boundary over the run
   std::vector<double> peak(B, 0.);
-  for (std::size_t s = 0; s < S; ++s)
-    for (std::size_t c = 0; c < B; ++c) {
-      const double* f = r.reactions.data() + (s * B + c) * 3;
-      peak[c] = std::max(peak[c], std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]));
-    }
+  for (std::size_t c = 0; c < B; ++c) peak[c] = peak_magnitude(r.reactions, S, B * 3, c * 3);
   const double E_end =
       r.energy_samples.size() >= 9 ? r.energy_samples[r.energy_samples.size() - 5] : NAN;
   const double W_end =
