@@ -8,8 +8,10 @@
 //   px, py, pz [NP]           current positions [m] over the property window, [i - property_lo]
 //   ax, ay, az [NB]           out: accelerations [m/s^2] over the bond window, [i - bond_lo]
 //   bond_state [K * NB]       bond_intact / bond_broken / bond_absent / bond_cut (both ends)
-//   plastic_stretch [K * NB]  microplastic only, else null
-//   bond_c, bond_sy [K * NB]  heterogeneous media only (c beta V with corrections; s_y), else null
+//   plastic_stretch [K/2 * NB] microplastic only, else null; once per bond: bond (i, k >= K/2) at
+//                             [(k - K/2) * bond_stride + i - bond_lo] (System::pair_slot)
+//   bond_c, bond_sy [K/2 * NB] heterogeneous media only (c beta V with corrections; s_y), else
+//                             null; once per bond, as plastic_stretch
 //   bond_length [K * NB]      perturbed lattices only (reference lengths), else null
 //   reaction [R * 3 * bond_stride] zero on entry and on exit (half-bond reactions per slab
 //                             distance, for the nodes of the bond window)
@@ -47,7 +49,8 @@ struct KernelData {
   bool uniform = true, perturbed = false, contact = true;
   std::size_t K = 0, reaction_slabs = 0;
   // per-bond arrays (bond_state, plastic_stretch, bond_c, bond_sy, bond_length) hold the nodes
-  // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo
+  // [bond_lo, bond_lo + bond_stride) only: entry (i, k) at k * bond_stride + i - bond_lo (row
+  // k - K / 2 for the once-per-bond ones)
   std::size_t bond_lo = 0, bond_stride = 0;
   // positions, critical_stretch, bulk_modulus and shear_modulus hold the property window: node
   // i at [i - property_lo] (System::property_window); the lps scratch the bond window:

@@ -5,13 +5,14 @@
 // Each bond is computed once, from its end with the lexicographically positive offset (the
 // stencil is in lexicographic order, so the forward offsets are the upper half and the reverse
 // of offset k is K - 1 - k), and its force goes to both ends (Newton's third law); both ends'
-// copies of the bond state and plastic stretch are written. Work unit: a slab ix (ny * nz nodes,
+// copies of the bond state are written. Work unit: a slab ix (ny * nz nodes,
 // contiguous). For offset k the slab's nodes q and their neighbours q + d are two contiguous
 // runs; lanes whose z + dz leaves the row wrap into the next row and are exactly the bonds
-// flagged absent, so the masks remove them. Reactions land in the same slab (a local buffer) or
-// in slab ix + m, m = 1..R (a global buffer per m, written only by slab ix - m). A node's force
-// is then ((own + same-slab reactions) + reactions from m = 1) + ... + m = R, the same order
-// whatever the number of threads.
+// flagged absent, so the masks remove them. The plastic stretch (and a heterogeneous body's c
+// and s_y) is stored once per bond, in the forward end's row (System::pair_slot). Reactions land in
+// the same slab (a local buffer) or in slab ix + m, m = 1..R (a global buffer per m, written only
+// by slab ix - m). A node's force is then ((own + same-slab reactions) + reactions from m = 1) +
+// ... + m = R, the same order whatever the number of threads.
 //
 // Branch-free by construction: every conditional is a select of two computed values, masks are
 // joined with bitwise & (never &&). The earlier form `(state != absent && r < d) ? ... : 0`
@@ -124,14 +125,14 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const std::int64_t d = b.linear_offset[k];
         const std::size_t kr = K - 1 - k; // the same bond seen from node j
         const std::int64_t w = std::int64_t(k * NB) + std::int64_t(i0) - LO; // bond window
-        const std::int64_t w_r = std::int64_t(kr * NB) + std::int64_t(i0) + d - LO;
+        // the once-per-bond arrays (plastic stretch, c, s_y): row k - K / 2 (System::pair_slot)
+        const std::int64_t w_pair = std::int64_t((k - K / 2) * NB) + std::int64_t(i0) - LO;
         std::uint8_t* __restrict st = D.bond_state + (std::int64_t(k * NB) - LO) + i0;
         std::uint8_t* __restrict st_r =
             D.bond_state + (std::int64_t(kr * NB) - LO) + std::int64_t(i0) + d;
-        double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + w : nullptr;
-        double* __restrict sp_r = Law::has_plastic_stretch ? D.plastic_stretch + w_r : nullptr;
-        const double* bc = Uniform ? nullptr : D.bond_c + w;
-        const double* bsy = Uniform ? nullptr : D.bond_sy + w;
+        double* __restrict sp = Law::has_plastic_stretch ? D.plastic_stretch + w_pair : nullptr;
+        const double* bc = Uniform ? nullptr : D.bond_c + w_pair;
+        const double* bsy = Uniform ? nullptr : D.bond_sy + w_pair;
         const double* bl = Perturbed ? D.bond_length + w : nullptr;
         double* __restrict TX;
         double* __restrict TY;
@@ -185,7 +186,6 @@ void kernel(const KernelData& D, const KernelBody& b) {
             const double pn = Law::plastic_update(cut ? std::min(s, sp[z]) : s, sy, syc, sp[z]);
             p = carries ? pn : sp[z];
             sp[z] = p;
-            sp_r[z] = p;
           }
           const double s_eff = cut ? closed_crack_stretch(s, p) : s;
           const double e = Law::elastic_stretch(s_eff, sy, syc, p);

@@ -141,7 +141,7 @@ void lps_pair_forces(const KernelData& D, const KernelBody& b) {
         if (!lane_range(shift, slab, lo, hi)) continue;
         const std::int64_t d = b.linear_offset[k];
         const std::uint8_t* st = D.bond_state + bond_window_entry(D, k, i0); // pass 1
-        const double* bc = Uniform ? nullptr : D.bond_c + bond_window_entry(D, k, i0);
+        const double* bc = Uniform ? nullptr : D.bond_c + bond_window_entry(D, k - K / 2, i0);
         const double* bl = Perturbed ? D.bond_length + bond_window_entry(D, k, i0) : nullptr;
         double* __restrict TX;
         double* __restrict TY;

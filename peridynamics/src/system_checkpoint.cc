@@ -68,7 +68,8 @@ h5::About checkpoint_about(const std::string& name) {
     return {"1", "state of each half-bond (stencil offset k, node i): 0 intact, 1 broken, "
                  "2 absent, 3 pre-cut (bond_models.h); (K, N)"};
   if (name == "/plastic_stretch")
-    return {"1", "plastic stretch of each half-bond (stencil offset k, node i); (K, N)"};
+    return {"1", "plastic stretch of each bond, once per bond (forward stencil offset k >= K/2, "
+                 "node i at row k - K/2); (K/2, N)"};
   if (name == "/load_work")
     return {"J", "work of applied load l (traction, body force) on node i since t = 0 (0 where "
                  "it does not act); (L, N)"};
@@ -122,7 +123,7 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
         f.write_columns("/bond_state", K, N, b, n, bond_state.data() + (n ? bond_slot(b, 0) : 0),
                         domain_.bond_stride(), checkpoint_about("/bond_state"));
         if (!plastic_stretch.empty())
-          f.write_columns("/plastic_stretch", K, N, b, n,
+          f.write_columns("/plastic_stretch", K / 2, N, b, n,
                           plastic_stretch.data() + (n ? bond_slot(b, 0) : 0), domain_.bond_stride(),
                           checkpoint_about("/plastic_stretch"));
         if (!boundaries_.empty()) {
@@ -147,7 +148,7 @@ void System::write_checkpoint_collective(const std::string& path, const std::str
       },
       [&](const std::string& what) {
         // MPI-IO reports no errno: say how the space compares with what the file needs
-        const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 9.));
+        const double need = double(N) * (6. * 8. + double(K) * (plastic_stretch.empty() ? 1. : 5.));
         std::error_code ec;
         const auto dir = std::filesystem::path(path).parent_path();
         const auto sp = std::filesystem::space(dir.empty() ? "." : dir, ec);
@@ -170,7 +171,7 @@ void System::write_checkpoint_file(const std::string& path, const std::string& s
   f.write("/vz", {N}, vz.data(), checkpoint_about("/vz"));
   f.write("/bond_state", {K, N}, bond_state.data(), checkpoint_about("/bond_state"));
   if (!plastic_stretch.empty())
-    f.write("/plastic_stretch", {K, N}, plastic_stretch.data(),
+    f.write("/plastic_stretch", {K / 2, N}, plastic_stretch.data(),
             checkpoint_about("/plastic_stretch"));
   if (!boundaries_.empty())
     f.write("/boundary_work", {3, N}, boundary_work_rows(0, N).data(),
@@ -250,7 +251,7 @@ bool System::read_checkpoint(const std::string& path, const std::string& sig,
         nbs = f->read_byte_column_block("/bond_state", K, n, domain_.bond_lo(),
                                         domain_.bond_stride());
         if (!plastic_stretch.empty())
-          nps = f->read_column_block("/plastic_stretch", K, n, domain_.bond_lo(),
+          nps = f->read_column_block("/plastic_stretch", K / 2, n, domain_.bond_lo(),
                                      domain_.bond_stride());
         if (!boundaries_.empty()) nbw = f->read_column_block("/boundary_work", 3, n, b, m);
         if (!loads_.empty())
@@ -349,7 +350,7 @@ std::uint64_t System::checkpoint_checksum(const double* const kin[6], const std:
   // state in parallel (a byte-serial hash of the 165 MB paper-problem state took 0.24 s).
   const std::size_t K = lattice_.stencil().size(), N = size(), b = domain_.own_begin(),
                     n = domain_.own_end() - domain_.own_begin();
-  const std::size_t rows = 6 + K * (plastic ? 2 : 1);
+  const std::size_t rows = 6 + K + (plastic ? K / 2 : 0); // plastic stretch: once per bond
   std::uint64_t sum = 0;
 #pragma omp parallel for reduction(+ : sum) schedule(static)
   for (std::size_t r = 0; r < rows; ++r) {

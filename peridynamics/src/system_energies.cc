@@ -88,13 +88,13 @@ double System::bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t 
   using Law = BondLaw<M>;
   const double r0 = bond_reference_length(i, k);
   const double s = (r - r0) / r0;
-  const double sy = uniform_ ? syb : bond_sy_[bond_slot(i, k)];
+  const double sy = uniform_ ? syb : bond_sy_[pair_slot(i, k)];
   const double syc =
       lattice_.bodies()[lattice_.body_index(i)].material.compressive_yield_ratio * sy;
-  const double p = Law::has_plastic_stretch ? plastic_stretch[bond_slot(i, k)] : 0.;
+  const double p = Law::has_plastic_stretch ? plastic_stretch[pair_slot(i, k)] : 0.;
   const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
   const double wv =
-      uniform_ ? cb * lattice_.stencil().volume_factor[k] * volume_ : bond_c_[bond_slot(i, k)];
+      uniform_ ? cb * lattice_.stencil().volume_factor[k] * volume_ : bond_c_[pair_slot(i, k)];
   return 0.5 * wv * r0 * Law::potential(se, sy, syc, p);
 }
 
@@ -222,7 +222,7 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
           if (r >= d) continue;
           const double kc =
               uniform_ ? kcb[bi]
-                       : bond_c_[bond_slot(i, k)] *
+                       : bond_c_[pair_slot(i, k)] *
                              ContactLaw::per_bond_row(opt_.contact.contact_factor,
                                                       lattice_.stencil().volume_factor[k], delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each

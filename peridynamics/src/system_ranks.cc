@@ -26,9 +26,10 @@ void System::distribute(MPI_Comm comm) {
   domain_.set_communicator(comm);
 }
 
-template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& window) const {
+template <class T>
+std::vector<T> System::gathered_rows(const std::vector<T>& window, std::size_t K) const {
   if (!distributed()) return window;
-  const std::size_t K = lattice_.stencil().size(), N = size();
+  const std::size_t N = size();
   std::vector<T> all(window.empty() ? 0 : K * N);
   for (std::size_t k = 0; k < K && !all.empty(); ++k) {
     std::copy_n(window.data() + bond_slot(domain_.own_begin(), k),
@@ -39,12 +40,12 @@ template <class T> std::vector<T> System::gathered_rows(const std::vector<T>& wi
 }
 
 std::vector<double> System::gathered_plastic_stretch() const {
-  return gathered_rows(plastic_stretch);
+  return gathered_rows(plastic_stretch, lattice_.stencil().size() / 2); // once per bond
 }
 
 std::vector<std::uint8_t> System::gathered_bond_state() const {
   require_bond_states("System::gathered_bond_state");
-  return gathered_rows(bond_state);
+  return gathered_rows(bond_state, lattice_.stencil().size());
 }
 
 void System::build_exchange() {

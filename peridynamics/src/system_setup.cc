@@ -214,23 +214,25 @@ void System::derive_bond_properties() {
         window_lo, window_hi);
   }
   if (!uniform_) {
-    bond_c_.assign(domain_.bond_stride() * K, 0.);
-    bond_sy_.assign(domain_.bond_stride() * K, 0.);
+    // once per bond (pair_slot): from the end with the forward offset, which the kernels read
+    bond_c_.assign(domain_.bond_stride() * (K / 2), 0.);
+    bond_sy_.assign(domain_.bond_stride() * (K / 2), 0.);
     for_each_present_bond(
         [&](std::size_t i, std::size_t k, std::size_t j) {
+          if (k < K / 2) return;
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j));
           const double g = 0.5 * (surface_factor(i) + surface_factor(j));
-          bond_c_[bond_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] * volume_;
+          bond_c_[pair_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
           const double Y =
               pair_strength(yield_strength[i - domain_.property_lo()],
                             yield_strength[j - domain_.property_lo()], opt_.yield_rule);
-          bond_sy_[bond_slot(i, k)] = yield_stretch(Kij, Y);
+          bond_sy_[pair_slot(i, k)] = yield_stretch(Kij, Y);
         },
         window_lo, window_hi);
   }
   if (opt_.bond_model == BondModel::microplastic)
-    plastic_stretch.assign(domain_.bond_stride() * K, 0.);
+    plastic_stretch.assign(domain_.bond_stride() * (K / 2), 0.); // once per bond (pair_slot)
   if (is_state_based(opt_.bond_model))
     for (auto* v : {&dilatation_, &lps_a_, &lps_b_}) v->assign(domain_.bond_stride(), 0.);
 }

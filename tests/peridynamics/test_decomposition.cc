@@ -517,8 +517,8 @@ TEST(Decomposition, OwnedRangesCoverEveryNodeOnceBalancedByBonds) {
   EXPECT_GE(w[1], own[1]);
   EXPECT_LE(own[0] - w[0], 3 * slab);
   EXPECT_LE(w[1] - own[1], 3 * slab);
-  EXPECT_EQ(s.plastic_stretch.size(), K * (w[1] - w[0]));
-  EXPECT_EQ(s.bond_state.size(), K * (w[1] - w[0])); // the bond states too
+  EXPECT_EQ(s.plastic_stretch.size(), K / 2 * (w[1] - w[0])); // once per bond
+  EXPECT_EQ(s.bond_state.size(), K * (w[1] - w[0]));          // the bond states too
   if (world_size() > 1) {
     EXPECT_LT(w[1] - w[0], s.size());
   }

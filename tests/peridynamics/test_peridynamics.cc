@@ -283,10 +283,9 @@ TEST(Peridynamics, MicroplasticBondKeepsPlasticStretchMicroelasticDoesNot) {
         if (o[1] == 0 && o[2] == 0 && o[0] == 1) plus_x = k;
         if (o[1] == 0 && o[2] == 0 && o[0] == -1) minus_x = k;
       }
-      // both ends hold the same plastic stretch (symmetric bond state)
-      EXPECT_NEAR(sys.plastic_stretch[sys.slot(0, plus_x)], 2. * sy, 1e-15);
-      EXPECT_EQ(sys.plastic_stretch[sys.slot(0, plus_x)],
-                sys.plastic_stretch[sys.slot(1, minus_x)]);
+      // one plastic stretch per bond: both ends see the same value
+      EXPECT_NEAR(sys.plastic_stretch[sys.pair_slot(0, plus_x)], 2. * sy, 1e-15);
+      EXPECT_EQ(sys.pair_slot(0, plus_x), sys.pair_slot(1, minus_x));
     }
   }
 }

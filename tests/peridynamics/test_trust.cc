@@ -62,7 +62,9 @@ Reference scalar_reference(const System& s) {
   r.ay.assign(N, 0.);
   r.az.assign(N, 0.);
   r.state = s.bond_state;
-  r.plastic = s.plastic_stretch;
+  // per direction (K x N at slot(i, k)), each end's copy computed on its own; the system stores
+  // one value per bond (pair_slot), which both copies must equal
+  if (o.bond_model == BondModel::microplastic) r.plastic.assign(K * N, 0.);
   for (const auto& b : s.bodies())
     for (std::size_t i = b.first; i < b.first + b.size(); ++i)
       for (std::size_t k = 0; k < K; ++k) {
@@ -90,7 +92,7 @@ Reference scalar_reference(const System& s) {
         }
         double p = 0.;
         if (o.bond_model == BondModel::microplastic) {
-          p = s.plastic_stretch[s.slot(i, k)];
+          p = s.plastic_stretch[s.pair_slot(i, k)];
           if (carries) {
             const double se = st == bond_cut ? std::min(str, p) : str;
             p = std::clamp(p, se - sy, se + syc);
@@ -246,8 +248,14 @@ void expect_kernel_pass_matches(System& s, const Reference& ref, BondModel model
   }
   EXPECT_EQ(s.bond_state, ref.state);
   if (model == BondModel::microplastic) {
-    for (std::size_t q = 0; q < ref.plastic.size(); ++q)
-      ASSERT_NEAR(s.plastic_stretch[q], ref.plastic[q], 1e-12) << "slot " << q;
+    ASSERT_EQ(s.plastic_stretch.size(), s.stencil_size() / 2 * s.size()); // once per bond
+    for (const auto& b : s.bodies())
+      for (std::size_t i = b.first; i < b.first + b.size(); ++i)
+        for (std::size_t k = 0; k < s.stencil_size(); ++k) {
+          if (ref.state[s.slot(i, k)] == bond_absent) continue;
+          ASSERT_NEAR(s.plastic_stretch[s.pair_slot(i, k)], ref.plastic[s.slot(i, k)], 1e-12)
+              << "node " << i << " offset " << k;
+        }
   }
 }
 

@@ -331,14 +331,26 @@ public:
   // set-up steps that change bonds (remove_node, break_bonds_*) are recorded and applied when
   // finalize allocates the rows (a distributed run never holds every node's bond states).
   std::vector<std::uint8_t> bond_state;
-  // Microplastic only: K rows over this rank's bond window (bond_slot(i, k)).
-  // gathered_plastic_stretch(): K * N at slot(i, k).
+  // Microplastic only: one value per bond, not per direction (the kernel computes each bond once
+  // and both ends share it): K / 2 rows over this rank's bond window, bond (i, k) at
+  // pair_slot(i, k). gathered_plastic_stretch(): K / 2 rows of N, bond (i, k) of forward offset
+  // k >= K / 2 at (k - K / 2) * N + i.
   std::vector<double> plastic_stretch;
-  // Per-bond arrays (bond states, plastic stretch, and the derived reference lengths, stiffness
-  // and yield stretch of perturbed or heterogeneous lattices) are held only for the nodes of
+  // Slot of bond k of node i in the once-per-bond arrays (plastic_stretch, and the heterogeneous
+  // stiffness and yield stretch): row k - K / 2 at node i for a forward offset (k >= K / 2),
+  // else the same bond seen from its other end j (row K / 2 - 1 - k at node j). Node i of a
+  // forward offset, or its neighbour j, must be in the bond window (every node on one rank;
+  // under distribute() the bonds of the rank's own nodes are).
+  std::size_t pair_slot(std::size_t i, std::size_t k) const {
+    const std::size_t H = lattice_.stencil().size() / 2;
+    return k >= H ? bond_slot(i, k - H) : bond_slot(lattice_.neighbour(i, k), H - 1 - k);
+  }
+  // Per-bond arrays (bond states and the reference lengths of perturbed lattices: K rows; plastic
+  // stretch, and the stiffness and yield stretch of heterogeneous lattices: K / 2 rows, one per
+  // bond, at pair_slot) are held only for the nodes of
   // [bond_window()[0], bond_window()[1]): under distribute() the slabs this rank computes and
   // the R slabs behind and ahead of them, so that their memory falls as 1/P; every node on one
-  // rank. Entry (i, k) at bond_slot(i, k) for i in the window.
+  // rank. Entry (i, k) at bond_slot(i, k), or pair_slot(i, k), for i in the window.
   std::array<std::size_t, 2> bond_window() const {
     return {domain_.bond_lo(), domain_.bond_lo() + domain_.bond_stride()};
   }
@@ -406,8 +418,10 @@ private:
   void choose_time_step();
   void allocate_window_state();
   void derive_bond_properties();
-  std::vector<double> bond_length_;      // perturbed reference lengths
-  std::vector<double> bond_c_, bond_sy_; // heterogeneous stiffness (incl. corrections) / yield
+  std::vector<double> bond_length_; // perturbed reference lengths
+  // heterogeneous stiffness c beta V (incl. corrections) and yield stretch: once per bond, at
+  // pair_slot (symmetric in i and j)
+  std::vector<double> bond_c_, bond_sy_;
   // per node over the property window (energy method only; else empty: 1)
   std::vector<double> surface_factor_;
   double surface_factor(std::size_t i) const {
@@ -441,7 +455,9 @@ private:
   void exchange_positions(); // per step
   bool distributed() const { return domain_.distributed(); }
   void decompose();
-  template <class T> std::vector<T> gathered_rows(const std::vector<T>& window) const;
+  // K rows of the bond window, gathered: K * N at k * N + i
+  template <class T>
+  std::vector<T> gathered_rows(const std::vector<T>& window, std::size_t K) const;
   void require_bond_states(const char* what) const; // allocated (not deferred)
   void write_checkpoint_file(const std::string& path, const std::string& sig,
                              const std::function<void(h5::File&)>& extra) const;
