@@ -14,7 +14,9 @@
 // by slab ix - m). A node's force is then ((own + same-slab reactions) + reactions from m = 1) +
 // ... + m = R, the same order whatever the number of threads.
 //
-// Branch-free by construction: every conditional is a select of two computed values, masks are
+// Branch-free by construction: every conditional is a select of two computed values or a masked
+// store (the bond state and plastic stretch are written only where they change: most bonds keep
+// theirs, and a cache line not written is not written back), masks are
 // joined with bitwise & (never &&). The earlier form `(state != absent && r < d) ? ... : 0`
 // (a byte compare and a double compare joined by && inside `omp simd`) was miscompiled by
 // GCC 12.2 at 512-bit vector width (one lane received ~1e256 on perturbed lattices).
@@ -177,15 +179,18 @@ void kernel(const KernelData& D, const KernelBody& b) {
           const bool fails = BondFailure::fails(ok, s, s0);
           const bool carries = (ok & !fails) | cut;
           const std::uint8_t next = fails ? bond_broken : state;
-          st[z] = next;
-          st_r[z] = next;
+          if (next != state) { // masked stores, as the plastic stretch's below
+            st[z] = next;
+            st_r[z] = next;
+          }
           const double sy = Uniform ? syb : bsy[z];
           const double syc = !Asymmetric ? sy : Uniform ? sycb : yc * bsy[z];
           double p = 0.;
           if constexpr (Law::has_plastic_stretch) {
-            const double pn = Law::plastic_update(cut ? std::min(s, sp[z]) : s, sy, syc, sp[z]);
-            p = carries ? pn : sp[z];
-            sp[z] = p;
+            const double p0 = sp[z];
+            const double pn = Law::plastic_update(cut ? std::min(s, p0) : s, sy, syc, p0);
+            p = carries ? pn : p0;
+            if (p != p0) sp[z] = p; // a masked store: unchanged lines are not written back
           }
           const double s_eff = cut ? closed_crack_stretch(s, p) : s;
           const double e = Law::elastic_stretch(s_eff, sy, syc, p);
