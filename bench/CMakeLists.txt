@@ -12,3 +12,5 @@ target_link_libraries(bench_neighbour_list PRIVATE periscale::peridynamics peris
 add_executable(bench_window_family bench_window_family.cc)
 target_link_libraries(bench_window_family PRIVATE periscale::homogenization MPI::MPI_CXX
                       periscale::options)
+add_executable(bench_roofline bench_roofline.cc)
+target_link_libraries(bench_roofline PRIVATE periscale::options OpenMP::OpenMP_CXX)

@@ -92,7 +92,7 @@ void lps_dilatation(const KernelData& D, const KernelBody& b) {
           const double s = Perturbed ? e / r0 : r / len_k - 1.;
           const double s0 = Uniform ? s0b : StrengthMixing::blend(s0i[z], s0j[z], w_min);
           const bool fails = BondFailure::fails(ok, s, s0);
-          st[z] = fails ? bond_broken : state;
+          if (fails) st[z] = bond_broken; // a masked store (bond_kernel.inc)
           const bool carries = (ok & !fails) | cut;
           const double ebar = cut ? std::min(e, 0.) : e;
           const double om = Perturbed ? StateLaw::influence(inverse, D.delta, r0) : om_k;
