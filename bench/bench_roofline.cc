@@ -68,8 +68,12 @@ template <class V> __attribute__((always_inline)) inline double fma_loop(std::ui
     for (std::size_t l = 0; l < sizeof(V) / 8; ++l) s += acc[j][l];
   return s;
 }
-__attribute__((target("avx512f,fma"))) double fma512(std::uint64_t n) { return fma_loop<v8>(n); }
-__attribute__((target("avx2,fma"))) double fma256(std::uint64_t n) { return fma_loop<v4>(n); }
+__attribute__((target("avx512f,fma"))) double fma512(std::uint64_t n) {
+  return fma_loop<v8>(n);
+}
+__attribute__((target("avx2,fma"))) double fma256(std::uint64_t n) {
+  return fma_loop<v4>(n);
+}
 
 __attribute__((target("avx512f"))) double sqrt512(std::uint64_t n) {
   v8 acc[8];
@@ -113,23 +117,23 @@ int main(int argc, char** argv) {
       for (int r = 0; r < 3; ++r) w = std::min(w, f());
       return w;
     };
-    const double ghz = chain / best([&] {
-                         return timed_parallel(t, [&](int) { sink_u64 = add_chain(chain); });
-                       }) / 1e9;
+    const double ghz =
+        chain / best([&] { return timed_parallel(t, [&](int) { sink_u64 = add_chain(chain); }); }) /
+        1e9;
     const double f512 = avx512 ? 2. * 8. * 12. * double(fma_n) * t / best([&] {
-      return timed_parallel(t, [&](int) { sink_d = fma512(fma_n); });
-    }) / 1e9
+                                   return timed_parallel(t, [&](int) { sink_d = fma512(fma_n); });
+                                 }) / 1e9
                                : -1.;
-    const double f256 = 2. * 4. * 12. * double(fma_n) * t / best([&] {
-      return timed_parallel(t, [&](int) { sink_d = fma256(fma_n); });
-    }) / 1e9;
+    const double f256 =
+        2. * 4. * 12. * double(fma_n) * t /
+        best([&] { return timed_parallel(t, [&](int) { sink_d = fma256(fma_n); }); }) / 1e9;
     const double sq = avx512 ? 8. * 8. * double(sq_n) * t / best([&] {
-      return timed_parallel(t, [&](int) { sink_d = sqrt512(sq_n); });
-    }) / 1e9
+                                 return timed_parallel(t, [&](int) { sink_d = sqrt512(sq_n); });
+                               }) / 1e9
                              : -1.;
     const double dv = avx512 ? 8. * 8. * double(sq_n) * t / best([&] {
-      return timed_parallel(t, [&](int) { sink_d = div512(sq_n); });
-    }) / 1e9
+                                 return timed_parallel(t, [&](int) { sink_d = div512(sq_n); });
+                               }) / 1e9
                              : -1.;
     // memory: each thread its static share (the pages it touched first)
     const double rd = 8. * double(n) / best([&] {
@@ -141,7 +145,8 @@ int main(int argc, char** argv) {
                           for (std::size_t i = lo; i < hi; ++i) s += a[i];
                           sink_d = s;
                         });
-                      }) / 1e9;
+                      }) /
+                      1e9;
     const double tr = 24. * double(n) / best([&] {
                         return timed_parallel(t, [&](int q) {
                           const std::size_t lo = n * std::size_t(q) / std::size_t(t),
@@ -152,7 +157,8 @@ int main(int argc, char** argv) {
 #pragma omp simd
                           for (std::size_t i = lo; i < hi; ++i) A[i] = B[i] + 0.5 * C[i];
                         });
-                      }) / 1e9;
+                      }) /
+                      1e9;
     std::printf("%d thread(s): clock %.2f GHz, FMA peak %.1f GFLOP/s (AVX-512) %.1f (AVX2), "
                 "sqrt %.2f G/s, div %.2f G/s (AVX-512 lanes), read %.1f GB/s, triad %.1f GB/s\n",
                 t, ghz, f512, f256, sq, dv, rd, tr);
