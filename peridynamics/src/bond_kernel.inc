@@ -163,6 +163,12 @@ void kernel(const KernelData& D, const KernelBody& b) {
         const double* Zj = Zi + d;
         const double* s0i = s0n + (std::int64_t(i0) - PLO);
         const double* s0j = s0i + d;
+        // The next offset's plastic stretch, from memory while this one computes: 10.5 -> 9.8 ms
+        // per step (paper problem, 2 threads, medians of 3). Two offsets ahead measured the same;
+        // prefetching the bond state too made elastic-brittle slower (6.8 -> 7.3 ms).
+        if constexpr (Law::has_plastic_stretch)
+          if (k + 1 < K)
+            for (std::size_t z = lo; z < hi; z += 8) __builtin_prefetch(sp + NB + z, 1, 0);
 #pragma omp simd
         for (std::size_t z = lo; z < hi; ++z) {
           const std::uint8_t state = st[z];
