@@ -137,7 +137,8 @@ set_tests_properties(workflow.rejects_directory_as_parameter_file PROPERTIES
   PASS_REGULAR_EXPRESSION "not a regular file")
 
 add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/test_heterogeneity.cc
-               peridynamics/test_trust.cc peridynamics/test_state_based.cc
+               peridynamics/test_trust.cc peridynamics/test_kernel_vs_scalar.cc
+               peridynamics/test_state_based.cc
                peridynamics/test_laws.cc peridynamics/test_lattice.cc
                peridynamics/test_boundaries.cc peridynamics/test_applied_loads.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
