@@ -301,7 +301,7 @@ add_executable(test_permeability homogenization/test_permeability.cc)
 target_link_libraries(test_permeability PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)
 gtest_discover_tests(test_permeability DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-add_executable(test_finite_strain homogenization/test_finite_strain.cc)
+add_executable(test_finite_strain homogenization/test_finite_strain.cc homogenization/test_hyperelastic.cc)
 target_link_libraries(test_finite_strain PRIVATE periscale::homogenization periscale::options
                       MPI::MPI_CXX GTest::gtest)
 gtest_discover_tests(test_finite_strain DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,6 +1,8 @@
 // Finite-elasticity windows (see finite_strain.h): total-Lagrangian Newton on a Q1 pixel mesh,
-// plane strain, geometry in pixel units, stresses in Pa.
+// plane strain (2D) or 3D, geometry in pixel units, stresses in Pa.
 #include "periscale/homogenization/finite_strain.h"
+
+#include "hyperelastic.h"
 
 #include "periscale/core/errors.h"
 #include "periscale/randomfields/rng.h"
@@ -38,50 +40,50 @@ const StretchResponse& FiniteStrainResult::get(BoundaryCondition bc) const {
 namespace {
 
 using namespace dealii;
-constexpr int dim = 2;
-using T2 = Tensor<2, dim>;
+using detail::Law;
+using detail::PointLaw;
 
-struct Material {
-  double G = 1., L = 1.; // shear modulus, Lame constant [Pa]
+// a load increment that Newton, the secant or Broyden's method could not complete: the step is
+// cut (see run)
+struct NotConverged {
+  std::string what;
 };
 
-// neo-Hookean: nominal stress, energy density, and the tangent's action dP = A : H
-struct NeoHooke {
-  T2 P, FinvT;
-  double W = 0., lnJ = 0., J = 0.;
-  Material m;
-  NeoHooke(const T2& F, const Material& mat) : m(mat) {
-    J = determinant(F);
-    FinvT = transpose(invert(F));
-    lnJ = std::log(J);
-    P = m.G * (F - FinvT) + m.L * lnJ * FinvT;
-    W = 0.5 * m.G * (scalar_product(F, F) + 1. - 3. - 2. * lnJ) + 0.5 * m.L * lnJ * lnJ;
-  }
-  T2 tangent(const T2& H) const {
-    // A_iJkL H_kL = G H + (G - L ln J) F^-T H^T F^-T + L tr(F^-1 H) F^-T
-    return m.G * H + (m.G - m.L * lnJ) * (FinvT * transpose(H) * FinvT) +
-           m.L * scalar_product(FinvT, H) * FinvT;
-  }
-};
-
-class Window {
+template <int dim> class Window {
 public:
+  using T2 = Tensor<2, dim>;
   explicit Window(const Microstructure& m) : fe_(FE_Q<dim>(1), dim), dof_(tria_) {
-    const std::vector<unsigned> rep{unsigned(m.n[0]), unsigned(m.n[1])};
-    GridGenerator::subdivided_hyper_rectangle(tria_, rep, Point<dim>(),
-                                              Point<dim>(double(m.n[0]), double(m.n[1])), true);
+    std::vector<unsigned> rep(dim);
+    Point<dim> top;
+    volume_ = 1.;
+    for (int a = 0; a < dim; ++a) {
+      rep[std::size_t(a)] = unsigned(m.n[std::size_t(a)]);
+      top[a] = double(m.n[std::size_t(a)]);
+      volume_ *= top[a];
+      edge_ = std::max(edge_, top[a]);
+    }
+    GridGenerator::subdivided_hyper_rectangle(tria_, rep, Point<dim>(), top, true);
     dof_.distribute_dofs(fe_);
-    volume_ = double(m.n[0] * m.n[1]);
-    edge_ = double(std::max(m.n[0], m.n[1]));
+    // one law per phase; the cell's user index names it
+    for (const auto& ph : m.phases) mat_.push_back(Law::of(ph));
+    double cells = 0.;
     for (const auto& cell : tria_.active_cell_iterators()) {
       const auto c = cell->center();
-      const std::size_t i = std::min(m.n[0] - 1, std::size_t(c[0])),
-                        j = std::min(m.n[1] - 1, std::size_t(c[1]));
-      const Phase& ph = m.phases[std::size_t(m.phase[m.index(i, j)])];
-      cell->set_user_index(unsigned(mat_.size()));
-      mat_.push_back({ph.shear_modulus, ph.bulk_modulus - 2. * ph.shear_modulus / 3.});
-      gmax_ = std::max(gmax_, ph.shear_modulus);
+      std::array<std::size_t, 3> ijk{0, 0, 0};
+      for (int a = 0; a < dim; ++a)
+        ijk[std::size_t(a)] = std::min(m.n[std::size_t(a)] - 1, std::size_t(c[a]));
+      const auto id = std::size_t(m.phase[m.index(ijk[0], ijk[1], ijk[2])]);
+      cell->set_user_index(unsigned(id));
+      const Law& l = mat_[id];
+      gmax_ = std::max(gmax_, l.G);
+      voigt_L_ += l.L;
+      voigt_L2G_ += l.L + 2. * l.G;
+      reuss_young_ += (3. * l.K + l.G) / (9. * l.K * l.G);
+      cells += 1.;
     }
+    voigt_L_ /= cells;
+    voigt_L2G_ /= cells;
+    reuss_young_ = cells / reuss_young_;
     const std::size_t N = dof_.n_dofs();
     X_.resize(N);
     DoFTools::map_dofs_to_support_points(MappingQ1<dim>(), dof_, X_);
@@ -110,6 +112,11 @@ public:
 
   std::size_t dofs() const { return dof_.n_dofs(); }
   double gmax() const { return gmax_; }
+  // volume averages of L and L + 2G (the affine small-strain moduli: a first Jacobian)
+  double voigt_L() const { return voigt_L_; }
+  double voigt_L2G() const { return voigt_L2G_; }
+  // 1 / <1 / E> (Young's moduli E = 9KG / (3K + G)): a lower estimate of the axial stiffness
+  double reuss_young() const { return reuss_young_; }
   Vector<double>& u() { return u_; }
   const std::vector<Point<dim>>& X() const { return X_; }
   const std::vector<int>& comp() const { return comp_; }
@@ -133,17 +140,18 @@ public:
     for (const auto& cell : dof_.active_cell_iterators()) {
       fv.reinit(cell);
       fv[disp].get_function_gradients(u, grad);
-      const Material& mat = mat_[cell->user_index()];
+      const Law& mat = mat_[cell->user_index()];
       ck = 0.;
       cr = 0.;
       for (unsigned q = 0; q < quad.size(); ++q) {
         T2 F = grad[q];
         for (int a = 0; a < dim; ++a) F[a][a] += 1.;
         if (!(determinant(F) > 0.)) return false;
-        const NeoHooke s(F, mat);
+        const PointLaw<dim> s(F, mat);
+        const T2 P = s.P();
         for (unsigned i = 0; i < n; ++i) gphi[i] = fv[disp].gradient(i, q);
         for (unsigned i = 0; i < n; ++i) {
-          cr(i) += (scalar_product(s.P, gphi[i]) - P_ext * gphi[i][0][0]) * fv.JxW(q);
+          cr(i) += (scalar_product(P, gphi[i]) - P_ext * gphi[i][0][0]) * fv.JxW(q);
           if (tangent) dphi[i] = s.tangent(gphi[i]);
         }
         if (tangent)
@@ -169,9 +177,7 @@ public:
              const std::string& where) {
     Vector<double> r, du(u_.size());
     for (int it = 1; it <= o.max_newton_iterations; ++it) {
-      if (!assemble(u_, P_ext, r, &cons, true))
-        throw InvalidParameter("finite_strain/max_stretch", format_double(o.max_stretch),
-                               "a stretch the windows can carry", where + ": J <= 0");
+      if (!assemble(u_, P_ext, r, &cons, true)) throw NotConverged{where + ": J <= 0"};
       r *= -1.;
       SparseDirectUMFPACK lu;
       lu.initialize(K_);
@@ -189,10 +195,12 @@ public:
         step *= 0.5;
       }
       u_ = trial;
-      if (step == 1. && du.linfty_norm() < o.newton_tolerance * edge_) return it;
+      const double norm = du.linfty_norm();
+      if (!std::isfinite(norm)) break;
+      if (step == 1. && norm < o.newton_tolerance * edge_) return it;
     }
-    throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps),
-                           "more steps (Newton did not converge)", where);
+    throw NotConverged{where + ": Newton did not converge in " +
+                       std::to_string(o.max_newton_iterations) + " iterations"};
   }
 
   struct Means {
@@ -211,10 +219,10 @@ public:
       for (unsigned q = 0; q < quad.size(); ++q) {
         T2 F = grad[q];
         for (int a = 0; a < dim; ++a) F[a][a] += 1.;
-        const NeoHooke s(F, mat_[cell->user_index()]);
-        mm.P += s.P * fv.JxW(q);
+        const PointLaw<dim> s(F, mat_[cell->user_index()]);
+        mm.P += s.P() * fv.JxW(q);
         mm.F += F * fv.JxW(q);
-        mm.W += s.W * fv.JxW(q);
+        mm.W += s.W() * fv.JxW(q);
       }
     }
     mm.P /= volume_;
@@ -236,7 +244,8 @@ public:
       for (unsigned q = 0; q < quad.size(); ++q) {
         T2 F = g[q];
         for (int a = 0; a < dim; ++a) F[a][a] += 1.;
-        s += scalar_product(NeoHooke(F, mat_[cell->user_index()]).P, g[q] - gp[q]) * fv.JxW(q);
+        s += scalar_product(PointLaw<dim>(F, mat_[cell->user_index()]).P(), g[q] - gp[q]) *
+             fv.JxW(q);
       }
     }
     return s / volume_;
@@ -247,13 +256,13 @@ private:
   Triangulation<dim> tria_;
   FESystem<dim> fe_;
   DoFHandler<dim> dof_;
-  std::vector<Material> mat_;
+  std::vector<Law> mat_; // per phase
   std::vector<Point<dim>> X_;
   std::vector<int> comp_, face_; // per DoF: component; boundary id (-1 interior)
   SparsityPattern sp_;
   SparseMatrix<double> K_;
   Vector<double> u_;
-  double volume_ = 1., edge_ = 1., gmax_ = 0.;
+  double volume_ = 1., edge_ = 1., gmax_ = 0., voigt_L_ = 0., voigt_L2G_ = 0., reuss_young_ = 0.;
 };
 
 // secant root of f from x0, x1; the last evaluation is at the returned root
@@ -270,35 +279,65 @@ double secant(double x0, double x1, double tol, const std::function<double(doubl
     x1 = x2;
     f1 = f(x1);
   }
-  throw InvalidParameter("finite_strain/load_steps", "", "more steps (secant did not converge)",
-                         where);
+  throw NotConverged{where + ": the secant did not converge"};
 }
 
-StretchResponse run(Window& w, BoundaryCondition bc, const FiniteStrainOptions& o) {
+// Broyden's method on f(x) = 0 in two unknowns from x with the Jacobian estimate B (updated in
+// place, so later load steps start from it); the last evaluation is at the returned root.
+std::array<double, 2> broyden(std::array<double, 2> x, std::array<std::array<double, 2>, 2>& B,
+                              double tol,
+                              const std::function<std::array<double, 2>(double, double)>& f,
+                              const std::string& where) {
+  auto fx = f(x[0], x[1]);
+  for (int it = 0; it < 60; ++it) {
+    if (std::max(std::abs(fx[0]), std::abs(fx[1])) <= tol) return x;
+    const double det = B[0][0] * B[1][1] - B[0][1] * B[1][0];
+    const std::array<double, 2> dx{-(B[1][1] * fx[0] - B[0][1] * fx[1]) / det,
+                                   -(-B[1][0] * fx[0] + B[0][0] * fx[1]) / det};
+    x = {x[0] + dx[0], x[1] + dx[1]};
+    const auto fn = f(x[0], x[1]);
+    const double dd = dx[0] * dx[0] + dx[1] * dx[1];
+    for (int i = 0; i < 2; ++i) {
+      const double y = fn[std::size_t(i)] - fx[std::size_t(i)] - B[std::size_t(i)][0] * dx[0] -
+                       B[std::size_t(i)][1] * dx[1];
+      for (int j = 0; j < 2; ++j) B[std::size_t(i)][std::size_t(j)] += y * dx[std::size_t(j)] / dd;
+    }
+    fx = fn;
+  }
+  throw NotConverged{where + ": the lateral stretches did not converge"};
+}
+
+template <int dim>
+StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t N = w.dofs();
   const auto& X = w.X();
   const auto& comp = w.comp();
   const auto& face = w.face();
   AffineConstraints<double> cons;
-  auto pin = [&](double x, double y, int c) {
+  auto pin = [&](const Point<dim>& x, int c) {
     for (std::size_t d = 0; d < N; ++d)
-      if (comp[d] == c && std::abs(X[d][0] - x) < 1e-9 && std::abs(X[d][1] - y) < 1e-9)
-        cons.add_line(d);
+      if (comp[d] == c && X[d].distance(x) < 1e-9) cons.add_line(d);
   };
-  double Lx = 0.;
-  for (const auto& p : X) Lx = std::max(Lx, p[0]);
+  Point<dim> Lx, Ly, origin;
+  for (const auto& p : X) {
+    Lx[0] = std::max(Lx[0], p[0]);
+    Ly[1] = std::max(Ly[1], p[1]);
+  }
+  // rigid motions: dt leaves the lateral translations and the rotation about x; t all six
+  // (three in 2D), removed by pinning the fewest components
   if (bc == BoundaryCondition::d) {
     for (std::size_t d = 0; d < N; ++d)
       if (face[d] >= 0) cons.add_line(d);
   } else if (bc == BoundaryCondition::dt) {
     for (std::size_t d = 0; d < N; ++d)
       if (comp[d] == 0 && (face[d] == 0 || face[d] == 1)) cons.add_line(d);
-    pin(0., 0., 1);
+    for (int c = 1; c < dim; ++c) pin(origin, c);
+    if (dim == 3) pin(Ly, 2);
   } else {
-    pin(0., 0., 0);
-    pin(0., 0., 1);
-    pin(Lx, 0., 1);
+    for (int c = 0; c < dim; ++c) pin(origin, c);
+    for (int c = 1; c < dim; ++c) pin(Lx, c);
+    if (dim == 3) pin(Ly, 2);
   }
   cons.close();
   auto& u = w.u();
@@ -308,67 +347,122 @@ StretchResponse run(Window& w, BoundaryCondition bc, const FiniteStrainOptions& 
   r.stretch.push_back(1.);
   r.nominal_stress.push_back(0.);
   r.lateral_stretch.push_back(1.);
+  r.lateral_stretch_z.push_back(1.);
   r.energy.push_back(0.);
   r.hill_mandel.push_back(0.);
   r.newton_iterations.push_back(0);
-  double lam = 1., lam2 = 1., P = 0., dlam2 = 0., dP = 0.;
-  const double dl = (o.max_stretch - 1.) / o.load_steps;
+  // the macroscopic state, and its rates d/dlambda (first guesses of the next increment)
+  struct State {
+    double lam = 1., lam2 = 1., lam3 = 1., P = 0.;
+    double rate2 = 0., rate3 = 0., rateP = 0.;
+    // the Jacobian of (<P>_22, <P>_33) in (lambda_2, lambda_3) (3D d): first the affine moduli
+    std::array<std::array<double, 2>, 2> B{};
+  } st;
+  st.B = {{{w.voigt_L2G(), w.voigt_L()}, {w.voigt_L(), w.voigt_L2G()}}};
+  st.rateP = w.reuss_young(); // a low first guess: a dead load too high can run away
   // move to new macroscopic data: the affine change as the initial guess (exact on the
   // constrained DoFs)
-  auto shift = [&](double new_lam, double new_lam2) {
+  auto shift = [&](double new_lam, double new_lam2, double new_lam3) {
     for (std::size_t d = 0; d < N; ++d) {
-      if (comp[d] == 0) u(d) += (new_lam - lam) * X[d][0];
-      if (comp[d] == 1 && bc == BoundaryCondition::d) u(d) += (new_lam2 - lam2) * X[d][1];
+      if (comp[d] == 0) u(d) += (new_lam - st.lam) * X[d][0];
+      if (comp[d] == 1 && bc == BoundaryCondition::d) u(d) += (new_lam2 - st.lam2) * X[d][1];
+      if (comp[d] == 2 && bc == BoundaryCondition::d) u(d) += (new_lam3 - st.lam3) * X[d][dim - 1];
     }
-    lam = new_lam;
-    if (bc == BoundaryCondition::d) lam2 = new_lam2;
-  };
-  for (int k = 1; k <= o.load_steps; ++k) {
-    const std::string where = to_string(bc) + " step " + std::to_string(k);
-    const Vector<double> u_prev = u;
-    const double lam_prev = lam;
-    const double target = 1. + k * dl;
-    int its = 0;
-    double Pbar = 0.;
-    Window::Means mm;
+    st.lam = new_lam;
     if (bc == BoundaryCondition::d) {
+      st.lam2 = new_lam2;
+      st.lam3 = new_lam3;
+    }
+  };
+  const double dl = (o.max_stretch - 1.) / o.load_steps;
+  // one increment from st.lam to target; returns Newton iterations, leaves the means in mm and
+  // the macroscopic nominal stress in Pbar
+  typename Window<dim>::Means mm;
+  double Pbar = 0.;
+  auto increment = [&](double target, const std::string& where) {
+    int its = 0;
+    const double h = target - st.lam, old2 = st.lam2, old3 = st.lam3, oldP = st.P;
+    if (bc == BoundaryCondition::d && dim == 2) {
       // lateral stretch with <P>_22 = 0
-      const double guess = lam2 + dlam2, old = lam2;
+      const double guess = st.lam2 + st.rate2 * h;
       auto f = [&](double l2) {
-        shift(target, l2);
+        shift(target, l2, 1.);
         its += w.newton(cons, 0., o, where);
         mm = w.means(u);
         return mm.P[1][1];
       };
-      secant(guess, guess + 1e-3 * std::abs(dl) + 1e-6, 1e-10 * w.gmax(), f, where);
-      dlam2 = lam2 - old;
+      secant(guess, guess + 1e-3 * std::abs(h) + 1e-6, 1e-10 * w.gmax(), f, where);
+      Pbar = mm.P[0][0];
+    } else if (bc == BoundaryCondition::d) {
+      // lateral stretches with <P>_22 = <P>_33 = 0
+      auto f = [&](double l2, double l3) -> std::array<double, 2> {
+        shift(target, l2, l3);
+        its += w.newton(cons, 0., o, where);
+        mm = w.means(u);
+        return {mm.P[1][1], mm.P[dim - 1][dim - 1]};
+      };
+      broyden({st.lam2 + st.rate2 * h, st.lam3 + st.rate3 * h}, st.B, 1e-10 * w.gmax(), f, where);
       Pbar = mm.P[0][0];
     } else if (bc == BoundaryCondition::dt) {
-      shift(target, 0.);
+      shift(target, 0., 0.);
       its += w.newton(cons, 0., o, where);
       mm = w.means(u);
       Pbar = mm.P[0][0];
     } else {
       // dead load P with <F>_11 = target
-      const double guess = P + (k == 1 ? w.gmax() * dl : dP), old = P;
+      const double guess = st.P + st.rateP * h;
       auto f = [&](double p) {
         its += w.newton(cons, p, o, where);
         mm = w.means(u);
         return mm.F[0][0] - target;
       };
-      if (k == 1) shift(target, 0.); // a first guess of the deformation
-      P = secant(guess, guess * (1. + 1e-3) + 1e-6 * w.gmax(), 1e-13, f, where);
-      dP = P - old;
-      lam = target;
-      Pbar = P;
+      shift(target, 0., 0.); // the affine change as a first guess of the deformation
+      st.P = secant(guess, guess * (1. + 1e-3) + 1e-6 * w.gmax(), 1e-13, f, where);
+      st.lam = target;
+      Pbar = st.P;
     }
-    const double work = Pbar * (target - lam_prev);
-    r.stretch.push_back(target);
+    st.rate2 = (st.lam2 - old2) / h;
+    st.rate3 = (st.lam3 - old3) / h;
+    if (bc == BoundaryCondition::t) st.rateP = (st.P - oldP) / h;
+    return its;
+  };
+  for (int k = 1; k <= o.load_steps; ++k) {
+    const std::string where = to_string(bc) + " step " + std::to_string(k);
+    const double goal = 1. + k * dl;
+    // increments to the goal; an increment that does not converge is restored and halved
+    double h = goal - st.lam, power = 0., work = 0.;
+    int its = 0, increments = 0, halvings = 0;
+    while (st.lam != goal) {
+      const double target =
+          std::abs(goal - st.lam) <= std::abs(h) * (1. + 1e-12) ? goal : st.lam + h;
+      const Vector<double> u0 = u;
+      const State s0 = st;
+      try {
+        its += increment(target, where);
+      } catch (const NotConverged& e) {
+        u = u0;
+        st = s0;
+        if (++halvings > o.max_step_halvings)
+          throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps),
+                                 "more load steps: " + e.what + " (stretch " +
+                                     format_double(s0.lam) + " -> " + format_double(target) +
+                                     ", the step halved " + std::to_string(o.max_step_halvings) +
+                                     " times)");
+        h *= 0.5;
+        continue;
+      }
+      power += w.power(u, u0);
+      work += Pbar * (target - s0.lam);
+      ++increments;
+    }
+    r.stretch.push_back(goal);
     r.nominal_stress.push_back(Pbar);
     r.lateral_stretch.push_back(mm.F[1][1]);
+    r.lateral_stretch_z.push_back(dim == 3 ? mm.F[dim - 1][dim - 1] : 1.);
     r.energy.push_back(mm.W);
-    r.hill_mandel.push_back(std::abs(w.power(u, u_prev) - work) / std::abs(work));
+    r.hill_mandel.push_back(std::abs(power - work) / std::abs(work));
     r.newton_iterations.push_back(its);
+    r.increments.push_back(increments);
   }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;
@@ -376,23 +470,17 @@ StretchResponse run(Window& w, BoundaryCondition bc, const FiniteStrainOptions& 
 
 void check(const Microstructure& m) {
   m.validate();
-  if (m.dim != 2)
-    throw InvalidParameter("microstructure/dim", std::to_string(m.dim),
-                           "2 (plane strain; 3D finite-strain windows are not implemented)");
+  for (const auto& ph : m.phases)
+    if (ph.cubic)
+      throw InvalidParameter("phase " + ph.name, "cubic",
+                             "an isotropic hyperelastic phase (neo-Hookean or Ogden)");
 }
 
-} // namespace
-
-FiniteStrainResult solve_finite_strain_window(const Microstructure& m, const FiniteStrainOptions& o,
-                                              const std::vector<BoundaryCondition>& bcs) {
-  check(m);
-  require_in_range("finite_strain/max_stretch", o.max_stretch, 0.5, 3., true);
-  if (o.max_stretch == 1.)
-    throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
-  if (o.load_steps < 1)
-    throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps), ">= 1");
+template <int dim>
+FiniteStrainResult solve(const Microstructure& m, const FiniteStrainOptions& o,
+                         const std::vector<BoundaryCondition>& bcs) {
   const auto t0 = std::chrono::steady_clock::now();
-  Window w(m);
+  Window<dim> w(m);
   FiniteStrainResult res;
   res.dofs = w.dofs();
   for (auto bc : bcs) res.responses.push_back(run(w, bc, o));
@@ -400,36 +488,9 @@ FiniteStrainResult solve_finite_strain_window(const Microstructure& m, const Fin
   return res;
 }
 
-UniaxialState affine_uniaxial(double lambda, const std::vector<Phase>& phases,
-                              const std::vector<double>& c) {
-  if (phases.size() != c.size() || phases.empty())
-    throw InvalidParameter("fractions", std::to_string(c.size()), "one per phase");
-  auto at = [&](double l2, double& P11, double& P22, double& dP22, double& W) {
-    P11 = P22 = dP22 = W = 0.;
-    const double lnJ = std::log(lambda * l2);
-    for (std::size_t i = 0; i < phases.size(); ++i) {
-      const double G = phases[i].shear_modulus, L = phases[i].bulk_modulus - 2. * G / 3.;
-      P11 += c[i] * (G * (lambda - 1. / lambda) + L * lnJ / lambda);
-      P22 += c[i] * (G * (l2 - 1. / l2) + L * lnJ / l2);
-      dP22 += c[i] * (G * (1. + 1. / (l2 * l2)) + L * (1. - lnJ) / (l2 * l2));
-      W +=
-          c[i] * (0.5 * G * (lambda * lambda + l2 * l2 + 1. - 3. - 2. * lnJ) + 0.5 * L * lnJ * lnJ);
-    }
-  };
-  double l2 = 1., P11, P22, dP22, W;
-  for (int it = 0; it < 100; ++it) {
-    at(l2, P11, P22, dP22, W);
-    const double step = P22 / dP22;
-    l2 -= step;
-    if (std::abs(step) < 1e-15) break;
-  }
-  at(l2, P11, P22, dP22, W);
-  return {l2, P11, W};
-}
-
-double finite_strain_tangent_error(const Microstructure& m, double amplitude, std::uint64_t seed) {
-  check(m);
-  Window w(m);
+template <int dim>
+double tangent_error(const Microstructure& m, double amplitude, std::uint64_t seed) {
+  Window<dim> w(m);
   randomfields::Xoshiro256pp rng(randomfields::stream_key(seed, 0x54414e47ull));
   Vector<double> u(w.dofs()), v(w.dofs());
   for (auto& x : u) x = amplitude * (2. * rng.uniform_open() - 1.);
@@ -449,6 +510,80 @@ double finite_strain_tangent_error(const Microstructure& m, double amplitude, st
   fd /= 2. * h;
   fd -= Kv;
   return fd.linfty_norm() / Kv.linfty_norm();
+}
+
+} // namespace
+
+FiniteStrainResult solve_finite_strain_window(const Microstructure& m, const FiniteStrainOptions& o,
+                                              const std::vector<BoundaryCondition>& bcs) {
+  check(m);
+  require_in_range("finite_strain/max_stretch", o.max_stretch, 0.5, 3., true);
+  if (o.max_stretch == 1.)
+    throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
+  if (o.load_steps < 1)
+    throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps), ">= 1");
+  return m.dim == 2 ? solve<2>(m, o, bcs) : solve<3>(m, o, bcs);
+}
+
+HyperelasticPoint hyperelastic_point(const Phase& ph, const std::array<double, 9>& F) {
+  ph.validate(ph.name);
+  detail::T3 F3;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) F3[i][j] = F[std::size_t(3 * i + j)];
+  if (!(determinant(F3) > 0.))
+    throw InvalidParameter("hyperelastic_point(F)", format_double(determinant(F3)), "det F > 0");
+  const Law law = Law::of(ph);
+  const PointLaw<3> s(F3, law);
+  HyperelasticPoint out;
+  out.energy = s.W();
+  const detail::T3 P = s.P();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out.nominal_stress[std::size_t(3 * i + j)] = P[i][j];
+  for (int k = 0; k < 3; ++k)
+    for (int l = 0; l < 3; ++l) {
+      detail::T3 H;
+      H[k][l] = 1.;
+      const detail::T3 dP = s.tangent(H);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) out.tangent[std::size_t(27 * i + 9 * j + 3 * k + l)] = dP[i][j];
+    }
+  return out;
+}
+
+UniaxialState affine_uniaxial(double lambda, const std::vector<Phase>& phases,
+                              const std::vector<double>& c, int dim) {
+  if (phases.size() != c.size() || phases.empty())
+    throw InvalidParameter("fractions", std::to_string(c.size()), "one per phase");
+  if (dim != 2 && dim != 3) throw InvalidParameter("dim", std::to_string(dim), "2 or 3");
+  // F = diag(lambda, l2, l2) (3D; isotropic phases keep the lateral stretches equal) or
+  // diag(lambda, l2, 1) (plane strain); Newton on sum_i c_i P_22,i(l2) = 0
+  auto at = [&](double l2, double& P11, double& P22, double& dP22, double& W) {
+    P11 = P22 = dP22 = W = 0.;
+    const std::array<double, 9> F{lambda, 0., 0., 0., l2, 0., 0., 0., dim == 3 ? l2 : 1.};
+    for (std::size_t i = 0; i < phases.size(); ++i) {
+      const auto s = hyperelastic_point(phases[i], F);
+      P11 += c[i] * s.nominal_stress[0];
+      P22 += c[i] * s.nominal_stress[4];
+      // d P_22 / d l2: A_2222 (+ A_2233 in 3D)
+      dP22 += c[i] * (s.tangent[27 * 1 + 9 * 1 + 3 * 1 + 1] +
+                      (dim == 3 ? s.tangent[27 * 1 + 9 * 1 + 3 * 2 + 2] : 0.));
+      W += c[i] * s.energy;
+    }
+  };
+  double l2 = 1., P11, P22, dP22, W;
+  for (int it = 0; it < 100; ++it) {
+    at(l2, P11, P22, dP22, W);
+    const double step = P22 / dP22;
+    l2 -= step;
+    if (std::abs(step) < 1e-15) break;
+  }
+  at(l2, P11, P22, dP22, W);
+  return {l2, P11, W};
+}
+
+double finite_strain_tangent_error(const Microstructure& m, double amplitude, std::uint64_t seed) {
+  check(m);
+  return m.dim == 2 ? tangent_error<2>(m, amplitude, seed) : tangent_error<3>(m, amplitude, seed);
 }
 
 } // namespace periscale::homogenization

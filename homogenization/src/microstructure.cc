@@ -12,6 +12,27 @@
 namespace periscale::homogenization {
 
 void Phase::validate(const std::string& pre) const {
+  if (ogden_mu.size() != ogden_alpha.size())
+    throw InvalidParameter(pre + "/ogden_alpha", std::to_string(ogden_alpha.size()) + " values",
+                           "one exponent per ogden_mu (" + std::to_string(ogden_mu.size()) + ")");
+  if (ogden_mu.size() > 8)
+    throw InvalidParameter(pre + "/ogden_mu", std::to_string(ogden_mu.size()) + " terms",
+                           "at most 8 terms");
+  double g = 0.;
+  for (std::size_t p = 0; p < ogden_mu.size(); ++p) {
+    const double a = ogden_alpha[p], m = ogden_mu[p];
+    if (!std::isfinite(a) || a == 0. || std::abs(a) > 100.)
+      throw InvalidParameter(pre + "/ogden_alpha", format_double(a), "nonzero, |alpha| <= 100");
+    // mu_p alpha_p > 0 term by term: every term adds stiffness (Ogden's stability condition)
+    if (!std::isfinite(m) || !(m * a > 0.))
+      throw InvalidParameter(pre + "/ogden_mu", format_double(m),
+                             "the sign of its alpha (mu_p alpha_p > 0)");
+    g += 0.5 * m * a;
+  }
+  if (ogden() && std::abs(g - shear_modulus) > 1e-12 * g)
+    throw InvalidParameter(pre + "/shear_modulus", format_double(shear_modulus),
+                           "sum_p mu_p alpha_p / 2 = " + format_double(g) +
+                               " (the Ogden phase's initial shear modulus)");
   require_in_range(pre + "/conductivity", conductivity, 0., INFINITY, true);
   require_in_range(pre + "/bulk_modulus", bulk_modulus, 0., INFINITY, true);
   require_in_range(pre + "/shear_modulus", shear_modulus, 0., INFINITY, true);
@@ -22,6 +43,22 @@ void Phase::validate(const std::string& pre) const {
     require_in_range(pre + "/c11", c11, std::abs(c12), INFINITY, true);
     require_in_range(pre + "/c12", c12, -0.5 * c11, INFINITY, true);
   }
+}
+
+Phase Phase::ogden_phase(const std::string& name, const std::vector<double>& mu,
+                         const std::vector<double>& alpha, double K, bool isochoric) {
+  Phase p;
+  p.name = name;
+  p.ogden_mu = mu;
+  p.ogden_alpha = alpha;
+  p.ogden_isochoric = isochoric;
+  p.shear_modulus = 0.;
+  for (std::size_t i = 0; i < std::min(mu.size(), alpha.size()); ++i)
+    p.shear_modulus += 0.5 * mu[i] * alpha[i];
+  p.bulk_modulus = K;
+  p.conductivity = K;
+  p.validate(name);
+  return p;
 }
 
 Phase Phase::tantalum() {

@@ -153,10 +153,184 @@ TEST(FiniteStrain, InvalidInputsNameTheParameter) {
   o.load_steps = 0;
   EXPECT_EQ(invalid_parameter_name([&] { solve_finite_strain_window(m, o, {BC::d}); }),
             "finite_strain/load_steps");
-  auto m3 = random_checkerboard(3, 2, 2, 0.5, solid(1e9, 2e9), solid(2e9, 3e9), 1);
   o.load_steps = 2;
-  EXPECT_EQ(invalid_parameter_name([&] { solve_finite_strain_window(m3, o, {BC::d}); }),
-            "microstructure/dim");
+  Phase bad = Phase::ogden_phase("matrix", {1e9, -2e8}, {2., -1.5}, 3e9);
+  bad.ogden_alpha.pop_back(); // one exponent for two moduli
+  m.phases = {bad};
+  EXPECT_EQ(invalid_parameter_name([&] { solve_finite_strain_window(m, o, {BC::d}); }),
+            "phase_0/ogden_alpha");
+  EXPECT_EQ(invalid_parameter_name([] { Phase::ogden_phase("m", {1e9}, {-2.}, 3e9); }),
+            "m/ogden_mu"); // mu_p alpha_p < 0
+  m.phases = {Phase::tantalum()};
+  EXPECT_THROW(solve_finite_strain_window(m, o, {BC::d}), InvalidParameter);
+}
+
+namespace {
+// Closed-form uniaxial stress of a homogeneous Ogden phase (principal stretches, written out
+// here independently of the library's matrix functions): P_a = dW/dlambda_a,
+//   coupled:   P_a = sum_p mu_p lambda_a^(alpha_p - 1) - (sum_p mu_p) / lambda_a + L ln J /
+//   lambda_a isochoric: P_a = sum_p mu_p J^(-alpha_p/3) (lambda_a^(alpha_p - 1) - sum_b
+//   lambda_b^alpha_p
+//              / (3 lambda_a)) + K ln J / lambda_a;
+// lateral stretch from P_2 = 0 (3D: lambda_2 = lambda_3; plane strain: lambda_3 = 1).
+struct OgdenUniaxial {
+  double l2, P11, W;
+};
+OgdenUniaxial ogden_uniaxial(double lam, const Phase& ph, int dim) {
+  const auto &mu = ph.ogden_mu, &al = ph.ogden_alpha;
+  const double G = ph.shear_modulus, K = ph.bulk_modulus, L = K - 2. * G / 3.;
+  auto state = [&](double l2, double& P1, double& P2, double& W) {
+    const double l[3] = {lam, l2, dim == 3 ? l2 : 1.};
+    const double J = l[0] * l[1] * l[2], lnJ = std::log(J);
+    double P[2] = {0., 0.}, musum = 0.;
+    W = 0.;
+    for (std::size_t p = 0; p < mu.size(); ++p) {
+      musum += mu[p];
+      const double f = ph.ogden_isochoric ? std::pow(J, -al[p] / 3.) : 1.;
+      double T = 0.;
+      for (double x : l) T += std::pow(x, al[p]);
+      W += mu[p] / al[p] * (f * T - 3.);
+      for (int a = 0; a < 2; ++a)
+        P[a] +=
+            mu[p] * f * (std::pow(l[a], al[p] - 1.) - (ph.ogden_isochoric ? T / (3. * l[a]) : 0.));
+    }
+    const double vol = ph.ogden_isochoric ? K : L;
+    for (int a = 0; a < 2; ++a) P[a] += (vol * lnJ - (ph.ogden_isochoric ? 0. : musum)) / l[a];
+    W += 0.5 * vol * lnJ * lnJ - (ph.ogden_isochoric ? 0. : musum * lnJ);
+    P1 = P[0];
+    P2 = P[1];
+  };
+  double l2 = 1., P1, P2, W;
+  for (int it = 0; it < 100; ++it) { // Newton with a central-difference slope
+    const double e = 1e-7;
+    double a, b, c, d;
+    state(l2 + e, a, b, W);
+    state(l2 - e, a, c, W);
+    state(l2, a, d, W);
+    const double step = d / ((b - c) / (2. * e));
+    l2 -= step;
+    if (std::abs(step) < 1e-15) break;
+  }
+  state(l2, P1, P2, W);
+  return {l2, P1, W};
+}
+Phase ogden_matrix(bool isochoric) { // a stiff rubber-like two-term law, K = 5 G
+  return Phase::ogden_phase("matrix", {1.2e9, -0.05e9}, {1.5, -2.5}, 5. * 1.0625e9, isochoric);
+}
+Microstructure box3(std::size_t nx, std::size_t ny, std::size_t nz, std::vector<Phase> phases) {
+  Microstructure m;
+  m.dim = 3;
+  m.n = {nx, ny, nz};
+  m.phases = std::move(phases);
+  m.phase.assign(m.size(), 0);
+  return m;
+}
+} // namespace
+
+TEST(FiniteStrain, HomogeneousOgdenWindowIsTheClosedFormResponse2DAnd3D) {
+  // tension to 1.5 and compression to 0.7 (the stretches Fig. 4c-type studies show), both forms
+  for (bool iso : {false, true})
+    for (int dim : {2, 3}) {
+      const Phase ph = ogden_matrix(iso);
+      const auto m = dim == 2 ? window(4, 3, {ph}) : box3(3, 2, 2, {ph});
+      for (double lmax : {1.5, 0.7}) {
+        FiniteStrainOptions o;
+        o.max_stretch = lmax;
+        o.load_steps = lmax > 1. ? 5 : 3;
+        const auto r = solve_finite_strain_window(m, o, all_bcs);
+        for (const auto& s : r.responses)
+          for (std::size_t k = 1; k < s.stretch.size(); ++k) {
+            const auto ex = ogden_uniaxial(s.stretch[k], ph, dim);
+            const std::string at = std::string(iso ? "isochoric " : "coupled ") +
+                                   std::to_string(dim) + "D " + to_string(s.bc) + " lambda " +
+                                   std::to_string(s.stretch[k]);
+            EXPECT_NEAR(s.nominal_stress[k] / ex.P11, 1., 1e-8) << at;
+            EXPECT_NEAR(s.lateral_stretch[k], ex.l2, 1e-10) << at;
+            if (dim == 3) {
+              EXPECT_NEAR(s.lateral_stretch_z[k], ex.l2, 1e-10) << at;
+            }
+            EXPECT_NEAR(s.energy[k] / ex.W, 1., 1e-8) << at;
+          }
+      }
+    }
+}
+
+TEST(FiniteStrain, OneTermOgdenWindowIsTheNeoHookeanWindow) {
+  const Phase nh = solid(1e9, 2.5e9), og = Phase::ogden_phase("og", {1e9}, {2.}, 2.5e9);
+  const Phase inc = solid(1e10, 2.5e10);
+  auto a = random_inclusions(2, 10, 2., 0.3, nh, inc, 4), b = a;
+  b.phases[0] = og;
+  FiniteStrainOptions o;
+  o.max_stretch = 1.2;
+  o.load_steps = 2;
+  const auto ra = solve_finite_strain_window(a, o, all_bcs),
+             rb = solve_finite_strain_window(b, o, all_bcs);
+  for (std::size_t c = 0; c < all_bcs.size(); ++c)
+    for (std::size_t k = 1; k < 3; ++k) {
+      EXPECT_NEAR(rb.responses[c].nominal_stress[k] / ra.responses[c].nominal_stress[k], 1., 1e-9);
+      EXPECT_NEAR(rb.responses[c].energy[k] / ra.responses[c].energy[k], 1., 1e-9);
+    }
+}
+
+TEST(FiniteStrain, ThreeDimensionalOrderingHillMandelAndAffineBound) {
+  // neo-Hookean spheres (contrast 10) in an Ogden matrix, the paper's Fig. 4c combination
+  for (bool iso : {false, true}) {
+    const Phase matrix = ogden_matrix(iso), inclusion = solid(1.0625e10, 5.3e10);
+    FiniteStrainOptions o;
+    o.max_stretch = 1.3;
+    o.load_steps = 2;
+    const auto m = random_inclusions(3, 6, 1.5, 0.2, matrix, inclusion, iso ? 7 : 8);
+    const double c = m.volume_fraction(1);
+    const auto r = solve_finite_strain_window(m, o, all_bcs);
+    const auto &d = r.get(BC::d), &dt = r.get(BC::dt), &t = r.get(BC::t);
+    for (std::size_t k = 1; k < d.stretch.size(); ++k) {
+      EXPECT_GE(d.energy[k], dt.energy[k] * (1. - 1e-9)) << k;
+      EXPECT_GE(dt.energy[k], t.energy[k] * (1. - 1e-9)) << k;
+      EXPECT_LE(d.energy[k],
+                affine_uniaxial(d.stretch[k], {matrix, inclusion}, {1. - c, c}, 3).energy *
+                    (1. + 1e-9))
+          << k;
+      for (const auto* s : {&d, &dt, &t}) EXPECT_LT(s->hill_mandel[k], 1e-7) << to_string(s->bc);
+    }
+    std::cout << "[3D ordering] " << (iso ? "isochoric" : "coupled") << " matrix, fraction " << c
+              << ", lambda 1.3: W d " << d.energy.back() << " dt " << dt.energy.back() << " t "
+              << t.energy.back() << "; Newton iterations per step (d):";
+    for (auto n : d.newton_iterations) std::cout << " " << n;
+    std::cout << std::endl;
+  }
+}
+
+TEST(FiniteStrain, ThreeDimensionalSmallStretchIsTheLinearWindowSolversResponse) {
+  // d: lateral normal stresses free, shears fixed: E^d = C11 - c^T M^-1 c (Schur complement of
+  // the normal block of C^d); t: 1 / S^t_11
+  const auto m = random_inclusions(3, 6, 1.5, 0.2, ogden_matrix(false), solid(1e10, 2.5e10), 5);
+  FiniteStrainOptions o;
+  o.max_stretch = 1. + 1e-6;
+  o.load_steps = 1;
+  const auto r = solve_finite_strain_window(m, o, {BC::d, BC::t});
+  WindowOptions wo;
+  wo.physics = Physics::elasticity;
+  const auto lin = solve_window(m, wo, {BC::d, BC::t});
+  const auto& C = lin.get(BC::d).C; // 6 x 6, row-major (Voigt 11, 22, 33, 23, 13, 12)
+  const double c1 = C[1], c2 = C[2], m11 = C[7], m12 = C[8], m21 = C[13], m22 = C[14];
+  const double det = m11 * m22 - m12 * m21;
+  const double Ed =
+      C[0] - (c1 * (m22 * C[6] - m12 * C[12]) + c2 * (-m21 * C[6] + m11 * C[12])) / det;
+  const double Et = 1. / lin.get(BC::t).S[0];
+  EXPECT_NEAR(r.get(BC::d).nominal_stress[1] / 1e-6 / Ed, 1., 1e-5);
+  EXPECT_NEAR(r.get(BC::t).nominal_stress[1] / 1e-6 / Et, 1., 1e-5);
+  EXPECT_GT(Ed, Et);
+}
+
+TEST(FiniteStrain, ThreeDimensionalOgdenTangentIsConsistentWithTheResidual) {
+  for (bool iso : {false, true}) {
+    const auto m =
+        random_checkerboard(3, 3, 2, 0.5, ogden_matrix(iso), solid(1e10, 2e10), iso ? 3 : 4);
+    const double e = finite_strain_tangent_error(m, 0.05, 11);
+    std::cout << "[3D tangent] " << (iso ? "isochoric" : "coupled") << ": relative FD error " << e
+              << std::endl;
+    EXPECT_LT(e, 1e-6);
+  }
 }
 
 int main(int argc, char** argv) {

@@ -29,6 +29,7 @@
 // lambda_k-1).
 #include "periscale/homogenization/apparent.h"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -39,16 +40,22 @@ struct FiniteStrainOptions {
   int load_steps = 4;       // equal stretch increments
   int max_newton_iterations = 30;
   double newton_tolerance = 1e-11; // on max |du| / window edge
+  // a load step whose increment does not converge is cut in half, up to this many times (the
+  // step's values are still reported at its end, with the increments it took)
+  int max_step_halvings = 8;
 };
 
 struct StretchResponse {
   BoundaryCondition bc = BoundaryCondition::d;
-  std::vector<double> stretch;         // lambda per step (step 0: 1)
-  std::vector<double> nominal_stress;  // macroscopic P_11 [Pa]
-  std::vector<double> lateral_stretch; // <F>_22
-  std::vector<double> energy;          // <W> [J/m^3]
-  std::vector<double> hill_mandel;     // |<P:dF> - Pbar_11 dlambda| / |Pbar_11 dlambda| per step
-  std::vector<int> newton_iterations;  // per step, summed over the secant evaluations
+  std::vector<double> stretch;           // lambda per step (step 0: 1)
+  std::vector<double> nominal_stress;    // macroscopic P_11 [Pa]
+  std::vector<double> lateral_stretch;   // <F>_22
+  std::vector<double> lateral_stretch_z; // <F>_33 (3D; 1 in plane strain)
+  std::vector<double> energy;            // <W> [J/m^3]
+  std::vector<double> hill_mandel;       // |<P:dF> - Pbar_11 dlambda| / |Pbar_11 dlambda| per step
+  std::vector<int> newton_iterations;    // per step, summed over increments and the secant (2D d,
+                                         // t) or Broyden (3D d) evaluations
+  std::vector<int> increments;           // per step: 1, or more where the step was cut
   double seconds = 0.;
 };
 
@@ -59,8 +66,8 @@ struct FiniteStrainResult {
   const StretchResponse& get(BoundaryCondition bc) const;
 };
 
-// 2D (plane strain) only; throws InvalidParameter for 3D, for bad options, or when Newton does
-// not converge (with the step and the condition).
+// 2D (plane strain) or 3D (m.dim); throws InvalidParameter for bad options or phases, or when
+// Newton does not converge (with the step and the condition).
 FiniteStrainResult solve_finite_strain_window(const Microstructure& m, const FiniteStrainOptions& o,
                                               const std::vector<BoundaryCondition>& bcs);
 
@@ -73,7 +80,17 @@ struct UniaxialState {
   double lateral_stretch = 1., nominal_stress = 0., energy = 0.;
 };
 UniaxialState affine_uniaxial(double lambda, const std::vector<Phase>& phases,
-                              const std::vector<double>& fractions);
+                              const std::vector<double>& fractions, int dim = 2);
+
+// One material point of a phase's law (3x3, row-major F_iJ; plane strain is F33 = 1): the
+// energy density W [J/m^3], the nominal stress P_iJ = dW/dF_iJ [Pa] and the tangent
+// A_iJkL = dP_iJ / dF_kL [Pa] at index 27 i + 9 J + 3 k + L.
+struct HyperelasticPoint {
+  double energy = 0.;
+  std::array<double, 9> nominal_stress{};
+  std::array<double, 81> tangent{};
+};
+HyperelasticPoint hyperelastic_point(const Phase& phase, const std::array<double, 9>& F);
 
 // Consistent-tangent check: at a random displacement field of the given amplitude [pixels], the
 // assembled tangent times a random direction against the central difference of the residual;

@@ -17,11 +17,22 @@ struct Phase {
   double density = 1.;       // [kg/m^3]
   bool cubic = false;        // cubic crystal: c11, c12, c44 [Pa] in its own axes
   double c11 = 0., c12 = 0., c44 = 0.;
+  // Finite-strain windows (finite_strain.h): an Ogden law of terms (ogden_mu [Pa], ogden_alpha
+  // [1]); empty: neo-Hookean of shear_modulus and bulk_modulus. For an Ogden phase
+  // shear_modulus is its initial shear modulus sum_p mu_p alpha_p / 2 (Phase::ogden sets it).
+  // ogden_isochoric: the decoupled form on J^(-1/3)-scaled stretches; else the coupled one.
+  std::vector<double> ogden_mu, ogden_alpha;
+  bool ogden_isochoric = false;
+  bool ogden() const { return !ogden_mu.empty(); }
   void validate(const std::string& prefix) const; // throws InvalidParameter
   // Tantalum single-crystal constants, room temperature (approximate literature values, e.g.
   // Featherston & Neighbours, Phys. Rev. 130 (1963)): c11 = 266, c12 = 158, c44 = 87 GPa;
   // density 16650 kg/m^3. A parameter wherever used.
   static Phase tantalum();
+  // An Ogden phase (validated): shear_modulus = sum mu_p alpha_p / 2, conductivity = K.
+  static Phase ogden_phase(const std::string& name, const std::vector<double>& mu,
+                           const std::vector<double>& alpha, double bulk_modulus,
+                           bool isochoric = false);
 };
 
 struct Microstructure {
