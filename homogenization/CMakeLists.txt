@@ -3,7 +3,7 @@
 add_library(periscale_homogenization src/microstructure.cc src/bounds.cc src/window_solver.cc
             src/window_mesh.cc src/window_loads.cc src/window_linear_solve.cc
             src/window_threads.cc src/bound_fields.cc src/permeability.cc
-            src/finite_strain.cc src/hyperelastic.cc)
+            src/finite_strain.cc src/finite_strain_linear.cc src/hyperelastic.cc)
 add_library(periscale::homogenization ALIAS periscale_homogenization)
 target_include_directories(periscale_homogenization PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

@@ -2,6 +2,7 @@
 // plane strain (2D) or 3D, geometry in pixel units, stresses in Pa.
 #include "periscale/homogenization/finite_strain.h"
 
+#include "finite_strain_linear.h"
 #include "hyperelastic.h"
 
 #include "periscale/core/errors.h"
@@ -41,6 +42,7 @@ namespace {
 
 using namespace dealii;
 using detail::Law;
+using detail::NewtonSolver;
 using detail::PointLaw;
 
 // a load increment that Newton, the secant or Broyden's method could not complete: the step is
@@ -52,7 +54,8 @@ struct NotConverged {
 template <int dim> class Window {
 public:
   using T2 = Tensor<2, dim>;
-  explicit Window(const Microstructure& m) : fe_(FE_Q<dim>(1), dim), dof_(tria_) {
+  Window(const Microstructure& m, const FiniteStrainOptions& o)
+      : fe_(FE_Q<dim>(1), dim), dof_(tria_) {
     std::vector<unsigned> rep(dim);
     Point<dim> top;
     volume_ = 1.;
@@ -103,6 +106,11 @@ public:
               face_[d] = int(cell->face(f)->boundary_id()); // x faces win at corners
         }
     }
+    // UMFPACK in 2D and for small 3D windows; CG + AMG past a few thousand 3D DoFs
+    system_.direct = o.linear_solver == FiniteStrainOptions::LinearSolver::direct ||
+                     (o.linear_solver == FiniteStrainOptions::LinearSolver::automatic &&
+                      (dim == 2 || N <= o.direct_max_dofs_3d));
+    system_.relative_tolerance = o.cg_relative_tolerance;
     DynamicSparsityPattern dsp(N);
     DoFTools::make_sparsity_pattern(dof_, dsp);
     sp_.copy_from(dsp);
@@ -112,6 +120,8 @@ public:
 
   std::size_t dofs() const { return dof_.n_dofs(); }
   double gmax() const { return gmax_; }
+  bool direct() const { return system_.direct; }
+  long cg_iterations() const { return cg_iterations_; }
   // volume averages of L and L + 2G (the affine small-strain moduli: a first Jacobian)
   double voigt_L() const { return voigt_L_; }
   double voigt_L2G() const { return voigt_L2G_; }
@@ -124,25 +134,37 @@ public:
   double edge() const { return edge_; }
 
   // residual r = f_int - Pbar : grad v with Pbar = diag(P_ext, 0); tangent into K_ (optional)
-  // through `cons` (zero lines); returns false if some J <= 0
+  // through `cons` (zero lines). With `lateral`: k[a] = K_full psi_a, psi_a = X_a e_a on every
+  // DoF (the affine field of a unit lateral stretch; K is symmetric, so these are its rows
+  // psi_a^T K) and Paa[a] = int P_aa dV = psi_a^T f_int. Returns false if some J <= 0.
   bool assemble(const Vector<double>& u, double P_ext, Vector<double>& r,
-                const AffineConstraints<double>* cons, bool tangent) {
+                const AffineConstraints<double>* cons, bool tangent,
+                const std::vector<int>* lateral = nullptr, std::vector<Vector<double>>* k = nullptr,
+                std::vector<double>* Paa = nullptr) {
     QGauss<dim> quad(2);
     FEValues<dim> fv(fe_, quad, update_gradients | update_JxW_values);
     const FEValuesExtractors::Vector disp(0);
     const unsigned n = fe_.n_dofs_per_cell();
+    const std::size_t nl = lateral ? lateral->size() : 0;
     FullMatrix<double> ck(n, n);
     Vector<double> cr(n);
+    std::vector<Vector<double>> cks(nl, Vector<double>(n));
     std::vector<types::global_dof_index> idx(n);
-    std::vector<T2> grad(quad.size()), gphi(n), dphi(n);
+    std::vector<T2> grad(quad.size()), gphi(n), dphi(n), Eaa(nl);
+    for (std::size_t l = 0; l < nl; ++l) Eaa[l][(*lateral)[l]][(*lateral)[l]] = 1.;
     if (tangent) K_ = 0.;
     r.reinit(u.size());
+    for (std::size_t l = 0; l < nl; ++l) {
+      (*k)[l].reinit(u.size());
+      (*Paa)[l] = 0.;
+    }
     for (const auto& cell : dof_.active_cell_iterators()) {
       fv.reinit(cell);
       fv[disp].get_function_gradients(u, grad);
       const Law& mat = mat_[cell->user_index()];
       ck = 0.;
       cr = 0.;
+      for (auto& v : cks) v = 0.;
       for (unsigned q = 0; q < quad.size(); ++q) {
         T2 F = grad[q];
         for (int a = 0; a < dim; ++a) F[a][a] += 1.;
@@ -158,8 +180,15 @@ public:
           for (unsigned i = 0; i < n; ++i)
             for (unsigned j = 0; j < n; ++j)
               ck(i, j) += scalar_product(gphi[i], dphi[j]) * fv.JxW(q);
+        for (std::size_t l = 0; l < nl; ++l) {
+          const T2 AE = s.tangent(Eaa[l]); // A : E_aa; gphi_j : A : E_aa = E_aa : A : gphi_j
+          for (unsigned j = 0; j < n; ++j) cks[l](j) += scalar_product(gphi[j], AE) * fv.JxW(q);
+          (*Paa)[l] += P[(*lateral)[l]][(*lateral)[l]] * fv.JxW(q);
+        }
       }
       cell->get_dof_indices(idx);
+      for (std::size_t l = 0; l < nl; ++l)
+        for (unsigned i = 0; i < n; ++i) (*k)[l](idx[i]) += cks[l](i);
       if (tangent && cons != nullptr) {
         cons->distribute_local_to_global(ck, cr, idx, K_, r);
       } else {
@@ -172,31 +201,111 @@ public:
     return true;
   }
 
-  // Newton at fixed boundary data (the constrained values already in u_); returns iterations
-  int newton(const AffineConstraints<double>& cons, double P_ext, const FiniteStrainOptions& o,
+  // The macroscopic unknowns solved with the displacements (bordered Newton):
+  //   dead load (t): P with <F>_11 = lambda;
+  //   lateral (d): the stretches lat[l] along axes[l] (the boundary data (Fbar - I) X follow
+  //   them) with <P>_aa = 0.
+  struct Macro {
+    bool dead_load = false;
+    double P = 0., lambda = 1.;
+    std::vector<int> axes;
+    std::vector<double> lat;
+  };
+
+  // int dphi_i,x / dX_1 dV per DoF: the load of a unit dead-load P_11, and V x the gradient of
+  // <F>_11 in u
+  const Vector<double>& axial_load() {
+    if (axial_.size() == u_.size()) return axial_;
+    axial_.reinit(u_.size());
+    QGauss<dim> quad(2);
+    FEValues<dim> fv(fe_, quad, update_gradients | update_JxW_values);
+    const FEValuesExtractors::Vector disp(0);
+    std::vector<types::global_dof_index> idx(fe_.n_dofs_per_cell());
+    for (const auto& cell : dof_.active_cell_iterators()) {
+      fv.reinit(cell);
+      cell->get_dof_indices(idx);
+      for (unsigned q = 0; q < quad.size(); ++q)
+        for (unsigned i = 0; i < idx.size(); ++i)
+          axial_(idx[i]) += fv[disp].gradient(i, q)[0][0] * fv.JxW(q);
+    }
+    return axial_;
+  }
+
+  // Newton from u_ (the predictor) for u_ and the macroscopic unknowns; returns iterations
+  int newton(const AffineConstraints<double>& cons, Macro& mac, const FiniteStrainOptions& o,
              const std::string& where) {
-    Vector<double> r, du(u_.size());
+    const std::size_t N = u_.size(), nl = mac.axes.size();
+    Vector<double> r, x1(N), du(N), trial(N), rr;
+    std::vector<Vector<double>> k(nl), x2(nl, Vector<double>(N)), psi(nl, Vector<double>(N));
+    std::vector<double> Paa(nl), dlat(nl);
+    for (std::size_t l = 0; l < nl; ++l)
+      for (std::size_t d = 0; d < N; ++d)
+        if (comp_[d] == mac.axes[l]) psi[l](d) = X_[d][mac.axes[l]];
+    Vector<double> b, bc, xP(N);
+    if (mac.dead_load) {
+      b = axial_load();
+      bc = b;
+      cons.set_zero(bc);
+    }
     for (int it = 1; it <= o.max_newton_iterations; ++it) {
-      if (!assemble(u_, P_ext, r, &cons, true)) throw NotConverged{where + ": J <= 0"};
+      if (!assemble(u_, mac.dead_load ? mac.P : 0., r, &cons, true, nl ? &mac.axes : nullptr,
+                    nl ? &k : nullptr, nl ? &Paa : nullptr))
+        throw NotConverged{where + ": J <= 0"};
       r *= -1.;
-      SparseDirectUMFPACK lu;
-      lu.initialize(K_);
-      du = r;
-      lu.solve(du);
-      cons.distribute(du);
+      NewtonSolver<dim> solver(system_, K_, X_, comp_, cons);
+      solver.solve(r, x1);
+      cons.distribute(x1);
+      du = x1;
+      double dP = 0.;
+      if (mac.dead_load) {
+        // K du - b dP = -r, b . du / V = lambda - <F>_11
+        solver.solve(bc, xP);
+        cons.distribute(xP);
+        const double g = 1. + (b * u_) / volume_ - mac.lambda;
+        dP = -(g + (b * x1) / volume_) / ((b * xP) / volume_);
+        du.add(dP, xP);
+      }
+      if (nl > 0) {
+        // K_ff du0 = -r_f - sum_l dlat_l (K psi_l)_f, du = du0 + sum_l dlat_l psi_l;
+        // psi_m^T (f_int + K du) = 0 for every m
+        for (std::size_t l = 0; l < nl; ++l) {
+          Vector<double> rhs(k[l]);
+          rhs *= -1.;
+          cons.set_zero(rhs);
+          solver.solve(rhs, x2[l]);
+          cons.distribute(x2[l]);
+        }
+        double M[2][2] = {{0., 0.}, {0., 0.}}, f[2] = {0., 0.};
+        for (std::size_t m = 0; m < nl; ++m) {
+          f[m] = -(Paa[m] + k[m] * x1);
+          for (std::size_t l = 0; l < nl; ++l) M[m][l] = k[m] * x2[l] + k[m] * psi[l];
+        }
+        if (nl == 1) {
+          dlat[0] = f[0] / M[0][0];
+        } else {
+          const double det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
+          dlat[0] = (M[1][1] * f[0] - M[0][1] * f[1]) / det;
+          dlat[1] = (M[0][0] * f[1] - M[1][0] * f[0]) / det;
+        }
+        for (std::size_t l = 0; l < nl; ++l) {
+          du.add(dlat[l], x2[l]);
+          du.add(dlat[l], psi[l]);
+        }
+      }
+      cg_iterations_ += solver.cg_iterations();
       // backtracking keeps det F > 0 (the energy is infinite beyond)
       double step = 1.;
-      Vector<double> trial(u_);
-      for (int b = 0; b < 30; ++b) {
+      for (int bt = 0; bt < 30; ++bt) {
         trial = u_;
         trial.add(step, du);
-        Vector<double> rr;
-        if (assemble(trial, P_ext, rr, nullptr, false)) break;
+        if (assemble(trial, 0., rr, nullptr, false)) break;
         step *= 0.5;
       }
       u_ = trial;
+      mac.P += step * dP;
+      for (std::size_t l = 0; l < nl; ++l) mac.lat[l] += step * dlat[l];
       const double norm = du.linfty_norm();
-      if (!std::isfinite(norm)) break;
+      if (!std::isfinite(norm) || !std::isfinite(dP)) break;
       if (step == 1. && norm < o.newton_tolerance * edge_) return it;
     }
     throw NotConverged{where + ": Newton did not converge in " +
@@ -262,50 +371,11 @@ private:
   SparsityPattern sp_;
   SparseMatrix<double> K_;
   Vector<double> u_;
+  detail::NewtonSystem system_;
+  Vector<double> axial_;
+  long cg_iterations_ = 0;
   double volume_ = 1., edge_ = 1., gmax_ = 0., voigt_L_ = 0., voigt_L2G_ = 0., reuss_young_ = 0.;
 };
-
-// secant root of f from x0, x1; the last evaluation is at the returned root
-double secant(double x0, double x1, double tol, const std::function<double(double)>& f,
-              const std::string& where) {
-  double f0 = f(x0);
-  if (std::abs(f0) <= tol) return x0;
-  double f1 = f(x1);
-  for (int it = 0; it < 40; ++it) {
-    if (std::abs(f1) <= tol) return x1;
-    const double x2 = x1 - f1 * (x1 - x0) / (f1 - f0);
-    x0 = x1;
-    f0 = f1;
-    x1 = x2;
-    f1 = f(x1);
-  }
-  throw NotConverged{where + ": the secant did not converge"};
-}
-
-// Broyden's method on f(x) = 0 in two unknowns from x with the Jacobian estimate B (updated in
-// place, so later load steps start from it); the last evaluation is at the returned root.
-std::array<double, 2> broyden(std::array<double, 2> x, std::array<std::array<double, 2>, 2>& B,
-                              double tol,
-                              const std::function<std::array<double, 2>(double, double)>& f,
-                              const std::string& where) {
-  auto fx = f(x[0], x[1]);
-  for (int it = 0; it < 60; ++it) {
-    if (std::max(std::abs(fx[0]), std::abs(fx[1])) <= tol) return x;
-    const double det = B[0][0] * B[1][1] - B[0][1] * B[1][0];
-    const std::array<double, 2> dx{-(B[1][1] * fx[0] - B[0][1] * fx[1]) / det,
-                                   -(-B[1][0] * fx[0] + B[0][0] * fx[1]) / det};
-    x = {x[0] + dx[0], x[1] + dx[1]};
-    const auto fn = f(x[0], x[1]);
-    const double dd = dx[0] * dx[0] + dx[1] * dx[1];
-    for (int i = 0; i < 2; ++i) {
-      const double y = fn[std::size_t(i)] - fx[std::size_t(i)] - B[std::size_t(i)][0] * dx[0] -
-                       B[std::size_t(i)][1] * dx[1];
-      for (int j = 0; j < 2; ++j) B[std::size_t(i)][std::size_t(j)] += y * dx[std::size_t(j)] / dd;
-    }
-    fx = fn;
-  }
-  throw NotConverged{where + ": the lateral stretches did not converge"};
-}
 
 template <int dim>
 StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOptions& o) {
@@ -351,14 +421,12 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
   r.energy.push_back(0.);
   r.hill_mandel.push_back(0.);
   r.newton_iterations.push_back(0);
+  r.increments.push_back(0);
   // the macroscopic state, and its rates d/dlambda (first guesses of the next increment)
   struct State {
     double lam = 1., lam2 = 1., lam3 = 1., P = 0.;
     double rate2 = 0., rate3 = 0., rateP = 0.;
-    // the Jacobian of (<P>_22, <P>_33) in (lambda_2, lambda_3) (3D d): first the affine moduli
-    std::array<std::array<double, 2>, 2> B{};
   } st;
-  st.B = {{{w.voigt_L2G(), w.voigt_L()}, {w.voigt_L(), w.voigt_L2G()}}};
   st.rateP = w.reuss_young(); // a low first guess: a dead load too high can run away
   // move to new macroscopic data: the affine change as the initial guess (exact on the
   // constrained DoFs)
@@ -375,52 +443,37 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
     }
   };
   const double dl = (o.max_stretch - 1.) / o.load_steps;
-  // one increment from st.lam to target; returns Newton iterations, leaves the means in mm and
-  // the macroscopic nominal stress in Pbar
+  // one increment from st.lam to target, Newton on the displacements with the macroscopic
+  // unknowns (d: the lateral stretches with <P>_22 (= <P>_33) = 0; t: the dead load with
+  // <F>_11 = target); returns the iterations, leaves the means in mm and the macroscopic
+  // nominal stress in Pbar
   typename Window<dim>::Means mm;
   double Pbar = 0.;
   auto increment = [&](double target, const std::string& where) {
-    int its = 0;
     const double h = target - st.lam, old2 = st.lam2, old3 = st.lam3, oldP = st.P;
-    if (bc == BoundaryCondition::d && dim == 2) {
-      // lateral stretch with <P>_22 = 0
-      const double guess = st.lam2 + st.rate2 * h;
-      auto f = [&](double l2) {
-        shift(target, l2, 1.);
-        its += w.newton(cons, 0., o, where);
-        mm = w.means(u);
-        return mm.P[1][1];
-      };
-      secant(guess, guess + 1e-3 * std::abs(h) + 1e-6, 1e-10 * w.gmax(), f, where);
-      Pbar = mm.P[0][0];
-    } else if (bc == BoundaryCondition::d) {
-      // lateral stretches with <P>_22 = <P>_33 = 0
-      auto f = [&](double l2, double l3) -> std::array<double, 2> {
-        shift(target, l2, l3);
-        its += w.newton(cons, 0., o, where);
-        mm = w.means(u);
-        return {mm.P[1][1], mm.P[dim - 1][dim - 1]};
-      };
-      broyden({st.lam2 + st.rate2 * h, st.lam3 + st.rate3 * h}, st.B, 1e-10 * w.gmax(), f, where);
-      Pbar = mm.P[0][0];
-    } else if (bc == BoundaryCondition::dt) {
+    typename Window<dim>::Macro mac;
+    if (bc == BoundaryCondition::d) {
+      const double g2 = st.lam2 + st.rate2 * h, g3 = dim == 3 ? st.lam3 + st.rate3 * h : 1.;
+      shift(target, g2, g3);
+      for (int a = 1; a < dim; ++a) mac.axes.push_back(a);
+      mac.lat = {g2};
+      if (dim == 3) mac.lat.push_back(g3);
+    } else if (bc == BoundaryCondition::t) {
+      mac.dead_load = true;
+      mac.P = st.P + st.rateP * h;
+      mac.lambda = target;
       shift(target, 0., 0.);
-      its += w.newton(cons, 0., o, where);
-      mm = w.means(u);
-      Pbar = mm.P[0][0];
     } else {
-      // dead load P with <F>_11 = target
-      const double guess = st.P + st.rateP * h;
-      auto f = [&](double p) {
-        its += w.newton(cons, p, o, where);
-        mm = w.means(u);
-        return mm.F[0][0] - target;
-      };
-      shift(target, 0., 0.); // the affine change as a first guess of the deformation
-      st.P = secant(guess, guess * (1. + 1e-3) + 1e-6 * w.gmax(), 1e-13, f, where);
-      st.lam = target;
-      Pbar = st.P;
+      shift(target, 0., 0.);
     }
+    const int its = w.newton(cons, mac, o, where);
+    if (bc == BoundaryCondition::d) {
+      st.lam2 = mac.lat[0];
+      if (dim == 3) st.lam3 = mac.lat[1];
+    }
+    mm = w.means(u);
+    if (bc == BoundaryCondition::t) st.P = mac.P;
+    Pbar = bc == BoundaryCondition::t ? st.P : mm.P[0][0];
     st.rate2 = (st.lam2 - old2) / h;
     st.rate3 = (st.lam3 - old3) / h;
     if (bc == BoundaryCondition::t) st.rateP = (st.P - oldP) / h;
@@ -430,8 +483,9 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
     const std::string where = to_string(bc) + " step " + std::to_string(k);
     const double goal = 1. + k * dl;
     // increments to the goal; an increment that does not converge is restored and halved
-    double h = goal - st.lam, power = 0., work = 0.;
-    int its = 0, increments = 0, halvings = 0;
+    const double full = goal - st.lam;
+    double h = full, power = 0., work = 0.;
+    int its = 0, increments = 0;
     while (st.lam != goal) {
       const double target =
           std::abs(goal - st.lam) <= std::abs(h) * (1. + 1e-12) ? goal : st.lam + h;
@@ -442,18 +496,21 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
       } catch (const NotConverged& e) {
         u = u0;
         st = s0;
-        if (++halvings > o.max_step_halvings)
+        // the smallest increment allowed: the step / 2^max_step_halvings
+        if (std::abs(h) * 0.5 <
+            std::abs(full) * std::ldexp(1., -o.max_step_halvings) * (1. - 1e-12))
           throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps),
                                  "more load steps: " + e.what + " (stretch " +
                                      format_double(s0.lam) + " -> " + format_double(target) +
-                                     ", the step halved " + std::to_string(o.max_step_halvings) +
-                                     " times)");
+                                     ", the increment already the step / 2^" +
+                                     std::to_string(o.max_step_halvings) + ")");
         h *= 0.5;
         continue;
       }
       power += w.power(u, u0);
       work += Pbar * (target - s0.lam);
       ++increments;
+      h = std::abs(2. * h) <= std::abs(full) ? 2. * h : full; // grow back after a cut
     }
     r.stretch.push_back(goal);
     r.nominal_stress.push_back(Pbar);
@@ -480,17 +537,19 @@ template <int dim>
 FiniteStrainResult solve(const Microstructure& m, const FiniteStrainOptions& o,
                          const std::vector<BoundaryCondition>& bcs) {
   const auto t0 = std::chrono::steady_clock::now();
-  Window<dim> w(m);
+  Window<dim> w(m, o);
   FiniteStrainResult res;
   res.dofs = w.dofs();
+  res.direct = w.direct();
   for (auto bc : bcs) res.responses.push_back(run(w, bc, o));
+  res.cg_iterations = w.cg_iterations();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 
 template <int dim>
 double tangent_error(const Microstructure& m, double amplitude, std::uint64_t seed) {
-  Window<dim> w(m);
+  Window<dim> w(m, FiniteStrainOptions{});
   randomfields::Xoshiro256pp rng(randomfields::stream_key(seed, 0x54414e47ull));
   Vector<double> u(w.dofs()), v(w.dofs());
   for (auto& x : u) x = amplitude * (2. * rng.uniform_open() - 1.);

@@ -333,6 +333,43 @@ TEST(FiniteStrain, ThreeDimensionalOgdenTangentIsConsistentWithTheResidual) {
   }
 }
 
+TEST(FiniteStrain, AStepThatDoesNotConvergeIsCutInHalfAndTheResponseIsPathIndependent) {
+  // one step to lambda = 1.5 with at most 5 Newton iterations per increment does not converge:
+  // the step is cut; the end state is that of 10 equal steps (hyperelastic: the same
+  // equilibrium branch), to Newton's tolerance
+  const auto m = random_inclusions(2, 12, 2.5, 0.3, ogden_matrix(true), solid(1e10, 5e10), 6);
+  FiniteStrainOptions cut;
+  cut.max_stretch = 1.5;
+  cut.load_steps = 1;
+  cut.max_newton_iterations = 5;
+  FiniteStrainOptions fine = cut;
+  fine.load_steps = 10;
+  fine.max_newton_iterations = 30;
+  const auto a = solve_finite_strain_window(m, cut, all_bcs),
+             b = solve_finite_strain_window(m, fine, all_bcs);
+  int cuts = 0;
+  for (std::size_t c = 0; c < all_bcs.size(); ++c) {
+    const auto &x = a.responses[c], &y = b.responses[c];
+    ASSERT_EQ(x.increments.size(), x.stretch.size());
+    cuts += x.increments[1] > 1;
+    std::cout << "[cut] " << to_string(x.bc) << ": " << x.increments[1] << " increments, "
+              << x.newton_iterations[1] << " Newton iterations" << std::endl;
+    EXPECT_NEAR(x.nominal_stress[1] / y.nominal_stress.back(), 1., 1e-8) << to_string(x.bc);
+    EXPECT_NEAR(x.energy[1] / y.energy.back(), 1., 1e-8) << to_string(x.bc);
+    EXPECT_LT(x.hill_mandel[1], 1e-7) << to_string(x.bc);
+  }
+  EXPECT_GT(cuts, 0);
+  // no halvings allowed: the error names the parameter and the step
+  cut.max_step_halvings = 0;
+  try {
+    solve_finite_strain_window(m, cut, {BC::t});
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidParameter& e) {
+    EXPECT_EQ(e.parameter(), "finite_strain/load_steps");
+    EXPECT_NE(std::string(e.what()).find("t step 1"), std::string::npos) << e.what();
+  }
+}
+
 int main(int argc, char** argv) {
   MPI_Init(&argc, &argv);
   ::testing::InitGoogleTest(&argc, argv);

@@ -1,5 +1,6 @@
-// Workflow finite_strain_bounds (paper Fig. 4c analog): ensembles of windows of delta grains of a
-// random composite of neo-Hookean phases (stiff inclusions in a matrix, or a checkerboard),
+// Workflow finite_strain_bounds (paper Fig. 4c): ensembles of windows of delta grains of a random
+// composite of hyperelastic phases (neo-Hookean or Ogden; stiff inclusions in a matrix, or a
+// checkerboard; 2D plane strain or 3D),
 // stretched to max_stretch in uniaxial stress under the d, dt and t conditions (formulation,
 // orderings: homogenization/include/periscale/homogenization/finite_strain.h). Reports the mean
 // stress-stretch and energy-stretch responses with 95 % CIs per delta, the hierarchy against
@@ -41,13 +42,33 @@ void declare(ParameterHandler& prm) {
                     "inclusions: random non-overlapping disks of diameter grain_pixels (phase 1) "
                     "in the matrix (phase 0) up to inclusion_fraction; checkerboard: square "
                     "grains of grain_pixels, each phase 1 with probability inclusion_fraction; "
-                    "hdf5: one window from hdf5_file (ids 0 matrix, 1 inclusion). 2D, plane "
-                    "strain.");
+                    "hdf5: one window from hdf5_file (ids 0 matrix, 1 inclusion; 2D or 3D "
+                    "from the dataset's rank).");
+  prm.declare_entry("dim", "2", P::Integer(2, 3),
+                    "2: plane strain on pixels; 3: voxels (hexahedra), spheres of diameter "
+                    "grain_pixels or cubic grains.");
   prm.declare_entry("inclusion_fraction", "0.3", P::Double(0., 1.),
                     "Volume fraction of phase 1 (inclusions: at most 0.6).");
   prm.declare_entry("grain_pixels", "6", P::Integer(2),
                     "Grain size d in pixels; a window of delta has delta * grain_pixels pixels "
                     "per edge (one Q1 element per pixel).");
+  for (const char* ph : {"matrix", "inclusion"}) {
+    const std::string n(ph);
+    prm.declare_entry(n + "_model", "neo_hookean",
+                      P::Selection("neo_hookean|ogden_coupled|ogden_isochoric"),
+                      "Law of the " + n +
+                          " (homogenization/src/hyperelastic.h): neo_hookean (G, K); "
+                          "ogden_coupled: sum_p mu_p/alpha_p (sum_a lambda_a^alpha_p - 3) - "
+                          "sum_p mu_p ln J + L/2 ln^2 J; ogden_isochoric: the same terms on the "
+                          "J^(-1/3)-scaled stretches + K/2 ln^2 J. Ogden: G = sum_p mu_p "
+                          "alpha_p / 2 (" +
+                          n + "_shear_modulus is not used).");
+    prm.declare_entry(n + "_ogden_mu", "", P::List(P::Double(), 0, 8),
+                      "Ogden moduli mu_p [Pa] of the " + n +
+                          " (mu_p alpha_p > 0), comma-separated.");
+    prm.declare_entry(n + "_ogden_alpha", "", P::List(P::Double(), 0, 8),
+                      "Ogden exponents alpha_p [1] of the " + n + ", one per mu_p.");
+  }
   prm.declare_entry("matrix_shear_modulus", "1e9", P::Double(0.), "G of phase 0 [Pa] (> 0).");
   prm.declare_entry("matrix_bulk_modulus", "2.5e9", P::Double(0.),
                     "K of phase 0 [Pa] (> 2G/3: a positive Lame constant is not required, "
@@ -60,7 +81,12 @@ void declare(ParameterHandler& prm) {
   prm.enter_subsection("finite_strain");
   prm.declare_entry("max_stretch", "1.2", P::Double(0.5, 3.),
                     "Final mean stretch lambda along x (tension > 1, compression < 1; != 1).");
-  prm.declare_entry("load_steps", "4", P::Integer(1, 1000), "Equal stretch increments.");
+  prm.declare_entry("load_steps", "4", P::Integer(1, 1000),
+                    "Equal stretch steps (responses are reported at each).");
+  prm.declare_entry("max_step_halvings", "8", P::Integer(0, 30),
+                    "A step whose Newton (or lateral-stretch) iteration does not converge is "
+                    "restored and cut in half, up to this many times; then the run stops naming "
+                    "the step.");
   prm.leave_subsection();
 }
 
@@ -73,11 +99,50 @@ Phase neo_hookean(const std::string& name, double G, double K) {
   return p;
 }
 
+// microstructure/<name>_model and its parameters (inside the subsection)
+Phase read_phase(ParameterHandler& prm, const std::string& name) {
+  const std::string model = prm.get(name + "_model");
+  const double K = prm.get_double(name + "_bulk_modulus");
+  if (model == "neo_hookean") return neo_hookean(name, prm.get_double(name + "_shear_modulus"), K);
+  const auto mu = parse_double_list(prm.get(name + "_ogden_mu"));
+  const auto alpha = parse_double_list(prm.get(name + "_ogden_alpha"));
+  const std::string pre = "microstructure/" + name;
+  if (mu.empty()) throw InvalidParameter(pre + "_ogden_mu", "", "at least one Ogden term");
+  if (alpha.size() != mu.size())
+    throw InvalidParameter(pre + "_ogden_alpha", prm.get(name + "_ogden_alpha"),
+                           std::to_string(mu.size()) + " exponents (one per " + name +
+                               "_ogden_mu)");
+  try {
+    return Phase::ogden_phase(name, mu, alpha, K, model == "ogden_isochoric");
+  } catch (const InvalidParameter& e) {
+    // name the workflow's parameter (e.g. microstructure/matrix_ogden_mu)
+    std::string p = e.parameter();
+    p.replace(0, name.size() + 1, pre + "_");
+    throw InvalidParameter(p, e.value(), e.allowed());
+  }
+}
+
+std::string describe(const Phase& p) {
+  std::ostringstream s;
+  s << std::setprecision(5);
+  if (!p.ogden()) {
+    s << "neo-Hookean G = " << p.shear_modulus << ", K = " << p.bulk_modulus << " Pa";
+    return s.str();
+  }
+  s << (p.ogden_isochoric ? "Ogden (isochoric form)" : "Ogden (coupled form)") << " mu = (";
+  for (std::size_t i = 0; i < p.ogden_mu.size(); ++i) s << (i ? ", " : "") << p.ogden_mu[i];
+  s << ") Pa, alpha = (";
+  for (std::size_t i = 0; i < p.ogden_alpha.size(); ++i) s << (i ? ", " : "") << p.ogden_alpha[i];
+  s << "), K = " << p.bulk_modulus << " Pa (initial G = " << p.shear_modulus << " Pa)";
+  return s.str();
+}
+
 // What the outputs need of a finished ensemble: the set-up and every window's values (buf:
-// per window the inclusion fraction, dofs, then per BC and step P11, W, lateral stretch, HM;
-// seconds).
+// per window the inclusion fraction, dofs, then per BC: per step P11, W, lateral stretch, HM;
+// seconds; per step Newton iterations, increments, lateral stretch along z).
 struct Solved {
   const std::string& type;
+  int dim;
   double p;
   std::size_t d;
   const Phase &matrix, &inclusion;
@@ -97,11 +162,16 @@ std::vector<double> stretches(const FiniteStrainOptions& fo, std::size_t ns) {
   return stretch;
 }
 
-// the homogeneous window of volume-averaged G and K (naive averaging)
+// naive averaging: the homogeneous window of volume-averaged initial G and K, with the matrix's
+// law (an Ogden matrix keeps its exponents, its moduli mu_p scaled to the averaged G)
 Phase naive_phase(const Solved& sv) {
   const double p = sv.p;
-  return neo_hookean("naive", (1. - p) * sv.matrix.shear_modulus + p * sv.inclusion.shear_modulus,
-                     (1. - p) * sv.matrix.bulk_modulus + p * sv.inclusion.bulk_modulus);
+  const double G = (1. - p) * sv.matrix.shear_modulus + p * sv.inclusion.shear_modulus,
+               K = (1. - p) * sv.matrix.bulk_modulus + p * sv.inclusion.bulk_modulus;
+  if (!sv.matrix.ogden()) return neo_hookean("naive", G, K);
+  std::vector<double> mu = sv.matrix.ogden_mu;
+  for (auto& m : mu) m *= G / sv.matrix.shear_modulus;
+  return Phase::ogden_phase("naive", mu, sv.matrix.ogden_alpha, K, sv.matrix.ogden_isochoric);
 }
 
 // window r of delta di under BC b: P11, W, lateral stretch, Hill-Mandel per step, seconds
@@ -132,7 +202,8 @@ Tables tables(const Solved& sv) {
   std::ostringstream csv;
   csv << "bc,delta,stretch,windows,nominal_stress_Pa,ci95_Pa,energy_J_m3,energy_ci95_J_m3,"
          "lateral_stretch,max_hill_mandel,seconds_per_window,affine_bound_energy_J_m3,"
-         "naive_nominal_stress_Pa\n"
+         "naive_nominal_stress_Pa,naive_energy_J_m3,newton_iterations_mean,"
+         "newton_iterations_max,increments_max\n"
       << std::setprecision(10);
   std::vector<std::vector<Final>> final_rows(nb, std::vector<Final>(deltas.size()));
   double hm_max = 0.;
@@ -142,21 +213,26 @@ Tables tables(const Solved& sv) {
       for (std::size_t r = 0; r < Nw; ++r) secs += slot(di, r, b)[4 * ns] / double(Nw);
       for (std::size_t k = 1; k < ns; ++k) {
         std::vector<double> Pk, Wk;
-        double lat = 0., hm = 0.;
+        double lat = 0., hm = 0., its_mean = 0., its_max = 0., incs_max = 0.;
         for (std::size_t r = 0; r < Nw; ++r) {
           const double* o = slot(di, r, b);
           Pk.push_back(o[k]);
           Wk.push_back(o[ns + k]);
           lat += o[2 * ns + k] / double(Nw);
           hm = std::max(hm, o[3 * ns + k]);
+          its_mean += o[4 * ns + 1 + k] / double(Nw);
+          its_max = std::max(its_max, o[4 * ns + 1 + k]);
+          incs_max = std::max(incs_max, o[5 * ns + 1 + k]);
         }
         hm_max = std::max(hm_max, hm);
         const auto sp = randomfields::summarize(Pk), sw = randomfields::summarize(Wk);
         const double pci = Nw > 1 ? sp.ci95 : NAN, wci = Nw > 1 ? sw.ci95 : NAN;
         csv << to_string(bcs[b]) << "," << deltas[di] << "," << stretch[k] << "," << Nw << ","
             << sp.mean << "," << pci << "," << sw.mean << "," << wci << "," << lat << "," << hm
-            << "," << secs << "," << affine_uniaxial(stretch[k], phases, {1. - p, p}).energy << ","
-            << affine_uniaxial(stretch[k], {naive}, {1.}).nominal_stress << "\n";
+            << "," << secs << "," << affine_uniaxial(stretch[k], phases, {1. - p, p}, sv.dim).energy
+            << "," << affine_uniaxial(stretch[k], {naive}, {1.}, sv.dim).nominal_stress << ","
+            << affine_uniaxial(stretch[k], {naive}, {1.}, sv.dim).energy << "," << its_mean << ","
+            << its_max << "," << incs_max << "\n";
         if (k + 1 == ns) final_rows[b][di] = {sp.mean, pci, sw.mean, wci};
       }
     }
@@ -178,7 +254,7 @@ void write_windows_h5(App& app, const Solved& sv) {
   f.write("/inclusion_fraction", frac, {"1", "inclusion volume fraction of each window"});
   f.write("/stretch", stretch, {"1", "applied axial stretch lambda of each load step"});
   for (std::size_t b = 0; b < nb; ++b) {
-    std::vector<double> P11, W, lat, hm;
+    std::vector<double> P11, W, lat, hm, its, incs, latz;
     for (std::size_t di = 0; di < deltas.size(); ++di)
       for (std::size_t r = 0; r < Nw; ++r) {
         const double* o = slot(di, r, b);
@@ -186,6 +262,9 @@ void write_windows_h5(App& app, const Solved& sv) {
         W.insert(W.end(), o + ns, o + 2 * ns);
         lat.insert(lat.end(), o + 2 * ns, o + 3 * ns);
         hm.insert(hm.end(), o + 3 * ns, o + 4 * ns);
+        its.insert(its.end(), o + 4 * ns + 1, o + 5 * ns + 1);
+        incs.insert(incs.end(), o + 5 * ns + 1, o + 6 * ns + 1);
+        latz.insert(latz.end(), o + 6 * ns + 1, o + 7 * ns + 1);
       }
     std::ostringstream gs;
     gs << "/" << to_string(bcs[b]) << "/";
@@ -198,6 +277,15 @@ void write_windows_h5(App& app, const Solved& sv) {
             {"J/m^3", "volume-averaged stored energy density W" + per});
     f.write(g + "lateral_stretch", {total, ns}, lat.data(),
             {"1", "mean lateral stretch (uniaxial stress: lateral faces free)" + per});
+    f.write(g + "newton_iterations", {total, ns}, its.data(),
+            {"1", "Newton iterations of each step, summed over its increments and the lateral-"
+                  "stretch or dead-load iterations" +
+                      per});
+    f.write(g + "increments", {total, ns}, incs.data(),
+            {"1", "increments of each step (1; more where a step was cut in half)" + per});
+    if (sv.dim == 3)
+      f.write(g + "lateral_stretch_z", {total, ns}, latz.data(),
+              {"1", "mean lateral stretch <F>_33" + per});
     f.write(g + "hill_mandel", {total, ns}, hm.data(),
             {"1", "|<P : dF> - P_11 dlambda| / |P_11 dlambda|, the relative Hill-Mandel "
                   "residual (0 exactly)" +
@@ -205,7 +293,8 @@ void write_windows_h5(App& app, const Solved& sv) {
   }
   f.attribute("/", "description",
               "Per-window uniaxial-stress responses of finite_strain_bounds: /<bc>/"
-              "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch, /hill_mandel have "
+              "nominal_stress [Pa], /energy [J/m^3], /lateral_stretch (3D: and "
+              "/lateral_stretch_z), /hill_mandel, /newton_iterations, /increments have "
               "shape (windows, steps) at /stretch; row i belongs to /delta[i], "
               "/realization[i].");
   f.attribute("/", "parameters", app.resolved_parameters());
@@ -217,9 +306,11 @@ std::string summary_json(const Solved& sv, const Tables& t, int ranks) {
   const double p = sv.p, hm_max = t.hm_max;
   const std::vector<Phase> phases{matrix, inclusion};
   const Phase naive = naive_phase(sv);
-  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
-  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
+  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p}, sv.dim);
+  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.}, sv.dim);
   return json_object({{"workflow", json_string("finite_strain_bounds")},
+                      {"dim", std::to_string(sv.dim)},
+                      {"naive_energy_at_max_stretch", json_number(nv.energy)},
                       {"git_revision", json_string(git_revision())},
                       {"microstructure", json_string(type)},
                       {"inclusion_fraction", json_number(p)},
@@ -235,43 +326,71 @@ std::string report_md(const Solved& sv, const Tables& t, int ranks, bool figs) {
   const auto& [type, matrix, inclusion, fo, deltas, bcs] =
       std::tie(sv.type, sv.matrix, sv.inclusion, sv.fo, sv.deltas, sv.bcs);
   const double p = sv.p, hm_max = t.hm_max;
-  const std::size_t d = sv.d, Nw = sv.Nw, nb = bcs.size();
+  const std::size_t d = sv.d, Nw = sv.Nw, nb = bcs.size(), ns = sv.ns;
   const auto& final_rows = t.final_rows;
   const std::vector<Phase> phases{matrix, inclusion};
   const Phase naive = naive_phase(sv);
-  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p});
-  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.});
+  const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p}, sv.dim);
+  const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.}, sv.dim);
   std::ostringstream md;
   md << std::setprecision(5);
-  md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c analog)\n\n"
-     << "Microstructure `" << type << "`, 2D plane strain, inclusion fraction " << p << ", grain "
-     << d << " pixels; neo-Hookean matrix G = " << matrix.shear_modulus
-     << ", K = " << matrix.bulk_modulus << " Pa, inclusions G = " << inclusion.shear_modulus
-     << ", K = " << inclusion.bulk_modulus << " Pa; uniaxial stress to lambda = " << fo.max_stretch
-     << " in " << fo.load_steps << " steps; " << Nw << " windows per delta; " << ranks
-     << " MPI rank(s) x " << omp_get_max_threads() << " thread(s); git " << git_revision()
-     << ".\n\n"
+  md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c)\n\n"
+     << "Microstructure `" << type << "`, "
+     << (sv.dim == 2 ? "2D plane strain (pixels)" : "3D (voxels, hexahedra)")
+     << ", inclusion fraction " << p << ", grain " << d << " pixels. Matrix: " << describe(matrix)
+     << ". Inclusions: " << describe(inclusion)
+     << ". Uniaxial stress to lambda = " << fo.max_stretch << " in " << fo.load_steps << " steps; "
+     << Nw << " windows per delta; " << ranks << " MPI rank(s) x " << omp_get_max_threads()
+     << " thread(s); git " << git_revision() << ".\n\n"
      << "Conditions (`homogenization/include/periscale/homogenization/finite_strain.h`): d "
         "(affine), dt (normal displacement on the x faces), t (dead load); each minimizes <W> "
         "over nested sets at the same <F>_11 = lambda, so W^d >= W^dt >= W^t per window. The "
-        "paper's Fig. 4c shows such a hierarchy without numbers to compare with. Naive "
-        "averaging = the homogeneous window of volume-averaged G and K; the affine bound = "
-        "every phase at the same F (an upper bound on <W^d>); the neo-Hookean energy is linear "
-        "in G "
-        "and L at fixed F, so the two energies coincide.\n\n"
+        "paper's Fig. 4c (neo-Hookean inclusions in an Ogden-type matrix under uniaxial "
+        "loading) shows such a hierarchy without numbers to compare with. Naive averaging = "
+        "the homogeneous window of volume-averaged initial G and K with the matrix's law (an "
+        "Ogden matrix keeps its exponents); the affine bound = every phase at the same F (an "
+        "upper bound on <W^d>).\n\n"
      << "At lambda = " << fo.max_stretch << ": affine-bound energy " << vb.energy
-     << " J/m^3; naive nominal stress " << nv.nominal_stress << " Pa (energy " << nv.energy
+     << " J/m^3 (nominal stress " << vb.nominal_stress << " Pa); naive nominal stress "
+     << nv.nominal_stress << " Pa (energy " << nv.energy
      << " J/m^3). Largest Hill-Mandel residual |<P:dF> - Pbar dlambda| / |Pbar dlambda| over "
         "all windows and steps: "
      << hm_max << ".\n\n"
-     << "| BC | delta | P11 [Pa] | 95 % CI | <W> [J/m^3] | 95 % CI "
-        "|\n|---|---|---|---|---|---|\n";
+     << "| BC | delta | P11 [Pa] | 95 % CI | <W> [J/m^3] | 95 % CI | s per window |\n"
+        "|---|---|---|---|---|---|---|\n";
   for (std::size_t b = 0; b < nb; ++b)
     for (std::size_t di = 0; di < deltas.size(); ++di) {
       const auto& fr = final_rows[b][di];
+      double secs = 0.;
+      for (std::size_t r = 0; r < Nw; ++r) secs += bc_values(sv, di, r, b)[4 * ns] / double(Nw);
       md << "| " << to_string(bcs[b]) << " | " << deltas[di] << " | " << fr.P << " | " << fr.Pci
-         << " | " << fr.W << " | " << fr.Wci << " |\n";
+         << " | " << fr.W << " | " << fr.Wci << " | " << secs << " |\n";
     }
+  md << "| affine | - | " << vb.nominal_stress << " | - | " << vb.energy << " | - | - |\n"
+     << "| naive | - | " << nv.nominal_stress << " | - | " << nv.energy << " | - | - |\n\n"
+     << "Newton's convergence per step (delta = " << deltas.back()
+     << "): mean / largest iterations over the windows (each step's iterations summed over "
+        "its lateral-stretch or dead-load evaluations) and the most increments a step took "
+        "(1: not cut).\n\n| step | lambda |";
+  for (auto bc : bcs) md << " " << to_string(bc) << " |";
+  md << "\n|---|---|";
+  for (std::size_t b = 0; b < nb; ++b) md << "---|";
+  md << "\n";
+  for (std::size_t k = 1; k < ns; ++k) {
+    md << "| " << k << " | " << 1. + double(k) * (fo.max_stretch - 1.) / double(fo.load_steps)
+       << " |";
+    for (std::size_t b = 0; b < nb; ++b) {
+      double mean = 0., mx = 0., inc = 0.;
+      for (std::size_t r = 0; r < Nw; ++r) {
+        const double* o = bc_values(sv, deltas.size() - 1, r, b);
+        mean += o[4 * ns + 1 + k] / double(Nw);
+        mx = std::max(mx, o[4 * ns + 1 + k]);
+        inc = std::max(inc, o[5 * ns + 1 + k]);
+      }
+      md << " " << mean << " / " << mx << " (" << inc << ") |";
+    }
+    md << "\n";
+  }
   md << "\n"
      << (figs ? "![Stress-stretch responses and the hierarchy against delta](hierarchy.png)\n\n"
               : "(no figures)\n\n")
@@ -299,22 +418,28 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   const std::string type = prm.get("type");
   const double p = prm.get_double("inclusion_fraction");
   const std::size_t d = std::size_t(prm.get_integer("grain_pixels"));
-  const Phase matrix = neo_hookean("matrix", prm.get_double("matrix_shear_modulus"),
-                                   prm.get_double("matrix_bulk_modulus"));
-  const Phase inclusion = neo_hookean("inclusion", prm.get_double("inclusion_shear_modulus"),
-                                      prm.get_double("inclusion_bulk_modulus"));
+  int dim = prm.get_integer("dim");
   const std::string h5file = prm.get("hdf5_file"), h5set = prm.get("hdf5_dataset");
   prm.leave_subsection();
-  for (const auto& [key, v] : {std::pair{"matrix_shear_modulus", matrix.shear_modulus},
-                               std::pair{"matrix_bulk_modulus", matrix.bulk_modulus},
-                               std::pair{"inclusion_shear_modulus", inclusion.shear_modulus},
-                               std::pair{"inclusion_bulk_modulus", inclusion.bulk_modulus}})
+  prm.enter_subsection("microstructure");
+  const double moduli[4] = {
+      prm.get_double("matrix_shear_modulus"), prm.get_double("matrix_bulk_modulus"),
+      prm.get_double("inclusion_shear_modulus"), prm.get_double("inclusion_bulk_modulus")};
+  prm.leave_subsection();
+  for (const auto& [key, v] :
+       {std::pair{"matrix_shear_modulus", moduli[0]}, std::pair{"matrix_bulk_modulus", moduli[1]},
+        std::pair{"inclusion_shear_modulus", moduli[2]},
+        std::pair{"inclusion_bulk_modulus", moduli[3]}})
     require_in_range(std::string("microstructure/") + key, v, 0., 1e15, true);
+  prm.enter_subsection("microstructure");
+  const Phase matrix = read_phase(prm, "matrix"), inclusion = read_phase(prm, "inclusion");
+  prm.leave_subsection();
   if (type == "inclusions") require_in_range("microstructure/inclusion_fraction", p, 0., 0.6);
   FiniteStrainOptions fo;
   prm.enter_subsection("finite_strain");
   fo.max_stretch = prm.get_double("max_stretch");
   fo.load_steps = prm.get_integer("load_steps");
+  fo.max_step_halvings = prm.get_integer("max_step_halvings");
   prm.leave_subsection();
   if (fo.max_stretch == 1.)
     throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
@@ -333,20 +458,22 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   auto make = [&](std::size_t delta, std::uint64_t r) -> Microstructure {
     const std::uint64_t s = randomfields::stream_key(seed, delta, r);
     if (type == "hdf5") return read_microstructure_h5(h5file, h5set, {matrix, inclusion}, 1.);
-    if (type == "checkerboard") return random_checkerboard(2, delta, d, p, matrix, inclusion, s);
+    if (type == "checkerboard") return random_checkerboard(dim, delta, d, p, matrix, inclusion, s);
     // cut from a periodic RSA box with a one-grain margin: disks straddle the window's edges as
     // in the bulk, and the centre density is uniform (see random_inclusions)
     // one box size for every delta (that of the largest window), so every window comes from
     // the same medium
     const std::size_t n = delta * d, big = (max_delta + 2) * d, off = (big - n) / 2;
-    return random_inclusions(2, big, 0.5 * double(d), p, matrix, inclusion, s, true)
-        .window({off, off, 0}, {n, n, 1});
+    return random_inclusions(dim, big, 0.5 * double(d), p, matrix, inclusion, s, true)
+        .window({off, off, off}, {n, n, n});
   };
+  if (type == "hdf5") dim = make(deltas[0], 0).dim;
   solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
   const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
                     ns = std::size_t(fo.load_steps) + 1;
-  // per window: inclusion fraction, dofs, then per BC and step: P11, W, lateral, HM; seconds
-  const std::size_t per_bc = 4 * ns + 1, per_window = 2 + nb * per_bc;
+  // per window: inclusion fraction, dofs, then per BC: per step P11, W, lateral, HM; seconds;
+  // per step Newton iterations, increments, lateral along z
+  const std::size_t per_bc = 7 * ns + 1, per_window = 2 + nb * per_bc;
   const auto jobs = WindowEnsemble{deltas, N, seed, {}, plots}.jobs(Nw); // (delta, realization)
   const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
     const auto m = make(deltas[jobs[j].first], jobs[j].second);
@@ -361,13 +488,17 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
         o[ns + k] = s.energy[k];
         o[2 * ns + k] = s.lateral_stretch[k];
         o[3 * ns + k] = s.hill_mandel[k];
+        o[4 * ns + 1 + k] = double(s.newton_iterations[k]);
+        o[5 * ns + 1 + k] = double(s.increments[k]);
+        o[6 * ns + 1 + k] = s.lateral_stretch_z[k];
       }
       o[4 * ns] = s.seconds;
     }
   });
   if (rank != 0) return false;
   write_outputs(
-      app, {type, p, d, matrix, inclusion, fo, deltas, bcs, Nw, ns, per_bc, per_window, plots, buf},
+      app,
+      {type, dim, p, d, matrix, inclusion, fo, deltas, bcs, Nw, ns, per_bc, per_window, plots, buf},
       ranks);
   return true;
 }
@@ -377,8 +508,8 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
 int main(int argc, char** argv) {
   WindowStudyDefinition def;
   def.name = "finite_strain_bounds";
-  def.description = "scale-dependent bounds on the finite-strain response of random neo-Hookean "
-                    "composites (paper Fig. 4c)";
+  def.description = "scale-dependent bounds on the finite-strain response of random "
+                    "hyperelastic (neo-Hookean, Ogden) composites, 2D or 3D (paper Fig. 4c)";
   def.ensemble.realizations = "8";
   def.ensemble.boundary_conditions = "d, dt, t";
   def.ensemble.boundary_conditions_allowed = boundary_condition_names.allowed();

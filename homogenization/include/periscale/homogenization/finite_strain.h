@@ -43,6 +43,11 @@ struct FiniteStrainOptions {
   // a load step whose increment does not converge is cut in half, up to this many times (the
   // step's values are still reported at its end, with the increments it took)
   int max_step_halvings = 8;
+  // Newton's linear systems: UMFPACK (direct) or CG + AMG (iterative); automatic: direct in 2D
+  // and for 3D windows of at most direct_max_dofs_3d DoFs
+  enum class LinearSolver { automatic, direct, iterative } linear_solver = LinearSolver::automatic;
+  std::size_t direct_max_dofs_3d = 3000;
+  double cg_relative_tolerance = 1e-12;
 };
 
 struct StretchResponse {
@@ -62,6 +67,8 @@ struct StretchResponse {
 struct FiniteStrainResult {
   std::vector<StretchResponse> responses; // one per requested BC, in order
   std::size_t dofs = 0;
+  bool direct = true;     // the linear solver used (see FiniteStrainOptions::linear_solver)
+  long cg_iterations = 0; // iterative: summed over every Newton step
   double seconds = 0.;
   const StretchResponse& get(BoundaryCondition bc) const;
 };
