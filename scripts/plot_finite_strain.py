@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Finite-strain bounds (paper Fig. 4c analog): left, the mean nominal stress against stretch
 per delta under d (solid), dt (dotted) and t (dashed), with the naive homogeneous response;
-right, the mean energy at the final stretch against delta with 95 % bands and the affine bound.
+right, the mean energy at the final stretch against delta with 95 % bands, the affine bound and
+the naive response.
 Usage: plot_finite_strain.py OUTPUT_DIR   (Debian's /usr/bin/python3)."""
 import csv
 import json
@@ -34,7 +35,8 @@ def main(out):
             label="naive (averaged moduli)")
     a1.set_xlabel("mean stretch lambda [-]")
     a1.set_ylabel("mean nominal stress P11 [Pa]")
-    a1.set_title(f"{s['microstructure']}, inclusion fraction {s['inclusion_fraction']}")
+    a1.set_title(f"{s['microstructure']} ({s.get('dim', 2)}D), inclusion fraction "
+                 f"{s['inclusion_fraction']}")
     a1.legend(fontsize=8, ncol=2)
     lmax = max(float(r["stretch"]) for r in rows)
     for bc, mk in (("d", "v-"), ("dt", "s:"), ("t", "^--")):
@@ -49,6 +51,9 @@ def main(out):
         a2.fill_between(d[ok], m[ok] - ci[ok], m[ok] + ci[ok], color=line.get_color(), alpha=0.2, lw=0)
     a2.axhline(s["affine_bound_energy_at_max_stretch"], color="0.3", ls=":", lw=1,
                label="affine (Voigt-type) bound")
+    if "naive_energy_at_max_stretch" in s:
+        a2.axhline(s["naive_energy_at_max_stretch"], color="k", ls="-.", lw=1,
+                   label="naive (averaged moduli)")
     a2.set_xscale("log", base=2)
     a2.set_xlabel("window size delta = L / d [-]")
     a2.set_ylabel(f"mean energy density at lambda = {lmax:g} [J/m^3]")

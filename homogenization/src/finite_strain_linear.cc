@@ -38,6 +38,7 @@ NewtonSolver<dim>::NewtonSolver(const NewtonSystem& s, const SparseMatrix<double
     return;
   }
   const std::size_t N = K.m();
+  disable_trilinos_stacked_timer(); // solves on several threads (window_threads.h)
   impl_->self = std::make_unique<SelfCommunicator>();
   {
     std::lock_guard<std::mutex> lock(comm_self_mutex()); // see SelfCommunicator

@@ -1,5 +1,9 @@
-// The Ogden law through matrix functions of C (see hyperelastic.h).
+// The Ogden law through matrix functions of C (see hyperelastic.h); one material point
+// (hyperelastic_point) and the affine uniaxial reference (affine_uniaxial) of finite_strain.h.
 #include "hyperelastic.h"
+
+#include "periscale/core/errors.h"
+#include "periscale/homogenization/finite_strain.h"
 
 #include <deal.II/base/symmetric_tensor.h>
 
@@ -124,3 +128,66 @@ T3 Ogden::tangent(const T3& H) const {
 }
 
 } // namespace periscale::homogenization::detail
+
+namespace periscale::homogenization {
+
+using detail::Law;
+using detail::PointLaw;
+
+HyperelasticPoint hyperelastic_point(const Phase& ph, const std::array<double, 9>& F) {
+  ph.validate(ph.name);
+  detail::T3 F3;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) F3[i][j] = F[std::size_t(3 * i + j)];
+  if (!(determinant(F3) > 0.))
+    throw InvalidParameter("hyperelastic_point(F)", format_double(determinant(F3)), "det F > 0");
+  const Law law = Law::of(ph);
+  const PointLaw<3> s(F3, law);
+  HyperelasticPoint out;
+  out.energy = s.W();
+  const detail::T3 P = s.P();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) out.nominal_stress[std::size_t(3 * i + j)] = P[i][j];
+  for (int k = 0; k < 3; ++k)
+    for (int l = 0; l < 3; ++l) {
+      detail::T3 H;
+      H[k][l] = 1.;
+      const detail::T3 dP = s.tangent(H);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) out.tangent[std::size_t(27 * i + 9 * j + 3 * k + l)] = dP[i][j];
+    }
+  return out;
+}
+
+UniaxialState affine_uniaxial(double lambda, const std::vector<Phase>& phases,
+                              const std::vector<double>& c, int dim) {
+  if (phases.size() != c.size() || phases.empty())
+    throw InvalidParameter("fractions", std::to_string(c.size()), "one per phase");
+  if (dim != 2 && dim != 3) throw InvalidParameter("dim", std::to_string(dim), "2 or 3");
+  // F = diag(lambda, l2, l2) (3D; isotropic phases keep the lateral stretches equal) or
+  // diag(lambda, l2, 1) (plane strain); Newton on sum_i c_i P_22,i(l2) = 0
+  auto at = [&](double l2, double& P11, double& P22, double& dP22, double& W) {
+    P11 = P22 = dP22 = W = 0.;
+    const std::array<double, 9> F{lambda, 0., 0., 0., l2, 0., 0., 0., dim == 3 ? l2 : 1.};
+    for (std::size_t i = 0; i < phases.size(); ++i) {
+      const auto s = hyperelastic_point(phases[i], F);
+      P11 += c[i] * s.nominal_stress[0];
+      P22 += c[i] * s.nominal_stress[4];
+      // d P_22 / d l2: A_2222 (+ A_2233 in 3D)
+      dP22 += c[i] * (s.tangent[27 * 1 + 9 * 1 + 3 * 1 + 1] +
+                      (dim == 3 ? s.tangent[27 * 1 + 9 * 1 + 3 * 2 + 2] : 0.));
+      W += c[i] * s.energy;
+    }
+  };
+  double l2 = 1., P11, P22, dP22, W;
+  for (int it = 0; it < 100; ++it) {
+    at(l2, P11, P22, dP22, W);
+    const double step = P22 / dP22;
+    l2 -= step;
+    if (std::abs(step) < 1e-15) break;
+  }
+  at(l2, P11, P22, dP22, W);
+  return {l2, P11, W};
+}
+
+} // namespace periscale::homogenization

@@ -8,7 +8,12 @@
 #  3. the table's means and CIs are those of windows.h5 (Student t quantile recomputed);
 #  4. 2 MPI ranks x 1 thread give the same table as 1 rank x 2 threads, but the timings;
 #  5. an HDF5 laminate stretched along its layers under dt: <P11> = sum c_i P11_i exactly;
-#  6. the checkerboard medium runs; max_stretch = 1 is refused naming the parameter and origin.
+#  6. the checkerboard medium runs; max_stretch = 1 is refused naming the parameter and origin;
+#  7. 3D, neo-Hookean spheres in an Ogden (isochoric) matrix: per window and step the ordering,
+#     the Hill-Mandel residuals, and W^d below the affine bound recomputed here from the
+#     principal-stretch closed forms of both laws with the window's own fraction; the iterative
+#     solver (CG + AMG) on 2 ranks x 1 thread gives the table of 1 rank x 2 threads, and the
+#     direct solver's within 1e-8; a mismatched Ogden list is refused naming the parameter.
 # Usage: check_finite_strain.sh BIN_DIR WORK_DIR MPIEXEC
 set -uo pipefail
 bin=$1 work=$2 mpiexec=${3:-mpirun}
@@ -111,4 +116,67 @@ grep -q "^| t | 2 |" "$work/cb/report.md" || fail "checkerboard: no report rows"
 grep -q "finite_strain/max_stretch" "$work/bad.log" && grep -q "command line" "$work/bad.log" ||
   fail "error does not name the parameter and its origin: $(cat "$work/bad.log")"
 [ ! -e "$work/bad/report.md" ] || fail "a refused run wrote a report"
+# 7. 3D with an Ogden matrix
+OG=(--set microstructure/dim=3 --set microstructure/grain_pixels=3 --set study/deltas=1,2
+    --set study/realizations=3 --set finite_strain/max_stretch=1.3 --set finite_strain/load_steps=2
+    --set microstructure/matrix_model=ogden_isochoric --set "microstructure/matrix_ogden_mu=1.2e9,-0.05e9"
+    --set "microstructure/matrix_ogden_alpha=1.5,-2.5" --set microstructure/matrix_bulk_modulus=5.3125e9
+    --set output/plots=false)
+OMP_NUM_THREADS=2 "$B" "${OG[@]}" --set finite_strain/linear_solver=iterative --output "$work/og_it" >"$work/og_it.log" 2>&1 ||
+  fail "3D Ogden (iterative): $(tail -3 "$work/og_it.log")"
+OMP_NUM_THREADS=1 "$mpiexec" --oversubscribe -np 2 "$B" "${OG[@]}" --set finite_strain/linear_solver=iterative \
+  --output "$work/og_it2" >"$work/og_it2.log" 2>&1 || fail "3D Ogden, 2 ranks: $(tail -3 "$work/og_it2.log")"
+OMP_NUM_THREADS=2 "$B" "${OG[@]}" --set finite_strain/linear_solver=direct --output "$work/og_d" >"$work/og_d.log" 2>&1 ||
+  fail "3D Ogden (direct): $(tail -3 "$work/og_d.log")"
+cut -d, -f1-10,12- "$work/og_it/table.csv" >"$work/og_it.csv"
+cut -d, -f1-10,12- "$work/og_it2/table.csv" >"$work/og_it2.csv"
+cmp -s "$work/og_it.csv" "$work/og_it2.csv" || fail "3D: ranks/threads change the table: $(diff "$work/og_it.csv" "$work/og_it2.csv" | head -4)"
+/usr/bin/python3 - "$work" <<'PY' || fail "3D Ogden checks"
+import math, sys
+import h5py, numpy as np
+work = sys.argv[1]
+mu, al, Km = [1.2e9, -0.05e9], [1.5, -2.5], 5.3125e9      # isochoric Ogden matrix
+Gi, Ki = 1e10, 2.5e10                                      # neo-Hookean inclusions (defaults)
+def ogden(l):      # W, P_2 at principal stretches l (isochoric form)
+    J = l[0] * l[1] * l[2]; lnJ = math.log(J); W = 0.5 * Km * lnJ**2; P2 = Km * lnJ / l[1]
+    for m, a in zip(mu, al):
+        f = J ** (-a / 3); T = sum(x**a for x in l)
+        W += m / a * (f * T - 3); P2 += m * f * (l[1] ** (a - 1) - T / (3 * l[1]))
+    return W, P2
+def neo(l):        # coupled neo-Hookean
+    J = l[0] * l[1] * l[2]; lnJ = math.log(J); L = Ki - 2 * Gi / 3
+    return 0.5 * Gi * (sum(x * x for x in l) - 3 - 2 * lnJ) + 0.5 * L * lnJ**2, Gi * (l[1] - 1 / l[1]) + L * lnJ / l[1]
+def affine(lam, c):  # F = diag(lam, l, l), sum c_i P_22 = 0 (secant)
+    g = lambda l: (1 - c) * ogden([lam, l, l])[1] + c * neo([lam, l, l])[1]
+    a, b = 1.0, 1.0 - 0.1 * (lam - 1)
+    for _ in range(100):
+        fa, fb = g(a), g(b)
+        if fb == fa: break
+        a, b = b, b - fb * (b - a) / (fb - fa)
+    return (1 - c) * ogden([lam, b, b])[0] + c * neo([lam, b, b])[0]
+def load(d):
+    with h5py.File(f"{work}/{d}/windows.h5", "r") as f:
+        return (f["/inclusion_fraction"][:], f["/stretch"][:],
+                {bc: f[f"/{bc}/energy"][:] for bc in ("d", "dt", "t")},
+                {bc: f[f"/{bc}/nominal_stress"][:] for bc in ("d", "dt", "t")},
+                max(f[f"/{bc}/hill_mandel"][:].max() for bc in ("d", "dt", "t")),
+                f["/d/lateral_stretch_z"][:])
+frac, lam, W, P, hm, latz = load("og_it")
+assert hm < 1e-7, hm
+tol = 1e-9
+assert np.all(W["d"][:, 1:] >= W["dt"][:, 1:] * (1 - tol)), "W^d < W^dt"
+assert np.all(W["dt"][:, 1:] >= W["t"][:, 1:] * (1 - tol)), "W^dt < W^t"
+for i in range(frac.size):
+    for k in range(1, lam.size):
+        bound = affine(lam[k], frac[i])
+        assert W["d"][i, k] <= bound * (1 + 1e-9), (i, k, W["d"][i, k], bound)
+assert np.all(latz[:, 1:] < 1), "no lateral contraction along z"
+_, _, Wd, Pd, _, _ = load("og_d")
+for bc in ("d", "dt", "t"):
+    assert np.allclose(Pd[bc], P[bc], rtol=1e-8, atol=0), (bc, np.abs(Pd[bc] / P[bc] - 1)[:, 1:].max())
+print("3D Ogden: ordering, affine bound, direct = iterative on", frac.size, "windows")
+PY
+"$B" --set microstructure/matrix_model=ogden_coupled --set "microstructure/matrix_ogden_mu=1e9,2e8" \
+  --set microstructure/matrix_ogden_alpha=2 --output "$work/bad_og" >"$work/bad_og.log" 2>&1 && fail "mismatched Ogden lists accepted"
+grep -q "microstructure/matrix_ogden_alpha" "$work/bad_og.log" || fail "Ogden error does not name the parameter: $(cat "$work/bad_og.log")"
 echo "finite_strain_bounds checks passed"

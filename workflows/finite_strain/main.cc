@@ -87,6 +87,10 @@ void declare(ParameterHandler& prm) {
                     "A step whose Newton (or lateral-stretch) iteration does not converge is "
                     "restored and cut in half, up to this many times; then the run stops naming "
                     "the step.");
+  prm.declare_entry("linear_solver", "automatic", P::Selection("automatic|direct|iterative"),
+                    "Newton's linear systems: direct (UMFPACK), iterative (CG + ML AMG with the "
+                    "rigid modes, relative residual 1e-12), automatic (direct in 2D and for 3D "
+                    "windows of at most 3000 DoFs, else iterative).");
   prm.leave_subsection();
 }
 
@@ -440,6 +444,10 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   fo.max_stretch = prm.get_double("max_stretch");
   fo.load_steps = prm.get_integer("load_steps");
   fo.max_step_halvings = prm.get_integer("max_step_halvings");
+  const std::string solver = prm.get("linear_solver");
+  fo.linear_solver = solver == "direct"      ? FiniteStrainOptions::LinearSolver::direct
+                     : solver == "iterative" ? FiniteStrainOptions::LinearSolver::iterative
+                                             : FiniteStrainOptions::LinearSolver::automatic;
   prm.leave_subsection();
   if (fo.max_stretch == 1.)
     throw InvalidParameter("finite_strain/max_stretch", "1", "!= 1 (no load)");
@@ -468,7 +476,7 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
         .window({off, off, off}, {n, n, n});
   };
   if (type == "hdf5") dim = make(deltas[0], 0).dim;
-  solve_finite_strain_window(make(deltas[0], 0), fo, bcs); // checks the set-up first
+  validate_finite_strain(make(deltas[0], 0), fo); // checks the set-up first
   const std::size_t Nw = type == "hdf5" ? 1 : N, nb = bcs.size(),
                     ns = std::size_t(fo.load_steps) + 1;
   // per window: inclusion fraction, dofs, then per BC: per step P11, W, lateral, HM; seconds;

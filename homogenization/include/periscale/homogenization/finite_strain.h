@@ -1,32 +1,36 @@
 #pragma once
-// Finite-elasticity windows (paper Fig. 4c): a random composite of compressible neo-Hookean
-// phases under a macroscopic uniaxial stress state (mean stretch lambda along x prescribed, the
-// other mean nominal stresses zero), plane strain, total Lagrangian, Q1 elements on the pixel
-// mesh, Newton with the consistent tangent and load stepping, UMFPACK (step-44 style, without
-// its three-field treatment: the phases here are compressible).
+// Finite-elasticity windows (paper Fig. 4c): a random composite of compressible hyperelastic
+// phases (neo-Hookean or Ogden) under a macroscopic uniaxial stress state (mean stretch lambda
+// along x prescribed, the other mean nominal stresses zero), 2D plane strain on pixels or 3D on
+// voxels (hexahedra), total Lagrangian, Q1 elements, Newton with the consistent tangent and load
+// stepping (step-44 style, without its three-field treatment: the phases are compressible).
 //
-// Material: W(F) = G/2 (I1 - 3 - 2 ln J) + L/2 (ln J)^2 with G = shear_modulus and the Lame
-// constant L = K - 2G/3 of each Phase (bulk_modulus K), I1 = tr(F^T F) with F33 = 1 (plane
-// strain). Both phases are neo-Hookean: the issue asks for an Ogden-type matrix; a one-term Ogden
-// material with alpha = 2 is neo-Hookean, and a general Ogden matrix (principal-stretch
-// derivatives and their tangent) is not implemented. It linearizes to the isotropic phase of
-// the same K and G that solve_window uses, which the tests use as a check.
-// Nominal stress P = dW/dF = G (F - F^-T) + L ln J F^-T; tangent
-// A_iJkL = G d_ik d_JL + (G - L ln J) Finv_Li Finv_Jk + L Finv_Ji Finv_Lk.
+// Phase laws (homogenization/src/hyperelastic.h, one per Phase): neo-Hookean
+// W = G/2 (I1 - 3 - 2 ln J) + L/2 (ln J)^2 (L = K - 2G/3; plane strain: F33 = 1); N-term Ogden
+// (Phase::ogden_mu, ogden_alpha) in a coupled form that contains that neo-Hookean law (one term,
+// alpha = 2) or in the isochoric form sum_p mu_p/alpha_p (sum_a lambdabar_a^alpha_p - 3) +
+// K/2 (ln J)^2. Ogden stresses and tangents come from matrix functions of C with the Daleckii-
+// Krein derivative, exact at equal and nearly equal principal stretches. Every law linearizes
+// to the isotropic phase of the same K and G that solve_window uses, which the tests use.
 //
-// Boundary conditions, all with <F>_11 = lambda and the macroscopic P_22 = P_12 = 0:
-//   d   u = (Fbar - I) X on the whole boundary, Fbar = diag(lambda, lambda_2); lambda_2 is found
-//       (secant) so that <P>_22 = 0.
-//   dt  x faces: u_x = (lambda - 1) X, zero tangential traction; y faces traction-free (one
-//       node's u_y pinned).
-//   t   dead-load traction P N with Pbar = diag(P, 0) on the whole boundary; P is found (secant)
-//       so that <F>_11 = lambda (rigid motions removed by a minimal pin).
-// Each is the minimum of <W> over a set of fields with <F>_11 = lambda, and the sets are nested
-// (d within dt within t), so at every lambda W^d >= W^dt >= W^t per window (for the minimizers
-// Newton finds, i.e. away from instabilities). The Hill-Mandel condition in its finite-strain
-// form <P : dF> = Pbar : d<F> holds for all three (pointwise (t - Pbar N) . (du - dFbar X) = 0 on
-// the boundary) and is evaluated at every load step as <P : (F_k - F_k-1)> - Pbar_11 (lambda_k -
-// lambda_k-1).
+// Boundary conditions, all with <F>_11 = lambda and the other macroscopic nominal stresses 0:
+//   d   u = (Fbar - I) X on the whole boundary, Fbar = diag(lambda, lambda_2[, lambda_3]); the
+//       lateral stretches are unknowns of the Newton system with <P>_22 (= <P>_33) = 0.
+//   dt  x faces: u_x = (lambda - 1) X, zero tangential traction; the other faces traction-free
+//       (the lateral translations and, in 3D, the rotation about x pinned at two nodes).
+//   t   dead-load traction P N with Pbar = diag(P, 0, 0) on the whole boundary; P is an unknown
+//       of the Newton system with <F>_11 = lambda (rigid motions removed by a minimal pin).
+// The macroscopic unknowns are solved with the displacements (a bordered Newton system: one
+// factorization, or one AMG, and 1 + the unknowns' solves per iteration). Each condition is the
+// minimum of <W> over a set of fields with <F>_11 = lambda, and the sets are nested (d within dt
+// within t), so at every lambda W^d >= W^dt >= W^t per window (for the minimizers Newton finds,
+// i.e. away from instabilities). The Hill-Mandel condition in its finite-strain form
+// <P : dF> = Pbar : d<F> holds for all three (pointwise (t - Pbar N) . (du - dFbar X) = 0 on the
+// boundary) and is evaluated at every load step, summed over its increments, as
+// <P : (F_k - F_k-1)> - Pbar_11 (lambda_k - lambda_k-1).
+// Load steps: equal steps in lambda; an increment whose Newton iteration does not converge
+// (or meets J <= 0) is restored and halved, down to the step / 2^max_step_halvings, and grows
+// back after a success; past that the run stops with an InvalidParameter naming the step.
 #include "periscale/homogenization/apparent.h"
 
 #include <array>
@@ -37,7 +41,7 @@ namespace periscale::homogenization {
 
 struct FiniteStrainOptions {
   double max_stretch = 1.2; // final lambda (> 1: tension; < 1: compression, > 0.5)
-  int load_steps = 4;       // equal stretch increments
+  int load_steps = 4;       // equal stretch steps (responses reported at each)
   int max_newton_iterations = 30;
   double newton_tolerance = 1e-11; // on max |du| / window edge
   // a load step whose increment does not converge is cut in half, up to this many times (the
@@ -75,6 +79,8 @@ struct FiniteStrainResult {
 
 // 2D (plane strain) or 3D (m.dim); throws InvalidParameter for bad options or phases, or when
 // Newton does not converge (with the step and the condition).
+// The checks solve_finite_strain_window makes before it solves (InvalidParameter).
+void validate_finite_strain(const Microstructure& m, const FiniteStrainOptions& o);
 FiniteStrainResult solve_finite_strain_window(const Microstructure& m, const FiniteStrainOptions& o,
                                               const std::vector<BoundaryCondition>& bcs);
 
