@@ -87,6 +87,9 @@ void declare(ParameterHandler& prm) {
                     "A step whose Newton (or lateral-stretch) iteration does not converge is "
                     "restored and cut in half, up to this many times; then the run stops naming "
                     "the step.");
+  prm.declare_entry("max_newton_iterations", "30", P::Integer(1, 1000),
+                    "Newton iterations an increment may take before it counts as not "
+                    "converged (and is cut in half).");
   prm.declare_entry("linear_solver", "automatic", P::Selection("automatic|direct|iterative"),
                     "Newton's linear systems: direct (UMFPACK), iterative (CG + ML AMG with the "
                     "rigid modes, relative residual 1e-12), automatic (direct in 2D and for 3D "
@@ -444,6 +447,7 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   fo.max_stretch = prm.get_double("max_stretch");
   fo.load_steps = prm.get_integer("load_steps");
   fo.max_step_halvings = prm.get_integer("max_step_halvings");
+  fo.max_newton_iterations = prm.get_integer("max_newton_iterations");
   const std::string solver = prm.get("linear_solver");
   fo.linear_solver = solver == "direct"      ? FiniteStrainOptions::LinearSolver::direct
                      : solver == "iterative" ? FiniteStrainOptions::LinearSolver::iterative
