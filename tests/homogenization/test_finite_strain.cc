@@ -125,10 +125,11 @@ TEST(FiniteStrain, EnergyOrderingAndHillMandelPerWindow) {
   }
 }
 
-TEST(FiniteStrain, SmallStretchIsTheLinearWindowSolversResponse) {
-  // at lambda = 1 + 1e-6: d (lateral free, shear fixed) gives C11 - C12^2 / C22 of C^d,
-  // t (dead load along x) gives 1 / S^t_11
-  const auto m = random_inclusions(2, 12, 2.5, 0.3, solid(1e9, 2.5e9), solid(1e10, 2.5e10), 5);
+namespace {
+// At lambda = 1 + 1e-6 the d response (lateral normal stresses free, shears fixed) is
+// C11 minus the Schur complement of the normal block of the linear solver's C^d (2D:
+// C11 - C12^2 / C22), the t response (dead load along x) 1 / S^t_11.
+void expect_small_stretch_is_linear(const Microstructure& m) {
   FiniteStrainOptions o;
   o.max_stretch = 1. + 1e-6;
   o.load_steps = 1;
@@ -136,11 +137,26 @@ TEST(FiniteStrain, SmallStretchIsTheLinearWindowSolversResponse) {
   WindowOptions wo;
   wo.physics = Physics::elasticity;
   const auto lin = solve_window(m, wo, {BC::d, BC::t});
-  const auto& C = lin.get(BC::d).C;
-  const double Ed = C[0] - C[1] * C[3] / C[4], Et = 1. / lin.get(BC::t).S[0];
-  EXPECT_NEAR(r.get(BC::d).nominal_stress[1] / 1e-6 / Ed, 1., 1e-5);
-  EXPECT_NEAR(r.get(BC::t).nominal_stress[1] / 1e-6 / Et, 1., 1e-5);
+  const auto& C = lin.get(BC::d).C; // row-major; Voigt 11, 22[, 33], ...
+  const std::size_t n = m.dim == 2 ? 3 : 6;
+  double Ed = C[0];
+  if (m.dim == 2) {
+    Ed -= C[1] * C[n] / C[n + 1];
+  } else {
+    const double c1 = C[1], c2 = C[2], m11 = C[n + 1], m12 = C[n + 2], m21 = C[2 * n + 1],
+                 m22 = C[2 * n + 2], det = m11 * m22 - m12 * m21;
+    Ed -= (c1 * (m22 * C[n] - m12 * C[2 * n]) + c2 * (-m21 * C[n] + m11 * C[2 * n])) / det;
+  }
+  const double Et = 1. / lin.get(BC::t).S[0];
+  EXPECT_NEAR(r.get(BC::d).nominal_stress[1] / 1e-6 / Ed, 1., 1e-5) << m.dim << "D";
+  EXPECT_NEAR(r.get(BC::t).nominal_stress[1] / 1e-6 / Et, 1., 1e-5) << m.dim << "D";
   EXPECT_GT(Ed, Et);
+}
+} // namespace
+
+TEST(FiniteStrain, SmallStretchIsTheLinearWindowSolversResponse) {
+  expect_small_stretch_is_linear(
+      random_inclusions(2, 12, 2.5, 0.3, solid(1e9, 2.5e9), solid(1e10, 2.5e10), 5));
 }
 
 TEST(FiniteStrain, InvalidInputsNameTheParameter) {
@@ -301,25 +317,8 @@ TEST(FiniteStrain, ThreeDimensionalOrderingHillMandelAndAffineBound) {
 }
 
 TEST(FiniteStrain, ThreeDimensionalSmallStretchIsTheLinearWindowSolversResponse) {
-  // d: lateral normal stresses free, shears fixed: E^d = C11 - c^T M^-1 c (Schur complement of
-  // the normal block of C^d); t: 1 / S^t_11
-  const auto m = random_inclusions(3, 6, 1.5, 0.2, ogden_matrix(false), solid(1e10, 2.5e10), 5);
-  FiniteStrainOptions o;
-  o.max_stretch = 1. + 1e-6;
-  o.load_steps = 1;
-  const auto r = solve_finite_strain_window(m, o, {BC::d, BC::t});
-  WindowOptions wo;
-  wo.physics = Physics::elasticity;
-  const auto lin = solve_window(m, wo, {BC::d, BC::t});
-  const auto& C = lin.get(BC::d).C; // 6 x 6, row-major (Voigt 11, 22, 33, 23, 13, 12)
-  const double c1 = C[1], c2 = C[2], m11 = C[7], m12 = C[8], m21 = C[13], m22 = C[14];
-  const double det = m11 * m22 - m12 * m21;
-  const double Ed =
-      C[0] - (c1 * (m22 * C[6] - m12 * C[12]) + c2 * (-m21 * C[6] + m11 * C[12])) / det;
-  const double Et = 1. / lin.get(BC::t).S[0];
-  EXPECT_NEAR(r.get(BC::d).nominal_stress[1] / 1e-6 / Ed, 1., 1e-5);
-  EXPECT_NEAR(r.get(BC::t).nominal_stress[1] / 1e-6 / Et, 1., 1e-5);
-  EXPECT_GT(Ed, Et);
+  expect_small_stretch_is_linear(
+      random_inclusions(3, 6, 1.5, 0.2, ogden_matrix(false), solid(1e10, 2.5e10), 5));
 }
 
 TEST(FiniteStrain, ThreeDimensionalOgdenTangentIsConsistentWithTheResidual) {
