@@ -24,6 +24,9 @@ struct Reference {
   std::vector<double> ax, ay, az, plastic;
   std::vector<std::uint8_t> state;
   std::size_t contacts = 0; // family pairs inside their contact distance
+  // zero accelerations and the system's bond states, before a reference sweep
+  explicit Reference(const System& s)
+      : ax(s.size(), 0.), ay(s.size(), 0.), az(s.size(), 0.), state(s.bond_state) {}
 };
 
 // Harmonic-rule micromodulus of the pair (the default bond rule).
@@ -52,11 +55,7 @@ Reference scalar_reference(const System& s) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
   const double delta = s.horizon(), V = s.node_volume();
-  Reference r;
-  r.ax.assign(N, 0.);
-  r.ay.assign(N, 0.);
-  r.az.assign(N, 0.);
-  r.state = s.bond_state;
+  Reference r(s);
   // per direction (K x N at slot(i, k)), each end's copy computed on its own; the system stores
   // one value per bond (pair_slot), which both copies must equal
   if (o.bond_model == BondModel::microplastic) r.plastic.assign(K * N, 0.);
@@ -136,11 +135,7 @@ Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
   const double delta = s.horizon(), V = s.node_volume();
-  Reference r;
-  r.ax.assign(N, 0.);
-  r.ay.assign(N, 0.);
-  r.az.assign(N, 0.);
-  r.state = s.bond_state;
+  Reference r(s);
   std::vector<double> theta(N, 0.);
   auto geometry = [&](std::size_t i, std::size_t k, std::size_t j) {
     const double r0 = std::sqrt(std::pow(s.rx[j] - s.rx[i], 2) + std::pow(s.ry[j] - s.ry[i], 2) +
