@@ -69,14 +69,9 @@ public:
       const auto id = std::size_t(m.phase[m.index(ijk[0], ijk[1], ijk[2])]);
       cell->set_user_index(unsigned(id));
       const Law& l = mat_[id];
-      gmax_ = std::max(gmax_, l.G);
-      voigt_L_ += l.L;
-      voigt_L2G_ += l.L + 2. * l.G;
       reuss_young_ += (3. * l.K + l.G) / (9. * l.K * l.G);
       cells += 1.;
     }
-    voigt_L_ /= cells;
-    voigt_L2G_ /= cells;
     reuss_young_ = cells / reuss_young_;
     const std::size_t N = dof_.n_dofs();
     X_.resize(N);
@@ -110,19 +105,14 @@ public:
   }
 
   std::size_t dofs() const { return dof_.n_dofs(); }
-  double gmax() const { return gmax_; }
   bool direct() const { return system_.direct; }
   long cg_iterations() const { return cg_iterations_; }
-  // volume averages of L and L + 2G (the affine small-strain moduli: a first Jacobian)
-  double voigt_L() const { return voigt_L_; }
-  double voigt_L2G() const { return voigt_L2G_; }
   // 1 / <1 / E> (Young's moduli E = 9KG / (3K + G)): a lower estimate of the axial stiffness
   double reuss_young() const { return reuss_young_; }
   Vector<double>& u() { return u_; }
   const std::vector<Point<dim>>& X() const { return X_; }
   const std::vector<int>& comp() const { return comp_; }
   const std::vector<int>& face() const { return face_; }
-  double edge() const { return edge_; }
 
   // residual r = f_int - Pbar : grad v with Pbar = diag(P_ext, 0); tangent into K_ (optional)
   // through `cons` (zero lines). With `lateral`: k[a] = K_full psi_a, psi_a = X_a e_a on every
@@ -365,7 +355,7 @@ private:
   NewtonSystem system_;
   Vector<double> axial_;
   long cg_iterations_ = 0;
-  double volume_ = 1., edge_ = 1., gmax_ = 0., voigt_L_ = 0., voigt_L2G_ = 0., reuss_young_ = 0.;
+  double volume_ = 1., edge_ = 1., reuss_young_ = 0.;
 };
 
 } // namespace periscale::homogenization::detail
