@@ -140,7 +140,8 @@ add_executable(test_peridynamics peridynamics/test_peridynamics.cc peridynamics/
                peridynamics/test_trust.cc peridynamics/test_kernel_vs_scalar.cc
                peridynamics/test_state_based.cc
                peridynamics/test_laws.cc peridynamics/test_lattice.cc
-               peridynamics/test_boundaries.cc peridynamics/test_applied_loads.cc)
+               peridynamics/test_boundaries.cc peridynamics/test_applied_loads.cc
+               peridynamics/test_effective_model.cc)
 target_link_libraries(test_peridynamics PRIVATE periscale::peridynamics periscale::options
                       periscale::hdf5 GTest::gtest_main)
 gtest_discover_tests(test_peridynamics DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -59,6 +59,7 @@ struct KernelData {
   const std::array<int, 3>* offset = nullptr; // [K]
   const double* length = nullptr;             // [K]
   const double* volume_factor = nullptr;      // [K]
+  const double* micromodulus_factor = nullptr; // [K] bond-based profile g_k (lattice.h)
   const double *px = nullptr, *py = nullptr, *pz = nullptr;
   double *ax = nullptr, *ay = nullptr, *az = nullptr;
   std::uint8_t* bond_state = nullptr;

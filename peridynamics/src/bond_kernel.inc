@@ -150,11 +150,12 @@ void kernel(const KernelData& D, const KernelBody& b) {
           TY = G + g + std::int64_t(NB);
           TZ = G + g + 2 * std::int64_t(NB);
         }
-        const double wk = cb * D.volume_factor[k] * D.volume;
+        const double wk = cb * D.volume_factor[k] * D.micromodulus_factor[k] * D.volume;
         const double len_k = D.length[k], inv_len = 1. / len_k;
         const double dk = ContactLaw::distance(c_df, c_dmax, len_k);
-        const double kc_scale =
-            ContactLaw::per_bond_row(D.contact_factor, D.volume_factor[k], D.delta);
+        // a heterogeneous row holds c g_ij beta g_k V: contact takes c alone
+        const double kc_scale = ContactLaw::per_bond_row(
+            D.contact_factor, D.volume_factor[k] * D.micromodulus_factor[k], D.delta);
         const double* Xi = X + (std::int64_t(i0) - PLO); // (property window)
         const double* Yi = Y + (std::int64_t(i0) - PLO);
         const double* Zi = Z + (std::int64_t(i0) - PLO);

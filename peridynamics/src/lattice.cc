@@ -52,8 +52,22 @@ Stencil make_stencil(double h, double m, PartialVolume pv) {
         double beta = 1.;
         if (pv == PartialVolume::linear && r > delta - 0.5 * h) beta = (delta + 0.5 * h - r) / h;
         s.volume_factor.push_back(beta);
+        s.micromodulus_factor.push_back(1.);
       }
   return s;
+}
+
+std::vector<double> micromodulus_profile(const Stencil& s, double delta, double alpha) {
+  std::vector<double> g(s.size(), 1.);
+  if (alpha == 0.) return g;
+  double constant = 0., profiled = 0.;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    g[k] = std::pow(delta / s.length[k], alpha);
+    constant += s.volume_factor[k] * s.length[k];
+    profiled += s.volume_factor[k] * g[k] * s.length[k];
+  }
+  for (auto& v : g) v *= constant / profiled;
+  return g;
 }
 
 Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_factor,

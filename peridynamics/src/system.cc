@@ -36,6 +36,11 @@ void SolverOptions::validate() const {
   require_in_range("contact/skin_factor", contact.skin_factor, 0., 2., true);
   require_in_range("contact/max_travel_fraction", contact.max_travel_fraction, 0., 1., true);
   require_in_range("solver/max_speed", max_speed, 0., inf, true, true);
+  require_in_range("solver/micromodulus_exponent", micromodulus_exponent, -3., 3.);
+  if (is_state_based(bond_model) && micromodulus_exponent != 0.)
+    throw InvalidParameter("solver/micromodulus_exponent", format_double(micromodulus_exponent),
+                           "0 with solver/bond_model = lps",
+                           "the state-based model takes its profile from influence_function");
 }
 
 System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt)
@@ -44,6 +49,7 @@ System::System(const std::vector<BodySpec>& specs, const SolverOptions& opt)
   const double h = opt_.spacing;
   delta_ = lattice_.horizon();
   volume_ = lattice_.node_volume();
+  lattice_.set_micromodulus_exponent(opt_.micromodulus_exponent);
   const std::size_t total = lattice_.size();
   auto resize = [&](std::vector<double>& v) { v.assign(total, 0.); };
   // (the accelerations are allocated by finalize: a distributed run holds its bond window's)
@@ -288,6 +294,7 @@ void System::compute_bond_forces() {
   d.offset = lattice_.stencil().offset.data();
   d.length = lattice_.stencil().length.data();
   d.volume_factor = lattice_.stencil().volume_factor.data();
+  d.micromodulus_factor = lattice_.stencil().micromodulus_factor.data();
   d.px = px.data();
   d.py = py.data();
   d.pz = pz.data();
@@ -519,8 +526,8 @@ double System::predicted_wave_speed(std::size_t body) const {
   for (std::size_t k = 0; k < lattice_.stencil().size(); ++k) {
     const double xx = lattice_.stencil().offset[k][0] * opt_.spacing,
                  r = lattice_.stencil().length[k];
-    C11 +=
-        0.5 * c * lattice_.stencil().volume_factor[k] * volume_ * xx * xx * xx * xx / (r * r * r);
+    C11 += 0.5 * c * lattice_.stencil().volume_factor[k] *
+           lattice_.stencil().micromodulus_factor[k] * volume_ * xx * xx * xx * xx / (r * r * r);
   }
   return std::sqrt(C11 / b.material.density);
 }

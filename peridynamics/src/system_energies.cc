@@ -93,8 +93,9 @@ double System::bond_energy(std::size_t i, std::size_t k, double r, std::uint8_t 
       lattice_.bodies()[lattice_.body_index(i)].material.compressive_yield_ratio * sy;
   const double p = Law::has_plastic_stretch ? plastic_stretch[pair_slot(i, k)] : 0.;
   const double se = state == bond_cut ? closed_crack_stretch(s, p) : s;
-  const double wv =
-      uniform_ ? cb * lattice_.stencil().volume_factor[k] * volume_ : bond_c_[pair_slot(i, k)];
+  const double wv = uniform_ ? cb * lattice_.stencil().volume_factor[k] *
+                                   lattice_.stencil().micromodulus_factor[k] * volume_
+                             : bond_c_[pair_slot(i, k)];
   return 0.5 * wv * r0 * Law::potential(se, sy, syc, p);
 }
 
@@ -224,7 +225,9 @@ void System::node_energies(double* kinetic, double* elastic, double* contact) co
               uniform_ ? kcb[bi]
                        : bond_c_[pair_slot(i, k)] *
                              ContactLaw::per_bond_row(opt_.contact.contact_factor,
-                                                      lattice_.stencil().volume_factor[k], delta_);
+                                                      lattice_.stencil().volume_factor[k] *
+                                                          lattice_.stencil().micromodulus_factor[k],
+                                                      delta_);
           // each unordered pair is seen from both ends: half of k V (d - r)^2 / 2 each
           contact[i - n0] += 0.5 * ContactLaw::potential(kc, d, r) * volume_;
         }

@@ -95,12 +95,14 @@ void System::derive_node_properties() {
     surface_factor_.assign(domain_.property_stride(), 1.);
     double bulk = 0.;
     for (std::size_t k = 0; k < K; ++k)
-      bulk += lattice_.stencil().volume_factor[k] * lattice_.stencil().length[k];
+      bulk += lattice_.stencil().volume_factor[k] * lattice_.stencil().micromodulus_factor[k] *
+              lattice_.stencil().length[k];
     for (std::size_t i = p0; i < p1; ++i) {
       double w = 0.;
       for (std::size_t k = 0; k < K; ++k)
         if (setup_state(i, k) != absent)
-          w += lattice_.stencil().volume_factor[k] * bond_reference_length(i, k);
+          w += lattice_.stencil().volume_factor[k] * lattice_.stencil().micromodulus_factor[k] *
+               bond_reference_length(i, k);
       surface_factor_[i - p0] = w > 0 ? bulk / w : 1.;
     }
   }
@@ -222,7 +224,8 @@ void System::derive_bond_properties() {
           if (k < K / 2) return;
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j));
           const double g = 0.5 * (surface_factor(i) + surface_factor(j));
-          bond_c_[pair_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] * volume_;
+          bond_c_[pair_slot(i, k)] = c * g * lattice_.stencil().volume_factor[k] *
+                                     lattice_.stencil().micromodulus_factor[k] * volume_;
           const double Kij = c * M_PI * std::pow(delta_, 4) / 18.;
           const double Y =
               pair_strength(yield_strength[i - domain_.property_lo()],

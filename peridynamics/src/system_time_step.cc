@@ -60,8 +60,9 @@ std::vector<double> System::stable_time_steps(std::size_t lo, std::size_t hi) co
         [&](std::size_t i, std::size_t k, std::size_t j) {
           const double c = pair_stiffness(node_micromodulus(i), node_micromodulus(j)) * 0.5 *
                            (surface_factor(i) + surface_factor(j));
-          sum[i - lo] +=
-              lattice_.stencil().volume_factor[k] * volume_ * c / bond_reference_length(i, k);
+          sum[i - lo] += lattice_.stencil().volume_factor[k] *
+                         lattice_.stencil().micromodulus_factor[k] * volume_ * c /
+                         bond_reference_length(i, k);
         },
         lo, hi);
   const std::size_t partners = contact_partner_count();

@@ -50,12 +50,29 @@ double contact_coefficient(const System& s, std::size_t i, std::size_t j, double
          (d - len) / len;
 }
 
+// The bond-based micromodulus profile written out here: (delta / |xi_k|)^alpha over the lattice
+// lengths, scaled so that sum beta g |xi| equals sum beta |xi| (the lattice's bulk modulus).
+std::vector<double> reference_profile(const System& s) {
+  const auto& st = s.stencil();
+  const double alpha = s.options().micromodulus_exponent;
+  std::vector<double> g(st.size());
+  double plain = 0., weighted = 0.;
+  for (std::size_t k = 0; k < st.size(); ++k) {
+    g[k] = std::pow(s.horizon() / st.length[k], alpha);
+    plain += st.volume_factor[k] * st.length[k];
+    weighted += st.volume_factor[k] * g[k] * st.length[k];
+  }
+  for (auto& v : g) v *= plain / weighted;
+  return g;
+}
+
 // Plain scalar full gather: node i sums every present bond from its own end.
 Reference scalar_reference(const System& s) {
   const std::size_t N = s.size(), K = s.stencil_size();
   const auto& o = s.options();
   const double delta = s.horizon(), V = s.node_volume();
   Reference r(s);
+  const std::vector<double> profile = reference_profile(s);
   // per direction (K x N at slot(i, k)), each end's copy computed on its own; the system stores
   // one value per bond (pair_slot), which both copies must equal
   if (o.bond_model == BondModel::microplastic) r.plastic.assign(K * N, 0.);
@@ -71,7 +88,7 @@ Reference scalar_reference(const System& s) {
         const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
         const double len = std::sqrt(dx * dx + dy * dy + dz * dz), str = (len - r0) / r0;
         const double c = pair_micromodulus(s, i, j);
-        const double w = c * s.stencil().volume_factor[k] * V;
+        const double w = c * s.stencil().volume_factor[k] * profile[k] * V;
         const double Kij = c * M_PI * std::pow(delta, 4) / 18.;
         const double sy = yield_stretch(Kij, std::min(s.yield_strength[i], s.yield_strength[j]));
         const double syc = b.material.compressive_yield_ratio * sy;
@@ -189,11 +206,12 @@ Reference scalar_lps_reference(const System& s, const std::vector<double>& m) {
 
 // A fractured, heterogeneous, perturbed, compressed block: every branch of the kernel is hit.
 System hard_lattice(BondModel model, bool heterogeneous, bool perturbed,
-                    double compressive_yield_ratio = 1.) {
+                    double compressive_yield_ratio = 1., double micromodulus_exponent = 0.) {
   const double h = 1e-3;
   SolverOptions o;
   o.spacing = h;
   o.bond_model = model;
+  o.micromodulus_exponent = micromodulus_exponent;
   Material g = Material::westerly_granite();
   g.compressive_yield_ratio = compressive_yield_ratio;
   System s({{"block", g, {0, 0, 0}, {11 * h, 8 * h, 7 * h}, {0, 0, 0}}}, o);
@@ -276,6 +294,20 @@ TEST(KernelVsScalar, CompressiveYieldRatioOnHardLattice) {
     for (int pass = 0; pass < 2 && !HasFatalFailure(); ++pass)
       expect_kernel_pass_matches(s, scalar_reference(s), model, pass);
   }
+}
+
+// A micromodulus profile (the effective model's, alpha = 1.3 and -0.8) on the uniform and the
+// heterogeneous paths of every bond-based law: the kernel's per-offset factor and the
+// heterogeneous rows' contact share (contact takes c alone) against the reference.
+TEST(KernelVsScalar, MicromodulusProfileOnHardLattice) {
+  for (double alpha : {1.3, -0.8})
+    for (auto model :
+         {BondModel::elastic_brittle, BondModel::microelastic, BondModel::microplastic})
+      for (bool heterogeneous : {false, true}) {
+        System s = hard_lattice(model, heterogeneous, true, 1., alpha);
+        for (int pass = 0; pass < 2 && !HasFatalFailure(); ++pass)
+          expect_kernel_pass_matches(s, scalar_reference(s), model, pass);
+      }
 }
 
 INSTANTIATE_TEST_SUITE_P(

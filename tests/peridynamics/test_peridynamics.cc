@@ -89,6 +89,31 @@ TEST(Peridynamics, UniformDilatationReproducesBulkModulus) {
   }
 }
 
+// The micromodulus profile (SolverOptions::micromodulus_exponent) keeps the bulk modulus: under
+// a uniform dilatation the centre node's energy density equals the constant micromodulus's
+// lattice sum (the profile's normalization). Under a uniaxial strain the bonds count by their
+// direction as well; the lattice's shells have different angular sums, so that energy moves
+// with the profile (the profile is not a no-op; in the continuum it would not move).
+TEST(Peridynamics, MicromodulusProfileKeepsDilatationEnergy) {
+  const double h = 1e-3, s = 1e-4;
+  auto energy = [&](double alpha, bool dilatation) {
+    auto o = quiet(h);
+    o.micromodulus_exponent = alpha;
+    System sys({block({13, 13, 13}, h)}, o);
+    sys.finalize();
+    const double t = dilatation ? s : 0.;
+    const double F[3][3] = {{1 + s, 0, 0}, {0, 1 + t, 0}, {0, 0, 1 + t}};
+    affine(sys, F);
+    return sys.elastic_energy_density(centre_node(sys));
+  };
+  const double W0 = energy(0., true);
+  for (double alpha : {-1., 1., 2.}) {
+    EXPECT_NEAR(energy(alpha, true), W0, 1e-10 * W0) << alpha; // roundoff of the stretches
+    const double U0 = energy(0., false), U = energy(alpha, false);
+    EXPECT_GT(std::abs(U - U0), 1e-4 * U0) << alpha;
+  }
+}
+
 // The energy surface correction against the same model's bulk lattice sum (exact for a node
 // whose bonds all have complete families at both ends, where every factor is 1): under a
 // uniform dilatation the uncorrected energy density of a node near a free face falls short of

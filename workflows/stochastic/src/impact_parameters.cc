@@ -148,6 +148,12 @@ void declare_impact_problem(ParameterHandler& prm, const ImpactDefaults& d,
   prm.declare_entry("influence_function", "one", P::Selection(influence_function_names.allowed()),
                     "lps only: influence function omega(|xi|), one (Peridigm, LAMMPS peri/lps) "
                     "or inverse_distance (delta / |xi|).");
+  prm.declare_entry("micromodulus_exponent", "0", P::Double(-3., 3.),
+                    "Bond-based models only: micromodulus profile c(|xi|) = c a (delta / "
+                    "|xi|)^alpha, alpha this exponent [-], a such that the lattice's bulk "
+                    "modulus stays that of the constant micromodulus (it moves stiffness between "
+                    "near and far bonds: wave dispersion). 0: the paper's constant micromodulus. "
+                    "The effective nonlocal model (effective_model/) fits it.");
   prm.declare_entry("safety_factor", num(d.safety_factor), P::Double(0., 1.),
                     "dt = S * min_i dt_i, Silling-Askari stable step (paper used 0.1).");
   if (speed_and_end_time)
@@ -256,6 +262,7 @@ ImpactSetup parse_impact_problem(ParameterHandler& prm, bool speed_and_end_time,
   prm.enter_subsection("solver");
   o.bond_model = bond_model_from_string(prm.get("bond_model"));
   o.influence_function = influence_function_from_string(prm.get("influence_function"));
+  o.micromodulus_exponent = prm.get_double("micromodulus_exponent");
   o.safety_factor = prm.get_double("safety_factor");
   if (speed_and_end_time) pb.end_time = prm.get_double("end_time");
   o.max_speed = prm.get_double("max_speed");

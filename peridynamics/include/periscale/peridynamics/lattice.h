@@ -46,8 +46,17 @@ struct Stencil {
   std::vector<std::array<int, 3>> offset; // lattice offsets with 0 < |offset| h <= delta
   std::vector<double> length;             // |offset| h [m]
   std::vector<double> volume_factor;      // partial-volume factor beta in (0, 1]
+  // Bond-based models: the micromodulus profile c(|xi|) = c g_k (exactly 1 for the constant
+  // micromodulus, set_micromodulus_exponent).
+  std::vector<double> micromodulus_factor;
   std::size_t size() const { return offset.size(); }
 };
+// The profile g_k = a (delta / |xi_k|)^alpha of a stencil, a such that sum_k beta_k g_k |xi_k| =
+// sum_k beta_k |xi_k|: the lattice's energy under an isotropic dilatation, and so its bulk
+// modulus, is that of the constant micromodulus (Silling & Askari 2005, eq. 10); alpha moves
+// stiffness between near and far bonds, which changes only the dispersion of waves. alpha = 0:
+// g_k = 1 exactly.
+std::vector<double> micromodulus_profile(const Stencil& s, double horizon, double alpha);
 Stencil make_stencil(double spacing, double horizon_factor, PartialVolume pv);
 
 struct BodyLattice {
@@ -90,6 +99,10 @@ public:
   double horizon() const { return horizon_; }         // delta [m]
   double node_volume() const { return spacing_ * spacing_ * spacing_; }
   const Stencil& stencil() const { return stencil_; }
+  // the bond-based micromodulus profile (SolverOptions::micromodulus_exponent)
+  void set_micromodulus_exponent(double alpha) {
+    stencil_.micromodulus_factor = micromodulus_profile(stencil_, horizon_, alpha);
+  }
   const std::vector<BodyLattice>& bodies() const { return bodies_; }
 
   // per node: the body index (-1 outside the lattice) and whether it is present

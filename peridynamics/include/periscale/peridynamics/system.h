@@ -126,6 +126,10 @@ struct SolverOptions {
   double horizon_factor = 3.; // delta = horizon_factor * h
   BondModel bond_model = BondModel::microplastic;
   InfluenceFunction influence_function = InfluenceFunction::one; // state-based (lps) only
+  // Bond-based only: c(|xi|) = c a (delta / |xi|)^alpha, alpha this exponent, a keeping the
+  // lattice's bulk modulus (micromodulus_profile, lattice.h); 0: the constant micromodulus of
+  // the paper. The effective nonlocal model (effective_model.h) fits it.
+  double micromodulus_exponent = 0.;
   PartialVolume partial_volume = PartialVolume::linear;
   SurfaceCorrection surface_correction = SurfaceCorrection::none;
   StiffnessRule stiffness_rule = StiffnessRule::harmonic;
