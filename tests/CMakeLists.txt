@@ -232,6 +232,12 @@ add_test(NAME workflow.study.split_jobs_and_gather
           $<TARGET_FILE_DIR:uncorrelated_heterogeneity> ${CMAKE_CURRENT_BINARY_DIR}/wf_split
           ${MPIEXEC_EXECUTABLE})
 set_tests_properties(workflow.study.split_jobs_and_gather PROPERTIES TIMEOUT 600)
+add_test(NAME workflow.study.effective_model
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_effective_model.sh
+          $<TARGET_FILE_DIR:uncorrelated_heterogeneity> ${CMAKE_CURRENT_BINARY_DIR}/wf_effective
+          ${MPIEXEC_EXECUTABLE})
+set_tests_properties(workflow.study.effective_model PROPERTIES TIMEOUT 600
+  PASS_REGULAR_EXPRESSION "effective model checks: ok")
 add_test(NAME workflow.study.rejects_end_times_count
   COMMAND ${UH} --set study/end_times=1e-5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb1)
 set_tests_properties(workflow.study.rejects_end_times_count PROPERTIES

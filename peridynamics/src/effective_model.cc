@@ -52,6 +52,8 @@ Observables observables(const ImpactResult& r) {
   o.history_vx = r.history_vx;
   o.wave_speed = r.fit.speed;
   o.bulk_front_speed = r.section_fit.speed;
+  o.wave_speed_stderr = r.fit.stderr;
+  o.bulk_front_stderr = r.section_fit.stderr;
   o.column_damage = r.column_damage;
   return o;
 }
@@ -195,14 +197,16 @@ void CalibrationOptions::validate() const {
   for (auto [name, v] : {std::pair{"stiffness_scale", start.stiffness_scale},
                          {"critical_stretch_scale", start.critical_stretch_scale},
                          {"yield_scale", start.yield_scale}})
-    require_in_range(std::string("effective_model/start_") + name, v, 0., 100., true);
-  require_in_range("effective_model/start_micromodulus_exponent", start.micromodulus_exponent,
+    require_in_range(std::string("CalibrationOptions.start.") + name, v, 0., 100., true);
+  require_in_range("CalibrationOptions.start.micromodulus_exponent", start.micromodulus_exponent,
                    -exponent_bound, exponent_bound, true, true);
-  require_in_range("effective_model/history_floor_fraction", history_floor_fraction, 0., 1., true);
-  require_in_range("effective_model/speed_floor_m_s", speed_floor, 0., 1e4, true);
-  require_in_range("effective_model/damage_floor", damage_floor, 0., 1., true);
+  require_in_range("CalibrationOptions.history_floor_fraction", history_floor_fraction, 0., 1.,
+                   true);
+  require_in_range("CalibrationOptions.speed_floor", speed_floor, 0., 1e4, true);
+  require_in_range("CalibrationOptions.damage_floor", damage_floor, 0., 1., true);
   require_in_range("effective_model/max_iterations", double(max_iterations), 1., 1000.);
-  require_in_range("effective_model/finite_difference_step", finite_difference_step, 0., 0.1, true);
+  require_in_range("CalibrationOptions.finite_difference_step", finite_difference_step, 0., 0.5,
+                   true);
 }
 
 ImpactProblem effective_problem(const ImpactProblem& base, const EffectiveValues& v) {
@@ -251,10 +255,15 @@ ImpactResult run_effective(const ImpactProblem& base, const EffectiveValues& v,
 std::vector<double> calibration_residuals(const Observables& run, const CalibrationTarget& t,
                                           const CalibrationOptions& o) {
   std::vector<double> r;
-  auto add = [&](double model, double mean, double se, double floor) {
+  // the scale of a residual: the target's standard error (at least the floor) and the run's
+  // own measurement error (a fit's, from its residuals and the sampling of arrival times) in
+  // quadrature
+  auto add = [&](double model, double mean, double se, double floor, double own = 0.) {
     if (!std::isfinite(mean)) return; // not in the target
     if (!std::isfinite(model)) throw std::runtime_error("observable lost");
-    r.push_back((model - mean) / std::max(std::isfinite(se) ? se : 0., floor));
+    const double s = std::max(std::isfinite(se) ? se : 0., floor);
+    const double e = std::isfinite(own) ? own : 0.;
+    r.push_back((model - mean) / std::sqrt(s * s + e * e));
   };
   if (o.use_histories) {
     if (run.history_vx.size() != t.mean.history_vx.size())
@@ -264,12 +273,17 @@ std::vector<double> calibration_residuals(const Observables& run, const Calibrat
     const double floor = std::max(o.history_floor_fraction * peak, 1e-12);
     for (std::size_t i = 0; i < run.history_vx.size(); ++i)
       add(run.history_vx[i], t.mean.history_vx[i], t.standard_error.history_vx[i], floor);
+    // The samples of a history are strongly correlated in time (a shifted front moves them
+    // all): the group counts as one observation, its chi2 the mean square of its residuals.
+    const double w = 1. / std::sqrt(double(std::max<std::size_t>(r.size(), 1)));
+    for (double& v : r) v *= w;
   }
   if (o.use_wave_speed)
-    add(run.wave_speed, t.mean.wave_speed, t.standard_error.wave_speed, o.speed_floor);
+    add(run.wave_speed, t.mean.wave_speed, t.standard_error.wave_speed, o.speed_floor,
+        run.wave_speed_stderr);
   if (o.use_bulk_front)
     add(run.bulk_front_speed, t.mean.bulk_front_speed, t.standard_error.bulk_front_speed,
-        o.speed_floor);
+        o.speed_floor, run.bulk_front_stderr);
   if (o.use_damage)
     add(run.column_damage, t.mean.column_damage, t.standard_error.column_damage, o.damage_floor);
   return r;
@@ -290,6 +304,10 @@ CalibrationResult calibrate_effective_model(const ImpactProblem& base,
     ImpactResult first = run_effective(base, opt.start, naive_prepare, control);
     const auto r0 = calibration_residuals(observables(first), target, opt);
     fit.n = r0.size();
+    std::size_t n_history = 0;
+    if (opt.use_histories)
+      for (double v : target.mean.history_vx) n_history += std::isfinite(v);
+    out.observations = fit.n - n_history + (n_history > 0);
     out.chi2_start = 0.;
     for (double v : r0) out.chi2_start += v * v;
     std::vector<double> k(p);
@@ -298,9 +316,12 @@ CalibrationResult calibrate_effective_model(const ImpactProblem& base,
     fit.runs[k] = std::move(first);
     fit.evaluations = 1;
   }
-  if (fit.n <= p)
-    throw InvalidParameter("effective_model/targets", std::to_string(fit.n) + " residuals",
-                           "more residuals than fitted parameters (" + std::to_string(p) + ")");
+  if (out.observations < p)
+    throw InvalidParameter("effective_model/targets",
+                           std::to_string(out.observations) + " observations",
+                           "at least as many observations (the histories count as one) as "
+                           "fitted parameters (" +
+                               std::to_string(p) + ")");
   gsl_multifit_nlinear_fdf fdf;
   fdf.f = residual_function;
   fdf.df = nullptr; // forward differences (h_df below)

@@ -128,6 +128,6 @@ TEST(EffectiveModel, BadOptionsNameTheParameter) {
     o.validate();
     FAIL();
   } catch (const InvalidParameter& e) {
-    EXPECT_EQ(e.parameter(), "effective_model/start_stiffness_scale");
+    EXPECT_EQ(e.parameter(), "CalibrationOptions.start.stiffness_scale");
   }
 }

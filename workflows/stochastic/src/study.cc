@@ -47,6 +47,7 @@ using detail::case_statistics;
 using detail::CaseColumns;
 using detail::CaseStats;
 using detail::declare_study;
+using detail::done;
 using detail::field_differences;
 using detail::FieldDifferences;
 using detail::Job;
@@ -81,7 +82,9 @@ std::string file_content_hash(const std::string& path) {
   return std::to_string(h.value());
 }
 
-bool done(const std::string& path, const std::string& signature) {
+} // namespace
+
+bool detail::done(const std::string& path, const std::string& signature) {
   if (!fs::exists(path)) return false;
   try {
     return h5::File::open_read(path).string_attribute("/", "signature") == signature;
@@ -89,8 +92,6 @@ bool done(const std::string& path, const std::string& signature) {
     return false; // unreadable: run it again
   }
 }
-
-} // namespace
 
 std::string detail::speed_key(double v) {
   std::ostringstream o;
@@ -585,6 +586,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     computing = true;
     S.run();
     mpi.barrier();
+    S.effective(); // Strategy 3 (effective_model/enabled): every rank, after every run
     computing = false;
     if (rank != 0) {
       return 0;

@@ -136,6 +136,35 @@ void detail::declare_study(ParameterHandler& prm, const StudyDefinition& def) {
                     "reference-values.csv shipped in share/periscale), a CSV path (must exist), "
                     "or 'none' (or empty: no paper column).");
   prm.leave_subsection();
+  prm.enter_subsection("effective_model");
+  prm.declare_entry("enabled", "false", P::Bool(),
+                    "Strategy 3 (paper Sec. 4, eqs. (24)-(28)): after the gather, calibrate per "
+                    "random case one deterministic peridynamic model on the naive specimen whose "
+                    "single run reproduces the ensemble mean (docs/effective_model.md), check it "
+                    "on the independent realizations and at the other speeds, and report the "
+                    "three strategies side by side with their costs.");
+  prm.declare_entry("fitted_parameters",
+                    "stiffness_scale, micromodulus_exponent, critical_stretch_scale",
+                    P::MultipleSelection(effective_parameter_names.allowed()),
+                    "What the fit varies: stiffness_scale (K_eff / <K>, also G), "
+                    "micromodulus_exponent (alpha of c(|xi|) ~ (delta/|xi|)^alpha at a fixed "
+                    "bulk modulus: the wave's dispersion), critical_stretch_scale (s0_eff / "
+                    "<s0>), yield_scale (Y_eff / <Y>). The others stay at 1 (exponent 0).");
+  prm.declare_entry("targets", "histories, wave_speed, bulk_front_speed, damage",
+                    P::MultipleSelection("histories|wave_speed|bulk_front_speed|damage"),
+                    "Ensemble-mean observables the fit reproduces, each residual in standard "
+                    "errors of the mean: the four centre-line tracer x-velocity histories, the "
+                    "first-motion and bulk-front speeds, the column damage.");
+  prm.declare_entry("calibration_fraction", "0.5", P::Double(0., 1.),
+                    "Realizations 0 .. floor(fraction N) - 1 at the calibration speed are the "
+                    "calibration set, the rest the independent check set (each needs >= 2).");
+  prm.declare_entry("calibration_speed", "0", P::Double(0.),
+                    "The impact speed [m/s] whose ensemble calibrates (one of study/speeds); 0: "
+                    "the first of study/speeds. The model is then checked at the other speeds "
+                    "against their whole ensembles.");
+  prm.declare_entry("max_iterations", "12", P::Integer(1, 1000),
+                    "Trust-region iterations at most (each costs 1 + fitted runs).");
+  prm.leave_subsection();
   prm.enter_subsection("output");
   prm.declare_entry("plots", "true", P::Bool(), "PNG figures (python3-matplotlib).");
   prm.leave_subsection();
@@ -172,6 +201,28 @@ detail::Options detail::parse_study(ParameterHandler& prm) {
   else if (o.reference_file == "default")
     o.reference_file = default_reference_file();
   prm.leave_subsection();
+  prm.enter_subsection("effective_model");
+  {
+    auto& e = o.effective;
+    e.enabled = prm.get_bool("enabled");
+    e.calibration.fitted.clear();
+    for (const auto& s : dealii::Utilities::split_string_list(prm.get("fitted_parameters"), ','))
+      e.calibration.fitted.push_back(
+          effective_parameter_names.parse(s, "effective_model/fitted_parameters"));
+    const auto targets = dealii::Utilities::split_string_list(prm.get("targets"), ',');
+    auto has = [&](const char* t) {
+      return std::find(targets.begin(), targets.end(), t) != targets.end();
+    };
+    e.calibration.use_histories = has("histories");
+    e.calibration.use_wave_speed = has("wave_speed");
+    e.calibration.use_bulk_front = has("bulk_front_speed");
+    e.calibration.use_damage = has("damage");
+    e.calibration_fraction = prm.get_double("calibration_fraction");
+    e.calibration_speed = prm.get_double("calibration_speed");
+    e.calibration.max_iterations = std::size_t(prm.get_integer("max_iterations"));
+    if (e.enabled) e.calibration.validate();
+  }
+  prm.leave_subsection();
   prm.enter_subsection("output");
   o.plots = prm.get_bool("plots");
   prm.leave_subsection();
@@ -205,6 +256,11 @@ detail::Options detail::parse_study(ParameterHandler& prm) {
                                " values (one per entry of study/speeds)");
   for (double v : o.speeds) require_in_range("study/speeds", v, 0., 2e4, true);
   for (double t : o.end_times) require_in_range("study/end_times", t, 0., 1., true);
+  if (o.effective.enabled && o.effective.calibration_speed != 0. &&
+      std::find(o.speeds.begin(), o.speeds.end(), o.effective.calibration_speed) == o.speeds.end())
+    throw InvalidParameter("effective_model/calibration_speed",
+                           format_double(o.effective.calibration_speed),
+                           "0 or one of study/speeds");
   return o;
 }
 } // namespace periscale::workflows

@@ -212,6 +212,7 @@ void StudyRun::report() const {
         }
     md << def.extra_report(context(*this), rows);
   }
+  effective_report(md);
   if (!missing.empty()) {
     md << "## Missing runs\n\n**" << missing.size() << " of " << jobs.size()
        << " planned runs have no finished file**; the statistics above use the runs present "

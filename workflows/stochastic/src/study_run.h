@@ -4,6 +4,8 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/study.h"
 
+#include "periscale/peridynamics/effective_model.h"
+
 #include "case_statistics.h"
 
 #include <mpi.h>
@@ -25,12 +27,42 @@ namespace periscale::workflows::detail {
 using peridynamics::HeterogeneitySampler;
 using peridynamics::ImpactProblem;
 
+// Strategy 3 (effective_model/): the calibration's options and the study's split.
+struct EffectiveOptions {
+  bool enabled = false;
+  peridynamics::CalibrationOptions calibration;
+  double calibration_fraction = 0.5;
+  double calibration_speed = 0.; // [m/s]; 0: the first speed
+};
+
+// One case's Strategy 3: the calibration and, per speed, the three strategies' observables.
+struct EffectiveCheck {
+  std::size_t v = 0; // speed index
+  std::string role;  // "calibration set", "check set" or "other speed"
+  std::size_t n = 0; // realizations compared with
+  peridynamics::CalibrationTarget ensemble;
+  randomfields::EnsembleSummary wave, front, damage; // of the set (mean, 95 % CI)
+  peridynamics::Observables naive, effective;
+  bool has_naive = false;
+  double effective_seconds = 0.; // the effective model's run at this speed [s]
+  std::vector<double> history_time;
+};
+struct EffectiveCase {
+  std::size_t c = 0, v = 0; // case, calibration speed index
+  peridynamics::CalibrationResult fit;
+  std::vector<EffectiveCheck> checks;
+  double seconds_per_realization = NAN, naive_seconds = NAN;
+  std::size_t realizations = 0; // of the ensemble at the calibration speed
+  std::string error;            // a calibration that could not be made
+};
+
 struct Options {
   std::vector<double> speeds, end_times, field_fractions;
   unsigned realizations = 8;
   std::uint64_t seed = 20161;
   std::vector<std::string> selected;
   bool naive = true, all_as_ensembles = false, plots = true;
+  EffectiveOptions effective;
   std::string reference_file;
   std::size_t kill_after = 0;
   // ranks that share one run (its domain decomposition); groups of this size take the runs
@@ -65,6 +97,8 @@ struct Job {
 // file names of a run: v<speed>, realizations/<case>_v<speed>_r<00000>.h5, naive/<case>_v<speed>.h5
 std::string speed_key(double v);
 std::string job_file(const StudyCase& c, double v, long r);
+// a finished run's file: present, readable, of this signature
+bool done(const std::string& path, const std::string& signature);
 
 // Everything the stages of one study share: each stage reads and writes only this (no stage
 // reaches into another's locals), so a job can stop after any stage (study/stage).
@@ -99,7 +133,10 @@ struct StudyRun {
   void plan();
   void run();
   void gather();
+  std::vector<EffectiveCase> effective_cases; // Strategy 3 (every rank holds them alike)
+  void effective();                           // after the gather, on every rank
   void report() const;
+  void effective_report(std::ostringstream& md) const;
   void toughness_table(std::ostringstream& md, std::size_t v) const;
   void bulk_front_table(std::ostringstream& md, std::size_t v) const;
 };

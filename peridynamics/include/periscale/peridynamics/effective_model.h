@@ -12,7 +12,8 @@
 //   yield_scale              Y_eff / <Y>: the effective yield strength
 // fitted so that one run reproduces the ensemble mean of the observables the studies record
 // (tracer velocity histories, first-motion and bulk-front speeds, column damage), each
-// residual in units of the ensemble mean's standard error (with a floor), by GSL's
+// residual in units of the ensemble mean's standard error (with a floor; the history samples,
+// correlated in time, weighted by 1/sqrt(count) so that they count as one observation), by GSL's
 // trust-region nonlinear least squares (gsl_multifit_nlinear, Levenberg-Marquardt, forward
 // difference Jacobian). One evaluation is one run_impact. docs/effective_model.md has the
 // method.
@@ -54,7 +55,9 @@ struct EffectiveValues {
 struct Observables {
   std::vector<double> history_vx; // (samples + 1) x 4 probes [m/s] (ImpactResult::history_vx)
   double wave_speed = NAN, bulk_front_speed = NAN; // first-motion and bulk-front fits [m/s]
-  double column_damage = 0.;                       // [-]
+  // their fits' own standard errors [m/s] (a run's, the residuals' scale; not the target's)
+  double wave_speed_stderr = NAN, bulk_front_stderr = NAN;
+  double column_damage = 0.; // [-]
 };
 Observables observables(const ImpactResult& r);
 
@@ -79,10 +82,12 @@ struct CalibrationOptions {
   double history_floor_fraction = 0.01, speed_floor = 1., damage_floor = 1e-3;
   std::size_t max_iterations = 12;
   // forward-difference step of the Jacobian, in the internal coordinates (log of a scale,
-  // the exponent itself): a relative 1e-3 of a scale
-  double finite_difference_step = 1e-3;
+  // the exponent itself): 2 % of a scale, wide enough to step over the bond failures that make
+  // the observables jump
+  double finite_difference_step = 0.02;
   double x_tolerance = 1e-4, g_tolerance = 1e-8; // GSL's step and gradient tests
-  void validate() const;                         // names effective_model/<field>
+  // names effective_model/<key> for what the studies declare, CalibrationOptions.<field> else
+  void validate() const;
 };
 
 struct CalibrationResult {
@@ -90,12 +95,13 @@ struct CalibrationResult {
   std::vector<double> standard_error;  // per fitted parameter (NaN: not identifiable)
   std::vector<double> correlation;     // fitted x fitted, row-major
   double chi2 = NAN, chi2_start = NAN; // sum of squared residuals at the end and the start
-  std::size_t residuals = 0, iterations = 0, evaluations = 0;
+  // residuals: history samples and scalars; observations: the histories counted as one
+  std::size_t residuals = 0, observations = 0, iterations = 0, evaluations = 0;
   double seconds = 0.; // wall time of the whole calibration
   std::string status;  // GSL's reason for stopping
   ImpactResult best;   // the run at the fitted values
   double chi2_per_dof() const {
-    const long dof = long(residuals) - long(standard_error.size());
+    const long dof = long(observations) - long(standard_error.size());
     return dof > 0 ? chi2 / double(dof) : NAN;
   }
 };
