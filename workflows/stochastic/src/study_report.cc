@@ -101,6 +101,32 @@ void StudyRun::toughness_table(std::ostringstream& md, std::size_t v) const {
 }
 
 // Stage 4, report (rank 0): report.md beside the paper's values, from the gathered statistics.
+// The homogeneous column's lattice long-wave speed under both neighbour-volume conventions (a
+// static lattice sum, System::predicted_wave_speed): where the study's homogeneous rows sit
+// against the paper's, which no convention reaches as a long-wave speed (issue 39).
+void StudyRun::discretization_note(std::ostringstream& md) const {
+  using namespace periscale::peridynamics;
+  const auto& o = base.problem.options;
+  const auto& col = base.problem.bodies.at(base.problem.target_body);
+  auto lattice_speed = [&](PartialVolume pv) {
+    SolverOptions so = o;
+    so.partial_volume = pv;
+    const double h = o.spacing;
+    System s({{col.name, col.material, {0, 0, 0}, {h, h, h}, {}}}, so);
+    return s.predicted_wave_speed(0);
+  };
+  const PartialVolume other =
+      o.partial_volume == PartialVolume::linear ? PartialVolume::none : PartialVolume::linear;
+  md << "Lattice long-wave speed of the homogeneous column: **"
+     << fmt(lattice_speed(o.partial_volume), 5)
+     << " m/s** with this study's neighbour volumes (`discretization/partial_volume = "
+     << to_string(o.partial_volume) << "`), " << fmt(lattice_speed(other), 5) << " m/s with `"
+     << to_string(other)
+     << "`; paper 5334 m/s (Table 2) and 5434 m/s (Fig. 8). The paper's own discretization "
+        "(0.5 mm, δ = 3h, S = 0.1, full neighbour volumes: inferred) is the preset "
+        "`examples/paper_discretization.prm`.\n\n";
+}
+
 void StudyRun::report() const {
   // ---- 5. report ----------------------------------------------------------------------------
   const auto& o = base.problem.options;
@@ -131,6 +157,7 @@ void StudyRun::report() const {
         "ensemble mean combined with the naive run's own fit error. Paper values are for "
         "comparison only (its resolution, safety factor and, for random cases, a single "
         "realization).\n\n";
+  discretization_note(md);
   for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
     md << "## " << opt.speeds[v] << " m/s, to " << opt.end_times[v] * 1e6 << " us\n\n"
        << "Spall, by each criterion that `table.csv` holds (realizations that spall / N, "

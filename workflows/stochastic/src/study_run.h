@@ -137,6 +137,7 @@ struct StudyRun {
   void effective();                           // after the gather, on every rank
   void report() const;
   void effective_report(std::ostringstream& md) const;
+  void discretization_note(std::ostringstream& md) const;
   void toughness_table(std::ostringstream& md, std::size_t v) const;
   void bulk_front_table(std::ostringstream& md, std::size_t v) const;
 };
