@@ -9,6 +9,8 @@
 #     report.md has the Strategy 3 section with the costs;
 #  3. the same study on 2 MPI ranks (every calibration run decomposed over both) gives the same
 #     fitted values and the same table of the three strategies, digit for digit;
+#     and the report gives the lattice long-wave speed under both neighbour-volume conventions
+#     (full volumes faster than the reduce-only partial volumes);
 #  4. a calibration speed that is not one of study/speeds is refused naming the parameter, and a
 #     split that leaves a set with fewer than 2 realizations is reported as not calibrated,
 #     naming effective_model/calibration_fraction.
@@ -55,6 +57,14 @@ assert len(hist) > 100 and all(math.isfinite(float(r["effective_vx_m_s"])) for r
 md = open(f"{d}/report.md").read()
 assert "## Strategy 3: effective nonlocal model" in md
 assert "Cost at 100 m/s: Strategy 1 4 runs" in md, "no cost line"
+# both neighbour-volume conventions' lattice speeds (issue 39): full volumes (none) carry more
+# stiffness than the reduce-only partial volumes (linear), so their long-wave speed is higher
+import re
+m = re.search(r"long-wave speed of the homogeneous column: \*\*([0-9.e+]+) m/s\*\* with this "
+              r"study's neighbour volumes \(`discretization/partial_volume = linear`\), "
+              r"([0-9.e+]+) m/s with `none`", md)
+assert m, "no lattice speed line for both conventions"
+assert float(m.group(2)) > float(m.group(1)) > 3000., m.groups()
 print("one rank: ok")
 PYEOF
 
