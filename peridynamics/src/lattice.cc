@@ -70,6 +70,20 @@ std::vector<double> micromodulus_profile(const Stencil& s, double delta, double 
   return g;
 }
 
+LongWaveExpansion long_wave_expansion(const Stencil& s, double h, double delta, double alpha,
+                                      double c) {
+  const auto g = micromodulus_profile(s, delta, alpha);
+  const double V = h * h * h;
+  LongWaveExpansion e;
+  for (std::size_t k = 0; k < s.size(); ++k) {
+    const double x = s.offset[k][0] * h, r = s.length[k];
+    const double w = c * g[k] * s.volume_factor[k] * V * x * x / (r * r * r);
+    e.C11 += w * x * x / 2.;
+    e.D += w * x * x * x * x / 24.;
+  }
+  return e;
+}
+
 Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_factor,
                  PartialVolume pv)
     : spacing_(h), horizon_(horizon_factor * h), stencil_(make_stencil(h, horizon_factor, pv)) {

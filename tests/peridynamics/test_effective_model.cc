@@ -131,3 +131,40 @@ TEST(EffectiveModel, BadOptionsNameTheParameter) {
     EXPECT_EQ(e.parameter(), "CalibrationOptions.start.stiffness_scale");
   }
 }
+
+// The long-wave expansion (the kernel's first nonlocal term, eq. (28)) against the lattice's
+// exact dispersion relation rho omega^2 = sum c g beta V xi_x^2 / |xi|^3 (1 - cos(k xi_x)),
+// summed here at a small wavenumber; its C11 is the solver's predicted long-wave modulus; near
+// bonds made stiffer (alpha > 0) shorten the gradient length, far bonds (alpha < 0) lengthen it;
+// at alpha = 0 it is within 10 % of the continuum value (analytic).
+TEST(EffectiveModel, LongWaveExpansionMatchesTheLatticeDispersionRelation) {
+  const double h = 1e-3, delta = 3e-3, V = h * h * h;
+  const Stencil st = make_stencil(h, 3., PartialVolume::linear);
+  double previous = INFINITY;
+  for (double alpha : {-1., 0., 1.}) {
+    const auto e = long_wave_expansion(st, h, delta, alpha, 1.);
+    const auto g = micromodulus_profile(st, delta, alpha);
+    const double k = 0.05 / delta;
+    double F = 0.;
+    for (std::size_t q = 0; q < st.size(); ++q) {
+      const double x = st.offset[q][0] * h, r = st.length[q];
+      F += g[q] * st.volume_factor[q] * V * x * x / (r * r * r) * (1. - std::cos(k * x));
+    }
+    EXPECT_NEAR((e.C11 * k * k - F) / std::pow(k, 4), e.D, 1e-3 * e.D) << alpha;
+    SolverOptions o;
+    o.spacing = h;
+    o.micromodulus_exponent = alpha;
+    const Material m = Material::westerly_granite();
+    System s({{"block", m, {0, 0, 0}, {h, h, h}, {}}}, o);
+    const double c = micromodulus(m.bulk_modulus, delta);
+    EXPECT_NEAR(m.density * std::pow(s.predicted_wave_speed(0), 2), c * e.C11, 1e-10 * c * e.C11);
+    EXPECT_LT(e.gradient_length(), previous) << alpha;
+    // continuum limit of the constant micromodulus: D / C11 = (<cos^6> / <cos^4>) (4 / 72) delta^2
+    // = 5/126 delta^2; the 3-spacing lattice with partial volumes gives 6 % less
+    const double continuum = std::sqrt(5. / 126.) * delta;
+    if (alpha == 0.) {
+      EXPECT_NEAR(e.gradient_length(), continuum, 0.1 * continuum);
+    }
+    previous = e.gradient_length();
+  }
+}

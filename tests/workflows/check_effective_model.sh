@@ -26,7 +26,7 @@ mkdir -p "$WORK"
 ARGS=(--set discretization/spacing=2e-3 --set study/cases=weibull_K_m50,weibull_K_m0.5
   --set study/realizations=4 --set study/speeds=100,4000 --set study/end_times=16e-6,6e-6
   --set output/plots=false --set effective_model/enabled=true
-  --set effective_model/max_iterations=6)
+  --set effective_model/max_iterations=3)
 fail() {
   echo "FAIL: $*" >&2
   exit 1

@@ -25,6 +25,12 @@ double history_rms(const std::vector<double>& a, const std::vector<double>& b) {
 double rms(const std::vector<double>& a) {
   return history_rms(a, std::vector<double>(a.size(), 0.));
 }
+// The fitted kernel's long-wave terms against the naive model's (long_wave_expansion): the
+// gradient length follows the exponent alone, C11 the stiffness scale too.
+struct GradientTerm {
+  double length = NAN, length_se = NAN, naive_length = NAN, c11_ratio = NAN;
+};
+
 std::string pm(const randomfields::EnsembleSummary& s, int p = 5) {
   if (s.n == 0) return "—";
   return fmt(s.mean, p) + (s.n > 1 ? " ± " + fmt(s.ci95, 2) : std::string());
@@ -34,6 +40,26 @@ std::string pm(const randomfields::EnsembleSummary& s, int p = 5) {
 
 void StudyRun::effective_report(std::ostringstream& md) const {
   if (!opt.effective.enabled) return;
+  const auto& so = base.problem.options;
+  const Stencil stencil = make_stencil(so.spacing, so.horizon_factor, so.partial_volume);
+  const double delta = so.horizon_factor * so.spacing;
+  auto gradient_term = [&](const CalibrationResult& f, const std::vector<EffectiveParameter>& p) {
+    auto expansion = [&](double alpha) {
+      return long_wave_expansion(stencil, so.spacing, delta, alpha, 1.);
+    };
+    GradientTerm g;
+    const double a = f.values.micromodulus_exponent;
+    g.length = expansion(a).gradient_length();
+    g.naive_length = expansion(0.).gradient_length();
+    g.c11_ratio = f.values.stiffness_scale * expansion(a).C11 / expansion(0.).C11;
+    for (std::size_t j = 0; j < p.size(); ++j)
+      if (p[j] == EffectiveParameter::micromodulus_exponent && std::isfinite(f.standard_error[j])) {
+        const double se = f.standard_error[j];
+        g.length_se = 0.5 * std::abs(expansion(std::min(a + se, 2.999)).gradient_length() -
+                                     expansion(std::max(a - se, -2.999)).gradient_length());
+      }
+    return g;
+  };
   const auto& fitted = opt.effective.calibration.fitted;
   std::vector<std::string> cols{"case", "calibration_speed_m_s", "calibration_realizations"};
   for (auto p : fitted) {
@@ -42,7 +68,8 @@ void StudyRun::effective_report(std::ostringstream& md) const {
   }
   for (const char* c :
        {"chi2", "chi2_start", "observations", "chi2_per_dof", "iterations", "evaluations",
-        "calibration_seconds", "seconds_per_realization", "naive_seconds", "status"})
+        "calibration_seconds", "seconds_per_realization", "naive_seconds", "status",
+        "gradient_length_m", "gradient_length_se_m", "naive_gradient_length_m", "c11_ratio"})
     cols.push_back(c);
   CsvTable fits("", cols, 8);
   CsvTable three("",
@@ -76,6 +103,7 @@ void StudyRun::effective_report(std::ostringstream& md) const {
       continue;
     }
     const auto& f = ec.fit;
+    const GradientTerm g = gradient_term(f, fitted);
     {
       fits.cell(sc.name).cell(vcal).cell(ec.checks.empty() ? 0 : ec.checks[0].n);
       for (std::size_t j = 0; j < fitted.size(); ++j)
@@ -83,6 +111,7 @@ void StudyRun::effective_report(std::ostringstream& md) const {
       fits.cell(f.chi2).cell(f.chi2_start).cell(f.observations).cell(f.chi2_per_dof());
       fits.cell(f.iterations).cell(f.evaluations).cell(f.seconds);
       fits.cell(ec.seconds_per_realization).cell(ec.naive_seconds).cell("\"" + f.status + "\"");
+      fits.cell(g.length).cell(g.length_se).cell(g.naive_length).cell(g.c11_ratio);
       fits.end_row();
     }
     md << "| parameter | fitted ± SE |\n|---|---|\n";
@@ -94,7 +123,14 @@ void StudyRun::effective_report(std::ostringstream& md) const {
     md << "\nchi2 " << fmt(f.chi2, 4) << " over " << f.observations
        << " observations (the histories count as one; chi2/dof " << fmt(f.chi2_per_dof(), 3)
        << "; at the start " << fmt(f.chi2_start, 4) << "), " << f.iterations << " iterations, "
-       << f.evaluations << " runs, " << fmt(f.seconds, 3) << " s: " << f.status << ".\n\n";
+       << f.evaluations << " runs, " << fmt(f.seconds, 3) << " s: " << f.status << ".\n\n"
+       << "First nonlocal term of the fitted kernel (paper eq. (28); the lattice's long-wave "
+          "expansion rho omega^2 = C11 k^2 - D k^4, phase speed^2 ~ 1 - l^2 k^2): strain-gradient "
+          "length l = sqrt(D / C11) = **"
+       << fmt(g.length * 1e3, 4) << " mm**"
+       << (std::isfinite(g.length_se) ? " ± " + fmt(g.length_se * 1e3, 2) + " mm" : std::string())
+       << " (the naive model's, constant micromodulus: " << fmt(g.naive_length * 1e3, 4)
+       << " mm); C11 / C11 naive = " << fmt(g.c11_ratio, 4) << ".\n\n";
     md << "| speed [m/s] | set (N) | observable | ensemble mean ± 95 % CI | naive (S2) | "
           "effective (S3) |\n|---|---|---|---|---|---|\n";
     for (const auto& k : ec.checks) {

@@ -14,6 +14,7 @@
 #include "periscale/peridynamics/shape.h"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -57,6 +58,19 @@ struct Stencil {
 // stiffness between near and far bonds, which changes only the dispersion of waves. alpha = 0:
 // g_k = 1 exactly.
 std::vector<double> micromodulus_profile(const Stencil& s, double horizon, double alpha);
+
+// The long-wave expansion of the linearized bond-based lattice for a longitudinal plane wave
+// along x (an interior node, every bond present): rho omega^2 = sum_k c g_k beta_k V xi_x^2 /
+// |xi|^3 (1 - cos(k xi_x)) = C11 k^2 - D k^4 + O(k^6), with C11 = sum c g beta V xi_x^4 /
+// (2 |xi|^3) and D = sum c g beta V xi_x^6 / (24 |xi|^3). The phase speed falls as
+// c(k)^2 = C11 / rho (1 - l^2 k^2): l = sqrt(D / C11) is the model's strain-gradient length
+// (the first nonlocal correction, paper eq. (28)); it depends on the profile, not on c.
+struct LongWaveExpansion {
+  double C11 = 0., D = 0.;                                                      // [Pa], [Pa m^2]
+  double gradient_length() const { return C11 > 0. ? std::sqrt(D / C11) : 0.; } // [m]
+};
+LongWaveExpansion long_wave_expansion(const Stencil& s, double spacing, double horizon,
+                                      double micromodulus_exponent, double micromodulus);
 Stencil make_stencil(double spacing, double horizon_factor, PartialVolume pv);
 
 struct BodyLattice {
