@@ -11,6 +11,7 @@
 #     fitted values and the same table of the three strategies, digit for digit;
 #     and the report gives the lattice long-wave speed under both neighbour-volume conventions
 #     (full volumes faster than the reduce-only partial volumes);
+#     a rerun into the same folder keeps the calibrations (the same values, none repeated);
 #  4. a calibration speed that is not one of study/speeds is refused naming the parameter, and a
 #     split that leaves a set with fewer than 2 realizations is reported as not calibrated,
 #     naming effective_model/calibration_fraction.
@@ -68,6 +69,22 @@ assert float(m.group(2)) > float(m.group(1)) > 3000., m.groups()
 print("one rank: ok")
 PYEOF
 
+# a rerun into the same folder keeps the finished calibrations (a resumed study does not repeat
+# them): the same fitted values, and the log says so
+cp "$WORK/one/effective_model.csv" "$WORK/first_fit.csv"
+"$UH" "${ARGS[@]}" --output "$WORK/one" 2>"$WORK/rerun.log" || fail "rerun: $(tail -3 "$WORK/rerun.log")"
+[ "$(grep -c 'kept from an earlier run' "$WORK/rerun.log")" = 2 ] || fail "rerun calibrated again"
+"$PY" - "$WORK/first_fit.csv" "$WORK/one/effective_model.csv" <<'PYEOF' || fail "kept fit differs"
+import csv, sys
+a = list(csv.DictReader(open(sys.argv[1])))
+b = list(csv.DictReader(open(sys.argv[2])))
+for x, y in zip(a, b):
+    for k in ("stiffness_scale", "micromodulus_exponent", "critical_stretch_scale", "chi2",
+              "evaluations", "stiffness_scale_se"):
+        assert x[k] == y[k], (k, x[k], y[k])
+print("rerun: calibrations kept")
+PYEOF
+
 # 3. two ranks: the same fit and the same comparison
 "$MPIEXEC" --oversubscribe -np 2 "$UH" "${ARGS[@]}" --output "$WORK/two" 2>"$WORK/two.log" ||
   fail "2 ranks: $(tail -3 "$WORK/two.log")"
@@ -75,7 +92,7 @@ PYEOF
 import csv, sys
 a, b = sys.argv[1], sys.argv[2]
 timing = {"calibration_seconds", "seconds_per_realization", "naive_seconds"}
-ra = list(csv.DictReader(open(f"{a}/effective_model.csv")))
+ra = list(csv.DictReader(open(f"{a}/../first_fit.csv")))  # the one-rank fit (not the rerun)
 rb = list(csv.DictReader(open(f"{b}/effective_model.csv")))
 assert len(ra) == len(rb)
 for x, y in zip(ra, rb):
