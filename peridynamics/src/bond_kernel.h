@@ -56,9 +56,9 @@ struct KernelData {
   // i at [i - property_lo] (System::property_window); the lps scratch the bond window:
   // [i - bond_lo]
   std::size_t property_lo = 0;
-  const std::array<int, 3>* offset = nullptr; // [K]
-  const double* length = nullptr;             // [K]
-  const double* volume_factor = nullptr;      // [K]
+  const std::array<int, 3>* offset = nullptr;  // [K]
+  const double* length = nullptr;              // [K]
+  const double* volume_factor = nullptr;       // [K]
   const double* micromodulus_factor = nullptr; // [K] bond-based profile g_k (lattice.h)
   const double *px = nullptr, *py = nullptr, *pz = nullptr;
   double *ax = nullptr, *ay = nullptr, *az = nullptr;

@@ -556,7 +556,8 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   MpiSession mpi(argc, argv, MpiSession::Threads::multiple);
   const int rank = mpi.rank(), ranks = mpi.ranks();
   App app(def.name, def.description);
-  app.shared_subfolders = {"realizations", "naive", "effective"}; // keyed by their inputs, reused by design
+  // keyed by their inputs, reused by design
+  app.shared_subfolders = {"realizations", "naive", "effective"};
   // a job running one realization range shares the folder with the other ranges' jobs: it
   // takes a lock of its own (two jobs of one range still exclude each other)
   app.lock_name = [](ParameterHandler& prm) {
