@@ -15,6 +15,7 @@
 #  4. a calibration speed that is not one of study/speeds is refused naming the parameter, and a
 #     split that leaves a set with fewer than 2 realizations is reported as not calibrated,
 #     naming effective_model/calibration_fraction.
+#  5. the impact workflow runs with solver/micromodulus_exponent = 1 and refuses it with lps.
 # mpirun as root needs OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 (set below).
 # Args: BIN_DIR WORK_DIR MPIEXEC
 set -euo pipefail
@@ -112,4 +113,13 @@ grep -q "effective_model/calibration_speed" "$WORK/bad.log" || fail "error does 
 grep -q "Not calibrated: .*effective_model/calibration_fraction" "$WORK/split/report.md" ||
   grep -A2 "Not calibrated" "$WORK/split/report.md" | grep -q "calibration_fraction" ||
   fail "a one-realization set is not reported: $(grep -A3 'Strategy 3' "$WORK/split/report.md")"
+# 5. the profile on the user's path: the impact workflow runs a few steps with
+# solver/micromodulus_exponent set, and refuses it with the state-based model, naming it
+"$BIN/impact" --set discretization/spacing=2e-3 --set solver/end_time=8e-6 \
+  --set solver/micromodulus_exponent=1 --set output/plots=false --output "$WORK/profile" \
+  2>"$WORK/profile.log" || fail "impact with a micromodulus profile: $(tail -3 "$WORK/profile.log")"
+[ -s "$WORK/profile/report.md" ] || fail "impact with a profile wrote no report"
+if "$BIN/impact" --set solver/bond_model=lps --set solver/micromodulus_exponent=1 \
+  --output "$WORK/profile_lps" 2>"$WORK/profile_lps.log"; then fail "lps with a profile accepted"; fi
+grep -q "solver/micromodulus_exponent" "$WORK/profile_lps.log" || fail "lps refusal names nothing"
 echo "effective model checks: ok"
