@@ -238,6 +238,15 @@ add_test(NAME workflow.study.effective_model
           ${MPIEXEC_EXECUTABLE})
 set_tests_properties(workflow.study.effective_model PROPERTIES TIMEOUT 600
   PASS_REGULAR_EXPRESSION "effective model checks: ok")
+# The study workflows on a problem file: cases on a named body, speeds on a named loading;
+# 1 vs 2 ranks and ranges + gather equal one job; the impact workflow's ensemble of the same
+# field gives the same rows; every study runs on it; bad entries refused (issue 35).
+add_test(NAME workflow.study.problem_file
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_study_problem.sh
+          $<TARGET_FILE_DIR:uncorrelated_heterogeneity> ${CMAKE_CURRENT_BINARY_DIR}/wf_study_problem
+          ${MPIEXEC_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/workflows/problems)
+set_tests_properties(workflow.study.problem_file PROPERTIES TIMEOUT 600
+  PASS_REGULAR_EXPRESSION "study on a problem file: OK")
 add_test(NAME workflow.study.rejects_end_times_count
   COMMAND ${UH} --set study/end_times=1e-5 --output ${CMAKE_CURRENT_BINARY_DIR}/wf_sb1)
 set_tests_properties(workflow.study.rejects_end_times_count PROPERTIES

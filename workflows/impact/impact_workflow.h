@@ -7,6 +7,7 @@
 #include "periscale/workflows/app.h"
 #include "periscale/workflows/impact_parameters.h"
 #include "periscale/workflows/mpi_session.h"
+#include "periscale/workflows/problem_ensemble.h"
 #include "periscale/workflows/problem_parameters.h"
 
 #include <deal.II/base/parameter_handler.h>
@@ -68,27 +69,18 @@ peridynamics::ImpactControl checkpoint_control(const App& app, const Setup& su,
                                                const std::string& signature);
 // the largest peak resident set of any rank [MB], on rank 0 (collective)
 double peak_rss_mb_over_ranks();
-// Which run of a problem of the user's own: realization r of its heterogeneity (-1: the naive
-// run), with the single run's snapshots, checkpoint and domain decomposition over every rank,
-// or (an ensemble's realization) alone on this rank with none of them.
-struct SpecimenJob {
-  long realization = 0;
-  bool single_run = true;
-  // the samplers of the bodies' heterogeneity, set up on the first run and kept for the next
-  std::vector<std::unique_ptr<peridynamics::HeterogeneitySampler>>* samplers = nullptr;
-};
+// The problem section's single run: snapshots, checkpoint and domain decomposition over every
+// rank.
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
-                             const std::string& signature, const SpecimenJob& job = {});
+                             const std::string& signature);
+// What a run of the problem needs (the problem sections, solver options, end and output times).
+ProblemRunSetup problem_run_setup(const Setup& su);
 // A problem of the user's own as an ensemble (ensemble/realizations > 0): this job's
 // realizations round robin over the ranks, each rank alone, each finished one a file under
 // realizations/ (resumable), then on rank 0 the gather: ensemble.csv, ensemble_summary.csv,
 // ensemble_load_time.csv, summary.json, report.md.
 void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi,
                           const std::string& signature);
-// The largest |v| over `samples` history samples of the 3-vectors at data[s * stride + offset]
-// (a reaction, a probe's velocity): what the single run's report and an ensemble's measures give.
-double peak_magnitude(const std::vector<double>& data, std::size_t samples, std::size_t stride,
-                      std::size_t offset);
 // load_time.csv, probes.csv, planes.csv, damage.csv, energy.csv, crack.h5, summary.json,
 // report.md (rank 0)
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run, int ranks);

@@ -30,138 +30,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Bump when a realization file's layout or meaning changes: files of another format are rerun.
-constexpr const char* ensemble_format = "e1";
-
-struct Measure {
-  std::string name, units, what;
-};
-
-// The scalar measures of one run, in a fixed order given by the problem.
-std::vector<Measure> measures_of(const UserProblem& up) {
-  std::vector<Measure> m;
-  for (const auto& c : up.boundaries)
-    m.push_back({c.name + "_peak_reaction_N", "N", "largest |reaction| of " + c.name});
-  for (const auto& b : up.bodies) {
-    m.push_back({b.name + "_damage", "1", "mean damage of " + b.name + " at the end"});
-    m.push_back({b.name + "_broken_bonds", "1", "broken half-bonds of " + b.name + " at the end"});
-  }
-  for (std::size_t k = 0; k < up.points.size(); ++k)
-    if (up.point_probe_of[k] == up.points[k].name) { // point probes (not a line's points)
-      m.push_back({up.points[k].name + "_final_speed_m_s", "m/s",
-                   "speed of probe " + up.points[k].name + " at the end"});
-      m.push_back({up.points[k].name + "_peak_speed_m_s", "m/s",
-                   "largest speed of probe " + up.points[k].name});
-    }
-  for (const auto& p : up.planes)
-    m.push_back(
-        {p.name + "_peak_speed_m_s", "m/s", "largest mass-weighted mean speed on plane " + p.name});
-  for (const auto& c : up.crack_tips)
-    m.push_back({c.name + "_tip_m", "m",
-                 "crack-tip distance along " + c.name + " at the last output time (NaN: none)"});
-  m.push_back({"dissipated_energy_fraction", "1",
-               "-(E - E0 - W) / max(E0, |W|): what fracture, plasticity and contact dissipated"});
-  return m;
-}
-
-double norm3(const double* v) {
-  return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-}
-
-std::vector<double> values_of(const UserProblem& up, const SpecimenResult& r) {
-  const std::size_t S = r.times.size(), B = up.boundaries.size(), nb = up.bodies.size(),
-                    Q = up.points.size(), NP = up.planes.size();
-  std::vector<double> v;
-  for (std::size_t c = 0; c < B; ++c) v.push_back(peak_magnitude(r.reactions, S, B * 3, c * 3));
-  for (std::size_t b = 0; b < nb; ++b) {
-    v.push_back(S ? r.body_damage[(S - 1) * nb + b] : NAN);
-    v.push_back(S ? r.body_broken[(S - 1) * nb + b] : NAN);
-  }
-  for (std::size_t k = 0; k < Q; ++k) {
-    if (up.point_probe_of[k] != up.points[k].name) continue;
-    v.push_back(S ? norm3(&r.point_data[((S - 1) * Q + k) * 6 + 3]) : NAN);
-    v.push_back(peak_magnitude(r.point_data, S, Q * 6, k * 6 + 3));
-  }
-  for (std::size_t p = 0; p < NP; ++p)
-    v.push_back(peak_magnitude(r.plane_velocity, S, NP * 3, p * 3));
-  for (const auto& c : up.crack_tips)
-    v.push_back(r.crack_points.empty() ? NAN : c.tip(r.crack_points.back()));
-  v.push_back(-r.unaccounted_energy);
-  return v;
-}
-
-// |reaction| of every boundary condition per history sample (S x B)
-std::vector<double> reaction_magnitudes(const SpecimenResult& r, std::size_t B) {
-  std::vector<double> out(r.times.size() * B);
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = norm3(&r.reactions[k * 3]);
-  return out;
-}
-
-std::string job_file(long r) {
-  if (r < 0) return "naive.h5";
-  std::ostringstream o;
-  o << "realizations/r" << std::setw(5) << std::setfill('0') << r << ".h5";
-  return o.str();
-}
-
-std::string job_signature(const std::string& physics, long r, std::size_t n) {
-  // the naive run's means depend on N only through per-realization HDF5 fields; keyed by it
-  return physics + (r < 0 ? " naive " + std::to_string(n) : " r" + std::to_string(r));
-}
-
-struct Finished {
-  std::vector<double> values, times, reactions; // reactions: S x B magnitudes
-  double seconds = 0.;
-};
-
-bool load(const std::string& path, const std::string& signature, std::size_t n_measures,
-          Finished& out) {
-  if (!fs::exists(path)) return false;
-  try {
-    const auto f = h5::File::open_read(path);
-    if (f.string_attribute("/", "signature") != signature) return false;
-    out.values = f.read_doubles("/measures");
-    out.times = f.read_doubles("/history_time");
-    out.reactions = f.read_doubles("/reaction_magnitude");
-    out.seconds = f.double_attribute("/", "seconds");
-    return out.values.size() == n_measures;
-  } catch (const std::exception&) {
-    return false; // unreadable: run it again
-  }
-}
-
-void write_job(const std::string& path, const std::string& signature, long r,
-               const std::vector<Measure>& names, const std::vector<double>& values,
-               const SpecimenResult& res, std::size_t B, const std::string& parameters,
-               std::uint64_t seed) {
-  auto f = h5::File::create(path);
-  std::string list;
-  for (const auto& m : names) list += (list.empty() ? "" : ",") + m.name;
-  f.write("/measures", values,
-          {"mixed (measure_units)", "the run's measures, in the order of measure_names"});
-  f.attribute("/measures", "measure_names", list);
-  std::string units;
-  for (const auto& m : names) units += (units.empty() ? "" : ",") + m.units;
-  f.attribute("/measures", "measure_units", units);
-  f.write("/history_time", res.times, {"s", "times of the history samples"});
-  const auto mag = reaction_magnitudes(res, B);
-  f.write("/reaction_magnitude", {res.times.size(), B}, mag.data(),
-          {"N", "|reaction| of each boundary condition, axes (history sample, condition)"});
-  f.attribute("/", "signature", signature);
-  f.attribute("/", "realization", std::int64_t(r)); // -1: the naive run
-  f.attribute("/", "seed", std::int64_t(seed));
-  f.attribute("/", "seconds", res.seconds);
-  f.attribute("/", "state_hash", std::to_string(res.state_hash));
-  f.attribute("/", "parameters", parameters);
-  f.attribute("/", "git_revision", std::string(git_revision()));
-  f.commit();
-}
-
-// (naive - mean) / stderr; NaN where the ensemble does not vary (every realization the same)
-double in_se(double naive, const randomfields::EnsembleSummary& s) {
-  return s.stderr > 0. ? (naive - s.mean) / s.stderr : NAN;
-}
-
 std::string fmt(double x) {
   std::ostringstream o;
   o << std::setprecision(6) << x;
@@ -170,17 +38,28 @@ std::string fmt(double x) {
 
 } // namespace
 
+ProblemRunSetup problem_run_setup(const Setup& su) {
+  ProblemRunSetup s;
+  s.problem = su.user;
+  s.options = su.problem.options;
+  s.end_time = su.problem.end_time;
+  s.field_times = su.output_times; // (an ensemble's runs: the crack at these times)
+  s.max_energy_growth = su.problem.max_energy_growth;
+  s.energy_interval = su.energy_interval;
+  s.realizations = std::max<std::size_t>(1, su.ensemble.realizations);
+  return s;
+}
+
 void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi,
                           const std::string& signature) {
   const EnsembleSetup& E = su.ensemble;
   const UserProblem& up = su.user;
-  const std::size_t N = E.realizations, B = up.boundaries.size();
+  const std::size_t N = E.realizations;
   const bool root = mpi.rank() == 0;
-  const auto names = measures_of(up);
   // the physics key: the single run's signature less its git revision (a rebuild alone keeps
   // the finished realizations; the revision is recorded in each file)
-  const std::string physics =
-      std::string(ensemble_format) + " " + signature.substr(0, signature.find('-'));
+  EnsembleFolder folder{app.output_dir(), signature.substr(0, signature.find('-')), N, E.naive};
+  const ProblemRunSetup setup = problem_run_setup(su);
   if (root) fs::create_directories(app.output("realizations"));
   MPI_Barrier(MPI_COMM_WORLD);
   // threads: an explicit solver/threads wins; otherwise the ranks of a node share its cores
@@ -202,121 +81,35 @@ void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi
     for (std::size_t r = E.range_begin; r < E.range_end; ++r) jobs.push_back(long(r));
   }
   std::vector<long> todo;
-  for (long r : jobs) {
-    Finished f;
-    if (!load(app.output(job_file(r)).string(), job_signature(physics, r, N), names.size(), f))
-      todo.push_back(r);
-  }
+  for (long r : jobs)
+    if (!folder.done(up, r)) todo.push_back(r);
   if (root)
     std::cerr << "[impact] ensemble of " << N << " realization(s)" << (E.naive ? " + naive" : "")
               << ": " << jobs.size() << " run(s) in this job, " << jobs.size() - todo.size()
               << " already done; " << mpi.ranks() << " rank(s)" << std::endl;
-  std::vector<std::unique_ptr<HeterogeneitySampler>> samplers;
+  BodySamplers samplers;
   std::size_t finished_here = 0;
   for (std::size_t k = 0; k < todo.size(); ++k) {
     if (int(k % std::size_t(mpi.ranks())) != mpi.rank()) continue;
     const long r = todo[k];
-    SpecimenJob job;
-    job.realization = r;
-    job.single_run = false;
-    job.samplers = &samplers;
-    const SpecimenRun run = run_user_problem(app, su, mpi, signature, job);
-    write_job(app.output(job_file(r)).string(), job_signature(physics, r, N), r, names,
-              values_of(up, run.result), run.result, B, app.resolved_parameters(), up.seed);
+    const SpecimenResult res = run_problem_realization(setup, r, samplers);
+    folder.write(up, r, res, app.resolved_parameters(), up.seed);
     std::cerr << "[impact] "
               << (r < 0 ? std::string("naive run") : "realization " + std::to_string(r))
-              << " done in " << fmt(run.result.seconds) << " s (rank " << mpi.rank() << ")"
-              << std::endl;
+              << " done in " << fmt(res.seconds) << " s (rank " << mpi.rank() << ")" << std::endl;
     if (E.kill_after && ++finished_here == E.kill_after) kill(getpid(), SIGKILL);
   }
   MPI_Barrier(MPI_COMM_WORLD);
   if (!root || E.stage == "run") return;
 
   // 2. the gather (rank 0): every finished realization of the plan, whichever job ran it
-  std::vector<Finished> found;
-  std::vector<long> found_r;
-  std::vector<std::string> missing;
-  for (std::size_t r = 0; r < N; ++r) {
-    Finished f;
-    if (load(app.output(job_file(long(r))).string(), job_signature(physics, long(r), N),
-             names.size(), f)) {
-      found.push_back(std::move(f));
-      found_r.push_back(long(r));
-    } else {
-      missing.push_back(job_file(long(r)));
-    }
-  }
-  Finished naive;
-  const bool have_naive = E.naive && load(app.output("naive.h5").string(),
-                                          job_signature(physics, -1, N), names.size(), naive);
-  if (E.naive && !have_naive) missing.push_back("naive.h5");
-
-  const std::size_t M = names.size(), n = found.size();
-  {
-    std::vector<std::string> cols{"realization"};
-    for (const auto& m : names) cols.push_back(m.name);
-    CsvTable t("one row per finished realization (seeded by (problem/seed, realization) only); "
-               "the last row, realization -1, is the naive run when there is one",
-               std::move(cols), 10);
-    for (std::size_t k = 0; k < n; ++k) {
-      t.cell(found_r[k]);
-      for (double x : found[k].values) t.cell(x);
-      t.end_row();
-    }
-    if (have_naive) {
-      t.cell(-1);
-      for (double x : naive.values) t.cell(x);
-      t.end_row();
-    }
-    h5::write_text_atomic(app.output("ensemble.csv").string(), t.text());
-  }
-  std::vector<randomfields::EnsembleSummary> stats(M);
-  for (std::size_t j = 0; j < M; ++j) {
-    std::vector<double> x;
-    for (const auto& f : found)
-      if (std::isfinite(f.values[j])) x.push_back(f.values[j]);
-    stats[j] = randomfields::summarize(x);
-  }
-  {
-    CsvTable t("Strategy 1 (the ensemble, eq. (30)) beside Strategy 2 (the naive run, eqs. "
-               "(31)-(32)): mean, SD, standard error and the half-width of the 95 % confidence "
-               "interval of the mean (Student t, n - 1 degrees of freedom) over the realizations "
-               "where the measure is finite; naive_minus_mean_in_se = (naive - mean) / stderr",
-               {"measure", "units", "n", "mean", "sd", "stderr", "ci95_half_width", "naive",
-                "naive_minus_mean_in_se"},
-               10);
-    for (std::size_t j = 0; j < M; ++j) {
-      const double nv = have_naive ? naive.values[j] : NAN;
-      t.row(names[j].name, names[j].units, stats[j].n, stats[j].mean, stats[j].sd, stats[j].stderr,
-            stats[j].ci95, nv, in_se(nv, stats[j]));
-    }
-    h5::write_text_atomic(app.output("ensemble_summary.csv").string(), t.text());
-  }
-  // the mean load-time curve (|reaction| of each condition) with its 95 % band, beside the
-  // naive run's; every run samples the same times (one end time, one sample count)
-  if (B > 0 && n > 0) {
-    std::vector<std::string> cols{"time_s"};
-    for (const auto& c : up.boundaries)
-      for (const char* q : {"_mean_N", "_ci95_N", "_naive_N"}) cols.push_back(c.name + q);
-    CsvTable t("|reaction| of each boundary condition: the ensemble's mean and the half-width of "
-               "its 95 % confidence interval (Student t) per sample, and the naive run's",
-               std::move(cols), 10);
-    const std::size_t S = found[0].times.size();
-    for (std::size_t s = 0; s < S; ++s) {
-      t.cell(found[0].times[s]);
-      for (std::size_t c = 0; c < B; ++c) {
-        std::vector<double> x;
-        for (const auto& f : found) x.push_back(f.reactions[s * B + c]);
-        const auto st = randomfields::summarize(x);
-        t.cell(st.mean).cell(st.ci95).cell(
-            have_naive && naive.reactions.size() == S * B ? naive.reactions[s * B + c] : NAN);
-      }
-      t.end_row();
-    }
-    h5::write_text_atomic(app.output("ensemble_load_time.csv").string(), t.text());
-  }
-  double seconds = 0.;
-  for (const auto& f : found) seconds += f.seconds;
+  const EnsembleGather g = gather_ensemble(folder, up);
+  const auto& names = g.measures;
+  const auto& stats = g.stats;
+  const auto& missing = g.missing;
+  const bool have_naive = g.have_naive;
+  const std::size_t M = names.size(), n = g.found;
+  const double seconds = g.seconds;
   std::vector<std::string> measures, missing_json;
   for (std::size_t j = 0; j < M; ++j)
     measures.push_back(json_object({{"name", json_string(names[j].name)},
@@ -325,7 +118,7 @@ void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi
                                     {"mean", json_number(stats[j].mean)},
                                     {"sd", json_number(stats[j].sd)},
                                     {"ci95_half_width", json_number(stats[j].ci95)},
-                                    {"naive", json_number(have_naive ? naive.values[j] : NAN)}}));
+                                    {"naive", json_number(g.naive[j])}}));
   for (const auto& m : missing) missing_json.push_back(json_string(m));
   h5::write_text_atomic(
       app.output("summary.json").string(),
@@ -359,10 +152,10 @@ void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi
   md << "\n| measure | units | n | ensemble mean | 95 % CI of the mean | SD | naive run | "
         "(naive - mean) / s.e. |\n|---|---|---|---|---|---|---|---|\n";
   for (std::size_t j = 0; j < M; ++j) {
-    const double nv = have_naive ? naive.values[j] : NAN;
+    const double nv = g.naive[j];
     md << "| " << names[j].name << " | " << names[j].units << " | " << stats[j].n << " | "
        << fmt(stats[j].mean) << " | ± " << fmt(stats[j].ci95) << " | " << fmt(stats[j].sd) << " | "
-       << fmt(nv) << " | " << fmt(in_se(nv, stats[j])) << " |\n";
+       << fmt(nv) << " | " << fmt(naive_minus_mean_in_se(nv, stats[j])) << " |\n";
   }
   md << "\nA naive value more than about 2 standard errors from the ensemble mean says that the "
         "averaged properties do not give the averaged response for that measure (the paper's "

@@ -168,16 +168,6 @@ void write_crack_tips(const App& app, const Setup& su, const SpecimenRun& run) {
 
 } // namespace
 
-double peak_magnitude(const std::vector<double>& data, std::size_t samples, std::size_t stride,
-                      std::size_t offset) {
-  double peak = 0.;
-  for (std::size_t s = 0; s < samples; ++s) {
-    const double* v = data.data() + s * stride + offset;
-    peak = std::max(peak, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
-  }
-  return peak;
-}
-
 void write_user_problem_outputs(const App& app, const Setup& su, const SpecimenRun& run,
                                 int ranks) {
   write_tables(app, su, run);

@@ -36,22 +36,10 @@ double peak_rss_mb_over_ranks() {
 }
 
 SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& mpi,
-                             const std::string& signature, const SpecimenJob& job) {
-  // an ensemble's realization: this rank alone, quiet, no snapshots or checkpoint
-  const bool root = job.single_run && mpi.rank() == 0;
-  SpecimenProblem p;
-  p.bodies = su.user.bodies;
-  p.boundaries = su.user.boundaries;
-  p.loads = su.user.loads;
-  p.cracks = su.user.cracks;
-  p.points = su.user.points;
-  p.planes = su.user.planes;
-  p.history_samples = su.user.history_samples;
-  p.options = su.problem.options;
-  p.end_time = su.problem.end_time;
-  p.field_times = su.output_times; // (an ensemble's runs: the crack at these times)
-  p.max_energy_growth = su.problem.max_energy_growth;
-  p.energy_interval = su.energy_interval;
+                             const std::string& signature) {
+  const bool root = mpi.rank() == 0;
+  const ProblemRunSetup setup = problem_run_setup(su);
+  const SpecimenProblem p = specimen_problem(setup);
   SpecimenRun run;
   std::unique_ptr<Progress> prog;
   bool resumed = false;
@@ -76,51 +64,24 @@ SpecimenRun run_user_problem(const App& app, const Setup& su, const MpiSession& 
       prog = std::make_unique<Progress>("impact", total);
     }
   };
-  if (job.single_run)
-    obs.field = [&](const System& sys, std::size_t index) { write_snapshot(app, sys, index); };
+  obs.field = [&](const System& sys, std::size_t index) { write_snapshot(app, sys, index); };
   obs.step = [&](const System& sys) {
     if (prog) prog->update(sys.steps_done());
-    if (job.single_run && su.kill_after && !resumed && sys.steps_done() == su.kill_after)
-      kill(getpid(), SIGKILL);
+    if (su.kill_after && !resumed && sys.steps_done() == su.kill_after) kill(getpid(), SIGKILL);
   };
-  ImpactControl ctl;
-  if (job.single_run) {
-    ctl = checkpoint_control(app, su, signature);
-    run.checkpoint_path = ctl.checkpoint_path;
-    if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
-  }
+  ImpactControl ctl = checkpoint_control(app, su, signature);
+  run.checkpoint_path = ctl.checkpoint_path;
+  if (mpi.ranks() > 1) ctl.domain = MPI_COMM_WORLD;
   try {
-    // the bodies' heterogeneity (before the pre-cracks): realization r of problem/seed, or every
-    // random property at its mean (the naive run: Strategy 2, eqs. (31)-(32))
-    std::vector<std::unique_ptr<HeterogeneitySampler>> own;
-    auto& samplers = job.samplers ? *job.samplers : own;
-    const auto prepare = [&](System& sys) {
-      for (std::size_t b = 0; b < su.user.label_materials.size(); ++b)
-        if (!su.user.label_materials[b].empty())
-          apply_label_materials(sys, b, *p.bodies[b].shape, su.user.label_materials[b],
-                                "body: " + p.bodies[b].name + "/label_materials");
-      samplers.resize(su.user.heterogeneity.size());
-      for (std::size_t b = 0; b < su.user.heterogeneity.size(); ++b) {
-        const Heterogeneity& h = su.user.heterogeneity[b];
-        if (h.node_perturbation <= 0. && h.fields.empty()) continue;
-        if (job.realization < 0) {
-          const std::size_t n = std::max<std::size_t>(1, su.ensemble.realizations);
-          HeterogeneitySampler(h.naive_average(n), sys.bodies()[b], sys.options().spacing)
-              .apply(sys, b, su.user.seed, 0);
-          continue;
-        }
-        if (!samplers[b])
-          samplers[b] =
-              std::make_unique<HeterogeneitySampler>(h, sys.bodies()[b], sys.options().spacing);
-        samplers[b]->apply(sys, b, su.user.seed, std::uint64_t(job.realization));
-      }
-    };
-    run.result = run_specimen(p, prepare, obs, ctl);
+    // the bodies' heterogeneity (before the pre-cracks): realization 0 of problem/seed
+    BodySamplers samplers;
+    run.result = run_specimen(
+        p, [&](System& sys) { prepare_bodies(sys, setup, 0, samplers); }, obs, ctl);
   } catch (const InvalidParameter& e) { // named by the library: the section's entry
     throw e.renamed(problem_entry(su.user, e.parameter()));
   }
   if (prog) prog->finish();
-  if (job.single_run) run.peak_rss_mb_ranks = peak_rss_mb_over_ranks(); // (collective)
+  run.peak_rss_mb_ranks = peak_rss_mb_over_ranks(); // (collective)
   for (std::size_t k = 0; k < run.result.field_times.size(); ++k)
     run.snapshots.emplace_back(k, run.result.field_times[k]);
   return run;

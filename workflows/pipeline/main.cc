@@ -448,9 +448,11 @@ std::string extra_report(const StudyContext& ctx, const std::vector<StudyRow>& r
   // the study table has no naive run for the bound-field cases (their naive counterparts are the
   // Voigt and Reuss cases), so the ensemble - naive differences are given here: K^t against
   // Reuss, K^d against Voigt, with the ensemble's 95 % half-width
-  md << "| L | impact speed [m/s] | wave speed, t fields (K^t, G^t) | d fields (K^d, G^d) | "
-        "naive Reuss | naive Voigt | t − Reuss | d − Voigt | Reuss <= t <= d <= Voigt |\n"
-        "|---|---|---|---|---|---|---|---|---|\n";
+  // (no rows: a study on a problem file, whose measures are the specimen's, not wave speeds)
+  if (!rows.empty())
+    md << "| L | impact speed [m/s] | wave speed, t fields (K^t, G^t) | d fields (K^d, G^d) | "
+          "naive Reuss | naive Voigt | t − Reuss | d − Voigt | Reuss <= t <= d <= Voigt |\n"
+          "|---|---|---|---|---|---|---|---|---|\n";
   for (double L : state.sizes)
     for (const auto& [key, val] : w) {
       if (key.first != "bound_Kd_L" + mm(L)) continue;

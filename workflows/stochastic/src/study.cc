@@ -160,8 +160,16 @@ StudyContext context(const StudyRun& S) {
 // the column lattice, every problem validated, then the jobs (cases x speeds x realizations,
 // and the naive runs) with their physics keys, and this job's share of them.
 void StudyRun::plan() {
-  base = parse_impact_problem(app.prm, false);
+  user_problem = has_user_problem(app.prm);
+  base = parse_impact_problem(app.prm, false, !user_problem);
   opt = parse_study(app.prm);
+  if (user_problem)
+    plan_user_problem(); // the cases' body is one of the problem file's (study_problem.cc)
+  else if (!opt.body.empty() || !opt.loading.empty())
+    throw InvalidParameter(opt.body.empty() ? "study/loading" : "study/body",
+                           opt.body.empty() ? opt.loading : opt.body,
+                           "empty for the paper's problem",
+                           "they name a body and a loading of a problem file (problem/bodies)");
   // the workflow's own parameters (the pipeline's window stage), then its cases
   if (def.prepare) def.prepare(context(*this));
   std::vector<StudyCase> all = def.cases(app.prm, base);
@@ -202,6 +210,14 @@ void StudyRun::plan() {
 
   // every (speed, end time) problem is checked now, before any folder or file is made
   for (std::size_t v = 0; v < opt.speeds.size(); ++v) {
+    if (user_problem) {
+      try {
+        specimen_problem(problem_setup(nullptr, v)).validate();
+      } catch (const InvalidParameter& e) {
+        throw e.renamed(problem_entry(user, e.parameter()));
+      }
+      continue;
+    }
     ImpactProblem p = base.problem;
     set_impact_speed(p, opt.speeds[v]);
     p.end_time = opt.end_times[v];
@@ -229,8 +245,10 @@ void StudyRun::plan() {
     h5::write_text_atomic(
         app.output(opt.gathers() ? "parameters.prm" : "parameters" + range_tag + ".prm").string(),
         app.resolved_parameters());
-  fs::create_directories(app.output("realizations"));
-  fs::create_directories(app.output("naive"));
+  if (!user_problem) {
+    fs::create_directories(app.output("realizations"));
+    fs::create_directories(app.output("naive"));
+  }
 
   // ---- 2. jobs --------------------------------------------------------------------------
   std::string base_sig = strip_subsections(app.resolved_parameters(), {"output", "debug", "study"});
@@ -261,8 +279,9 @@ void StudyRun::plan() {
     }
     return p;
   };
-  n_of.assign(cases.size(), 0);
-  for (std::size_t v = 0; v < opt.speeds.size(); ++v)
+  if (user_problem) plan_problem_jobs(base_sig);
+  n_of.resize(cases.size(), 0);
+  for (std::size_t v = 0; v < opt.speeds.size() && !user_problem; ++v)
     for (std::size_t c = 0; c < cases.size(); ++c) {
       if (!cases[c].runs_at(opt.speeds[v])) continue;
       const bool random = cases[c].heterogeneity.random();
@@ -321,6 +340,7 @@ void StudyRun::plan() {
 void StudyRun::run() {
   std::size_t finished_here = 0;
   const auto run_start = std::chrono::steady_clock::now();
+  std::vector<BodySamplers> problem_samplers(cases.size()); // a problem file's, per case
   for (std::size_t q = 0; q < mine.size(); ++q) {
     if (int(q % std::size_t(groups)) != group) continue;
     const Job& j = jobs[mine[q]];
@@ -329,6 +349,20 @@ void StudyRun::run() {
     if (group_comm != MPI_COMM_NULL) MPI_Bcast(&finished, 1, MPI_INT, 0, group_comm);
     if (finished) continue;
     const StudyCase& c = cases[j.c];
+    if (user_problem) { // a problem file's specimen (study_problem.cc)
+      const SpecimenResult res = run_problem_job(j, problem_samplers[j.c]);
+      ++finished_here;
+      if (opt.kill_after && finished_here == opt.kill_after && group_rank != 0)
+        kill(getpid(), SIGKILL);
+      if (group_rank != 0) continue;
+      folders.at({j.c, j.v}).write(user, j.r, res, params, opt.seed);
+      std::cerr << "[" << def.name << "] rank " << rank << ": " << c.name << ", " << opt.loading
+                << " at " << opt.speeds[j.v] << " m/s, "
+                << (j.r < 0 ? std::string("naive") : "r" + std::to_string(j.r)) << ": "
+                << fmt(res.seconds, 3) << " s" << std::endl;
+      if (opt.kill_after && finished_here == opt.kill_after) kill(getpid(), SIGKILL);
+      continue;
+    }
     const HeterogeneitySampler& smp = j.r < 0 ? *naive_samplers[j.c] : *samplers[j.c];
     AppliedHeterogeneity applied;
     MidplaneLayout mid;
@@ -380,6 +414,7 @@ void StudyRun::run() {
 // per case and speed, ensemble.h5 (+ XDMF), the CSV tables and summary.json; missing runs and
 // the revisions of the gathered ones are noted for the report.
 void StudyRun::gather() {
+  if (user_problem) return gather_problem();
   std::map<std::string, std::string> signature_of;
   for (const auto& j : jobs) signature_of[j.file] = j.signature;
 
@@ -557,7 +592,9 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
   const int rank = mpi.rank(), ranks = mpi.ranks();
   App app(def.name, def.description);
   // keyed by their inputs, reused by design
-  app.shared_subfolders = {"realizations", "naive", "effective"};
+  app.shared_subfolders = {"realizations", "naive", "effective", "cases"};
+  app.declare_named = declare_problem_sections; // a problem file: body: NAME ...
+  app.named_sections_help = problem_sections_help();
   // a job running one realization range shares the folder with the other ranges' jobs: it
   // takes a lock of its own (two jobs of one range still exclude each other)
   app.lock_name = [](ParameterHandler& prm) {
@@ -577,6 +614,7 @@ int run_study(int argc, char** argv, const StudyDefinition& def) {
     // ---- 1. parameters (every rank; nothing runs on invalid input) --------------------------
     const bool go = app.parse(argc, argv, [&](ParameterHandler& prm) {
       declare_impact_problem(prm, {.spacing = 1e-3}, false);
+      declare_problem_lists(prm);
       declare_study(prm, def);
       if (def.declare) def.declare(prm);
     });

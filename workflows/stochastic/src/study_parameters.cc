@@ -121,6 +121,17 @@ void detail::declare_study(ParameterHandler& prm, const StudyDefinition& def) {
                     "e.g. one range per job of a batch job array. The naive run and the "
                     "deterministic cases belong to the range that holds 0. Jobs with "
                     "different ranges may share one output folder at the same time.");
+  prm.declare_entry(
+      "body", "", P::Anything(),
+      "A problem file (problem/bodies, docs/problem-files.md): the body whose heterogeneity each "
+      "case sets (it declares none of its own). Empty: the problem's only body if it has one. "
+      "Must be empty for the paper's problem (the cases set the column's).");
+  prm.declare_entry(
+      "loading", "", P::Anything(),
+      "A problem file: what study/speeds set, by name: a body (its initial speed, along the "
+      "direction of its velocity in the file, +x if that is zero) or a boundary condition of "
+      "kind velocity (the magnitude of its velocity vector; its time function stays). Required "
+      "on a problem file; must be empty for the paper's problem (the impactor's speed).");
   prm.declare_entry("ranks_per_realization", "1", P::Integer(1),
                     "MPI ranks that share each run (one impact run decomposed over them, "
                     "bit-identical to one rank; for lattices too large or slow for one rank). "
@@ -192,6 +203,8 @@ detail::Options detail::parse_study(ParameterHandler& prm) {
   std::tie(o.range_begin, o.range_end) = parse_realization_range(prm.get("realization_range"));
   o.range_set = !dealii::Utilities::trim(prm.get("realization_range")).empty();
   o.stage = prm.get("stage");
+  o.body = dealii::Utilities::trim(prm.get("body"));
+  o.loading = dealii::Utilities::trim(prm.get("loading"));
   o.ranks_per_realization = int(prm.get_integer("ranks_per_realization"));
   if (o.stage == "gather" && o.range_set)
     throw InvalidParameter("study/realization_range", prm.get("realization_range"),

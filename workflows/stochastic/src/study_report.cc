@@ -128,6 +128,7 @@ void StudyRun::discretization_note(std::ostringstream& md) const {
 }
 
 void StudyRun::report() const {
+  if (user_problem) return report_problem();
   // ---- 5. report ----------------------------------------------------------------------------
   const auto& o = base.problem.options;
   std::ostringstream md;

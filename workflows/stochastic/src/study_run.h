@@ -2,6 +2,7 @@
 // Internal to periscale_stochastic: the state a study's stages share (plan, run, gather, report)
 // and the names of its files; study.cc runs the stages, study_report.cc writes report.md.
 #include "periscale/workflows/app.h"
+#include "periscale/workflows/problem_ensemble.h"
 #include "periscale/workflows/study.h"
 
 #include "periscale/peridynamics/effective_model.h"
@@ -72,6 +73,7 @@ struct Options {
   std::size_t range_begin = 0, range_end = std::numeric_limits<std::size_t>::max();
   bool range_set = false;
   std::string stage = "all";
+  std::string body, loading; // a problem file: the cases' body, what the speeds set
   bool runs() const { return stage != "gather"; }
   bool gathers() const { return stage != "run"; }
   bool in_range(long r) const {
@@ -128,9 +130,25 @@ struct StudyRun {
   std::set<std::string> revisions;  // git revisions that computed the gathered runs
   std::string field_differences_csv;
   bool figures = false;
+  // a problem file (problem/bodies; study_problem.cc): the user's problem, the body the cases
+  // set, what the speeds set (a body's initial speed or a velocity boundary condition's), and
+  // per (case, speed) its ensemble folder and gathered measures
+  bool user_problem = false;
+  UserProblem user;
+  std::size_t body = 0;
+  int loading_body = -1, loading_boundary = -1;
+  std::map<std::pair<std::size_t, std::size_t>, EnsembleFolder> folders;
+  std::map<std::pair<std::size_t, std::size_t>, EnsembleGather> problem_stats;
+  std::map<std::pair<std::size_t, std::size_t>, bool> problem_random; // any body random
 
   // the stages, in order (below)
   void plan();
+  void plan_user_problem();                            // the problem file, in plan
+  void plan_problem_jobs(const std::string& base_sig); // its jobs, in plan
+  ProblemRunSetup problem_setup(const StudyCase* c, std::size_t v) const; // case, speed index
+  peridynamics::SpecimenResult run_problem_job(const Job& j, BodySamplers& samplers);
+  void gather_problem();
+  void report_problem() const;
   void run();
   void gather();
   std::vector<EffectiveCase> effective_cases; // Strategy 3 (every rank holds them alike)
