@@ -128,10 +128,11 @@ void detail::declare_study(ParameterHandler& prm, const StudyDefinition& def) {
       "Must be empty for the paper's problem (the cases set the column's).");
   prm.declare_entry(
       "loading", "", P::Anything(),
-      "A problem file: what study/speeds set, by name: a body (its initial speed, along the "
-      "direction of its velocity in the file, +x if that is zero) or a boundary condition of "
-      "kind velocity (the magnitude of its velocity vector; its time function stays). Required "
-      "on a problem file; must be empty for the paper's problem (the impactor's speed).");
+      "A problem file: what study/speeds set, by name, a comma-separated list of bodies (their "
+      "initial speed, along the direction of their velocity in the file, +x if that is zero) "
+      "and boundary conditions of kind velocity (the magnitude of their velocity vector; their "
+      "time function stays), e.g. both platens of a Brazilian test. Required on a problem file; "
+      "must be empty for the paper's problem (the impactor's speed).");
   prm.declare_entry("ranks_per_realization", "1", P::Integer(1),
                     "MPI ranks that share each run (one impact run decomposed over them, "
                     "bit-identical to one rank; for lattices too large or slow for one rank). "

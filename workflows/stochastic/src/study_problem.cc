@@ -85,19 +85,25 @@ void StudyRun::plan_user_problem() {
                               ") or a velocity boundary condition with a non-zero velocity (" +
                               names_of(velocities) + ") of the problem, whose speed the " +
                               "entries of study/speeds set";
-  if (opt.loading.empty()) throw InvalidParameter("study/loading", "(empty)", allowed);
-  for (std::size_t b = 0; b < user.bodies.size(); ++b)
-    if (user.bodies[b].name == opt.loading) loading_body = int(b);
-  for (std::size_t c = 0; c < user.boundaries.size() && loading_body < 0; ++c)
-    if (user.boundaries[c].name == opt.loading) {
-      if (std::find(velocities.begin(), velocities.end(), opt.loading) == velocities.end())
-        throw InvalidParameter("study/loading", opt.loading, allowed,
-                               "boundary " + opt.loading +
-                                   " is not a velocity condition with a non-zero velocity");
-      loading_boundary = int(c);
-    }
-  if (loading_body < 0 && loading_boundary < 0)
-    throw InvalidParameter("study/loading", opt.loading, allowed);
+  const auto loads = dealii::Utilities::split_string_list(opt.loading, ',');
+  if (loads.empty() || opt.loading.empty())
+    throw InvalidParameter("study/loading", "(empty)", allowed);
+  require_distinct("study/loading", loads);
+  for (const auto& name : loads) {
+    const std::size_t before = loading_bodies.size() + loading_boundaries.size();
+    for (std::size_t b = 0; b < user.bodies.size(); ++b)
+      if (user.bodies[b].name == name) loading_bodies.push_back(b);
+    for (std::size_t c = 0; c < user.boundaries.size(); ++c)
+      if (user.boundaries[c].name == name) {
+        if (std::find(velocities.begin(), velocities.end(), name) == velocities.end())
+          throw InvalidParameter("study/loading", opt.loading, allowed,
+                                 "boundary " + name +
+                                     " is not a velocity condition with a non-zero velocity");
+        loading_boundaries.push_back(c);
+      }
+    if (loading_bodies.size() + loading_boundaries.size() == before)
+      throw InvalidParameter("study/loading", opt.loading, allowed, name + " is neither");
+  }
   if (app.origin("problem/seed") != "default")
     throw InvalidParameter("problem/seed", app.value_of("problem/seed"), "its default",
                            "a study's realization r is drawn from (study/seed, r): set that");
@@ -122,14 +128,15 @@ ProblemRunSetup StudyRun::problem_setup(const StudyCase* c, std::size_t v) const
   s.max_energy_growth = base.problem.max_energy_growth;
   s.realizations = opt.realizations;
   const double speed = opt.speeds[v];
-  if (loading_body >= 0) {
-    auto& u = s.problem.bodies[std::size_t(loading_body)].velocity;
+  for (std::size_t b : loading_bodies) {
+    auto& u = s.problem.bodies[b].velocity;
     const double n = norm3(u);
     const std::array<double, 3> dir = n > 0. ? std::array<double, 3>{u[0] / n, u[1] / n, u[2] / n}
                                              : std::array<double, 3>{1., 0., 0.};
     for (int a = 0; a < 3; ++a) u[a] = speed * dir[a];
-  } else if (loading_boundary >= 0) {
-    auto& u = s.problem.boundaries[std::size_t(loading_boundary)].value;
+  }
+  for (std::size_t c : loading_boundaries) {
+    auto& u = s.problem.boundaries[c].value;
     const double n = norm3(u);
     for (int a = 0; a < 3; ++a) u[a] *= speed / n;
   }
@@ -236,10 +243,9 @@ void StudyRun::report_problem() const {
      << (app.input_file().empty() ? "the command line" : app.input_file())
      << " (parameters.prm has every value), with study/speeds setting the speed of **"
      << opt.loading << "** ("
-     << (loading_body >= 0 ? "a body's initial speed"
-                           : "a velocity "
-                             "boundary "
-                             "condition")
+     << (loading_boundaries.empty()  ? "initial speed"
+         : loading_bodies.empty() ? "velocity boundary condition"
+                                  : "initial speeds and velocity boundary conditions")
      << "). For each case and speed: the ensemble of the specimen's responses over realizations "
         "of the case's heterogeneity (realization r seeded by (study/seed = "
      << opt.seed

@@ -136,7 +136,7 @@ struct StudyRun {
   bool user_problem = false;
   UserProblem user;
   std::size_t body = 0;
-  int loading_body = -1, loading_boundary = -1;
+  std::vector<std::size_t> loading_bodies, loading_boundaries;
   std::map<std::pair<std::size_t, std::size_t>, EnsembleFolder> folders;
   std::map<std::pair<std::size_t, std::size_t>, EnsembleGather> problem_stats;
   std::map<std::pair<std::size_t, std::size_t>, bool> problem_random; // any body random
