@@ -84,6 +84,71 @@ LongWaveExpansion long_wave_expansion(const Stencil& s, double h, double delta, 
   return e;
 }
 
+std::optional<BodyClash> bodies_too_close(const std::vector<BodySpec>& in, double h) {
+  struct Box {
+    std::array<double, 3> corner;
+    std::array<long long, 3> n;
+    const Shape* shape;
+  };
+  std::vector<Box> box;
+  for (const auto& spec : in) {
+    const BodySpec s = with_bounding_box(spec);
+    Box b{s.corner, {}, spec.shape ? &*spec.shape : nullptr};
+    for (int a = 0; a < 3; ++a) b.n[a] = std::max<long long>(1, std::llround(s.size[a] / h));
+    box.push_back(b);
+  }
+  // node (i, j, k) of a box sits at the cell centre corner + (i + 1/2) h; present: in the shape
+  const auto position = [h](const Box& b, const std::array<long long, 3>& q) {
+    return std::array<double, 3>{b.corner[0] + (double(q[0]) + 0.5) * h,
+                                 b.corner[1] + (double(q[1]) + 0.5) * h,
+                                 b.corner[2] + (double(q[2]) + 0.5) * h};
+  };
+  const auto present = [](const Box& b, const std::array<double, 3>& x) {
+    return !b.shape || contains(*b.shape, x);
+  };
+  for (std::size_t c = 1; c < box.size(); ++c)
+    for (std::size_t a = 0; a < c; ++a) {
+      const Box &A = box[a], &C = box[c];
+      // C's nodes within one spacing of A's box (the others cannot come closer than h)
+      std::array<long long, 3> lo{}, hi{};
+      bool any = true;
+      for (int d = 0; d < 3; ++d) {
+        const double from = A.corner[d] - h, to = A.corner[d] + double(A.n[d]) * h + h;
+        lo[d] = std::max(0LL, (long long)std::floor((from - C.corner[d]) / h - 0.5));
+        hi[d] = std::min(C.n[d] - 1, (long long)std::ceil((to - C.corner[d]) / h - 0.5));
+        any = any && lo[d] <= hi[d];
+      }
+      if (!any) continue;
+      std::optional<BodyClash> worst;
+      for (long long i = lo[0]; i <= hi[0]; ++i)
+        for (long long j = lo[1]; j <= hi[1]; ++j)
+          for (long long k = lo[2]; k <= hi[2]; ++k) {
+            const auto x = position(C, {i, j, k});
+            if (!present(C, x)) continue;
+            // A's nodes about x: the cell holding it and its neighbours
+            std::array<long long, 3> q{};
+            for (int d = 0; d < 3; ++d)
+              q[d] = (long long)std::floor((x[d] - A.corner[d]) / h - 0.5);
+            for (long long di = -1; di <= 2; ++di)
+              for (long long dj = -1; dj <= 2; ++dj)
+                for (long long dk = -1; dk <= 2; ++dk) {
+                  const std::array<long long, 3> p{q[0] + di, q[1] + dj, q[2] + dk};
+                  if (p[0] < 0 || p[1] < 0 || p[2] < 0 || p[0] >= A.n[0] || p[1] >= A.n[1] ||
+                      p[2] >= A.n[2])
+                    continue;
+                  const auto y = position(A, p);
+                  const double r =
+                      std::sqrt((x[0] - y[0]) * (x[0] - y[0]) + (x[1] - y[1]) * (x[1] - y[1]) +
+                                (x[2] - y[2]) * (x[2] - y[2]));
+                  if (r >= 0.99 * h || (worst && r >= worst->distance) || !present(A, y)) continue;
+                  worst = BodyClash{c, a, r};
+                }
+          }
+      if (worst) return worst;
+    }
+  return std::nullopt;
+}
+
 Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_factor,
                  PartialVolume pv)
     : spacing_(h), horizon_(horizon_factor * h), stencil_(make_stencil(h, horizon_factor, pv)) {
@@ -92,10 +157,8 @@ Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_fa
     throw InvalidParameter("System(bodies)", std::to_string(specs.size()), "<= 255 bodies");
   const std::size_t K = stencil_.size();
   std::size_t total = 0;
-  std::vector<std::array<double, 3>> corners; // of the boxes (a shape's bounding box)
   for (const auto& spec : specs) {
     const BodySpec s = with_bounding_box(spec);
-    corners.push_back(s.corner);
     s.material.validate(s.name);
     BodyLattice b;
     b.name = s.name;
@@ -114,22 +177,14 @@ Lattice::Lattice(const std::vector<BodySpec>& specs, double h, double horizon_fa
     body_n_.insert(body_n_.end(), b.n.begin(), b.n.end());
     bodies_.push_back(b);
   }
-  // Bodies must not overlap: the boxes their lattices fill (n cells of h from the corner; n is
-  // rounded, so this may exceed the nominal size), with a tolerance of a hundredth of a spacing.
-  for (std::size_t a = 0; a < specs.size(); ++a)
-    for (std::size_t c = a + 1; c < specs.size(); ++c) {
-      bool overlap = true;
-      for (int d = 0; d < 3; ++d) {
-        const double ca = corners[a][d], cc = corners[c][d];
-        const double lo = std::max(ca, cc);
-        const double hi =
-            std::min(ca + double(bodies_[a].n[d]) * h, cc + double(bodies_[c].n[d]) * h);
-        if (hi - lo <= 0.01 * h) overlap = false;
-      }
-      if (overlap)
-        throw InvalidParameter("geometry/" + specs[c].name + "/corner", "overlaps " + specs[a].name,
-                               "bodies whose boxes do not overlap");
-    }
+  // Bodies must not overlap: their present nodes at least 0.99 h apart (bodies_too_close).
+  if (const auto clash = bodies_too_close(specs, h))
+    throw InvalidParameter(
+        specs[clash->body].shape ? specs[clash->body].name + "/shape"
+                                 : "geometry/" + specs[clash->body].name + "/corner",
+        "overlaps " + specs[clash->other].name, "bodies whose nodes lie at least one spacing apart",
+        "two of their nodes are " + format_double(clash->distance) +
+            " m apart, h = " + format_double(h) + " m");
   if (total * K > std::size_t(std::numeric_limits<std::uint32_t>::max()) * 4)
     throw InvalidParameter("discretization/spacing", format_double(h), "a coarser lattice",
                            "too many bonds");

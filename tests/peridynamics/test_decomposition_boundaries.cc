@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <vector>
 
@@ -75,4 +77,45 @@ TEST(Decomposition, ShapedBodiesUnderBoundaryConditionsGiveTheOneRankState) {
   EXPECT_EQ(ea.contact, eb.contact);
   const auto R = one->boundary_reactions();
   EXPECT_GT(R[0][0], 0.); // the push drives the bar along +x
+}
+
+// A body inside another's box (a steel sphere in a spherical cavity of a granite cube, their
+// boxes overlapping) flying into the cavity's wall: any number of ranks gives the one-rank state
+// bit for bit, and with no boundary condition the total momentum stays the sphere's initial one
+// (conservation; contact and bonds are pairwise) to round-off.
+TEST(Decomposition, BodyInsideAnothersCavityGivesTheOneRankStateAndKeepsMomentum) {
+  auto make = [](MPI_Comm comm) {
+    BodySpec cube;
+    cube.name = "cube";
+    cube.material = Material::westerly_granite();
+    cube.shape = Shape::difference(Shape::box({0., 0., 0.}, {12e-3, 12e-3, 12e-3}),
+                                   {Shape::sphere({6e-3, 6e-3, 6e-3}, 4e-3)});
+    BodySpec ball;
+    ball.name = "ball";
+    ball.material = Material::steel_4340();
+    ball.shape = Shape::sphere({6e-3, 6e-3, 6e-3}, 2.6e-3);
+    ball.velocity = {300., 0., 0.};
+    SolverOptions o = options(BondModel::elastic_brittle);
+    o.contact.enabled = true;
+    auto s = std::make_unique<System>(std::vector<BodySpec>{cube, ball}, o);
+    if (comm != MPI_COMM_NULL) s->distribute(comm);
+    s->finalize();
+    return s;
+  };
+  const auto one = make(MPI_COMM_NULL), many = make(MPI_COMM_WORLD);
+  const auto p0 = one->momentum();
+  const double k0 = one->energies().kinetic;
+  double peak_contact = 0.;
+  ASSERT_GT(p0[0], 0.);
+  for (int n = 0; n < 120; ++n) { // the gap closes after about 2 us, the sphere is back by 12
+    one->step();
+    many->step();
+    if (n % 10 == 9) peak_contact = std::max(peak_contact, one->energies().contact);
+  }
+  EXPECT_EQ(many->state_hash(), one->state_hash());
+  const Energies e = one->energies(), em = many->energies();
+  EXPECT_GT(peak_contact, 0.03 * k0); // the sphere has hit the wall (and bounced back)
+  EXPECT_EQ(e.kinetic, em.kinetic);
+  const auto p = many->momentum();
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(p[a], p0[a], 1e-9 * std::abs(p0[0])) << a;
 }

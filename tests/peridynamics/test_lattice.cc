@@ -2,16 +2,19 @@
 // counts over the stencil, and the recomputed reference positions against the perturbed arrays.
 #include "periscale/peridynamics/lattice.h"
 
+#include "periscale/core/errors.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 using namespace periscale::peridynamics;
 
 namespace {
-BodySpec box(const char* name, std::array<double, 3> corner, std::array<double, 3> size) {
+BodySpec box(const std::string& name, std::array<double, 3> corner, std::array<double, 3> size) {
   BodySpec b;
   b.name = name;
   b.corner = corner;
@@ -107,4 +110,51 @@ TEST(Lattice, ReferencePositionReplaysThePerturbationsBitForBit) {
   }
   EXPECT_GT(moved_twice, 0u); // the second perturbation did move body 1's nodes
   EXPECT_TRUE(lat.perturbed());
+}
+
+// Bodies may share a box (a sphere in another body's hole) as long as their nodes stay a
+// spacing apart; the check finds the closest pair by brute force over both lattices.
+TEST(Lattice, NestedBodiesAreRefusedExactlyWhenTheirNodesComeCloserThanASpacing) {
+  const double h = 1e-3;
+  BodySpec cube;
+  cube.name = "cube";
+  cube.shape = Shape::difference(Shape::box({0., 0., 0.}, {12e-3, 12e-3, 12e-3}),
+                                 {Shape::sphere({6e-3, 6e-3, 6e-3}, 4e-3)});
+  // the brute-force closest distance between present nodes of the two bodies
+  const auto closest = [&](const std::vector<BodySpec>& specs) {
+    const Lattice lat(specs, h, 3., PartialVolume::linear);
+    double best = 1e300;
+    for (std::size_t i = 0; i < lat.size(); ++i)
+      for (std::size_t j = 0; j < lat.size(); ++j) {
+        if (!lat.active(i) || !lat.active(j) || lat.body_of(i) != 0 || lat.body_of(j) != 1)
+          continue;
+        const auto x = lat.lattice_position(i), y = lat.lattice_position(j);
+        best = std::min(best, std::hypot(x[0] - y[0], x[1] - y[1], x[2] - y[2]));
+      }
+    return best;
+  };
+  for (const double r : {2.9e-3, 2.6e-3}) { // a gap, and a wider one
+    BodySpec ball;
+    ball.name = "ball";
+    ball.shape = Shape::sphere({6e-3, 6e-3, 6e-3}, r);
+    EXPECT_FALSE(bodies_too_close({cube, ball}, h)) << r;
+    EXPECT_GE(closest({cube, ball}), 0.99 * h) << r;
+  }
+  BodySpec big;
+  big.name = "ball";
+  big.shape = Shape::sphere({6.3e-3, 6e-3, 6e-3}, 3.6e-3); // off centre: touches the wall
+  const auto clash = bodies_too_close({cube, big}, h);
+  ASSERT_TRUE(clash);
+  EXPECT_EQ(clash->body, 1u);
+  EXPECT_EQ(clash->other, 0u);
+  EXPECT_LT(clash->distance, 0.99 * h);
+  EXPECT_THROW(Lattice({cube, big}, h, 3., PartialVolume::linear), periscale::InvalidParameter);
+  // two plain boxes that overlap, and two a spacing apart (the paper's impactor and column)
+  BodySpec a, b;
+  a.size = {4e-3, 4e-3, 4e-3};
+  b.corner = {2e-3, 0., 0.};
+  b.size = {4e-3, 4e-3, 4e-3};
+  EXPECT_TRUE(bodies_too_close({a, b}, h));
+  b.corner = {4e-3, 0., 0.};
+  EXPECT_FALSE(bodies_too_close({a, b}, h));
 }

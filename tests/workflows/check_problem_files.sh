@@ -220,6 +220,30 @@ end"
   set centre = 0.005, 0.005, 0.003
 end"
   expect_error overlap "body: ball/shape" "overlaps body plate"
+  # a body inside another's box, in its hole with a gap of more than a spacing: accepted, and
+  # 2 ranks give the 1-rank state (nested boxes, a boundary condition on the outer body)
+  base nested "set shapes = slab, pit" "subsection shape: slab
+  set shape = box
+  set corner = 0, 0, 0
+  set size = 0.012, 0.012, 0.008
+end
+subsection shape: pit
+  set shape = sphere
+  set centre = 0.006, 0.006, 0.008
+  set radius = 0.0045
+end
+subsection body: plate
+  set shape = difference
+  set parts = slab, pit
+end
+subsection body: ball
+  set centre = 0.006, 0.006, 0.0075
+  set radius = 0.0025
+end"
+  "$bin/impact" nested.prm --output nested >nested.log 2>&1 || fail "nested bodies: $(tail -3 nested.log)"
+  "$mpiexec" --oversubscribe -np 2 "$bin/impact" nested.prm --output nested2 --set solver/threads=1 \
+    >nested2.log 2>&1 || fail "nested bodies on 2 ranks: $(tail -3 nested2.log)"
+  [[ $(hash_of nested2) == $(hash_of nested) ]] || fail "nested: 2-rank state hash differs"
   base too_small "" "subsection body: ball
   set radius = 0.0001
 end"

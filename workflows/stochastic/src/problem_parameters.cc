@@ -571,22 +571,16 @@ UserProblem parse_sections(Reader& r, const std::filesystem::path&) {
     up.bodies.push_back(parse_body(r, n, h));
   }
   for (const auto& n : names["shape"]) r.named_shape(n, "problem/shapes"); // each checked
-  // bodies whose lattice boxes overlap (n = round(size / h) cells from the corner) are refused
-  // here, naming both: a body's nodes fill its own box
-  const auto box_of = [&](const BodySpec& b) { return lattice_box(b, h); };
-  for (std::size_t a = 0; a < up.bodies.size(); ++a)
-    for (std::size_t c = a + 1; c < up.bodies.size(); ++c) {
-      const auto A = box_of(up.bodies[a]), C = box_of(up.bodies[c]);
-      bool overlap = true;
-      for (int d = 0; d < 3; ++d)
-        if (std::min(A[1][d], C[1][d]) - std::max(A[0][d], C[0][d]) <= 0.01 * h) overlap = false;
-      if (overlap)
-        throw InvalidParameter(
-            section("body", up.bodies[c].name) + "/shape", "overlaps body " + up.bodies[a].name,
-            "bodies whose lattice boxes do not overlap",
-            "each body fills the lattice of its bounding box (rounded to whole spacings of " +
-                format_double(h) + " m)");
-    }
+  // bodies whose nodes come closer than a spacing are refused here, naming both; their boxes
+  // may overlap (a sphere in a hole): each body fills its own box, its nodes inside its shape
+  if (const auto clash = bodies_too_close(up.bodies, h))
+    throw InvalidParameter(section("body", up.bodies[clash->body].name) + "/shape",
+                           "overlaps body " + up.bodies[clash->other].name,
+                           "bodies whose nodes lie at least one spacing apart",
+                           "two of their nodes are " + format_double(clash->distance) +
+                               " m apart at the spacing " + format_double(h) +
+                               " m (a body's nodes: the cell centres of its bounding box, "
+                               "rounded to whole spacings, inside its shape)");
   for (const auto& n : names["boundary"]) parse_boundary(r, n, up, h);
   for (const auto& n : names["crack"]) up.cracks.push_back(parse_crack(r, n));
   for (const auto& n : names["probe"]) parse_probe(r, n, up);

@@ -243,9 +243,9 @@ void StudyRun::report_problem() const {
      << (app.input_file().empty() ? "the command line" : app.input_file())
      << " (parameters.prm has every value), with study/speeds setting the speed of **"
      << opt.loading << "** ("
-     << (loading_boundaries.empty()  ? "initial speed"
-         : loading_bodies.empty() ? "velocity boundary condition"
-                                  : "initial speeds and velocity boundary conditions")
+     << (loading_boundaries.empty() ? "initial speed"
+         : loading_bodies.empty()   ? "velocity boundary condition"
+                                    : "initial speeds and velocity boundary conditions")
      << "). For each case and speed: the ensemble of the specimen's responses over realizations "
         "of the case's heterogeneity (realization r seeded by (study/seed = "
      << opt.seed

@@ -101,6 +101,17 @@ struct NodePerturbation {
   int body = -1; // -1: every body
 };
 
+// Bodies may share space (a sphere in another body's hole, an inclusion in a cavity): each fills
+// its own lattice box, the boxes may overlap, but the present nodes of two bodies (those inside
+// their shapes) must lie at least 0.99 h apart, as facing nodes of neighbouring boxes do. The
+// first body (in order) whose nodes come closer to an earlier one's: {that body, the earlier
+// one, the distance [m]}; none: nullopt. Costs a look at the nodes where the boxes overlap.
+struct BodyClash {
+  std::size_t body = 0, other = 0;
+  double distance = 0.; // [m]
+};
+std::optional<BodyClash> bodies_too_close(const std::vector<BodySpec>& specs, double h);
+
 class Lattice {
 public:
   // The bodies' boxes must not overlap; sizes are rounded to whole spacings. A body with a shape
