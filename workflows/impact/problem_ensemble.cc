@@ -157,14 +157,7 @@ void run_problem_ensemble(const App& app, const Setup& su, const MpiSession& mpi
        << fmt(stats[j].mean) << " | ± " << fmt(stats[j].ci95) << " | " << fmt(stats[j].sd) << " | "
        << fmt(nv) << " | " << fmt(naive_minus_mean_in_se(nv, stats[j])) << " |\n";
   }
-  md << "\nA naive value more than about 2 standard errors from the ensemble mean says that the "
-        "averaged properties do not give the averaged response for that measure (the paper's "
-        "question, Sec. 5.2).\n\n";
-  if (!missing.empty()) {
-    md << "Missing (not finished yet, or by another job's range): ";
-    for (std::size_t k = 0; k < missing.size(); ++k) md << (k ? ", " : "") << missing[k];
-    md << "\n\n";
-  }
+  md << "\n" << ensemble_report_notes(missing);
   md << "- " << fmt(n ? seconds / double(n) : NAN) << " s per realization\n\n"
      << "Files: ensemble.csv (every realization's measures), ensemble_summary.csv (mean, SD, CI, "
         "naive), ensemble_load_time.csv (mean |reaction| of each condition with its 95 % band "

@@ -211,6 +211,19 @@ void EnsembleFolder::write(const UserProblem& up, long r, const SpecimenResult& 
   f.commit();
 }
 
+std::string ensemble_report_notes(const std::vector<std::string>& missing) {
+  std::ostringstream md;
+  md << "A naive value more than about 2 standard errors from the ensemble mean says that the "
+        "averaged properties do not give the averaged response for that measure (the paper's "
+        "question, Sec. 5.2).\n\n";
+  if (!missing.empty()) {
+    md << "Missing (not finished yet, or by another job's range): ";
+    for (std::size_t k = 0; k < missing.size(); ++k) md << (k ? ", " : "") << missing[k];
+    md << "\n\n";
+  }
+  return md.str();
+}
+
 double naive_minus_mean_in_se(double naive, const randomfields::EnsembleSummary& s) {
   return s.stderr > 0. ? (naive - s.mean) / s.stderr : NAN;
 }

@@ -278,14 +278,7 @@ void StudyRun::report_problem() const {
   }
   // the workflow's own stage (the pipeline's windows), without the paper's wave-speed rows
   if (def.extra_report) md << def.extra_report(context(*this), {});
-  md << "A naive value more than about 2 standard errors from the ensemble mean says that the "
-        "averaged properties do not give the averaged response for that measure (the paper's "
-        "question, Sec. 5.2).\n\n";
-  if (!missing.empty()) {
-    md << "Missing (not finished yet, or by another job's range): ";
-    for (std::size_t k = 0; k < missing.size(); ++k) md << (k ? ", " : "") << missing[k];
-    md << "\n\n";
-  }
+  md << ensemble_report_notes(missing);
   md << "Files: table.csv (every case, speed and measure), summary.json, and per case and speed "
         "cases/<case>_v<speed>/: ensemble.csv (every realization's measures), "
         "ensemble_summary.csv, ensemble_load_time.csv (mean |reaction| of each boundary "

@@ -88,6 +88,8 @@ struct EnsembleGather {
 // planned because every realization is the same run: realization 0 stands for it.
 EnsembleGather gather_ensemble(const EnsembleFolder& folder, const UserProblem& up,
                                bool deterministic_naive = false);
+// report.md's reading of (naive - mean) / s.e. and the list of missing runs (Markdown)
+std::string ensemble_report_notes(const std::vector<std::string>& missing);
 // (naive - mean) / stderr; NaN where the ensemble does not vary
 double naive_minus_mean_in_se(double naive, const randomfields::EnsembleSummary& s);
 
