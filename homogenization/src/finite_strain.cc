@@ -148,12 +148,17 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
         st = s0;
         // the smallest increment allowed: the step / 2^max_step_halvings
         if (std::abs(h) * 0.5 <
-            std::abs(full) * std::ldexp(1., -o.max_step_halvings) * (1. - 1e-12))
-          throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps),
-                                 "more load steps: " + e.what + " (stretch " +
-                                     format_double(s0.lam) + " -> " + format_double(target) +
-                                     ", the increment already the step / 2^" +
-                                     std::to_string(o.max_step_halvings) + ")");
+            std::abs(full) * std::ldexp(1., -o.max_step_halvings) * (1. - 1e-12)) {
+          const std::string why = e.what + " (stretch " + format_double(s0.lam) + " -> " +
+                                  format_double(target) + ", the increment already the step / 2^" +
+                                  std::to_string(o.max_step_halvings) + ")";
+          if (o.stop_on_failure)
+            throw InvalidParameter("finite_strain/load_steps", std::to_string(o.load_steps),
+                                   "more load steps: " + why);
+          r.failure = why;
+          r.failed_at_stretch = s0.lam;
+          break;
+        }
         h *= 0.5;
         continue;
       }
@@ -161,6 +166,17 @@ StretchResponse run(Window<dim>& w, BoundaryCondition bc, const FiniteStrainOpti
       work += Pbar * (target - s0.lam);
       ++increments;
       h = std::abs(2. * h) <= std::abs(full) ? 2. * h : full; // grow back after a cut
+    }
+    if (!r.failure.empty()) { // this step and the rest not reached: NaN
+      for (int q = k; q <= o.load_steps; ++q) {
+        r.stretch.push_back(1. + q * dl);
+        for (auto* v : {&r.nominal_stress, &r.lateral_stretch, &r.lateral_stretch_z, &r.energy,
+                        &r.hill_mandel})
+          v->push_back(NAN);
+        r.newton_iterations.push_back(q == k ? its : 0);
+        r.increments.push_back(q == k ? increments : 0);
+      }
+      break;
     }
     r.stretch.push_back(goal);
     r.nominal_stress.push_back(Pbar);

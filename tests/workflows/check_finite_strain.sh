@@ -179,4 +179,41 @@ PY
 "$B" --set microstructure/matrix_model=ogden_coupled --set "microstructure/matrix_ogden_mu=1e9,2e8" \
   --set microstructure/matrix_ogden_alpha=2 --output "$work/bad_og" >"$work/bad_og.log" 2>&1 && fail "mismatched Ogden lists accepted"
 grep -q "microstructure/matrix_ogden_alpha" "$work/bad_og.log" || fail "Ogden error does not name the parameter: $(cat "$work/bad_og.log")"
+# 8. a window that cannot converge does not end the ensemble (finite_strain/stop_on_failure =
+#    false, the default): compression to 0.6 in 2 steps without step halving fails in some
+#    windows; the run completes, each failure is logged with its window and stretch, the table
+#    keeps the windows that reached each step (its `windows` column counts them, the means are
+#    theirs) and the report counts the others; with stop_on_failure = true the run stops naming
+#    the step's parameter.
+FAIL=(--set study/deltas=1,2 --set study/realizations=3 --set microstructure/grain_pixels=5
+      --set finite_strain/load_steps=2 --set finite_strain/max_stretch=0.6
+      --set finite_strain/max_step_halvings=0 --set output/plots=false)
+OMP_NUM_THREADS=2 "$B" "${FAIL[@]}" --output "$work/fails" >"$work/fails.log" 2>&1 ||
+  fail "a failing window ended the run: $(tail -3 "$work/fails.log")"
+grep -q "stopped at lambda = " "$work/fails.log" || fail "no window failed: the test no longer tests"
+grep -q "did not reach lambda = 0.6" "$work/fails/report.md" || fail "report does not count the failures"
+/usr/bin/python3 - "$work/fails" <<'PY' || fail "statistics over the windows that reached a step"
+import csv, math, sys
+import h5py, numpy as np
+out = sys.argv[1]
+rows = list(csv.DictReader(open(out + "/table.csv")))
+f = h5py.File(out + "/windows.h5", "r")
+lam, delta = f["/stretch"][:], f["/delta"][:]
+short = 0
+for r in rows:
+    k = int(np.argmin(np.abs(lam - float(r["stretch"]))))
+    P = f[r["bc"] + "/nominal_stress"][:, k][delta == int(r["delta"])]
+    kept = P[np.isfinite(P)]
+    assert int(r["windows"]) == kept.size, (r["bc"], r["delta"], r["windows"], kept.size)
+    short += kept.size < P.size
+    if kept.size == 0:
+        assert math.isnan(float(r["nominal_stress_Pa"])), r
+    else:
+        assert abs(float(r["nominal_stress_Pa"]) / kept.mean() - 1) < 1e-8, (r, kept.mean())
+assert short > 0, "no step lost a window"
+print("failing windows: ", short, "rows with fewer than 3 windows")
+PY
+"$B" "${FAIL[@]}" --set finite_strain/stop_on_failure=true --output "$work/stops" >"$work/stops.log" 2>&1 &&
+  fail "stop_on_failure = true did not stop"
+grep -q "finite_strain/load_steps" "$work/stops.log" || fail "the stop does not name the parameter: $(tail -2 "$work/stops.log")"
 echo "finite_strain_bounds checks passed"

@@ -85,8 +85,14 @@ void declare(ParameterHandler& prm) {
                     "Equal stretch steps (responses are reported at each).");
   prm.declare_entry("max_step_halvings", "8", P::Integer(0, 30),
                     "A step whose Newton (or lateral-stretch) iteration does not converge is "
-                    "restored and cut in half, up to this many times; then the run stops naming "
-                    "the step.");
+                    "restored and cut in half, up to this many times; then what happens is "
+                    "finite_strain/stop_on_failure's.");
+  prm.declare_entry("stop_on_failure", "false", P::Bool(),
+                    "A condition of a window that does not converge past max_step_halvings: "
+                    "false, that window's response under that condition ends there (NaN for the "
+                    "steps it did not reach; the statistics of each step are over the windows "
+                    "that reached it, the report counts the others); true, the run stops with "
+                    "the error naming the step.");
   prm.declare_entry("max_newton_iterations", "30", P::Integer(1, 1000),
                     "Newton iterations an increment may take before it counts as not "
                     "converged (and is cut in half).");
@@ -221,11 +227,14 @@ Tables tables(const Solved& sv) {
       for (std::size_t k = 1; k < ns; ++k) {
         std::vector<double> Pk, Wk;
         double lat = 0., hm = 0., its_mean = 0., its_max = 0., incs_max = 0.;
+        std::size_t reached = 0; // windows that reached this step (stop_on_failure = false)
+        for (std::size_t r = 0; r < Nw; ++r) reached += std::isfinite(slot(di, r, b)[k]);
         for (std::size_t r = 0; r < Nw; ++r) {
           const double* o = slot(di, r, b);
+          if (!std::isfinite(o[k])) continue;
           Pk.push_back(o[k]);
           Wk.push_back(o[ns + k]);
-          lat += o[2 * ns + k] / double(Nw);
+          lat += o[2 * ns + k] / double(reached);
           hm = std::max(hm, o[3 * ns + k]);
           its_mean += o[4 * ns + 1 + k] / double(Nw);
           its_max = std::max(its_max, o[4 * ns + 1 + k]);
@@ -233,8 +242,9 @@ Tables tables(const Solved& sv) {
         }
         hm_max = std::max(hm_max, hm);
         const auto sp = randomfields::summarize(Pk), sw = randomfields::summarize(Wk);
-        const double pci = Nw > 1 ? sp.ci95 : NAN, wci = Nw > 1 ? sw.ci95 : NAN;
-        csv << to_string(bcs[b]) << "," << deltas[di] << "," << stretch[k] << "," << Nw << ","
+        if (reached == 0) lat = NAN;
+        const double pci = reached > 1 ? sp.ci95 : NAN, wci = reached > 1 ? sw.ci95 : NAN;
+        csv << to_string(bcs[b]) << "," << deltas[di] << "," << stretch[k] << "," << reached << ","
             << sp.mean << "," << pci << "," << sw.mean << "," << wci << "," << lat << "," << hm
             << "," << secs << "," << affine_uniaxial(stretch[k], phases, {1. - p, p}, sv.dim).energy
             << "," << affine_uniaxial(stretch[k], {naive}, {1.}, sv.dim).nominal_stress << ","
@@ -339,6 +349,24 @@ std::string report_md(const Solved& sv, const Tables& t, int ranks, bool figs) {
   const Phase naive = naive_phase(sv);
   const auto vb = affine_uniaxial(fo.max_stretch, phases, {1. - p, p}, sv.dim);
   const auto nv = affine_uniaxial(fo.max_stretch, {naive}, {1.}, sv.dim);
+  // windows whose condition stopped short (finite_strain/stop_on_failure = false)
+  std::ostringstream failed;
+  for (std::size_t b = 0; b < nb; ++b)
+    for (std::size_t di = 0; di < deltas.size(); ++di) {
+      std::size_t n = 0;
+      for (std::size_t r = 0; r < Nw; ++r) n += !std::isfinite(bc_values(sv, di, r, b)[ns - 1]);
+      if (n)
+        failed << (failed.str().empty() ? "" : "; ") << n << " of " << Nw << " under "
+               << to_string(bcs[b]) << " at delta = " << deltas[di];
+    }
+  const std::string failed_note =
+      failed.str().empty()
+          ? std::string()
+          : "Windows that did not reach lambda = " + format_double(fo.max_stretch) + ": " +
+                failed.str() +
+                " (Newton did not converge past finite_strain/max_step_halvings; the log names "
+                "each window and stretch). Their unreached steps are left out of the "
+                "statistics: table.csv's `windows` column counts the windows kept.\n\n";
   std::ostringstream md;
   md << std::setprecision(5);
   md << "# finite_strain_bounds: finite-elasticity bounds (paper Fig. 4c)\n\n"
@@ -363,6 +391,7 @@ std::string report_md(const Solved& sv, const Tables& t, int ranks, bool figs) {
      << " J/m^3). Largest Hill-Mandel residual |<P:dF> - Pbar dlambda| / |Pbar dlambda| over "
         "all windows and steps: "
      << hm_max << ".\n\n"
+     << failed_note
      << "| BC | delta | P11 [Pa] | 95 % CI | <W> [J/m^3] | 95 % CI | s per window |\n"
         "|---|---|---|---|---|---|---|\n";
   for (std::size_t b = 0; b < nb; ++b)
@@ -448,6 +477,7 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   fo.load_steps = prm.get_integer("load_steps");
   fo.max_step_halvings = prm.get_integer("max_step_halvings");
   fo.max_newton_iterations = prm.get_integer("max_newton_iterations");
+  fo.stop_on_failure = prm.get_bool("stop_on_failure");
   const std::string solver = prm.get("linear_solver");
   fo.linear_solver = solver == "direct"      ? FiniteStrainOptions::LinearSolver::direct
                      : solver == "iterative" ? FiniteStrainOptions::LinearSolver::iterative
@@ -490,6 +520,12 @@ bool run(App& app, const WindowEnsemble& ensemble, const MpiSession& mpi) {
   const auto buf = run_spread(jobs.size(), per_window, "windows", [&](std::size_t j, double* out) {
     const auto m = make(deltas[jobs[j].first], jobs[j].second);
     const auto w = solve_finite_strain_window(m, fo, bcs);
+    for (const auto& s : w.responses)
+      if (!s.failure.empty())
+        std::cerr << "[finite_strain_bounds] window delta = " << deltas[jobs[j].first] << ", r"
+                  << jobs[j].second << ": " << to_string(s.bc)
+                  << " stopped at lambda = " << s.failed_at_stretch << ": " << s.failure
+                  << std::endl;
     out[0] = m.volume_fraction(1);
     out[1] = double(w.dofs);
     for (std::size_t b = 0; b < nb; ++b) {

@@ -34,7 +34,9 @@
 #include "periscale/homogenization/apparent.h"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace periscale::homogenization {
@@ -47,6 +49,10 @@ struct FiniteStrainOptions {
   // a load step whose increment does not converge is cut in half, up to this many times (the
   // step's values are still reported at its end, with the increments it took)
   int max_step_halvings = 8;
+  // past that: true, the solve throws (InvalidParameter naming the step); false, that
+  // condition's response ends there (StretchResponse::failure, NaN for the steps not reached)
+  // and the other conditions go on, so that one hard window does not end an ensemble
+  bool stop_on_failure = true;
   // Newton's linear systems: UMFPACK (direct) or CG + AMG (iterative); automatic: direct in 2D
   // and for 3D windows of at most direct_max_dofs_3d DoFs
   enum class LinearSolver { automatic, direct, iterative } linear_solver = LinearSolver::automatic;
@@ -66,6 +72,9 @@ struct StretchResponse {
                                          // t) or Broyden (3D d) evaluations
   std::vector<int> increments;           // per step: 1, or more where the step was cut
   double seconds = 0.;
+  // why the condition stopped short of max_stretch (stop_on_failure = false; empty: it did not)
+  std::string failure;
+  double failed_at_stretch = NAN; // the last stretch it reached
 };
 
 struct FiniteStrainResult {
