@@ -2,7 +2,7 @@
 # The study workflows on a problem file (issue 35): their cases applied to one body of a
 # user-defined specimen (study/body), study/speeds given to its loading (study/loading).
 #  1. uncorrelated_heterogeneity on tests/workflows/problems/study_plate.prm (a sphere on a held
-#     plate; cases homogeneous, weibull_s0_m0.5, node_locations_perturbed, joint_oblique_0mm)
+#     plate; every case of the workflow: perturbed nodes, Weibull K and s0 fields, joints)
 #     writes the case x measure table, a report and one ensemble folder per case;
 #  2. the same study on 2 MPI ranks, and split into realization ranges 0:2 and 2:3 plus a
 #     gather, give table.csv equal to the one job's in every column but the timing;
@@ -27,7 +27,7 @@ fail() {
   echo "FAIL: $*" >&2
   exit 1
 }
-CASES=(--set study/cases=homogeneous,weibull_s0_m0.5,node_locations_perturbed,joint_oblique_0mm)
+CASES=(--set study/cases=all) # every case of the workflow on the plate
 # every column of table.csv but seconds_per_realization (the last)
 table() { grep -v '^#' "$1/table.csv" | sed 's/,[^,]*$//'; }
 
@@ -112,7 +112,7 @@ cmp "$WORK/impact/ensemble.csv" "$WORK/one/cases/weibull_s0_m0.5_v300/ensemble.c
   fail "the study's weibull_s0_m0.5 ensemble differs from the impact workflow's"
 
 # 4. the other studies
-"$BIN/density_random_field" "$PRM" --set study/cases=homogeneous,density_correlated \
+"$BIN/density_random_field" "$PRM" --set study/cases=all \
   --set study/realizations=2 --output "$WORK/density" 2>"$WORK/density.log" ||
   fail "density_random_field: $(tail -3 "$WORK/density.log")"
 grep -q '^density_correlated,' "$WORK/density/table.csv" || fail "density table"
