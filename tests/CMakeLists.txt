@@ -104,7 +104,7 @@ set_tests_properties(workflow.paraview.every_xdmf PROPERTIES SKIP_RETURN_CODE 77
 # progress lines with ETA. Its outputs are the fixture of python.outputs.
 add_test(NAME workflow.figures.style_rules
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/workflows/check_figures.sh ${PROJECT_BINARY_DIR}/bin
-          ${CMAKE_CURRENT_BINARY_DIR}/wf_figures)
+          ${CMAKE_CURRENT_BINARY_DIR}/wf_figures ${CMAKE_CURRENT_SOURCE_DIR}/workflows/problems)
 set_tests_properties(workflow.figures.style_rules PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900
   FIXTURES_SETUP wf_outputs
   PASS_REGULAR_EXPRESSION "every axis and colour bar labelled" FAIL_REGULAR_EXPRESSION "FAIL")

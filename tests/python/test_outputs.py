@@ -95,9 +95,11 @@ class Outputs(unittest.TestCase):
                 if not any(p.match(d) for names in mine for p in names):
                     missing.add("%s: %s" % (rel, d))
         columns = documented_columns()
+        # a column named by the user's sections: a `<...>` token of the docs (<probe>_tip_m)
+        named = [pattern(t) for t in columns if "<" in t and "/" not in t]
         for f in self.csv:
             for c in periscale.read_table(f).columns:
-                if c not in columns:
+                if c not in columns and not any(p.match(c) for p in named):
                     missing.add("%s: column %s" % (os.path.relpath(f, WORK), c))
         self.assertEqual(sorted(missing), [])
 

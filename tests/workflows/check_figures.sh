@@ -5,9 +5,9 @@
 # scales for heavy-tailed property fields, legends for categories, integer ticks for counts, no
 # overlapping text); a missing figure or a broken rule fails. Also: batch-log progress lines with an ETA (no TTY).
 # Skipped (77) without matplotlib/h5py in the figure interpreter.
-# Usage: check_figures.sh BIN_DIR WORK_DIR
+# Usage: check_figures.sh BIN_DIR WORK_DIR PROBLEM_DIR (tests/workflows/problems)
 set -u
-bin=$1 work=$2
+bin=$1 work=$2 problems=$3
 py=${PERISCALE_PYTHON:-/usr/bin/python3}
 "$py" -c "import matplotlib, h5py" 2> /dev/null || { echo "matplotlib/h5py missing: skipped"; exit 77; }
 rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
@@ -35,9 +35,13 @@ run study.log "$bin/uncorrelated_heterogeneity" --set discretization/spacing=2e-
 run pipeline.log "$bin/pipeline" --set discretization/spacing=2e-3 --set geometry/column_size=0.02,0.01,0.01 \
   --set geometry/impactor_size=0.004,0.01,0.01 --set microstructure/voxels_per_grain=1 \
   --set window/sizes=2e-3 --set study/realizations=2 --set study/end_times=4e-6 --output pipeline
+# a study on a problem file (tests/workflows/problems/study_plate.prm, output/plots back on)
+run problem_study.log "$bin/uncorrelated_heterogeneity" "$problems/study_plate.prm" \
+  --set output/plots=true --set study/cases=homogeneous,weibull_s0_m0.5 --output problem_study
 for f in rf2/fig3_realizations.png rf2/covariance.png impact/midplane.png impact/arrival_times.png \
   bounds/hierarchy.png perm/hierarchy.png fs/hierarchy.png study/wave_speed_convergence.png study/midplane_speed_v100.png \
-  study/tracer_velocity_v100.png study/property_fields.png pipeline/pipeline_fields.png; do
+  study/tracer_velocity_v100.png study/property_fields.png pipeline/pipeline_fields.png \
+  problem_study/load_time_v300.png problem_study/peak_reactions.png; do
   [ -s "$f" ] || { echo "FAIL: figure $f not made"; exit 1; }
 done
 n=$(find . -name '*.png' | wc -l)

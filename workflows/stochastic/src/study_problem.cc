@@ -233,6 +233,7 @@ void StudyRun::gather_problem() {
                                      {"cases", json_array(items)},
                                      {"missing_runs", json_array(m)}}) +
                             "\n");
+  if (opt.plots) figures = run_plot_script("plot_problem_study.py", {app.output_dir().string()});
 }
 
 void StudyRun::report_problem() const {
@@ -275,6 +276,15 @@ void StudyRun::report_problem() const {
          << fmt6(it->second.seconds_per_realization()) << " |\n";
     }
     md << "\n";
+  }
+  if (figures) {
+    for (double v : opt.speeds)
+      md << "![Load-time curves at " << v
+         << " m/s: ensemble mean |reaction| of each boundary condition per case with its 95 % "
+            "band, the naive run dashed](load_time_v"
+         << v << ".png)\n\n";
+    md << "![Peak reaction per case: ensemble mean with its 95 % CI against the naive "
+          "run](peak_reactions.png)\n\n";
   }
   // the workflow's own stage (the pipeline's windows), without the paper's wave-speed rows
   if (def.extra_report) md << def.extra_report(context(*this), {});
