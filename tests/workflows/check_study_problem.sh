@@ -83,7 +83,6 @@ diff <(table "$WORK/one") <(table "$WORK/two") >/dev/null || fail "2 ranks diffe
 "$UH" "$PRM" "${CASES[@]}" --set study/stage=gather --output "$WORK/split" 2>"$WORK/g.log" ||
   fail "gather: $(tail -3 "$WORK/g.log")"
 diff <(table "$WORK/one") <(table "$WORK/split") >/dev/null || fail "ranges + gather differ"
-grep -q "0 runs\|, [0-9]* already done" "$WORK/g.log" || true
 
 # 3. the impact workflow's ensemble of the same field, posed in the problem file
 FIELD='subsection body: plate
